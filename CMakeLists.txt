@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.18)
+project(refold VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+# -march=x86-64-v3: AVX2/FMA, present on every machine we target; override with REFOLD_MARCH.
+set(REFOLD_MARCH "x86-64-v3" CACHE STRING "value for -march")
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -march=${REFOLD_MARCH})
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+
+enable_testing()
+include(GoogleTest)
+
+# refold_add_test(NAME SOURCES... LIBS ...): one gtest binary, registered with CTest.
+function(refold_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "REFOLD_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+add_compile_definitions(REFOLD_VERSION="${PROJECT_VERSION}")
+
+# modules, in dependency order (see docs/architecture.md)
+add_subdirectory(src/core)
+add_subdirectory(src/render)
+add_subdirectory(src/manip)
+add_subdirectory(src/sim)
+add_subdirectory(src/data)
+add_subdirectory(src/perception)
+add_subdirectory(src/nn)
+add_subdirectory(src/estimate)
+add_subdirectory(src/predict)
+add_subdirectory(src/correct)
+add_subdirectory(src/eval)
+add_subdirectory(src/cli)
+if(benchmark_FOUND)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,32 @@
+#pragma once
+// How subcommands join the `refold` program: each src/cli/*_cmd.cc file defines a static
+// CommandRegistrar whose function adds its subcommand(s) to the app. Files are compiled into the
+// executable directly (not a library) so the registrars always run.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace refold::cli {
+
+using RegisterFn = std::function<void(CLI::App&)>;
+
+struct CommandRegistrar {
+  /// `order` sorts commands in `refold --help` (lower first).
+  CommandRegistrar(int order, RegisterFn fn);
+};
+
+/// The subcommand `name` of `parent`, created with `description` if it does not exist yet
+/// (for groups such as `bench`, `eval`, `train`, `dataset` that several files extend).
+CLI::App* Group(CLI::App& parent, const std::string& name, const std::string& description);
+
+/// Writes `j` (pretty, with trailing newline) to `path` atomically.
+void WriteJsonFile(const std::string& path, const nlohmann::json& j);
+
+/// Parses a whitespace-separated list of numbers; throws InputError naming `what` when a token is
+/// not a number or when `count` >= 0 and the count differs.
+std::vector<double> ParseNumbers(const std::string& text, int count, const std::string& what);
+
+}  // namespace refold::cli

@@ -1,0 +1,92 @@
+// The `refold` program: one subcommand per job. Exit codes: 0 success, 2 bad input (one line on
+// stderr naming the problem), 1 any other failure.
+
+#include <algorithm>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "cli/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace refold::cli {
+namespace {
+
+std::multimap<int, RegisterFn>& Registry() {
+  static std::multimap<int, RegisterFn> r;
+  return r;
+}
+
+}  // namespace
+
+CommandRegistrar::CommandRegistrar(int order, RegisterFn fn) {
+  Registry().emplace(order, std::move(fn));
+}
+
+CLI::App* Group(CLI::App& parent, const std::string& name, const std::string& description) {
+  for (CLI::App* sub : parent.get_subcommands([](CLI::App*) { return true; })) {
+    if (sub->get_name() == name) return sub;
+  }
+  CLI::App* g = parent.add_subcommand(name, description);
+  g->require_subcommand(1);
+  return g;
+}
+
+void WriteJsonFile(const std::string& path, const nlohmann::json& j) {
+  AtomicWriteString(path, j.dump(2) + "\n");
+}
+
+std::vector<double> ParseNumbers(const std::string& text, int count, const std::string& what) {
+  std::istringstream s(text);
+  std::vector<double> v;
+  std::string tok;
+  while (s >> tok) {
+    char* end = nullptr;
+    double x = std::strtod(tok.c_str(), &end);
+    if (end == tok.c_str() || *end != '\0') {
+      throw InputError(what + ": '" + tok + "' is not a number");
+    }
+    v.push_back(x);
+  }
+  if (count >= 0 && static_cast<int>(v.size()) != count) {
+    throw InputError(what + ": expected " + std::to_string(count) + " numbers, got " +
+                     std::to_string(v.size()));
+  }
+  return v;
+}
+
+}  // namespace refold::cli
+
+int main(int argc, char** argv) {
+  using namespace refold;
+  CLI::App app{
+      "refold: online shape estimation, shape prediction and trajectory correction for cloth "
+      "folding.\nRun `refold COMMAND --help` for the options of a command."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("refold ") + REFOLD_VERSION);
+  for (auto& [order, fn] : cli::Registry()) fn(app);
+  std::string command = argc > 1 ? argv[1] : "";
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "refold " << command << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "refold " << command << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "refold " << command << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "refold " << command << ": failed: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

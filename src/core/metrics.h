@@ -1,0 +1,31 @@
+#pragma once
+// Error measures of the paper's tables. Meshes are in the world frame (meters) unless named
+// otherwise; errors are in cloth-side units (distance / cloth side, equal to normalized
+// distance / 1.4).
+
+#include "core/grid.h"
+
+namespace refold {
+
+/// Mean Euclidean distance between corresponding vertices, divided by `side`.
+double MeanVertexError(const Points& a, const Points& b, double side = kClothSide);
+
+/// Minimum of MeanVertexError(ApplySymmetry(truth, k), estimate) over the 8 labelings;
+/// `best_symmetry`, when given, receives the minimizing k.
+double MinSymmetryVertexError(const Points& truth, const Points& estimate,
+                              int* best_symmetry = nullptr, double side = kClothSide);
+
+/// Mean squared error over all vertex coordinates in normalized units (the trigger and the
+/// corrector's loss). Translation-free, so no frame is needed: world meshes in, kNormScale applied.
+double NormalizedMse(const Points& a, const Points& b);
+
+/// Options of the XY-projection IoU.
+struct IouOptions {
+  double pixel = 0.001;  ///< raster cell size, meters (1 mm: 240 cells along the flat cloth)
+};
+
+/// Intersection over union of the XY projections of two grid meshes (their triangles filled),
+/// rasterized on a common grid covering both. Returns 1 when both are empty.
+double XyIou(const Points& a, const Points& b, const IouOptions& options = {});
+
+}  // namespace refold

@@ -1,0 +1,64 @@
+#include "core/grid.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+
+namespace refold {
+
+TEST(Grid, IndexingAndGeodesicCoordinates) {
+  EXPECT_EQ(VertexIndex(0, 0), 0);
+  EXPECT_EQ(VertexIndex(1, 0), 32);
+  EXPECT_EQ(VertexIndex(31, 31), 1023);
+  EXPECT_DOUBLE_EQ(Geodesic(VertexIndex(0, 31)).x(), -1.0);
+  EXPECT_DOUBLE_EQ(Geodesic(VertexIndex(0, 31)).y(), 1.0);
+  EXPECT_NEAR(GeodesicCoord(1), -1.0 + 2.0 / 31.0, 1e-15);
+}
+
+TEST(Grid, FlatClothSpansTheSideAlongUandV) {
+  Points flat = FlatCloth();
+  EXPECT_FLOAT_EQ(flat(VertexIndex(0, 0), 0), -0.12f);
+  EXPECT_FLOAT_EQ(flat(VertexIndex(31, 0), 0), 0.12f);  // u runs along x
+  EXPECT_FLOAT_EQ(flat(VertexIndex(0, 31), 1), 0.12f);  // v runs along y
+  EXPECT_FLOAT_EQ(flat.col(2).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_NEAR(flat(VertexIndex(1, 0), 0) - flat(VertexIndex(0, 0), 0), 0.24 / 31, 1e-7);
+}
+
+TEST(Grid, NearestVertexRoundsAndRejectsOutsidePoints) {
+  EXPECT_EQ(NearestVertex(-1, -1), 0);
+  EXPECT_EQ(NearestVertex(1, -1), VertexIndex(31, 0));
+  EXPECT_EQ(NearestVertex(GeodesicCoord(5) + 0.01, GeodesicCoord(7) - 0.01), VertexIndex(5, 7));
+  EXPECT_THROW(NearestVertex(1.2, 0), InputError);
+  EXPECT_THROW(NearestVertex(0, std::nan("")), InputError);
+}
+
+TEST(Grid, FacesCoverEachCellOnceCounterClockwise) {
+  const auto& faces = GridFaces();
+  ASSERT_EQ(faces.size(), 2u * 31 * 31);
+  Points flat = FlatCloth();
+  double area = 0;
+  for (const auto& f : faces) {
+    Eigen::Vector3f a = flat.row(f[0]), b = flat.row(f[1]), c = flat.row(f[2]);
+    float z = (b - a).cross(c - a).z();
+    EXPECT_GT(z, 0);
+    area += 0.5 * z;
+  }
+  EXPECT_NEAR(area, 0.24 * 0.24, 1e-6);
+}
+
+TEST(Grid, CheckGridMeshNamesTheProblem) {
+  Points small(10, 3);
+  small.setZero();
+  try {
+    CheckGridMesh(small, "x.ply");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("x.ply"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("10 vertices"), std::string::npos);
+  }
+  Points flat = FlatCloth();
+  flat(17, 1) = std::nanf("");
+  EXPECT_THROW(CheckGridMesh(flat, "m"), InputError);
+}
+
+}  // namespace refold

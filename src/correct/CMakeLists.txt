@@ -1,0 +1,1 @@
+# module correct: see docs/architecture.md (not built yet)

@@ -1,0 +1,1 @@
+# module data: see docs/architecture.md (not built yet)

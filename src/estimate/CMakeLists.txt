@@ -1,0 +1,1 @@
+# module estimate: see docs/architecture.md (not built yet)

@@ -1,0 +1,1 @@
+# module eval: see docs/architecture.md (not built yet)

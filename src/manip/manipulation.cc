@@ -1,0 +1,186 @@
+#include "manip/manipulation.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/normalize.h"
+
+namespace refold {
+namespace {
+
+void CheckGrasp(const Eigen::Vector2d& g, const char* name) {
+  if (!std::isfinite(g.x()) || !std::isfinite(g.y()) || std::abs(g.x()) > 1.0 ||
+      std::abs(g.y()) > 1.0) {
+    std::ostringstream s;
+    s << "manipulation: grasp point " << name << " (" << g.x() << ", " << g.y()
+      << ") is outside the cloth's geodesic range [-1, 1]";
+    throw InputError(s.str());
+  }
+}
+
+// Height of the release point above the grasp: min(0.2 normalized, k/2).
+double ReleaseLift(double k) { return std::min(0.2 / kNormScale, 0.5 * k); }
+
+}  // namespace
+
+Manipulation Manipulation::FromArray(const std::array<double, 6>& v) {
+  Manipulation m;
+  m.g1 = {v[0], v[1]};
+  m.g2 = {v[2], v[3]};
+  m.d = {v[4], v[5]};
+  CheckGrasp(m.g1, "g1");
+  if (std::isnan(v[2]) != std::isnan(v[3])) {
+    throw InputError("manipulation: the second grasp point must be two numbers or 'nan nan'");
+  }
+  if (m.dual()) CheckGrasp(m.g2, "g2");
+  if (!std::isfinite(m.d.x()) || !std::isfinite(m.d.y())) {
+    throw InputError("manipulation: displacement (DX DY) must be finite");
+  }
+  return m;
+}
+
+Manipulation Manipulation::Parse(const std::string& text) {
+  std::istringstream s(text);
+  std::vector<double> v;
+  std::string tok;
+  while (s >> tok) {
+    char* end = nullptr;
+    double x = std::strtod(tok.c_str(), &end);
+    if (end == tok.c_str() || *end != '\0') {
+      throw InputError("manipulation: '" + tok + "' is not a number (expected \"U1 V1 U2 V2 DX DY\")");
+    }
+    v.push_back(x);
+  }
+  if (v.size() != 6) {
+    throw InputError("manipulation: expected 6 numbers \"U1 V1 U2 V2 DX DY\" (U2 V2 may be nan), got " +
+                     std::to_string(v.size()));
+  }
+  return FromArray({v[0], v[1], v[2], v[3], v[4], v[5]});
+}
+
+std::array<double, 6> Manipulation::ToArray() const {
+  return {g1.x(), g1.y(), g2.x(), g2.y(), d.x(), d.y()};
+}
+
+std::string Manipulation::ToString() const {
+  std::ostringstream s;
+  s.precision(6);
+  auto a = ToArray();
+  for (int i = 0; i < 6; ++i) s << (i ? " " : "") << a[i];
+  return s.str();
+}
+
+void ArcOptions::Validate() const {
+  if (!(speed > 0)) throw std::invalid_argument("ArcOptions.speed must be > 0 (m/s)");
+  if (!(frame_time > 0)) throw std::invalid_argument("ArcOptions.frame_time must be > 0 (s)");
+  if (settle_frames < 0) throw std::invalid_argument("ArcOptions.settle_frames must be >= 0");
+  if (min_frames < 1) throw std::invalid_argument("ArcOptions.min_frames must be >= 1");
+}
+
+// The circle lies in the vertical plane through grasp and release. In that plane, with t the
+// horizontal distance from the grasp (release at t = k) and h the height above grasp.z, the
+// centre is at (c, 0) with c = (k^2 + h^2) / (2k) and radius c; the short arc passes over the
+// top from angle pi down to atan2(h, k - c).
+namespace {
+struct ArcGeometry {
+  double k = 0, h = 0, c = 0, a0 = 0, a1 = 0;
+  Eigen::Vector2d dir = Eigen::Vector2d::Zero();  // unit XY direction grasp -> release
+};
+ArcGeometry Geometry(const Arc& arc) {
+  ArcGeometry g;
+  Eigen::Vector2d dxy = (arc.release - arc.grasp).head<2>();
+  g.k = dxy.norm();
+  g.h = arc.release.z() - arc.grasp.z();
+  if (g.k < 1e-12) return g;
+  g.dir = dxy / g.k;
+  g.c = (g.k * g.k + g.h * g.h) / (2.0 * g.k);
+  g.a0 = M_PI;
+  g.a1 = std::atan2(g.h, g.k - g.c);
+  return g;
+}
+}  // namespace
+
+double Arc::Length() const {
+  ArcGeometry g = Geometry(*this);
+  if (g.k < 1e-12) return std::abs(g.h);
+  return g.c * (g.a0 - g.a1);
+}
+
+Eigen::Vector3d Arc::At(double t) const {
+  ArcGeometry g = Geometry(*this);
+  if (g.k < 1e-12) return grasp + t * (release - grasp);
+  double a = g.a0 + t * (g.a1 - g.a0);
+  double along = g.c + g.c * std::cos(a);
+  double up = g.c * std::sin(a);
+  Eigen::Vector3d p = grasp;
+  p.head<2>() += along * g.dir;
+  p.z() += up;
+  if (t >= 1.0) return release;  // exact end point
+  return p;
+}
+
+std::array<Eigen::Vector3d, 2> ReleasePoints(const Manipulation& m,
+                                             const std::array<Eigen::Vector3d, 2>& g) {
+  std::array<Eigen::Vector3d, 2> r = g;
+  Eigen::Vector2d d_world = m.d / kNormScale;
+  if (!m.dual()) {
+    r[0].head<2>() = g[0].head<2>() + d_world;
+  } else {
+    double len = d_world.norm();
+    if (len > 1e-12) {
+      Eigen::Vector2d n = d_world / len;
+      Eigen::Vector2d p = 0.5 * (g[0].head<2>() + g[1].head<2>() + d_world);
+      for (int h = 0; h < 2; ++h) {
+        Eigen::Vector2d q = g[h].head<2>();
+        r[h].head<2>() = q + 2.0 * (p - q).dot(n) * n;  // mirror over m (through p, normal n)
+      }
+    }
+  }
+  for (int h = 0; h < m.hands(); ++h) {
+    double k = (r[h] - g[h]).head<2>().norm();
+    r[h].z() = g[h].z() + ReleaseLift(k);
+  }
+  return r;
+}
+
+Trajectory PlanTrajectory(const Manipulation& m, const Points& mesh, const ArcOptions& options) {
+  options.Validate();
+  CheckGridMesh(mesh, "manipulation start mesh");
+  Trajectory t;
+  t.hands = m.hands();
+  t.settle_frames = options.settle_frames;
+  std::array<Eigen::Vector3d, 2> grasp = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  t.grasp_vertex[0] = NearestVertex(m.g1.x(), m.g1.y());
+  if (m.dual()) {
+    t.grasp_vertex[1] = NearestVertex(m.g2.x(), m.g2.y());
+    if (t.grasp_vertex[1] == t.grasp_vertex[0]) {
+      throw InputError("manipulation: both grasp points map to the same vertex");
+    }
+  }
+  for (int h = 0; h < t.hands; ++h) grasp[h] = mesh.row(t.grasp_vertex[h]).cast<double>();
+  auto release = ReleasePoints(m, grasp);
+  double longest = 0;
+  for (int h = 0; h < t.hands; ++h) {
+    t.arcs[h] = Arc{grasp[h], release[h]};
+    longest = std::max(longest, t.arcs[h].Length());
+  }
+  t.motion_frames = std::max(
+      options.min_frames,
+      static_cast<int>(std::ceil(longest / (options.speed * options.frame_time) - 1e-9)));
+  t.positions.resize(t.motion_frames + 1);
+  for (int f = 0; f <= t.motion_frames; ++f) {
+    double s = static_cast<double>(f) / t.motion_frames;
+    for (int h = 0; h < 2; ++h) {
+      t.positions[f][h] = h < t.hands ? t.arcs[h].At(s)
+                                      : Eigen::Vector3d::Constant(std::nan(""));
+    }
+  }
+  t.motions.assign(t.TotalFrames(), {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  for (int f = 0; f < t.motion_frames; ++f) {
+    for (int h = 0; h < t.hands; ++h) t.motions[f][h] = t.positions[f + 1][h] - t.positions[f][h];
+  }
+  return t;
+}
+
+}  // namespace refold

@@ -1,0 +1,79 @@
+#pragma once
+// The paper's 6-value manipulation format (§VII-A) and the arc trajectories it defines.
+// Grasp points are geodesic (u, v) in [-1, 1]^2; the displacement d is in normalized units
+// (docs/conventions.md). Hand 0 takes g1; hand 1 takes g2 (absent: NaN NaN, single-handed).
+
+#include <Eigen/Dense>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/grid.h"
+
+namespace refold {
+
+struct Manipulation {
+  Eigen::Vector2d g1 = Eigen::Vector2d::Zero();  ///< geodesic grasp point of hand 0
+  Eigen::Vector2d g2 = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector2d d = Eigen::Vector2d::Zero();   ///< displacement, normalized units
+
+  bool dual() const { return !std::isnan(g2.x()); }
+  int hands() const { return dual() ? 2 : 1; }
+
+  /// Parses "U1 V1 U2 V2 DX DY" (U2 V2 may be "nan nan"). Throws InputError naming the problem:
+  /// wrong count, a non-number, a grasp outside [-1, 1], NaN displacement.
+  static Manipulation Parse(const std::string& text);
+  /// From 6 values (the dataset's [K,6] rows); same checks as Parse.
+  static Manipulation FromArray(const std::array<double, 6>& v);
+  std::array<double, 6> ToArray() const;
+  std::string ToString() const;
+};
+
+/// How arcs become per-frame motions.
+struct ArcOptions {
+  /// Gripper speed along the longer arc, m/s. Chosen so random manipulations average about 165
+  /// motion frames like the paper's data (docs/conventions.md, measured by `refold generate`).
+  double speed = 0.035;
+  double frame_time = kFrameTime;  ///< seconds per frame
+  int settle_frames = kSettleFrames;  ///< zero-motion frames after release
+  int min_frames = 1;              ///< at least this many motion frames
+  void Validate() const;
+};
+
+/// The Cartesian arc of one hand: the shortest segment of the vertical circle centred at height
+/// grasp.z through the grasp and release points (§VII-A).
+struct Arc {
+  Eigen::Vector3d grasp = Eigen::Vector3d::Zero();    ///< world, meters
+  Eigen::Vector3d release = Eigen::Vector3d::Zero();  ///< world, meters
+  double Length() const;
+  /// The point at fraction t in [0, 1] of the arc length.
+  Eigen::Vector3d At(double t) const;
+};
+
+/// A manipulation turned into hand positions and per-frame motions on a given cloth state.
+struct Trajectory {
+  int hands = 1;              ///< 1 or 2
+  std::array<int, 2> grasp_vertex = {-1, -1};  ///< vertex index held by each hand (-1: none)
+  std::array<Arc, 2> arcs;    ///< arcs[h] valid for h < hands
+  int motion_frames = 0;      ///< frames with motion; release happens at frame motion_frames
+  int settle_frames = 0;
+  /// positions[f][h], f in [0, motion_frames]: hand h at frame f (positions[0] = grasp point).
+  std::vector<std::array<Eigen::Vector3d, 2>> positions;
+  /// motions[f][h] = positions[f+1][h] - positions[f][h] for f < motion_frames, zero after
+  /// (settle) and for a hand that holds nothing. Size motion_frames + settle_frames.
+  std::vector<std::array<Eigen::Vector3d, 2>> motions;
+
+  int TotalFrames() const { return motion_frames + settle_frames; }
+};
+
+/// Release points of a manipulation (world, meters) from the Cartesian grasp points.
+/// Two hands: mirror over the line m through p = (g1 + g2 + d) / 2 perpendicular to d.
+/// One hand: g1 + d. Heights: g.z + min(0.2 normalized, k / 2), k the XY grasp-release distance.
+std::array<Eigen::Vector3d, 2> ReleasePoints(const Manipulation& m,
+                                             const std::array<Eigen::Vector3d, 2>& grasp_world);
+
+/// Plans the manipulation on `mesh` (world frame): grasps the vertices nearest to g1 (and g2),
+/// builds both arcs and divides them into one shared number of frames at `options.speed`.
+Trajectory PlanTrajectory(const Manipulation& m, const Points& mesh, const ArcOptions& options = {});
+
+}  // namespace refold

@@ -1,0 +1,93 @@
+#include "manip/manipulation.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/normalize.h"
+
+namespace refold {
+
+TEST(Manipulation, ParsesSixNumbersAndNanSecondGrasp) {
+  Manipulation m = Manipulation::Parse("-1 -1 -1 1 1.4 0");
+  EXPECT_TRUE(m.dual());
+  EXPECT_DOUBLE_EQ(m.d.x(), 1.4);
+  Manipulation s = Manipulation::Parse("1 1 nan nan -0.5 0.5");
+  EXPECT_FALSE(s.dual());
+  EXPECT_EQ(s.hands(), 1);
+}
+
+TEST(Manipulation, MalformedTextIsAnInputError) {
+  EXPECT_THROW(Manipulation::Parse("1 2 3"), InputError);
+  EXPECT_THROW(Manipulation::Parse("-1 -1 -1 1 x 0"), InputError);
+  EXPECT_THROW(Manipulation::Parse("-1.5 -1 -1 1 1 0"), InputError);
+  EXPECT_THROW(Manipulation::Parse("-1 -1 nan 1 1 0"), InputError);
+  EXPECT_THROW(Manipulation::Parse("-1 -1 -1 1 nan 0"), InputError);
+}
+
+TEST(Manipulation, HalfFoldReleasesOnTheOppositeCorners) {
+  Trajectory t = PlanTrajectory(Manipulation::Parse("-1 -1 -1 1 1.4 0"), FlatCloth());
+  ASSERT_EQ(t.hands, 2);
+  EXPECT_EQ(t.grasp_vertex[0], VertexIndex(0, 0));
+  EXPECT_EQ(t.grasp_vertex[1], VertexIndex(0, 31));
+  Eigen::Vector3d r0 = t.arcs[0].release, r1 = t.arcs[1].release;
+  EXPECT_NEAR(r0.x(), 0.12, 1e-6);
+  EXPECT_NEAR(r0.y(), -0.12, 1e-6);
+  EXPECT_NEAR(r1.x(), 0.12, 1e-6);
+  EXPECT_NEAR(r1.y(), 0.12, 1e-6);
+  // release height: min(0.2 normalized, k/2) with k = 0.24 m -> 0.2 / kNormScale
+  EXPECT_NEAR(r0.z(), 0.2 / kNormScale, 1e-9);
+  // last position is the release point, first the grasp point
+  EXPECT_NEAR((t.positions.back()[0] - r0).norm(), 0, 1e-12);
+  EXPECT_NEAR((t.positions.front()[1] - Eigen::Vector3d(-0.12, 0.12, 0)).norm(), 0, 1e-6);
+}
+
+TEST(Manipulation, HalfFoldKeepsTheHandsDistanceConstant) {
+  Trajectory t = PlanTrajectory(Manipulation::Parse("-1 -1 -1 1 1.4 0"), FlatCloth());
+  for (const auto& p : t.positions) EXPECT_NEAR((p[0] - p[1]).norm(), 0.24, 1e-6);
+}
+
+TEST(Manipulation, ArcsLieOnTheirCircleAndRiseAboveTheGrasp) {
+  Trajectory t = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.0 -0.6"), FlatCloth());
+  const Arc& a = t.arcs[0];
+  double k = (a.release - a.grasp).head<2>().norm(), h = a.release.z() - a.grasp.z();
+  double c = (k * k + h * h) / (2 * k);
+  Eigen::Vector2d dir = (a.release - a.grasp).head<2>() / k;
+  Eigen::Vector3d centre = a.grasp;
+  centre.head<2>() += c * dir;
+  for (const auto& p : t.positions) {
+    EXPECT_NEAR((p[0] - centre).norm(), c, 1e-9);
+    EXPECT_GE(p[0].z(), a.grasp.z() - 1e-12);
+  }
+}
+
+TEST(Manipulation, SingleHandedMovesOnlyHandZeroAndSettlesWithZeros) {
+  Manipulation m = Manipulation::Parse("1 -1 nan nan -0.8 0.3");
+  Trajectory t = PlanTrajectory(m, FlatCloth());
+  EXPECT_EQ(t.hands, 1);
+  EXPECT_EQ(t.grasp_vertex[1], -1);
+  EXPECT_EQ(static_cast<int>(t.motions.size()), t.motion_frames + 40);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int f = 0; f < t.TotalFrames(); ++f) {
+    EXPECT_EQ(t.motions[f][1], Eigen::Vector3d::Zero());
+    if (f >= t.motion_frames) {
+      EXPECT_EQ(t.motions[f][0], Eigen::Vector3d::Zero());
+    }
+    sum += t.motions[f][0];
+  }
+  // the motions add up to release - grasp; the XY part is d in meters
+  EXPECT_NEAR((sum - (t.arcs[0].release - t.arcs[0].grasp)).norm(), 0, 1e-9);
+  EXPECT_NEAR(sum.x(), -0.8 / kNormScale, 1e-9);
+}
+
+TEST(Manipulation, FrameCountFollowsTheSpeedOfTheLongerArc) {
+  ArcOptions o;
+  o.speed = 0.05;
+  Trajectory t = PlanTrajectory(Manipulation::Parse("-1 -1 1 -1 0 1.4"), FlatCloth(), o);
+  double longest = std::max(t.arcs[0].Length(), t.arcs[1].Length());
+  EXPECT_EQ(t.motion_frames, static_cast<int>(std::ceil(longest / (0.05 * 0.04))));
+  for (int f = 0; f < t.motion_frames; ++f) {
+    EXPECT_LE(t.motions[f][0].norm(), 0.05 * 0.04 + 1e-9);
+  }
+}
+
+}  // namespace refold

@@ -1,0 +1,1 @@
+# module nn: see docs/architecture.md (not built yet)

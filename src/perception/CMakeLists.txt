@@ -1,0 +1,1 @@
+# module perception: see docs/architecture.md (not built yet)

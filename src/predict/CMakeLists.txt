@@ -1,0 +1,1 @@
+# module predict: see docs/architecture.md (not built yet)

@@ -1,0 +1,1 @@
+# module sim: see docs/architecture.md (not built yet)
