@@ -1,0 +1,150 @@
+#include "data/sequence_io.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "data/h5.h"
+#include "data/test/synthetic.h"
+
+namespace refold {
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path TempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("refold_data_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// Bitwise equality (NaN == NaN when the bits match).
+template <typename T>
+bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void ExpectSameSequence(const Sequence& a, const Sequence& b) {
+  EXPECT_TRUE(SameBits(a.positions, b.positions));
+  EXPECT_TRUE(SameBits(a.grasped, b.grasped));
+  EXPECT_TRUE(SameBits(a.hands, b.hands));
+  EXPECT_TRUE(SameBits(a.motions, b.motions));
+  EXPECT_TRUE(SameBits(a.table, b.table));
+  EXPECT_TRUE(SameBits(a.manipulations, b.manipulations));
+  EXPECT_TRUE(SameBits(a.spans, b.spans));
+}
+
+}  // namespace
+
+TEST(SyntheticSequence, IsValid) {
+  Sequence s = testing::SyntheticSequence(1, 3);
+  EXPECT_EQ(s.manipulation_count(), 3);
+  EXPECT_EQ(s.spans.back()[1], s.frames() - 1);
+  auto problems = ValidateSequence(s);
+  for (auto& p : problems) ADD_FAILURE() << p;
+}
+
+TEST(SequenceFile, RoundTripIsExact) {
+  fs::path dir = TempDir("roundtrip");
+  Sequence s = testing::SyntheticSequence(2, 3);
+  std::string path = (dir / "frames.h5").string();
+  nlohmann::json attrs = {{"material", "cotton"}, {"seed", 5}};
+  WriteSequenceFile(path, s, attrs);
+  Sequence r = ReadSequenceFile(path);
+  ExpectSameSequence(s, r);
+  EXPECT_EQ(ReadSequenceFileAttrs(path), attrs);
+  // no temporary file left behind
+  int files = 0;
+  for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  fs::remove_all(dir);
+}
+
+TEST(SequenceFile, PartialReadsMatchTheWholeSequence) {
+  fs::path dir = TempDir("partial");
+  Sequence s = testing::SyntheticSequence(3, 2);
+  std::string path = (dir / "frames.h5").string();
+  WriteSequenceFile(path, s, {});
+  h5::Handle f = h5::OpenFile(path);
+  std::vector<float> window(5 * kVertices * 3);
+  ReadPositions(f.id(), 0, 7, 5, window.data(), path);
+  EXPECT_EQ(0, std::memcmp(window.data(), s.positions.data() + 7 * kVertices * 3,
+                           window.size() * sizeof(float)));
+  Sequence header = ReadSequence(f.id(), 0, path, /*positions=*/false);
+  EXPECT_TRUE(header.positions.empty());
+  EXPECT_TRUE(SameBits(header.spans, s.spans));
+  EXPECT_THROW(ReadPositions(f.id(), 0, s.frames() - 2, 5, window.data(), path), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(SequenceFile, EmptySequenceRoundTrips) {
+  fs::path dir = TempDir("empty");
+  std::string path = (dir / "frames.h5").string();
+  WriteSequenceFile(path, Sequence{}, {});
+  Sequence r = ReadSequenceFile(path);
+  EXPECT_EQ(r.frames(), 0);
+  EXPECT_EQ(r.manipulation_count(), 0);
+  fs::remove_all(dir);
+}
+
+TEST(SequenceFile, TruncatedFileIsAnInputError) {
+  fs::path dir = TempDir("truncated");
+  std::string path = (dir / "frames.h5").string();
+  WriteSequenceFile(path, testing::SyntheticSequence(4, 1), {});
+  fs::resize_file(path, fs::file_size(path) / 2);
+  EXPECT_THROW(ReadSequenceFile(path), InputError);
+  std::ofstream(dir / "junk.h5") << "not hdf5";
+  EXPECT_THROW(ReadSequenceFile((dir / "junk.h5").string()), InputError);
+  EXPECT_THROW(ReadSequenceFile((dir / "missing.h5").string()), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(SequenceFile, UnwritablePathIsAnInputError) {
+  EXPECT_THROW(WriteSequenceFile("/nonexistent_dir_refold/frames.h5", Sequence{}, {}), InputError);
+}
+
+TEST(SequenceFile, InconsistentSequenceIsRefused) {
+  Sequence s = testing::SyntheticSequence(5, 1);
+  s.hands.pop_back();
+  fs::path dir = TempDir("inconsistent");
+  EXPECT_THROW(WriteSequenceFile((dir / "f.h5").string(), s, {}), InputError);
+  EXPECT_FALSE(fs::exists(dir / "f.h5"));
+  fs::remove_all(dir);
+}
+
+TEST(SequenceFile, SameSequenceGivesSameBytes) {
+  fs::path dir = TempDir("bytes");
+  Sequence s = testing::SyntheticSequence(6, 2);
+  WriteSequenceFile((dir / "a.h5").string(), s, {{"x", 1}});
+  WriteSequenceFile((dir / "b.h5").string(), s, {{"x", 1}});
+  EXPECT_EQ(ReadFileBytes((dir / "a.h5").string()), ReadFileBytes((dir / "b.h5").string()));
+  fs::remove_all(dir);
+}
+
+TEST(ValidateSequence, FindsBrokenMotionsAndSpans) {
+  Sequence s = testing::SyntheticSequence(7, 2);
+  Sequence bad = s;
+  bad.motions[6 * 3] += 0.01f;  // frame 3, hand 0, x
+  auto p = ValidateSequence(bad);
+  ASSERT_FALSE(p.empty());
+  EXPECT_NE(p[0].find("frame 3 hand 0"), std::string::npos) << p[0];
+  bad = s;
+  bad.spans[1][0] += 1;
+  EXPECT_FALSE(ValidateSequence(bad).empty());
+  bad = s;
+  bad.positions[100] = std::nanf("");
+  EXPECT_FALSE(ValidateSequence(bad).empty());
+  bad = s;
+  int settle = s.spans[0][1] - 5;
+  bad.motions[settle * 6] = 0.001f;
+  bad.hands[(settle + 1) * 6] = 0.0f;
+  EXPECT_FALSE(ValidateSequence(bad).empty());
+}
+
+}  // namespace refold
