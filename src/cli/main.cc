@@ -67,6 +67,16 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("refold ") + REFOLD_VERSION);
   for (auto& [order, fn] : cli::Registry()) fn(app);
   std::string command = argc > 1 ? argv[1] : "";
+  if (!command.empty() && command[0] != '-') {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      known |= sub->get_name() == command;
+    }
+    if (!known) {
+      std::cerr << "refold: error: unknown command '" << command << "' (see refold --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,1 +1,5 @@
+add_library(refold_render render.cc)
+target_link_libraries(refold_render PUBLIC refold_core ${OpenCV_LIBS})
+target_include_directories(refold_render PUBLIC ${OpenCV_INCLUDE_DIRS})
 
+refold_add_test(render_test SOURCES test/render_test.cc LIBS refold_render)

@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# CLI tests of the foundation commands: help, manip, render, and their bad-input errors.
+set -u
+refold=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+pass() { echo "ok   $1"; }
+fail() { echo "FAIL $1"; fails=$((fails + 1)); }
+# expect_error NAME EXPECTED_SUBSTRING CMD...: exit code 2, one stderr line containing the text
+expect_error() {
+  local name=$1 want=$2; shift 2
+  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
+  local lines; lines=$(wc -l <"$tmp/err")
+  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
+  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
+}
+
+"$refold" --help | grep -q "manip" && pass "help lists subcommands" || fail "help lists subcommands"
+for sub in manip render; do
+  "$refold" $sub --help >/dev/null && pass "$sub --help" || fail "$sub --help"
+done
+
+# manip: the half fold moves both hands; settle frames are zero
+"$refold" manip --manipulation "-1 -1 -1 1 1.4 0" --json >"$tmp/m.json" || fail "manip json"
+python3 - "$tmp/m.json" <<'PY' && pass "manip json content" || fail "manip json content"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["hands"] == 2 and j["settle_frames"] == 40
+m = j["motions"]; F = j["motion_frames"]
+assert len(m) == F + 40
+assert all(abs(v) == 0 for row in m[F:] for v in row)
+dx = sum(r[0] for r in m); assert abs(dx - 0.24) < 1e-6, dx
+assert abs(j["release"][0][0] - 0.12) < 1e-6
+PY
+"$refold" manip --manipulation "1 1 nan nan -1 0" --json | python3 -c "
+import json,sys; j=json.load(sys.stdin); assert j['hands']==1
+assert all(r[3]==0 and r[4]==0 and r[5]==0 for r in j['motions'])" && pass "single-handed moves only hand 0" || fail "single-handed moves only hand 0"
+
+expect_error "manip wrong count" "expected 6 numbers" "$refold" manip --manipulation "1 2 3"
+expect_error "manip not a number" "'abc' is not a number" "$refold" manip --manipulation "-1 -1 -1 1 abc 0"
+expect_error "manip grasp outside" "outside the cloth" "$refold" manip --manipulation "-1 -1.5 -1 1 1 0"
+printf 'ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 1 1\n' >"$tmp/two.ply"
+expect_error "manip non-grid mesh" "32x32" "$refold" manip --manipulation "-1 -1 -1 1 1 0" --from "$tmp/two.ply"
+printf 'ply\nformat ascii 1.0\nelement vertex 1024\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n' >"$tmp/trunc.ply"
+expect_error "manip truncated mesh" "truncated" "$refold" manip --manipulation "-1 -1 -1 1 1 0" --from "$tmp/trunc.ply"
+expect_error "unknown option" "error" "$refold" manip --manipulation "-1 -1 -1 1 1 0" --bogus
+
+# render: writes a PNG; bad output path fails cleanly and leaves nothing
+"$refold" render --mesh "$tmp/two.ply" --out "$tmp/pc.png" && [ -s "$tmp/pc.png" ] && pass "render point cloud" || fail "render point cloud"
+expect_error "render unwritable" "does not exist" "$refold" render --mesh "$tmp/two.ply" --out "$tmp/nodir/x.png"
+expect_error "render missing mesh" "cannot read" "$refold" render --mesh "$tmp/none.ply" --out "$tmp/x.png"
+[ -z "$(ls -A "$tmp" | grep -E '\.tmp\.')" ] && pass "no temporary files left" || fail "no temporary files left"
+
+echo "$((fails == 0 ? 1 : 0)) passed, $fails failed" >/dev/null
+[ $fails -eq 0 ]
