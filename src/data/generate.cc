@@ -1,0 +1,516 @@
+#include "data/generate.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/normalize.h"
+#include "sim/run.h"
+#include "sim/state.h"
+
+namespace refold {
+namespace fs = std::filesystem;
+namespace {
+
+nlohmann::json ConfigOf(const nlohmann::json& meta) {
+  nlohmann::json c = nlohmann::json::object();
+  for (const std::string& k : ConfigKeys()) {
+    if (meta.contains(k)) c[k] = meta[k];
+  }
+  return c;
+}
+
+std::string MetaPath(const std::string& dir) { return (fs::path(dir) / "meta.json").string(); }
+
+void WriteMeta(const std::string& dir, const nlohmann::json& meta) {
+  AtomicWriteString(MetaPath(dir), meta.dump(2) + "\n");
+}
+
+// Appends `local` (a run recorded from an empty sequence, frame 0 = seq's last frame) to `seq`.
+void AppendRun(const Sequence& local, Sequence* seq) {
+  if (seq->frames() == 0) {
+    *seq = local;
+    return;
+  }
+  const int first = seq->frames() - 1;
+  for (int k = 0; k < 2; ++k) seq->grasped[2 * first + k] = local.grasped[k];
+  for (int k = 0; k < 6; ++k) {
+    seq->hands[6 * first + k] = local.hands[k];
+    seq->motions[6 * first + k] = local.motions[k];
+  }
+  auto append = [](auto& dst, const auto& src, size_t per_frame) {
+    dst.insert(dst.end(), src.begin() + per_frame, src.end());
+  };
+  append(seq->positions, local.positions, 3 * kVertices);
+  append(seq->grasped, local.grasped, 2);
+  append(seq->hands, local.hands, 6);
+  append(seq->motions, local.motions, 6);
+  append(seq->table, local.table, 2);
+  for (size_t k = 0; k < local.spans.size(); ++k) {
+    seq->manipulations.push_back(local.manipulations[k]);
+    seq->spans.push_back({local.spans[k][0] + first, local.spans[k][1] + first});
+  }
+}
+
+// Removes temporary part files left by killed runs (their process is gone).
+void RemoveStaleTemporaries(const std::string& dir) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::string name = e.path().filename().string();
+    if (name.rfind(".part-", 0) != 0) continue;
+    size_t t = name.find(".tmp.");
+    if (t == std::string::npos) continue;
+    long pid = std::strtol(name.c_str() + t + 5, nullptr, 10);
+    if (pid > 0 && pid != getpid() && kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH) {
+      fs::remove(e.path(), ec);
+    }
+  }
+}
+
+// Creates `dir` with meta.json, or checks that it holds the same configuration.
+void PrepareDirectory(const std::string& dir, const nlohmann::json& meta) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+    throw InputError(dir + ": exists and is not a directory");
+  }
+  if (fs::exists(MetaPath(dir), ec)) {
+    nlohmann::json old = ReadMeta(dir);
+    std::string key = ConfigDifference(ConfigOf(old), ConfigOf(meta));
+    if (!key.empty()) {
+      std::string a = old.contains(key) ? old[key].dump() : "absent";
+      std::string b = meta.contains(key) ? meta[key].dump() : "absent";
+      if (a.size() > 80) a = a.substr(0, 77) + "...";
+      if (b.size() > 80) b = b.substr(0, 77) + "...";
+      throw InputError(dir + " holds a dataset of another configuration (" + key + ": " + a +
+                       " there, " + b + " here); use another --out or the same options");
+    }
+    return;
+  }
+  if (fs::is_directory(dir, ec) && !fs::is_empty(dir, ec)) {
+    throw InputError(dir + ": exists, is not empty and has no meta.json; refusing to write a "
+                           "dataset there");
+  }
+  EnsureDirectory(dir);
+  nlohmann::json m = meta;
+  m["complete"] = false;
+  WriteMeta(dir, m);
+}
+
+}  // namespace
+
+void GenerateOptions::Validate() const {
+  auto fail = [](const std::string& s) { throw std::invalid_argument("GenerateOptions." + s); };
+  if (sequences < 1) fail("sequences must be >= 1");
+  if (manipulations_per_sequence < 1) fail("manipulations_per_sequence must be >= 1");
+  if (!(min_displacement >= 0) || !(max_displacement >= min_displacement) ||
+      !std::isfinite(max_displacement)) {
+    fail("displacement lengths need 0 <= min_displacement <= max_displacement (finite)");
+  }
+  if (!std::isnan(friction) && !(friction >= 0 && std::isfinite(friction))) {
+    fail("friction must be >= 0 (or NaN for the material's)");
+  }
+  if (!(speed > 0) || !std::isfinite(speed)) fail("speed must be > 0 (m/s)");
+  if (!(max_strain > 0) || !std::isfinite(max_strain)) fail("max_strain must be > 0");
+  if (max_attempts < 1) fail("max_attempts must be >= 1");
+  if (sequences_per_part < 1) fail("sequences_per_part must be >= 1");
+  if (deflate < 0 || deflate > 9) fail("deflate must be in [0, 9]");
+  corners.Validate();
+  sim.Validate();
+}
+
+nlohmann::json GenerateOptions::Meta() const {
+  Model model = GenerationModel(*this);  // resolves the material and the friction
+  nlohmann::json g;
+  g["manipulations_per_sequence"] = manipulations_per_sequence;
+  g["hands"] = "each block of 3 manipulations is a random permutation of {1, 2, 2} hands";
+  g["displacement"] = {{"direction", "uniform"},
+                       {"length", "uniform"},
+                       {"min", min_displacement},
+                       {"max", max_displacement},
+                       {"unit", "normalized (1.4 per cloth side)"}};
+  g["speed"] = speed;
+  g["settle_frames"] = kSettleFrames;
+  g["max_strain"] = max_strain;
+  g["max_attempts"] = max_attempts;
+  g["deflate"] = deflate;
+  g["corners"] = {{"pixel", corners.pixel},
+                  {"max_corners", corners.max_corners},
+                  {"quality", corners.quality},
+                  {"min_distance", corners.min_distance},
+                  {"block_size", corners.block_size},
+                  {"convex_radius", corners.convex_radius},
+                  {"max_fill", corners.max_fill},
+                  {"vertex_radius", corners.vertex_radius},
+                  {"snap_pixels", corners.snap_pixels}};
+  g["sim"] = {{"substeps", sim.substeps},
+              {"gravity", sim.gravity},
+              {"thickness", sim.thickness},
+              {"self_collision", sim.self_collision},
+              {"collision_margin", sim.collision_margin},
+              {"cloth_friction", model.cloth_mu_k},
+              {"static_friction_factor", sim.static_friction_factor},
+              {"max_speed", sim.max_speed}};
+  const Material& mat = model.material;
+  g["material_parameters"] = {{"density", mat.density},
+                              {"stretch_compliance", mat.stretch_compliance},
+                              {"shear_compliance", mat.shear_compliance},
+                              {"bend_compliance", mat.bend_compliance},
+                              {"damping", mat.damping}};
+  nlohmann::json m;
+  m["format"] = "refold-dataset";
+  m["format_version"] = kDatasetFormatVersion;
+  m["grid"] = kGrid;
+  m["cloth_side"] = sim.cloth_side;
+  m["frame_time"] = sim.frame_time;
+  m["material"] = material;
+  m["friction"] = model.table_mu_k;
+  m["seed"] = seed;
+  m["sequences"] = sequences;
+  m["sequences_per_part"] = sequences_per_part;
+  m["generator"] = g;
+  m["project_version"] = REFOLD_VERSION;
+  m["splits"] = MakeSplits(sequences, test_only);
+  return m;
+}
+
+Model GenerationModel(const GenerateOptions& options) {
+  SimOptions sim = options.sim;
+  if (!std::isnan(options.friction)) sim.table_friction = options.friction;
+  return BuildModel(Material::Named(options.material), sim);
+}
+
+std::vector<int> DrawHandCounts(int manipulations, Rng* rng) {
+  std::vector<int> hands;
+  while (static_cast<int>(hands.size()) < manipulations) {
+    int single = static_cast<int>(rng->Below(3));  // position of the single-handed one
+    for (int i = 0; i < 3 && static_cast<int>(hands.size()) < manipulations; ++i) {
+      hands.push_back(i == single ? 1 : 2);
+    }
+  }
+  return hands;
+}
+
+bool DrawManipulation(const Points& mesh, int hands, const GenerateOptions& options, Rng* rng,
+                      Manipulation* m, std::array<int, 2>* vertices) {
+  std::vector<Corner> corners = ConvexCorners(mesh, options.corners);
+  // always consume the same draws, so a redraw's randomness does not depend on the corner count
+  uint64_t a = rng->NextU64(), b = rng->NextU64();
+  double angle = 2.0 * M_PI * rng->Uniform();
+  double length = rng->Uniform(options.min_displacement, options.max_displacement);
+  if (static_cast<int>(corners.size()) < hands) return false;
+  size_t n = corners.size();
+  size_t i = a % n;
+  *vertices = {corners[i].vertex, -1};
+  *m = Manipulation{};
+  m->g1 = Geodesic(corners[i].vertex);
+  if (hands == 2) {
+    size_t j = (i + 1 + b % (n - 1)) % n;  // a different corner
+    (*vertices)[1] = corners[j].vertex;
+    m->g2 = Geodesic(corners[j].vertex);
+  }
+  m->d = length * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+  return true;
+}
+
+GeneratedSequence GenerateSequence(const Model& model, const GenerateOptions& options, int k) {
+  Rng rng(options.seed, static_cast<uint64_t>(k));
+  GeneratedSequence out;
+  std::vector<int> hands = DrawHandCounts(options.manipulations_per_sequence, &rng);
+  State state = StateFromMesh(model, FlatCloth(options.sim.cloth_side));
+  RunOptions run;
+  run.arc.speed = options.speed;
+  run.arc.frame_time = options.sim.frame_time;
+  run.max_strain = options.max_strain;
+  std::map<std::string, long> redraws = {{"diverged", 0}, {"impossible", 0}, {"overstretched", 0}};
+  nlohmann::json motion_frames = nlohmann::json::array(), strains = nlohmann::json::array();
+  for (int j = 0; j < options.manipulations_per_sequence; ++j) {
+    bool done = false;
+    std::string last_problem;
+    for (int attempt = 0; attempt < options.max_attempts && !done; ++attempt) {
+      Manipulation m;
+      std::array<int, 2> vertices;
+      Points mesh = state.Positions();
+      if (!DrawManipulation(mesh, hands[j], options, &rng, &m, &vertices)) {
+        ++redraws["impossible"];
+        last_problem = "too few convex corners";
+        continue;
+      }
+      State trial = state;
+      Sequence local;
+      RunResult r;
+      try {
+        r = RunManipulation(model, m, run, &trial, &local);
+      } catch (const ComputeError& e) {
+        ++redraws["diverged"];
+        last_problem = e.what();
+        continue;
+      } catch (const InputError& e) {
+        ++redraws["impossible"];
+        last_problem = e.what();
+        continue;
+      }
+      if (r.overstretched) {
+        ++redraws["overstretched"];
+        last_problem = r.message;
+        continue;
+      }
+      state = std::move(trial);
+      AppendRun(local, &out.sequence);
+      motion_frames.push_back(r.motion_frames);
+      strains.push_back(r.max_strain);
+      out.stats.motion_frames += r.motion_frames;
+      (hands[j] == 2 ? out.stats.dual_handed : out.stats.single_handed)++;
+      done = true;
+    }
+    if (!done) {
+      throw ComputeError("sequence " + std::to_string(k) + ": manipulation " + std::to_string(j) +
+                         " failed " + std::to_string(options.max_attempts) +
+                         " draws (last: " + last_problem + ")");
+    }
+  }
+  out.stats.sequences = 1;
+  out.stats.frames = out.sequence.frames();
+  out.stats.manipulations = out.sequence.manipulation_count();
+  out.stats.redraws = redraws;
+  nlohmann::json rj = nlohmann::json::object();
+  for (const auto& [key, v] : redraws) rj[key] = v;
+  out.meta = {{"redraws", rj}, {"motion_frames", motion_frames}, {"max_strain", strains},
+              {"hands", hands}};
+  return out;
+}
+
+void GenerateControl::Validate() const {
+  if (jobs < 1) throw InputError("--jobs must be >= 1, got " + std::to_string(jobs));
+  if (shard_count < 1 || shard_index < 0 || shard_index >= shard_count) {
+    throw InputError("--shard " + std::to_string(shard_index) + "/" + std::to_string(shard_count) +
+                     " is out of range (I/N needs 0 <= I < N)");
+  }
+}
+
+GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
+                         const GenerateControl& control) {
+  auto t0 = std::chrono::steady_clock::now();
+  options.Validate();
+  control.Validate();
+  nlohmann::json meta = options.Meta();
+  PrepareDirectory(dir, meta);
+  RemoveStaleTemporaries(dir);
+  Model model = GenerationModel(options);
+  const nlohmann::json config = ConfigOf(meta);
+  const int per_part = options.sequences_per_part;
+  const int parts = PartCount(options.sequences, per_part);
+
+  GenerateSummary summary;
+  std::vector<int> todo_parts;
+  for (int p = control.shard_index; p < parts; p += control.shard_count) {
+    std::string path = PartPath(dir, p);
+    std::error_code ec;
+    if (fs::exists(path, ec)) {
+      nlohmann::json info = ReadPartInfo(path);  // throws on a corrupt part: never overwrite
+      if (!ConfigDifference(info["config"], config).empty() || info["part"] != p) {
+        throw InputError(path + ": belongs to another configuration; remove it or use another "
+                                "--out");
+      }
+      ++summary.parts_skipped;
+      continue;
+    }
+    todo_parts.push_back(p);
+  }
+  std::vector<int> ids;
+  for (int p : todo_parts) {
+    for (int k = p * per_part; k < std::min(options.sequences, (p + 1) * per_part); ++k) {
+      ids.push_back(k);
+    }
+  }
+
+  // Workers simulate sequences in id order (claimed one at a time, at most `window` ahead of
+  // the writer); this thread writes them in order, so parts get the same bytes for any --jobs.
+  const size_t window = static_cast<size_t>(2 * control.jobs);
+  std::mutex mu;
+  std::condition_variable cv;
+  size_t next_claim = 0, next_write = 0;
+  std::map<size_t, GeneratedSequence> ready;
+  std::exception_ptr error;
+  bool stop = false;
+  std::vector<double> sim_seconds(ids.size(), 0.0);
+
+  auto worker = [&] {
+    while (true) {
+      size_t idx;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return stop || next_claim >= ids.size() ||
+                                   next_claim < next_write + window; });
+        if (stop || next_claim >= ids.size()) return;
+        idx = next_claim++;
+      }
+      try {
+        auto s0 = std::chrono::steady_clock::now();
+        GeneratedSequence g = GenerateSequence(model, options, ids[idx]);
+        double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+        std::lock_guard<std::mutex> lock(mu);
+        sim_seconds[idx] = s;
+        ready.emplace(idx, std::move(g));
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!error) error = std::current_exception();
+        stop = true;
+      }
+      cv.notify_all();
+    }
+  };
+  std::vector<std::thread> threads;
+  int nthreads = std::min<int>(control.jobs, std::max<size_t>(1, ids.size()));
+  for (int t = 0; t < nthreads && !ids.empty(); ++t) threads.emplace_back(worker);
+
+  std::unique_ptr<PartWriter> writer;
+  try {
+    for (size_t idx = 0; idx < ids.size(); ++idx) {
+      GeneratedSequence g;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return error || ready.count(idx); });
+        if (error) break;
+        g = std::move(ready[idx]);
+        ready.erase(idx);
+      }
+      int k = ids[idx];
+      int p = k / per_part;
+      int first = p * per_part;
+      if (!writer) {
+        writer = std::make_unique<PartWriter>(dir, p, first,
+                                              std::min(options.sequences, first + per_part) - first,
+                                              config);
+      }
+      writer->Add(g.sequence, g.meta, g.stats);
+      summary.sequences_written++;
+      summary.frames_written += g.stats.frames;
+      summary.sim_s += sim_seconds[idx];
+      bool last_of_part = k + 1 == std::min(options.sequences, first + per_part);
+      if (last_of_part) {
+        writer->Finish();
+        writer.reset();
+        summary.parts_written++;
+      }
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        next_write = idx + 1;
+        if (control.stop_after_parts >= 0 && summary.parts_written >= control.stop_after_parts) {
+          stop = true;
+        }
+      }
+      cv.notify_all();
+      if (control.progress) {
+        control.progress(static_cast<long>(idx + 1), static_cast<long>(ids.size()),
+                         summary.frames_written);
+      }
+      if (stop) break;
+    }
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(mu);
+    if (!error) error = std::current_exception();
+    stop = true;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    stop = true;
+  }
+  cv.notify_all();
+  for (auto& t : threads) t.join();
+  writer.reset();  // an unfinished part's temporary file is removed
+  if (error) std::rethrow_exception(error);
+  summary.complete = FinalizeDataset(dir);
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return summary;
+}
+
+bool FinalizeDataset(const std::string& dir) {
+  nlohmann::json meta = ReadMeta(dir);
+  const int n = meta["sequences"].get<int>();
+  const int per_part = meta["sequences_per_part"].get<int>();
+  const nlohmann::json config = ConfigOf(meta);
+  DatasetStats total;
+  for (int p = 0; p < PartCount(n, per_part); ++p) {
+    std::string path = PartPath(dir, p);
+    std::error_code ec;
+    if (!fs::exists(path, ec)) return false;
+    nlohmann::json info = ReadPartInfo(path);
+    if (!ConfigDifference(info["config"], config).empty()) {
+      throw InputError(path + ": belongs to another configuration than " + dir + "/meta.json");
+    }
+    total.Add(DatasetStats::FromJson(info["stats"]));
+  }
+  nlohmann::json done = meta;
+  done["stats"] = total.ToJson();
+  done["complete"] = true;
+  if (done != meta) WriteMeta(dir, done);
+  return true;
+}
+
+void MergeDatasets(const std::vector<std::string>& inputs, const std::string& out) {
+  if (inputs.empty()) throw InputError("dataset merge: no input directories");
+  std::vector<nlohmann::json> metas;
+  for (const std::string& d : inputs) metas.push_back(ReadMeta(d));
+  const nlohmann::json config = ConfigOf(metas[0]);
+  for (size_t i = 1; i < inputs.size(); ++i) {
+    std::string key = ConfigDifference(ConfigOf(metas[i]), config);
+    if (!key.empty()) {
+      throw InputError("dataset merge: " + inputs[i] + " and " + inputs[0] +
+                       " have different configurations (" + key + " differs)");
+    }
+  }
+  const int n = config["sequences"].get<int>();
+  const int per_part = config["sequences_per_part"].get<int>();
+  const int parts = PartCount(n, per_part);
+  std::vector<std::string> source(static_cast<size_t>(parts));
+  std::vector<int> missing;
+  for (int p = 0; p < parts; ++p) {
+    for (const std::string& d : inputs) {
+      std::error_code ec;
+      if (fs::exists(PartPath(d, p), ec)) {
+        nlohmann::json info = ReadPartInfo(PartPath(d, p));
+        if (!ConfigDifference(info["config"], config).empty()) {
+          throw InputError("dataset merge: " + PartPath(d, p) + " belongs to another configuration");
+        }
+        source[static_cast<size_t>(p)] = PartPath(d, p);
+        break;
+      }
+    }
+    if (source[static_cast<size_t>(p)].empty()) missing.push_back(p);
+  }
+  if (!missing.empty()) {
+    std::ostringstream s;
+    s << "dataset merge: " << missing.size() << " of " << parts << " parts are in none of the "
+      << "inputs (first missing: part " << missing[0] << "); finish those shards first";
+    throw InputError(s.str());
+  }
+  PrepareDirectory(out, config);
+  for (int p = 0; p < parts; ++p) {
+    std::string dst = PartPath(out, p);
+    std::error_code ec;
+    if (fs::exists(dst, ec)) continue;
+    if (fs::equivalent(source[static_cast<size_t>(p)], dst, ec)) continue;
+    AtomicWrite(dst, [&](const std::string& tmp) {
+      std::error_code cec;
+      fs::copy_file(source[static_cast<size_t>(p)], tmp, cec);
+      if (cec) throw InputError("cannot copy " + source[static_cast<size_t>(p)] + ": " + cec.message());
+    });
+  }
+  FinalizeDataset(out);
+}
+
+}  // namespace refold
