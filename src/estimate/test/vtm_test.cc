@@ -1,0 +1,177 @@
+#include "estimate/vtm.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "core/symmetry.h"
+#include "estimate/test/test_shapes.h"
+#include "nn/checkpoint.h"
+
+namespace refold::estimate {
+namespace {
+namespace fs = std::filesystem;
+
+VtmConfig Tiny() {
+  VtmConfig c;
+  c.preset = "custom";
+  c.hidden = {16, 8};
+  c.storage = "float32";
+  return c;
+}
+
+VoxelGrid RandomGrid(uint64_t seed, double density) {
+  Rng rng(seed);
+  VoxelGrid g;
+  for (auto& v : g.data) v = rng.Uniform() < density ? 1 : 0;
+  return g;
+}
+
+std::string TempDir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("refold_vtm_test_" + name + std::to_string(getpid()));
+  fs::remove_all(d);
+  return d.string();
+}
+
+TEST(VtmConfig, PresetsAndParameterCounts) {
+  EXPECT_EQ(VtmConfig::Paper().hidden, (std::vector<int>{4096, 4096, 4096, 4096}));
+  // compact fits the 40 MB budget as fp16
+  EXPECT_LT(VtmConfig::Compact().ParameterCount() * 2, 40'000'000);
+  VtmNet net(Tiny());
+  long n = 0;
+  for (const auto& p : net->parameters()) n += p.numel();
+  EXPECT_EQ(n, Tiny().ParameterCount());
+  EXPECT_THROW(VtmConfig::FromPreset("huge"), std::invalid_argument);
+  VtmConfig bad = Tiny();
+  bad.hidden = {};
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_EQ(VtmConfig::FromJson(Tiny().ToJson()).hidden, Tiny().hidden);
+  EXPECT_THROW(VtmConfig::FromJson({{"hidden", "wide"}}), InputError);
+}
+
+TEST(VtmNet, SparseFirstLayerEqualsDenseInForwardAndGradient) {
+  torch::manual_seed(1);
+  VtmNet net(Tiny());
+  std::vector<VoxelGrid> grids = {RandomGrid(1, 0.01), RandomGrid(2, 0.05), VoxelGrid{},
+                                  RandomGrid(3, 0.002)};
+  std::vector<const VoxelGrid*> ptrs;
+  for (auto& g : grids) ptrs.push_back(&g);
+  SparseVoxels sparse = ToSparse(ptrs);
+  torch::Tensor dense = ToDense(ptrs);
+  torch::Tensor a = net->FirstLayerSparse(sparse), b = net->FirstLayerDense(dense);
+  // normalized error bound (ggml style)
+  EXPECT_LT(((a - b).norm() / b.norm()).item<double>(), 1e-6);
+  // the empty grid gives the bias
+  EXPECT_TRUE(torch::allclose(a[2], net->input_bias, 1e-6, 1e-7));
+
+  // gradients through the whole net, both paths
+  torch::Tensor target = torch::randn({4, kVertices, 3});
+  auto loss_of = [&](const VtmOutput& out) { return MinLabelingNll(out, target).sum(); };
+  net->zero_grad();
+  loss_of(net->Forward(sparse)).backward();
+  torch::Tensor g_sparse = net->input_weight.grad().to_dense().clone();
+  torch::Tensor gb_sparse = net->input_bias.grad().clone();
+  net->zero_grad();
+  loss_of(net->ForwardDense(dense)).backward();
+  torch::Tensor g_dense = net->input_weight.grad().clone();
+  EXPECT_LT(((g_sparse - g_dense).norm() / g_dense.norm()).item<double>(), 1e-5);
+  EXPECT_TRUE(torch::allclose(gb_sparse, net->input_bias.grad(), 1e-4, 1e-6));
+  // rows of empty voxels get no gradient
+  int row = -1;
+  for (int k = 0; k < kVtmInputs && row < 0; ++k) {
+    bool any = false;
+    for (auto& g : grids) any |= g.data[k] != 0;
+    if (!any) row = k;
+  }
+  ASSERT_GE(row, 0);
+  EXPECT_EQ(g_sparse[row].abs().sum().item<double>(), 0.0);
+}
+
+TEST(VtmNet, SigmaIsAVarianceAboveTheFloor) {
+  torch::manual_seed(2);
+  VtmNet net(Tiny());
+  VoxelGrid g = RandomGrid(5, 0.02);
+  // blow up the output layer so that some pre-activations are very negative
+  {
+    torch::NoGradGuard ng;
+    for (auto& p : net->parameters()) p.mul_(50.0);
+  }
+  VtmOutput out = net->Forward(ToSparse(g));
+  EXPECT_GT(out.sigma.min().item<double>(), kSigmaFloor - 1e-6);
+  EXPECT_LT(out.sigma.min().item<double>(), 0.06);
+}
+
+TEST(VtmLoss, MatchesTheCppNllAndItsMinOverLabelings) {
+  const Points truth = testing::Scaled(testing::LiftedCorner());
+  GaussianMesh e = testing::NoisyEstimate(ApplySymmetry(truth, 6), 0.02, 0.05, 0.5, 3);
+  VtmOutput out;
+  out.mu = torch::from_blob(e.mu.data(), {1, kVertices, 3}).clone();
+  out.sigma = torch::from_blob(e.sigma.data(), {1, kVertices, 3}).clone();
+  Points t = truth;
+  torch::Tensor target = torch::from_blob(t.data(), {1, kVertices, 3}).clone();
+  torch::Tensor all = LabelingNll(out, target);
+  for (int k = 0; k < kSymmetries; ++k) {
+    const double want = GaussianNll(ApplySymmetry(truth, k), e);
+    EXPECT_NEAR(all[0][k].item<double>(), want, 1e-4 * std::abs(want)) << "k=" << k;
+  }
+  torch::Tensor best;
+  const double m = MinLabelingNll(out, target, &best)[0].item<double>();
+  int best_cpp = -1;
+  EXPECT_NEAR(m, MinSymmetryNll(truth, e, &best_cpp), 1e-4 * std::abs(m));
+  EXPECT_EQ(best[0].item<int64_t>(), best_cpp);
+  EXPECT_EQ(best_cpp, 6);
+  // by hand: mu = t, sigma = 1 everywhere gives 0 for labeling 0
+  out.mu = target.clone();
+  out.sigma = torch::ones_like(target);
+  EXPECT_NEAR(MinLabelingNll(out, target)[0].item<double>(), 0.0, 1e-9);
+}
+
+TEST(VtmModel, SavesAsFloat16AndLoadsBack) {
+  torch::manual_seed(3);
+  VtmConfig c = Tiny();
+  c.storage = "float16";
+  VtmNet net(c);
+  const std::string dir = TempDir("fp16");
+  SaveVtmModel(dir, net, "synthetic", {{"epochs", 0}});
+  VtmModel model = VtmModel::Load(dir);
+  VoxelGrid g = RandomGrid(7, 0.02);
+  torch::NoGradGuard ng;
+  VtmOutput ref = net->Forward(ToSparse(g));
+  GaussianMesh back = model.Predict(g);
+  GaussianMesh want = ToGaussianMesh(ref, 0);
+  EXPECT_LT((back.mu - want.mu).cwiseAbs().maxCoeff(), 2e-2);
+  EXPECT_LT((back.sigma - want.sigma).cwiseAbs().maxCoeff(), 2e-2);
+  fs::remove_all(dir);
+}
+
+TEST(VtmModel, BadModelFoldersAreInputErrors) {
+  torch::manual_seed(4);
+  const std::string dir = TempDir("bad");
+  EXPECT_THROW(VtmModel::Load(dir), InputError);  // missing
+  VtmNet net(Tiny());
+  SaveVtmModel(dir, net, "", {});
+  EXPECT_NO_THROW(VtmModel::Load(dir));
+  // a config that does not match the weights
+  nlohmann::json j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
+  j["config"]["hidden"] = {32, 8};
+  AtomicWriteString(dir + "/model.json", j.dump());
+  EXPECT_THROW(VtmModel::Load(dir), InputError);
+  // another kind of model
+  j["config"]["hidden"] = {16, 8};
+  j["kind"] = "predictor";
+  AtomicWriteString(dir + "/model.json", j.dump());
+  EXPECT_THROW(VtmModel::Load(dir), InputError);
+  // truncated weights
+  j["kind"] = "vtm";
+  AtomicWriteString(dir + "/model.json", j.dump());
+  std::string bytes = ReadFileBytes(dir + "/model.pt");
+  AtomicWriteString(dir + "/model.pt", bytes.substr(0, bytes.size() / 3));
+  EXPECT_THROW(VtmModel::Load(dir), InputError);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace refold::estimate

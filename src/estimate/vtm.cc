@@ -1,0 +1,236 @@
+#include "estimate/vtm.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/normalize.h"
+#include "core/symmetry.h"
+#include "nn/checkpoint.h"
+
+namespace refold::estimate {
+
+void VtmConfig::Validate() const {
+  if (hidden.empty()) throw std::invalid_argument("VtmConfig.hidden must name at least one layer");
+  for (int h : hidden) {
+    if (h < 1 || h > 65536) throw std::invalid_argument("VtmConfig.hidden widths must be in [1, 65536]");
+  }
+  if (storage != "float16" && storage != "float32")
+    throw std::invalid_argument("VtmConfig.storage must be \"float16\" or \"float32\"");
+  if (!(init_fan_in >= 1.0) || !std::isfinite(init_fan_in))
+    throw std::invalid_argument("VtmConfig.init_fan_in must be finite and >= 1");
+}
+
+VtmConfig VtmConfig::Paper() {
+  VtmConfig c;
+  c.preset = "paper";
+  c.hidden = {4096, 4096, 4096, 4096};
+  c.storage = "float16";
+  return c;
+}
+
+VtmConfig VtmConfig::Compact() {
+  VtmConfig c;
+  c.preset = "compact";
+  c.hidden = {384, 768, 768};
+  c.storage = "float16";
+  return c;
+}
+
+VtmConfig VtmConfig::FromPreset(const std::string& name) {
+  if (name == "paper") return Paper();
+  if (name == "compact") return Compact();
+  throw std::invalid_argument("unknown VtM preset '" + name + "' (expected paper or compact)");
+}
+
+nlohmann::json VtmConfig::ToJson() const {
+  return {{"preset", preset},
+          {"hidden", hidden},
+          {"storage", storage},
+          {"init_fan_in", init_fan_in},
+          {"inputs", kVtmInputs},
+          {"outputs", kVtmOutputs}};
+}
+
+VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
+  VtmConfig c;
+  try {
+    c.preset = j.value("preset", "custom");
+    c.hidden = j.at("hidden").get<std::vector<int>>();
+    c.storage = j.value("storage", "float32");
+    c.init_fan_in = j.value("init_fan_in", 256.0);
+    if (j.value("inputs", kVtmInputs) != kVtmInputs || j.value("outputs", kVtmOutputs) != kVtmOutputs)
+      throw InputError("VtM config: inputs/outputs must be 32768/6144");
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("VtM config: missing or malformed field (") + e.what() + ")");
+  }
+  try {
+    c.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("VtM config: ") + e.what());
+  }
+  return c;
+}
+
+long VtmConfig::ParameterCount() const {
+  long n = static_cast<long>(kVtmInputs) * hidden[0] + hidden[0];
+  for (size_t i = 1; i < hidden.size(); ++i) n += static_cast<long>(hidden[i - 1]) * hidden[i] + hidden[i];
+  n += static_cast<long>(hidden.back()) * kVtmOutputs + kVtmOutputs;
+  return n;
+}
+
+SparseVoxels ToSparse(const std::vector<const VoxelGrid*>& grids) {
+  std::vector<int64_t> idx, off;
+  off.reserve(grids.size());
+  for (const VoxelGrid* g : grids) {
+    off.push_back(static_cast<int64_t>(idx.size()));
+    for (int k = 0; k < kVtmInputs; ++k) {
+      if (g->data[k]) idx.push_back(k);
+    }
+  }
+  SparseVoxels s;
+  s.indices = torch::tensor(idx, torch::kInt64);
+  if (idx.empty()) s.indices = torch::zeros({0}, torch::kInt64);
+  s.offsets = torch::tensor(off, torch::kInt64);
+  return s;
+}
+
+SparseVoxels ToSparse(const VoxelGrid& grid) { return ToSparse(std::vector<const VoxelGrid*>{&grid}); }
+
+torch::Tensor ToDense(const std::vector<const VoxelGrid*>& grids) {
+  torch::Tensor t = torch::zeros({static_cast<int64_t>(grids.size()), kVtmInputs});
+  auto a = t.accessor<float, 2>();
+  for (size_t b = 0; b < grids.size(); ++b) {
+    for (int k = 0; k < kVtmInputs; ++k) a[b][k] = grids[b]->data[k];
+  }
+  return t;
+}
+
+VtmNetImpl::VtmNetImpl(const VtmConfig& config) : config_(config) {
+  config_.Validate();
+  const int h0 = config_.hidden[0];
+  const double bound = 1.0 / std::sqrt(config_.init_fan_in);
+  input_weight = register_parameter("input_weight",
+                                    torch::empty({kVtmInputs, h0}).uniform_(-bound, bound));
+  input_bias = register_parameter("input_bias", torch::empty({h0}).uniform_(-bound, bound));
+  int prev = h0;
+  for (size_t i = 1; i <= config_.hidden.size(); ++i) {
+    const int width = i < config_.hidden.size() ? config_.hidden[i] : kVtmOutputs;
+    layers_.push_back(register_module("layer" + std::to_string(i), torch::nn::Linear(prev, width)));
+    prev = width;
+  }
+}
+
+torch::Tensor VtmNetImpl::FirstLayerSparse(const SparseVoxels& v) {
+  if (v.batch() == 0) throw std::invalid_argument("VtmNet: empty batch");
+  auto bag = torch::embedding_bag(input_weight, v.indices, v.offsets, /*scale_grad_by_freq=*/false,
+                                  /*mode=sum*/ 0, /*sparse=*/true);
+  return std::get<0>(bag) + input_bias;
+}
+
+torch::Tensor VtmNetImpl::FirstLayerDense(const torch::Tensor& x) {
+  return torch::addmm(input_bias, x, input_weight);
+}
+
+VtmOutput VtmNetImpl::Head(torch::Tensor a) {
+  torch::Tensor h = torch::tanh(a);
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    h = layers_[i]->forward(h);
+    if (i + 1 < layers_.size()) h = torch::tanh(h);
+  }
+  h = h.view({-1, kVertices, 6});
+  VtmOutput out;
+  out.mu = h.slice(2, 0, 3);
+  out.sigma = torch::elu(h.slice(2, 3, 6)) + 1.05;
+  return out;
+}
+
+VtmOutput VtmNetImpl::Forward(const SparseVoxels& v) { return Head(FirstLayerSparse(v)); }
+VtmOutput VtmNetImpl::ForwardDense(const torch::Tensor& x) { return Head(FirstLayerDense(x)); }
+
+torch::Tensor SymmetryTable() {
+  static const torch::Tensor table = [] {
+    torch::Tensor t = torch::empty({kSymmetries, kVertices}, torch::kInt64);
+    auto a = t.accessor<int64_t, 2>();
+    for (int k = 0; k < kSymmetries; ++k) {
+      const Permutation& p = Symmetry(k);
+      for (int v = 0; v < kVertices; ++v) a[k][v] = p[v];
+    }
+    return t;
+  }();
+  return table;
+}
+
+torch::Tensor LabelingNll(const VtmOutput& out, const torch::Tensor& target) {
+  const int64_t b = target.size(0);
+  // target_k[v] = target[perm_k[v]] (ApplySymmetry), all 8 at once: [B, 8, 1024, 3]
+  torch::Tensor t = target.index_select(1, SymmetryTable().view({-1})).view({b, kSymmetries, kVertices, 3});
+  torch::Tensor inv = 1.0 / out.sigma;                                    // [B, 1024, 3]
+  torch::Tensor quad = ((t - out.mu.unsqueeze(1)).pow(2) * inv.unsqueeze(1)).sum({2, 3});  // [B, 8]
+  torch::Tensor logs = out.sigma.log().sum({1, 2}).unsqueeze(1);          // [B, 1]
+  return 0.5 * (quad + logs);
+}
+
+torch::Tensor MinLabelingNll(const VtmOutput& out, const torch::Tensor& target, torch::Tensor* best) {
+  auto [values, indices] = LabelingNll(out, target).min(1);
+  if (best) *best = indices;
+  return values;
+}
+
+GaussianMesh ToGaussianMesh(const VtmOutput& out, int64_t b) {
+  GaussianMesh g;
+  g.mu.resize(kVertices, 3);
+  g.sigma.resize(kVertices, 3);
+  torch::Tensor mu = out.mu[b].detach().to(torch::kFloat).contiguous();
+  torch::Tensor sigma = out.sigma[b].detach().to(torch::kFloat).contiguous();
+  std::copy_n(mu.data_ptr<float>(), kVertices * 3, g.mu.data());
+  std::copy_n(sigma.data_ptr<float>(), kVertices * 3, g.sigma.data());
+  return g;
+}
+
+VtmModel VtmModel::Load(const std::string& dir) {
+  nn::ModelInfo info = nn::ReadModelInfo(dir, "vtm");
+  VtmConfig config = VtmConfig::FromJson(info.config);
+  VtmNet net(config);
+  nn::LoadWeights(dir, *net);
+  return VtmModel(net);
+}
+
+GaussianMesh VtmModel::Predict(const VoxelGrid& grid) const {
+  return PredictBatch({&grid}).front();
+}
+
+std::vector<GaussianMesh> VtmModel::PredictBatch(const std::vector<const VoxelGrid*>& grids) const {
+  torch::NoGradGuard no_grad;
+  VtmOutput out = net_->Forward(ToSparse(grids));
+  std::vector<GaussianMesh> meshes;
+  for (size_t b = 0; b < grids.size(); ++b) meshes.push_back(ToGaussianMesh(out, b));
+  return meshes;
+}
+
+void SaveVtmModel(const std::string& dir, const VtmNet& net, const std::string& dataset_id,
+                  const nlohmann::json& training) {
+  nn::ModelInfo info;
+  info.kind = "vtm";
+  info.config = net->config().ToJson();
+  info.normalization = {{"scale_per_meter", kNormScale},
+                        {"centre", "xy bounding box of the input points"},
+                        {"voxels", "x, y in [-1, 1), z_b = tanh(3 z) in [0, 1), 32 bins each"},
+                        {"sigma", "variances, ELU + 1.05"}};
+  info.dataset_id = dataset_id;
+  info.training = training;
+  if (net->config().storage == "float32") {
+    nn::SaveModel(dir, *net, info);
+    return;
+  }
+  VtmNet half(net->config());
+  {
+    torch::NoGradGuard no_grad;
+    auto src = net->named_parameters();
+    for (auto& p : half->named_parameters()) p.value().copy_(src[p.key()]);
+  }
+  half->to(torch::kHalf);
+  nn::SaveModel(dir, *half, info);
+}
+
+}  // namespace refold::estimate

@@ -1,0 +1,127 @@
+#pragma once
+// The Voxel-to-Mesh net (paper §IV-A-1): an MLP from the flattened 32^3 binary voxel grid to a
+// 32x32x6 probabilistic mesh (per vertex mu_x, mu_y, mu_z linear, sigma_x, sigma_y, sigma_z =
+// ELU + 1.05, variances), tanh hidden layers. The input is binary and sparse, so the first layer
+// has a fast path: its output is the sum of the weight rows of the occupied voxels plus the bias
+// (torch::embedding_bag, mode sum), equal to the dense layer, with gradients flowing to the
+// weight rows used (as a sparse gradient).
+//
+// Voxel flat index: (x * 32 + y) * 32 + z (core VoxelGrid order); output vertex v = 32 i + j.
+
+#include <torch/torch.h>
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/voxel.h"
+#include "estimate/gaussian_mesh.h"
+
+namespace refold::estimate {
+
+constexpr int kVtmInputs = kVoxels * kVoxels * kVoxels;  ///< 32768
+constexpr int kVtmOutputs = kVertices * 6;                ///< 6144
+
+/// Architecture and storage of a VtM net (model.json "config").
+struct VtmConfig {
+  std::string preset = "compact";   ///< name, informational ("paper", "compact", "custom")
+  std::vector<int> hidden = {384, 768, 768};  ///< hidden layer widths (the first is the sparse layer's)
+  std::string storage = "float16";  ///< dtype of model.pt: "float16" or "float32"
+  /// Init range of the first layer: U(-b, b), b = 1 / sqrt(init_fan_in); the effective fan-in of
+  /// a sparse binary input is its typical occupied count, not 32768.
+  double init_fan_in = 256.0;
+
+  void Validate() const;
+  /// Paper §IV-A-1: four hidden layers of 4096 (~210M parameters, ~840 MB in fp32).
+  static VtmConfig Paper();
+  /// Fits the repository (<= 40 MB as fp16) and a CPU training budget: 384, 768, 768
+  /// (~18.2M parameters, ~36.4 MB as fp16).
+  static VtmConfig Compact();
+  /// "paper" or "compact"; std::invalid_argument otherwise.
+  static VtmConfig FromPreset(const std::string& name);
+  nlohmann::json ToJson() const;
+  /// InputError naming the field when `j` is not a valid config.
+  static VtmConfig FromJson(const nlohmann::json& j);
+  long ParameterCount() const;
+};
+
+/// Per-vertex means and variances, [B, 1024, 3] each.
+struct VtmOutput {
+  torch::Tensor mu, sigma;
+};
+
+/// Occupied voxels of a batch in embedding_bag form: indices (int64, all samples concatenated)
+/// and offsets (int64 [B], where each sample's indices start).
+struct SparseVoxels {
+  torch::Tensor indices, offsets;
+  int64_t batch() const { return offsets.size(0); }
+};
+
+SparseVoxels ToSparse(const std::vector<const VoxelGrid*>& grids);
+SparseVoxels ToSparse(const VoxelGrid& grid);
+/// Dense [B, 32768] float 0/1 tensor of the grids (the reference path).
+torch::Tensor ToDense(const std::vector<const VoxelGrid*>& grids);
+
+class VtmNetImpl : public torch::nn::Module {
+ public:
+  explicit VtmNetImpl(const VtmConfig& config);
+
+  /// The sparse fast path: occupied voxel indices in, VtmOutput out.
+  VtmOutput Forward(const SparseVoxels& voxels);
+  /// The plain dense path: [B, 32768] float in.
+  VtmOutput ForwardDense(const torch::Tensor& voxels);
+  /// The first layer's pre-activation both ways ([B, hidden[0]]).
+  torch::Tensor FirstLayerSparse(const SparseVoxels& voxels);
+  torch::Tensor FirstLayerDense(const torch::Tensor& voxels);
+
+  const VtmConfig& config() const { return config_; }
+  /// First-layer weight [32768, hidden[0]] (one row per voxel) and bias.
+  torch::Tensor input_weight, input_bias;
+
+ private:
+  VtmOutput Head(torch::Tensor first_pre_activation);
+  VtmConfig config_;
+  std::vector<torch::nn::Linear> layers_;  // hidden[1..], then the output layer
+};
+TORCH_MODULE(VtmNet);
+
+/// The 8 labelings as an int64 [8, 1024] tensor: row k is core Symmetry(k).
+torch::Tensor SymmetryTable();
+
+/// Per-sample NLL sum 1/2 [(t - mu)^2 / sigma + ln sigma] over the 1024 x 3 coordinates for each
+/// of the 8 labelings of the target: [B, 8]. `target` is [B, 1024, 3].
+torch::Tensor LabelingNll(const VtmOutput& out, const torch::Tensor& target);
+
+/// The paper's eq. 2 per sample: min over labelings of LabelingNll, [B]; `best` (when given)
+/// receives the minimizing labeling [B] (int64).
+torch::Tensor MinLabelingNll(const VtmOutput& out, const torch::Tensor& target,
+                             torch::Tensor* best = nullptr);
+
+/// A loaded model for inference (eval mode, no grad, float32).
+class VtmModel {
+ public:
+  /// Reads MODEL_DIR (model.json kind "vtm" + model.pt) with every check of nn::ReadModelInfo
+  /// and nn::LoadWeights; InputError on a missing, truncated or foreign file or a config that
+  /// does not match the weights.
+  static VtmModel Load(const std::string& dir);
+  explicit VtmModel(VtmNet net) : net_(std::move(net)) { net_->eval(); }
+
+  /// One grid in, the probabilistic mesh (normalized VtM frame) out.
+  GaussianMesh Predict(const VoxelGrid& grid) const;
+  std::vector<GaussianMesh> PredictBatch(const std::vector<const VoxelGrid*>& grids) const;
+
+  const VtmNet& net() const { return net_; }
+  const VtmConfig& config() const { return net_->config(); }
+
+ private:
+  mutable VtmNet net_;  // torch modules have no const forward
+};
+
+/// Converts one sample of a VtmOutput to a GaussianMesh.
+GaussianMesh ToGaussianMesh(const VtmOutput& out, int64_t b);
+
+/// Saves `net` as a model folder (model.pt in config.storage dtype + model.json).
+void SaveVtmModel(const std::string& dir, const VtmNet& net, const std::string& dataset_id,
+                  const nlohmann::json& training);
+
+}  // namespace refold::estimate
