@@ -1,0 +1,242 @@
+#include "perception/rgbd_render.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "core/rng.h"
+#include "perception/raster.h"
+
+namespace refold {
+
+void RgbdOptions::Validate() const {
+  auto fail = [](const std::string& m) { throw std::invalid_argument("RgbdOptions." + m); };
+  if (!(depth_noise_base >= 0)) fail("depth_noise_base must be >= 0");
+  if (!(depth_noise_quad >= 0)) fail("depth_noise_quad must be >= 0");
+  if (!(grazing_cos_lost >= 0 && grazing_cos_lost <= grazing_cos_partial &&
+        grazing_cos_partial <= 1)) {
+    fail("grazing_cos_lost <= grazing_cos_partial must lie in [0, 1]");
+  }
+  if (!(dropout >= 0 && dropout < 1)) fail("dropout must be in [0, 1)");
+  if (!(color_noise >= 0)) fail("color_noise must be >= 0");
+  if (!(table_x_min < table_x_max && table_y_min < table_y_max)) fail("table extent is empty");
+  if (!(floor_z < 0)) fail("floor_z must be below the table (< 0)");
+  if (!(max_range > 0)) fail("max_range must be positive");
+  arm.Validate();
+}
+
+namespace {
+
+struct Tri {
+  Eigen::Vector3d v[3];   // world
+  Eigen::Vector3d n;      // world unit normal
+  Material material;
+  int cloth_face = -1;    // index into GridFaces() for cloth triangles
+};
+
+double WoodShade(double x, double y) {
+  // grain along x with slow waviness, and plank seams every 12 cm along y
+  double w = y * 90.0 + 2.0 * std::sin(x * 9.0 + y * 3.0) + 0.7 * std::sin(x * 31.0);
+  double grain = 0.5 + 0.5 * std::sin(w);
+  double plank = std::fmod(std::abs(y + 10.0 * 0.12), 0.12);
+  double seam = (plank < 0.002 || plank > 0.118) ? 0.75 : 1.0;
+  return (0.86 + 0.14 * grain * grain) * seam;
+}
+
+cv::Vec3b Shade(const cv::Vec3d& bgr, double s) {
+  return cv::Vec3b(cv::saturate_cast<uint8_t>(bgr[0] * s), cv::saturate_cast<uint8_t>(bgr[1] * s),
+                   cv::saturate_cast<uint8_t>(bgr[2] * s));
+}
+
+}  // namespace
+
+RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& grippers,
+                     const Camera& camera, const RgbdOptions& options) {
+  CheckGridMesh(cloth, "cloth mesh");
+  camera.Validate();
+  options.Validate();
+  const auto& faces = GridFaces();
+
+  // scene triangles
+  std::vector<Tri> tris;
+  auto add = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                 Material m, int face) {
+    Tri t;
+    t.v[0] = a;
+    t.v[1] = b;
+    t.v[2] = c;
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    t.n = n.norm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
+    t.material = m;
+    t.cloth_face = face;
+    tris.push_back(t);
+  };
+  {
+    Eigen::Vector3d a(options.table_x_min, options.table_y_min, 0),
+        b(options.table_x_max, options.table_y_min, 0), c(options.table_x_max, options.table_y_max, 0),
+        d(options.table_x_min, options.table_y_max, 0);
+    add(a, b, c, Material::kTable, -1);
+    add(a, c, d, Material::kTable, -1);
+    const double f = 6.0, z = options.floor_z;
+    add({-f, -f, z}, {f, -f, z}, {f, f, z}, Material::kFloor, -1);
+    add({-f, -f, z}, {f, f, z}, {-f, f, z}, Material::kFloor, -1);
+  }
+  const int first_cloth = static_cast<int>(tris.size());
+  for (size_t k = 0; k < faces.size(); ++k) {
+    const auto& f = faces[k];
+    add(cloth.row(f[0]).cast<double>().transpose(), cloth.row(f[1]).cast<double>().transpose(),
+        cloth.row(f[2]).cast<double>().transpose(), Material::kCloth, static_cast<int>(k));
+  }
+  {
+    std::vector<SceneTriangle> hands;
+    for (const auto& g : FiniteGrippers(grippers)) AppendHandTriangles(g, options.arm, &hands);
+    for (const auto& h : hands) add(h.v[0], h.v[1], h.v[2], h.material, -1);
+  }
+  // smooth cloth vertex normals (area weighted), oriented per pixel towards the camera later
+  std::vector<Eigen::Vector3d> vn(kVertices, Eigen::Vector3d::Zero());
+  for (size_t k = 0; k < faces.size(); ++k) {
+    const Tri& t = tris[first_cloth + k];
+    Eigen::Vector3d n = (t.v[1] - t.v[0]).cross(t.v[2] - t.v[0]);
+    for (int i = 0; i < 3; ++i) vn[faces[k][i]] += n;
+  }
+  for (auto& n : vn) n = n.norm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
+
+  // rasterize: the floor and table planes are clipped against the near plane by splitting them
+  // into small tiles, so no vertex lies behind the camera
+  const Eigen::Isometry3d w2c = camera.camera_to_world.inverse();
+  ZBuffer zb;
+  zb.Reset(0, 0, camera.width, camera.height);
+  auto project = [&](const Eigen::Vector3d& w) {
+    Eigen::Vector3d c = w2c * w;
+    return Eigen::Vector3f(static_cast<float>(camera.fx * c.x() / c.z() + camera.cx),
+                           static_cast<float>(camera.fy * c.y() / c.z() + camera.cy),
+                           static_cast<float>(c.z()));
+  };
+  // only the cloth and the hands go through the z-buffer; the table and floor planes are
+  // intersected per pixel, and a cloth lying on the table (within 1 mm) wins the tie
+  for (size_t t = first_cloth; t < tris.size(); ++t) {
+    const Tri& tr = tris[t];
+    zb.DrawTriangle(project(tr.v[0]), project(tr.v[1]), project(tr.v[2]), static_cast<int32_t>(t));
+  }
+
+  RgbdFrame out;
+  out.color.create(camera.height, camera.width, CV_8UC3);
+  out.depth.create(camera.height, camera.width, CV_16UC1);
+  out.material.create(camera.height, camera.width, CV_8UC1);
+  out.cloth_mask.create(camera.height, camera.width, CV_8UC1);
+  Rng rng(options.seed, 0x5eed);
+  const Eigen::Vector3d light = Eigen::Vector3d(0.25, 0.35, 1.0).normalized();
+  const Eigen::Matrix3d rot = camera.camera_to_world.linear();
+  const cv::Vec3d wood(85, 145, 195), cloth_c(options.cloth_bgr[0], options.cloth_bgr[1],
+                                              options.cloth_bgr[2]);
+  for (int y = 0; y < camera.height; ++y) {
+    auto* crow = out.color.ptr<cv::Vec3b>(y);
+    auto* drow = out.depth.ptr<uint16_t>(y);
+    auto* mrow = out.material.ptr<uint8_t>(y);
+    auto* krow = out.cloth_mask.ptr<uint8_t>(y);
+    for (int x = 0; x < camera.width; ++x) {
+      int32_t id = zb.Id(x, y);
+      double z = zb.Depth(x, y);
+      {
+        // table (z = 0 inside its extent), else floor
+        Eigen::Vector3d ray_c((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1.0);
+        Eigen::Vector3d rw = rot * ray_c;
+        const Eigen::Vector3d o = camera.camera_to_world.translation();
+        if (rw.z() < -1e-12) {
+          double t = -o.z() / rw.z();  // camera depth of the table plane
+          Eigen::Vector3d p = o + t * rw;
+          int plane = -1;
+          if (p.x() >= options.table_x_min && p.x() <= options.table_x_max &&
+              p.y() >= options.table_y_min && p.y() <= options.table_y_max) {
+            plane = 0;
+          } else {
+            t = (options.floor_z - o.z()) / rw.z();
+            plane = 2;
+          }
+          if (!(id >= 0 && z <= t + 0.001)) {
+            id = plane;
+            z = t;
+          }
+        }
+      }
+      if (id < 0) {
+        crow[x] = cv::Vec3b(20, 20, 20);
+        drow[x] = 0;
+        mrow[x] = 0;
+        krow[x] = 0;
+        continue;
+      }
+      const Tri& t = tris[id];
+      Eigen::Vector3d ray_c((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1.0);
+      Eigen::Vector3d p = camera.camera_to_world * (ray_c * z);
+      Eigen::Vector3d view = (rot * ray_c).normalized();  // from camera to the point
+      Eigen::Vector3d n = t.n;
+      double uv_u = 0, uv_v = 0;
+      if (t.material == Material::kCloth) {
+        // barycentric coordinates of p in the 3D triangle
+        Eigen::Vector3d e1 = t.v[1] - t.v[0], e2 = t.v[2] - t.v[0], d = p - t.v[0];
+        double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), dp1 = d.dot(e1),
+               dp2 = d.dot(e2);
+        double den = d11 * d22 - d12 * d12;
+        double b1 = den > 0 ? (d22 * dp1 - d12 * dp2) / den : 0.0;
+        double b2 = den > 0 ? (d11 * dp2 - d12 * dp1) / den : 0.0;
+        double b0 = 1.0 - b1 - b2;
+        const auto& f = faces[t.cloth_face];
+        Eigen::Vector3d sn = b0 * vn[f[0]] + b1 * vn[f[1]] + b2 * vn[f[2]];
+        if (sn.norm() > 1e-9) n = sn.normalized();
+        Eigen::Vector2d g = b0 * Geodesic(f[0]) + b1 * Geodesic(f[1]) + b2 * Geodesic(f[2]);
+        uv_u = g.x();
+        uv_v = g.y();
+      }
+      if (n.dot(view) > 0) n = -n;  // two-sided: face the camera
+      const double lambert = std::max(0.0, n.dot(light));
+      const double shade = 0.45 + 0.55 * lambert;
+      cv::Vec3b c;
+      switch (t.material) {
+        case Material::kTable:
+          if (options.table_texture == TableTexture::kWood) {
+            c = Shade(wood, shade * WoodShade(p.x(), p.y()));
+          } else {
+            int cx = static_cast<int>(std::floor(p.x() / 0.05)),
+                cy = static_cast<int>(std::floor(p.y() / 0.05));
+            c = Shade(((cx + cy) & 1) ? cv::Vec3d(200, 200, 200) : cv::Vec3d(110, 110, 110), shade);
+          }
+          break;
+        case Material::kFloor: c = Shade(cv::Vec3d(55, 55, 60), shade); break;
+        case Material::kCloth: {
+          // faint weave: thin darker lines every 1/12 of the geodesic range
+          double su = std::abs(std::sin(uv_u * 6.0 * M_PI)), sv = std::abs(std::sin(uv_v * 6.0 * M_PI));
+          double weave = 0.93 + 0.07 * std::min(1.0, 4.0 * std::min(su, sv));
+          c = Shade(cloth_c, shade * weave);
+          break;
+        }
+        case Material::kGripper: c = Shade(cv::Vec3d(70, 72, 75), shade); break;
+        case Material::kArm: c = Shade(cv::Vec3d(175, 178, 180), shade); break;
+        default: c = cv::Vec3b(0, 0, 0);
+      }
+      mrow[x] = static_cast<uint8_t>(t.material);
+      krow[x] = t.material == Material::kCloth ? 255 : 0;
+      double depth = z;
+      bool lost = depth > options.max_range;
+      if (options.noise) {
+        for (int k = 0; k < 3; ++k) {
+          c[k] = cv::saturate_cast<uint8_t>(c[k] + options.color_noise * rng.Normal());
+        }
+        const double cosi = std::abs(n.dot(view));
+        const double u = rng.Uniform();
+        if (cosi < options.grazing_cos_lost) lost = true;
+        else if (cosi < options.grazing_cos_partial &&
+                 u < (options.grazing_cos_partial - cosi) /
+                         (options.grazing_cos_partial - options.grazing_cos_lost)) lost = true;
+        if (rng.Uniform() < options.dropout) lost = true;
+        depth += (options.depth_noise_base + options.depth_noise_quad * z * z) * rng.Normal();
+      }
+      crow[x] = c;
+      const double units = std::round(depth / camera.depth_unit);
+      drow[x] = (lost || units <= 0) ? 0 : static_cast<uint16_t>(std::min(units, 65535.0));
+    }
+  }
+  return out;
+}
+
+}  // namespace refold

@@ -1,0 +1,103 @@
+#include "perception/rgbd_render.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "perception/test/test_scenes.h"
+
+namespace refold {
+namespace {
+
+using testing::FlatScene;
+using testing::LiftedCornerScene;
+
+TEST(RenderRgbd, FlatClothDepthMatchesGeometry) {
+  Camera cam = DefaultCamera();
+  RgbdOptions o;
+  o.noise = false;
+  RgbdFrame f = RenderRgbd(FlatCloth(), {}, cam, o);
+  ASSERT_EQ(f.color.type(), CV_8UC3);
+  ASSERT_EQ(f.depth.type(), CV_16UC1);
+  ASSERT_EQ(f.depth.cols, 640);
+  ASSERT_EQ(f.depth.rows, 576);
+  // the image centre sees the cloth centre (the world origin) at 0.8485 m
+  EXPECT_EQ(f.cloth_mask.at<uint8_t>(287, 319), 255);
+  EXPECT_NEAR(f.depth.at<uint16_t>(288, 320), 849, 2);
+  // the cloth covers roughly 0.24 m * 417 / 0.85 wide
+  cv::Rect box = cv::boundingRect(f.cloth_mask);
+  EXPECT_NEAR(box.width, 125, 12);  // the near edge looks wider
+  // cloth and table differ in colour
+  cv::Scalar cloth = cv::mean(f.color, f.cloth_mask);
+  cv::Scalar table = cv::mean(f.color, f.material == static_cast<int>(Material::kTable));
+  EXPECT_GT(cv::norm(cloth - table), 60.0);
+}
+
+TEST(RenderRgbd, NoiseIsSeededAndGrowsWithRange) {
+  Camera cam = DefaultCamera();
+  RgbdOptions o;
+  o.seed = 3;
+  Points mesh = FlatCloth();
+  RgbdFrame a = RenderRgbd(mesh, {}, cam, o), b = RenderRgbd(mesh, {}, cam, o);
+  EXPECT_EQ(cv::norm(a.depth, b.depth, cv::NORM_L1), 0.0);
+  o.seed = 4;
+  RgbdFrame c = RenderRgbd(mesh, {}, cam, o);
+  EXPECT_GT(cv::norm(a.depth, c.depth, cv::NORM_L1), 0.0);
+  RgbdOptions clean;
+  clean.noise = false;
+  RgbdFrame t = RenderRgbd(mesh, {}, cam, clean);
+  // residual std on the table near the bottom (near) and the top (far) of the image
+  auto stdev = [&](int y0, int y1) {
+    double s = 0, s2 = 0;
+    int n = 0;
+    for (int y = y0; y < y1; ++y) {
+      for (int x = 200; x < 440; ++x) {
+        if (t.material.at<uint8_t>(y, x) != static_cast<int>(Material::kTable)) continue;
+        if (!a.depth.at<uint16_t>(y, x)) continue;
+        double d = a.depth.at<uint16_t>(y, x) - double(t.depth.at<uint16_t>(y, x));
+        s += d;
+        s2 += d * d;
+        ++n;
+      }
+    }
+    return std::sqrt(s2 / n - (s / n) * (s / n));
+  };
+  double near = stdev(470, 505), far = stdev(165, 200);
+  EXPECT_GT(far, near);
+  EXPECT_GT(near, 0.5);
+  EXPECT_LT(far, 8.0);
+}
+
+TEST(RenderRgbd, GripperOccludesTheCloth) {
+  Camera cam = DefaultCamera();
+  RgbdOptions o;
+  o.noise = false;
+  auto s = LiftedCornerScene();
+  RgbdFrame with = RenderRgbd(s.mesh, s.grippers, cam, o);
+  RgbdFrame without = RenderRgbd(s.mesh, {}, cam, o);
+  const int a = cv::countNonZero(with.cloth_mask), b = cv::countNonZero(without.cloth_mask);
+  EXPECT_LT(a, b - 100);
+  EXPECT_GT(cv::countNonZero(with.material == static_cast<int>(Material::kGripper)), 100);
+  EXPECT_GT(cv::countNonZero(with.material == static_cast<int>(Material::kArm)), 500);
+}
+
+TEST(RenderRgbd, GrazingSurfacesLoseDepth) {
+  // a vertical cloth wall facing sideways: seen at grazing incidence
+  Points wall(kVertices, 3);
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) {
+      wall.row(VertexIndex(i, j)) << static_cast<float>(0.12 * GeodesicCoord(i)),
+          static_cast<float>(0.012 * GeodesicCoord(i)),
+          static_cast<float>(0.06 * (GeodesicCoord(j) + 1.0));
+    }
+  }
+  Camera cam = DefaultCamera();
+  RgbdFrame f = RenderRgbd(wall, {}, cam, RgbdOptions{});
+  const int cloth = cv::countNonZero(f.cloth_mask);
+  const int missing = cv::countNonZero(f.cloth_mask & (f.depth == 0));
+  ASSERT_GT(cloth, 10);
+  EXPECT_GT(missing, cloth / 2);
+}
+
+}  // namespace
+}  // namespace refold

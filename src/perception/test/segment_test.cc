@@ -1,0 +1,156 @@
+#include "perception/segment.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "perception/rgbd_render.h"
+#include "perception/test/test_scenes.h"
+#include "perception/voxel_input.h"
+
+namespace refold {
+namespace {
+
+using testing::AllScenes;
+using testing::TestScene;
+
+double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                             const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  // Ericson, Real-Time Collision Detection, closest point on triangle
+  Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  Eigen::Vector3d bp = p - b;
+  double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+  Eigen::Vector3d cp = p - c;
+  double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+  double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  }
+  double denom = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
+}
+
+double DistanceToMesh(const Eigen::Vector3d& p, const Points& mesh) {
+  double best = 1e9;
+  for (const auto& f : GridFaces()) {
+    Eigen::Vector3d a = mesh.row(f[0]).cast<double>(), b = mesh.row(f[1]).cast<double>(),
+                    c = mesh.row(f[2]).cast<double>();
+    // cheap reject
+    if ((p - a).norm() > best + 0.02) continue;
+    best = std::min(best, PointTriangleDistance(p, a, b, c));
+  }
+  return best;
+}
+
+class SegmentScenes : public ::testing::TestWithParam<int> {};
+
+TEST_P(SegmentScenes, MaskMatchesTrueSilhouette) {
+  const TestScene s = AllScenes()[GetParam()];
+  Camera cam = DefaultCamera();
+  RgbdOptions ro;
+  ro.seed = 11;
+  RgbdFrame f = RenderRgbd(s.mesh, s.grippers, cam, ro);
+  SegmentInfo info;
+  // first frame: colour + depth prior; the robot knows where its grippers are
+  cv::Mat cold = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), s.grippers, &info);
+  EXPECT_FALSE(info.tracked);
+  EXPECT_GE(MaskIoU(cold, f.cloth_mask), 0.95) << s.name;
+  // tracking from the previous mask, with the gripper positions
+  cv::Mat tracked = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cold, s.grippers, &info);
+  EXPECT_TRUE(info.tracked);
+  EXPECT_EQ(info.iterations, 1);
+  EXPECT_GE(MaskIoU(tracked, f.cloth_mask), 0.95) << s.name;
+  // tracking from a shifted previous mask (the cloth moved a little)
+  cv::Mat shifted;
+  cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, -4);
+  cv::warpAffine(f.cloth_mask, shifted, shift, f.cloth_mask.size(), cv::INTER_NEAREST);
+  cv::Mat moved = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, shifted, s.grippers);
+  EXPECT_GE(MaskIoU(moved, f.cloth_mask), 0.95) << s.name;
+  // full-resolution GrabCut is at least as good
+  SegmentOptions full;
+  full.grabcut_scale = 1.0;
+  cv::Mat fm = SegmentCloth(f.color, f.depth, cam, full, cold, s.grippers);
+  EXPECT_GE(MaskIoU(fm, f.cloth_mask), 0.95) << s.name;
+}
+
+TEST_P(SegmentScenes, NoiseFreePointsLieOnTheMesh) {
+  const TestScene s = AllScenes()[GetParam()];
+  Camera cam = DefaultCamera();
+  RgbdOptions ro;
+  ro.noise = false;
+  RgbdFrame f = RenderRgbd(s.mesh, s.grippers, cam, ro);
+  cv::Mat mask = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), s.grippers);
+  ASSERT_GE(MaskIoU(mask, f.cloth_mask), 0.95) << s.name;
+  Points pts = BackProjectMask(f.depth, mask, cam, BackProjectOptions{}, s.grippers);
+  ASSERT_GT(pts.rows(), 3000) << s.name;
+  double worst = 0;
+  for (int r = 0; r < pts.rows(); ++r) {
+    worst = std::max(worst, DistanceToMesh(pts.row(r).cast<double>().transpose(), s.mesh));
+  }
+  EXPECT_LT(worst, 0.003) << s.name;
+  VoxelInput v = MakeVoxelInput(pts);
+  EXPECT_GT(v.grid.Occupied(), 100);
+}
+
+INSTANTIATE_TEST_SUITE_P(Perception, SegmentScenes, ::testing::Values(0, 1, 2));
+
+TEST(Segment, HandIsExcluded) {
+  auto s = testing::LiftedCornerScene();
+  Camera cam = DefaultCamera();
+  RgbdFrame f = RenderRgbd(s.mesh, s.grippers, cam, RgbdOptions{});
+  cv::Mat hand = (f.material == static_cast<int>(Material::kGripper)) |
+                 (f.material == static_cast<int>(Material::kArm));
+  // with the gripper positions, neither gripper nor forearm enters the mask
+  cv::Mat mask = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), s.grippers);
+  EXPECT_LT(cv::countNonZero(mask & hand), 0.01 * cv::countNonZero(hand));
+  Points pts = BackProjectMask(f.depth, mask, cam, BackProjectOptions{}, s.grippers);
+  for (int r = 0; r < pts.rows(); ++r) {
+    EXPECT_FALSE(InsideHand(pts.row(r).cast<double>().transpose(), s.grippers[0], ArmGeometry{},
+                            0.005));
+  }
+  // without them, the height limit still removes the forearm above max_cloth_height
+  cv::Mat blind = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), {});
+  cv::Mat arm = f.material == static_cast<int>(Material::kArm);
+  Points bp = BackProjectMask(f.depth, blind, cam, BackProjectOptions{}, {});
+  for (int r = 0; r < bp.rows(); ++r) EXPECT_LE(bp(r, 2), 0.2);
+  EXPECT_LT(cv::countNonZero(blind & arm), 0.5 * cv::countNonZero(arm));
+}
+
+TEST(Segment, BadInputNamesTheProblem) {
+  Camera cam = DefaultCamera();
+  cv::Mat color(576, 640, CV_8UC3, cv::Scalar(0, 0, 0)), depth(576, 640, CV_16UC1, cv::Scalar(0));
+  cv::Mat small(288, 320, CV_16UC1, cv::Scalar(0));
+  try {
+    CheckRgbd(color, small, cam, "c.png", "d.png");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("differ in size"), std::string::npos) << e.what();
+  }
+  cv::Mat eight(576, 640, CV_8UC1, cv::Scalar(0));
+  try {
+    CheckRgbd(color, eight, cam, "c.png", "d.png");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("d.png: depth image must be 16-bit"), std::string::npos)
+        << e.what();
+  }
+  // a scene with no cloth gives an empty mask, not an error
+  cv::Mat m = SegmentCloth(color, depth, cam);
+  EXPECT_EQ(cv::countNonZero(m), 0);
+  EXPECT_THROW(MakeVoxelInput(Points(0, 3)), InputError);
+  Points nan(2, 3);
+  nan << 0, 0, 0, NAN, 0, 0;
+  EXPECT_THROW(MakeVoxelInput(nan), InputError);
+}
+
+}  // namespace
+}  // namespace refold

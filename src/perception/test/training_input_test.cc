@@ -1,0 +1,258 @@
+#include "perception/training_input.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "perception/camera.h"
+#include "perception/rgbd_render.h"
+#include "perception/test/test_scenes.h"
+
+namespace refold {
+namespace {
+
+using testing::FlatScene;
+using testing::HalfFoldedScene;
+using testing::LiftedCornerScene;
+
+const Eigen::Vector3d kCam(-0.6, 0.0, 0.6);
+
+TrainingInputOptions Plain() {
+  TrainingInputOptions o;
+  o.camera_offset.setZero();
+  o.noise_std = 0;
+  o.mirror_probability = 0;
+  o.rotation_max_deg = 0;
+  o.tilt_max_deg = 0;
+  o.z_shift_max = 0;
+  o.duplicates = 1;
+  return o;
+}
+
+TEST(Visibility, FlatClothIsVisible) {
+  auto v = VisibleVertices(FlatScene().mesh, {}, kCam);
+  int n = 0;
+  for (auto x : v) n += x;
+  EXPECT_EQ(n, kVertices);
+}
+
+TEST(Visibility, VertexUnderAFoldIsInvisible) {
+  auto s = HalfFoldedScene();
+  auto v = VisibleVertices(s.mesh, {}, kCam);
+  EXPECT_EQ(v[VertexIndex(5, 10)], 0);   // bottom layer, under the folded half
+  EXPECT_EQ(v[VertexIndex(10, 20)], 0);
+  EXPECT_EQ(v[VertexIndex(26, 10)], 1);  // top layer
+  EXPECT_EQ(v[VertexIndex(20, 25)], 1);
+  int bottom = 0, top = 0;
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) (i < 16 ? bottom : top) += v[VertexIndex(i, j)];
+  }
+  EXPECT_LT(bottom, 64);      // at most a couple of rows at the crease/edges
+  EXPECT_GT(top, 16 * 32 - 16);
+}
+
+TEST(Visibility, VertexUnderAGripperIsInvisible) {
+  auto s = LiftedCornerScene();
+  const int corner = VertexIndex(0, 31);
+  auto with = VisibleVertices(s.mesh, s.grippers, kCam);
+  auto without = VisibleVertices(s.mesh, {}, kCam);
+  EXPECT_EQ(with[corner], 0);
+  EXPECT_EQ(without[corner], 1);
+  int a = 0, b = 0;
+  for (int v = 0; v < kVertices; ++v) {
+    a += with[v];
+    b += without[v];
+    EXPECT_LE(with[v], without[v]);
+  }
+  EXPECT_LT(a, b - 20);  // the forearm hides a region beyond the gripper
+  VisibilityOptions no_hands;
+  no_hands.hand_occlusion = false;
+  EXPECT_EQ(VisibleVertices(s.mesh, s.grippers, kCam, no_hands), without);
+}
+
+TEST(Visibility, AgreesWithTheRenderedMask) {
+  // a visible vertex projects into the rendered cloth silhouette; an invisible one mostly not
+  for (const auto& s : testing::AllScenes()) {
+    Camera cam = DefaultCamera();
+    RgbdOptions ro;
+    ro.noise = false;
+    RgbdFrame f = RenderRgbd(s.mesh, s.grippers, cam, ro);
+    auto vis = VisibleVertices(s.mesh, s.grippers, cam.Centre());
+    int agree = 0, total = 0;
+    for (int v = 0; v < kVertices; ++v) {
+      Eigen::Vector3d p = cam.Project(s.mesh.row(v).cast<double>().transpose());
+      int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+      // visible: a cloth pixel next to the vertex's shows a surface within 2.5 mm of it;
+      // invisible: the vertex's own pixel does not show the cloth within 1.5 mm of it
+      auto seen = [&](int xx, int yy, double tol) {
+        const double d = f.depth.at<uint16_t>(yy, xx) * cam.depth_unit;
+        return f.cloth_mask.at<uint8_t>(yy, xx) && std::abs(d - p.z()) < tol;
+      };
+      bool near_seen = false;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) near_seen = near_seen || seen(x + dx, y + dy, 0.0025);
+      }
+      agree += vis[v] ? near_seen : !seen(x, y, 0.0015);
+      ++total;
+    }
+    // the steep lifted flap makes the one-pixel check noisy near its silhouette
+    EXPECT_GT(agree, 0.96 * total) << s.name << ": " << agree;
+  }
+}
+
+TEST(TrainingInput, DeterministicBySeed) {
+  auto s = LiftedCornerScene();
+  TrainingInput a = SynthesizeTrainingInput(s.mesh, s.grippers, 42);
+  TrainingInput b = SynthesizeTrainingInput(s.mesh, s.grippers, 42);
+  TrainingInput c = SynthesizeTrainingInput(s.mesh, s.grippers, 43);
+  EXPECT_EQ(a.voxels.data, b.voxels.data);
+  EXPECT_EQ(a.target, b.target);
+  EXPECT_EQ(a.input_points, b.input_points);
+  EXPECT_NE(a.voxels.data, c.voxels.data);
+  EXPECT_EQ(a.target.rows(), kVertices);
+  EXPECT_EQ(a.input_points.rows(), a.visible_count * 4);
+  EXPECT_GT(a.voxels.Occupied(), 50);
+}
+
+TEST(TrainingInput, PlainInputIsTheCentredVisibleVertices) {
+  auto s = HalfFoldedScene();
+  TrainingInput t = SynthesizeTrainingInput(s.mesh, {}, 1, Plain());
+  EXPECT_EQ(t.target, t.frame.ToNormalized(s.mesh));
+  int r = 0;
+  for (int v = 0; v < kVertices; ++v) {
+    if (!t.visible[v]) continue;
+    EXPECT_EQ(t.input_points.row(r), t.target.row(v));
+    ++r;
+  }
+  EXPECT_EQ(r, t.input_points.rows());
+  // the input's XY box is centred
+  Eigen::Vector2f lo = t.input_points.leftCols<2>().colwise().minCoeff();
+  Eigen::Vector2f hi = t.input_points.leftCols<2>().colwise().maxCoeff();
+  EXPECT_LT((lo + hi).norm(), 1e-5);
+  // the folded cloth spans 0.7 normalized units in x
+  EXPECT_NEAR(hi.x() - lo.x(), 0.7 - 1.4 / 31 / 2, 0.03);
+}
+
+TEST(TrainingInput, MirroringTwiceIsIdentity) {
+  auto s = LiftedCornerScene();
+  Points t = FlatCloth() * 3.0f;
+  EXPECT_EQ(MirrorX(MirrorX(s.mesh)), s.mesh);
+  EXPECT_EQ(MirrorX(MirrorX(t)), t);
+  EXPECT_NE(MirrorX(s.mesh), s.mesh);
+  // mirroring input and target alike
+  TrainingInputOptions o = Plain();
+  TrainingInput plain = SynthesizeTrainingInput(s.mesh, s.grippers, 9, o);
+  o.mirror_probability = 1;
+  TrainingInput m = SynthesizeTrainingInput(s.mesh, s.grippers, 9, o);
+  EXPECT_TRUE(m.mirrored);
+  EXPECT_LT((m.target - MirrorX(plain.target)).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((m.input_points - MirrorX(plain.input_points)).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(TrainingInput, RotationTurnsInputAndTargetAlike) {
+  auto s = LiftedCornerScene();
+  TrainingInputOptions o = Plain();
+  TrainingInput plain = SynthesizeTrainingInput(s.mesh, s.grippers, 5, o);
+  o.rotation_max_deg = 180;
+  TrainingInput r = SynthesizeTrainingInput(s.mesh, s.grippers, 5, o);
+  ASSERT_GT(std::abs(r.rotation_deg), 1.0);
+  // the same rigid motion maps plain -> rotated for input and target: compare pairwise distances
+  // and z, and check that the rotated input is the rotated target's visible rows
+  EXPECT_LT((r.target.col(2) - plain.target.col(2)).cwiseAbs().maxCoeff(), 1e-6);
+  for (int k = 0; k < 50; ++k) {
+    int a = (k * 37) % kVertices, b = (k * 91 + 5) % kVertices;
+    EXPECT_NEAR((r.target.row(a) - r.target.row(b)).norm(),
+                (plain.target.row(a) - plain.target.row(b)).norm(), 1e-5);
+  }
+  int row = 0;
+  for (int v = 0; v < kVertices; ++v) {
+    if (!r.visible[v]) continue;
+    EXPECT_LT((r.input_points.row(row) - r.target.row(v)).norm(), 1e-6);
+    ++row;
+  }
+  Points back = RotateZ(RotateZ(plain.target, 0.7), -0.7);
+  EXPECT_LT((back - plain.target).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(TrainingInput, TiltAndZShiftLeaveTheTargetUntouched) {
+  auto s = LiftedCornerScene();
+  TrainingInputOptions o;  // every augmentation on
+  o.tilt_max_deg = 0;
+  o.z_shift_max = 0;
+  TrainingInput none = SynthesizeTrainingInput(s.mesh, s.grippers, 77, o);
+  o.tilt_max_deg = 5;
+  o.z_shift_max = 0.02;
+  TrainingInput aug = SynthesizeTrainingInput(s.mesh, s.grippers, 77, o);
+  EXPECT_EQ(aug.target, none.target);
+  EXPECT_NE(aug.input_points, none.input_points);
+  EXPECT_LE(std::abs(aug.tilt_x_deg), 5.0);
+  EXPECT_LE(std::abs(aug.tilt_y_deg), 5.0);
+  EXPECT_GE(aug.z_shift, 0.0);
+  EXPECT_LT(aug.z_shift, 0.02);
+  // the input is the tilted, shifted version of the un-augmented input
+  Eigen::Matrix3f r = (Eigen::AngleAxisd(aug.tilt_y_deg * M_PI / 180, Eigen::Vector3d::UnitY()) *
+                       Eigen::AngleAxisd(aug.tilt_x_deg * M_PI / 180, Eigen::Vector3d::UnitX()))
+                          .toRotationMatrix()
+                          .cast<float>();
+  Points expect = none.input_points * r.transpose();
+  expect.col(2).array() += static_cast<float>(aug.z_shift);
+  EXPECT_LT((aug.input_points - expect).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST(TrainingInput, ZShiftOnlyRaisesTheInput) {
+  auto s = FlatScene();
+  TrainingInputOptions o = Plain();
+  o.z_shift_max = 0.02;
+  TrainingInput t = SynthesizeTrainingInput(s.mesh, {}, 3, o);
+  EXPECT_GT(t.z_shift, 0.0);
+  for (int r = 0; r < t.input_points.rows(); ++r) {
+    EXPECT_NEAR(t.input_points(r, 2), t.z_shift, 1e-6);
+  }
+  EXPECT_EQ(t.target.col(2).cwiseAbs().maxCoeff(), 0.0f);
+}
+
+TEST(TrainingInput, NoiseHasTheGivenStd) {
+  auto s = FlatScene();
+  TrainingInputOptions o = Plain();
+  TrainingInput clean = SynthesizeTrainingInput(s.mesh, {}, 8, o);
+  o.noise_std = 0.01;
+  o.duplicates = 4;
+  TrainingInput noisy = SynthesizeTrainingInput(s.mesh, {}, 8, o);
+  ASSERT_EQ(noisy.input_points.rows(), 4 * clean.input_points.rows());
+  double s2 = 0;
+  int n = 0;
+  for (int r = 0; r < noisy.input_points.rows(); ++r) {
+    Eigen::RowVector3f d = noisy.input_points.row(r) - clean.input_points.row(r / 4);
+    s2 += d.squaredNorm();
+    n += 3;
+  }
+  EXPECT_NEAR(std::sqrt(s2 / n), 0.01, 0.0005);
+  EXPECT_EQ(noisy.target, clean.target);
+  // noise pushes about half the flat cloth's points below z = 0: they are dropped and counted
+  EXPECT_GT(noisy.voxels.dropped, noisy.input_points.rows() / 3);
+}
+
+TEST(TrainingInput, CameraOffsetChangesOcclusionWithinBounds) {
+  auto s = HalfFoldedScene();
+  TrainingInputOptions o;
+  int differ = 0;
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    TrainingInput t = SynthesizeTrainingInput(s.mesh, {}, seed, o);
+    Eigen::Vector3d d = (t.camera_centre - o.camera_position).cwiseAbs();
+    EXPECT_TRUE((d.array() <= o.camera_offset.array() + 1e-12).all());
+    differ += t.visible != VisibleVertices(s.mesh, {}, o.camera_position);
+  }
+  EXPECT_GT(differ, 0);
+}
+
+TEST(TrainingInput, BadInput) {
+  Points bad = FlatCloth();
+  bad(3, 1) = NAN;
+  EXPECT_THROW(SynthesizeTrainingInput(bad, {}, 0), InputError);
+  EXPECT_THROW(SynthesizeTrainingInput(Points(10, 3), {}, 0), InputError);
+  TrainingInputOptions o;
+  o.duplicates = 0;
+  EXPECT_THROW(SynthesizeTrainingInput(FlatCloth(), {}, 0, o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace refold
