@@ -1,0 +1,91 @@
+#include "estimate/estimator.h"
+
+#include <chrono>
+
+#include "core/error.h"
+#include "nn/threading.h"
+
+namespace refold::estimate {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+void EstimatorOptions::Validate() const {
+  tracker.Validate();
+  segment.Validate();
+  back_project.Validate();
+}
+
+Points Estimate::MuWorld() const { return track.frame.ToWorld(track.estimate.mu); }
+
+Points Estimate::SigmaWorld() const {
+  return track.estimate.sigma / static_cast<float>(kNormScale * kNormScale);
+}
+
+Estimator::Estimator(VtmModel model, const EstimatorOptions& options)
+    : model_(std::move(model)), options_((options.Validate(), options)), tracker_(options.tracker) {}
+
+Estimator Estimator::Load(const std::string& model_dir, const EstimatorOptions& options) {
+  nn::ApplyThreadingPolicy();
+  return Estimator(VtmModel::Load(model_dir), options);
+}
+
+void Estimator::Reset(const std::optional<Points>& reference) {
+  tracker_.Reset(reference);
+  mask_ = cv::Mat();
+}
+
+Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
+                               const std::vector<GripperHint>& grippers) {
+  if (voxels.data.size() != static_cast<size_t>(kVtmInputs))
+    throw InputError("voxel grid: expected 32x32x32 voxels");
+  Estimate e;
+  e.occupied_voxels = voxels.Occupied();
+  if (e.occupied_voxels == 0) throw InputError("voxel grid: no occupied voxel (nothing to estimate)");
+  auto t0 = std::chrono::steady_clock::now();
+  e.net = model_.Predict(voxels);
+  e.estimation_ms = MsSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  e.track = tracker_.Update(e.net, frame, grippers);
+  e.refinement_ms = MsSince(t0);
+  e.mesh = e.track.mesh_world;
+  return e;
+}
+
+Estimate Estimator::FromPoints(const Points& world_points, const std::vector<GripperHint>& grippers) {
+  if (world_points.rows() == 0) throw InputError("point cloud: no points");
+  auto t0 = std::chrono::steady_clock::now();
+  VoxelInput in = MakeVoxelInput(world_points);  // InputError on NaN / infinity
+  const double voxel_ms = MsSince(t0);
+  if (in.grid.Occupied() == 0) {
+    throw InputError("point cloud: none of its " + std::to_string(world_points.rows()) +
+                     " points lies in the voxel workspace (above the table, within 0.17 m of "
+                     "its centre)");
+  }
+  Estimate e = FromVoxels(in.grid, in.frame, grippers);
+  e.estimation_ms += voxel_ms;
+  e.input_points = static_cast<int>(world_points.rows());
+  e.dropped_points = in.grid.dropped;
+  return e;
+}
+
+Estimate Estimator::FromRgbd(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
+                             const std::vector<GripperHint>& grippers,
+                             const std::vector<Eigen::Vector3d>& gripper_positions) {
+  CheckRgbd(color, depth, camera);
+  auto t0 = std::chrono::steady_clock::now();
+  cv::Mat mask = SegmentCloth(color, depth, camera, options_.segment, mask_, gripper_positions);
+  Points points = BackProjectMask(depth, mask, camera, options_.back_project, gripper_positions);
+  const double seg_ms = MsSince(t0);
+  if (points.rows() == 0) throw InputError("RGBD frame: no cloth found (empty segmentation)");
+  mask_ = mask;
+  Estimate e = FromPoints(points, grippers);
+  e.estimation_ms += seg_ms;
+  return e;
+}
+
+}  // namespace refold::estimate

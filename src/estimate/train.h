@@ -1,0 +1,127 @@
+#pragma once
+// VtM training (paper §IV-A-4): loss = min over the 8 labelings of the ground truth of the
+// Gaussian NLL (eq. 2), SignSGD updates (p -= lr * sign(grad)), inputs synthesized per sample by
+// perception's SynthesizeTrainingInput (self- and hand occlusion from a randomly offset camera,
+// duplicated noisy points, mirroring, rotation, tilt and z-shift). Random frames of the train
+// split each epoch; a fixed, seeded validation set every epoch; resumable checkpoints; a CSV log.
+//
+// Output folder: model.pt + model.json (the best validation epoch so far), log.csv,
+// checkpoint/ (the last finished epoch, for --resume).
+
+#include <Eigen/Dense>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/grid.h"
+#include "estimate/vtm.h"
+#include "perception/training_input.h"
+
+namespace refold {
+class Dataset;
+}
+
+namespace refold::estimate {
+
+/// One ground-truth frame: the mesh (world, meters) and the grippers (world; NaN: not holding).
+struct TruthFrame {
+  Points mesh;
+  std::vector<Eigen::Vector3d> grippers;
+  int sequence = -1, frame = -1;  ///< where it came from (-1: not from a dataset)
+  bool first_step = false;        ///< the frame belongs to the sequence's first manipulation
+};
+
+/// Indexable frames (of a dataset split, or in memory for tests). Get is thread-safe.
+class FrameSet {
+ public:
+  virtual ~FrameSet() = default;
+  virtual long size() const = 0;
+  virtual TruthFrame Get(long i) const = 0;
+};
+
+/// Every frame of the sequences of one split of a dataset (train, val, test, all), optionally
+/// only those of the first manipulation, optionally every `every`-th.
+class DatasetFrames : public FrameSet {
+ public:
+  DatasetFrames(std::shared_ptr<const Dataset> dataset, const std::string& split,
+                bool first_step_only = false, int every = 1, int max_sequences = -1);
+  long size() const override { return static_cast<long>(index_.size()); }
+  TruthFrame Get(long i) const override;
+  const Dataset& dataset() const { return *dataset_; }
+
+ private:
+  std::shared_ptr<const Dataset> dataset_;
+  struct Entry {
+    int seq, frame;
+    bool first;
+  };
+  std::vector<Entry> index_;
+};
+
+/// Frames held in memory.
+class MemoryFrames : public FrameSet {
+ public:
+  explicit MemoryFrames(std::vector<TruthFrame> frames) : frames_(std::move(frames)) {}
+  long size() const override { return static_cast<long>(frames_.size()); }
+  TruthFrame Get(long i) const override { return frames_.at(i); }
+
+ private:
+  std::vector<TruthFrame> frames_;
+};
+
+struct VtmTrainOptions {
+  VtmConfig net = VtmConfig::Compact();  ///< architecture (preset)
+  int epochs = 30;                  ///< epochs to train (a resumed run continues to this many)
+  long samples_per_epoch = 16384;   ///< random train frames per epoch
+  long val_samples = 512;           ///< fixed validation frames (every epoch the same inputs)
+  int batch_size = 32;
+  double lr = 2e-4;                 ///< SignSGD step of epoch 0
+  double lr_decay = 0.9;            ///< lr of epoch e = lr * lr_decay^e
+  double lr_min = 1e-5;             ///< floor of the decayed lr
+  uint64_t seed = 1;                ///< frame draws, inputs, init
+  int workers = 1;                  ///< input-synthesis threads beside the training thread
+  TrainingInputOptions input;       ///< occlusion, noise, augmentation (perception defaults)
+  bool progress = true;             ///< progress line on stderr
+  void Validate() const;
+  nlohmann::json ToJson() const;    ///< what --resume checks against
+};
+
+struct VtmTrainSummary {
+  int epochs_done = 0;              ///< epochs completed in total (incl. before a resume)
+  int epochs_this_run = 0;
+  long steps = 0;
+  double best_val_loss = 0;         ///< mean per-sample min-over-labelings NLL
+  double best_val_mu_error = 0;     ///< mean vertex error of mu (min over labelings), cloth lengths
+  int best_epoch = -1;
+  double last_train_loss = 0;
+  double seconds_per_epoch = 0;     ///< mean over this run's epochs (train + validation)
+  bool resumed = false;
+};
+
+/// A batch of synthesized training inputs.
+struct VtmBatch {
+  SparseVoxels voxels;
+  torch::Tensor target;  ///< [B, 1024, 3] normalized, in the input's frame
+};
+
+/// Synthesizes the inputs of frames `ids` of `frames` with per-sample seeds `seeds`.
+VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
+                   const std::vector<uint64_t>& seeds, const TrainingInputOptions& options);
+
+/// One SignSGD step on a batch: forward (sparse path), mean min-labeling NLL, backward,
+/// p -= lr * sign(grad) for every parameter (the sparse first-layer gradient touches only the
+/// rows of occupied voxels). Returns the batch loss before the step.
+double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr);
+
+/// Mean per-sample loss and mean mu vertex error (cloth lengths, min over labelings) of `net`
+/// on a batch, no gradient.
+std::pair<double, double> EvaluateBatch(VtmNet& net, const VtmBatch& batch);
+
+/// Trains (or, with `resume`, continues from OUT/checkpoint) and writes the model folder `out`.
+/// `dataset_id` goes into model.json. InputError on a resume whose options differ.
+VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::string& out,
+                         const VtmTrainOptions& options, bool resume,
+                         const std::string& dataset_id = "");
+
+}  // namespace refold::estimate
