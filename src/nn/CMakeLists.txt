@@ -26,3 +26,8 @@ endfunction()
 
 refold_add_test(nn_test SOURCES test/nn_test.cc LIBS refold_nn)
 refold_use_torch_pch(nn_test)
+
+# docs/threading.md measurements (not part of the program)
+add_executable(nn_threading_probe tools/threading_probe.cc)
+target_link_libraries(nn_threading_probe PRIVATE refold_nn)
+refold_use_torch_pch(nn_threading_probe)
