@@ -1,0 +1,119 @@
+#include "predict/config.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/grid.h"
+
+namespace refold::predict {
+
+PredictorConfig PredictorConfig::Paper() { return PredictorConfig{}; }
+
+PredictorConfig PredictorConfig::Compact() {
+  PredictorConfig c;
+  c.preset = "compact";
+  c.channels = {32, 64, 128};
+  c.latent = 128;
+  c.lstm_layers = 2;
+  return c;
+}
+
+PredictorConfig PredictorConfig::Tiny() {
+  PredictorConfig c;
+  c.preset = "tiny";
+  c.channels = {4, 6, 8};
+  c.latent = 8;
+  c.lstm_layers = 2;
+  return c;
+}
+
+PredictorConfig PredictorConfig::Preset(const std::string& name) {
+  if (name == "paper") return Paper();
+  if (name == "compact") return Compact();
+  if (name == "tiny") return Tiny();
+  throw std::invalid_argument("preset must be paper or compact, got '" + name + "'");
+}
+
+std::vector<int> PredictorConfig::EncoderSizes() const {
+  std::vector<int> s{kGrid};
+  for (size_t l = 0; l < kernels.size() && l < strides.size(); ++l) {
+    s.push_back((s.back() - kernels[l]) / strides[l] + 1);
+  }
+  return s;
+}
+
+void PredictorConfig::Validate() const {
+  auto fail = [](const std::string& m) { throw std::invalid_argument("PredictorConfig." + m); };
+  if (channels.empty()) fail("channels must not be empty");
+  if (kernels.size() != channels.size() || strides.size() != channels.size()) {
+    fail("channels, kernels and strides must have the same length");
+  }
+  int size = kGrid;
+  for (size_t l = 0; l < channels.size(); ++l) {
+    if (channels[l] < 1) fail("channels[" + std::to_string(l) + "] must be >= 1");
+    if (kernels[l] < 1) fail("kernels[" + std::to_string(l) + "] must be >= 1");
+    if (strides[l] < 1) fail("strides[" + std::to_string(l) + "] must be >= 1");
+    if (kernels[l] > size) {
+      fail("kernels[" + std::to_string(l) + "] = " + std::to_string(kernels[l]) +
+           " exceeds the input size " + std::to_string(size));
+    }
+    int out = (size - kernels[l]) / strides[l] + 1;
+    // the transposed conv must be able to restore `size` with output padding < stride
+    int pad = size - ((out - 1) * strides[l] + kernels[l]);
+    if (pad < 0 || pad >= strides[l]) fail("strides/kernels cannot be mirrored exactly");
+    size = out;
+  }
+  if (latent < 1) fail("latent must be >= 1");
+  if (lstm_layers < 1) fail("lstm_layers must be >= 1");
+  if (!(motion_scale > 0) || !std::isfinite(motion_scale)) fail("motion_scale must be > 0");
+}
+
+std::string ToString(InitState s) {
+  switch (s) {
+    case InitState::kHidden: return "hidden";
+    case InitState::kCell: return "cell";
+    case InitState::kBoth: return "both";
+  }
+  return "?";
+}
+
+InitState InitStateFromString(const std::string& s) {
+  if (s == "hidden") return InitState::kHidden;
+  if (s == "cell") return InitState::kCell;
+  if (s == "both") return InitState::kBoth;
+  throw std::invalid_argument("init_state must be hidden, cell or both, got '" + s + "'");
+}
+
+nlohmann::json PredictorConfig::ToJson() const {
+  return {{"preset", preset},       {"channels", channels},
+          {"kernels", kernels},     {"strides", strides},
+          {"latent", latent},       {"lstm_layers", lstm_layers},
+          {"init_state", ToString(init_state)}, {"motion_scale", motion_scale},
+          {"input", "xyz (normalized, per-manipulation frame) + q_r + q_l per vertex"}};
+}
+
+PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
+  PredictorConfig c;
+  try {
+    c.preset = j.value("preset", "custom");
+    c.channels = j.at("channels").get<std::vector<int>>();
+    c.kernels = j.at("kernels").get<std::vector<int>>();
+    c.strides = j.at("strides").get<std::vector<int>>();
+    c.latent = j.at("latent").get<int>();
+    c.lstm_layers = j.at("lstm_layers").get<int>();
+    c.init_state = InitStateFromString(j.at("init_state").get<std::string>());
+    c.motion_scale = j.at("motion_scale").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("predictor config: missing or malformed field (") + e.what() +
+                     ")");
+  }
+  try {
+    c.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("predictor config: ") + e.what());
+  }
+  return c;
+}
+
+}  // namespace refold::predict

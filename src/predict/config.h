@@ -1,0 +1,56 @@
+#pragma once
+// Configuration of the shape-transition net (paper §V-B; docs/predictor.md).
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace refold::predict {
+
+/// How the LSTM's initial state is taken from the latent encoding h_i (the paper initializes
+/// "the internal state (i.e., activation values) of all layers" with it).
+enum class InitState {
+  kHidden,  ///< h0 of every layer = latent, c0 = 0
+  kCell,    ///< c0 of every layer = latent, h0 = 0
+  kBoth,    ///< h0 = c0 = latent in every layer (our default: the memory starts with the shape)
+};
+
+struct PredictorConfig {
+  std::string preset = "paper";  ///< name, informational
+  /// Encoder convolutions on the 32x32 grid (channels, kernels, strides; no padding). The
+  /// decoder mirrors them with transposed convolutions whose output padding restores each size.
+  std::vector<int> channels{64, 128, 256};
+  std::vector<int> kernels{3, 3, 5};
+  std::vector<int> strides{2, 3, 1};
+  /// Latent size: the encoder's dense output, the LSTM's units per layer, the decoder's input.
+  int latent = 256;
+  int lstm_layers = 10;  ///< LSTM layers (>= 1)
+  InitState init_state = InitState::kBoth;
+  /// LSTM input = motion in normalized units per frame times this. Per-frame motions are about
+  /// 0.01 normalized units; the scale brings them to O(1) for the LSTM's gates.
+  double motion_scale = 50.0;
+
+  /// The paper's net: convs 64/128/256, kernels 3/3/5, strides 2/3/1 (32 -> 15 -> 5 -> 1),
+  /// dense 256, LSTM 10 x 256.
+  static PredictorConfig Paper();
+  /// A net that trains on a 2-core CPU: convs 32/64/128, dense 128, LSTM 2 x 128.
+  static PredictorConfig Compact();
+  /// Tiny sizes for tests.
+  static PredictorConfig Tiny();
+  /// Paper() or Compact() by name; std::invalid_argument otherwise.
+  static PredictorConfig Preset(const std::string& name);
+
+  /// Throws std::invalid_argument naming the field and the rule.
+  void Validate() const;
+  /// Spatial sizes along the encoder: {32, 15, 5, 1} for the paper preset.
+  std::vector<int> EncoderSizes() const;
+
+  nlohmann::json ToJson() const;
+  /// Throws InputError on missing or malformed fields (a model.json that is not ours).
+  static PredictorConfig FromJson(const nlohmann::json& j);
+};
+
+std::string ToString(InitState s);
+InitState InitStateFromString(const std::string& s);
+
+}  // namespace refold::predict

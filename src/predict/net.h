@@ -1,0 +1,56 @@
+#pragma once
+// The shape-transition net of paper §V-B: encoder (convolutions + dense, tanh) -> latent h_i ->
+// LSTM state; the LSTM runs over the per-frame hand motions; its last layer's hidden states are
+// decoded (dense + transposed convolutions, linear output) into shapes.
+//
+// Tensor layouts (all float32 or all float64, CPU):
+//   shape   [B, 1024, 5]  per vertex (index 32*i + j): x, y, z in normalized units in the
+//                         manipulation's frame, q_r (held by hand 0), q_l (held by hand 1)
+//   motions [B, T, 6]     per frame f: hand 0 (dx, dy, dz), hand 1 (dx, dy, dz), normalized
+//                         units; zero for a hand that holds nothing and in settle frames
+//   output  [B, F, 1024, 3] the shapes s_{i+1+f} for the F requested frames f (0-based: frame f is
+//                         the shape after motion f)
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "predict/config.h"
+
+namespace refold::predict {
+
+constexpr int kShapeChannels = 5;   ///< x, y, z, q_r, q_l
+constexpr int kMotionInputs = 6;    ///< hand 0 xyz, hand 1 xyz
+
+class ShapeNetImpl : public torch::nn::Module {
+ public:
+  /// Validates `config` (std::invalid_argument) and builds the layers (default init).
+  explicit ShapeNetImpl(const PredictorConfig& config);
+
+  const PredictorConfig& config() const { return config_; }
+
+  /// [B, 1024, 5] -> latent [B, L].
+  torch::Tensor Encode(const torch::Tensor& shape);
+  /// Latent sequence [B, T, L] (last LSTM layer's hidden state after each motion) from the
+  /// initial latent [B, L] and motions [B, T, 6].
+  torch::Tensor Latents(const torch::Tensor& latent0, const torch::Tensor& motions);
+  /// [N, L] -> shapes [N, 1024, 3].
+  torch::Tensor Decode(const torch::Tensor& latents);
+  /// Encode, run the LSTM over all T motions, decode only `frames` (all T when empty).
+  /// Returns [B, F, 1024, 3]. No input checks (see Predictor for the checked API).
+  torch::Tensor forward(const torch::Tensor& shape, const torch::Tensor& motions,
+                        const std::vector<int64_t>& frames = {});
+
+  /// Number of parameters.
+  int64_t ParameterCount() const;
+
+ private:
+  PredictorConfig config_;
+  std::vector<int> sizes_;  // encoder spatial sizes
+  torch::nn::ModuleList enc_convs_{nullptr}, dec_convs_{nullptr};
+  torch::nn::Linear enc_dense_{nullptr}, dec_dense_{nullptr};
+  torch::nn::LSTM lstm_{nullptr};
+};
+TORCH_MODULE(ShapeNet);
+
+}  // namespace refold::predict

@@ -1,0 +1,302 @@
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/normalize.h"
+#include "nn/checkpoint.h"
+#include "predict/evaluate.h"
+#include "predict/examples.h"
+#include "predict/net.h"
+#include "predict/predictor.h"
+#include "predict/train.h"
+
+namespace refold::predict {
+namespace {
+namespace fs = std::filesystem;
+
+std::string TempDir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("refold_predict_test_" + name + std::to_string(getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d.string();
+}
+
+torch::Tensor RandomShape(int64_t b, torch::Dtype dtype = torch::kFloat32) {
+  auto s = torch::randn({b, kVertices, kShapeChannels}, torch::dtype(dtype)) * 0.5;
+  s.slice(2, 3, 5).zero_();
+  s.select(2, 3).select(1, 0).fill_(1.0);
+  return s;
+}
+
+TEST(PredictorConfig, PaperEncoderSizesAreThePapers) {
+  auto c = PredictorConfig::Paper();
+  EXPECT_EQ(c.EncoderSizes(), (std::vector<int>{32, 15, 5, 1}));
+  EXPECT_EQ(c.lstm_layers, 10);
+  EXPECT_EQ(c.latent, 256);
+  auto back = PredictorConfig::FromJson(c.ToJson());
+  EXPECT_EQ(back.channels, c.channels);
+  EXPECT_EQ(back.init_state, c.init_state);
+  PredictorConfig bad = c;
+  bad.strides = {2, 3};
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  bad = c;
+  bad.kernels = {3, 3, 9};
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROW(PredictorConfig::Preset("huge"), std::invalid_argument);
+}
+
+TEST(ShapeNet, OutputShapesForBothPresets) {
+  torch::NoGradGuard ng;
+  for (const auto& c : {PredictorConfig::Paper(), PredictorConfig::Compact()}) {
+    ShapeNet net(c);
+    auto shape = RandomShape(2);
+    auto m = torch::randn({2, 4, 6}) * 0.01;
+    EXPECT_EQ(net->Encode(shape).sizes(), (std::vector<int64_t>{2, c.latent})) << c.preset;
+    EXPECT_EQ(net->forward(shape, m).sizes(), (std::vector<int64_t>{2, 4, 1024, 3})) << c.preset;
+    EXPECT_EQ(net->forward(shape, m, {3}).sizes(), (std::vector<int64_t>{2, 1, 1024, 3}));
+    EXPECT_EQ(net->Decode(torch::randn({5, c.latent})).sizes(),
+              (std::vector<int64_t>{5, 1024, 3}));
+    // the requested frames are the same as the corresponding full-rollout frames
+    auto all = net->forward(shape, m);
+    auto some = net->forward(shape, m, {1, 3});
+    EXPECT_TRUE(torch::allclose(some.select(1, 1), all.select(1, 3), 1e-5, 1e-6));
+    EXPECT_TRUE(torch::allclose(some.select(1, 0), all.select(1, 1), 1e-5, 1e-6));
+  }
+}
+
+TEST(Predictor, GradientWrtMotionsMatchesFiniteDifferences) {
+  torch::manual_seed(5);
+  Predictor p(PredictorConfig::Tiny());
+  p.To(torch::kFloat64);
+  auto shape = RandomShape(1, torch::kFloat64);
+  auto m = torch::randn({2, 6, 6}, torch::kFloat64) * 0.02;
+  auto goal = torch::randn({1, 1024, 3}, torch::kFloat64) * 0.3;
+  OutcomeLoss loss = [&](const torch::Tensor& o, const torch::Tensor& mo) {
+    return (o - goal).pow(2).mean({1, 2}) + 0.1 * mo.pow(2).sum({1, 2});
+  };
+  OutcomeGradient g = p.FinalGradient(shape, m, loss);
+  ASSERT_EQ(g.grad.sizes(), m.sizes());
+  const double eps = 1e-6;
+  double max_rel = 0;
+  for (int b = 0; b < 2; ++b) {
+    for (int t : {0, 3, 5}) {
+      for (int k = 0; k < 6; ++k) {
+        auto mp = m.clone(), mm = m.clone();
+        mp[b][t][k] += eps;
+        mm[b][t][k] -= eps;
+        double lp = loss(p.Final(shape, mp), mp)[b].item<double>();
+        double lm = loss(p.Final(shape, mm), mm)[b].item<double>();
+        double fd = (lp - lm) / (2 * eps);
+        double an = g.grad[b][t][k].item<double>();
+        max_rel = std::max(max_rel, std::abs(fd - an) / std::max(1e-6, std::abs(fd) + std::abs(an)));
+      }
+    }
+  }
+  EXPECT_LT(max_rel, 1e-5);
+  // the net's parameters are left as they were (trainable, no gradient accumulated)
+  for (const auto& q : p.net()->parameters()) {
+    EXPECT_TRUE(q.requires_grad());
+    EXPECT_FALSE(q.grad().defined());
+  }
+  // gradient of candidate b depends only on candidate b
+  OutcomeGradient g0 = p.FinalGradient(shape, m.slice(0, 0, 1), loss);
+  EXPECT_TRUE(torch::allclose(g0.grad[0], g.grad[0], 1e-10, 1e-12));
+}
+
+TEST(Predictor, BatchEqualsTrajectoriesRunOneAtATime) {
+  torch::manual_seed(6);
+  Predictor p(PredictorConfig::Compact());
+  auto shape = RandomShape(1);
+  auto m = torch::randn({3, 7, 6}) * 0.02;
+  auto batched = p.Rollout(shape, m);
+  for (int b = 0; b < 3; ++b) {
+    auto one = p.Rollout(shape, m.slice(0, b, b + 1));
+    EXPECT_TRUE(torch::allclose(batched.slice(0, b, b + 1), one, 1e-5, 1e-5)) << b;
+  }
+  EXPECT_TRUE(torch::allclose(p.Final(shape, m), batched.select(1, 6), 1e-5, 1e-6));
+}
+
+TEST(Predictor, SettleFramesAreFedAsZeros) {
+  HandMotions hm(4);
+  for (int f = 0; f < 4; ++f) hm[f] = {Eigen::Vector3d(0.01 * f, 0.02, -0.01), Eigen::Vector3d(0.0, 0.0, 0.0)};
+  auto m = MotionInput(hm, 3);
+  ASSERT_EQ(m.sizes(), (std::vector<int64_t>{1, 7, 6}));
+  EXPECT_EQ(m.slice(1, 4, 7).abs().sum().item<double>(), 0.0);
+  EXPECT_FLOAT_EQ(m[0][2][0].item<float>(), 0.02f);
+  // the world-frame API with settle frames equals the explicit zero rows
+  torch::manual_seed(7);
+  Predictor p(PredictorConfig::Tiny());
+  Points flat = FlatCloth();
+  HandMotions world(4);
+  for (int f = 0; f < 4; ++f) world[f] = {Eigen::Vector3d(0.002, 0.0, 0.001), Eigen::Vector3d::Zero()};
+  auto a = p.PredictWorld(flat, {0, -1}, world, 3, true);
+  HandMotions padded = world;
+  padded.resize(7, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  auto b = p.PredictWorld(flat, {0, -1}, padded, 0, true);
+  ASSERT_EQ(a.size(), 7u);
+  ASSERT_EQ(b.size(), 7u);
+  EXPECT_LT((a[6] - b[6]).cwiseAbs().maxCoeff(), 1e-6);
+  auto last = p.PredictWorld(flat, {0, -1}, world, 3, false);
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_LT((last[0] - a[6]).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(Predictor, BadInputsAreInputErrors) {
+  Predictor p(PredictorConfig::Tiny());
+  auto shape = RandomShape(1);
+  EXPECT_THROW(p.Rollout(shape, torch::zeros({1, 5, 4})), InputError);  // wrong width
+  auto nan = torch::zeros({1, 5, 6});
+  nan[0][2][1] = std::nan("");
+  EXPECT_THROW(p.Rollout(shape, nan), InputError);
+  EXPECT_THROW(p.Rollout(torch::zeros({1, 1000, 5}), torch::zeros({1, 5, 6})), InputError);
+  EXPECT_THROW(p.Rollout(shape, torch::zeros({1, 5, 6}), {5}), InputError);  // frame out of range
+  EXPECT_THROW(p.Rollout(RandomShape(2), torch::zeros({3, 5, 6})), InputError);
+  EXPECT_THROW(ShapeInput(FlatCloth(), {1024, -1}), InputError);
+  HandMotions hm(2, {Eigen::Vector3d(std::nan(""), 0, 0), Eigen::Vector3d::Zero()});
+  EXPECT_THROW(MotionInput(hm), InputError);
+  HandMotions second(2, {Eigen::Vector3d::Zero(), Eigen::Vector3d(0.01, 0, 0)});
+  EXPECT_THROW(p.PredictWorld(FlatCloth(), {0, -1}, second, 0, false), InputError);
+}
+
+TEST(Predictor, SaveLoadRoundTripAndForeignModels) {
+  torch::manual_seed(8);
+  Predictor p(PredictorConfig::Tiny());
+  auto dir = TempDir("model");
+  p.Save(dir, {});
+  Predictor q = Predictor::Load(dir);
+  auto shape = RandomShape(1);
+  auto m = torch::randn({1, 5, 6}) * 0.01;
+  EXPECT_TRUE(torch::equal(p.Final(shape, m), q.Final(shape, m)));
+  EXPECT_EQ(q.config().preset, "tiny");
+  // a config that does not match the weights
+  auto j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
+  j["config"]["latent"] = 9;
+  AtomicWriteString(dir + "/model.json", j.dump());
+  EXPECT_THROW(Predictor::Load(dir), InputError);
+  // another kind of model
+  nn::ModelInfo other;
+  other.kind = "vtm";
+  nn::SaveModel(dir, *p.net(), other);
+  EXPECT_THROW(Predictor::Load(dir), InputError);
+  EXPECT_THROW(Predictor::Load(dir + "/missing"), InputError);
+  fs::remove_all(dir);
+}
+
+TEST(Training, AStepLowersTheLossOnAFixedBatch) {
+  torch::manual_seed(9);
+  auto ex = SyntheticExamples(4, 12, 3, 1);
+  std::vector<const ManipulationExample*> group;
+  for (auto& e : ex) group.push_back(&e);
+  Rng rng(1);
+  Batch b = MakeBatch(group, &rng, true, 0);
+  ShapeNet net(PredictorConfig::Tiny());
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(1e-2));
+  auto eval = [&] {
+    torch::NoGradGuard ng;
+    return MaskedMse(net->forward(b.shape, b.motions), b).item<double>();
+  };
+  double before = eval();
+  std::vector<double> losses;
+  for (int s = 0; s < 30; ++s) {
+    adam.zero_grad();
+    auto loss = MaskedMse(net->forward(b.shape, b.motions), b);
+    loss.backward();
+    adam.step();
+    losses.push_back(eval());
+  }
+  EXPECT_LT(losses.front(), before);        // one step lowers the loss
+  EXPECT_LT(losses.back(), 0.85 * before);  // and 30 steps lower it clearly
+}
+
+TEST(Examples, BatchRotatesMeshesAndMotionsTogether) {
+  auto ex = SyntheticExamples(1, 10, 2, 3);
+  std::vector<const ManipulationExample*> group{&ex[0]};
+  Rng r1(4), r2(4);
+  Batch plain = MakeBatch(group, &r1, false, 0, 2);
+  Batch turned = MakeBatch(group, &r2, true, 0, 2);
+  ASSERT_EQ(plain.motions.sizes(), turned.motions.sizes());
+  EXPECT_EQ(plain.motions.size(1), 7);  // n = 9 motions, start 2
+  // same lengths and z untouched, same norms of the per-hand motions
+  EXPECT_TRUE(torch::allclose(plain.target.select(3, 2), turned.target.select(3, 2), 1e-5, 1e-6));
+  auto pn = plain.motions.reshape({1, 7, 2, 3}).norm(2, -1);
+  auto tn = turned.motions.reshape({1, 7, 2, 3}).norm(2, -1);
+  EXPECT_TRUE(torch::allclose(pn, tn, 1e-5, 1e-7));
+  EXPECT_FALSE(torch::allclose(plain.target, turned.target, 1e-3, 1e-3));
+  // flags at the start frame: hand 0's grasped vertex
+  EXPECT_EQ(plain.shape.select(2, 3).sum().item<double>(), 1.0);
+}
+
+TEST(Examples, FromSequenceUsesTheManipulationFrame) {
+  Sequence seq;
+  const int frames = 6;
+  Points flat = FlatCloth();
+  for (int f = 0; f < frames; ++f) {
+    for (int v = 0; v < kVertices; ++v) {
+      seq.positions.push_back(flat(v, 0) + 0.1f);  // shifted by 10 cm in x
+      seq.positions.push_back(flat(v, 1));
+      seq.positions.push_back(0.001f * f);
+    }
+    int16_t g = f < 3 ? 0 : -1;
+    seq.grasped.insert(seq.grasped.end(), {g, -1});
+    for (int k = 0; k < 6; ++k) seq.motions.push_back(k == 2 && f < 2 ? 0.001f : 0.0f);
+  }
+  seq.spans.push_back({0, 2});
+  seq.spans.push_back({2, 5});
+  ManipulationExample e = ExampleFromSequence(seq, 1);
+  EXPECT_EQ(e.frames(), 4);
+  EXPECT_EQ(e.steps(), 3);
+  EXPECT_NEAR(e.positions[0].select(1, 0).mean().item<double>(), 0.0, 1e-5);
+  EXPECT_NEAR(e.positions[0][kVertices - 1][0].item<double>(), 0.7, 1e-5);
+  EXPECT_EQ(e.grasped[0][0].item<int64_t>(), 0);
+  EXPECT_EQ(e.grasped[1][0].item<int64_t>(), -1);
+  EXPECT_THROW(ExampleFromSequence(seq, 2), InputError);
+}
+
+TEST(Training, TrainsSavesAndResumes) {
+  auto train = SyntheticExamples(6, 10, 2, 11);
+  auto val = SyntheticExamples(2, 10, 2, 12);
+  TrainOptions o;
+  o.epochs = 2;
+  o.batch = 3;
+  o.progress = false;
+  auto dir = TempDir("train");
+  TrainSummary s = TrainPredictor(PredictorConfig::Tiny(), train, val, o, dir, false, "synthetic");
+  EXPECT_EQ(s.epochs, 2);
+  EXPECT_EQ(s.steps, 4);
+  Predictor p = Predictor::Load(dir);
+  EXPECT_EQ(p.info().dataset_id, "synthetic");
+  EXPECT_THROW(TrainPredictor(PredictorConfig::Tiny(), train, val, o, dir, false), InputError);
+  o.epochs = 3;
+  TrainSummary r = TrainPredictor(PredictorConfig::Tiny(), train, val, o, dir, true);
+  EXPECT_EQ(r.epochs, 3);
+  EXPECT_EQ(r.steps, 6);
+  EXPECT_THROW(TrainPredictor(PredictorConfig::Compact(), train, val, o, dir, true), InputError);
+  std::ifstream log(dir + "/train_log.csv");
+  int lines = 0;
+  for (std::string l; std::getline(log, l);) ++lines;
+  EXPECT_EQ(lines, 4);  // header + 3 epochs
+  fs::remove_all(dir);
+}
+
+TEST(Evaluate, HorizonProtocolAndShortExamples) {
+  torch::manual_seed(10);
+  Predictor p(PredictorConfig::Tiny());
+  auto ex = SyntheticExamples(3, 12, 2, 13);
+  HorizonStats a = EvaluateHorizon(p, ex, 5, 1);
+  HorizonStats b = EvaluateHorizon(p, ex, 50, 1);  // longer than the examples: whole example
+  EXPECT_EQ(a.count, 3);
+  EXPECT_GT(a.mean, 0);
+  auto along = ErrorAlong(p, ex[0]);
+  EXPECT_EQ(along.size(), 11u);
+  double mean_last = 0;
+  for (const auto& e : ex) mean_last += ErrorAlong(p, e).back() / 3;
+  EXPECT_NEAR(b.mean, mean_last, 1e-5);
+}
+
+}  // namespace
+}  // namespace refold::predict

@@ -1,0 +1,59 @@
+#pragma once
+// Training of the shape-transition net (paper §V-C): random start frame per example, MSE over
+// the predicted and true s_{i+1:n}, rotation augmentation about z, Adam, early stopping on the
+// validation loss; checkpoints in OUT/checkpoint/, the best model in OUT/ (model.pt +
+// model.json), a CSV log OUT/train_log.csv, --resume from the checkpoint.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "predict/config.h"
+#include "predict/examples.h"
+
+namespace refold::predict {
+
+struct TrainOptions {
+  int epochs = 200;            ///< upper bound on epochs (early stopping usually ends sooner)
+  int batch = 16;              ///< examples per Adam step
+  double learning_rate = 1e-3; ///< Adam step size
+  double grad_clip = 1.0;      ///< max gradient norm (0: off); keeps the LSTM stable
+  int patience = 8;            ///< validation evaluations without improvement before stopping
+  double min_delta = 1e-3;     ///< relative validation improvement that resets patience
+  bool rotate = true;          ///< rotation augmentation about z (meshes and motions together)
+  int max_frames = 0;          ///< cap on the window after the start frame (0: to the end, paper)
+  int steps_per_epoch = 0;     ///< optimizer steps per epoch (0: one pass, ceil(train / batch))
+  int val_starts = 3;          ///< fixed start frames per validation example (0, n/3, 2n/3)
+  uint64_t seed = 1;           ///< batches, starts, angles and initial weights
+  double max_seconds = 0;      ///< stop (after a whole epoch, with a checkpoint) past this (0: off)
+  bool progress = true;        ///< progress line on stderr
+  /// Throws std::invalid_argument naming the field.
+  void Validate() const;
+};
+
+struct TrainSummary {
+  bool converged = false;      ///< stopped by early stopping (else by epochs / time)
+  int epochs = 0;              ///< epochs completed in total (including resumed ones)
+  long steps = 0;
+  double best_val_loss = 0;    ///< normalized-units MSE of the saved model
+  int best_epoch = -1;
+  double final_train_loss = 0;
+  double seconds = 0;          ///< this run's wall time
+  double seconds_per_epoch = 0;
+  std::string message;
+};
+
+/// Trains a `config` net on `train`, early-stops on `val`, writes `out_dir`. With `resume`,
+/// continues from `out_dir`/checkpoint (InputError if there is none or it does not fit
+/// `config`). `dataset_id` goes into model.json.
+TrainSummary TrainPredictor(const PredictorConfig& config,
+                            const std::vector<ManipulationExample>& train,
+                            const std::vector<ManipulationExample>& val,
+                            const TrainOptions& options, const std::string& out_dir, bool resume,
+                            const std::string& dataset_id = "");
+
+/// Validation loss: masked MSE over fixed start frames, no rotation.
+double ValidationLoss(class Predictor& predictor, const std::vector<ManipulationExample>& val,
+                      int starts, int max_frames, int batch);
+
+}  // namespace refold::predict
