@@ -120,6 +120,16 @@ void ReadPositions(hid_t file, int id, int first, int count, float* out, const s
                static_cast<hsize_t>(count), out, w);
 }
 
+std::vector<std::array<int32_t, 2>> ReadSpans(hid_t file, int id, const std::string& what) {
+  std::string w = SeqWhat(what, id);
+  h5::Handle g = h5::OpenGroup(file, SequenceGroupName(id), w);
+  std::vector<hsize_t> d = h5::DatasetDims(g.id(), "spans", w);
+  if (d.size() != 2 || d[1] != 2) throw InputError(w + ": spans must have shape [K,2]");
+  std::vector<std::array<int32_t, 2>> spans(d[0]);
+  h5::ReadDataset(g.id(), "spans", H5T_NATIVE_INT32, d[0] * 2, d[0] ? spans[0].data() : nullptr, w);
+  return spans;
+}
+
 nlohmann::json ReadSequenceMeta(hid_t file, int id, const std::string& what) {
   std::string w = SeqWhat(what, id);
   h5::Handle g = h5::OpenGroup(file, SequenceGroupName(id), w);

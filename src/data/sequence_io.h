@@ -42,6 +42,9 @@ Sequence ReadSequence(hid_t file, int id, const std::string& what, bool position
 /// (count x 1024 x 3 floats) without reading the other frames.
 void ReadPositions(hid_t file, int id, int first, int count, float* out, const std::string& what);
 
+/// Only the spans [K][2] of sequence `id` (cheap: for indexing a split).
+std::vector<std::array<int32_t, 2>> ReadSpans(hid_t file, int id, const std::string& what);
+
 /// The "meta" attribute of sequence `id` (empty object when absent).
 nlohmann::json ReadSequenceMeta(hid_t file, int id, const std::string& what);
 

@@ -255,6 +255,12 @@ std::shared_ptr<const Sequence> Dataset::Header(int seq) const {
   return h;
 }
 
+std::vector<std::array<int32_t, 2>> Dataset::Spans(int seq) const {
+  CheckId(seq);
+  auto part = OpenPart(PartOf(seq));
+  return refold::ReadSpans(part->id(), seq, PartPath(dir_, PartOf(seq)));
+}
+
 void Dataset::ReadPositions(int seq, int first, int count, float* out) const {
   CheckId(seq);
   auto part = OpenPart(PartOf(seq));

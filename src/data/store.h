@@ -104,6 +104,8 @@ class Dataset {
 
   /// Everything but positions of sequence `seq` (positions left empty). Cached.
   std::shared_ptr<const Sequence> Header(int seq) const;
+  /// Spans of sequence `seq` only (not cached; cheap).
+  std::vector<std::array<int32_t, 2>> Spans(int seq) const;
   /// Positions of frames [first, first + count) of `seq` into out (count * 1024 * 3 floats).
   void ReadPositions(int seq, int first, int count, float* out) const;
   /// One frame's positions as a 1024 x 3 mesh.
