@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/rng.h"
 #include "perception/raster.h"
 
@@ -19,6 +21,7 @@ void RgbdOptions::Validate() const {
   }
   if (!(dropout >= 0 && dropout < 1)) fail("dropout must be in [0, 1)");
   if (!(color_noise >= 0)) fail("color_noise must be >= 0");
+  if (!(color_blur >= 0 && color_blur <= 10)) fail("color_blur must be in [0, 10]");
   if (!(table_x_min < table_x_max && table_y_min < table_y_max)) fail("table extent is empty");
   if (!(floor_z < 0)) fail("floor_z must be below the table (< 0)");
   if (!(max_range > 0)) fail("max_range must be positive");
@@ -235,6 +238,9 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
       const double units = std::round(depth / camera.depth_unit);
       drow[x] = (lost || units <= 0) ? 0 : static_cast<uint16_t>(std::min(units, 65535.0));
     }
+  }
+  if (options.noise && options.color_blur > 0) {
+    cv::GaussianBlur(out.color, out.color, cv::Size(0, 0), options.color_blur);
   }
   return out;
 }

@@ -26,6 +26,9 @@ struct RgbdOptions {
   double grazing_cos_partial = 0.25;  ///< between lost and this: missing with linear probability
   double dropout = 0.001;             ///< probability a depth pixel is missing anyway
   double color_noise = 2.0;           ///< colour noise std, 8-bit levels
+  /// Gaussian blur of the colour image (std, pixels): optics and the colour-to-depth
+  /// registration resampling soften edges on a real sensor. Applied only with noise.
+  double color_blur = 0.8;
   TableTexture table_texture = TableTexture::kWood;
   double table_x_min = -0.40, table_x_max = 0.50;  ///< table top extent, world m
   double table_y_min = -0.60, table_y_max = 0.60;

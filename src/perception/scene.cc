@@ -1,6 +1,8 @@
 #include "perception/scene.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace refold {
@@ -93,6 +95,16 @@ bool InsideHand(const Eigen::Vector3d& p, const Eigen::Vector3d& grasp, const Ar
   Box finger, forearm;
   HandBoxes(grasp, arm, &finger, &forearm);
   return InsideBox(finger, p, margin) || InsideBox(forearm, p, margin);
+}
+
+double HandsMinZ(const std::vector<Eigen::Vector3d>& grippers, const ArmGeometry& arm) {
+  double z = std::numeric_limits<double>::infinity();
+  std::vector<SceneTriangle> tris;
+  for (const auto& g : FiniteGrippers(grippers)) AppendHandTriangles(g, arm, &tris);
+  for (const auto& t : tris) {
+    for (const auto& v : t.v) z = std::min(z, v.z());
+  }
+  return z;
 }
 
 std::vector<Eigen::Vector3d> FiniteGrippers(const std::vector<Eigen::Vector3d>& grippers) {

@@ -43,6 +43,10 @@ void AppendHandTriangles(const Eigen::Vector3d& grasp, const ArmGeometry& arm,
 bool InsideHand(const Eigen::Vector3d& p, const Eigen::Vector3d& grasp, const ArmGeometry& arm,
                 double margin);
 
+/// The lowest point (world z, meters) of the hands' solids; +inf without hands. Points below it
+/// minus the margin cannot be inside a hand (a cheap pre-test for InsideHand).
+double HandsMinZ(const std::vector<Eigen::Vector3d>& grippers, const ArmGeometry& arm);
+
 /// Finite gripper positions only (a hand that holds nothing has NaN coordinates).
 std::vector<Eigen::Vector3d> FiniteGrippers(const std::vector<Eigen::Vector3d>& grippers);
 

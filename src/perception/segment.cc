@@ -44,6 +44,102 @@ bool InsideAnyHand(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>&
 
 cv::Rect ClipRect(const cv::Rect& r, int w, int h) { return r & cv::Rect(0, 0, w, h); }
 
+// A colour Gaussian (BGR) with a regularized covariance.
+struct ColorGaussian {
+  cv::Matx33d icov;
+  cv::Vec3d mean;
+  double log_det = 0;
+  bool ok = false;
+  void Fit(const std::vector<cv::Vec3d>& v) {
+    if (v.size() < 10) return;
+    cv::Vec3d m(0, 0, 0);
+    for (const auto& x : v) m += x;
+    m *= 1.0 / v.size();
+    cv::Matx33d c = cv::Matx33d::zeros();
+    for (const auto& x : v) {
+      cv::Vec3d d = x - m;
+      c += d * d.t();
+    }
+    c *= 1.0 / v.size();
+    c += cv::Matx33d::eye() * 4.0;  // colour noise floor
+    mean = m;
+    icov = c.inv();
+    log_det = std::log(cv::determinant(c));
+    ok = true;
+  }
+  double NegLogLik(const cv::Vec3b& p) const {
+    cv::Vec3d d(p[0] - mean[0], p[1] - mean[1], p[2] - mean[2]);
+    return 0.5 * (d.dot(icov * d) + log_det);
+  }
+};
+
+// Relabels the pixels within `band` of the mask boundary by colour; returns how many changed.
+// Each band pixel is compared with the local mean colours of the sure cloth (the mask eroded by
+// the band) and the sure background (outside the mask dilated by the band) in a window around
+// it: cloth when its colour lies past the midpoint between them (the 50% mixing point of a
+// blurred edge). Where a window lacks one side, global colour Gaussians decide.
+int RefineBoundary(const cv::Mat& color, cv::Mat& mask, const cv::Mat& excluded, int band) {
+  const int k = 2 * band + 1;
+  const cv::Mat se = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k));
+  cv::Mat sure_fg, maybe;
+  cv::erode(mask, sure_fg, se);
+  cv::dilate(mask, maybe, se);
+  cv::Mat sure_bg = ~maybe;
+  sure_bg.setTo(0, excluded);
+  sure_fg.setTo(0, excluded);
+  cv::Mat col, ffg, fbg;
+  color.convertTo(col, CV_32FC3);
+  sure_fg.convertTo(ffg, CV_32F, 1.0 / 255);
+  sure_bg.convertTo(fbg, CV_32F, 1.0 / 255);
+  cv::Mat cf, cb;
+  cv::cvtColor(ffg, cf, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(fbg, cb, cv::COLOR_GRAY2BGR);
+  const cv::Size win(2 * (band + 4) + 1, 2 * (band + 4) + 1);
+  cv::Mat sum_f, sum_b, n_f, n_b;
+  cv::boxFilter(col.mul(cf), sum_f, -1, win, cv::Point(-1, -1), false);
+  cv::boxFilter(col.mul(cb), sum_b, -1, win, cv::Point(-1, -1), false);
+  cv::boxFilter(ffg, n_f, -1, win, cv::Point(-1, -1), false);
+  cv::boxFilter(fbg, n_b, -1, win, cv::Point(-1, -1), false);
+  std::vector<cv::Vec3d> fg, bg;
+  for (int y = 0; y < mask.rows; ++y) {
+    const uint8_t *f = sure_fg.ptr<uint8_t>(y), *b = sure_bg.ptr<uint8_t>(y);
+    const cv::Vec3b* c = color.ptr<cv::Vec3b>(y);
+    for (int x = 0; x < mask.cols; x += 2) {
+      if (f[x]) fg.emplace_back(c[x][0], c[x][1], c[x][2]);
+      if (b[x]) bg.emplace_back(c[x][0], c[x][1], c[x][2]);
+    }
+  }
+  ColorGaussian gf, gb;
+  gf.Fit(fg);
+  gb.Fit(bg);
+  int changed = 0;
+  for (int y = 0; y < mask.rows; ++y) {
+    const uint8_t *sf = sure_fg.ptr<uint8_t>(y), *mb = maybe.ptr<uint8_t>(y),
+                  *ex = excluded.ptr<uint8_t>(y);
+    const cv::Vec3f *c = col.ptr<cv::Vec3f>(y), *sfm = sum_f.ptr<cv::Vec3f>(y),
+                    *sbm = sum_b.ptr<cv::Vec3f>(y);
+    const float *nf = n_f.ptr<float>(y), *nb = n_b.ptr<float>(y);
+    uint8_t* m = mask.ptr<uint8_t>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (sf[x] || !mb[x] || ex[x]) continue;  // not in the band
+      uint8_t v = m[x];
+      if (nf[x] >= 3 && nb[x] >= 3) {
+        const cv::Vec3f mf = sfm[x] * (1.0f / nf[x]), mbg = sbm[x] * (1.0f / nb[x]);
+        const cv::Vec3f d = mf - mbg;
+        const float dd = d.dot(d);
+        if (dd > 100.0f) v = (c[x] - mbg).dot(d) > 0.5f * dd ? 255 : 0;
+      } else if (gf.ok && gb.ok) {
+        cv::Vec3b p(cv::saturate_cast<uint8_t>(c[x][0]), cv::saturate_cast<uint8_t>(c[x][1]),
+                    cv::saturate_cast<uint8_t>(c[x][2]));
+        v = gf.NegLogLik(p) < gb.NegLogLik(p) ? 255 : 0;
+      }
+      changed += v != m[x];
+      m[x] = v;
+    }
+  }
+  return changed;
+}
+
 }  // namespace
 
 void SegmentOptions::Validate() const {
@@ -61,6 +157,7 @@ void SegmentOptions::Validate() const {
     fail("min_component_fraction must be in [0, 1]");
   }
   if (min_hole_px < 0) fail("min_hole_px must be >= 0");
+  if (refine_band_px < 0 || refine_band_px > 16) fail("refine_band_px must be in [0, 16]");
   arm.Validate();
 }
 
@@ -121,6 +218,7 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
   SegmentInfo& inf = info ? *info : local;
   inf = SegmentInfo{};
   const std::vector<Eigen::Vector3d> hands = FiniteGrippers(grippers);
+  const double hands_z = HandsMinZ(hands, options.arm) - options.hand_margin;
 
   const bool tracked = !previous_mask.empty() && cv::countNonZero(previous_mask) > 0;
   if (!previous_mask.empty() &&
@@ -174,7 +272,7 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
     for (int x = 0; x < roi.width; ++x) {
       if (std::isnan(h[x])) continue;
       bool ex = h[x] > options.max_cloth_height;
-      if (!ex && !hands.empty()) {
+      if (!ex && h[x] >= hands_z) {
         Eigen::Vector3d p = camera.BackProject(x + roi.x, y + roi.y, d[x] * camera.depth_unit);
         ex = InsideAnyHand(p, hands, options.arm, options.hand_margin);
       }
@@ -262,6 +360,9 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
   if (s < 1) {
     cv::resize(small_fg, roi_mask, roi.size(), 0, 0, cv::INTER_LINEAR);
     cv::threshold(roi_mask, roi_mask, 127, 255, cv::THRESH_BINARY);
+    if (options.refine_band_px > 0) {
+      inf.refined_px = RefineBoundary(color(roi), roi_mask, excluded, options.refine_band_px);
+    }
   } else {
     roi_mask = small_fg;
   }
@@ -308,6 +409,7 @@ Points BackProjectMask(const cv::Mat& depth, const cv::Mat& mask, const Camera& 
                      Describe(mask));
   }
   const std::vector<Eigen::Vector3d> hands = FiniteGrippers(grippers);
+  const double hands_z = HandsMinZ(hands, options.arm) - options.hand_margin;
   cv::Mat eroded = mask;
   if (options.erode_px > 0) {
     const int k = 2 * options.erode_px + 1;
@@ -338,7 +440,7 @@ Points BackProjectMask(const cv::Mat& depth, const cv::Mat& mask, const Camera& 
       const double z = v * camera.depth_unit;
       Eigen::Vector3d p = r * Eigen::Vector3d((x - camera.cx) / camera.fx * z, ry * z, z) + t;
       if (p.z() > options.max_cloth_height || p.z() < options.min_height) continue;
-      if (!hands.empty() && InsideAnyHand(p, hands, options.arm, options.hand_margin)) continue;
+      if (p.z() >= hands_z && InsideAnyHand(p, hands, options.arm, options.hand_margin)) continue;
       out.push_back(static_cast<float>(p.x()));
       out.push_back(static_cast<float>(p.y()));
       out.push_back(static_cast<float>(p.z()));

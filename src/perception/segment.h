@@ -15,8 +15,9 @@
 namespace refold {
 
 struct SegmentOptions {
-  /// GrabCut runs on the region of interest resized by this factor (1 = full resolution).
-  double grabcut_scale = 0.5;
+  /// GrabCut runs on the region of interest resized by this factor (1 = full resolution); the
+  /// boundary is then refined at full resolution (refine_band_px).
+  double grabcut_scale = 0.25;
   /// GrabCut iterations when a previous mask initializes it (tracking).
   int track_iterations = 1;
   /// GrabCut iterations on a first frame (colour + depth prior initialization).
@@ -37,6 +38,11 @@ struct SegmentOptions {
   /// Points inside the given grippers' solids grown by this margin are excluded, meters.
   double hand_margin = 0.01;
   ArmGeometry arm;  ///< gripper and forearm solids for the exclusion
+  /// After GrabCut on a reduced image, pixels within this many full-resolution pixels of the
+  /// upsampled boundary are relabelled by a per-pixel colour test (one Gaussian for the cloth and
+  /// one for the background, learnt from the pixels just inside and outside the band).
+  /// 0 disables; ignored at grabcut_scale 1.
+  int refine_band_px = 3;
   /// Contour filtering: outer contours smaller than this fraction of the largest are dropped...
   double min_component_fraction = 0.05;
   /// ...and holes smaller than this many pixels (full resolution) are filled.
@@ -51,6 +57,7 @@ struct SegmentInfo {
   int iterations = 0;      ///< GrabCut iterations run
   int components = 0;      ///< contours kept
   int excluded_px = 0;     ///< pixels removed as arms/grippers (height or given positions)
+  int refined_px = 0;      ///< boundary pixels whose label the colour refinement changed
 };
 
 /// Checks a colour/depth pair against each other and the camera; throws InputError naming the
