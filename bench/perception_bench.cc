@@ -109,7 +109,7 @@ void BM_SynthesizeTrainingInput(benchmark::State& state) {
     TrainingInput t = SynthesizeTrainingInput(f.mesh, f.grippers, seed++);
     benchmark::DoNotOptimize(t.voxels.data.data());
   }
-  state.counters["samples_per_min"] =
+  state.counters["samples_per_minute"] =
       benchmark::Counter(60.0 * state.iterations(), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_SynthesizeTrainingInput)->Unit(benchmark::kMicrosecond);

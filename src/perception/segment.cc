@@ -410,10 +410,12 @@ Points BackProjectMask(const cv::Mat& depth, const cv::Mat& mask, const Camera& 
   }
   const std::vector<Eigen::Vector3d> hands = FiniteGrippers(grippers);
   const double hands_z = HandsMinZ(hands, options.arm) - options.hand_margin;
-  cv::Mat eroded = mask;
+  cv::Mat eroded;  // a new buffer: never erode the caller's mask in place
   if (options.erode_px > 0) {
     const int k = 2 * options.erode_px + 1;
     cv::erode(mask, eroded, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+  } else {
+    eroded = mask;
   }
   const Eigen::Matrix3d r = camera.camera_to_world.linear();
   const Eigen::Vector3d t = camera.camera_to_world.translation();

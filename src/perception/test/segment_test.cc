@@ -154,3 +154,20 @@ TEST(Segment, BadInputNamesTheProblem) {
 
 }  // namespace
 }  // namespace refold
+
+namespace refold {
+namespace {
+
+TEST(BackProject, LeavesTheMaskUntouched) {
+  Camera cam = DefaultCamera();
+  RgbdFrame f = RenderRgbd(FlatCloth(), {}, cam);
+  cv::Mat mask = f.cloth_mask.clone();
+  Points a = BackProjectMask(f.depth, mask, cam);
+  Points b = BackProjectMask(f.depth, mask, cam);
+  EXPECT_EQ(cv::countNonZero(mask != f.cloth_mask), 0);
+  EXPECT_EQ(a.rows(), b.rows());
+  EXPECT_GT(a.rows(), 5000);
+}
+
+}  // namespace
+}  // namespace refold
