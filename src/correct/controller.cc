@@ -1,0 +1,228 @@
+#include "correct/controller.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/metrics.h"
+#include "core/normalize.h"
+#include "sim/step.h"
+
+namespace refold::correct {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+Points TensorToPoints(const torch::Tensor& t) {  // [1024, 3]
+  auto c = t.to(torch::kFloat32).contiguous();
+  Points p(kVertices, 3);
+  std::memcpy(p.data(), c.data_ptr<float>(), sizeof(float) * kVertices * 3);
+  return p;
+}
+
+torch::Tensor PointsToTensor(const Points& p, torch::Dtype dtype) {
+  auto t = torch::from_blob(const_cast<float*>(p.data()), {p.rows(), 3}, torch::kFloat32);
+  return t.clone().to(dtype);
+}
+
+HandMotions Scaled(const HandMotions& m, double s) {
+  HandMotions out(m.size());
+  for (size_t f = 0; f < m.size(); ++f) {
+    for (int h = 0; h < 2; ++h) out[f][h] = m[f][h] * s;
+  }
+  return out;
+}
+
+}  // namespace
+
+void ControllerOptions::Validate() const {
+  arc.Validate();
+  if (check_interval < 1) throw std::invalid_argument("ControllerOptions.check_interval must be >= 1");
+  if (!(threshold > 0) || !std::isfinite(threshold)) {
+    throw std::invalid_argument("ControllerOptions.threshold must be finite and > 0");
+  }
+  if (keep_every < 0) throw std::invalid_argument("ControllerOptions.keep_every must be >= 0");
+}
+
+int FoldResult::corrections() const {
+  int n = 0;
+  for (const auto& c : checks) n += c.corrected;
+  return n;
+}
+
+std::vector<double> FoldResult::correction_times() const {
+  std::vector<double> t;
+  for (const auto& c : checks) {
+    if (c.corrected) t.push_back(c.correction_s);
+  }
+  return t;
+}
+
+ShapeEstimate SimEstimator::Estimate(const Model& model, const State& state) {
+  ShapeEstimate e;
+  e.mesh = state.Positions();
+  e.grasped = state.grasped;
+  return e;
+}
+
+NetPlanner::NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options)
+    : predictor_(predictor), options_(options) {
+  if (predictor_ == nullptr) throw std::invalid_argument("NetPlanner: no predictor");
+  options_.Validate();
+}
+
+void NetPlanner::Begin(const Points& first_frame_mesh) {
+  frame_ = ManipulationFrame(first_frame_mesh);
+}
+
+Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
+  auto shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, predictor_->dtype());
+  auto m = predict::MotionInput(Scaled(motions, kNormScale), 0, predictor_->dtype());
+  auto out = predictor_->Final(shape, m);
+  return frame_.ToWorld(TensorToPoints(out[0]));
+}
+
+CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& goal,
+                                      int free_frames, HandMotions* motions) {
+  TrajectoryProblem p;
+  const auto dtype = predictor_->dtype();
+  p.shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, dtype);
+  p.goal = PointsToTensor(frame_.ToNormalized(goal), dtype);
+  p.motions = predict::MotionInput(Scaled(*motions, kNormScale), 0, dtype);
+  p.free_frames = free_frames;
+  p.hand_active = {now.grasped[0] >= 0, now.grasped[1] >= 0};
+  CorrectionSummary s = OptimizeTrajectory(*predictor_, &p, options_);
+  auto m = p.motions.to(torch::kFloat64).contiguous();
+  auto a = m.accessor<double, 3>();
+  for (size_t f = 0; f < motions->size(); ++f) {
+    for (int h = 0; h < 2; ++h) {
+      for (int k = 0; k < 3; ++k) (*motions)[f][h][k] = a[0][f][3 * h + k] / kNormScale;
+    }
+  }
+  return s;
+}
+
+Disturbance DisturbanceFor(Scenario scenario, const Manipulation& m, const Points& start,
+                           const ArcOptions& arc, const ScenarioOptions& options) {
+  Trajectory t = PlanTrajectory(m, start, arc);
+  return MakeDisturbance(scenario, m, t.motion_frames, options);
+}
+
+FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
+                   const Points& goal, const Disturbance& disturbance,
+                   const ControllerOptions& options, Estimator* estimator, Planner* planner) {
+  options.Validate();
+  CheckGridMesh(start, "start mesh");
+  CheckGridMesh(goal, "goal mesh");
+  const auto t0 = Clock::now();
+  Trajectory t = PlanTrajectory(m, start, options.arc);
+  const int mf = t.motion_frames, total = t.TotalFrames();
+  HandMotions motions = t.motions;
+  FoldResult r;
+  r.start = start;
+  r.motion_frames = mf;
+  r.total_frames = total;
+  r.grasp_vertex = t.grasp_vertex;
+  State s = StateFromMesh(model, start);
+  for (int h = 0; h < t.hands; ++h) Grasp(model, &s, h, t.grasp_vertex[h]);
+  const bool checking = planner != nullptr && estimator != nullptr;
+  if (checking) {
+    estimator->Begin(start);
+    planner->Begin(start);
+  }
+  std::array<bool, 2> active = {t.hands >= 1, t.hands >= 2};
+  // realtime: a correction computed at `pending_from` that takes over at `apply_at`
+  bool pending = false;
+  int pending_from = 0, apply_at = 0;
+  HandMotions pending_motions;
+  auto splice = [&]() {
+    // frames [pending_from, apply_at) ran the old motions; keep the new release point by
+    // spreading the difference over the motion frames left
+    const int left = mf - apply_at;
+    if (left <= 0) return;
+    std::array<Eigen::Vector3d, 2> deficit = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    for (int k = pending_from; k < apply_at; ++k) {
+      for (int h = 0; h < 2; ++h) deficit[h] += pending_motions[k - pending_from][h] - motions[k][h];
+    }
+    for (int k = apply_at; k < mf; ++k) {
+      for (int h = 0; h < 2; ++h) {
+        motions[k][h] = active[h] ? Eigen::Vector3d(pending_motions[k - pending_from][h] +
+                                                    deficit[h] / left)
+                                  : Eigen::Vector3d::Zero();
+      }
+    }
+  };
+  for (int f = 0; f < total; ++f) {
+    if (f == mf) {
+      for (int h = 0; h < 2; ++h) Release(&s, h);
+    }
+    if (pending && f == apply_at) {
+      splice();
+      pending = false;
+    }
+    const bool check = checking && !pending && f < mf && f % options.check_interval == 0;
+    if (check) {
+      CheckRecord c;
+      c.frame = f;
+      auto te = Clock::now();
+      ShapeEstimate est = estimator->Estimate(model, s);
+      c.estimate_s = Seconds(te);
+      c.estimate_error = est.truth_error;
+      HandMotions remaining(motions.begin() + f, motions.end());
+      auto tp = Clock::now();
+      Points pred = planner->PredictOutcome(est, remaining);
+      c.predict_s = Seconds(tp);
+      c.predicted_mse = NormalizedMse(pred, goal);
+      c.predicted_mse_after = c.predicted_mse;
+      c.triggered = c.predicted_mse > options.threshold;
+      if (c.triggered && options.correct) {
+        HandMotions fresh = remaining;
+        auto tc = Clock::now();
+        CorrectionSummary cs = planner->Correct(est, goal, mf - f, &fresh);
+        c.correction_s = Seconds(tc);
+        c.corrected = true;
+        c.correction_iterations = cs.iterations;
+        c.predicted_mse_after = cs.final_mse;
+        for (size_t k = 0; k < fresh.size(); ++k) {  // settle frames and idle hands stay zero
+          for (int h = 0; h < 2; ++h) {
+            if (!active[h] || static_cast<int>(k) >= mf - f) fresh[k][h].setZero();
+          }
+        }
+        const int lag = options.realtime
+                            ? static_cast<int>(std::ceil(c.correction_s / options.arc.frame_time))
+                            : 0;
+        if (lag == 0) {
+          std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
+        } else {
+          pending = true;
+          pending_from = f;
+          apply_at = std::min(f + lag, mf);
+          c.late_frames = apply_at - f;
+          pending_motions = std::move(fresh);
+        }
+      }
+      r.checks.push_back(c);
+      r.snapshots.emplace_back(f, s.Positions());
+    } else if (options.keep_every > 0 && f % options.keep_every == 0) {
+      r.snapshots.emplace_back(f, s.Positions());
+    }
+    StepFrame(model, &s, motions[f], disturbance.TableMotion(f));
+    r.executed.push_back(motions[f]);
+    r.table.push_back(s.table);
+  }
+  if (mf == total) {
+    for (int h = 0; h < 2; ++h) Release(&s, h);
+  }
+  r.outcome = s.Positions();
+  r.snapshots.emplace_back(total, r.outcome);
+  r.wall_s = Seconds(t0);
+  return r;
+}
+
+}  // namespace refold::correct

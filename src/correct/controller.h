@@ -1,0 +1,141 @@
+#pragma once
+// The online estimation-prediction-correction cycle (paper §III-A, §VII-F). The controller runs
+// a manipulation frame by frame in the simulator (sim StepFrame): the grippers grasp at the
+// start, follow the per-frame motions, release after the last motion frame and the cloth settles
+// for 40 frames (the frame convention of sim RunManipulation). Every `check_interval` frames
+// while the hands still move it estimates the shape, predicts the outcome of the remaining
+// motions and, when NormalizedMse(prediction, goal) > threshold, rewrites the remaining motions.
+//
+// The estimator and the predictor/optimizer are interfaces, so tests use fakes, the `sim`
+// estimate path needs no VtM model and the `rgbd` path plugs in perception + VtM + tracker.
+
+#include <Eigen/Dense>
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/grid.h"
+#include "correct/optimize.h"
+#include "correct/scenario.h"
+#include "manip/manipulation.h"
+#include "predict/predictor.h"
+#include "sim/model.h"
+#include "sim/state.h"
+
+namespace refold::correct {
+
+using predict::HandMotions;
+
+/// One shape estimate: the mesh (world frame, meters) and the vertex each hand holds in the
+/// estimate's labeling (-1: none).
+struct ShapeEstimate {
+  Points mesh;
+  std::array<int, 2> grasped = {-1, -1};
+  /// Mean vertex distance to the simulator's mesh, cloth lengths (-1: not measured).
+  double truth_error = -1;
+};
+
+/// Function (a) of Fig. 1.
+class Estimator {
+ public:
+  virtual ~Estimator() = default;
+  /// Called once before a manipulation with the known start mesh (world).
+  virtual void Begin(const Points& start_mesh) {}
+  /// The shape of the simulated scene now (the estimator may only look, not touch).
+  virtual ShapeEstimate Estimate(const Model& model, const State& state) = 0;
+};
+
+/// Functions (b) and (d) of Fig. 1, in world units: the caller passes world meshes and world
+/// per-frame motions (meters); implementations convert to their own frame.
+class Planner {
+ public:
+  virtual ~Planner() = default;
+  /// Called once before a manipulation with the mesh at its first frame (fixes the frame).
+  virtual void Begin(const Points& first_frame_mesh) {}
+  /// Predicted final shape (world) after `motions` (the remaining frames, settle included).
+  virtual Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) = 0;
+  /// Rewrites the first `free_frames` rows of `motions` to bring the outcome to `goal`.
+  virtual CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal,
+                                    int free_frames, HandMotions* motions) = 0;
+};
+
+/// The `sim` estimate path: the simulator's own mesh and grasp state (the paper's isolated
+/// trajectory-correction experiment).
+class SimEstimator : public Estimator {
+ public:
+  ShapeEstimate Estimate(const Model& model, const State& state) override;
+};
+
+/// The predictor and optimizer of predict/ and optimize.h, in the manipulation's normalized
+/// frame (ManipulationFrame of the first frame's mesh).
+class NetPlanner : public Planner {
+ public:
+  NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options);
+  void Begin(const Points& first_frame_mesh) override;
+  Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
+  CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
+                            HandMotions* motions) override;
+  const OptimizerOptions& options() const { return options_; }
+
+ private:
+  const predict::Predictor* predictor_;
+  OptimizerOptions options_;
+  NormFrame frame_;
+};
+
+struct ControllerOptions {
+  int check_interval = 10;    ///< frames between checks (paper §VII-G)
+  double threshold = 0.003;   ///< trigger: NormalizedMse(prediction, goal) above this
+  bool correct = true;        ///< false: estimate and predict only (the "no correction" runs)
+  /// false: the world waits while a correction is computed. true: the old trajectory keeps
+  /// running for ceil(correction wall time / frame time) frames, then the new one takes over
+  /// (docs/correction.md: how the two are spliced).
+  bool realtime = false;
+  ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
+  /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
+  int keep_every = 0;
+  void Validate() const;
+};
+
+/// What happened at one check.
+struct CheckRecord {
+  int frame = 0;                 ///< manipulation frame (0 = start)
+  double predicted_mse = 0;      ///< NormalizedMse(prediction, goal) before any correction
+  bool triggered = false;        ///< predicted_mse > threshold
+  bool corrected = false;        ///< a correction ran
+  double predicted_mse_after = 0;  ///< MSE part of the corrected trajectory's loss (normalized)
+  double correction_s = 0;       ///< wall time of the correction
+  int correction_iterations = 0;
+  int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
+  double estimate_s = 0, predict_s = 0;
+  double estimate_error = -1;    ///< ShapeEstimate::truth_error of the check's estimate
+};
+
+struct FoldResult {
+  Points start;                  ///< start mesh (world)
+  Points outcome;                ///< final (settled) mesh, world
+  int motion_frames = 0, total_frames = 0;
+  std::vector<CheckRecord> checks;
+  std::vector<std::pair<int, Points>> snapshots;  ///< (frame, mesh) at checks and keep_every
+  HandMotions executed;          ///< the per-frame world motions that ran
+  std::vector<Eigen::Vector2d> table;  ///< table XY offset after each frame (size total_frames)
+  std::array<int, 2> grasp_vertex = {-1, -1};
+  double wall_s = 0;
+  int corrections() const;
+  std::vector<double> correction_times() const;
+};
+
+/// Runs manipulation `m` from `start` (world mesh, at rest) on `model` with the disturbance and
+/// the online cycle. `estimator` and `planner` are used for the checks (planner may be null
+/// only when checks are not wanted: then the run is open-loop).
+FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
+                   const Points& goal, const Disturbance& disturbance,
+                   const ControllerOptions& options, Estimator* estimator, Planner* planner);
+
+/// `manip_frame` per disturbance for the trajectory: the disturbance of `scenario` (push frames
+/// from the plan's motion frame count). Convenience for callers that hold a scenario name.
+Disturbance DisturbanceFor(Scenario scenario, const Manipulation& m, const Points& start,
+                           const ArcOptions& arc, const ScenarioOptions& options = {});
+
+}  // namespace refold::correct

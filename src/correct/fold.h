@@ -1,0 +1,66 @@
+#pragma once
+// One fold end to end, as `refold fold`, `refold eval correction` and `refold demo` run it:
+// models from a MODELS_DIR, the scenario's simulator model and disturbance, the estimator of
+// choice, the controller, and the outputs (log JSON, the Fig. 7 plot, a filmstrip).
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "correct/controller.h"
+#include "correct/rgbd_estimator.h"
+#include "estimate/vtm.h"
+#include "predict/predictor.h"
+
+namespace refold::correct {
+
+/// MODELS_DIR/predictor and (when `need_vtm`) MODELS_DIR/vtm. Throws InputError naming the
+/// missing folder and the command that makes it.
+struct Models {
+  std::unique_ptr<predict::Predictor> predictor;
+  std::unique_ptr<estimate::VtmModel> vtm;
+  static Models Load(const std::string& dir, bool need_vtm);
+};
+
+/// The repository's committed compact models (SOURCE_DIR/models).
+std::string DefaultModelsDir();
+
+enum class EstimateKind { kSim, kRgbd };
+/// "sim" or "rgbd"; InputError otherwise.
+EstimateKind ParseEstimateKind(const std::string& name);
+
+struct FoldOptions {
+  Scenario scenario = Scenario::kNone;
+  ScenarioOptions scenario_options;
+  EstimateKind estimate = EstimateKind::kSim;
+  ControllerOptions controller;
+  OptimizerOptions optimizer;
+  uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
+  Material material;
+};
+
+/// Runs manipulation `m` from `start` towards `goal`.
+FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
+                const Points& goal, const FoldOptions& options);
+
+/// The log of one run: outcome_error (cloth lengths, labels kept), iou (XY projection), the
+/// checks, correction times.
+nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& options);
+
+/// One curve of the Fig. 7 plot: NormalizedMse(prediction, goal) at each check.
+struct ErrorSeries {
+  std::string label;
+  cv::Scalar color;
+  bool dashed = false;
+  std::vector<std::pair<int, double>> points;  ///< (frame, predicted MSE)
+};
+ErrorSeries SeriesOf(const FoldResult& r, const std::string& label, const cv::Scalar& color,
+                     bool dashed);
+/// Line plot (OpenCV) of the series against the manipulation frame, with the trigger threshold.
+cv::Mat PlotErrors(const std::vector<ErrorSeries>& series, double threshold,
+                   const std::string& title);
+/// Top-down/lateral panels of up to `count` snapshots of `r` and the goal, tiled in a row.
+cv::Mat Filmstrip(const FoldResult& r, const Points& goal, int count, const std::string& title);
+
+}  // namespace refold::correct

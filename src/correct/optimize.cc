@@ -1,0 +1,272 @@
+#include "correct/optimize.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/error.h"
+
+namespace refold::correct {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+void CheckProblem(const TrajectoryProblem& p) {
+  predict::CheckShapeTensor(p.shape, "current shape");
+  predict::CheckMotionTensor(p.motions, "remaining motions");
+  if (p.shape.size(0) != 1 || p.motions.size(0) != 1) {
+    throw InputError("trajectory problem: expected one shape and one trajectory (batch 1)");
+  }
+  if (p.goal.dim() != 2 || p.goal.size(0) != kVertices || p.goal.size(1) != 3) {
+    std::ostringstream s;
+    s << "goal: expected [1024, 3], got " << p.goal.sizes();
+    throw InputError(s.str());
+  }
+  if (!torch::isfinite(p.goal).all().item<bool>()) throw InputError("goal: not finite (NaN)");
+  if (p.free_frames < 0 || p.free_frames > p.motions.size(1)) {
+    throw InputError("trajectory problem: free_frames " + std::to_string(p.free_frames) +
+                     " outside [0, " + std::to_string(p.motions.size(1)) + "]");
+  }
+}
+
+int Hands(const TrajectoryProblem& p) {
+  return std::max(1, static_cast<int>(p.hand_active[0]) + static_cast<int>(p.hand_active[1]));
+}
+
+}  // namespace
+
+Method ParseMethod(const std::string& name) {
+  if (name == "adam") return Method::kAdam;
+  if (name == "cem") return Method::kCem;
+  throw InputError("unknown optimizer '" + name + "' (known: adam, cem)");
+}
+
+std::string ToString(Method m) { return m == Method::kAdam ? "adam" : "cem"; }
+
+void OptimizerOptions::Validate() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("OptimizerOptions.") + name +
+                                  " must be finite and > 0");
+    }
+  };
+  if (!(length_weight >= 0) || !std::isfinite(length_weight)) {
+    throw std::invalid_argument("OptimizerOptions.length_weight must be finite and >= 0");
+  }
+  positive(loss_threshold, "loss_threshold");
+  positive(learning_rate, "learning_rate");
+  positive(epsilon, "epsilon");
+  if (max_iterations < 0) throw std::invalid_argument("OptimizerOptions.max_iterations must be >= 0");
+  if (!(beta1 >= 0 && beta1 < 1)) throw std::invalid_argument("OptimizerOptions.beta1 must be in [0, 1)");
+  if (!(beta2 >= 0 && beta2 < 1)) throw std::invalid_argument("OptimizerOptions.beta2 must be in [0, 1)");
+  if (population < 2) throw std::invalid_argument("OptimizerOptions.population must be >= 2");
+  if (elites < 1 || elites > population) {
+    throw std::invalid_argument("OptimizerOptions.elites must be in [1, population]");
+  }
+  if (cem_iterations < 0) throw std::invalid_argument("OptimizerOptions.cem_iterations must be >= 0");
+  positive(cem_sigma_end, "cem_sigma_end");
+  positive(cem_sigma_mid, "cem_sigma_mid");
+  if (!(cem_smoothing >= 0 && cem_smoothing < 1)) {
+    throw std::invalid_argument("OptimizerOptions.cem_smoothing must be in [0, 1)");
+  }
+  if (!std::isfinite(time_limit_s)) throw std::invalid_argument("OptimizerOptions.time_limit_s must be finite");
+}
+
+torch::Tensor TrajectoryLoss(const torch::Tensor& outcome, const torch::Tensor& motions,
+                             const torch::Tensor& goal, double length_weight, int hands) {
+  auto g = goal.to(outcome.scalar_type()).unsqueeze(0);
+  auto mse = (outcome - g).pow(2).mean({1, 2});
+  if (length_weight == 0) return mse;
+  const int64_t b = motions.size(0), t = motions.size(1);
+  auto per_hand = motions.reshape({b, t, 2, 3});
+  auto norms = (per_hand.pow(2).sum(-1) + 1e-12).sqrt();  // [B, T, 2]
+  auto len = norms.sum({1, 2}) / static_cast<double>(std::max(1, hands));
+  return mse + length_weight * len;
+}
+
+torch::Tensor FreeMask(const TrajectoryProblem& p) {
+  auto mask = torch::zeros({1, p.motions.size(1), 6}, p.motions.options());
+  for (int h = 0; h < 2; ++h) {
+    if (!p.hand_active[h] || p.free_frames == 0) continue;
+    mask.index({0, torch::indexing::Slice(0, p.free_frames),
+                torch::indexing::Slice(3 * h, 3 * h + 3)})
+        .fill_(1.0);
+  }
+  return mask;
+}
+
+namespace {
+
+CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem* p,
+                          const OptimizerOptions& o, Clock::time_point start) {
+  CorrectionSummary s;
+  const int hands = Hands(*p);
+  const auto dtype = predictor.dtype();
+  auto mask = FreeMask(*p).to(dtype);
+  auto goal = p->goal.to(dtype);
+  auto shape = p->shape.to(dtype);
+  auto x = (p->motions.to(dtype) * mask).detach().clone();
+  auto fixed = (p->motions.to(dtype) * (1 - mask)).detach();  // non-free rows as given
+  auto loss_fn = [&](const torch::Tensor& out, const torch::Tensor& m) {
+    return TrajectoryLoss(out, m, goal, o.length_weight, hands);
+  };
+  auto m1 = torch::zeros_like(x), m2 = torch::zeros_like(x);
+  torch::Tensor best = x + fixed;
+  double best_loss = 0;
+  for (int it = 0;; ++it) {
+    auto g = predictor.FinalGradient(shape, x + fixed, loss_fn);
+    ++s.rollouts;
+    const double loss = g.loss[0].item<double>();
+    if (it == 0) {
+      s.initial_loss = loss;
+      s.initial_mse = (g.outcome[0] - goal).pow(2).mean().item<double>();
+      best_loss = loss;
+      s.final_mse = s.initial_mse;
+    }
+    if (loss < best_loss || it == 0) {
+      best_loss = loss;
+      best = (x + fixed).detach().clone();
+      s.final_mse = (g.outcome[0] - goal).pow(2).mean().item<double>();
+    }
+    if (loss < o.loss_threshold || it >= o.max_iterations ||
+        (o.time_limit_s > 0 && Seconds(start) > o.time_limit_s)) {
+      break;
+    }
+    auto grad = g.grad * mask;
+    m1 = o.beta1 * m1 + (1 - o.beta1) * grad;
+    m2 = o.beta2 * m2 + (1 - o.beta2) * grad * grad;
+    const double c1 = 1 - std::pow(o.beta1, it + 1), c2 = 1 - std::pow(o.beta2, it + 1);
+    x = (x - o.learning_rate * (m1 / c1) / ((m2 / c2).sqrt() + o.epsilon)) * mask;
+    ++s.iterations;
+  }
+  s.final_loss = best_loss;
+  p->motions = best.to(p->motions.scalar_type());
+  return s;
+}
+
+// The CEM basis: per active hand, 3 release-point shift columns and 3 mid-course offset columns,
+// each a [T] per-frame motion profile.
+struct CemBasis {
+  std::vector<int> hand, axis;          // per parameter
+  std::vector<double> sigma0;
+  torch::Tensor profiles;               // [P, T] per-frame motion per unit parameter
+};
+
+CemBasis MakeBasis(const TrajectoryProblem& p, const OptimizerOptions& o, torch::Dtype dtype) {
+  CemBasis b;
+  const int64_t t = p.motions.size(1);
+  const int f = p.free_frames;
+  auto ramp = torch::zeros({t}, torch::kFloat64);
+  auto bump = torch::zeros({t}, torch::kFloat64);
+  for (int k = 0; k < f; ++k) {
+    ramp[k] = 1.0 / f;
+    bump[k] = std::sin(M_PI * (k + 1) / f) - std::sin(M_PI * k / f);
+  }
+  std::vector<torch::Tensor> rows;
+  for (int h = 0; h < 2; ++h) {
+    if (!p.hand_active[h]) continue;
+    for (int kind = 0; kind < 2; ++kind) {
+      for (int a = 0; a < 3; ++a) {
+        b.hand.push_back(h);
+        b.axis.push_back(a);
+        b.sigma0.push_back(kind == 0 ? o.cem_sigma_end : o.cem_sigma_mid);
+        rows.push_back(kind == 0 ? ramp : bump);
+      }
+    }
+  }
+  b.profiles = rows.empty() ? torch::zeros({0, t}, dtype) : torch::stack(rows).to(dtype);
+  return b;
+}
+
+// motions [B, T, 6] = base + sum_p params[:, p] * profile_p on (hand_p, axis_p).
+torch::Tensor CandidateMotions(const torch::Tensor& base, const CemBasis& b,
+                               const torch::Tensor& params) {
+  const int64_t n = params.size(0);
+  auto m = base.expand({n, base.size(1), 6}).clone();
+  for (size_t k = 0; k < b.hand.size(); ++k) {
+    const int col = 3 * b.hand[k] + b.axis[k];
+    auto add = params.index({torch::indexing::Slice(), static_cast<int64_t>(k)}).unsqueeze(1) *
+               b.profiles[k].unsqueeze(0);  // [B, T]
+    m.select(2, col).add_(add);
+  }
+  return m;
+}
+
+CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem* p,
+                         const OptimizerOptions& o, Clock::time_point start) {
+  CorrectionSummary s;
+  const int hands = Hands(*p);
+  const auto dtype = predictor.dtype();
+  auto goal = p->goal.to(dtype);
+  auto shape = p->shape.to(dtype);
+  auto base = p->motions.to(dtype);
+  CemBasis basis = MakeBasis(*p, o, dtype);
+  const int64_t np = static_cast<int64_t>(basis.hand.size());
+  auto eval = [&](const torch::Tensor& params, torch::Tensor* mse) {
+    auto m = CandidateMotions(base, basis, params);
+    auto out = predictor.Final(shape, m);
+    s.rollouts += static_cast<int>(params.size(0));
+    if (mse) *mse = (out - goal.unsqueeze(0)).pow(2).mean({1, 2});
+    return TrajectoryLoss(out, m, goal, o.length_weight, hands);
+  };
+  torch::Tensor mse0;
+  auto zero = torch::zeros({1, np}, dtype);
+  s.initial_loss = eval(zero, &mse0)[0].item<double>();
+  s.initial_mse = mse0[0].item<double>();
+  double best_loss = s.initial_loss;
+  s.final_mse = s.initial_mse;
+  auto best = zero[0].clone();
+  auto mean = torch::zeros({np}, dtype);
+  auto sigma = torch::tensor(basis.sigma0, torch::kFloat64).to(dtype);
+  torch::manual_seed(12345);  // candidates are seeded: the same problem gives the same answer
+  for (int it = 0; np > 0 && best_loss >= o.loss_threshold && it < o.cem_iterations; ++it) {
+    if (o.time_limit_s > 0 && Seconds(start) > o.time_limit_s) break;
+    auto params = mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma;
+    params[0] = best;  // the incumbent competes again, so the result never gets worse
+    torch::Tensor mse;
+    auto loss = eval(params, &mse);
+    auto order = std::get<1>(loss.sort());
+    const int64_t top = order[0].item<int64_t>();
+    const double top_loss = loss[top].item<double>();
+    if (top_loss < best_loss) {
+      best_loss = top_loss;
+      best = params[top].clone();
+      s.final_mse = mse[top].item<double>();
+    }
+    auto elite = params.index_select(0, order.slice(0, 0, o.elites));
+    mean = o.cem_smoothing * mean + (1 - o.cem_smoothing) * elite.mean(0);
+    sigma = o.cem_smoothing * sigma + (1 - o.cem_smoothing) * ((elite - elite.mean(0)).pow(2).mean(0).sqrt() + 1e-4);
+    ++s.iterations;
+  }
+  s.final_loss = best_loss;
+  p->motions = CandidateMotions(base, basis, best.unsqueeze(0)).to(p->motions.scalar_type());
+  return s;
+}
+
+}  // namespace
+
+CorrectionSummary OptimizeTrajectory(const predict::Predictor& predictor, TrajectoryProblem* p,
+                                     const OptimizerOptions& options) {
+  options.Validate();
+  CheckProblem(*p);
+  const auto start = Clock::now();
+  CorrectionSummary s = options.method == Method::kAdam ? RunAdam(predictor, p, options, start)
+                                                        : RunCem(predictor, p, options, start);
+  s.method = ToString(options.method);
+  s.time_s = Seconds(start);
+  s.converged = s.final_loss < options.loss_threshold;
+  std::ostringstream msg;
+  msg << s.method << ": loss " << s.initial_loss << " -> " << s.final_loss << " in "
+      << s.iterations << " iterations (" << s.rollouts << " rollouts, " << s.time_s << " s)"
+      << (s.converged ? ", converged" : "");
+  s.message = msg.str();
+  return s;
+}
+
+}  // namespace refold::correct

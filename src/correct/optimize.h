@@ -1,0 +1,101 @@
+#pragma once
+// Trajectory optimization through the shape-transition net (paper §VI, eq. 4-6).
+//
+// Everything here is in the manipulation's normalized frame (DESIGN.md): the current shape s_i
+// with its grasp flags [1, 1024, 5], the goal s* [1024, 3] and the remaining motions
+// Δm_{i:n-1} [1, T, 6] (hand 0 xyz, hand 1 xyz per frame), whose last T - free_frames rows are
+// the release frame and the 40 settle frames and stay zero, as do the columns of a hand that
+// holds nothing. n (and so T) is fixed: only the values of the free rows change.
+//
+// Two optimizers, compared side by side in docs/correction.md:
+//   kAdam  the paper's: back-propagate L = MSE(s*, ŝ_n) + w len(m) to every free motion value and
+//          step with Adam until L < loss_threshold or max_iterations (one rollout + backward per
+//          iteration, batch 1);
+//   kCem   the cross-entropy method over a low-dimensional correction of the remaining
+//          trajectory (per held hand: a shift of the release point spread evenly over the free
+//          frames, and a sin-shaped mid-course offset that leaves the release point alone),
+//          `population` candidates per batched forward rollout.
+
+#include <torch/torch.h>
+
+#include <array>
+#include <string>
+
+#include "predict/predictor.h"
+
+namespace refold::correct {
+
+enum class Method { kAdam, kCem };
+/// "adam" or "cem"; InputError otherwise.
+Method ParseMethod(const std::string& name);
+std::string ToString(Method m);
+
+struct OptimizerOptions {
+  Method method = Method::kAdam;
+  /// w of eq. 4, per normalized unit of trajectory length. A whole fold's trajectory is 1-3
+  /// normalized units, so w len ~ 1e-4: it breaks ties toward short paths without pulling the
+  /// outcome away from the goal (the trigger threshold is 3e-3).
+  double length_weight = 5e-5;
+  /// Stop when L falls below this: half the trigger threshold (0.003), so a corrected trajectory
+  /// does not trigger again at the next check unless the world changes.
+  double loss_threshold = 0.0015;
+  /// Adam: iteration cap and step size (normalized units per frame; a frame moves a hand about
+  /// 0.008 units, so one step changes a 100-frame path end by at most 0.05 units ~ 9 mm).
+  int max_iterations = 40;
+  double learning_rate = 5e-4;
+  double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-8;
+  /// CEM: candidates per rollout, elites kept, iterations, initial standard deviations of the
+  /// release-point shift and of the mid-course offset (normalized units), smoothing of the
+  /// distribution update.
+  int population = 48;
+  int elites = 8;
+  int cem_iterations = 6;
+  double cem_sigma_end = 0.10;
+  double cem_sigma_mid = 0.05;
+  double cem_smoothing = 0.2;
+  /// Wall-clock cap for one correction, seconds (<= 0: none). Checked between iterations.
+  double time_limit_s = 0;
+  /// Throws std::invalid_argument naming the field.
+  void Validate() const;
+};
+
+/// One correction problem (see the file comment).
+struct TrajectoryProblem {
+  torch::Tensor shape;    ///< [1, 1024, 5] s_i in the manipulation frame + grasp flags
+  torch::Tensor goal;     ///< [1024, 3] s* in the same frame
+  torch::Tensor motions;  ///< [1, T, 6] Δm_{i:n-1}; rewritten by OptimizeTrajectory
+  int free_frames = 0;    ///< rows [0, free_frames) may change
+  std::array<bool, 2> hand_active = {true, false};  ///< hands that hold a vertex
+};
+
+struct CorrectionSummary {
+  std::string method;
+  int iterations = 0;          ///< Adam steps or CEM generations run
+  int rollouts = 0;            ///< candidate trajectories evaluated
+  double initial_loss = 0;     ///< L of the input trajectory
+  double final_loss = 0;       ///< L of the returned trajectory (the best seen)
+  double initial_mse = 0;      ///< MSE(s*, ŝ_n) parts of the two
+  double final_mse = 0;
+  double time_s = 0;           ///< wall-clock seconds
+  bool converged = false;      ///< final_loss < loss_threshold
+  std::string message;
+};
+
+/// Eq. 4 per candidate: MSE over the 1024 x 3 coordinates of outcome [B, 1024, 3] against
+/// goal [1024, 3], plus w times eq. 5 on motions [B, T, 6] (mean over the `hands` held of the
+/// summed per-frame motion norms; a smoothed norm sqrt(|x|^2 + 1e-12) so the gradient is defined
+/// at zero motion). Returns [B].
+torch::Tensor TrajectoryLoss(const torch::Tensor& outcome, const torch::Tensor& motions,
+                             const torch::Tensor& goal, double length_weight, int hands);
+
+/// [1, T, 6] mask: 1 on the free rows of the active hands, 0 elsewhere.
+torch::Tensor FreeMask(const TrajectoryProblem& problem);
+
+/// Minimizes eq. 4 over the free motions of `problem` (rewritten in place with the best
+/// trajectory found; left unchanged when the input already scores under the threshold).
+/// InputError on malformed tensors.
+CorrectionSummary OptimizeTrajectory(const predict::Predictor& predictor,
+                                     TrajectoryProblem* problem,
+                                     const OptimizerOptions& options = {});
+
+}  // namespace refold::correct

@@ -1,0 +1,67 @@
+#include "correct/rgbd_pipeline.h"
+
+#include <opencv2/core.hpp>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "estimate/tracker.h"
+#include "perception/camera.h"
+#include "perception/rgbd_render.h"
+#include "perception/segment.h"
+#include "perception/voxel_input.h"
+
+namespace refold::correct {
+
+struct RgbdPipeline::Impl {
+  const estimate::VtmModel* vtm;
+  uint64_t seed;
+  Camera camera = DefaultCamera();
+  RgbdOptions rgbd;
+  SegmentOptions segment;
+  BackProjectOptions back_project;
+  estimate::Tracker tracker;
+  cv::Mat previous_mask;
+  uint64_t frames = 0;
+};
+
+RgbdPipeline::RgbdPipeline(const estimate::VtmModel* vtm, uint64_t seed)
+    : impl_(std::make_unique<Impl>()) {
+  if (vtm == nullptr) throw std::invalid_argument("RgbdPipeline: no VtM model");
+  impl_->vtm = vtm;
+  impl_->seed = seed;
+}
+
+RgbdPipeline::~RgbdPipeline() = default;
+
+void RgbdPipeline::Reset(const Points& start_mesh) {
+  impl_->tracker.Reset(start_mesh);
+  impl_->previous_mask = cv::Mat();
+  impl_->frames = 0;
+}
+
+Points RgbdPipeline::Estimate(const Points& cloth,
+                              const std::vector<std::pair<int, Eigen::Vector3d>>& held) {
+  Impl& s = *impl_;
+  std::vector<Eigen::Vector3d> grippers;
+  std::vector<estimate::GripperHint> hints;
+  for (const auto& [v, p] : held) {
+    grippers.push_back(p);
+    hints.push_back({v, p});
+  }
+  RgbdOptions ro = s.rgbd;
+  ro.seed = s.seed + 7919 * s.frames++;
+  RgbdFrame frame = RenderRgbd(cloth, grippers, s.camera, ro);
+  cv::Mat mask = SegmentCloth(frame.color, frame.depth, s.camera, s.segment, s.previous_mask,
+                              grippers);
+  s.previous_mask = mask;
+  Points points = BackProjectMask(frame.depth, mask, s.camera, s.back_project, grippers);
+  if (points.rows() < 20) {
+    if (!s.tracker.previous()) throw ComputeError("rgbd estimate: no cloth points in view");
+    return *s.tracker.previous();
+  }
+  VoxelInput in = MakeVoxelInput(points);
+  estimate::GaussianMesh g = s.vtm->Predict(in.grid);
+  return s.tracker.Update(g, in.frame, hints).mesh_world;
+}
+
+}  // namespace refold::correct

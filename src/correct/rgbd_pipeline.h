@@ -1,0 +1,36 @@
+#pragma once
+// The perception half of the `rgbd` estimate path, behind a small interface that names no
+// perception or simulator type: perception's `refold::Material` (scene.h, an enum of pixel
+// classes) and the simulator's `refold::Material` (sim/model.h, a cloth material) cannot be seen
+// by one translation unit, so this file's .cc includes perception and never sim.
+
+#include <Eigen/Dense>
+#include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "core/grid.h"
+#include "estimate/vtm.h"
+
+namespace refold::correct {
+
+class RgbdPipeline {
+ public:
+  RgbdPipeline(const estimate::VtmModel* vtm, uint64_t seed);
+  ~RgbdPipeline();
+  /// A new manipulation: the tracker's labeling is aligned to `start_mesh` (world).
+  void Reset(const Points& start_mesh);
+  /// Renders `cloth` (world mesh) with grippers holding `held` (vertex, world position) as a
+  /// noisy synthetic RGBD frame from the default camera, segments it (tracking the previous
+  /// mask), back-projects, voxelizes, runs the VtM net and the tracker. Returns the refined mesh
+  /// (world, tracker labeling). ComputeError when no cloth is in view and there is no previous
+  /// result.
+  Points Estimate(const Points& cloth, const std::vector<std::pair<int, Eigen::Vector3d>>& held);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace refold::correct
