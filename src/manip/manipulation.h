@@ -32,8 +32,9 @@ struct Manipulation {
 /// How arcs become per-frame motions.
 struct ArcOptions {
   /// Gripper speed along the longer arc, m/s. Chosen so random manipulations average about 165
-  /// motion frames like the paper's data (docs/conventions.md, measured by `refold generate`).
-  double speed = 0.035;
+  /// motion frames like the paper's data (docs/conventions.md): `refold generate` measured a mean
+  /// of 311 motion frames at 0.035 m/s, so 0.035 * 311 / 165 = 0.066 m/s.
+  double speed = 0.066;
   double frame_time = kFrameTime;  ///< seconds per frame
   int settle_frames = kSettleFrames;  ///< zero-motion frames after release
   int min_frames = 1;              ///< at least this many motion frames
