@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <opencv2/imgproc.hpp>
@@ -235,6 +236,9 @@ double Ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::ti
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
+// process CPU time, ms (all threads): on a shared, loaded machine wall time overstates cost
+double CpuMs() { return 1000.0 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
 void AddBench(CLI::App& app) {
   auto* bench = Group(app, "bench", "Benchmarks");
   auto* cmd = bench->add_subcommand(
@@ -274,20 +278,24 @@ void AddBench(CLI::App& app) {
     for (const auto& c : cases) {
       RgbdFrame f = RenderRgbd(c.mesh, c.g, cam);
       cv::Mat cold = SegmentCloth(f.color, f.depth, cam, so, cv::Mat(), c.g);
-      double t_cold = 0, t_track = 0, t_bp = 0, t_vox = 0;
+      double t_cold = 0, t_track = 0, t_bp = 0, t_vox = 0, cpu_cold = 0, cpu_frame = 0;
       cv::Mat mask;
       Points pts;
       VoxelInput vi;
       for (int k = 0; k < *reps; ++k) {
+        const double c0 = CpuMs();
         auto t0 = clk::now();
         cv::Mat m0 = SegmentCloth(f.color, f.depth, cam, so, cv::Mat(), c.g);
         auto t1 = clk::now();
+        const double c1 = CpuMs();
         mask = SegmentCloth(f.color, f.depth, cam, so, cold, c.g);
         auto t2 = clk::now();
         pts = BackProjectMask(f.depth, mask, cam, BackProjectOptions{}, c.g);
         auto t3 = clk::now();
         vi = MakeVoxelInput(pts);
         auto t4 = clk::now();
+        cpu_cold += c1 - c0;
+        cpu_frame += CpuMs() - c1;
         t_cold += Ms(t0, t1);
         t_track += Ms(t1, t2);
         t_bp += Ms(t2, t3);
@@ -297,6 +305,8 @@ void AddBench(CLI::App& app) {
       nlohmann::json e = {{"segment_cold_ms", t_cold / n},     {"segment_tracked_ms", t_track / n},
                           {"backproject_ms", t_bp / n},        {"voxelize_ms", t_vox / n},
                           {"frame_ms", (t_track + t_bp + t_vox) / n},
+                          {"segment_cold_cpu_ms", cpu_cold / n},
+                          {"frame_cpu_ms", cpu_frame / n},
                           {"mask_iou_cold", MaskIoU(cold, f.cloth_mask)},
                           {"mask_iou_tracked", MaskIoU(mask, f.cloth_mask)},
                           {"points", pts.rows()},             {"voxels", vi.grid.Occupied()}};
@@ -305,6 +315,7 @@ void AddBench(CLI::App& app) {
     {
       TrainingInputOptions to;
       const int samples = std::max(200, 50 * *reps);
+      const double c0 = CpuMs();
       auto t0 = clk::now();
       size_t occ = 0;
       for (int k = 0; k < samples; ++k) {
@@ -313,7 +324,9 @@ void AddBench(CLI::App& app) {
         occ += ti.voxels.Occupied();
       }
       auto t1 = clk::now();
+      const double cpu = CpuMs() - c0;
       j["training_input"] = {{"samples", samples},
+                             {"cpu_ms_per_sample", cpu / samples},
                              {"ms_per_sample", Ms(t0, t1) / samples},
                              {"samples_per_minute", samples / (Ms(t0, t1) / 60000.0)},
                              {"mean_occupied", static_cast<double>(occ) / samples}};
@@ -326,16 +339,19 @@ void AddBench(CLI::App& app) {
                 cam.height, *reps, *scale);
     for (auto& [name, e] : j["frames"].items()) {
       std::printf("  %-14s segment cold %.2f ms (IoU %.4f), tracked %.2f ms (IoU %.4f), "
-                  "back-project %.2f ms, voxelize %.2f ms -> tracked frame %.2f ms; %d points, "
-                  "%d voxels\n",
+                  "back-project %.2f ms, voxelize %.2f ms -> tracked frame %.2f ms (CPU %.2f ms); "
+                  "%d points, %d voxels\n",
                   name.c_str(), e["segment_cold_ms"].get<double>(), e["mask_iou_cold"].get<double>(),
                   e["segment_tracked_ms"].get<double>(), e["mask_iou_tracked"].get<double>(),
                   e["backproject_ms"].get<double>(), e["voxelize_ms"].get<double>(),
-                  e["frame_ms"].get<double>(), e["points"].get<int>(), e["voxels"].get<int>());
+                  e["frame_ms"].get<double>(), e["frame_cpu_ms"].get<double>(), e["points"].get<int>(),
+                  e["voxels"].get<int>());
     }
     const auto& t = j["training_input"];
-    std::printf("  training input: %.3f ms/sample, %.0f samples/minute (one thread)\n",
-                t["ms_per_sample"].get<double>(), t["samples_per_minute"].get<double>());
+    std::printf("  training input: %.3f ms/sample (CPU %.3f ms), %.0f samples/minute (one thread)\n",
+                t["ms_per_sample"].get<double>(), t["cpu_ms_per_sample"].get<double>(),
+                t["samples_per_minute"].get<double>());
+    std::printf("  (wall times; CPU = process CPU time, the better measure on a loaded machine)\n");
   });
 }
 

@@ -78,7 +78,7 @@ struct ColorGaussian {
 // the band) and the sure background (outside the mask dilated by the band) in a window around
 // it: cloth when its colour lies past the midpoint between them (the 50% mixing point of a
 // blurred edge). Where a window lacks one side, global colour Gaussians decide.
-int RefineBoundary(const cv::Mat& color, cv::Mat& mask, const cv::Mat& excluded, int band) {
+int RefineBoundaryIn(const cv::Mat& color, cv::Mat mask, const cv::Mat& excluded, int band) {
   const int k = 2 * band + 1;
   const cv::Mat se = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k));
   cv::Mat sure_fg, maybe;
@@ -91,13 +91,13 @@ int RefineBoundary(const cv::Mat& color, cv::Mat& mask, const cv::Mat& excluded,
   color.convertTo(col, CV_32FC3);
   sure_fg.convertTo(ffg, CV_32F, 1.0 / 255);
   sure_bg.convertTo(fbg, CV_32F, 1.0 / 255);
-  cv::Mat cf, cb;
-  cv::cvtColor(ffg, cf, cv::COLOR_GRAY2BGR);
-  cv::cvtColor(fbg, cb, cv::COLOR_GRAY2BGR);
+  cv::Mat cf = cv::Mat::zeros(col.size(), CV_32FC3), cb = cv::Mat::zeros(col.size(), CV_32FC3);
+  col.copyTo(cf, sure_fg);
+  col.copyTo(cb, sure_bg);
   const cv::Size win(2 * (band + 4) + 1, 2 * (band + 4) + 1);
   cv::Mat sum_f, sum_b, n_f, n_b;
-  cv::boxFilter(col.mul(cf), sum_f, -1, win, cv::Point(-1, -1), false);
-  cv::boxFilter(col.mul(cb), sum_b, -1, win, cv::Point(-1, -1), false);
+  cv::boxFilter(cf, sum_f, -1, win, cv::Point(-1, -1), false);
+  cv::boxFilter(cb, sum_b, -1, win, cv::Point(-1, -1), false);
   cv::boxFilter(ffg, n_f, -1, win, cv::Point(-1, -1), false);
   cv::boxFilter(fbg, n_b, -1, win, cv::Point(-1, -1), false);
   std::vector<cv::Vec3d> fg, bg;
@@ -138,6 +138,16 @@ int RefineBoundary(const cv::Mat& color, cv::Mat& mask, const cv::Mat& excluded,
     }
   }
   return changed;
+}
+
+// RefineBoundaryIn on the box around the mask boundary only.
+int RefineBoundary(const cv::Mat& color, cv::Mat& mask, const cv::Mat& excluded, int band) {
+  cv::Rect bb = cv::boundingRect(mask);
+  if (bb.area() == 0) return 0;
+  const int pad = 2 * band + 8;
+  bb = cv::Rect(bb.x - pad, bb.y - pad, bb.width + 2 * pad, bb.height + 2 * pad) &
+       cv::Rect(0, 0, mask.cols, mask.rows);
+  return RefineBoundaryIn(color(bb), mask(bb), excluded(bb), band);
 }
 
 }  // namespace
