@@ -15,11 +15,11 @@ namespace {
 
 Points LiftedCorner() {
   Points m = FlatCloth();
-  const Eigen::Vector3d axis = Eigen::Vector3d(1, -1, 0).normalized(), hinge(0.048, 0.048, 0);
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized(), hinge(-0.048, 0.048, 0);
   const Eigen::Matrix3d r = Eigen::AngleAxisd(55 * M_PI / 180, axis).toRotationMatrix();
   for (int v = 0; v < kVertices; ++v) {
     Eigen::Vector2d g = Geodesic(v);
-    if (g.x() + g.y() <= 0.8) continue;
+    if (-g.x() + g.y() <= 0.8) continue;
     m.row(v) = (hinge + r * (m.row(v).cast<double>().transpose() - hinge)).cast<float>().transpose();
   }
   return m;
@@ -28,7 +28,7 @@ Points LiftedCorner() {
 struct Frame {
   Camera cam = DefaultCamera();
   Points mesh = LiftedCorner();
-  std::vector<Eigen::Vector3d> grippers{mesh.row(kVertices - 1).cast<double>().transpose()};
+  std::vector<Eigen::Vector3d> grippers{mesh.row(VertexIndex(0, 31)).cast<double>().transpose()};
   RgbdFrame f = RenderRgbd(mesh, grippers, cam);
   cv::Mat prev = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), grippers);
 };

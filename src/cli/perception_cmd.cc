@@ -257,18 +257,18 @@ void AddBench(CLI::App& app) {
     // a flat cloth and a lifted corner with its gripper
     Points flat = FlatCloth();
     Points lifted = FlatCloth();
-    const Eigen::Vector3d axis = Eigen::Vector3d(1, -1, 0).normalized(), hinge(0.048, 0.048, 0);
+    const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized(), hinge(-0.048, 0.048, 0);
     const Eigen::Matrix3d r = Eigen::AngleAxisd(55 * M_PI / 180, axis).toRotationMatrix();
     for (int v = 0; v < kVertices; ++v) {
       Eigen::Vector2d gv = Geodesic(v);
-      if (gv.x() + gv.y() <= 0.8) continue;
+      if (-gv.x() + gv.y() <= 0.8) continue;
       lifted.row(v) = (hinge + r * (lifted.row(v).cast<double>().transpose() - hinge))
                           .cast<float>().transpose();
     }
     struct Case { const char* name; Points mesh; std::vector<Eigen::Vector3d> g; };
     std::vector<Case> cases = {
         {"flat", flat, {}},
-        {"lifted-corner", lifted, {lifted.row(kVertices - 1).cast<double>().transpose()}}};
+        {"lifted-corner", lifted, {lifted.row(VertexIndex(0, 31)).cast<double>().transpose()}}};
     nlohmann::json j;
     j["camera"] = {{"width", cam.width}, {"height", cam.height}};
     j["grabcut_scale"] = *scale;
