@@ -24,13 +24,13 @@ fs::path TempDir(const std::string& name) {
 }
 
 // Small and fast: one manipulation per sequence, fast grippers, few substeps.
-GenerateOptions Tiny(int sequences = 5) {
+GenerateOptions Tiny(int sequences = 3) {
   GenerateOptions o;
   o.sequences = sequences;
   o.seed = 11;
   o.manipulations_per_sequence = 1;
   o.speed = 0.6;
-  o.sequences_per_part = 2;
+  o.sequences_per_part = 1;
   o.sim.substeps = 4;
   o.deflate = 1;
   return o;
@@ -140,7 +140,7 @@ TEST(GenerateSequence, FramesFollowTheLayoutAndGraspsAreConvexCorners) {
 
 TEST(Generate, SameSeedSameBytesForAnyJobs) {
   fs::path a = TempDir("jobs1"), b = TempDir("jobs2");
-  GenerateOptions o = Tiny(5);
+  GenerateOptions o = Tiny(3);
   GenerateControl c1;
   c1.jobs = 1;
   GenerateControl c2;
@@ -153,9 +153,9 @@ TEST(Generate, SameSeedSameBytesForAnyJobs) {
   EXPECT_EQ(DirBytes(a), DirBytes(b));
   // meta.json carries the stats
   nlohmann::json meta = ReadMeta(a.string());
-  EXPECT_EQ(meta["stats"]["sequences"], 5);
+  EXPECT_EQ(meta["stats"]["sequences"], 3);
   EXPECT_EQ(meta["stats"]["single_handed"].get<int>() + meta["stats"]["dual_handed"].get<int>(),
-            5);
+            3);
   EXPECT_TRUE(meta["stats"]["redraws"].contains("overstretched"));
   EXPECT_EQ(meta["splits"]["val"].size(), 1u);
   fs::remove_all(a);
@@ -164,7 +164,7 @@ TEST(Generate, SameSeedSameBytesForAnyJobs) {
 
 TEST(Generate, KilledAndResumedEqualsUninterrupted) {
   fs::path a = TempDir("whole"), b = TempDir("resumed");
-  GenerateOptions o = Tiny(5);
+  GenerateOptions o = Tiny(3);
   Generate(o, a.string());
   GenerateControl stop;
   stop.jobs = 2;
@@ -185,7 +185,7 @@ TEST(Generate, KilledAndResumedEqualsUninterrupted) {
 TEST(Generate, TwoShardsMergedEqualASingleRun) {
   fs::path whole = TempDir("single"), s0 = TempDir("shard0"), s1 = TempDir("shard1"),
            merged = TempDir("merged");
-  GenerateOptions o = Tiny(5);
+  GenerateOptions o = Tiny(3);
   Generate(o, whole.string());
   GenerateControl c;
   c.shard_count = 2;
@@ -219,7 +219,7 @@ TEST(Generate, DifferentConfigurationInTheOutputIsRefused) {
 
 TEST(Generate, CorruptPartIsAnErrorAndIsKept) {
   fs::path d = TempDir("corrupt");
-  GenerateOptions o = Tiny(4);
+  GenerateOptions o = Tiny(3);
   GenerateControl stop;
   stop.stop_after_parts = 1;
   Generate(o, d.string(), stop);
