@@ -1,0 +1,215 @@
+#include "eval/correction.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/metrics.h"
+#include "data/store.h"
+
+namespace refold::eval {
+namespace {
+
+double Mean(const std::vector<double>& v) {
+  if (v.empty()) return std::nan("");
+  double s = 0;
+  for (double x : v) s += x;
+  return s / v.size();
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double Max(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
+}
+
+nlohmann::json Num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+// Simulator settings of the dataset, so the undisturbed scenario matches its physics.
+void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold) {
+  if (meta.contains("material") && meta["material"].is_string()) {
+    fold->material = Material::Named(meta["material"].get<std::string>());
+  }
+  if (meta.contains("friction") && meta["friction"].is_number()) {
+    fold->material.table_friction = meta["friction"].get<double>();
+  }
+  if (meta.contains("generator") && meta["generator"].is_object()) {
+    const auto& g = meta["generator"];
+    if (g.contains("speed") && g["speed"].is_number()) {
+      fold->controller.arc.speed = g["speed"].get<double>();
+    }
+  }
+}
+
+}  // namespace
+
+void CorrectionEvalOptions::Validate() const {
+  if (count < 1) throw std::invalid_argument("CorrectionEvalOptions.count must be >= 1");
+  if (scenarios.empty()) throw std::invalid_argument("CorrectionEvalOptions.scenarios is empty");
+  perturbation.Validate();
+  fold.controller.Validate();
+  fold.optimizer.Validate();
+}
+
+nlohmann::json RunCorrectionEval(const correct::Models& models, const std::string& dataset_dir,
+                                 const CorrectionEvalOptions& options) {
+  options.Validate();
+  Dataset ds(dataset_dir);
+  std::vector<int> ids = ds.Split("test");
+  if (ids.empty()) throw InputError(dataset_dir + ": the test split is empty");
+  if (static_cast<int>(ids.size()) > options.count) ids.resize(options.count);
+  correct::FoldOptions base = options.fold;
+  base.estimate = correct::EstimateKind::kSim;
+  ApplyDatasetSettings(ds.meta(), &base);
+
+  nlohmann::json report;
+  report["dataset"] = dataset_dir;
+  report["manipulations"] = ids.size();
+  report["settings"] = {
+      {"perturbation", {{"translation_m", options.perturbation.translation},
+                        {"rotation_deg", options.perturbation.rotation_deg},
+                        {"seed", options.seed}}},
+      {"slip_friction", base.scenario_options.slip_friction},
+      {"push_distance_m", base.scenario_options.push_distance},
+      {"push_from", base.scenario_options.push_from},
+      {"threshold", base.controller.threshold},
+      {"check_interval", base.controller.check_interval},
+      {"realtime", base.controller.realtime},
+      {"optimizer", correct::ToString(base.optimizer.method)},
+      {"length_weight", base.optimizer.length_weight},
+      {"loss_threshold", base.optimizer.loss_threshold},
+      {"max_iterations", base.optimizer.max_iterations},
+      {"learning_rate", base.optimizer.learning_rate},
+      {"population", base.optimizer.population},
+      {"cem_iterations", base.optimizer.cem_iterations},
+      {"material", base.material.name},
+      {"table_friction", base.material.table_friction},
+      {"speed", base.controller.arc.speed},
+      {"predictor", models.predictor->config().preset}};
+  std::vector<double> all_times;
+  nlohmann::json runs = nlohmann::json::array();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (correct::Scenario sc : options.scenarios) {
+    const std::string name = correct::ToString(sc);
+    std::vector<double> err[2], iou[2], times;
+    int corrections = 0;
+    for (int id : ids) {
+      auto header = ds.Header(id);
+      if (header->spans.empty()) continue;
+      const int first = header->spans[0][0], last = header->spans[0][1];
+      const auto& row = header->manipulations[0];
+      Manipulation m = Manipulation::FromArray(
+          {row[0], row[1], row[2], row[3], row[4], row[5]});
+      const Points start = correct::PerturbStart(ds.Frame(id, first), options.perturbation,
+                                                 options.seed, static_cast<uint64_t>(id));
+      const Points goal = ds.Frame(id, last);
+      for (int with = 0; with < 2; ++with) {
+        correct::FoldOptions fo = base;
+        fo.scenario = sc;
+        fo.controller.correct = with == 1;
+        correct::FoldResult r = correct::Fold(models, start, m, goal, fo);
+        const double e = MeanVertexError(r.outcome, goal), u = XyIou(r.outcome, goal);
+        err[with].push_back(e);
+        iou[with].push_back(u);
+        auto ct = r.correction_times();
+        if (with == 1) {
+          times.insert(times.end(), ct.begin(), ct.end());
+          corrections += r.corrections();
+        }
+        runs.push_back({{"scenario", name},
+                        {"sequence", id},
+                        {"correct", with == 1},
+                        {"outcome_error", e},
+                        {"iou", u},
+                        {"corrections", r.corrections()},
+                        {"correction_s", ct},
+                        {"motion_frames", r.motion_frames},
+                        {"wall_s", r.wall_s}});
+        if (options.progress) {
+          std::cerr << "eval correction: " << name << " seq " << id
+                    << (with ? " with" : " without") << " correction: error " << e << ", iou "
+                    << u << ", " << r.corrections() << " corrections, " << r.wall_s << " s\n";
+        }
+      }
+    }
+    all_times.insert(all_times.end(), times.begin(), times.end());
+    report["table4"][name] = {{"with_correction", Num(Mean(err[1]))},
+                              {"without_correction", Num(Mean(err[0]))}};
+    report["iou"][name] = {{"with_correction", Num(Mean(iou[1]))},
+                           {"without_correction", Num(Mean(iou[0]))}};
+    report["details"][name] = {{"median_error_with", Num(Median(err[1]))},
+                               {"median_error_without", Num(Median(err[0]))},
+                               {"corrections", corrections},
+                               {"correction_time_median_s", Num(Median(times))},
+                               {"correction_time_max_s", Num(Max(times))}};
+  }
+  report["correction_time_s"] = {
+      {"median", Num(Median(all_times))}, {"max", Num(Max(all_times))}, {"count", all_times.size()}};
+  report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report["runs"] = runs;
+  return report;
+}
+
+void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
+                           const std::string& command) {
+  AtomicWriteString(prefix + ".json", r.dump(2) + "\n");
+  std::ostringstream md;
+  auto f = [](const nlohmann::json& x, int p = 4) {
+    std::ostringstream s;
+    if (x.is_number()) {
+      s << std::fixed << std::setprecision(p) << x.get<double>();
+    } else {
+      s << "n/a";
+    }
+    return s.str();
+  };
+  const auto& st = r["settings"];
+  md << "# Table IV: error between outcome shape and goal shape\n\n"
+     << "Command: `" << command << "`\n\n"
+     << r["manipulations"].get<int>() << " first-in-sequence test manipulations of `"
+     << r["dataset"].get<std::string>() << "` per scenario; estimate = the simulator's mesh; "
+     << "optimizer " << st["optimizer"].get<std::string>()
+     << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
+                                    : "; the world waits while correcting")
+     << ". Unit: length of the side of the cloth.\n\n"
+     << "| Scenario | With correction | No correction | paper (with / without) | IoU with | IoU without |\n"
+     << "| --- | --- | --- | --- | --- | --- |\n";
+  const std::map<std::string, std::string> paper = {
+      {"none", "0.022 / 0.026"}, {"slip", "0.048 / 0.059"}, {"push", "0.031 / n/a"}};
+  const std::map<std::string, std::string> title = {
+      {"none", "1. Undisturbed"}, {"slip", "2. Cloth slipping"}, {"push", "3. External disruption"}};
+  for (auto& [name, row] : r["table4"].items()) {
+    md << "| " << title.at(name) << " | " << f(row["with_correction"]) << " | "
+       << f(row["without_correction"]) << " | " << paper.at(name) << " | "
+       << f(r["iou"][name]["with_correction"], 3) << " | "
+       << f(r["iou"][name]["without_correction"], 3) << " |\n";
+  }
+  md << "\nCorrection time on this CPU (" << r["correction_time_s"]["count"].get<int>()
+     << " corrections): median " << f(r["correction_time_s"]["median"], 3) << " s, max "
+     << f(r["correction_time_s"]["max"], 3) << " s (paper: 1-20 s).\n\n"
+     << "Settings: start perturbation N(0, " << st["perturbation"]["translation_m"].get<double>()
+     << " m) per axis and N(0, " << st["perturbation"]["rotation_deg"].get<double>()
+     << " deg) about z (seed " << st["perturbation"]["seed"].get<uint64_t>()
+     << "); slip table friction " << st["slip_friction"].get<double>() << "; push "
+     << st["push_distance_m"].get<double>() << " m along d from frame "
+     << st["push_from"].get<int>() << " to half the motion frames; trigger MSE > "
+     << st["threshold"].get<double>() << " every " << st["check_interval"].get<int>()
+     << " frames; predictor preset " << st["predictor"].get<std::string>() << ".\n\n"
+     << "Total wall time " << f(r["wall_s"], 1) << " s. Every run is in " << prefix
+     << ".json.\n";
+  AtomicWriteString(prefix + ".md", md.str());
+}
+
+}  // namespace refold::eval

@@ -1,0 +1,38 @@
+#pragma once
+// Table IV (paper §VII-F): trajectory correction in simulation. For the first-in-sequence test
+// manipulations of a dataset, each scenario (none, slip, push) is run with and without
+// correction from the recorded initial state with a seeded rigid perturbation
+// (correct/scenario.h Perturbation), towards the recorded outcome as the goal, with the
+// simulator's own mesh as the estimate (the paper's isolated experiment).
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "correct/fold.h"
+#include "correct/scenario.h"
+
+namespace refold::eval {
+
+struct CorrectionEvalOptions {
+  int count = 50;                     ///< test manipulations per scenario (paper: 50)
+  uint64_t seed = 1;                  ///< seed of the start perturbations
+  std::vector<correct::Scenario> scenarios = correct::AllScenarios();
+  correct::Perturbation perturbation;
+  correct::FoldOptions fold;          ///< controller / optimizer / scenario settings (not the scenario)
+  bool progress = true;               ///< one line per run on stderr
+  void Validate() const;
+};
+
+/// Runs the experiment; the JSON holds table4.<scenario>.{with_correction,without_correction}
+/// (mean outcome error, cloth lengths), iou.<scenario>.{...} (mean XY-projection IoU),
+/// correction_time_s.{median,max,count} over every correction of the with-correction runs, the
+/// settings and every run.
+nlohmann::json RunCorrectionEval(const correct::Models& models, const std::string& dataset_dir,
+                                 const CorrectionEvalOptions& options);
+
+/// Writes PREFIX.json and PREFIX.md (the table, the targets, the settings, `command`).
+void WriteCorrectionReport(const nlohmann::json& report, const std::string& prefix,
+                           const std::string& command);
+
+}  // namespace refold::eval
