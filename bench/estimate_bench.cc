@@ -58,3 +58,58 @@ BENCHMARK(BM_RefineLossAndGradient)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace refold::estimate
+
+#ifdef REFOLD_HAVE_VTM
+#include "estimate/train.h"
+#include "estimate/vtm.h"
+#include "nn/threading.h"
+#include "perception/training_input.h"
+#include "perception/voxel_input.h"
+
+namespace refold::estimate {
+namespace {
+
+VoxelGrid TypicalGrid() {
+  // a folded cloth seen from the default camera, with noise: a typical occupied count
+  return SynthesizeTrainingInput(testing::FoldedCloth(0.0, 0.015), {}, 7, TrainingInputOptions{})
+      .voxels;
+}
+
+// VtM forward at batch 1 (sparse first layer), random weights: range(0) = 0 compact, 1 paper.
+void BM_VtmForwardBatch1(benchmark::State& state) {
+  nn::ApplyThreadingPolicy();
+  VtmModel model(VtmNet(state.range(0) ? VtmConfig::Paper() : VtmConfig::Compact()));
+  const VoxelGrid g = TypicalGrid();
+  for (auto _ : state) benchmark::DoNotOptimize(model.Predict(g).mu.data());
+  state.counters["occupied"] = g.Occupied();
+}
+BENCHMARK(BM_VtmForwardBatch1)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// One training sample's input synthesis (occlusion, noise, augmentation, voxels).
+void BM_SynthesizeTrainingInput(benchmark::State& state) {
+  const Points mesh = testing::FoldedCloth(0.0, 0.015);
+  uint64_t seed = 1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(SynthesizeTrainingInput(mesh, {}, seed++, TrainingInputOptions{}));
+  }
+}
+BENCHMARK(BM_SynthesizeTrainingInput)->Unit(benchmark::kMillisecond);
+
+// One SignSGD training step of the compact net at batch 32 (inputs prepared beforehand).
+void BM_CompactTrainStep(benchmark::State& state) {
+  nn::ApplyThreadingPolicy();
+  std::vector<TruthFrame> frames(1);
+  frames[0].mesh = testing::FoldedCloth(0.0, 0.015);
+  MemoryFrames set(frames);
+  std::vector<long> ids(32, 0);
+  std::vector<uint64_t> seeds;
+  for (int i = 0; i < 32; ++i) seeds.push_back(i + 1);
+  const VtmBatch batch = MakeBatch(set, ids, seeds, TrainingInputOptions{});
+  VtmNet net(VtmConfig::Compact());
+  for (auto _ : state) benchmark::DoNotOptimize(SignSgdStep(net, batch, 1e-5));
+}
+BENCHMARK(BM_CompactTrainStep)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace refold::estimate
+#endif

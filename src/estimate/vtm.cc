@@ -40,7 +40,13 @@ VtmConfig VtmConfig::Compact() {
 VtmConfig VtmConfig::FromPreset(const std::string& name) {
   if (name == "paper") return Paper();
   if (name == "compact") return Compact();
-  throw std::invalid_argument("unknown VtM preset '" + name + "' (expected paper or compact)");
+  if (name == "tiny") {  // tests and smoke runs only
+    VtmConfig c;
+    c.preset = "tiny";
+    c.hidden = {16, 16};
+    return c;
+  }
+  throw std::invalid_argument("unknown VtM preset '" + name + "' (expected paper, compact or tiny)");
 }
 
 nlohmann::json VtmConfig::ToJson() const {

@@ -37,7 +37,7 @@ struct VtmConfig {
   /// Fits the repository (<= 40 MB as fp16) and a CPU training budget: 384, 768, 768
   /// (~18.2M parameters, ~36.4 MB as fp16).
   static VtmConfig Compact();
-  /// "paper" or "compact"; std::invalid_argument otherwise.
+  /// "paper", "compact" or "tiny" (16, 16: tests and smoke runs); std::invalid_argument otherwise.
   static VtmConfig FromPreset(const std::string& name);
   nlohmann::json ToJson() const;
   /// InputError naming the field when `j` is not a valid config.

@@ -1,0 +1,507 @@
+// `refold estimate`, `refold train vtm`, `refold eval estimation`, `refold bench estimate`:
+// shape estimation (paper §IV, §VII-D; docs/estimation.md).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <numeric>
+
+#include "cli/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/metrics.h"
+#include "core/npy.h"
+#include "core/ply.h"
+#include "core/progress.h"
+#include "core/rng.h"
+#include "data/store.h"
+#include "estimate/estimator.h"
+#include "estimate/train.h"
+#include "nn/checkpoint.h"
+#include "nn/threading.h"
+#include "perception/camera.h"
+#include "perception/image_io.h"
+#include "perception/training_input.h"
+#include "render/render.h"
+
+namespace refold::cli {
+namespace fs = std::filesystem;
+using namespace refold::estimate;
+namespace {
+
+struct Stat {
+  double mean = 0, std = 0, median = 0;
+  long n = 0;
+};
+
+Stat Summarize(std::vector<double> v) {
+  Stat s;
+  s.n = static_cast<long>(v.size());
+  if (v.empty()) return s;
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+  double ss = 0;
+  for (double x : v) ss += (x - s.mean) * (x - s.mean);
+  s.std = v.size() > 1 ? std::sqrt(ss / (v.size() - 1)) : 0.0;
+  std::sort(v.begin(), v.end());
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  return s;
+}
+
+nlohmann::json ToJson(const Stat& s) {
+  return {{"mean", s.mean}, {"std", s.std}, {"median", s.median}, {"n", s.n}};
+}
+
+// The occupied voxel centres of a grid, in the world frame.
+Points VoxelCentresWorld(const VoxelGrid& g, const NormFrame& frame) {
+  std::vector<Eigen::Vector3f> pts;
+  for (int x = 0; x < kVoxels; ++x)
+    for (int y = 0; y < kVoxels; ++y)
+      for (int z = 0; z < kVoxels; ++z) {
+        if (!g.at(x, y, z)) continue;
+        const float zb = (z + 0.5f) / kVoxels;
+        pts.emplace_back(-1.0f + (x + 0.5f) * 2.0f / kVoxels, -1.0f + (y + 0.5f) * 2.0f / kVoxels,
+                         std::atanh(zb) / 3.0f);
+      }
+  Points p(static_cast<int>(pts.size()), 3);
+  for (size_t i = 0; i < pts.size(); ++i) p.row(i) = pts[i].transpose();
+  return frame.ToWorld(p);
+}
+
+// ---------------------------------------------------------------- refold estimate
+
+void AddEstimate(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "estimate",
+      "Estimate the cloth mesh from a point cloud, a voxel grid or an RGBD frame (VtM net + "
+      "refinement); writes the refined 32x32 mesh in the world frame");
+  struct Args {
+    std::string points, voxels, color, depth, camera, model, out, png, mu, sigma, centre;
+    bool json = false, no_refine = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* g_points = cmd->add_option("--points", a->points, "point cloud PLY (world frame, meters)");
+  auto* g_voxels = cmd->add_option("--voxels", a->voxels,
+                                   "voxel grid NPY (uint8 [32][32][32], normalized VtM frame)");
+  auto* g_color = cmd->add_option("--color", a->color, "registered colour PNG (8-bit, 3 channels)");
+  cmd->add_option("--depth", a->depth, "depth PNG (16-bit, millimetres)");
+  cmd->add_option("--camera", a->camera, "camera JSON (intrinsics + pose)");
+  cmd->add_option("--centre", a->centre,
+                  "with --voxels: world XY centre \"X Y\" (m) of the voxel frame (default 0 0)");
+  cmd->add_option("--model", a->model, "VtM model folder (model.pt + model.json)")->required();
+  cmd->add_option("--out", a->out, "refined mesh PLY to write (world frame, meters)")->required();
+  cmd->add_option("--png", a->png, "also draw the mesh (top-down and lateral panels)");
+  cmd->add_option("--mu", a->mu, "also write mu as a mesh PLY (world frame)");
+  cmd->add_option("--sigma", a->sigma, "also write sigma (variances, m^2) as NPY float32 [1024][3]");
+  cmd->add_flag("--json", a->json, "print a JSON summary on stdout");
+  cmd->add_flag("--no-refine", a->no_refine, "write mu without refinement");
+  g_points->excludes(g_voxels)->excludes(g_color);
+  g_voxels->excludes(g_color);
+  cmd->callback([a] {
+    const int inputs = !a->points.empty() + !a->voxels.empty() + !a->color.empty();
+    if (inputs != 1) throw InputError("give exactly one input: --points, --voxels or --color/--depth/--camera");
+    if (!a->color.empty() && (a->depth.empty() || a->camera.empty()))
+      throw InputError("--color needs --depth and --camera");
+    EstimatorOptions o;
+    o.tracker.refine_enabled = !a->no_refine;
+    Estimator est = Estimator::Load(a->model, o);
+    Estimate e;
+    if (!a->points.empty()) {
+      Points p = ReadPointCloudPly(a->points);
+      if (p.rows() == 0) throw InputError(a->points + ": the point cloud is empty");
+      e = est.FromPoints(p);
+    } else if (!a->voxels.empty()) {
+      VoxelGrid g = ReadVoxelsNpy(a->voxels);
+      NormFrame f;
+      if (!a->centre.empty()) {
+        auto c = ParseNumbers(a->centre, 2, "--centre");
+        f.centre = {c[0], c[1]};
+      }
+      e = est.FromVoxels(g, f);
+    } else {
+      Camera cam = ReadCameraJson(a->camera);
+      e = est.FromRgbd(ReadColorPng(a->color), ReadDepthPng(a->depth), cam);
+    }
+    WriteGridMeshPly(a->out, e.mesh);
+    if (!a->mu.empty()) WriteGridMeshPly(a->mu, e.MuWorld());
+    if (!a->sigma.empty()) {
+      NpyArray arr;
+      arr.dtype = "<f4";
+      arr.shape = {static_cast<size_t>(kVertices), 3};
+      Points s = e.SigmaWorld();
+      arr.bytes.resize(kVertices * 3 * sizeof(float));
+      std::memcpy(arr.bytes.data(), s.data(), arr.bytes.size());
+      WriteNpy(a->sigma, arr);
+    }
+    if (!a->png.empty()) {
+      RenderOptions ro;
+      ro.title = "refined estimate";
+      WritePng(a->png, RenderMeshPanels(e.mesh, ro));
+    }
+    if (a->json) {
+      nlohmann::json j = {{"out", a->out},
+                          {"input_points", e.input_points},
+                          {"dropped_points", e.dropped_points},
+                          {"occupied_voxels", e.occupied_voxels},
+                          {"estimation_ms", e.estimation_ms},
+                          {"refinement_ms", e.refinement_ms},
+                          {"refine",
+                           {{"iterations", e.track.refine.iterations},
+                            {"initial_loss", e.track.refine.initial_loss},
+                            {"final_loss", e.track.refine.final_loss},
+                            {"converged", e.track.refine.converged}}},
+                          {"frame_centre", {e.track.frame.centre.x(), e.track.frame.centre.y()}},
+                          {"sigma_mean_m2", e.SigmaWorld().mean()}};
+      std::cout << j.dump(2) << "\n";
+    }
+  });
+}
+
+// ---------------------------------------------------------------- refold train vtm
+
+void AddTrainVtm(CLI::App& app) {
+  CLI::App* train = Group(app, "train", "Train a net");
+  auto* cmd = train->add_subcommand("vtm", "Train the Voxel-to-Mesh net on a dataset (SignSGD, "
+                                           "min-over-labelings NLL)");
+  struct Args {
+    std::string preset = "compact", dataset, out;
+    bool resume = false, quiet = false;
+    int max_sequences = -1;
+    VtmTrainOptions o;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--preset", a->preset, "net size: compact (trains here, <= 40 MB), paper (4 x 4096), tiny (tests)")
+      ->check(CLI::IsMember({"compact", "paper", "tiny"}));
+  cmd->add_option("--dataset", a->dataset, "dataset directory (meta.json + part-*.h5)")->required();
+  cmd->add_option("--out", a->out, "model folder (model.pt, model.json, log.csv, checkpoint/)")
+      ->required();
+  cmd->add_option("--epochs", a->o.epochs, "epochs (a resumed run continues up to this many)");
+  cmd->add_flag("--resume", a->resume, "continue from OUT/checkpoint");
+  cmd->add_option("--samples-per-epoch", a->o.samples_per_epoch, "random train frames per epoch");
+  cmd->add_option("--val-samples", a->o.val_samples, "fixed validation frames");
+  cmd->add_option("--batch", a->o.batch_size, "samples per SignSGD step");
+  cmd->add_option("--lr", a->o.lr, "SignSGD step of the first epoch");
+  cmd->add_option("--lr-decay", a->o.lr_decay, "per-epoch factor of the step");
+  cmd->add_option("--workers", a->o.workers, "input-synthesis threads beside training (0: none)");
+  cmd->add_option("--seed", a->o.seed, "seed of frame draws, inputs and init");
+  cmd->add_option("--max-sequences", a->max_sequences, "use only the first N train sequences");
+  cmd->add_flag("--quiet", a->quiet, "no progress line");
+  cmd->callback([a] {
+    nn::ApplyThreadingPolicy();
+    a->o.net = VtmConfig::FromPreset(a->preset);
+    a->o.progress = !a->quiet;
+    a->o.Validate();
+    auto ds = std::make_shared<const Dataset>(a->dataset);
+    DatasetFrames train(ds, "train", false, 1, a->max_sequences);
+    DatasetFrames val(ds, "val");
+    if (train.size() == 0) throw InputError(a->dataset + ": the train split has no frames");
+    if (val.size() == 0) throw InputError(a->dataset + ": the val split has no frames");
+    std::cerr << "train vtm: " << train.size() << " train frames, " << val.size()
+              << " val frames, preset " << a->preset << " (" << a->o.net.ParameterCount()
+              << " parameters)\n";
+    const std::string id = ds->meta().value("dataset_id", fs::path(a->dataset).filename().string());
+    VtmTrainSummary s = TrainVtm(train, val, a->out, a->o, a->resume, id);
+    std::printf("trained %d epochs (%d this run, %.1f s each), best epoch %d: val loss %.2f, "
+                "val mu error %.4f cloth lengths -> %s\n",
+                s.epochs_done, s.epochs_this_run, s.seconds_per_epoch, s.best_epoch,
+                s.best_val_loss, s.best_val_mu_error, a->out.c_str());
+  });
+}
+
+// ---------------------------------------------------------------- refold eval estimation
+
+struct SetResult {
+  std::vector<double> mu, refined, est_ms, ref_ms;
+};
+
+struct Example {
+  Points truth, voxels, mu, refined;
+  std::string label;
+};
+
+// Runs the tracker through the frames (in sequence order) and collects errors and times.
+void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name,
+            SetResult* all, SetResult* first, std::vector<Example>* examples, int want_examples) {
+  TrainingInputOptions in;
+  in.camera_offset.setZero();
+  in.mirror_probability = 0;
+  in.rotation_max_deg = 0;
+  in.tilt_max_deg = 0;
+  in.z_shift_max = 0;
+  Progress progress("eval estimation: " + name, frames.size(), "frames");
+  int prev_seq = -1;
+  const long n = frames.size();
+  for (long i = 0; i < n; ++i) {
+    TruthFrame t = frames.Get(i);
+    if (t.sequence != prev_seq) est.Reset();
+    prev_seq = t.sequence;
+    const uint64_t seed = SplitMix64((static_cast<uint64_t>(t.sequence) << 32) ^ t.frame);
+    TrainingInput input = SynthesizeTrainingInput(t.mesh, t.grippers, seed, in);
+    if (input.voxels.Occupied() == 0) continue;
+    Estimate e = est.FromVoxels(input.voxels, input.frame);
+    const double mu_err = MinSymmetryVertexError(t.mesh, e.MuWorld());
+    const double r_err = MinSymmetryVertexError(t.mesh, e.mesh);
+    for (SetResult* s : {all, t.first_step ? first : nullptr}) {
+      if (!s) continue;
+      s->mu.push_back(mu_err);
+      s->refined.push_back(r_err);
+      s->est_ms.push_back(e.estimation_ms);
+      s->ref_ms.push_back(e.refinement_ms);
+    }
+    if (examples && want_examples > 0 && static_cast<int>(examples->size()) < want_examples &&
+        i == (2 * static_cast<long>(examples->size()) + 1) * n / (2 * want_examples)) {
+      examples->push_back({t.mesh, VoxelCentresWorld(input.voxels, input.frame), e.MuWorld(),
+                           e.mesh,
+                           "sequence " + std::to_string(t.sequence) + ", frame " +
+                               std::to_string(t.frame)});
+    }
+    if (i % 20 == 0 || i + 1 == n) progress.Update(i + 1, i + 1);
+  }
+  progress.Finish();
+}
+
+std::string Cell(const Stat& s, int digits = 4) {
+  if (s.n == 0) return "n/a";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.*f(%.*f)/%.*f", digits, s.mean, digits, s.std, digits, s.median);
+  return buf;
+}
+
+void AddEvalEstimation(CLI::App& app) {
+  CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
+  auto* cmd = ev->add_subcommand(
+      "estimation", "Tables I and II: mesh estimation error and time (mu and refined), main set "
+                    "and first step, test and train, material sets; Fig. 6 examples");
+  struct Args {
+    std::string model, dataset, out;
+    std::vector<std::string> materials;
+    int every = 1, sequences = 100, examples = 3;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--model", a->model, "VtM model folder")->required();
+  cmd->add_option("--dataset", a->dataset, "dataset with test and train splits")->required();
+  cmd->add_option("--materials", a->materials,
+                  "single-step material test sets (datasets; named by their meta.json material)");
+  cmd->add_option("--every", a->every, "evaluate every K-th frame of each sequence (paper: 1)");
+  cmd->add_option("--sequences", a->sequences, "sequences per split (paper: 100)");
+  cmd->add_option("--examples", a->examples, "Fig. 6 example rows");
+  cmd->add_option("--out", a->out, "report path prefix: writes OUT.md, OUT.json, OUT-fig6.png")
+      ->required();
+  cmd->callback([a] {
+    if (a->every < 1) throw InputError("--every must be >= 1");
+    if (a->sequences < 1) throw InputError("--sequences must be >= 1");
+    std::string prefix = a->out;
+    for (const char* ext : {".md", ".json"})
+      if (prefix.size() > 5 && fs::path(prefix).extension() == ext) prefix = fs::path(prefix).replace_extension("").string();
+    const auto t0 = std::chrono::steady_clock::now();
+    Estimator est = Estimator::Load(a->model);
+    auto ds = std::make_shared<const Dataset>(a->dataset);
+    std::map<std::string, SetResult> r;  // "<set>.<split>"
+    std::vector<Example> examples;
+    for (const std::string split : {"test", "train"}) {
+      DatasetFrames frames(ds, split, false, a->every, a->sequences);
+      if (frames.size() == 0) throw InputError(a->dataset + ": the " + split + " split has no frames");
+      RunSet(est, frames, split, &r["main." + split], &r["first_step." + split],
+             split == "test" ? &examples : nullptr, a->examples);
+    }
+    std::vector<std::string> material_names;
+    for (const std::string& dir : a->materials) {
+      auto m = std::make_shared<const Dataset>(dir);
+      std::string name = m->meta().value("material", fs::path(dir).filename().string());
+      DatasetFrames frames(m, "test", false, a->every, a->sequences);
+      if (frames.size() == 0) throw InputError(dir + ": the test split has no frames");
+      RunSet(est, frames, name, &r[name + ".test"], nullptr, nullptr, 0);
+      material_names.push_back(name);
+    }
+    nlohmann::json j;
+    j["model"] = a->model;
+    j["dataset"] = a->dataset;
+    j["every"] = a->every;
+    j["sequences_per_split"] = a->sequences;
+    j["model_info"] = nn::ReadModelInfo(a->model, "vtm").config;
+    j["units"] = {{"error", "cloth side lengths (min over the 8 labelings)"}, {"time", "ms"}};
+    std::vector<std::string> sets = {"main", "first_step", "tshirt", "sweater", "swimsuit"};
+    for (const auto& m : material_names)
+      if (std::find(sets.begin(), sets.end(), m) == sets.end()) sets.push_back(m);
+    for (const std::string& set : sets) {
+      for (const std::string kind : {"mu", "refined"}) {
+        for (const std::string split : {"test", "train"}) {
+          auto it = r.find(set + "." + split);
+          if (it == r.end()) continue;
+          j["table1"][set][kind][split] = ToJson(Summarize(kind == "mu" ? it->second.mu : it->second.refined));
+        }
+      }
+    }
+    for (const std::string set : {"main", "first_step"}) {
+      const SetResult& s = r["main" == set ? "main.test" : "first_step.test"];
+      j["table2"][set]["estimation_ms"] = ToJson(Summarize(s.est_ms));
+      j["table2"][set]["refinement_ms"] = ToJson(Summarize(s.ref_ms));
+    }
+    j["frames"] = {{"test", r["main.test"].mu.size()}, {"train", r["main.train"].mu.size()},
+                   {"first_step_test", r["first_step.test"].mu.size()}};
+    // Fig. 6
+    std::string fig;
+    if (!examples.empty()) {
+      std::vector<cv::Mat> rows;
+      for (const Example& ex : examples) {
+        RenderOptions ro;
+        ro.panel_size = 200;
+        ro.fixed_centre = true;
+        ro.centre = ex.truth.leftCols<2>().colwise().mean().cast<double>().transpose();
+        auto panel = [&](const cv::Mat& m, const std::string& c) { return Caption(m, c); };
+        rows.push_back(Caption(Tile({panel(RenderMeshPanels(ex.truth, ro), "ground truth"),
+                                     panel(RenderPointPanels(ex.voxels, ro), "voxel input"),
+                                     panel(RenderMeshPanels(ex.mu, ro), "estimate (mu)"),
+                                     panel(RenderMeshPanels(ex.refined, ro), "refined")}),
+                               ex.label));
+      }
+      fig = prefix + "-fig6.png";
+      WritePng(fig, Tile(rows, true));
+      j["figure"] = fig;
+    }
+    j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    WriteJsonFile(prefix + ".json", j);
+    // Markdown in the paper's layout
+    std::string md = "# Mesh estimation (paper Tables I and II)\n\nModel `" + a->model +
+                     "`, dataset `" + a->dataset + "`, " + std::to_string(a->sequences) +
+                     " sequences per split, every " + std::to_string(a->every) +
+                     (a->every == 1 ? "st" : "th") + " frame (" +
+                     std::to_string(r["main.test"].mu.size()) + " test / " +
+                     std::to_string(r["main.train"].mu.size()) + " train frames).\n\n";
+    md += "## Table I: mesh estimation accuracy\n\nError unit: length of the side of the cloth "
+          "(min over the 8 labelings). mu: mu-component of the net's estimate. R: refined.\n\n";
+    md += "| Set | Type | Test mean (st.dev.) / median | Train mean (st.dev.) / median |\n|---|---|---|---|\n";
+    auto row = [&](const std::string& set, const std::string& label) {
+      for (const std::string kind : {"mu", "refined"}) {
+        auto get = [&](const std::string& split) {
+          auto it = r.find(set + "." + split);
+          if (it == r.end()) return Stat{};
+          return Summarize(kind == "mu" ? it->second.mu : it->second.refined);
+        };
+        md += "| " + (kind == "mu" ? label : std::string("")) + " | " + (kind == "mu" ? "mu" : "R") +
+              " | " + Cell(get("test")) + " | " + Cell(get("train")) + " |\n";
+      }
+    };
+    row("main", "Main set");
+    row("first_step", "First step");
+    for (const auto& s : sets)
+      if (s != "main" && s != "first_step") row(s, s);
+    md += "\n## Table II: estimation and refinement time\n\nmean (st.dev.) / median, ms, this "
+          "machine, batch 1, one thread. Estimation = voxels to mu, sigma (VtM forward); "
+          "refinement = alignment + sign descent.\n\n| Time cost | Main set | First step |\n|---|---|---|\n";
+    for (const std::string kind : {"estimation_ms", "refinement_ms"}) {
+      auto st = [&](const std::string& set) {
+        const SetResult& s = r[set];
+        return Summarize(kind == "estimation_ms" ? s.est_ms : s.ref_ms);
+      };
+      md += std::string("| ") + (kind == "estimation_ms" ? "Estimation" : "Refinement") + " | " +
+            Cell(st("main.test"), 2) + " | " + Cell(st("first_step.test"), 2) + " |\n";
+    }
+    if (!fig.empty()) md += "\n## Fig. 6 style examples\n\n![examples](" + fs::path(fig).filename().string() + ")\n";
+    AtomicWriteString(prefix + ".md", md);
+    std::cout << md;
+  });
+}
+
+// ---------------------------------------------------------------- refold bench estimate
+
+Stat TimeIt(int reps, const std::function<void()>& fn) {
+  std::vector<double> ms;
+  fn();  // warm-up
+  for (int i = 0; i < reps; ++i) {
+    auto t0 = std::chrono::steady_clock::now();
+    fn();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return Summarize(ms);
+}
+
+void AddBenchEstimate(CLI::App& app) {
+  CLI::App* bench = Group(app, "bench", "Measure speed on this machine");
+  auto* cmd = bench->add_subcommand(
+      "estimate", "VtM forward at batch 1 (compact and paper presets) and refinement time");
+  auto json = std::make_shared<bool>(false);
+  auto reps = std::make_shared<int>(50);
+  auto skip_paper = std::make_shared<bool>(false);
+  auto model = std::make_shared<std::string>();
+  cmd->add_flag("--json", *json, "print JSON");
+  cmd->add_option("--reps", *reps, "repetitions per measurement");
+  cmd->add_flag("--skip-paper", *skip_paper, "skip the paper preset (840 MB of weights)");
+  cmd->add_option("--model", *model, "also time this trained model folder");
+  cmd->callback([=] {
+    if (*reps < 1) throw InputError("--reps must be >= 1");
+    nn::ThreadingPlan plan = nn::ApplyThreadingPolicy();
+    // a typical input: a half-folded cloth seen from the default camera
+    Points mesh = FlatCloth();
+    for (int v = 0; v < kVertices; ++v) {
+      const double x = mesh(v, 0), r = 0.015;
+      if (x <= 0) continue;
+      if (x < M_PI * r) {
+        mesh(v, 0) = static_cast<float>(r * std::sin(x / r));
+        mesh(v, 2) = static_cast<float>(r * (1 - std::cos(x / r)));
+      } else {
+        mesh(v, 0) = static_cast<float>(-(x - M_PI * r));
+        mesh(v, 2) = static_cast<float>(2 * r);
+      }
+    }
+    TrainingInput input = SynthesizeTrainingInput(mesh, {}, 7, TrainingInputOptions{});
+    nlohmann::json j;
+    j["threads"] = plan.ToString();
+    j["occupied_voxels"] = input.voxels.Occupied();
+    auto forward = [&](const VtmModel& m, const std::string& key) {
+      Stat s = TimeIt(*reps, [&] { m.Predict(input.voxels); });
+      j[key] = ToJson(s);
+      j[key]["parameters"] = m.config().ParameterCount();
+    };
+    torch::manual_seed(1);
+    forward(VtmModel(VtmNet(VtmConfig::Compact())), "compact_forward_ms");
+    if (!*skip_paper) forward(VtmModel(VtmNet(VtmConfig::Paper())), "paper_forward_ms");
+    if (!model->empty()) forward(VtmModel::Load(*model), "model_forward_ms");
+    // refinement from mu of a noisy estimate of the same cloth (normalized frame)
+    GaussianMesh e;
+    e.mu = input.frame.ToNormalized(mesh);
+    e.sigma = Points::Constant(kVertices, 3, 0.05f);
+    Rng rng(3);
+    for (int v = 0; v < kVertices; ++v)
+      for (int c = 0; c < 3; ++c) {
+        e.mu(v, c) += static_cast<float>(rng.Normal(0, 0.01));
+        e.sigma(v, c) += static_cast<float>(rng.Uniform(0, 0.3));
+      }
+    Refiner refiner;
+    int iterations = 0;
+    Stat rs = TimeIt(*reps, [&] {
+      Points m = e.mu;
+      iterations = refiner.Refine(e, &m).iterations;
+    });
+    j["refinement_ms"] = ToJson(rs);
+    j["refinement_iterations"] = iterations;
+    if (*json) {
+      std::cout << j.dump(2) << "\n";
+      return;
+    }
+    auto line = [&](const std::string& key, const std::string& label) {
+      if (!j.contains(key)) return;
+      std::printf("%-28s mean %8.3f ms  median %8.3f ms  (st.dev. %.3f, %d reps)\n", label.c_str(),
+                  j[key]["mean"].get<double>(), j[key]["median"].get<double>(),
+                  j[key]["std"].get<double>(), *reps);
+    };
+    std::printf("# %s; %d occupied voxels\n", plan.ToString().c_str(), input.voxels.Occupied());
+    line("compact_forward_ms", "VtM compact forward (b=1)");
+    line("paper_forward_ms", "VtM paper forward (b=1)");
+    line("model_forward_ms", "VtM --model forward (b=1)");
+    line("refinement_ms", "refinement");
+    std::printf("# refinement: %d iterations (stabilization rule)\n", iterations);
+  });
+}
+
+CommandRegistrar reg_estimate(40, AddEstimate);
+CommandRegistrar reg_train(41, AddTrainVtm);
+CommandRegistrar reg_eval(42, AddEvalEstimation);
+CommandRegistrar reg_bench(43, AddBenchEstimate);
+
+}  // namespace
+}  // namespace refold::cli

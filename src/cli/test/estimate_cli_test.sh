@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# CLI tests of `refold estimate`, `refold train vtm`, `refold eval estimation` and
+# `refold bench estimate`: bad input exits 2 with one clear line; a tiny dataset and a tiny
+# model run end to end. $1: the refold binary.
+set -u
+refold=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+pass() { echo "ok   $1"; }
+fail() { echo "FAIL $1"; fails=$((fails + 1)); }
+expect_error() {
+  local name=$1 want=$2; shift 2
+  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
+  local lines; lines=$(grep -vc '^\s*$' "$tmp/err")
+  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
+  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
+}
+
+for sub in estimate "train vtm" "eval estimation" "bench estimate"; do
+  $refold $sub --help >/dev/null && pass "$sub --help" || fail "$sub --help"
+done
+
+# a flat cloth as a point cloud, an empty cloud and an all-NaN cloud
+python3 - "$tmp" <<'PY'
+import sys
+d = sys.argv[1]
+def ply(path, pts):
+    with open(path, "w") as f:
+        f.write("ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\nproperty float z\nend_header\n" % len(pts))
+        for p in pts: f.write("%s %s %s\n" % p)
+ply(d + "/flat.ply", [(0.12 * (-1 + 2 * i / 31), 0.12 * (-1 + 2 * j / 31), 0.001) for i in range(32) for j in range(32)])
+ply(d + "/empty.ply", [])
+ply(d + "/nan.ply", [("nan", "nan", "nan")] * 10)
+PY
+
+# model folder errors
+expect_error "estimate missing model" "no such directory" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/none" --out "$tmp/m.ply"
+mkdir -p "$tmp/foreign"; echo "hello" >"$tmp/foreign/model.pt"; echo '{"format": "other"}' >"$tmp/foreign/model.json"
+expect_error "estimate foreign model" "not a refold model" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/foreign" --out "$tmp/m.ply"
+
+# a tiny dataset and a tiny model (seconds)
+if "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 5 --out "$tmp/ds" >"$tmp/gen.log" 2>&1; then
+  pass "generate a tiny dataset"
+  if "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 1 \
+      --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet >"$tmp/train.log" 2>&1; then
+    pass "train vtm tiny"
+  else
+    fail "train vtm tiny ($(tail -2 "$tmp/train.log"))"
+  fi
+  [ -s "$tmp/tiny/model.pt" ] && [ -s "$tmp/tiny/log.csv" ] && pass "model folder and log written" || fail "model folder and log written"
+  expect_error "train without --resume over a checkpoint" "resume" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet
+  "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 \
+      --val-samples 8 --batch 8 --quiet --resume >/dev/null 2>&1 && [ "$(wc -l <"$tmp/tiny/log.csv")" -eq 3 ] \
+      && pass "train vtm --resume adds an epoch" || fail "train vtm --resume adds an epoch"
+
+  "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/tiny" --out "$tmp/est.ply" --mu "$tmp/mu.ply" \
+      --sigma "$tmp/sigma.npy" --png "$tmp/est.png" --json >"$tmp/est.json" && [ -s "$tmp/est.ply" ] \
+      && [ -s "$tmp/mu.ply" ] && [ -s "$tmp/sigma.npy" ] && [ -s "$tmp/est.png" ] \
+      && pass "estimate from points" || fail "estimate from points"
+  python3 -c "
+import json,sys; j=json.load(open('$tmp/est.json')); assert j['occupied_voxels']>0 and j['refine']['iterations']>=0
+assert j['sigma_mean_m2']>0" && pass "estimate json" || fail "estimate json"
+  expect_error "estimate empty cloud" "empty" "$refold" estimate --points "$tmp/empty.ply" --model "$tmp/tiny" --out "$tmp/m.ply"
+  expect_error "estimate NaN cloud" "not finite" "$refold" estimate --points "$tmp/nan.ply" --model "$tmp/tiny" --out "$tmp/m.ply"
+  expect_error "estimate two inputs" "error" "$refold" estimate --points "$tmp/flat.ply" --voxels "$tmp/v.npy" --model "$tmp/tiny" --out "$tmp/m.ply"
+
+  # broken copies of the model
+  cp -r "$tmp/tiny" "$tmp/trunc"; head -c 1000 "$tmp/tiny/model.pt" >"$tmp/trunc/model.pt"
+  expect_error "estimate truncated model" "truncated" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/trunc" --out "$tmp/m.ply"
+  cp -r "$tmp/tiny" "$tmp/mismatch"
+  python3 -c "
+import json; p='$tmp/mismatch/model.json'; j=json.load(open(p)); j['config']['hidden']=[32,16]; json.dump(j,open(p,'w'))"
+  expect_error "estimate config not matching weights" "does not match the weights" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/mismatch" --out "$tmp/m.ply"
+  rm -f "$tmp/mismatch/model.pt"
+  expect_error "estimate model.pt missing" "model.pt is missing" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/mismatch" --out "$tmp/m.ply"
+
+  "$refold" eval estimation --model "$tmp/tiny" --dataset "$tmp/ds" --every 40 --sequences 1 --examples 1 \
+      --out "$tmp/report" >/dev/null 2>"$tmp/eval.err" && python3 -c "
+import json; j=json.load(open('$tmp/report.json'))
+for s in ('main','first_step'):
+  for k in ('mu','refined'):
+    assert j['table1'][s][k]['test']['mean'] > 0
+  for k in ('estimation_ms','refinement_ms'):
+    assert j['table2'][s][k]['median'] >= 0
+" && [ -s "$tmp/report.md" ] && pass "eval estimation report" || fail "eval estimation report ($(tail -2 "$tmp/eval.err"))"
+else
+  fail "generate a tiny dataset ($(tail -2 "$tmp/gen.log"))"
+fi
+
+expect_error "train vtm missing dataset" "meta.json" "$refold" train vtm --dataset "$tmp/nods" --out "$tmp/x" --quiet
+expect_error "train vtm bad preset" "preset" "$refold" train vtm --preset huge --dataset "$tmp/ds" --out "$tmp/x"
+"$refold" bench estimate --skip-paper --reps 2 --json | python3 -c "
+import json,sys; j=json.load(sys.stdin); assert j['compact_forward_ms']['mean']>0 and j['refinement_ms']['mean']>0" \
+  && pass "bench estimate json" || fail "bench estimate json"
+
+[ $fails -eq 0 ]
