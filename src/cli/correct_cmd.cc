@@ -1,0 +1,165 @@
+// `refold fold` and `refold eval correction`: the online estimation-prediction-correction cycle
+// on one manipulation, and Table IV (paper §VII-F; docs/correction.md).
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "cli/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/ply.h"
+#include "correct/fold.h"
+#include "eval/correction.h"
+#include "nn/threading.h"
+#include "render/render.h"
+
+namespace refold::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct CommonArgs {
+  std::string scenario = "none", estimate = "sim", material = "default", optimizer = "adam";
+  std::string models;
+  bool realtime = false;
+  uint64_t seed = 0;
+};
+
+void AddCommon(CLI::App* cmd, CommonArgs* a) {
+  cmd->add_option("--scenario", a->scenario, "none | slip | push (paper §VII-C)");
+  cmd->add_option("--material", a->material, "cloth material (default, tshirt, sweater, swimsuit)");
+  cmd->add_flag("--realtime", a->realtime,
+                "let the old trajectory run while a correction is computed");
+  cmd->add_option("--optimizer", a->optimizer, "adam (paper §VI) | cem (batched candidates)");
+  cmd->add_option("--models", a->models, "folder with predictor/ (and vtm/ for --estimate rgbd)")
+      ->required();
+}
+
+correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
+  correct::FoldOptions o;
+  o.scenario = correct::ParseScenario(a.scenario);
+  o.estimate = correct::ParseEstimateKind(a.estimate);
+  o.material = Material::Named(a.material);
+  o.optimizer.method = correct::ParseMethod(a.optimizer);
+  o.controller.realtime = a.realtime;
+  o.rgbd_seed = a.seed;
+  return o;
+}
+
+Points ReadGoal(const std::string& path) {
+  Points goal = ReadGridMeshPly(path);
+  CheckGridMesh(goal, path);
+  return goal;
+}
+
+void AddFold(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "fold", "Fold towards a goal mesh in simulation with online estimation, prediction and "
+              "trajectory correction");
+  struct Args : CommonArgs {
+    std::string goal, manipulation, from, correct = "on", out;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--goal", a->goal, "goal mesh (32x32 grid PLY, world frame, meters)")->required();
+  cmd->add_option("--manipulation", a->manipulation, "initial manipulation \"U1 V1 U2 V2 DX DY\"")
+      ->required();
+  cmd->add_option("--from", a->from, "start mesh (PLY; default: the flat cloth)");
+  cmd->add_option("--correct", a->correct, "on | off");
+  cmd->add_option("--estimate", a->estimate, "sim (the simulator's mesh) | rgbd (rendered RGBD "
+                                             "-> perception -> VtM + refinement)");
+  cmd->add_option("--seed", a->seed, "sensor-noise seed of the rgbd path");
+  cmd->add_option("--out", a->out, "output folder")->required();
+  AddCommon(cmd, a.get());
+  cmd->callback([a]() {
+    // inputs first, models last: bad input fails fast
+    if (a->correct != "on" && a->correct != "off") {
+      throw InputError("--correct must be on or off, got '" + a->correct + "'");
+    }
+    correct::FoldOptions o = MakeFoldOptions(*a);
+    const Points goal = ReadGoal(a->goal);
+    const Manipulation m = Manipulation::Parse(a->manipulation);
+    Points start = a->from.empty() ? FlatCloth() : ReadGridMeshPly(a->from);
+    CheckGridMesh(start, a->from.empty() ? "flat cloth" : a->from);
+    EnsureDirectory(a->out);
+    nn::ApplyThreadingPolicy();
+    correct::Models models =
+        correct::Models::Load(a->models, o.estimate == correct::EstimateKind::kRgbd);
+    const bool on = a->correct == "on";
+    correct::FoldOptions main = o, other = o;
+    main.controller.correct = on;
+    other.controller.correct = !on;
+    correct::FoldResult r = correct::Fold(models, start, m, goal, main);
+    correct::FoldResult cmp = correct::Fold(models, start, m, goal, other);
+    WriteGridMeshPly((fs::path(a->out) / "outcome.ply").string(), r.outcome);
+    nlohmann::json log = correct::FoldLog(r, goal, main);
+    log["goal"] = a->goal;
+    log["manipulation"] = m.ToString();
+    nlohmann::json c = correct::FoldLog(cmp, goal, other);
+    log["comparison"] = c;
+    WriteJsonFile((fs::path(a->out) / "log.json").string(), log);
+    const correct::FoldResult& with = on ? r : cmp;
+    const correct::FoldResult& without = on ? cmp : r;
+    cv::Mat plot = correct::PlotErrors(
+        {correct::SeriesOf(with, "with correction", cv::Scalar(200, 80, 0), false),
+         correct::SeriesOf(without, "without correction", cv::Scalar(0, 0, 200), true)},
+        o.controller.threshold, "scenario " + a->scenario + ", estimate " + a->estimate);
+    WritePng((fs::path(a->out) / "errors.png").string(), plot);
+    WritePng((fs::path(a->out) / "filmstrip.png").string(),
+             correct::Filmstrip(r, goal, 6,
+                                std::string("correction ") + a->correct + ": outcome error " +
+                                    std::to_string(log["outcome_error"].get<double>()) +
+                                    " cloth lengths, IoU " +
+                                    std::to_string(log["iou"].get<double>())));
+    std::cout << "fold: outcome error " << log["outcome_error"].get<double>() << " (correction "
+              << a->correct << ", " << r.corrections() << " corrections), "
+              << (on ? "without" : "with") << " correction "
+              << c["outcome_error"].get<double>() << "; iou " << log["iou"].get<double>()
+              << "; wrote " << a->out << "/{outcome.ply,log.json,errors.png,filmstrip.png}\n";
+  });
+}
+
+void AddEvalCorrection(CLI::App& app) {
+  CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
+  auto* cmd = ev->add_subcommand(
+      "correction", "Table IV: outcome error with and without trajectory correction per scenario");
+  struct Args : CommonArgs {
+    std::string dataset, out, scenarios = "none,slip,push";
+    int count = 50;
+    uint64_t perturb_seed = 1;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--dataset", a->dataset, "dataset directory (its test split)")->required();
+  cmd->add_option("--out", a->out, "report path prefix: writes OUT.md and OUT.json")->required();
+  cmd->add_option("--count", a->count, "first-in-sequence test manipulations per scenario");
+  cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push");
+  cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations");
+  AddCommon(cmd, a.get());
+  cmd->callback([a]() {
+    eval::CorrectionEvalOptions o;
+    o.fold = MakeFoldOptions(*a);
+    o.count = a->count;
+    o.seed = a->perturb_seed;
+    o.scenarios.clear();
+    std::stringstream ss(a->scenarios);
+    for (std::string tok; std::getline(ss, tok, ',');) o.scenarios.push_back(correct::ParseScenario(tok));
+    if (!fs::exists(fs::path(a->dataset) / "meta.json")) {
+      throw InputError("--dataset " + a->dataset + ": no meta.json (make one with `refold "
+                       "generate`)");
+    }
+    nn::ApplyThreadingPolicy();
+    correct::Models models = correct::Models::Load(a->models, false);
+    nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
+    std::string command = "refold eval correction --models " + a->models + " --dataset " +
+                          a->dataset + " --out " + a->out + " --count " +
+                          std::to_string(a->count) + " --optimizer " + a->optimizer +
+                          (a->realtime ? " --realtime" : "");
+    eval::WriteCorrectionReport(r, a->out, command);
+    std::cout << "eval correction: wrote " << a->out << ".md and " << a->out << ".json\n";
+  });
+}
+
+CommandRegistrar fold_registrar(60, AddFold);
+CommandRegistrar eval_registrar(61, AddEvalCorrection);
+
+}  // namespace
+}  // namespace refold::cli

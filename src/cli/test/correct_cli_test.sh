@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# CLI tests of `refold fold`, `refold eval correction` and `refold demo`: bad input exits 2 with
+# one clear line; with the committed models (models/predictor) a short fold writes its outputs.
+set -u
+refold=$1
+src=${REFOLD_SOURCE_DIR:-$(cd "$(dirname "$0")/../../.." && pwd)}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+pass() { echo "ok   $1"; }
+fail() { echo "FAIL $1"; fails=$((fails + 1)); }
+expect_error() {
+  local name=$1 want=$2; shift 2
+  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
+  local lines; lines=$(wc -l <"$tmp/err")
+  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
+  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
+}
+
+for sub in fold demo; do
+  "$refold" $sub --help >/dev/null && pass "$sub --help" || fail "$sub --help"
+done
+"$refold" eval correction --help >/dev/null && pass "eval correction --help" || fail "eval correction --help"
+
+python3 - "$tmp" <<'PY'
+import sys, math
+d = sys.argv[1]
+def ply(path, pts):
+    with open(path, "w") as f:
+        f.write("ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+                "property float z\nend_header\n" % len(pts))
+        for p in pts: f.write("%s %s %s\n" % p)
+flat = [(0.12 * (-1 + 2 * i / 31), 0.12 * (-1 + 2 * j / 31), 0.0) for i in range(32) for j in range(32)]
+ply(d + "/flat.ply", flat)
+ply(d + "/small.ply", flat[:100])
+bad = list(flat); bad[17] = ("nan", 0.0, 0.0)
+ply(d + "/nan.ply", bad)
+PY
+
+fold=("$refold" fold --manipulation "1 1 nan nan -0.3 0" --out "$tmp/o")
+expect_error "fold goal not 32x32" "small.ply" "${fold[@]}" --goal "$tmp/small.ply" --models "$tmp/none"
+expect_error "fold goal NaN" "nan.ply" "${fold[@]}" --goal "$tmp/nan.ply" --models "$tmp/none"
+expect_error "fold goal missing" "missing.ply" "${fold[@]}" --goal "$tmp/missing.ply" --models "$tmp/none"
+expect_error "fold unknown scenario" "unknown scenario 'wind'" "${fold[@]}" --goal "$tmp/flat.ply" --scenario wind --models "$tmp/none"
+expect_error "fold unknown estimate" "unknown estimate path" "${fold[@]}" --goal "$tmp/flat.ply" --estimate lidar --models "$tmp/none"
+expect_error "fold bad --correct" "--correct must be on or off" "${fold[@]}" --goal "$tmp/flat.ply" --correct maybe --models "$tmp/none"
+expect_error "fold bad manipulation" "manipulation" "$refold" fold --manipulation "1 2" --goal "$tmp/flat.ply" --models "$tmp/none" --out "$tmp/o"
+expect_error "fold missing models names the command" "refold train predictor" "${fold[@]}" --goal "$tmp/flat.ply" --models "$tmp/none"
+expect_error "fold rgbd missing vtm names the command" "refold train" "${fold[@]}" --goal "$tmp/flat.ply" --estimate rgbd --models "$tmp/none"
+expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
+expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
+expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"
+
+if [ -f "$src/models/predictor/model.json" ]; then
+  "$refold" manip --manipulation "1 1 nan nan -0.3 0" >/dev/null 2>&1
+  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
+       --models "$src/models" --out "$tmp/f" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/f" <<'PY' && pass "fold writes outcome, log, plot, filmstrip" || fail "fold outputs"
+import json, os, sys
+d = sys.argv[1]
+for f in ["outcome.ply", "log.json", "errors.png", "filmstrip.png"]:
+    assert os.path.getsize(os.path.join(d, f)) > 0, f
+j = json.load(open(os.path.join(d, "log.json")))
+assert 0 <= j["iou"] <= 1 and j["outcome_error"] >= 0
+assert j["checks"] and all("predicted_error" in c and "corrected" in c and "correction_s" in c for c in j["checks"])
+assert j["comparison"]["correct"] is False and j["comparison"]["corrections"] == 0
+PY
+  else
+    fail "fold with the committed models (stderr: $(cat "$tmp/err"))"
+  fi
+else
+  echo "skip fold with models: $src/models/predictor is not there yet"
+fi
+
+[ $fails -eq 0 ] && echo "all correct CLI tests passed" || { echo "$fails failed"; exit 1; }
