@@ -33,7 +33,7 @@ namespace {
 struct Tri {
   Eigen::Vector3d v[3];   // world
   Eigen::Vector3d n;      // world unit normal
-  Material material;
+  SceneMaterial material;
   int cloth_face = -1;    // index into GridFaces() for cloth triangles
 };
 
@@ -63,7 +63,7 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
   // scene triangles
   std::vector<Tri> tris;
   auto add = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-                 Material m, int face) {
+                 SceneMaterial m, int face) {
     Tri t;
     t.v[0] = a;
     t.v[1] = b;
@@ -78,17 +78,17 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
     Eigen::Vector3d a(options.table_x_min, options.table_y_min, 0),
         b(options.table_x_max, options.table_y_min, 0), c(options.table_x_max, options.table_y_max, 0),
         d(options.table_x_min, options.table_y_max, 0);
-    add(a, b, c, Material::kTable, -1);
-    add(a, c, d, Material::kTable, -1);
+    add(a, b, c, SceneMaterial::kTable, -1);
+    add(a, c, d, SceneMaterial::kTable, -1);
     const double f = 6.0, z = options.floor_z;
-    add({-f, -f, z}, {f, -f, z}, {f, f, z}, Material::kFloor, -1);
-    add({-f, -f, z}, {f, f, z}, {-f, f, z}, Material::kFloor, -1);
+    add({-f, -f, z}, {f, -f, z}, {f, f, z}, SceneMaterial::kFloor, -1);
+    add({-f, -f, z}, {f, f, z}, {-f, f, z}, SceneMaterial::kFloor, -1);
   }
   const int first_cloth = static_cast<int>(tris.size());
   for (size_t k = 0; k < faces.size(); ++k) {
     const auto& f = faces[k];
     add(cloth.row(f[0]).cast<double>().transpose(), cloth.row(f[1]).cast<double>().transpose(),
-        cloth.row(f[2]).cast<double>().transpose(), Material::kCloth, static_cast<int>(k));
+        cloth.row(f[2]).cast<double>().transpose(), SceneMaterial::kCloth, static_cast<int>(k));
   }
   {
     std::vector<SceneTriangle> hands;
@@ -175,7 +175,7 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
       Eigen::Vector3d view = (rot * ray_c).normalized();  // from camera to the point
       Eigen::Vector3d n = t.n;
       double uv_u = 0, uv_v = 0;
-      if (t.material == Material::kCloth) {
+      if (t.material == SceneMaterial::kCloth) {
         // barycentric coordinates of p in the 3D triangle
         Eigen::Vector3d e1 = t.v[1] - t.v[0], e2 = t.v[2] - t.v[0], d = p - t.v[0];
         double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), dp1 = d.dot(e1),
@@ -196,7 +196,7 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
       const double shade = 0.45 + 0.55 * lambert;
       cv::Vec3b c;
       switch (t.material) {
-        case Material::kTable:
+        case SceneMaterial::kTable:
           if (options.table_texture == TableTexture::kWood) {
             c = Shade(wood, shade * WoodShade(p.x(), p.y()));
           } else {
@@ -205,20 +205,20 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
             c = Shade(((cx + cy) & 1) ? cv::Vec3d(200, 200, 200) : cv::Vec3d(110, 110, 110), shade);
           }
           break;
-        case Material::kFloor: c = Shade(cv::Vec3d(55, 55, 60), shade); break;
-        case Material::kCloth: {
+        case SceneMaterial::kFloor: c = Shade(cv::Vec3d(55, 55, 60), shade); break;
+        case SceneMaterial::kCloth: {
           // faint weave: thin darker lines every 1/12 of the geodesic range
           double su = std::abs(std::sin(uv_u * 6.0 * M_PI)), sv = std::abs(std::sin(uv_v * 6.0 * M_PI));
           double weave = 0.93 + 0.07 * std::min(1.0, 4.0 * std::min(su, sv));
           c = Shade(cloth_c, shade * weave);
           break;
         }
-        case Material::kGripper: c = Shade(cv::Vec3d(70, 72, 75), shade); break;
-        case Material::kArm: c = Shade(cv::Vec3d(175, 178, 180), shade); break;
+        case SceneMaterial::kGripper: c = Shade(cv::Vec3d(70, 72, 75), shade); break;
+        case SceneMaterial::kArm: c = Shade(cv::Vec3d(175, 178, 180), shade); break;
         default: c = cv::Vec3b(0, 0, 0);
       }
       mrow[x] = static_cast<uint8_t>(t.material);
-      krow[x] = t.material == Material::kCloth ? 255 : 0;
+      krow[x] = t.material == SceneMaterial::kCloth ? 255 : 0;
       double depth = z;
       bool lost = depth > options.max_range;
       if (options.noise) {

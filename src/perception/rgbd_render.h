@@ -42,7 +42,7 @@ struct RgbdOptions {
 struct RgbdFrame {
   cv::Mat color;     ///< CV_8UC3 BGR
   cv::Mat depth;     ///< CV_16UC1, camera z in depth units, 0 = missing
-  cv::Mat material;  ///< CV_8UC1 Material per pixel (noise-free)
+  cv::Mat material;  ///< CV_8UC1 SceneMaterial per pixel (noise-free)
   cv::Mat cloth_mask;  ///< CV_8UC1, 255 where the cloth is visible (the true silhouette)
 };
 

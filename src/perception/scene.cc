@@ -41,7 +41,7 @@ void HandBoxes(const Eigen::Vector3d& g, const ArmGeometry& arm, Box* finger, Bo
   forearm->centre = start + dir * (0.5 * arm.forearm_length);
 }
 
-void AppendBox(const Box& b, Material m, std::vector<SceneTriangle>* out) {
+void AppendBox(const Box& b, SceneMaterial m, std::vector<SceneTriangle>* out) {
   Eigen::Vector3d corner[8];
   for (int k = 0; k < 8; ++k) {
     Eigen::Vector3d s((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
@@ -86,8 +86,8 @@ void AppendHandTriangles(const Eigen::Vector3d& grasp, const ArmGeometry& arm,
                          std::vector<SceneTriangle>* out) {
   Box finger, forearm;
   HandBoxes(grasp, arm, &finger, &forearm);
-  AppendBox(finger, Material::kGripper, out);
-  AppendBox(forearm, Material::kArm, out);
+  AppendBox(finger, SceneMaterial::kGripper, out);
+  AppendBox(forearm, SceneMaterial::kArm, out);
 }
 
 bool InsideHand(const Eigen::Vector3d& p, const Eigen::Vector3d& grasp, const ArmGeometry& arm,

@@ -11,8 +11,9 @@
 
 namespace refold {
 
-/// What a pixel shows (RgbdFrame::material values).
-enum class Material : uint8_t { kNothing = 0, kTable = 1, kFloor = 2, kCloth = 3, kGripper = 4,
+/// What a pixel shows (RgbdFrame::material values). Not `Material`: that is the simulator's
+/// cloth material (sim/model.h).
+enum class SceneMaterial : uint8_t { kNothing = 0, kTable = 1, kFloor = 2, kCloth = 3, kGripper = 4,
                                 kArm = 5 };
 
 /// Simple solids for one hand: a finger block around the grasp point and a forearm box that
@@ -32,7 +33,7 @@ struct ArmGeometry {
 
 struct SceneTriangle {
   std::array<Eigen::Vector3d, 3> v;  ///< world, meters
-  Material material = Material::kNothing;
+  SceneMaterial material = SceneMaterial::kNothing;
 };
 
 /// Appends the 24 triangles (finger block + forearm) of a hand at `grasp` (world, meters).

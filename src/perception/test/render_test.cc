@@ -29,7 +29,7 @@ TEST(RenderRgbd, FlatClothDepthMatchesGeometry) {
   EXPECT_NEAR(box.width, 125, 12);  // the near edge looks wider
   // cloth and table differ in colour
   cv::Scalar cloth = cv::mean(f.color, f.cloth_mask);
-  cv::Scalar table = cv::mean(f.color, f.material == static_cast<int>(Material::kTable));
+  cv::Scalar table = cv::mean(f.color, f.material == static_cast<int>(SceneMaterial::kTable));
   EXPECT_GT(cv::norm(cloth - table), 60.0);
 }
 
@@ -52,7 +52,7 @@ TEST(RenderRgbd, NoiseIsSeededAndGrowsWithRange) {
     int n = 0;
     for (int y = y0; y < y1; ++y) {
       for (int x = 200; x < 440; ++x) {
-        if (t.material.at<uint8_t>(y, x) != static_cast<int>(Material::kTable)) continue;
+        if (t.material.at<uint8_t>(y, x) != static_cast<int>(SceneMaterial::kTable)) continue;
         if (!a.depth.at<uint16_t>(y, x)) continue;
         double d = a.depth.at<uint16_t>(y, x) - double(t.depth.at<uint16_t>(y, x));
         s += d;
@@ -77,8 +77,8 @@ TEST(RenderRgbd, GripperOccludesTheCloth) {
   RgbdFrame without = RenderRgbd(s.mesh, {}, cam, o);
   const int a = cv::countNonZero(with.cloth_mask), b = cv::countNonZero(without.cloth_mask);
   EXPECT_LT(a, b - 100);
-  EXPECT_GT(cv::countNonZero(with.material == static_cast<int>(Material::kGripper)), 100);
-  EXPECT_GT(cv::countNonZero(with.material == static_cast<int>(Material::kArm)), 500);
+  EXPECT_GT(cv::countNonZero(with.material == static_cast<int>(SceneMaterial::kGripper)), 100);
+  EXPECT_GT(cv::countNonZero(with.material == static_cast<int>(SceneMaterial::kArm)), 500);
 }
 
 TEST(RenderRgbd, GrazingSurfacesLoseDepth) {

@@ -107,8 +107,8 @@ TEST(Segment, HandIsExcluded) {
   auto s = testing::LiftedCornerScene();
   Camera cam = DefaultCamera();
   RgbdFrame f = RenderRgbd(s.mesh, s.grippers, cam, RgbdOptions{});
-  cv::Mat hand = (f.material == static_cast<int>(Material::kGripper)) |
-                 (f.material == static_cast<int>(Material::kArm));
+  cv::Mat hand = (f.material == static_cast<int>(SceneMaterial::kGripper)) |
+                 (f.material == static_cast<int>(SceneMaterial::kArm));
   // with the gripper positions, neither gripper nor forearm enters the mask
   cv::Mat mask = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), s.grippers);
   EXPECT_LT(cv::countNonZero(mask & hand), 0.01 * cv::countNonZero(hand));
@@ -119,7 +119,7 @@ TEST(Segment, HandIsExcluded) {
   }
   // without them, the height limit still removes the forearm above max_cloth_height
   cv::Mat blind = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), {});
-  cv::Mat arm = f.material == static_cast<int>(Material::kArm);
+  cv::Mat arm = f.material == static_cast<int>(SceneMaterial::kArm);
   Points bp = BackProjectMask(f.depth, blind, cam, BackProjectOptions{}, {});
   for (int r = 0; r < bp.rows(); ++r) EXPECT_LE(bp(r, 2), 0.2);
   EXPECT_LT(cv::countNonZero(blind & arm), 0.5 * cv::countNonZero(arm));
