@@ -1,0 +1,177 @@
+// `refold sim`: one manipulation in the cloth simulator, and `refold bench sim`.
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <iostream>
+
+#include "cli/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/ply.h"
+#include "data/sequence_io.h"
+#include "render/render.h"
+#include "sim/run.h"
+#include "sim/step.h"
+
+namespace refold::cli {
+namespace {
+
+nlohmann::json MaterialJson(const Model& m) {
+  const Material& mat = m.material;
+  return {{"name", mat.name},
+          {"density", mat.density},
+          {"stretch_compliance", mat.stretch_compliance},
+          {"shear_compliance", mat.shear_compliance},
+          {"bend_compliance", mat.bend_compliance},
+          {"damping", mat.damping},
+          {"table_friction", m.table_mu_k},
+          {"cloth_friction", m.cloth_mu_k}};
+}
+
+nlohmann::json OptionsJson(const SimOptions& o) {
+  return {{"substeps", o.substeps},   {"frame_time", o.frame_time},
+          {"gravity", o.gravity},     {"cloth_side", o.cloth_side},
+          {"thickness", o.thickness}, {"self_collision", o.self_collision},
+          {"tether_slack", o.tether_slack}};
+}
+
+void AddSimCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "sim", "Simulate one manipulation from the flat (or given) cloth and write its frames");
+  struct Args {
+    std::string manipulation, from, material = "default", push, out = ".";
+    double friction = std::nan("");
+    int substeps = SimOptions{}.substeps;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--manipulation", a->manipulation,
+                  "\"U1 V1 U2 V2 DX DY\": geodesic grasps, displacement in normalized units "
+                  "(U2 V2 = nan nan: one hand)")
+      ->required();
+  cmd->add_option("--from", a->from, "start mesh (PLY, 32x32 grid, world frame, m); default flat");
+  cmd->add_option("--material", a->material, "default, tshirt, sweater or swimsuit");
+  cmd->add_option("--friction", a->friction,
+                  "cloth-table friction coefficient (>= 0; default: the material's, 0.3)");
+  cmd->add_option("--push", a->push,
+                  "\"DX DY FROM TO\": the table moves DX DY meters in total, evenly over frames "
+                  "[FROM, TO) of the manipulation (external interference)");
+  cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame");
+  cmd->add_option("--out", a->out, "output directory (created if missing)");
+  cmd->callback([a] {
+    Manipulation m = Manipulation::Parse(a->manipulation);
+    Material material = Material::Named(a->material);
+    SimOptions options;
+    options.substeps = a->substeps;
+    if (!std::isnan(a->friction)) {
+      if (!(a->friction >= 0) || !std::isfinite(a->friction)) {
+        throw std::invalid_argument("--friction must be a finite number >= 0");
+      }
+      options.table_friction = a->friction;
+    }
+    RunOptions run;
+    if (!a->push.empty()) {
+      std::vector<double> p = ParseNumbers(a->push, 4, "--push \"DX DY FROM TO\"");
+      if (p[2] != std::floor(p[2]) || p[3] != std::floor(p[3]) || p[2] < 0 || p[3] <= p[2]) {
+        throw InputError("--push: FROM and TO must be whole frame numbers with 0 <= FROM < TO");
+      }
+      run.push = {p[0], p[1]};
+      run.push_from = static_cast<int>(p[2]);
+      run.push_to = static_cast<int>(p[3]);
+    }
+    Points start = a->from.empty() ? FlatCloth(options.cloth_side) : ReadGridMeshPly(a->from);
+    Model model = BuildModel(material, options);
+    EnsureDirectory(a->out);
+
+    State state = StateFromMesh(model, start);
+    Sequence seq;
+    RunResult r = RunManipulation(model, m, run, &state, &seq);
+    Points final_mesh = state.Positions();
+
+    nlohmann::json summary = {
+        {"manipulation", m.ToArray()},
+        {"frames", seq.frames()},
+        {"motion_frames", r.motion_frames},
+        {"settle_frames", run.arc.settle_frames},
+        {"simulated_s", (seq.frames() - 1) * options.frame_time},
+        {"wall_s", r.wall_s},
+        {"max_strain", r.max_strain},
+        {"max_strain_limit", run.max_strain},
+        {"overstretched", r.overstretched},
+        {"material", MaterialJson(model)},
+        {"sim_options", OptionsJson(options)},
+        {"push", {run.push.x(), run.push.y(), run.push_from, run.push_to}},
+        {"from", a->from.empty() ? "flat" : a->from},
+        {"message", r.message}};
+    WriteGridMeshPly(a->out + "/final.ply", final_mesh);
+    RenderOptions ro;
+    ro.title = "refold sim " + m.ToString();
+    WritePng(a->out + "/final.png", RenderMeshPanels(final_mesh, ro));
+    WriteSequenceFile(a->out + "/frames.h5", seq, summary);
+    WriteJsonFile(a->out + "/summary.json", summary);
+    std::printf("%s\n%d frames (%.2f s simulated) in %.2f s wall; wrote %s/{final.ply,final.png,"
+                "frames.h5,summary.json}\n",
+                r.message.c_str(), seq.frames(), (seq.frames() - 1) * options.frame_time,
+                r.wall_s, a->out.c_str());
+  });
+}
+
+void AddSimBench(CLI::App& app) {
+  CLI::App* bench = Group(app, "bench", "Speed measurements");
+  auto* cmd = bench->add_subcommand(
+      "sim", "Frames per second of the dual-handed half fold -1 -1 -1 1 1.4 0 on one thread");
+  auto json = std::make_shared<bool>(false);
+  auto repeats = std::make_shared<int>(3);
+  cmd->add_flag("--json", *json, "print JSON");
+  cmd->add_option("--repeats", *repeats, "runs; the fastest counts")->check(CLI::PositiveNumber);
+  cmd->callback([json, repeats] {
+    Model model = BuildModel();
+    Manipulation m = Manipulation::Parse("-1 -1 -1 1 1.4 0");
+    // The machine is shared: thread CPU time measures this thread's work whatever else runs;
+    // wall time is reported beside it.
+    auto cpu_now = [] {
+      timespec t;
+      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+      return t.tv_sec + 1e-9 * t.tv_nsec;
+    };
+    double best = 1e30, best_wall = 1e30;
+    int frames = 0;
+    for (int k = 0; k < *repeats; ++k) {
+      State s = StateFromMesh(model, FlatCloth());
+      Sequence seq;
+      auto t0 = std::chrono::steady_clock::now();
+      double c0 = cpu_now();
+      RunManipulation(model, m, RunOptions{}, &s, &seq);
+      best = std::min(best, cpu_now() - c0);
+      best_wall = std::min(
+          best_wall, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      frames = seq.frames() - 1;
+    }
+    double fps = frames / best;
+    if (*json) {
+      nlohmann::json j = {{"benchmark", "sim"},
+                          {"manipulation", "-1 -1 -1 1 1.4 0"},
+                          {"frames", frames},
+                          {"substeps", model.options.substeps},
+                          {"self_collision", model.options.self_collision},
+                          {"cpu_s", best},
+                          {"wall_s", best_wall},
+                          {"frames_per_second", fps},
+                          {"frames_per_second_wall", frames / best_wall}};
+      std::cout << j.dump(2) << "\n";
+    } else {
+      std::printf("sim: %d frames in %.3f s of one thread's CPU time: %.0f frames/s (wall %.0f "
+                  "frames/s; %d substeps, self-collision %s)\n",
+                  frames, best, fps, frames / best_wall, model.options.substeps,
+                  model.options.self_collision ? "on" : "off");
+    }
+  });
+}
+
+CommandRegistrar reg(30, [](CLI::App& app) {
+  AddSimCommand(app);
+  AddSimBench(app);
+});
+
+}  // namespace
+}  // namespace refold::cli

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# CLI tests of `refold sim` and `refold bench sim`: outputs, their content, bad-input errors.
+set -u
+refold=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+pass() { echo "ok   $1"; }
+fail() { echo "FAIL $1"; fails=$((fails + 1)); }
+# expect_error NAME EXPECTED_SUBSTRING CMD...: exit code 2, one stderr line containing the text
+expect_error() {
+  local name=$1 want=$2; shift 2
+  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
+  local lines; lines=$(wc -l <"$tmp/err")
+  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
+  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
+}
+
+"$refold" sim --help >/dev/null && pass "sim --help" || fail "sim --help"
+
+# a short single-handed manipulation: all four outputs, consistent with each other
+short="1 1 nan nan -0.3 0"
+if "$refold" sim --manipulation "$short" --out "$tmp/run" >"$tmp/log" 2>&1; then
+  pass "sim runs"
+else
+  fail "sim runs ($(cat "$tmp/log"))"
+fi
+for f in final.ply final.png frames.h5 summary.json; do
+  [ -s "$tmp/run/$f" ] && pass "writes $f" || fail "writes $f"
+done
+python3 - "$tmp/run/summary.json" <<'PY' && pass "summary content" || fail "summary content"
+import json, sys
+j = json.load(open(sys.argv[1]))
+F = j["frames"]
+assert F == 1 + j["motion_frames"] + 40, j
+assert abs(j["simulated_s"] - (F - 1) * 0.04) < 1e-9
+assert j["material"]["name"] == "default" and j["material"]["table_friction"] == 0.3
+assert j["wall_s"] > 0 and j["max_strain"] < 0.05
+PY
+head -c 3 "$tmp/run/final.ply" | grep -q ply && pass "final.ply is a PLY" || fail "final.ply is a PLY"
+
+# the same run twice gives the same mesh bytes
+"$refold" sim --manipulation "$short" --out "$tmp/run2" >/dev/null 2>&1
+cmp -s "$tmp/run/final.ply" "$tmp/run2/final.ply" && pass "deterministic" || fail "deterministic"
+
+# chaining: start from the previous result; friction and push are recorded
+"$refold" sim --manipulation "-1 -1 nan nan 0.3 0.3" --from "$tmp/run/final.ply" --friction 0.1 \
+  --push "0.02 0 5 15" --material tshirt --out "$tmp/run3" >/dev/null 2>&1 &&
+  python3 -c "
+import json,sys; j=json.load(open('$tmp/run3/summary.json'))
+assert j['material']['name']=='tshirt' and abs(j['material']['table_friction']-0.1)<1e-12
+assert j['push']==[0.02,0,5,15]" && pass "chained run with friction and push" ||
+  fail "chained run with friction and push"
+
+expect_error "unknown material" "unknown material 'silk'" "$refold" sim --manipulation "$short" --material silk --out "$tmp/x"
+expect_error "negative friction" "friction" "$refold" sim --manipulation "$short" --friction -0.2 --out "$tmp/x"
+expect_error "push wrong count" "--push" "$refold" sim --manipulation "$short" --push "1 2 3" --out "$tmp/x"
+expect_error "push not a number" "not a number" "$refold" sim --manipulation "$short" --push "0.1 0 a 5" --out "$tmp/x"
+expect_error "push backwards" "FROM < TO" "$refold" sim --manipulation "$short" --push "0.1 0 9 3" --out "$tmp/x"
+expect_error "push past the end" "push_to" "$refold" sim --manipulation "$short" --push "0.1 0 0 100000" --out "$tmp/x"
+printf 'ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 1 1\n' >"$tmp/two.ply"
+expect_error "from not a grid" "32x32" "$refold" sim --manipulation "$short" --from "$tmp/two.ply" --out "$tmp/x"
+expect_error "bad manipulation" "expected 6 numbers" "$refold" sim --manipulation "1 2" --out "$tmp/x"
+[ ! -e "$tmp/x/final.ply" ] && pass "failed runs write nothing" || fail "failed runs write nothing"
+
+"$refold" bench sim --json --repeats 1 | python3 -c "
+import json,sys; j=json.load(sys.stdin); assert j['frames_per_second'] > 0 and j['frames'] > 200" &&
+  pass "bench sim --json" || fail "bench sim --json"
+
+[ $fails -eq 0 ]

@@ -1,0 +1,135 @@
+#pragma once
+// Constraint projections of the XPBD solver: small stateless functions on plain floats, apart
+// from the bookkeeping (ordering, neighbour lists) in step.cc. Every function moves positions
+// only; velocities are derived from positions at the end of a substep.
+
+#include <cmath>
+
+namespace refold::sim {
+
+/// XPBD distance constraint C = |pa - pb| - rest, one iteration with lambda starting at zero
+/// (small steps: one iteration per substep, Macklin et al. 2019):
+/// dlambda = -C / (wa + wb + alpha / dt^2), p += w * dlambda * grad C.
+/// `alpha_tilde` is compliance / dt^2. Returns nothing; wa = wb = 0 leaves both points.
+inline void ProjectDistance(float& ax, float& ay, float& az, float& bx, float& by, float& bz,
+                            float wa, float wb, float rest, float alpha_tilde) {
+  float dx = ax - bx, dy = ay - by, dz = az - bz;
+  float len2 = dx * dx + dy * dy + dz * dz;
+  float wsum = wa + wb + alpha_tilde;
+  if (len2 < 1e-20f || wsum <= 0.0f) return;
+  float len = std::sqrt(len2);
+  float s = -(len - rest) / (wsum * len);  // dlambda / len
+  ax += wa * s * dx;
+  ay += wa * s * dy;
+  az += wa * s * dz;
+  bx -= wb * s * dx;
+  by -= wb * s * dy;
+  bz -= wb * s * dz;
+}
+
+/// Long-range attachment (tether; Kim, Chentanez, Mueller-Fischer 2012): a free vertex may be
+/// no farther from a held vertex at (hx, hy, hz) than `max_len`, their rest (geodesic) distance
+/// on the flat cloth. Unilateral and one-sided (the held vertex is kinematic). It keeps the
+/// stiff, nearly inextensible cloth from sagging under a few Gauss-Seidel sweeps, a known
+/// weakness of PBD when the whole weight hangs from one or two vertices.
+inline void ProjectTether(float& x, float& y, float& z, float hx, float hy, float hz,
+                          float max_len) {
+  float dx = x - hx, dy = y - hy, dz = z - hz;
+  float len2 = dx * dx + dy * dy + dz * dz;
+  if (len2 <= max_len * max_len) return;
+  float len = std::sqrt(len2);
+  float s = (max_len - len) / len;
+  x += s * dx;
+  y += s * dy;
+  z += s * dz;
+}
+
+/// Position-level Coulomb friction (Macklin et al. 2014, §6.1): `tx, ty, tz` is the tangential
+/// displacement over the substep relative to the other surface and `depth` the penetration
+/// resolved in this substep (normal impulse / mass times dt). Static: the slip is undone when
+/// it is within mu_s * depth; kinetic: it is reduced by mu_k * depth. Returns the factor f in
+/// [0, 1]: the correction is -f * t.
+inline float FrictionFactor(float tx, float ty, float tz, float depth, float mu_s, float mu_k) {
+  float t2 = tx * tx + ty * ty + tz * tz;
+  if (t2 <= 0.0f || depth <= 0.0f) return 0.0f;
+  float t = std::sqrt(t2);
+  if (t < mu_s * depth) return 1.0f;
+  return std::fmin(mu_k * depth / t, 1.0f);
+}
+
+/// Table contact for one free vertex: keeps it above z = 0 and applies friction against the
+/// table, which moved by (tdx, tdy) in this substep. (px, py, pz) is the position at the start
+/// of the substep.
+inline void ProjectTable(float& x, float& y, float& z, float px, float py, float tdx, float tdy,
+                         float mu_s, float mu_k) {
+  if (z >= 0.0f) return;
+  float depth = -z;
+  z = 0.0f;
+  float tx = (x - px) - tdx, ty = (y - py) - tdy;
+  float f = FrictionFactor(tx, ty, 0.0f, depth, mu_s, mu_k);
+  x -= f * tx;
+  y -= f * ty;
+}
+
+/// Cloth-cloth contact of two vertices: pushes them apart to `target` along the line between
+/// them, weighted by inverse mass, and applies friction to their relative tangential motion in
+/// this substep. (pa*, pb*) are the positions at the start of the substep.
+/// Returns whether the pair was in contact.
+inline bool ProjectPair(float& ax, float& ay, float& az, float& bx, float& by, float& bz,
+                        float pax, float pay, float paz, float pbx, float pby, float pbz,
+                        float wa, float wb, float target, float mu_s, float mu_k) {
+  float dx = ax - bx, dy = ay - by, dz = az - bz;
+  float len2 = dx * dx + dy * dy + dz * dz;
+  float wsum = wa + wb;
+  if (len2 >= target * target || len2 < 1e-20f || wsum <= 0.0f) return false;
+  float len = std::sqrt(len2);
+  float nx = dx / len, ny = dy / len, nz = dz / len;
+  float depth = target - len;
+  float ka = wa / wsum, kb = wb / wsum;
+  ax += ka * depth * nx;
+  ay += ka * depth * ny;
+  az += ka * depth * nz;
+  bx -= kb * depth * nx;
+  by -= kb * depth * ny;
+  bz -= kb * depth * nz;
+  // relative displacement over the substep, tangential part
+  float rx = (ax - pax) - (bx - pbx), ry = (ay - pay) - (by - pby), rz = (az - paz) - (bz - pbz);
+  float rn = rx * nx + ry * ny + rz * nz;
+  rx -= rn * nx;
+  ry -= rn * ny;
+  rz -= rn * nz;
+  float f = FrictionFactor(rx, ry, rz, depth, mu_s, mu_k);
+  ax -= ka * f * rx;
+  ay -= ka * f * ry;
+  az -= ka * f * rz;
+  bx += kb * f * rx;
+  by += kb * f * ry;
+  bz += kb * f * rz;
+  return true;
+}
+
+/// Velocity pass of a contact (inelastic, as in Macklin et al. 2019 / Mueller et al. 2020):
+/// the push-out of a penetration must not turn into a separating velocity, or a vertex that
+/// lands on another layer is flung away. Removes the separating part of the relative normal
+/// velocity of a pair that was in contact in this substep.
+inline void InelasticPair(float ax, float ay, float az, float bx, float by, float bz, float& vax,
+                          float& vay, float& vaz, float& vbx, float& vby, float& vbz, float wa,
+                          float wb) {
+  float dx = ax - bx, dy = ay - by, dz = az - bz;
+  float len2 = dx * dx + dy * dy + dz * dz;
+  float wsum = wa + wb;
+  if (len2 < 1e-20f || wsum <= 0.0f) return;
+  float inv = 1.0f / std::sqrt(len2);
+  float nx = dx * inv, ny = dy * inv, nz = dz * inv;
+  float vn = (vax - vbx) * nx + (vay - vby) * ny + (vaz - vbz) * nz;
+  if (vn <= 0.0f) return;
+  float ka = wa / wsum * vn, kb = wb / wsum * vn;
+  vax -= ka * nx;
+  vay -= ka * ny;
+  vaz -= ka * nz;
+  vbx += kb * nx;
+  vby += kb * ny;
+  vbz += kb * nz;
+}
+
+}  // namespace refold::sim

@@ -1,0 +1,112 @@
+#include "sim/model.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace refold {
+namespace {
+
+void Require(bool ok, const char* field, const char* rule) {
+  if (!ok) throw std::invalid_argument(std::string("SimOptions.") + field + " must be " + rule);
+}
+
+// Greedy colouring of one spring kind: constraints are taken in index order and put into the
+// first batch where neither vertex is used yet. On the grid this gives 2 batches per direction
+// (4 per kind); projecting batch by batch is a red-black Gauss-Seidel sweep, whose convergence is
+// as good as the natural order and whose batches are free of write conflicts.
+ConstraintSet Coloured(const std::vector<Spring>& springs, SpringType type, double compliance,
+                       int n) {
+  std::vector<std::vector<int>> batches;
+  std::vector<std::vector<char>> used;
+  for (int s = 0; s < static_cast<int>(springs.size()); ++s) {
+    const Spring& sp = springs[s];
+    if (sp.type != type) continue;
+    size_t k = 0;
+    while (k < batches.size() && (used[k][sp.a] || used[k][sp.b])) ++k;
+    if (k == batches.size()) {
+      batches.emplace_back();
+      used.emplace_back(n, 0);
+    }
+    batches[k].push_back(s);
+    used[k][sp.a] = used[k][sp.b] = 1;
+  }
+  ConstraintSet set;
+  set.compliance = static_cast<float>(compliance);
+  for (const auto& batch : batches) {
+    for (int s : batch) {
+      set.a.push_back(springs[s].a);
+      set.b.push_back(springs[s].b);
+      set.rest.push_back(springs[s].rest);
+    }
+  }
+  return set;
+}
+
+}  // namespace
+
+void SimOptions::Validate() const {
+  Require(substeps >= 1 && substeps <= 1000, "substeps", "in [1, 1000]");
+  Require(frame_time > 0 && std::isfinite(frame_time), "frame_time", "finite and > 0 (s)");
+  Require(gravity >= 0 && std::isfinite(gravity), "gravity", "finite and >= 0 (m/s^2)");
+  Require(cloth_side > 0 && std::isfinite(cloth_side), "cloth_side", "finite and > 0 (m)");
+  Require(thickness > 0 && std::isfinite(thickness), "thickness", "finite and > 0 (m)");
+  Require(collision_margin > 0 && std::isfinite(collision_margin), "collision_margin",
+          "finite and > 0 (m)");
+  Require(std::isnan(table_friction) || (table_friction >= 0 && std::isfinite(table_friction)),
+          "table_friction", "finite and >= 0 (or NaN for the material's value)");
+  Require(std::isnan(cloth_friction) || (cloth_friction >= 0 && std::isfinite(cloth_friction)),
+          "cloth_friction", "finite and >= 0 (or NaN for the material's value)");
+  Require(static_friction_factor >= 1 && std::isfinite(static_friction_factor),
+          "static_friction_factor", "finite and >= 1");
+  Require(std::isfinite(tether_slack), "tether_slack", "finite (negative: no tethers)");
+  Require(max_speed > 0 && std::isfinite(max_speed), "max_speed", "finite and > 0 (m/s)");
+}
+
+double Model::TotalMass() const {
+  double m = 0;
+  for (float v : mass) m += v;
+  return m;
+}
+
+Model BuildModel(const Material& material, const SimOptions& options) {
+  material.Validate();
+  options.Validate();
+  Model model;
+  model.material = material;
+  model.options = options;
+  model.n = kVertices;
+  model.spacing = options.cloth_side / (kGrid - 1);
+  model.dt = options.frame_time / options.substeps;
+  model.rest = FlatCloth(options.cloth_side);
+
+  // lumped masses: a third of each triangle's mass to each of its corners
+  model.mass.assign(model.n, 0.0f);
+  for (const auto& f : GridFaces()) {
+    Eigen::Vector3f e1 = model.rest.row(f[1]) - model.rest.row(f[0]);
+    Eigen::Vector3f e2 = model.rest.row(f[2]) - model.rest.row(f[0]);
+    double area = 0.5 * e1.cross(e2).norm();
+    for (int v : f) model.mass[v] += static_cast<float>(material.density * area / 3.0);
+  }
+  model.inv_mass.resize(model.n);
+  for (int i = 0; i < model.n; ++i) model.inv_mass[i] = 1.0f / model.mass[i];
+
+  std::vector<Spring> springs = GridSprings(model.rest);
+  model.constraints.push_back(
+      Coloured(springs, SpringType::kStretch, material.stretch_compliance, model.n));
+  model.constraints.push_back(
+      Coloured(springs, SpringType::kShear, material.shear_compliance, model.n));
+  model.constraints.push_back(
+      Coloured(springs, SpringType::kBend, material.bend_compliance, model.n));
+
+  model.table_mu_k =
+      std::isnan(options.table_friction) ? material.table_friction : options.table_friction;
+  model.cloth_mu_k =
+      std::isnan(options.cloth_friction) ? material.cloth_friction : options.cloth_friction;
+  model.table_mu_s = options.static_friction_factor * model.table_mu_k;
+  model.cloth_mu_s = options.static_friction_factor * model.cloth_mu_k;
+  // stretch (h) and shear (h sqrt 2) neighbours are held apart by their own constraints
+  model.collision_exclude = 1.5 * model.spacing;
+  return model;
+}
+
+}  // namespace refold

@@ -1,0 +1,107 @@
+#pragma once
+// The immutable half of the simulator (MuJoCo style): material, options, topology, rest state,
+// masses and the constraint list in projection order. Mutable positions and velocities live in
+// State (sim/state.h); step functions take (const Model&, State*), so states copy cheaply and
+// rollouts can run side by side on one model. docs/simulator.md explains the method,
+// docs/materials.md how each preset's numbers were chosen.
+
+#include <Eigen/Dense>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/grid.h"
+#include "core/springs.h"
+
+namespace refold {
+
+/// A cloth material. Compliances are XPBD compliances (inverse stiffness) of the grid springs of
+/// core/springs.h, in m/N: a spring with compliance a pulls with (length - rest) / a newtons.
+struct Material {
+  std::string name = "default";
+  // In-class defaults are the `default` preset (cotton hand towel; docs/materials.md).
+  double density = 0.30;               ///< areal density, kg/m^2
+  double stretch_compliance = 1e-3;    ///< orthogonal neighbours, m/N (1 / 2D Young's modulus)
+  double shear_compliance = 1e-2;      ///< diagonal neighbours, m/N
+  double bend_compliance = 0.0333;     ///< two steps along an axis, m/N
+  double damping = 0.5;                ///< linear drag on velocity, 1/s (air and internal)
+  double table_friction = 0.3;         ///< cloth-table Coulomb coefficient (ARCSim default)
+  double cloth_friction = 0.6;         ///< cloth-cloth Coulomb coefficient (ARCSim default)
+
+  /// `default` (cotton hand towel), `tshirt`, `sweater`, `swimsuit`. Throws InputError listing
+  /// the known names for any other name.
+  static Material Named(const std::string& name);
+  /// The names Named() accepts.
+  static std::vector<std::string> Names();
+  /// Throws std::invalid_argument naming the field unless every value is finite and in range.
+  void Validate() const;
+};
+
+/// Numerical and scene options. Defaults pass the physics tests of src/sim/test at the speed
+/// target (docs/simulator.md).
+struct SimOptions {
+  int substeps = 10;              ///< XPBD substeps per 0.04 s frame (one iteration each)
+  double frame_time = kFrameTime; ///< seconds per frame
+  double gravity = 9.81;          ///< m/s^2, along -z
+  double cloth_side = kClothSide; ///< side of the square cloth at rest, m
+  /// Cloth-cloth collision distance, m: vertices of different layers are kept this far apart.
+  /// Above spacing/sqrt(2) (5.5 mm on the default cloth) so a vertex cannot slip through the
+  /// middle of a grid cell of another layer; about two layers of a hand towel.
+  double thickness = 0.008;
+  bool self_collision = true;     ///< cloth-cloth contact on/off
+  /// Extra search distance of the collision candidate list, m. Candidates are found once per
+  /// frame and again mid-frame only when some vertex has moved more than half of this.
+  double collision_margin = 0.004;
+  /// Cloth-table friction coefficient (kinetic), >= 0; NaN = the material's value.
+  double table_friction = std::numeric_limits<double>::quiet_NaN();
+  /// Cloth-cloth friction coefficient (kinetic), >= 0; NaN = the material's value.
+  double cloth_friction = std::numeric_limits<double>::quiet_NaN();
+  /// Static coefficient = this factor times the kinetic one (1 = ARCSim's single coefficient).
+  double static_friction_factor = 1.0;
+  /// Tethers (long-range attachments) from every vertex to each held vertex allow this much
+  /// strain beyond the rest distance; negative turns them off. 0.01: about the stretch of
+  /// cotton under a few newtons, and a little room so tethers do not fight the stretch springs.
+  double tether_slack = 0.01;
+  /// A vertex faster than this (m/s) means the simulation diverged (ComputeError).
+  double max_speed = 20.0;
+
+  /// Throws std::invalid_argument naming the field and the rule.
+  void Validate() const;
+};
+
+/// Constraint list of one kind of spring, in projection order.
+struct ConstraintSet {
+  std::vector<int> a, b;          ///< vertex indices
+  std::vector<float> rest;        ///< rest lengths, m
+  float compliance = 0;           ///< m/N
+  int size() const { return static_cast<int>(a.size()); }
+};
+
+/// Everything that does not change while simulating. Build with BuildModel; treat as immutable.
+struct Model {
+  Material material;
+  SimOptions options;
+  int n = 0;                      ///< vertex count (kVertices)
+  double spacing = 0;             ///< rest distance of orthogonal neighbours, m
+  double dt = 0;                  ///< substep length, s
+  Points rest;                    ///< rest (flat) positions, n x 3, m
+  std::vector<float> mass;        ///< per vertex, kg (lumped from triangle areas)
+  std::vector<float> inv_mass;    ///< 1 / mass
+  /// Stretch, shear and bend constraints, each ordered in colour batches (no two constraints
+  /// of a batch share a vertex), projected in this order every substep.
+  std::vector<ConstraintSet> constraints;
+  double table_mu_k = 0, table_mu_s = 0;  ///< resolved cloth-table coefficients
+  double cloth_mu_k = 0, cloth_mu_s = 0;  ///< resolved cloth-cloth coefficients
+  /// Collision pairs closer than this at rest are skipped (their stretch/shear constraint
+  /// keeps them apart), m.
+  double collision_exclude = 0;
+
+  /// The rest distance between two vertices (geodesic on the flat cloth), m.
+  double RestDistance(int i, int j) const { return (rest.row(i) - rest.row(j)).norm(); }
+  double TotalMass() const;
+};
+
+/// Builds the 32x32 cloth model. Validates both arguments (std::invalid_argument).
+Model BuildModel(const Material& material = Material{}, const SimOptions& options = SimOptions{});
+
+}  // namespace refold

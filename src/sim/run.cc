@@ -1,0 +1,133 @@
+#include "sim/run.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "sim/step.h"
+
+namespace refold {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Appends one frame of `s` with the given grasp record (hands NaN when not holding).
+void AppendFrame(const State& s, Sequence* seq) {
+  for (int i = 0; i < static_cast<int>(s.x.size()); ++i) {
+    seq->positions.push_back(s.x[i]);
+    seq->positions.push_back(s.y[i]);
+    seq->positions.push_back(s.z[i]);
+  }
+  for (int h = 0; h < 2; ++h) {
+    seq->grasped.push_back(static_cast<int16_t>(s.grasped[h]));
+    for (int k = 0; k < 3; ++k) {
+      seq->hands.push_back(s.holding(h) ? static_cast<float>(s.hands[h][k]) : kNaN);
+      seq->motions.push_back(0.0f);
+    }
+  }
+  seq->table.push_back(static_cast<float>(s.table.x()));
+  seq->table.push_back(static_cast<float>(s.table.y()));
+}
+
+void SetLastMotion(const std::array<Eigen::Vector3d, 2>& motion, const State& s, Sequence* seq) {
+  size_t f = seq->frames() - 1;
+  for (int h = 0; h < 2; ++h) {
+    for (int k = 0; k < 3; ++k) {
+      seq->motions[6 * f + 3 * h + k] = s.holding(h) ? static_cast<float>(motion[h][k]) : 0.0f;
+    }
+  }
+}
+
+}  // namespace
+
+void RunOptions::Validate() const {
+  arc.Validate();
+  if (!push.allFinite()) throw std::invalid_argument("RunOptions.push must be finite (m)");
+  if (push_from < 0) throw std::invalid_argument("RunOptions.push_from must be >= 0");
+  if (!(max_strain > 0) || !std::isfinite(max_strain)) {
+    throw std::invalid_argument("RunOptions.max_strain must be finite and > 0");
+  }
+}
+
+RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOptions& options,
+                          State* state, Sequence* seq) {
+  options.Validate();
+  auto start = std::chrono::steady_clock::now();
+  if (state->holding(0) || state->holding(1)) {
+    throw std::invalid_argument("RunManipulation: the start state must not hold any vertex");
+  }
+  Trajectory t = PlanTrajectory(m, state->Positions(), options.arc);
+  const int total = t.TotalFrames();
+  const bool pushing = options.push_to > options.push_from;
+  if (pushing && options.push_to > total) {
+    std::ostringstream s;
+    s << "RunOptions.push_to (" << options.push_to << ") exceeds the manipulation's " << total
+      << " frames";
+    throw std::invalid_argument(s.str());
+  }
+  const Eigen::Vector2d push_step =
+      pushing ? Eigen::Vector2d(options.push / (options.push_to - options.push_from))
+              : Eigen::Vector2d::Zero();
+
+  // Simulate into a local sequence first, so a diverging run appends nothing.
+  Sequence local;
+  const bool fresh = seq == nullptr || seq->frames() == 0;
+  for (int h = 0; h < t.hands; ++h) Grasp(model, state, h, t.grasp_vertex[h]);
+  RunResult r;
+  r.motion_frames = t.motion_frames;
+  AppendFrame(*state, &local);  // the shared start frame, with this manipulation's grasps
+  for (int f = 0; f < total; ++f) {
+    if (f == t.motion_frames) {
+      for (int h = 0; h < 2; ++h) Release(state, h);
+    }
+    SetLastMotion(t.motions[f], *state, &local);
+    Eigen::Vector2d table = pushing && f >= options.push_from && f < options.push_to
+                                ? push_step
+                                : Eigen::Vector2d::Zero();
+    StepFrame(model, state, t.motions[f], table);
+    if (f < t.motion_frames) r.max_strain = std::max(r.max_strain, GripperStrain(model, *state));
+    AppendFrame(*state, &local);
+  }
+  if (t.motion_frames == total) {  // no settle frames: release at the last frame
+    for (int h = 0; h < 2; ++h) Release(state, h);
+  }
+  r.overstretched = r.max_strain > options.max_strain;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::ostringstream msg;
+  msg << m.ToString() << ": " << t.motion_frames << " motion + " << t.settle_frames
+      << " settle frames, max gripper strain " << r.max_strain;
+  if (r.overstretched) msg << " (over the limit " << options.max_strain << ")";
+  r.message = msg.str();
+
+  if (seq == nullptr) return r;
+  const int first = fresh ? 0 : seq->frames() - 1;
+  if (fresh) {
+    *seq = std::move(local);
+  } else {
+    // frame `first` is shared: its positions and table stay, its grasp record and motions
+    // become this manipulation's
+    for (int k = 0; k < 2; ++k) seq->grasped[2 * first + k] = local.grasped[k];
+    for (int k = 0; k < 6; ++k) {
+      seq->hands[6 * first + k] = local.hands[k];
+      seq->motions[6 * first + k] = local.motions[k];
+    }
+    auto append = [](auto& dst, const auto& src, size_t per_frame) {
+      dst.insert(dst.end(), src.begin() + per_frame, src.end());
+    };
+    append(seq->positions, local.positions, 3 * kVertices);
+    append(seq->grasped, local.grasped, 2);
+    append(seq->hands, local.hands, 6);
+    append(seq->motions, local.motions, 6);
+    append(seq->table, local.table, 2);
+  }
+  std::array<float, 6> row;
+  auto a = m.ToArray();
+  for (int k = 0; k < 6; ++k) row[k] = static_cast<float>(a[k]);
+  seq->manipulations.push_back(row);
+  seq->spans.push_back({first, first + total});
+  return r;
+}
+
+}  // namespace refold

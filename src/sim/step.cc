@@ -1,0 +1,248 @@
+#include "sim/step.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+#include "sim/collision.h"
+#include "sim/constraints.h"
+
+namespace refold {
+namespace {
+
+using sim::CollisionPairs;
+using sim::HashGrid;
+
+// Per-thread scratch buffers, so that StepFrame needs nothing but (model, state) and states
+// stay plain values. Nothing here carries over between frames.
+struct Workspace {
+  std::vector<float> px, py, pz;   // positions at the start of the substep
+  std::vector<float> bx, by, bz;   // positions when the collision list was built
+  std::vector<float> w;            // inverse masses, zero for held vertices
+  std::array<std::vector<float>, 2> tether;  // max distance of each vertex from held vertex h
+  CollisionPairs pairs;
+  std::vector<int> touching;       // pairs in contact in this substep
+  HashGrid grid;
+  void Resize(int n) {
+    for (auto* v : {&px, &py, &pz, &bx, &by, &bz, &w}) v->resize(n);
+  }
+};
+
+Workspace& ThreadWorkspace() {
+  thread_local Workspace ws;
+  return ws;
+}
+
+void BuildPairs(const Model& model, const State& s, float radius, Workspace* ws) {
+  sim::FindCollisionPairs(model, s.x.data(), s.y.data(), s.z.data(), radius, &ws->grid,
+                          &ws->pairs);
+  std::copy(s.x.begin(), s.x.end(), ws->bx.begin());
+  std::copy(s.y.begin(), s.y.end(), ws->by.begin());
+  std::copy(s.z.begin(), s.z.end(), ws->bz.begin());
+}
+
+// Largest squared displacement of any vertex since the candidate list was built.
+float MaxMoved2(const State& s, const Workspace& ws) {
+  float m = 0;
+  for (size_t i = 0; i < s.x.size(); ++i) {
+    float dx = s.x[i] - ws.bx[i], dy = s.y[i] - ws.by[i], dz = s.z[i] - ws.bz[i];
+    m = std::max(m, dx * dx + dy * dy + dz * dz);
+  }
+  return m;
+}
+
+void ProjectConstraints(const Model& model, State* s, const std::vector<float>& w, float dt2) {
+  float* x = s->x.data();
+  float* y = s->y.data();
+  float* z = s->z.data();
+  for (const auto& set : model.constraints) {
+    const float alpha_tilde = set.compliance / dt2;
+    const int* a = set.a.data();
+    const int* b = set.b.data();
+    const float* rest = set.rest.data();
+    for (int c = 0, m = set.size(); c < m; ++c) {
+      int i = a[c], j = b[c];
+      sim::ProjectDistance(x[i], y[i], z[i], x[j], y[j], z[j], w[i], w[j], rest[c], alpha_tilde);
+    }
+  }
+}
+
+// Tether lengths for the vertices held now: (1 + slack) times the rest distance.
+void TetherLengths(const Model& model, const State& s, Workspace* ws) {
+  const double slack = 1.0 + model.options.tether_slack;
+  for (int h = 0; h < 2; ++h) {
+    if (!s.holding(h)) continue;
+    ws->tether[h].resize(model.n);
+    for (int i = 0; i < model.n; ++i) {
+      ws->tether[h][i] = static_cast<float>(slack * model.RestDistance(s.grasped[h], i));
+    }
+  }
+}
+
+// Tethers from every free vertex to each held vertex (sim/constraints.h, ProjectTether).
+void ProjectTethers(const Model& model, State* s, const Workspace& ws) {
+  if (model.options.tether_slack < 0) return;
+  for (int h = 0; h < 2; ++h) {
+    if (!s->holding(h)) continue;
+    const int held = s->grasped[h];
+    const float hx = s->x[held], hy = s->y[held], hz = s->z[held];
+    const float* len = ws.tether[h].data();
+    for (int i = 0; i < model.n; ++i) {
+      if (ws.w[i] == 0.0f) continue;
+      sim::ProjectTether(s->x[i], s->y[i], s->z[i], hx, hy, hz, len[i]);
+    }
+  }
+}
+
+void ProjectPairs(const Model& model, State* s, Workspace& ws) {
+  float* x = s->x.data();
+  float* y = s->y.data();
+  float* z = s->z.data();
+  const float mu_s = static_cast<float>(model.cloth_mu_s);
+  const float mu_k = static_cast<float>(model.cloth_mu_k);
+  const CollisionPairs& p = ws.pairs;
+  ws.touching.clear();
+  for (int c = 0, m = p.size(); c < m; ++c) {
+    int i = p.a[c], j = p.b[c];
+    if (sim::ProjectPair(x[i], y[i], z[i], x[j], y[j], z[j], ws.px[i], ws.py[i], ws.pz[i],
+                         ws.px[j], ws.py[j], ws.pz[j], ws.w[i], ws.w[j], p.target[c], mu_s,
+                         mu_k)) {
+      ws.touching.push_back(c);
+    }
+  }
+}
+
+void InelasticPairs(State* s, const Workspace& ws) {
+  for (int c : ws.touching) {
+    int i = ws.pairs.a[c], j = ws.pairs.b[c];
+    sim::InelasticPair(s->x[i], s->y[i], s->z[i], s->x[j], s->y[j], s->z[j], s->vx[i], s->vy[i],
+                       s->vz[i], s->vx[j], s->vy[j], s->vz[j], ws.w[i], ws.w[j]);
+  }
+}
+
+}  // namespace
+
+void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3d, 2>& hand_motion,
+               const Eigen::Vector2d& table_motion) {
+  State& s = *state;
+  const int n = model.n;
+  const int substeps = model.options.substeps;
+  const float dt = static_cast<float>(model.dt);
+  const float dt2 = dt * dt;
+  const float inv_dt = 1.0f / dt;
+  const float g_dt = static_cast<float>(model.options.gravity * model.dt);
+  const float drag = static_cast<float>(std::exp(-model.material.damping * model.dt));
+  const float tdx = static_cast<float>(table_motion.x() / substeps);
+  const float tdy = static_cast<float>(table_motion.y() / substeps);
+  const float table_mu_s = static_cast<float>(model.table_mu_s);
+  const float table_mu_k = static_cast<float>(model.table_mu_k);
+  const bool collide = model.options.self_collision;
+  const float radius = static_cast<float>(model.options.thickness + model.options.collision_margin);
+  // a pair's distance shrinks by at most twice the largest displacement since the list was built
+  const float rebuild2 = static_cast<float>(0.25 * model.options.collision_margin *
+                                            model.options.collision_margin);
+
+  Workspace& ws = ThreadWorkspace();
+  ws.Resize(n);
+  std::copy(model.inv_mass.begin(), model.inv_mass.end(), ws.w.begin());
+  std::array<Eigen::Vector3d, 2> hand_step;
+  for (int h = 0; h < 2; ++h) {
+    hand_step[h] = hand_motion[h] / substeps;
+    if (s.holding(h)) ws.w[s.grasped[h]] = 0.0f;
+  }
+  if (collide) BuildPairs(model, s, radius, &ws);
+  if (model.options.tether_slack >= 0) TetherLengths(model, s, &ws);
+
+  float* x = s.x.data();
+  float* y = s.y.data();
+  float* z = s.z.data();
+  for (int step = 0; step < substeps; ++step) {
+    // predict: gravity and drag on free vertices
+    for (int i = 0; i < n; ++i) {
+      ws.px[i] = x[i];
+      ws.py[i] = y[i];
+      ws.pz[i] = z[i];
+      float vx = s.vx[i] * drag, vy = s.vy[i] * drag, vz = (s.vz[i] - g_dt) * drag;
+      x[i] += vx * dt;
+      y[i] += vy * dt;
+      z[i] += vz * dt;
+    }
+    // held vertices follow their gripper, moved once per substep (position only: the velocity
+    // below is derived from it, never applied on top of it)
+    for (int h = 0; h < 2; ++h) {
+      if (!s.holding(h)) continue;
+      s.hands[h] += hand_step[h];
+      int v = s.grasped[h];
+      x[v] = static_cast<float>(s.hands[h].x());
+      y[v] = static_cast<float>(s.hands[h].y());
+      z[v] = static_cast<float>(s.hands[h].z());
+    }
+    s.table.x() += table_motion.x() / substeps;
+    s.table.y() += table_motion.y() / substeps;
+
+    ProjectConstraints(model, &s, ws.w, dt2);
+    ProjectTethers(model, &s, ws);
+    if (collide) {
+      if (MaxMoved2(s, ws) > rebuild2) BuildPairs(model, s, radius, &ws);
+      ProjectPairs(model, &s, ws);
+    }
+    for (int i = 0; i < n; ++i) {
+      if (ws.w[i] == 0.0f) continue;
+      sim::ProjectTable(x[i], y[i], z[i], ws.px[i], ws.py[i], tdx, tdy, table_mu_s, table_mu_k);
+    }
+    for (int i = 0; i < n; ++i) {
+      s.vx[i] = (x[i] - ws.px[i]) * inv_dt;
+      s.vy[i] = (y[i] - ws.py[i]) * inv_dt;
+      s.vz[i] = (z[i] - ws.pz[i]) * inv_dt;
+    }
+    if (collide) InelasticPairs(&s, ws);
+  }
+  ++s.frame;
+  CheckDivergence(model, s);
+}
+
+double GripperStrain(const Model& model, const State& state) {
+  if (!state.holding(0) || !state.holding(1)) return 0.0;
+  double rest = model.RestDistance(state.grasped[0], state.grasped[1]);
+  return (state.Position(state.grasped[0]) - state.Position(state.grasped[1])).norm() / rest - 1.0;
+}
+
+double MaxStretchStrain(const Model& model, const State& state) {
+  const ConstraintSet& set = model.constraints[0];
+  double worst = -1.0;
+  for (int c = 0; c < set.size(); ++c) {
+    double len = (state.Position(set.a[c]) - state.Position(set.b[c])).norm();
+    worst = std::max(worst, len / set.rest[c] - 1.0);
+  }
+  return worst;
+}
+
+std::string DivergenceReason(const Model& model, const State& s) {
+  const double max2 = model.options.max_speed * model.options.max_speed;
+  for (int i = 0; i < static_cast<int>(s.x.size()); ++i) {
+    double v2 = double(s.vx[i]) * s.vx[i] + double(s.vy[i]) * s.vy[i] + double(s.vz[i]) * s.vz[i];
+    bool finite = std::isfinite(s.x[i]) && std::isfinite(s.y[i]) && std::isfinite(s.z[i]) &&
+                  std::isfinite(v2);
+    if (!finite || v2 > max2) {
+      std::ostringstream m;
+      m << "simulation diverged at frame " << s.frame << ": vertex " << i;
+      if (!finite) {
+        m << " is not finite";
+      } else {
+        m << " moves at " << std::sqrt(v2) << " m/s (limit SimOptions.max_speed = "
+          << model.options.max_speed << ")";
+      }
+      return m.str();
+    }
+  }
+  return "";
+}
+
+void CheckDivergence(const Model& model, const State& state) {
+  std::string why = DivergenceReason(model, state);
+  if (!why.empty()) throw ComputeError(why);
+}
+
+}  // namespace refold

@@ -1,0 +1,101 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "sim/model.h"
+#include "sim/state.h"
+
+namespace refold {
+namespace {
+
+TEST(Material, NamedPresetsHaveArcsimDensities) {
+  EXPECT_DOUBLE_EQ(Material::Named("tshirt").density, 0.187);
+  EXPECT_DOUBLE_EQ(Material::Named("sweater").density, 0.224);
+  EXPECT_DOUBLE_EQ(Material::Named("swimsuit").density, 0.204);
+  // relative stiffness from ARCSim: the swimsuit stretches most and bends least easily
+  Material t = Material::Named("tshirt"), w = Material::Named("swimsuit");
+  EXPECT_GT(w.stretch_compliance, t.stretch_compliance);
+  EXPECT_LT(w.bend_compliance, t.bend_compliance);
+  EXPECT_DOUBLE_EQ(t.table_friction, 0.3);
+  EXPECT_DOUBLE_EQ(t.cloth_friction, 0.6);
+}
+
+TEST(Material, InClassDefaultsAreTheDefaultPreset) {
+  Material d = Material::Named("default"), m;
+  EXPECT_NEAR(m.density, d.density, 1e-12);
+  EXPECT_NEAR(m.stretch_compliance, d.stretch_compliance, 0.01 * d.stretch_compliance);
+  EXPECT_NEAR(m.shear_compliance, d.shear_compliance, 0.01 * d.shear_compliance);
+  EXPECT_NEAR(m.bend_compliance, d.bend_compliance, 0.01 * d.bend_compliance);
+}
+
+TEST(Material, UnknownNameListsKnownNames) {
+  try {
+    Material::Named("silk");
+    FAIL();
+  } catch (const InputError& e) {
+    std::string what = e.what();
+    EXPECT_NE(what.find("silk"), std::string::npos);
+    EXPECT_NE(what.find("swimsuit"), std::string::npos);
+  }
+}
+
+TEST(SimOptions, ValidateNamesTheField) {
+  SimOptions o;
+  o.table_friction = -0.1;
+  try {
+    o.Validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("table_friction"), std::string::npos);
+  }
+  o = SimOptions{};
+  o.substeps = 0;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_NO_THROW(SimOptions{}.Validate());
+}
+
+TEST(Model, MassAndConstraintCounts) {
+  Model m = BuildModel();
+  EXPECT_NEAR(m.TotalMass(), 0.30 * 0.24 * 0.24, 1e-6);
+  ASSERT_EQ(m.constraints.size(), 3u);
+  EXPECT_EQ(m.constraints[0].size(), 1984);
+  EXPECT_EQ(m.constraints[1].size(), 1922);
+  EXPECT_EQ(m.constraints[2].size(), 1920);
+  // an interior vertex carries 6 triangles' thirds: one cell's area
+  double cell = (0.24 / 31) * (0.24 / 31);
+  EXPECT_NEAR(m.mass[VertexIndex(10, 10)], 0.30 * cell, 1e-9);
+  EXPECT_NEAR(m.dt, 0.04 / m.options.substeps, 1e-15);
+}
+
+TEST(Model, FrictionOverridesTheMaterial) {
+  SimOptions o;
+  o.table_friction = 0.0;
+  Model m = BuildModel(Material::Named("default"), o);
+  EXPECT_EQ(m.table_mu_k, 0.0);
+  EXPECT_DOUBLE_EQ(m.cloth_mu_k, 0.6);
+}
+
+TEST(State, GraspHoldsAndReleaseClears) {
+  Model m = BuildModel();
+  State s = StateFromMesh(m, FlatCloth());
+  Grasp(m, &s, 0, 5);
+  EXPECT_EQ(s.grasped[0], 5);
+  EXPECT_FLOAT_EQ(s.hands[0].x(), FlatCloth()(5, 0));
+  EXPECT_THROW(Grasp(m, &s, 1, 5), std::invalid_argument);
+  EXPECT_THROW(Grasp(m, &s, 2, 6), std::invalid_argument);
+  EXPECT_THROW(Grasp(m, &s, 1, 1024), std::invalid_argument);
+  Release(&s, 0);
+  EXPECT_EQ(s.grasped[0], -1);
+  EXPECT_TRUE(std::isnan(s.hands[0].x()));
+}
+
+TEST(State, FromMeshRejectsWrongSize) {
+  Model m = BuildModel();
+  Points p(10, 3);
+  p.setZero();
+  EXPECT_THROW(StateFromMesh(m, p), InputError);
+}
+
+}  // namespace
+}  // namespace refold
