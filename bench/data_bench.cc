@@ -3,7 +3,7 @@
 // paper's 3691 sequences is (3691 / sequences) x the dataset time; docs/data-format.md and the
 // README give the measured figures.
 //
-//   build/bench/data_bench --benchmark_min_time=1x
+//   build/bench/data_bench        (about 2 minutes on the 2-core machine)
 
 #include <benchmark/benchmark.h>
 #include <unistd.h>
