@@ -97,13 +97,11 @@ void AddGenerate(CLI::App& app) {
       std::snprintf(buf, sizeof buf, "%.1f frames/s", s > 0 ? frames / s : 0.0);
       return std::string(buf);
     };
-    long last_frames = 0;
     c.progress = [&](long done, long, long frames) {
-      last_frames = frames;
       progress.Update(done, -1, frames_per_s(frames));
     };
     GenerateSummary s = Generate(*o, *out, c);
-    if (todo > 0) progress.Finish(frames_per_s(last_frames));
+    if (todo > 0) progress.Finish();
     nlohmann::json meta = ReadMeta(*out);
     int parts = PartCount(o->sequences, o->sequences_per_part);
     int present = 0;
