@@ -57,6 +57,17 @@ double ValidationLoss(Predictor& predictor, const std::vector<ManipulationExampl
   return weight > 0 ? sum / weight : 0.0;
 }
 
+void CheckTrainOutput(const std::string& out_dir, bool resume) {
+  const std::string ckpt = (fs::path(out_dir) / "checkpoint").string();
+  if (resume && !nn::HasCheckpoint(ckpt)) {
+    throw InputError("--resume: no checkpoint in " + ckpt);
+  }
+  if (!resume && nn::HasCheckpoint(ckpt)) {
+    throw InputError(out_dir + " already holds a training checkpoint: pass --resume to continue "
+                     "or choose another --out");
+  }
+}
+
 TrainSummary TrainPredictor(const PredictorConfig& config,
                             const std::vector<ManipulationExample>& train,
                             const std::vector<ManipulationExample>& val,
@@ -79,16 +90,11 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   nn::TrainState state;
   state.stopping.patience = options.patience;
   state.stopping.min_delta = options.min_delta;
+  CheckTrainOutput(out_dir, resume);
   if (resume) {
-    if (!nn::HasCheckpoint(ckpt)) {
-      throw InputError("--resume: no checkpoint in " + ckpt);
-    }
     state = nn::LoadCheckpoint(ckpt, *net, adam);
     state.stopping.patience = options.patience;  // options may change on resume
     state.stopping.min_delta = options.min_delta;
-  } else if (nn::HasCheckpoint(ckpt)) {
-    throw InputError(out_dir + " already holds a training checkpoint: pass --resume to continue "
-                     "or choose another --out");
   }
   nn::CsvLog log((fs::path(out_dir) / "train_log.csv").string(),
                  {"epoch", "step", "train_loss", "val_loss", "best_val_loss", "seconds"});

@@ -52,6 +52,10 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
                             const TrainOptions& options, const std::string& out_dir, bool resume,
                             const std::string& dataset_id = "");
 
+/// Throws InputError when `out_dir` holds a checkpoint and `resume` is false, or holds none
+/// and `resume` is true (checked by TrainPredictor too; commands call it before loading data).
+void CheckTrainOutput(const std::string& out_dir, bool resume);
+
 /// Validation loss: masked MSE over fixed start frames, no rotation.
 double ValidationLoss(class Predictor& predictor, const std::vector<ManipulationExample>& val,
                       int starts, int max_frames, int batch);

@@ -1,0 +1,108 @@
+#!/usr/bin/env bash
+# CLI tests of `refold train predictor`, `refold predict`, `refold eval prediction` and
+# `refold bench predict` on a tiny generated dataset and a tiny net, and the bad-input errors
+# (exit 2, one line on stderr naming the problem).
+set -u
+refold=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+pass() { echo "ok   $1"; }
+fail() { echo "FAIL $1"; fails=$((fails + 1)); }
+expect_error() {
+  local name=$1 want=$2; shift 2
+  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
+  local lines; lines=$(wc -l <"$tmp/err")
+  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
+  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
+}
+
+"$refold" generate --sequences 3 --out "$tmp/ds" --seed 5 --manipulations-per-sequence 1 \
+  --speed 0.6 --substeps 4 --sequences-per-part 1 >/dev/null 2>"$tmp/gen.err" \
+  && pass "tiny dataset" || { fail "tiny dataset ($(cat "$tmp/gen.err"))"; echo "$fails failed"; exit 1; }
+
+"$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model" --epochs 1 \
+  --batch 2 --max-frames 20 >"$tmp/train.out" 2>"$tmp/train.err" \
+  && pass "train predictor" || fail "train predictor ($(cat "$tmp/train.err"))"
+[ -f "$tmp/model/model.pt" ] && [ -f "$tmp/model/model.json" ] && [ -f "$tmp/model/train_log.csv" ] \
+  && [ -f "$tmp/model/checkpoint/state.json" ] && pass "model folder layout" || fail "model folder layout"
+grep -q "epoch 1" "$tmp/train.err" && pass "train progress" || fail "train progress ($(cat "$tmp/train.err"))"
+"$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model" --epochs 2 \
+  --batch 2 --max-frames 20 --resume >"$tmp/resume.out" 2>&1 \
+  && grep -q "after 2 epochs" "$tmp/resume.out" && [ "$(wc -l <"$tmp/model/train_log.csv")" -eq 3 ] \
+  && pass "train --resume" || fail "train --resume ($(cat "$tmp/resume.out"))"
+expect_error "train into a used folder without --resume" "pass --resume" \
+  "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model" --epochs 1
+expect_error "train on a missing dataset" "not a dataset directory" \
+  "$refold" train predictor --dataset "$tmp/nope" --out "$tmp/m2"
+
+# a flat start mesh and a half fold's motions from `refold manip --json`
+"$refold" manip --manipulation "-1 -1 -1 1 1.4 0" --json >"$tmp/motions.json" \
+  && pass "manip --json motions" || fail "manip --json motions"
+python3 - "$tmp" <<'PY'
+import struct, sys
+t = sys.argv[1]
+# a flat 32x32 grid as ASCII PLY (world frame, meters)
+with open(t + "/flat.ply", "w") as f:
+    f.write("ply\nformat ascii 1.0\nelement vertex 1024\nproperty float x\nproperty float y\n"
+            "property float z\nend_header\n")
+    for i in range(32):
+        for j in range(32):
+            f.write("%f %f 0\n" % (0.12 * (-1 + 2 * i / 31), 0.12 * (-1 + 2 * j / 31)))
+import json
+m = json.load(open(t + "/motions.json"))["motions"]
+json.dump({"motions": [r[:5] for r in m]}, open(t + "/narrow.json", "w"))
+bad = [list(r) for r in m]; bad[3][1] = None
+json.dump({"motions": bad}, open(t + "/nan.json", "w"))
+PY
+"$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/model" --out "$tmp/pred" >"$tmp/pred.out" 2>&1 \
+  && [ -s "$tmp/pred/final.ply" ] && [ -s "$tmp/pred/final.png" ] \
+  && pass "predict" || fail "predict ($(cat "$tmp/pred.out"))"
+"$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/model" --out "$tmp/pred_all" --all-frames >/dev/null 2>&1 \
+  && [ "$(ls "$tmp/pred_all" | grep -c '^frame_')" -eq "$(python3 -c "import json;print(len(json.load(open('$tmp/motions.json'))['motions']))")" ] \
+  && cmp -s "$tmp/pred/final.ply" "$tmp/pred_all/final.ply" \
+  && pass "predict --all-frames" || fail "predict --all-frames"
+
+expect_error "motions of the wrong width" "expected 6" \
+  "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/narrow.json" \
+  --model "$tmp/model" --out "$tmp/p2"
+expect_error "NaN motions" "non-finite" \
+  "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/nan.json" \
+  --model "$tmp/model" --out "$tmp/p2"
+expect_error "grasp outside the cloth" "outside the cloth" \
+  "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1.5 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/model" --out "$tmp/p2"
+expect_error "motions for a hand that holds nothing" "holds nothing" \
+  "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 nan nan" --motions "$tmp/motions.json" \
+  --model "$tmp/model" --out "$tmp/p2"
+mkdir -p "$tmp/foreign" && echo "hello" >"$tmp/foreign/model.pt" && echo '{"a": 1}' >"$tmp/foreign/model.json"
+expect_error "foreign model" "not a refold model" \
+  "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/foreign" --out "$tmp/p2"
+cp -r "$tmp/model" "$tmp/corrupt" && head -c 1000 "$tmp/model/model.pt" >"$tmp/corrupt/model.pt"
+expect_error "truncated model" "truncated" \
+  "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/corrupt" --out "$tmp/p2"
+expect_error "missing model" "no such directory" \
+  "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/none" --out "$tmp/p2"
+[ ! -e "$tmp/p2/final.ply" ] && pass "nothing written on errors" || fail "nothing written on errors"
+
+"$refold" eval prediction --model "$tmp/model" --dataset "$tmp/ds" --out "$tmp/report" \
+  >"$tmp/eval.out" 2>&1 && python3 - "$tmp/report.json" <<'PY' \
+  && [ -s "$tmp/report.md" ] && [ -s "$tmp/report_along.png" ] \
+  && pass "eval prediction" || fail "eval prediction ($(cat "$tmp/eval.out"))"
+import json, sys
+j = json.load(open(sys.argv[1]))
+for h in ("50", "100", "200"):
+    r = j["table3"][h]
+    assert r["test"] > 0 and r["train"] > 0 and r["time_ms"] > 0, r
+assert j["rotation"]["rotated"] > 0
+PY
+
+"$refold" bench predict --help | grep -q -- "--json" && pass "bench predict --help" \
+  || fail "bench predict --help"
+
+if [ $fails -eq 0 ]; then echo "all passed"; else echo "$fails failed"; exit 1; fi
