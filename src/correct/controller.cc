@@ -64,6 +64,14 @@ std::vector<double> FoldResult::correction_times() const {
   return t;
 }
 
+std::vector<double> FoldResult::correction_cpu_times() const {
+  std::vector<double> t;
+  for (const auto& c : checks) {
+    if (c.corrected) t.push_back(c.correction_cpu_s);
+  }
+  return t;
+}
+
 ShapeEstimate SimEstimator::Estimate(const Model& model, const State& state) {
   ShapeEstimate e;
   e.mesh = state.Positions();
@@ -188,6 +196,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
         c.correction_s = Seconds(tc);
         c.corrected = true;
         c.correction_iterations = cs.iterations;
+        c.correction_cpu_s = cs.cpu_s;
         c.predicted_mse_after = cs.final_mse;
         for (size_t k = 0; k < fresh.size(); ++k) {  // settle frames and idle hands stay zero
           for (int h = 0; h < 2; ++h) {

@@ -106,6 +106,7 @@ struct CheckRecord {
   bool corrected = false;        ///< a correction ran
   double predicted_mse_after = 0;  ///< MSE part of the corrected trajectory's loss (normalized)
   double correction_s = 0;       ///< wall time of the correction
+  double correction_cpu_s = 0;   ///< its process CPU time (CorrectionSummary::cpu_s)
   int correction_iterations = 0;
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
   double estimate_s = 0, predict_s = 0;
@@ -124,6 +125,7 @@ struct FoldResult {
   double wall_s = 0;
   int corrections() const;
   std::vector<double> correction_times() const;
+  std::vector<double> correction_cpu_times() const;
 };
 
 /// Runs manipulation `m` from `start` (world mesh, at rest) on `model` with the disturbance and

@@ -77,6 +77,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"corrected", c.corrected},
                       {"predicted_error_after", c.predicted_mse_after},
                       {"correction_s", c.correction_s},
+                      {"correction_cpu_s", c.correction_cpu_s},
                       {"correction_iterations", c.correction_iterations},
                       {"late_frames", c.late_frames},
                       {"estimate_s", c.estimate_s},
@@ -96,7 +97,7 @@ ErrorSeries SeriesOf(const FoldResult& r, const std::string& label, const cv::Sc
 
 cv::Mat PlotErrors(const std::vector<ErrorSeries>& series, double threshold,
                    const std::string& title) {
-  const int w = 640, h = 400, left = 70, right = 20, top = 40, bottom = 50;
+  const int w = 640, h = 420, left = 70, right = 20, top = 60, bottom = 50;
   cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
   double xmax = 10, ymax = threshold * 2;
   for (const auto& s : series) {
@@ -133,7 +134,7 @@ cv::Mat PlotErrors(const std::vector<ErrorSeries>& series, double threshold,
   cv::putText(img, "predicted MSE to goal", {left, 16}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
               cv::LINE_AA);
   cv::putText(img, title, {left, 33}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
-  int ly = top + 10;
+  int lx = w - right - 360;  // legend in the top margin, right of the title
   for (const auto& s : series) {
     for (size_t k = 1; k < s.points.size(); ++k) {
       cv::Point a(static_cast<int>(px(s.points[k - 1].first)),
@@ -152,10 +153,10 @@ cv::Mat PlotErrors(const std::vector<ErrorSeries>& series, double threshold,
       cv::circle(img, {static_cast<int>(px(f)), static_cast<int>(py(e))}, 3, s.color, -1,
                  cv::LINE_AA);
     }
-    cv::line(img, {w - right - 170, ly}, {w - right - 140, ly}, s.color, 2);
-    cv::putText(img, s.label, {w - right - 135, ly + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
+    cv::line(img, {lx, 48}, {lx + 30, 48}, s.color, 2);
+    cv::putText(img, s.label, {lx + 35, 52}, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
                 cv::LINE_AA);
-    ly += 18;
+    lx += 180;
   }
   return img;
 }

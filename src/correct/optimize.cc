@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <ctime>
+
 #include "core/error.h"
 
 namespace refold::correct {
@@ -256,10 +258,12 @@ CorrectionSummary OptimizeTrajectory(const predict::Predictor& predictor, Trajec
   options.Validate();
   CheckProblem(*p);
   const auto start = Clock::now();
+  const std::clock_t cpu0 = std::clock();
   CorrectionSummary s = options.method == Method::kAdam ? RunAdam(predictor, p, options, start)
                                                         : RunCem(predictor, p, options, start);
   s.method = ToString(options.method);
   s.time_s = Seconds(start);
+  s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   s.converged = s.final_loss < options.loss_threshold;
   std::ostringstream msg;
   msg << s.method << ": loss " << s.initial_loss << " -> " << s.final_loss << " in "

@@ -77,6 +77,7 @@ struct CorrectionSummary {
   double initial_mse = 0;      ///< MSE(s*, ŝ_n) parts of the two
   double final_mse = 0;
   double time_s = 0;           ///< wall-clock seconds
+  double cpu_s = 0;            ///< process CPU seconds (the wall time inflates on a loaded machine)
   bool converged = false;      ///< final_loss < loss_threshold
   std::string message;
 };
