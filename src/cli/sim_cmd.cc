@@ -30,7 +30,8 @@ nlohmann::json MaterialJson(const Model& m) {
 }
 
 nlohmann::json OptionsJson(const SimOptions& o) {
-  return {{"substeps", o.substeps},   {"frame_time", o.frame_time},
+  return {{"substeps", o.substeps},   {"stretch_iterations", o.stretch_iterations},
+          {"frame_time", o.frame_time},
           {"gravity", o.gravity},     {"cloth_side", o.cloth_side},
           {"thickness", o.thickness}, {"self_collision", o.self_collision},
           {"tether_slack", o.tether_slack}};

@@ -46,6 +46,8 @@ ConstraintSet Coloured(const std::vector<Spring>& springs, SpringType type, doub
 
 void SimOptions::Validate() const {
   Require(substeps >= 1 && substeps <= 1000, "substeps", "in [1, 1000]");
+  Require(stretch_iterations >= 1 && stretch_iterations <= 100, "stretch_iterations",
+          "in [1, 100]");
   Require(frame_time > 0 && std::isfinite(frame_time), "frame_time", "finite and > 0 (s)");
   Require(gravity >= 0 && std::isfinite(gravity), "gravity", "finite and >= 0 (m/s^2)");
   Require(cloth_side > 0 && std::isfinite(cloth_side), "cloth_side", "finite and > 0 (m)");

@@ -41,6 +41,9 @@ struct Material {
 /// target (docs/simulator.md).
 struct SimOptions {
   int substeps = 10;              ///< XPBD substeps per 0.04 s frame (one iteration each)
+  /// Sweeps over the stretch and shear constraints per substep (bend gets one). Two halve the
+  /// strain of a cloth hanging from its corners (10 % -> 5 %) for ~25 % more time.
+  int stretch_iterations = 2;
   double frame_time = kFrameTime; ///< seconds per frame
   double gravity = 9.81;          ///< m/s^2, along -z
   double cloth_side = kClothSide; ///< side of the square cloth at rest, m

@@ -69,6 +69,21 @@ void ProjectConstraints(const Model& model, State* s, const std::vector<float>& 
   }
 }
 
+// Extra sweep over the stretch and shear constraints only.
+void ProjectStretch(const Model& model, State* s, const std::vector<float>& w, float dt2) {
+  float* x = s->x.data();
+  float* y = s->y.data();
+  float* z = s->z.data();
+  for (int k = 0; k < 2; ++k) {
+    const ConstraintSet& set = model.constraints[k];
+    const float alpha_tilde = set.compliance / dt2;
+    for (int c = 0, m = set.size(); c < m; ++c) {
+      int i = set.a[c], j = set.b[c];
+      sim::ProjectDistance(x[i], y[i], z[i], x[j], y[j], z[j], w[i], w[j], set.rest[c], alpha_tilde);
+    }
+  }
+}
+
 // Tether lengths for the vertices held now: (1 + slack) times the rest distance.
 void TetherLengths(const Model& model, const State& s, Workspace* ws) {
   const double slack = 1.0 + model.options.tether_slack;
@@ -183,6 +198,7 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     s.table.y() += table_motion.y() / substeps;
 
     ProjectConstraints(model, &s, ws.w, dt2);
+    for (int it = 1; it < model.options.stretch_iterations; ++it) ProjectStretch(model, &s, ws.w, dt2);
     ProjectTethers(model, &s, ws);
     if (collide) {
       if (MaxMoved2(s, ws) > rebuild2) BuildPairs(model, s, radius, &ws);
