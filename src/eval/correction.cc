@@ -98,7 +98,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"table_friction", base.material.table_friction},
       {"speed", base.controller.arc.speed},
       {"predictor", models.predictor->config().preset}};
-  std::vector<double> all_times;
+  std::vector<double> all_times, all_cpu;
   nlohmann::json runs = nlohmann::json::array();
   const auto t0 = std::chrono::steady_clock::now();
   for (correct::Scenario sc : options.scenarios) {
@@ -124,8 +124,10 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
         err[with].push_back(e);
         iou[with].push_back(u);
         auto ct = r.correction_times();
+        auto cc = r.correction_cpu_times();
         if (with == 1) {
           times.insert(times.end(), ct.begin(), ct.end());
+          all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
           corrections += r.corrections();
         }
         runs.push_back({{"scenario", name},
@@ -135,6 +137,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                         {"iou", u},
                         {"corrections", r.corrections()},
                         {"correction_s", ct},
+                        {"correction_cpu_s", cc},
                         {"motion_frames", r.motion_frames},
                         {"wall_s", r.wall_s}});
         if (options.progress) {
@@ -157,6 +160,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   }
   report["correction_time_s"] = {
       {"median", Num(Median(all_times))}, {"max", Num(Max(all_times))}, {"count", all_times.size()}};
+  report["correction_cpu_s"] = {{"median", Num(Median(all_cpu))}, {"max", Num(Max(all_cpu))}};
   report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report["runs"] = runs;
   return report;
@@ -190,7 +194,9 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
       {"none", "0.022 / 0.026"}, {"slip", "0.048 / 0.059"}, {"push", "0.031 / n/a"}};
   const std::map<std::string, std::string> title = {
       {"none", "1. Undisturbed"}, {"slip", "2. Cloth slipping"}, {"push", "3. External disruption"}};
-  for (auto& [name, row] : r["table4"].items()) {
+  for (const std::string name : {"none", "slip", "push"}) {
+    if (!r["table4"].contains(name)) continue;
+    const auto& row = r["table4"][name];
     md << "| " << title.at(name) << " | " << f(row["with_correction"]) << " | "
        << f(row["without_correction"]) << " | " << paper.at(name) << " | "
        << f(r["iou"][name]["with_correction"], 3) << " | "
@@ -198,7 +204,9 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
   }
   md << "\nCorrection time on this CPU (" << r["correction_time_s"]["count"].get<int>()
      << " corrections): median " << f(r["correction_time_s"]["median"], 3) << " s, max "
-     << f(r["correction_time_s"]["max"], 3) << " s (paper: 1-20 s).\n\n"
+     << f(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
+     << f(r["correction_cpu_s"]["median"], 3) << " s, max " << f(r["correction_cpu_s"]["max"], 3)
+     << " s (wall time includes waiting for a core on a shared machine).\n\n"
      << "Settings: start perturbation N(0, " << st["perturbation"]["translation_m"].get<double>()
      << " m) per axis and N(0, " << st["perturbation"]["rotation_deg"].get<double>()
      << " deg) about z (seed " << st["perturbation"]["seed"].get<uint64_t>()
