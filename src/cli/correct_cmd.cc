@@ -23,6 +23,7 @@ struct CommonArgs {
   std::string models;
   bool realtime = false;
   uint64_t seed = 0;
+  correct::ScenarioOptions scenario_options;
 };
 
 void AddCommon(CLI::App* cmd, CommonArgs* a) {
@@ -31,6 +32,10 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--realtime", a->realtime,
                 "let the old trajectory run while a correction is computed");
   cmd->add_option("--optimizer", a->optimizer, "adam (paper §VI) | cem (batched candidates)");
+  cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
+                  "cloth-table friction of the slip scenario");
+  cmd->add_option("--push-distance", a->scenario_options.push_distance,
+                  "table travel of the push scenario, m");
   cmd->add_option("--models", a->models, "folder with predictor/ (and vtm/ for --estimate rgbd)")
       ->required();
 }
@@ -43,6 +48,8 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.controller.realtime = a.realtime;
   o.rgbd_seed = a.seed;
+  o.scenario_options = a.scenario_options;
+  o.scenario_options.Validate();
   return o;
 }
 

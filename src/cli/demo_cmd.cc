@@ -36,7 +36,7 @@ void AddDemo(CLI::App& app) {
               "trajectory correction; writes a report");
   struct Args {
     std::string models = correct::DefaultModelsDir(), out = "demo", estimate = "rgbd";
-    std::string manipulation = "1 -1 1 1 -1.4 0", scenario = "push", optimizer = "adam";
+    std::string manipulation = "1 -1 1 1 -1.4 0", scenario = "push", optimizer = "cem";
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--models", a->models, "folder with vtm/ and predictor/")->capture_default_str();
