@@ -1,0 +1,180 @@
+#include "correct/controller.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "core/metrics.h"
+#include "sim/run.h"
+
+namespace refold::correct {
+namespace {
+
+// Predicts goal + offset with a scripted NormalizedMse per check; Correct records its calls and
+// adds `shift` (world m per frame, hand 0, y) to every row it is given (settle rows included,
+// which the controller must zero again).
+class FakePlanner : public Planner {
+ public:
+  std::vector<double> errors;
+  std::vector<int> corrected_at, free_frames;
+  double shift = 0.0005;
+  double sleep_s = 0;
+  Points goal;
+
+  Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override {
+    const double e = calls_ < static_cast<int>(errors.size()) ? errors[calls_] : 0.0;
+    ++calls_;
+    Points p = goal;
+    p.array() += static_cast<float>(std::sqrt(e) / kNormScale);
+    return p;
+  }
+  CorrectionSummary Correct(const ShapeEstimate& now, const Points& g, int free,
+                            HandMotions* motions) override {
+    corrected_at.push_back(frame_of_call_.empty() ? -1 : 0);
+    free_frames.push_back(free);
+    if (sleep_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
+    for (auto& row : *motions) row[0].y() += shift;
+    CorrectionSummary s;
+    s.iterations = 1;
+    return s;
+  }
+
+ private:
+  int calls_ = 0;
+  std::vector<int> frame_of_call_;
+};
+
+const Manipulation kShort = Manipulation::Parse("1 1 nan nan -0.3 0");
+
+struct Scene {
+  Model model = BuildModel();
+  Points start = FlatCloth();
+  Points goal = FlatCloth();
+};
+
+TEST(Controller, TriggerFiresExactlyWhenThePredictedErrorExceedsTheThreshold) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.shift = 0;
+  planner.errors = {0.0029, 0.0031, 0.002, 0.02, 0.001, 0.0031, 0.0};
+  SimEstimator est;
+  ControllerOptions o;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  ASSERT_GE(r.checks.size(), 2u);
+  std::vector<int> want_free;
+  for (size_t k = 0; k < r.checks.size(); ++k) {
+    const auto& c = r.checks[k];
+    EXPECT_EQ(c.frame, 10 * static_cast<int>(k));
+    const double want = k < planner.errors.size() ? planner.errors[k] : 0.0;
+    EXPECT_NEAR(c.predicted_mse, want, 1e-6) << k;
+    EXPECT_EQ(c.triggered, want > 0.003) << k;
+    EXPECT_EQ(c.corrected, want > 0.003) << k;
+    if (want > 0.003) want_free.push_back(r.motion_frames - c.frame);
+  }
+  EXPECT_EQ(planner.free_frames, want_free);
+  // checks only while the hands move, every 10 frames
+  EXPECT_LT(r.checks.back().frame, r.motion_frames);
+  EXPECT_GE(r.checks.back().frame + 10, r.motion_frames);
+}
+
+TEST(Controller, WithoutCorrectionItOnlyWatches) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.errors = {0.01, 0.01, 0.01};
+  SimEstimator est;
+  ControllerOptions o;
+  o.correct = false;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  EXPECT_TRUE(r.checks[0].triggered);
+  EXPECT_FALSE(r.checks[0].corrected);
+  EXPECT_TRUE(planner.free_frames.empty());
+  EXPECT_EQ(r.corrections(), 0);
+}
+
+TEST(Controller, OpenLoopReplaysTheSimulatorsOwnRun) {
+  Scene s;
+  ControllerOptions o;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  State state = StateFromMesh(s.model, s.start);
+  RunManipulation(s.model, kShort, RunOptions{}, &state, nullptr);
+  EXPECT_EQ(MeanVertexError(r.outcome, state.Positions()), 0.0);
+  EXPECT_EQ(r.total_frames, r.motion_frames + 40);
+  EXPECT_TRUE(r.checks.empty());
+}
+
+TEST(Controller, CorrectedMotionsRunAndSettleFramesStayZero) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.errors = {0.01};  // one correction at frame 0
+  SimEstimator est;
+  ControllerOptions o;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  ASSERT_EQ(r.executed.size(), open.executed.size());
+  for (int f = 0; f < r.total_frames; ++f) {
+    if (f < r.motion_frames) {
+      EXPECT_NEAR(r.executed[f][0].y() - open.executed[f][0].y(), planner.shift, 1e-12) << f;
+    } else {
+      EXPECT_EQ(r.executed[f][0].norm(), 0.0) << f;
+    }
+    EXPECT_EQ(r.executed[f][1].norm(), 0.0) << f;  // hand 1 holds nothing
+  }
+  EXPECT_GT(MeanVertexError(r.outcome, open.outcome), 0.0);
+}
+
+TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewReleasePoint) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.errors = {0.01};
+  planner.sleep_s = 0.1;  // 2.5 frames of 0.04 s -> 3 late frames
+  SimEstimator est;
+  ControllerOptions o;
+  o.realtime = true;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  ASSERT_TRUE(r.checks[0].corrected);
+  const int late = r.checks[0].late_frames;
+  EXPECT_GE(late, 3);
+  for (int f = 0; f < late; ++f) EXPECT_EQ(r.executed[f][0], open.executed[f][0]) << f;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum_open = Eigen::Vector3d::Zero();
+  for (int f = 0; f < r.motion_frames; ++f) {
+    sum += r.executed[f][0];
+    sum_open += open.executed[f][0];
+  }
+  EXPECT_NEAR(sum.y() - sum_open.y(), planner.shift * r.motion_frames, 1e-9);
+  // no check runs while the correction is pending
+  if (r.checks.size() > 1) {
+    EXPECT_GE(r.checks[1].frame, late);
+  }
+}
+
+TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {
+  Scene s;
+  ControllerOptions o;
+  Disturbance d = DisturbanceFor(Scenario::kPush, kShort, s.start, o.arc);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, d, o, nullptr, nullptr);
+  ASSERT_EQ(static_cast<int>(r.table.size()), r.total_frames);
+  Eigen::Vector2d prev = Eigen::Vector2d::Zero();
+  for (int f = 0; f < r.total_frames; ++f) {
+    const double moved = (r.table[f] - prev).norm();
+    if (f >= d.push_from && f < d.push_to) {
+      EXPECT_GT(moved, 0.0) << f;
+    } else {
+      EXPECT_EQ(moved, 0.0) << f;
+    }
+    prev = r.table[f];
+  }
+  EXPECT_NEAR(r.table.back().norm(), 0.03, 1e-9);
+  EXPECT_LT(r.table.back().x(), 0);  // along d = (-0.3, 0)
+  // the cloth went with the table
+  FoldResult still = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  EXPECT_GT(MeanVertexError(r.outcome, still.outcome), 0.02);
+}
+
+}  // namespace
+}  // namespace refold::correct

@@ -1,0 +1,147 @@
+#include "correct/optimize.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "predict/config.h"
+
+namespace refold::correct {
+namespace {
+
+using torch::indexing::Slice;
+
+constexpr int kFree = 24, kSettle = 10;
+
+// A tiny net with random weights whose outcome depends clearly on the motions: at the default
+// motion scale (50) a random tiny LSTM barely notices per-frame motions of 0.01 units.
+predict::Predictor TinyPredictor() {
+  torch::manual_seed(3);
+  auto c = predict::PredictorConfig::Tiny();
+  c.motion_scale = 300;
+  predict::Predictor p(c);
+  p.To(torch::kFloat64);  // its outcome differences are ~1e-6: below float32 resolution
+  return p;
+}
+
+torch::Tensor Shape() {
+  Points flat = FlatCloth();
+  flat *= static_cast<float>(kNormScale);
+  return predict::ShapeInput(flat, {VertexIndex(31, 31), -1});
+}
+
+torch::Tensor Motions(double dx, double dy) {
+  auto m = torch::zeros({1, kFree + kSettle, 6});
+  m.index({0, Slice(0, kFree), 0}).fill_(dx);
+  m.index({0, Slice(0, kFree), 1}).fill_(dy);
+  m.index({0, Slice(0, kFree), 2}).fill_(0.002);
+  return m;
+}
+
+TrajectoryProblem Problem(const predict::Predictor& p, const torch::Tensor& goal_motions) {
+  TrajectoryProblem pr;
+  pr.shape = Shape();
+  pr.goal = p.Final(pr.shape, goal_motions)[0];
+  pr.motions = Motions(-0.01, 0.0);
+  pr.free_frames = kFree;
+  pr.hand_active = {true, false};
+  return pr;
+}
+
+TEST(TrajectoryLoss, IsMsePlusWeightedMeanHandPathLength) {
+  auto goal = torch::zeros({kVertices, 3});
+  auto out = torch::full({1, kVertices, 3}, 0.1);
+  auto m = torch::zeros({1, 4, 6});
+  m.index({0, Slice(), 0}).fill_(0.3);
+  m.index({0, Slice(), 1}).fill_(0.4);  // |motion| = 0.5 per frame, 4 frames, one hand
+  auto l = TrajectoryLoss(out, m, goal, 0.01, 1);
+  EXPECT_NEAR(l[0].item<double>(), 0.01 + 0.01 * 2.0, 1e-6);
+  auto l2 = TrajectoryLoss(out, m, goal, 0.01, 2);
+  EXPECT_NEAR(l2[0].item<double>(), 0.01 + 0.01 * 1.0, 1e-6);
+}
+
+TEST(OptimizeTrajectory, AdamLowersTheLossOnAReachableGoal) {
+  auto p = TinyPredictor();
+  TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.004));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;  // run to the cap
+  o.length_weight = 0;
+  o.max_iterations = 30;
+  o.learning_rate = 1e-3;
+  CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
+  EXPECT_GT(s.initial_loss, 0.0);
+  EXPECT_LT(s.final_loss, 0.5 * s.initial_loss) << s.message;
+  EXPECT_EQ(s.iterations, 30);
+  EXPECT_FALSE(s.converged);
+  EXPECT_EQ(s.method, "adam");
+}
+
+TEST(OptimizeTrajectory, SettleFramesAndIdleHandsStayZero) {
+  auto p = TinyPredictor();
+  for (Method method : {Method::kAdam, Method::kCem}) {
+    TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.004));
+    OptimizerOptions o;
+    o.method = method;
+    o.loss_threshold = 1e-30;
+    o.max_iterations = 5;
+    o.cem_iterations = 2;
+    OptimizeTrajectory(p, &pr, o);
+    auto settle = pr.motions.index({0, Slice(kFree, torch::indexing::None)});
+    EXPECT_EQ(settle.abs().max().item<double>(), 0.0) << ToString(method);
+    auto idle = pr.motions.index({0, Slice(), Slice(3, 6)});
+    EXPECT_EQ(idle.abs().max().item<double>(), 0.0) << ToString(method);
+    auto moved = pr.motions.index({0, Slice(0, kFree), Slice(0, 3)}) -
+                 Motions(-0.01, 0.0).index({0, Slice(0, kFree), Slice(0, 3)});
+    EXPECT_GT(moved.abs().max().item<double>(), 0.0) << ToString(method);
+  }
+}
+
+TEST(OptimizeTrajectory, CemLowersTheLossOnAReachableGoal) {
+  auto p = TinyPredictor();
+  TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.004));
+  OptimizerOptions o;
+  o.method = Method::kCem;
+  o.loss_threshold = 1e-30;
+  o.length_weight = 0;
+  CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
+  EXPECT_LT(s.final_loss, 0.5 * s.initial_loss) << s.message;
+  EXPECT_EQ(s.rollouts, 1 + o.cem_iterations * o.population);
+  // the returned trajectory scores what the summary says
+  auto out = p.Final(pr.shape, pr.motions);
+  EXPECT_NEAR(TrajectoryLoss(out, pr.motions, pr.goal, 0, 1)[0].item<double>(), s.final_loss,
+              1e-6);
+}
+
+TEST(OptimizeTrajectory, LeavesATrajectoryThatReachesTheGoalAlone) {
+  auto p = TinyPredictor();
+  for (Method method : {Method::kAdam, Method::kCem}) {
+    TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.0));  // goal = its own outcome
+    auto before = pr.motions.clone();
+    OptimizerOptions o;
+    o.method = method;
+    CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
+    EXPECT_EQ(s.iterations, 0) << ToString(method);
+    EXPECT_TRUE(s.converged);
+    EXPECT_LT(s.initial_mse, 1e-10);
+    EXPECT_TRUE(torch::equal(before, pr.motions)) << ToString(method);
+  }
+}
+
+TEST(OptimizeTrajectory, RejectsMalformedProblems) {
+  auto p = TinyPredictor();
+  TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.0));
+  pr.goal = torch::zeros({32, 32});
+  EXPECT_THROW(OptimizeTrajectory(p, &pr), InputError);
+  pr = Problem(p, Motions(-0.01, 0.0));
+  pr.goal[5][1] = NAN;
+  EXPECT_THROW(OptimizeTrajectory(p, &pr), InputError);
+  pr = Problem(p, Motions(-0.01, 0.0));
+  pr.free_frames = 1000;
+  EXPECT_THROW(OptimizeTrajectory(p, &pr), InputError);
+  OptimizerOptions bad;
+  bad.learning_rate = -1;
+  pr = Problem(p, Motions(-0.01, 0.0));
+  EXPECT_THROW(OptimizeTrajectory(p, &pr, bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace refold::correct
