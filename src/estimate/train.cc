@@ -110,21 +110,36 @@ VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
 }
 
 double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr) {
+  // The first layer's weight gradient is formed by hand from the gradient of its output (LibTorch
+  // 1.13's sparse embedding_bag backward costs ~0.5 s a batch): row u of dL/dW is the sum over the
+  // samples b holding voxel u of dL/da_b, so only the occupied rows are touched.
   net->train();
   net->zero_grad();
-  VtmOutput out = net->Forward(batch.voxels);
+  const SparseVoxels& v = batch.voxels;
+  torch::Tensor a;
+  {
+    torch::NoGradGuard no_grad;
+    a = net->FirstLayerSparse(v);
+  }
+  a.requires_grad_(true);
+  VtmOutput out = net->ForwardFromFirstLayer(a);
   torch::Tensor loss = MinLabelingNll(out, batch.target).mean();
   loss.backward();
   torch::NoGradGuard no_grad;
+  const torch::Tensor ga = a.grad();  // [B, H]
+  const int64_t n = v.indices.size(0), b = v.batch();
+  if (n > 0) {
+    torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
+    torch::Tensor bag = torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
+    auto [uniq, inverse, counts] = torch::_unique2(v.indices, /*sorted=*/false, /*return_inverse=*/true);
+    torch::Tensor g = torch::zeros({uniq.size(0), ga.size(1)}).index_add_(0, inverse, ga.index_select(0, bag));
+    net->input_weight.index_add_(0, uniq, g.sign_().mul_(-lr));
+  }
+  net->input_bias.add_(ga.sum(0).sign(), -lr);
   for (auto& p : net->parameters()) {
     torch::Tensor g = p.grad();
     if (!g.defined()) continue;
-    if (g.is_sparse()) {
-      g = g.coalesce();
-      p.index_add_(0, g.indices()[0], g.values().sign().mul_(-lr));
-    } else {
-      p.add_(g.sign(), -lr);
-    }
+    p.add_(g.sign(), -lr);
   }
   return loss.item<double>();
 }

@@ -74,6 +74,11 @@ class VtmNetImpl : public torch::nn::Module {
   torch::Tensor FirstLayerSparse(const SparseVoxels& voxels);
   torch::Tensor FirstLayerDense(const torch::Tensor& voxels);
 
+  /// Everything after the first layer's pre-activation (tanh, hidden layers, output).
+  VtmOutput ForwardFromFirstLayer(const torch::Tensor& first_pre_activation) {
+    return Head(first_pre_activation);
+  }
+
   const VtmConfig& config() const { return config_; }
   /// First-layer weight [32768, hidden[0]] (one row per voxel) and bias.
   torch::Tensor input_weight, input_bias;
