@@ -2,7 +2,7 @@
 # Installs every Debian package refold needs to build, test and run. Idempotent, non-interactive.
 set -euo pipefail
 packages=(
-  build-essential cmake pkg-config ccache git
+  build-essential cmake pkg-config ccache git python3
   libtorch-dev libopenblas0-pthread
   libeigen3-dev libopencv-dev libhdf5-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
