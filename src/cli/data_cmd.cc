@@ -97,11 +97,13 @@ void AddGenerate(CLI::App& app) {
       std::snprintf(buf, sizeof buf, "%.1f frames/s", s > 0 ? frames / s : 0.0);
       return std::string(buf);
     };
+    long frames_done = 0;
     c.progress = [&](long done, long, long frames) {
+      frames_done = frames;
       progress.Update(done, -1, frames_per_s(frames));
     };
     GenerateSummary s = Generate(*o, *out, c);
-    if (todo > 0) progress.Finish();
+    if (todo > 0) progress.Finish(frames_per_s(frames_done));
     nlohmann::json meta = ReadMeta(*out);
     int parts = PartCount(o->sequences, o->sequences_per_part);
     int present = 0;

@@ -200,9 +200,11 @@ void AddTrainVtm(CLI::App& app) {
     DatasetFrames val(ds, "val");
     if (train.size() == 0) throw InputError(a->dataset + ": the train split has no frames");
     if (val.size() == 0) throw InputError(a->dataset + ": the val split has no frames");
-    std::cerr << "train vtm: " << train.size() << " train frames, " << val.size()
-              << " val frames, preset " << a->preset << " (" << a->o.net.ParameterCount()
-              << " parameters)\n";
+    if (!a->quiet) {
+      std::cerr << "train vtm: " << train.size() << " train frames, " << val.size()
+                << " val frames, preset " << a->preset << " (" << a->o.net.ParameterCount()
+                << " parameters)\n";
+    }
     const std::string id = ds->meta().value("dataset_id", fs::path(a->dataset).filename().string());
     VtmTrainSummary s = TrainVtm(train, val, a->out, a->o, a->resume, id);
     std::printf("trained %d epochs (%d this run, %.1f s each), best epoch %d: val loss %.2f, "

@@ -88,7 +88,7 @@ else
   fail "generate a tiny dataset ($(tail -2 "$tmp/gen.log"))"
 fi
 
-expect_error "train vtm missing dataset" "meta.json" "$refold" train vtm --dataset "$tmp/nods" --out "$tmp/x" --quiet
+expect_error "train vtm missing dataset" "not a dataset directory" "$refold" train vtm --dataset "$tmp/nods" --out "$tmp/x" --quiet
 expect_error "train vtm bad preset" "preset" "$refold" train vtm --preset huge --dataset "$tmp/ds" --out "$tmp/x"
 "$refold" bench estimate --skip-paper --reps 2 --json | python3 -c "
 import json,sys; j=json.load(sys.stdin); assert j['compact_forward_ms']['mean']>0 and j['refinement_ms']['mean']>0" \

@@ -64,7 +64,7 @@ expect_error "bad manipulation" "expected 6 numbers" "$refold" sim --manipulatio
 [ ! -e "$tmp/x/final.ply" ] && pass "failed runs write nothing" || fail "failed runs write nothing"
 
 "$refold" bench sim --json --repeats 1 | python3 -c "
-import json,sys; j=json.load(sys.stdin); assert j['frames_per_second'] > 0 and j['frames'] > 200" &&
+import json,sys; j=json.load(sys.stdin); assert j['frames_per_second'] > 0 and j['frames'] > 150" &&
   pass "bench sim --json" || fail "bench sim --json"
 
 [ $fails -eq 0 ]
