@@ -37,6 +37,9 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--batch", a->o.batch, "examples per Adam step");
   cmd->add_option("--lr", a->o.learning_rate, "Adam learning rate");
   cmd->add_option("--patience", a->o.patience, "epochs without validation improvement to stop");
+  cmd->add_option("--loss-frames", a->o.loss_frames,
+                  "decoded frames per example in the training loss: the last + uniform others "
+                  "(0: all, paper; a few make a step several times cheaper)");
   cmd->add_option("--max-frames", a->o.max_frames,
                   "cap on the frames after the start frame (0: to the manipulation's end)");
   cmd->add_option("--steps-per-epoch", a->o.steps_per_epoch,

@@ -25,6 +25,7 @@ void TrainOptions::Validate() const {
   if (patience < 1) fail("patience must be >= 1");
   if (!(min_delta >= 0)) fail("min_delta must be >= 0");
   if (max_frames < 0) fail("max_frames must be >= 0");
+  if (loss_frames < 0) fail("loss_frames must be >= 0");
   if (steps_per_epoch < 0) fail("steps_per_epoch must be >= 0");
   if (val_starts < 1) fail("val_starts must be >= 1");
   if (!(max_seconds >= 0)) fail("max_seconds must be >= 0");
@@ -55,6 +56,23 @@ double ValidationLoss(Predictor& predictor, const std::vector<ManipulationExampl
   }
   predictor.net()->train();
   return weight > 0 ? sum / weight : 0.0;
+}
+
+torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng) {
+  auto latents = net->Latents(net->Encode(batch.shape), batch.motions);  // [B, T, L]
+  const int64_t b = latents.size(0), l = latents.size(2);
+  auto lengths = batch.mask.sum(1).to(torch::kLong);
+  std::vector<int64_t> index(b * frames);
+  for (int64_t k = 0; k < b; ++k) {
+    const int64_t len = std::max<int64_t>(1, lengths[k].item<int64_t>());
+    index[k * frames] = len - 1;
+    for (int j = 1; j < frames; ++j) index[k * frames + j] = static_cast<int64_t>(rng->Below(len));
+  }
+  auto idx = torch::tensor(index, torch::kLong).view({b, frames});
+  auto chosen = latents.gather(1, idx.unsqueeze(2).expand({b, frames, l}));
+  auto shapes = net->Decode(chosen.reshape({b * frames, l})).view({b, frames, kVertices, 3});
+  auto target = batch.target.gather(1, idx.view({b, frames, 1, 1}).expand({b, frames, kVertices, 3}));
+  return (shapes - target).pow(2).mean();
 }
 
 void CheckTrainOutput(const std::string& out_dir, bool resume) {
@@ -122,7 +140,9 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
       }
       Batch bt = MakeBatch(group, &rng, options.rotate, options.max_frames);
       adam.zero_grad();
-      auto loss = MaskedMse(net->forward(bt.shape, bt.motions), bt);
+      auto loss = options.loss_frames > 0
+                      ? SampledFramesMse(net, bt, options.loss_frames, &rng)
+                      : MaskedMse(net->forward(bt.shape, bt.motions), bt);
       loss.backward();
       if (options.grad_clip > 0) {
         torch::nn::utils::clip_grad_norm_(net->parameters(), options.grad_clip);
@@ -172,6 +192,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
                        {"learning_rate", options.learning_rate},
                        {"rotate", options.rotate},
                        {"max_frames", options.max_frames},
+                       {"loss_frames", options.loss_frames},
                        {"seed", options.seed}};
       predictor.Save(out_dir, info);
     }

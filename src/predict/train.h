@@ -10,6 +10,7 @@
 
 #include "predict/config.h"
 #include "predict/examples.h"
+#include "predict/net.h"
 
 namespace refold::predict {
 
@@ -22,6 +23,8 @@ struct TrainOptions {
   double min_delta = 1e-3;     ///< relative validation improvement that resets patience
   bool rotate = true;          ///< rotation augmentation about z (meshes and motions together)
   int max_frames = 0;          ///< cap on the window after the start frame (0: to the end, paper)
+  int loss_frames = 0;         ///< decoded frames per example in the training loss: its last
+                               ///< frame + uniform others (0: every frame, paper)
   int steps_per_epoch = 0;     ///< optimizer steps per epoch (0: one pass, ceil(train / batch))
   int val_starts = 3;          ///< fixed start frames per validation example (0, n/3, 2n/3)
   uint64_t seed = 1;           ///< batches, starts, angles and initial weights
@@ -30,6 +33,11 @@ struct TrainOptions {
   /// Throws std::invalid_argument naming the field.
   void Validate() const;
 };
+
+/// The training MSE over `frames` decoded frames per example instead of all T: the example's
+/// last target frame plus frames - 1 drawn uniformly (with replacement) from its window. The
+/// decoder dominates a step's cost, so this is ~T/frames times cheaper; validation stays exact.
+torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng);
 
 struct TrainSummary {
   bool converged = false;      ///< stopped by early stopping (else by epochs / time)

@@ -213,6 +213,30 @@ TEST(Training, AStepLowersTheLossOnAFixedBatch) {
   EXPECT_LT(losses.back(), 0.85 * before);  // and 30 steps lower it clearly
 }
 
+TEST(Training, SampledFramesLossPicksEachExamplesOwnFrames) {
+  torch::manual_seed(4);
+  // examples of different lengths, so their last target frames differ within the padded batch
+  auto a = SyntheticExamples(1, 12, 3, 21), c = SyntheticExamples(1, 7, 2, 22);
+  std::vector<const ManipulationExample*> group{&a[0], &c[0]};
+  Rng rng(2);
+  Batch b = MakeBatch(group, &rng, false, 0, 0);   // start 0: windows of 11 and 6 frames
+  ASSERT_EQ(b.motions.size(1), 11);
+  ShapeNet net(PredictorConfig::Tiny());
+  torch::NoGradGuard ng;
+  auto all = net->forward(b.shape, b.motions);    // [2, 11, 1024, 3]
+  // one frame per example = each example's own last frame (10 and 5), by hand
+  double by_hand = 0.5 * ((all[0][10] - b.target[0][10]).pow(2).mean().item<double>() +
+                          (all[1][5] - b.target[1][5]).pow(2).mean().item<double>());
+  Rng r(3);
+  EXPECT_NEAR(SampledFramesMse(net, b, 1, &r).item<double>(), by_hand, 1e-6 * by_hand);
+  // many sampled frames estimate the per-example mean of all frames
+  double mean_all = 0.5 * ((all[0] - b.target[0]).pow(2).mean().item<double>() +
+                           (all[1].slice(0, 0, 6) - b.target[1].slice(0, 0, 6))
+                               .pow(2).mean().item<double>());
+  double sampled = SampledFramesMse(net, b, 4000, &r).item<double>();
+  EXPECT_NEAR(sampled, mean_all, 0.05 * mean_all);
+}
+
 TEST(Examples, BatchRotatesMeshesAndMotionsTogether) {
   auto ex = SyntheticExamples(1, 10, 2, 3);
   std::vector<const ManipulationExample*> group{&ex[0]};
