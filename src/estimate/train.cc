@@ -109,10 +109,27 @@ VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
   return b;
 }
 
+torch::Tensor FirstLayerWeightGradient(const SparseVoxels& v, const torch::Tensor& grad_out,
+                                       torch::Tensor* rows) {
+  const int64_t n = v.indices.size(0), b = v.batch();
+  if (n == 0) {
+    *rows = torch::empty({0}, torch::kInt64);
+    return torch::zeros({0, grad_out.size(1)}, grad_out.options());
+  }
+  torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
+  torch::Tensor sample = torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
+  auto [uniq, inverse, counts] = torch::_unique2(v.indices, /*sorted=*/false, /*return_inverse=*/true);
+  // occupancy counts [U, B], then one product: gathering grad_out per occupied voxel instead
+  // ([n, H], ~100 MB a batch) spent most of a training step in memory traffic
+  torch::Tensor occupancy = torch::zeros({uniq.size(0), b}, grad_out.options());
+  occupancy.index_put_({inverse, sample}, torch::ones({n}, grad_out.options()), /*accumulate=*/true);
+  *rows = uniq;
+  return occupancy.mm(grad_out);
+}
+
 double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr) {
   // The first layer's weight gradient is formed by hand from the gradient of its output (LibTorch
-  // 1.13's sparse embedding_bag backward costs ~0.5 s a batch): row u of dL/dW is the sum over the
-  // samples b holding voxel u of dL/da_b, so only the occupied rows are touched.
+  // 1.13's sparse embedding_bag backward costs ~0.5 s a batch), touching only the occupied rows.
   net->train();
   net->zero_grad();
   const SparseVoxels& v = batch.voxels;
@@ -127,14 +144,9 @@ double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr) {
   loss.backward();
   torch::NoGradGuard no_grad;
   const torch::Tensor ga = a.grad();  // [B, H]
-  const int64_t n = v.indices.size(0), b = v.batch();
-  if (n > 0) {
-    torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
-    torch::Tensor bag = torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
-    auto [uniq, inverse, counts] = torch::_unique2(v.indices, /*sorted=*/false, /*return_inverse=*/true);
-    torch::Tensor g = torch::zeros({uniq.size(0), ga.size(1)}).index_add_(0, inverse, ga.index_select(0, bag));
-    net->input_weight.index_add_(0, uniq, g.sign_().mul_(-lr));
-  }
+  torch::Tensor rows;
+  torch::Tensor g = FirstLayerWeightGradient(v, ga, &rows);
+  if (rows.numel() > 0) net->input_weight.index_add_(0, rows, g.sign_().mul_(-lr));
   net->input_bias.add_(ga.sum(0).sign(), -lr);
   for (auto& p : net->parameters()) {
     torch::Tensor g = p.grad();

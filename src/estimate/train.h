@@ -109,6 +109,13 @@ struct VtmBatch {
 VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
                    const std::vector<uint64_t>& seeds, const TrainingInputOptions& options);
 
+/// The first layer's weight gradient from the gradient of its output `grad_out` [B, H]: row u of
+/// dL/dW is the sum of grad_out[b] over the samples b holding voxel u. Returns the occupied rows
+/// (`rows`, [U]) and their gradients [U, H]; every other row's gradient is zero. Equals the dense
+/// autograd gradient of x * W (test); formed as one [U, B] x [B, H] product.
+torch::Tensor FirstLayerWeightGradient(const SparseVoxels& voxels, const torch::Tensor& grad_out,
+                                       torch::Tensor* rows);
+
 /// One SignSGD step on a batch: forward (sparse path), mean min-labeling NLL, backward,
 /// p -= lr * sign(grad) for every parameter (the sparse first-layer gradient touches only the
 /// rows of occupied voxels). Returns the batch loss before the step.

@@ -39,6 +39,31 @@ std::string TempDir(const std::string& name) {
   return d.string();
 }
 
+TEST(VtmTraining, HandFormedFirstLayerGradientEqualsDenseAutograd) {
+  torch::manual_seed(3);
+  MemoryFrames frames = SyntheticFrames();
+  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3, 4}, {21, 22, 23, 24, 25}, TrainingInputOptions{});
+  const SparseVoxels& v = batch.voxels;
+  const int64_t b = v.batch(), h = 7;
+  // dense binary input from the sparse one, and a random linear loss on the layer's output
+  torch::Tensor x = torch::zeros({b, kVtmInputs}, torch::kFloat64);
+  auto off = v.offsets.accessor<int64_t, 1>();
+  auto idx = v.indices.accessor<int64_t, 1>();
+  for (int64_t s = 0; s < b; ++s) {
+    const int64_t end = s + 1 < b ? off[s + 1] : v.indices.size(0);
+    for (int64_t j = off[s]; j < end; ++j) x[s][idx[j]] = 1.0;
+  }
+  torch::Tensor w = torch::randn({kVtmInputs, h}, torch::kFloat64).requires_grad_(true);
+  torch::Tensor upstream = torch::randn({b, h}, torch::kFloat64);
+  (x.mm(w) * upstream).sum().backward();
+  torch::Tensor rows;
+  torch::Tensor g = FirstLayerWeightGradient(v, upstream, &rows);
+  ASSERT_GT(rows.numel(), 0);
+  torch::Tensor dense = torch::zeros({kVtmInputs, h}, torch::kFloat64).index_add_(0, rows, g);
+  EXPECT_LT((dense - w.grad()).abs().max().item<double>(), 1e-12);
+  EXPECT_EQ(std::get<0>(torch::_unique2(rows)).numel(), rows.numel());  // each occupied row once
+}
+
 TEST(VtmTraining, ASignSgdStepLowersTheLossOnAFixedBatch) {
   torch::manual_seed(1);
   VtmNet net(Tiny());
