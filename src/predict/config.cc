@@ -16,6 +16,7 @@ PredictorConfig PredictorConfig::Compact() {
   c.channels = {32, 64, 128};
   c.latent = 128;
   c.lstm_layers = 2;
+  c.residual = true;
   return c;
 }
 
@@ -90,6 +91,7 @@ nlohmann::json PredictorConfig::ToJson() const {
           {"kernels", kernels},     {"strides", strides},
           {"latent", latent},       {"lstm_layers", lstm_layers},
           {"init_state", ToString(init_state)}, {"motion_scale", motion_scale},
+          {"residual", residual},
           {"input", "xyz (normalized, per-manipulation frame) + q_r + q_l per vertex"}};
 }
 
@@ -104,6 +106,7 @@ PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
     c.lstm_layers = j.at("lstm_layers").get<int>();
     c.init_state = InitStateFromString(j.at("init_state").get<std::string>());
     c.motion_scale = j.at("motion_scale").get<double>();
+    c.residual = j.value("residual", false);  // absent in models written before the field
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("predictor config: missing or malformed field (") + e.what() +
                      ")");

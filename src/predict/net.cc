@@ -33,6 +33,13 @@ ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
             .stride(config_.strides[l])
             .output_padding(pad)));
   }
+  if (config_.residual) {
+    // start near "nothing moves": small output layer, zero bias
+    torch::NoGradGuard no_grad;
+    auto last = (*dec_convs_)[n - 1]->as<torch::nn::ConvTranspose2d>();
+    last->weight.mul_(0.1);
+    last->bias.zero_();
+  }
 }
 
 torch::Tensor ShapeNetImpl::Encode(const torch::Tensor& shape) {
@@ -70,15 +77,19 @@ torch::Tensor ShapeNetImpl::Decode(const torch::Tensor& latents) {
 
 torch::Tensor ShapeNetImpl::forward(const torch::Tensor& shape, const torch::Tensor& motions,
                                     const std::vector<int64_t>& frames) {
-  const int64_t b = shape.size(0), t = motions.size(1);
   auto latents = Latents(Encode(shape), motions);  // [B, T, L]
   if (!frames.empty()) {
     auto idx = torch::tensor(frames, torch::kLong);
     latents = latents.index_select(1, idx);
   }
-  const int64_t f = frames.empty() ? t : static_cast<int64_t>(frames.size());
-  auto shapes = Decode(latents.reshape({b * f, config_.latent}));
-  return shapes.reshape({b, f, kVertices, 3});
+  return DecodeFrames(shape, latents);
+}
+
+torch::Tensor ShapeNetImpl::DecodeFrames(const torch::Tensor& shape, const torch::Tensor& latents) {
+  const int64_t b = latents.size(0), f = latents.size(1);
+  auto shapes = Decode(latents.reshape({b * f, config_.latent})).reshape({b, f, kVertices, 3});
+  if (config_.residual) shapes = shapes + shape.slice(2, 0, 3).unsqueeze(1);
+  return shapes;
 }
 
 int64_t ShapeNetImpl::ParameterCount() const {

@@ -36,6 +36,9 @@ class ShapeNetImpl : public torch::nn::Module {
   torch::Tensor Latents(const torch::Tensor& latent0, const torch::Tensor& motions);
   /// [N, L] -> shapes [N, 1024, 3].
   torch::Tensor Decode(const torch::Tensor& latents);
+  /// Latents [B, F, L] -> shapes [B, F, 1024, 3]; adds the input xyz of `shape` [B, 1024, 5]
+  /// when the config is residual.
+  torch::Tensor DecodeFrames(const torch::Tensor& shape, const torch::Tensor& latents);
   /// Encode, run the LSTM over all T motions, decode only `frames` (all T when empty).
   /// Returns [B, F, 1024, 3]. No input checks (see Predictor for the checked API).
   torch::Tensor forward(const torch::Tensor& shape, const torch::Tensor& motions,

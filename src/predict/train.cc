@@ -70,7 +70,7 @@ torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rn
   }
   auto idx = torch::tensor(index, torch::kLong).view({b, frames});
   auto chosen = latents.gather(1, idx.unsqueeze(2).expand({b, frames, l}));
-  auto shapes = net->Decode(chosen.reshape({b * frames, l})).view({b, frames, kVertices, 3});
+  auto shapes = net->DecodeFrames(batch.shape, chosen);
   auto target = batch.target.gather(1, idx.view({b, frames, 1, 1}).expand({b, frames, kVertices, 3}));
   return (shapes - target).pow(2).mean();
 }

@@ -69,6 +69,28 @@ TEST(ShapeNet, OutputShapesForBothPresets) {
   }
 }
 
+TEST(ShapeNet, ResidualOutputIsTheInputShapePlusTheDecodersChange) {
+  EXPECT_TRUE(PredictorConfig::Compact().residual);
+  EXPECT_FALSE(PredictorConfig::Paper().residual);  // the paper decodes shapes directly
+  PredictorConfig c = PredictorConfig::Tiny();
+  c.residual = true;
+  torch::manual_seed(5);
+  ShapeNet net(c);
+  auto shape = RandomShape(2);
+  auto motions = torch::randn({2, 4, kMotionInputs}) * 0.01;
+  torch::NoGradGuard ng;
+  auto with_change = net->forward(shape, motions);
+  for (auto& p : net->named_parameters()) {
+    if (p.key().rfind("dec_convs.2.", 0) == 0) p.value().zero_();  // the output layer
+  }
+  auto unchanged = net->forward(shape, motions);   // [2, 4, 1024, 3]
+  auto input = shape.slice(2, 0, 3).unsqueeze(1).expand_as(unchanged);
+  EXPECT_LT((unchanged - input).abs().max().item<double>(), 1e-6);
+  EXPECT_GT((with_change - input).abs().max().item<double>(), 1e-4);
+  // and the flag round-trips through model.json
+  EXPECT_TRUE(PredictorConfig::FromJson(c.ToJson()).residual);
+}
+
 TEST(Predictor, GradientWrtMotionsMatchesFiniteDifferences) {
   torch::manual_seed(5);
   Predictor p(PredictorConfig::Tiny());
