@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 struct CommonArgs {
   std::string scenario = "none", estimate = "sim", material = "default", optimizer = "adam";
   std::string models;
-  bool realtime = false;
+  bool realtime = false, calibrate = false;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -32,6 +32,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--realtime", a->realtime,
                 "let the old trajectory run while a correction is computed");
   cmd->add_option("--optimizer", a->optimizer, "adam (paper §VI) | cem (batched candidates)");
+  cmd->add_flag("--calibrate", a->calibrate,
+                "take the predictor's error on the initial plan as its bias and correct only "
+                "drift beyond it (off: the paper's rule)");
   cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
                   "cloth-table friction of the slip scenario");
   cmd->add_option("--push-distance", a->scenario_options.push_distance,
@@ -47,6 +50,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.material = Material::Named(a.material);
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.controller.realtime = a.realtime;
+  o.calibrate = a.calibrate;
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;
   o.scenario_options.Validate();
@@ -158,8 +162,9 @@ void AddEvalCorrection(CLI::App& app) {
     nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
     std::string command = "refold eval correction --models " + a->models + " --dataset " +
                           a->dataset + " --out " + a->out + " --count " +
-                          std::to_string(a->count) + " --optimizer " + a->optimizer +
-                          (a->realtime ? " --realtime" : "");
+                          std::to_string(a->count) + " --scenarios " + a->scenarios +
+                          " --optimizer " + a->optimizer + (a->realtime ? " --realtime" : "") +
+                          (a->calibrate ? " --calibrate" : "");
     eval::WriteCorrectionReport(r, a->out, command);
     std::cout << "eval correction: wrote " << a->out << ".md and " << a->out << ".json\n";
   });

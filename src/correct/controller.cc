@@ -79,21 +79,31 @@ ShapeEstimate SimEstimator::Estimate(const Model& model, const State& state) {
   return e;
 }
 
-NetPlanner::NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options)
-    : predictor_(predictor), options_(options) {
+NetPlanner::NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options,
+                       bool calibrate)
+    : predictor_(predictor), options_(options), calibrate_(calibrate) {
   if (predictor_ == nullptr) throw std::invalid_argument("NetPlanner: no predictor");
   options_.Validate();
 }
 
-void NetPlanner::Begin(const Points& first_frame_mesh) {
+void NetPlanner::Begin(const Points& first_frame_mesh, const Points& goal) {
   frame_ = ManipulationFrame(first_frame_mesh);
+  goal_ = goal;
+  have_offset_ = false;
 }
 
 Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
   auto shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, predictor_->dtype());
   auto m = predict::MotionInput(Scaled(motions, kNormScale), 0, predictor_->dtype());
   auto out = predictor_->Final(shape, m);
-  return frame_.ToWorld(TensorToPoints(out[0]));
+  Points pred = frame_.ToWorld(TensorToPoints(out[0]));
+  if (!calibrate_) return pred;
+  if (!have_offset_) {
+    if (goal_.rows() != pred.rows()) throw std::logic_error("NetPlanner: Begin was not called");
+    offset_ = pred - goal_;
+    have_offset_ = true;
+  }
+  return pred - offset_;
 }
 
 CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& goal,
@@ -101,7 +111,9 @@ CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& go
   TrajectoryProblem p;
   const auto dtype = predictor_->dtype();
   p.shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, dtype);
-  p.goal = PointsToTensor(frame_.ToNormalized(goal), dtype);
+  // calibrated: aim where the predictor believes the planned trajectory lands
+  const Points target = calibrate_ && have_offset_ ? Points(goal + offset_) : goal;
+  p.goal = PointsToTensor(frame_.ToNormalized(target), dtype);
   p.motions = predict::MotionInput(Scaled(*motions, kNormScale), 0, dtype);
   p.free_frames = free_frames;
   p.hand_active = {now.grasped[0] >= 0, now.grasped[1] >= 0};
@@ -142,7 +154,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   const bool checking = planner != nullptr && estimator != nullptr;
   if (checking) {
     estimator->Begin(start);
-    planner->Begin(start);
+    planner->Begin(start, goal);
   }
   std::array<bool, 2> active = {t.hands >= 1, t.hands >= 2};
   // realtime: a correction computed at `pending_from` that takes over at `apply_at`

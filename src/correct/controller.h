@@ -51,8 +51,9 @@ class Estimator {
 class Planner {
  public:
   virtual ~Planner() = default;
-  /// Called once before a manipulation with the mesh at its first frame (fixes the frame).
-  virtual void Begin(const Points& first_frame_mesh) {}
+  /// Called once before a manipulation with the mesh at its first frame (fixes the frame) and
+  /// the goal.
+  virtual void Begin(const Points& first_frame_mesh, const Points& goal) {}
   /// Predicted final shape (world) after `motions` (the remaining frames, settle included).
   virtual Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) = 0;
   /// Rewrites the first `free_frames` rows of `motions` to bring the outcome to `goal`.
@@ -69,10 +70,18 @@ class SimEstimator : public Estimator {
 
 /// The predictor and optimizer of predict/ and optimize.h, in the manipulation's normalized
 /// frame (ManipulationFrame of the first frame's mesh).
+///
+/// `calibrate` (our addition; off = the paper): the first prediction of a manipulation (frame 0,
+/// the whole planned trajectory) fixes offset = prediction - goal, the predictor's own error on
+/// the plan. Later predictions have it subtracted, and corrections aim at goal + offset. A
+/// predictor with a systematic error then triggers on drift the world causes (slip, a push)
+/// rather than on its own bias; with an exact predictor and a plan that reaches the goal the
+/// offset is zero and this is the paper's rule.
 class NetPlanner : public Planner {
  public:
-  NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options);
-  void Begin(const Points& first_frame_mesh) override;
+  NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options,
+             bool calibrate = false);
+  void Begin(const Points& first_frame_mesh, const Points& goal) override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;
@@ -81,7 +90,11 @@ class NetPlanner : public Planner {
  private:
   const predict::Predictor* predictor_;
   OptimizerOptions options_;
+  bool calibrate_ = false;
   NormFrame frame_;
+  Points goal_;
+  bool have_offset_ = false;
+  Points offset_;   ///< world, prediction - goal at the first check (calibrate)
 };
 
 struct ControllerOptions {

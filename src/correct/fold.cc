@@ -42,7 +42,7 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
                 const Points& goal, const FoldOptions& o) {
   Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
-  NetPlanner planner(models.predictor.get(), o.optimizer);
+  NetPlanner planner(models.predictor.get(), o.optimizer, o.calibrate);
   SimEstimator sim;
   std::unique_ptr<RgbdEstimator> rgbd;
   Estimator* est = &sim;
@@ -61,6 +61,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["correct"] = o.controller.correct;
   j["realtime"] = o.controller.realtime;
   j["optimizer"] = ToString(o.optimizer.method);
+  j["calibrate"] = o.calibrate;
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;

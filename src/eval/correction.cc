@@ -88,6 +88,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"check_interval", base.controller.check_interval},
       {"realtime", base.controller.realtime},
       {"optimizer", correct::ToString(base.optimizer.method)},
+      {"calibrate", base.calibrate},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -187,6 +188,9 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << "optimizer " << st["optimizer"].get<std::string>()
      << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
                                     : "; the world waits while correcting")
+     << (st.value("calibrate", false) ? "; **calibrated goal** (the predictor's error on the "
+                                        "initial plan is removed)"
+                                      : "")
      << ". Unit: length of the side of the cloth.\n\n"
      << "| Scenario | With correction | No correction | paper (with / without) | IoU with | IoU without |\n"
      << "| --- | --- | --- | --- | --- | --- |\n";

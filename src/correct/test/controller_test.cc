@@ -178,3 +178,38 @@ TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {
 
 }  // namespace
 }  // namespace refold::correct
+
+namespace refold::correct {
+namespace {
+
+TEST(NetPlanner, CalibrationRemovesThePredictorsErrorOnThePlan) {
+  torch::manual_seed(1);
+  predict::Predictor predictor(predict::PredictorConfig::Tiny());
+  const Points start = FlatCloth();
+  Points goal = FlatCloth();
+  goal.col(0).array() += 0.05f;  // a goal the untrained net does not predict
+  ShapeEstimate est;
+  est.mesh = start;
+  est.grasped = {0, -1};
+  HandMotions plan(30), other(30);
+  for (int f = 0; f < 30; ++f) {
+    for (int h = 0; h < 2; ++h) plan[f][h].setZero();
+    if (f < 20) plan[f][0] = Eigen::Vector3d(0.002, 0, 0.001);
+    other[f] = plan[f];
+    if (f < 20) other[f][0].y() += 0.003;
+  }
+  NetPlanner raw(&predictor, OptimizerOptions{}), calibrated(&predictor, OptimizerOptions{}, true);
+  raw.Begin(start, goal);
+  calibrated.Begin(start, goal);
+  const Points r0 = raw.PredictOutcome(est, plan), c0 = calibrated.PredictOutcome(est, plan);
+  EXPECT_GT(NormalizedMse(r0, goal), 1e-4);                 // the raw net misses the goal
+  EXPECT_LT(NormalizedMse(c0, goal), 1e-10);                // its miss on the plan is the offset
+  const Points r1 = raw.PredictOutcome(est, other), c1 = calibrated.PredictOutcome(est, other);
+  EXPECT_GT((r1 - r0).cwiseAbs().maxCoeff(), 1e-6);         // the motions matter
+  EXPECT_LT(((c1 - r1) - (goal - r0)).cwiseAbs().maxCoeff(), 1e-6);  // same offset later
+  calibrated.Begin(start, goal);                            // a new manipulation: new offset
+  EXPECT_LT(NormalizedMse(calibrated.PredictOutcome(est, other), goal), 1e-10);
+}
+
+}  // namespace
+}  // namespace refold::correct
