@@ -23,6 +23,7 @@ void AddTrainPredictor(CLI::App& app) {
     int max_sequences = 0, val_sequences = 0;
     predict::TrainOptions o;
     double max_hours = 0;
+    bool residual = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--preset", a->preset, "net size: compact (trains here) or paper (§V-B)")
@@ -37,6 +38,8 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--batch", a->o.batch, "examples per Adam step");
   cmd->add_option("--lr", a->o.learning_rate, "Adam learning rate");
   cmd->add_option("--patience", a->o.patience, "epochs without validation improvement to stop");
+  cmd->add_flag("--residual", a->residual,
+                "decode the change since the input shape instead of the shape (our addition)");
   cmd->add_option("--loss-frames", a->o.loss_frames,
                   "decoded frames per example in the training loss: the last + uniform others "
                   "(0: all, paper; a few make a step several times cheaper)");
@@ -53,6 +56,7 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--max-hours", a->max_hours, "stop after the epoch that passes this (0: off)");
   cmd->callback([a] {
     auto config = predict::PredictorConfig::Preset(a->preset);
+    if (a->residual) config.residual = true;
     a->o.max_seconds = a->max_hours * 3600.0;
     a->o.Validate();
     // bad input first, before any output

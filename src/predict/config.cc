@@ -16,7 +16,6 @@ PredictorConfig PredictorConfig::Compact() {
   c.channels = {32, 64, 128};
   c.latent = 128;
   c.lstm_layers = 2;
-  c.residual = true;
   return c;
 }
 

@@ -30,14 +30,15 @@ struct PredictorConfig {
   /// 0.01 normalized units; the scale brings them to O(1) for the LSTM's gates.
   double motion_scale = 50.0;
   /// Output = decoder output + the input shape's xyz: the decoder predicts the change since s_i
-  /// (our addition; the paper decodes shapes directly). Starts training at the "nothing moves"
-  /// baseline instead of from noise; on CPU budgets it learns several times faster.
+  /// (our addition, `refold train predictor --residual`; the paper decodes shapes directly).
+  /// Starts training at the "nothing moves" baseline instead of from noise: ahead for the first
+  /// ~8 epochs on our data, then overtaken by direct decoding (docs/predictor.md).
   bool residual = false;
 
   /// The paper's net: convs 64/128/256, kernels 3/3/5, strides 2/3/1 (32 -> 15 -> 5 -> 1),
   /// dense 256, LSTM 10 x 256.
   static PredictorConfig Paper();
-  /// A net that trains on a 2-core CPU: convs 32/64/128, dense 128, LSTM 2 x 128, residual output.
+  /// A net that trains on a 2-core CPU: convs 32/64/128, dense 128, LSTM 2 x 128.
   static PredictorConfig Compact();
   /// Tiny sizes for tests.
   static PredictorConfig Tiny();

@@ -113,6 +113,11 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
     state = nn::LoadCheckpoint(ckpt, *net, adam);
     state.stopping.patience = options.patience;  // options may change on resume
     state.stopping.min_delta = options.min_delta;
+    // and so may the step size (a lower --lr on resume is a fine-tuning phase); the
+    // optimizer archive carries the old one
+    for (auto& group : adam.param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(options.learning_rate);
+    }
   }
   nn::CsvLog log((fs::path(out_dir) / "train_log.csv").string(),
                  {"epoch", "step", "train_loss", "val_loss", "best_val_loss", "seconds"});

@@ -70,7 +70,6 @@ TEST(ShapeNet, OutputShapesForBothPresets) {
 }
 
 TEST(ShapeNet, ResidualOutputIsTheInputShapePlusTheDecodersChange) {
-  EXPECT_TRUE(PredictorConfig::Compact().residual);
   EXPECT_FALSE(PredictorConfig::Paper().residual);  // the paper decodes shapes directly
   PredictorConfig c = PredictorConfig::Tiny();
   c.residual = true;
