@@ -77,6 +77,9 @@ void OptimizerOptions::Validate() const {
   if (!(cem_smoothing >= 0 && cem_smoothing < 1)) {
     throw std::invalid_argument("OptimizerOptions.cem_smoothing must be in [0, 1)");
   }
+  if (!(max_release_shift >= 0) || !std::isfinite(max_release_shift)) {
+    throw std::invalid_argument("OptimizerOptions.max_release_shift must be finite and >= 0");
+  }
   if (!std::isfinite(time_limit_s)) throw std::invalid_argument("OptimizerOptions.time_limit_s must be finite");
 }
 
@@ -105,6 +108,25 @@ torch::Tensor FreeMask(const TrajectoryProblem& p) {
 
 namespace {
 
+// Scales the release-point shift (sum over the free frames of x - x0, per hand) back onto the
+// ball of radius r, spreading the excess evenly over the free frames.
+torch::Tensor LimitReleaseShift(const torch::Tensor& x, const torch::Tensor& x0,
+                                const TrajectoryProblem& p, double r) {
+  if (r <= 0 || p.free_frames == 0) return x;
+  auto out = x.clone();
+  const auto free = torch::indexing::Slice(0, p.free_frames);
+  for (int h = 0; h < 2; ++h) {
+    if (!p.hand_active[h]) continue;
+    const auto cols = torch::indexing::Slice(3 * h, 3 * h + 3);
+    auto shift = (x - x0).index({0, free, cols}).sum(0);  // [3]
+    const double norm = shift.norm().item<double>();
+    if (norm <= r) continue;
+    auto excess = shift * (1.0 - r / norm) / static_cast<double>(p.free_frames);
+    out.index({0, free, cols}).sub_(excess.unsqueeze(0));
+  }
+  return out;
+}
+
 CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem* p,
                           const OptimizerOptions& o, Clock::time_point start) {
   CorrectionSummary s;
@@ -114,6 +136,7 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
   auto goal = p->goal.to(dtype);
   auto shape = p->shape.to(dtype);
   auto x = (p->motions.to(dtype) * mask).detach().clone();
+  const auto x0 = x.clone();
   auto fixed = (p->motions.to(dtype) * (1 - mask)).detach();  // non-free rows as given
   auto loss_fn = [&](const torch::Tensor& out, const torch::Tensor& m) {
     return TrajectoryLoss(out, m, goal, o.length_weight, hands);
@@ -145,6 +168,7 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
     m2 = o.beta2 * m2 + (1 - o.beta2) * grad * grad;
     const double c1 = 1 - std::pow(o.beta1, it + 1), c2 = 1 - std::pow(o.beta2, it + 1);
     x = (x - o.learning_rate * (m1 / c1) / ((m2 / c2).sqrt() + o.epsilon)) * mask;
+    x = LimitReleaseShift(x, x0, *p, o.max_release_shift) * mask;
     ++s.iterations;
   }
   s.final_loss = best_loss;
@@ -155,7 +179,7 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
 // The CEM basis: per active hand, 3 release-point shift columns and 3 mid-course offset columns,
 // each a [T] per-frame motion profile.
 struct CemBasis {
-  std::vector<int> hand, axis;          // per parameter
+  std::vector<int> hand, axis, kind;    // per parameter; kind 0 = release shift, 1 = mid-course
   std::vector<double> sigma0;
   torch::Tensor profiles;               // [P, T] per-frame motion per unit parameter
 };
@@ -177,6 +201,7 @@ CemBasis MakeBasis(const TrajectoryProblem& p, const OptimizerOptions& o, torch:
       for (int a = 0; a < 3; ++a) {
         b.hand.push_back(h);
         b.axis.push_back(a);
+        b.kind.push_back(kind);
         b.sigma0.push_back(kind == 0 ? o.cem_sigma_end : o.cem_sigma_mid);
         rows.push_back(kind == 0 ? ramp : bump);
       }
@@ -184,6 +209,24 @@ CemBasis MakeBasis(const TrajectoryProblem& p, const OptimizerOptions& o, torch:
   }
   b.profiles = rows.empty() ? torch::zeros({0, t}, dtype) : torch::stack(rows).to(dtype);
   return b;
+}
+
+// The release-shift parameters of each hand scaled back onto the ball of radius r (a ramp
+// profile sums to 1 over the free frames, so those parameters are the shift itself).
+torch::Tensor LimitShiftParams(torch::Tensor params, const CemBasis& b, double r) {
+  if (r <= 0) return params;
+  for (int h = 0; h < 2; ++h) {
+    std::vector<int64_t> cols;
+    for (size_t k = 0; k < b.hand.size(); ++k) {
+      if (b.hand[k] == h && b.kind[k] == 0) cols.push_back(static_cast<int64_t>(k));
+    }
+    if (cols.empty()) continue;
+    auto idx = torch::tensor(cols, torch::kLong);
+    auto shift = params.index_select(1, idx);                          // [B, 3]
+    auto scale = (r / (shift.norm(2, 1, true) + 1e-30)).clamp_max(1.0);  // [B, 1]
+    params.index_copy_(1, idx, shift * scale);
+  }
+  return params;
 }
 
 // motions [B, T, 6] = base + sum_p params[:, p] * profile_p on (hand_p, axis_p).
@@ -229,7 +272,9 @@ CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem*
   torch::manual_seed(12345);  // candidates are seeded: the same problem gives the same answer
   for (int it = 0; np > 0 && best_loss >= o.loss_threshold && it < o.cem_iterations; ++it) {
     if (o.time_limit_s > 0 && Seconds(start) > o.time_limit_s) break;
-    auto params = mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma;
+    auto params = LimitShiftParams(
+        mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma, basis,
+        o.max_release_shift);
     params[0] = best;  // the incumbent competes again, so the result never gets worse
     torch::Tensor mse;
     auto loss = eval(params, &mse);

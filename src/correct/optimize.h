@@ -53,6 +53,11 @@ struct OptimizerOptions {
   double cem_sigma_end = 0.10;
   double cem_sigma_mid = 0.05;
   double cem_smoothing = 0.2;
+  /// Trust region (our addition): one correction may move each hand's release point by at most
+  /// this much (normalized units; 0.2 ~ 3.4 cm, about the push scenario's 3 cm), however far
+  /// the predictor says the goal is. Without it an inaccurate predictor's gradient rewrote
+  /// whole trajectories (outcome errors of 0.5-1.7 cloth lengths). 0: no limit (the paper).
+  double max_release_shift = 0.2;
   /// Wall-clock cap for one correction, seconds (<= 0: none). Checked between iterations.
   double time_limit_s = 0;
   /// Throws std::invalid_argument naming the field.

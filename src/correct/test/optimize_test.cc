@@ -126,6 +126,38 @@ TEST(OptimizeTrajectory, LeavesATrajectoryThatReachesTheGoalAlone) {
   }
 }
 
+TEST(OptimizeTrajectory, TrustRegionBoundsTheReleaseShift) {
+  auto p = TinyPredictor();
+  // the goal needs a release shift of 24 * 0.004 = 0.096
+  auto shift_of = [&](Method method, double bound, CorrectionSummary* s) {
+    TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.004));
+    const auto before = pr.motions.clone();
+    OptimizerOptions o;
+    o.method = method;
+    o.max_release_shift = bound;
+    o.loss_threshold = 1e-30;  // run to the cap
+    o.length_weight = 0;
+    o.learning_rate = 5e-3;
+    o.max_iterations = 60;
+    o.cem_iterations = 20;
+    o.cem_sigma_end = 0.1;
+    *s = OptimizeTrajectory(p, &pr, o);
+    auto d = (pr.motions - before).index({0, Slice(0, kFree), Slice(0, 3)}).sum(0);
+    return d.norm().item<double>();
+  };
+  for (Method method : {Method::kAdam, Method::kCem}) {
+    CorrectionSummary free_run, bounded;
+    EXPECT_GT(shift_of(method, 0, &free_run), 0.006) << ToString(method);  // unbounded: far
+    const double shift = shift_of(method, 0.004, &bounded);
+    EXPECT_LE(shift, 0.004 + 1e-9) << ToString(method);
+    EXPECT_GT(shift, 0.003) << ToString(method);  // it still moves towards the goal
+    EXPECT_LT(bounded.final_loss, bounded.initial_loss) << ToString(method);
+  }
+  OptimizerOptions bad;
+  bad.max_release_shift = -1;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 TEST(OptimizeTrajectory, RejectsMalformedProblems) {
   auto p = TinyPredictor();
   TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.0));
