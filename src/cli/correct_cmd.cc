@@ -22,6 +22,7 @@ struct CommonArgs {
   std::string scenario = "none", estimate = "sim", material = "default", optimizer = "adam";
   std::string models;
   bool realtime = false, calibrate = false;
+  double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -35,6 +36,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--calibrate", a->calibrate,
                 "take the predictor's error on the initial plan as its bias and correct only "
                 "drift beyond it (off: the paper's rule)");
+  cmd->add_option("--max-release-shift", a->max_release_shift,
+                  "trust region: how far one correction may move a release point (normalized "
+                  "units; 0: no limit, the paper)");
   cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
                   "cloth-table friction of the slip scenario");
   cmd->add_option("--push-distance", a->scenario_options.push_distance,
@@ -51,6 +55,8 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.controller.realtime = a.realtime;
   o.calibrate = a.calibrate;
+  o.optimizer.max_release_shift = a.max_release_shift;
+  o.optimizer.Validate();
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;
   o.scenario_options.Validate();

@@ -95,6 +95,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"learning_rate", base.optimizer.learning_rate},
       {"population", base.optimizer.population},
       {"cem_iterations", base.optimizer.cem_iterations},
+      {"max_release_shift", base.optimizer.max_release_shift},
       {"material", base.material.name},
       {"table_friction", base.material.table_friction},
       {"speed", base.controller.arc.speed},
