@@ -51,7 +51,7 @@ void AddGenerate(CLI::App& app) {
       "Resumes an interrupted run (same command), --shard I/N writes every N-th part.\n"
       "Table I material test sets (100 first-in-sequence manipulations each):\n"
       "  refold generate --material tshirt --manipulations-per-sequence 1 --test-only \\\n"
-      "      --sequences 100 --seed 101 --out data/test-tshirt   (likewise sweater, swimsuit)");
+      "      --sequences 100 --seed 101 --out datasets/test-tshirt   (likewise sweater, swimsuit)");
   auto o = std::make_shared<GenerateOptions>();
   auto out = std::make_shared<std::string>();
   auto jobs = std::make_shared<int>(1);

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Rebuilds the committed compact models and every report of docs/results/ from nothing:
+# dataset generation, training, Tables I-IV and the demo. About 2.5 hours on a 2-core CPU.
+# Each step resumes (generation, training) or is skipped when its output exists, so a killed
+# run continues with the same command. OUT (default: the repository) receives datasets/,
+# models/ and docs/results/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT="${OUT:-.}"
+R=build/refold
+[ -x "$R" ] || scripts/build.sh
+
+D="$OUT/datasets"
+M="$OUT/models"
+RES="$OUT/docs/results"
+mkdir -p "$D" "$M" "$RES"
+
+# data (paper §VII-B), plus Table I's three single-step material test sets
+$R generate --sequences 1000 --seed 1 --jobs 2 --out "$D/main"
+for m in tshirt sweater swimsuit; do
+  $R generate --material "$m" --manipulations-per-sequence 1 --test-only --sequences 100 \
+      --seed 101 --jobs 2 --out "$D/test-$m"
+done
+
+# models (models/README.md); --resume continues an interrupted run
+resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
+$R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 20 --workers 0 \
+    $(resume "$M/vtm")
+if ! grep -q '"learning_rate": 0.0003' "$M/predictor/model.json" 2>/dev/null; then
+  $R train predictor --preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 \
+      --epochs 27 $(resume "$M/predictor")
+  $R train predictor --preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 \
+      --epochs 38 --lr 3e-4 --resume
+fi
+
+# Tables I-II, III, IV (docs/results/README.md says what each shows)
+$R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
+    --materials "$D/test-tshirt" "$D/test-sweater" "$D/test-swimsuit" --out "$RES/estimation"
+$R eval prediction --model "$M/predictor" --dataset "$D/main" --out "$RES/prediction"
+$R eval correction --models "$M" --dataset "$D/main" --count 9 --optimizer cem \
+    --out "$RES/correction-cem"
+$R eval correction --models "$M" --dataset "$D/main" --count 27 --optimizer cem --calibrate \
+    --out "$RES/correction-cem-calibrated"
+$R eval correction --models "$M" --dataset "$D/main" --count 9 --optimizer cem --calibrate \
+    --realtime --out "$RES/correction-cem-calibrated-realtime"
+$R eval correction --models "$M" --dataset "$D/main" --count 4 --optimizer adam \
+    --out "$RES/correction-adam"
+$R demo --models "$M" --out "$RES/demo"
