@@ -94,4 +94,18 @@ expect_error "train vtm bad preset" "preset" "$refold" train vtm --preset huge -
 import json,sys; j=json.load(sys.stdin); assert j['compact_forward_ms']['mean']>0 and j['refinement_ms']['mean']>0" \
   && pass "bench estimate json" || fail "bench estimate json"
 
+# the committed compact model estimates an RGBD frame of the half fold (works on a fresh clone)
+src=${REFOLD_SOURCE_DIR:-$(cd "$(dirname "$0")/../../.." && pwd)}
+if [ -f "$src/models/vtm/model.json" ]; then
+  "$refold" sim --manipulation "-1 -1 -1 1 1.4 0" --out "$tmp/half" >/dev/null 2>&1 \
+    && "$refold" render-rgbd --mesh "$tmp/half/final.ply" --out "$tmp/rgbd" >/dev/null \
+    && "$refold" estimate --color "$tmp/rgbd/color.png" --depth "$tmp/rgbd/depth.png" \
+         --camera "$tmp/rgbd/camera.json" --model "$src/models/vtm" --out "$tmp/half_est.ply" \
+         --json >"$tmp/half_est.json" && [ -s "$tmp/half_est.ply" ] \
+    && pass "estimate an RGBD frame with the committed model" \
+    || fail "estimate an RGBD frame with the committed model"
+else
+  echo "skip committed model: $src/models/vtm is not there"
+fi
+
 [ $fails -eq 0 ]
