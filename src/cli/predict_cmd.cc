@@ -266,7 +266,9 @@ void AddBenchPredict(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   auto preset = std::make_shared<std::string>("both");
   auto reps = std::make_shared<int>(10);
+  auto model = std::make_shared<std::string>();
   cmd->add_flag("--json", *json, "print JSON");
+  cmd->add_option("--model", *model, "also time this (trained) model folder");
   cmd->add_option("--preset", *preset, "compact, paper or both")
       ->check(CLI::IsMember({"compact", "paper", "both"}));
   cmd->add_option("--reps", *reps, "timed repetitions per case")->check(CLI::PositiveNumber);
@@ -276,6 +278,11 @@ void AddBenchPredict(CLI::App& app) {
     for (std::string p : {"compact", "paper"}) {
       if (*preset != "both" && *preset != p) continue;
       auto r = predict::BenchPredictor(predict::PredictorConfig::Preset(p), *reps);
+      all.insert(all.end(), r.begin(), r.end());
+    }
+    if (!model->empty()) {
+      predict::Predictor loaded = predict::Predictor::Load(*model);
+      auto r = predict::BenchPredictor(loaded, "model:" + loaded.config().preset, *reps);
       all.insert(all.end(), r.begin(), r.end());
     }
     if (*json) {

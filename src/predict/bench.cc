@@ -36,23 +36,28 @@ BenchResult Time(const std::string& preset, const std::string& name, int frames,
 std::vector<BenchResult> BenchPredictor(const PredictorConfig& config, int reps) {
   torch::manual_seed(0);
   Predictor p(config);
+  return BenchPredictor(p, config.preset, reps);
+}
+
+std::vector<BenchResult> BenchPredictor(Predictor& p, const std::string& label, int reps) {
+  torch::manual_seed(0);
   p.net()->eval();
   std::vector<BenchResult> out;
   auto shape1 = torch::randn({1, 1024, 5}) * 0.5;
   for (int frames : {50, 100, 200}) {
     auto m = torch::randn({1, frames, 6}) * 0.01;
-    out.push_back(Time(config.preset, "final" + std::to_string(frames) + "_b1", frames, 1, reps,
+    out.push_back(Time(label, "final" + std::to_string(frames) + "_b1", frames, 1, reps,
                        [&] { p.Final(shape1, m); }));
   }
   auto m32 = torch::randn({32, 100, 6}) * 0.01;
-  out.push_back(Time(config.preset, "final100_b32", 100, 32, reps, [&] { p.Final(shape1, m32); }));
+  out.push_back(Time(label, "final100_b32", 100, 32, reps, [&] { p.Final(shape1, m32); }));
   auto goal = torch::randn({1, 1024, 3}) * 0.5;
   auto loss = [&](const torch::Tensor& o, const torch::Tensor&) {
     return (o - goal).pow(2).mean({1, 2});
   };
   for (int batch : {1, 32}) {
     auto m = torch::randn({batch, 200, 6}) * 0.01;
-    out.push_back(Time(config.preset, "grad200_b" + std::to_string(batch), 200, batch, reps,
+    out.push_back(Time(label, "grad200_b" + std::to_string(batch), 200, batch, reps,
                        [&] { p.FinalGradient(shape1, m, loss); }));
   }
   return out;

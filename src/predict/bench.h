@@ -23,6 +23,10 @@ struct BenchResult {
 /// not depend on them).
 std::vector<BenchResult> BenchPredictor(const PredictorConfig& config, int reps);
 
+class Predictor;
+/// The same cases for a given (e.g. trained, loaded) predictor, labelled `label`.
+std::vector<BenchResult> BenchPredictor(Predictor& predictor, const std::string& label, int reps);
+
 nlohmann::json ToJson(const std::vector<BenchResult>& results);
 
 }  // namespace refold::predict
