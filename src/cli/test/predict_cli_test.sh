@@ -104,5 +104,10 @@ PY
 
 "$refold" bench predict --help | grep -q -- "--json" && pass "bench predict --help" \
   || fail "bench predict --help"
+"$refold" bench predict --preset compact --reps 1 --model "$tmp/model" --json | python3 -c "
+import json, sys
+r = json.load(sys.stdin)['results']
+assert {x['preset'] for x in r} == {'compact', 'model:tiny'}, r
+assert all(x['median_ms'] > 0 for x in r)" && pass "bench predict --model" || fail "bench predict --model"
 
 if [ $fails -eq 0 ]; then echo "all passed"; else echo "$fails failed"; exit 1; fi
