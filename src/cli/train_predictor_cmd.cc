@@ -23,7 +23,7 @@ void AddTrainPredictor(CLI::App& app) {
     int max_sequences = 0, val_sequences = 0;
     predict::TrainOptions o;
     double max_hours = 0;
-    bool residual = false;
+    bool residual = false, cumulative = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--preset", a->preset, "net size: compact (trains here) or paper (§V-B)")
@@ -40,6 +40,8 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--patience", a->o.patience, "epochs without validation improvement to stop");
   cmd->add_flag("--residual", a->residual,
                 "decode the change since the input shape instead of the shape (our addition)");
+  cmd->add_flag("--cumulative", a->cumulative,
+                "also feed the LSTM the hands' displacement so far (our addition)");
   cmd->add_option("--loss-frames", a->o.loss_frames,
                   "decoded frames per example in the training loss: the last + uniform others "
                   "(0: all, paper; a few make a step several times cheaper)");
@@ -57,6 +59,7 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->callback([a] {
     auto config = predict::PredictorConfig::Preset(a->preset);
     if (a->residual) config.residual = true;
+    if (a->cumulative) config.cumulative_input = true;
     a->o.max_seconds = a->max_hours * 3600.0;
     a->o.Validate();
     // bad input first, before any output

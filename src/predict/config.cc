@@ -91,6 +91,7 @@ nlohmann::json PredictorConfig::ToJson() const {
           {"latent", latent},       {"lstm_layers", lstm_layers},
           {"init_state", ToString(init_state)}, {"motion_scale", motion_scale},
           {"residual", residual},
+          {"cumulative_input", cumulative_input},
           {"input", "xyz (normalized, per-manipulation frame) + q_r + q_l per vertex"}};
 }
 
@@ -106,6 +107,7 @@ PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
     c.init_state = InitStateFromString(j.at("init_state").get<std::string>());
     c.motion_scale = j.at("motion_scale").get<double>();
     c.residual = j.value("residual", false);  // absent in models written before the field
+    c.cumulative_input = j.value("cumulative_input", false);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("predictor config: missing or malformed field (") + e.what() +
                      ")");

@@ -34,6 +34,10 @@ struct PredictorConfig {
   /// Starts training at the "nothing moves" baseline instead of from noise: ahead for the first
   /// ~8 epochs on our data, then overtaken by direct decoding (docs/predictor.md).
   bool residual = false;
+  /// LSTM input = [motion * motion_scale, displacement so far (cumulative sum of the motions,
+  /// normalized units)]: 12 inputs instead of 6, so the LSTM need not integrate ~130 motions to
+  /// know where the hands are (our addition, `--cumulative`; an experiment, docs/predictor.md).
+  bool cumulative_input = false;
 
   /// The paper's net: convs 64/128/256, kernels 3/3/5, strides 2/3/1 (32 -> 15 -> 5 -> 1),
   /// dense 256, LSTM 10 x 256.

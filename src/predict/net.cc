@@ -19,7 +19,8 @@ ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
   const int flat = config_.channels.back() * sizes_.back() * sizes_.back();
   enc_dense_ = register_module("enc_dense", torch::nn::Linear(flat, config_.latent));
   lstm_ = register_module(
-      "lstm", torch::nn::LSTM(torch::nn::LSTMOptions(kMotionInputs, config_.latent)
+      "lstm", torch::nn::LSTM(torch::nn::LSTMOptions(kMotionInputs * (config_.cumulative_input ? 2 : 1),
+                                                     config_.latent)
                                   .num_layers(config_.lstm_layers)
                                   .batch_first(true)));
   dec_dense_ = register_module("dec_dense", torch::nn::Linear(config_.latent, flat));
@@ -58,7 +59,9 @@ torch::Tensor ShapeNetImpl::Latents(const torch::Tensor& latent0, const torch::T
   auto zero = torch::zeros_like(rep);
   torch::Tensor h0 = config_.init_state == InitState::kCell ? zero : rep;
   torch::Tensor c0 = config_.init_state == InitState::kHidden ? zero : rep;
-  auto out = lstm_->forward(motions * config_.motion_scale, std::make_tuple(h0, c0));
+  auto input = motions * config_.motion_scale;
+  if (config_.cumulative_input) input = torch::cat({input, motions.cumsum(1)}, 2);
+  auto out = lstm_->forward(input, std::make_tuple(h0, c0));
   return std::get<0>(out);
 }
 

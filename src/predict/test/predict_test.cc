@@ -90,9 +90,15 @@ TEST(ShapeNet, ResidualOutputIsTheInputShapePlusTheDecodersChange) {
   EXPECT_TRUE(PredictorConfig::FromJson(c.ToJson()).residual);
 }
 
-TEST(Predictor, GradientWrtMotionsMatchesFiniteDifferences) {
+class GradientCheck : public ::testing::TestWithParam<bool> {};
+
+// with and without the cumulative-displacement input (its gradient runs through cumsum)
+TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   torch::manual_seed(5);
-  Predictor p(PredictorConfig::Tiny());
+  PredictorConfig config = PredictorConfig::Tiny();
+  config.cumulative_input = GetParam();
+  EXPECT_EQ(PredictorConfig::FromJson(config.ToJson()).cumulative_input, GetParam());
+  Predictor p(config);
   p.To(torch::kFloat64);
   auto shape = RandomShape(1, torch::kFloat64);
   auto m = torch::randn({2, 6, 6}, torch::kFloat64) * 0.02;
@@ -128,6 +134,7 @@ TEST(Predictor, GradientWrtMotionsMatchesFiniteDifferences) {
   OutcomeGradient g0 = p.FinalGradient(shape, m.slice(0, 0, 1), loss);
   EXPECT_TRUE(torch::allclose(g0.grad[0], g.grad[0], 1e-10, 1e-12));
 }
+INSTANTIATE_TEST_SUITE_P(Predictor, GradientCheck, ::testing::Bool());
 
 TEST(Predictor, BatchEqualsTrajectoriesRunOneAtATime) {
   torch::manual_seed(6);
