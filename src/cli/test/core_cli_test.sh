@@ -1,20 +1,6 @@
 #!/usr/bin/env bash
 # CLI tests of the foundation commands: help, manip, render, and their bad-input errors.
-set -u
-refold=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-pass() { echo "ok   $1"; }
-fail() { echo "FAIL $1"; fails=$((fails + 1)); }
-# expect_error NAME EXPECTED_SUBSTRING CMD...: exit code 2, one stderr line containing the text
-expect_error() {
-  local name=$1 want=$2; shift 2
-  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
-  local lines; lines=$(wc -l <"$tmp/err")
-  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
-  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
-}
+source "$(dirname "$0")/lib.sh"
 
 "$refold" --help | grep -q "manip" && pass "help lists subcommands" || fail "help lists subcommands"
 for sub in manip render; do

@@ -1,21 +1,8 @@
 #!/usr/bin/env bash
 # CLI tests of `refold fold`, `refold eval correction` and `refold demo`: bad input exits 2 with
 # one clear line; with the committed models (models/predictor) a short fold writes its outputs.
-set -u
-refold=$1
+source "$(dirname "$0")/lib.sh"
 src=${REFOLD_SOURCE_DIR:-$(cd "$(dirname "$0")/../../.." && pwd)}
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-pass() { echo "ok   $1"; }
-fail() { echo "FAIL $1"; fails=$((fails + 1)); }
-expect_error() {
-  local name=$1 want=$2; shift 2
-  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
-  local lines; lines=$(wc -l <"$tmp/err")
-  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
-  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
-}
 
 for sub in fold demo; do
   "$refold" $sub --help >/dev/null && pass "$sub --help" || fail "$sub --help"

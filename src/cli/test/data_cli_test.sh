@@ -2,20 +2,7 @@
 # CLI tests of `refold generate` and `refold dataset info|show|check|merge`: tiny datasets
 # (one fast manipulation per sequence), determinism across --jobs, resume after kill -9,
 # shards + merge, and the bad-input errors (exit 2, one line, nothing lost).
-set -u
-refold=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-pass() { echo "ok   $1"; }
-fail() { echo "FAIL $1"; fails=$((fails + 1)); }
-expect_error() {
-  local name=$1 want=$2; shift 2
-  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
-  local lines; lines=$(wc -l <"$tmp/err")
-  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
-  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
-}
+source "$(dirname "$0")/lib.sh"
 same_dirs() { diff -r "$1" "$2" >/dev/null; }
 digest() { (cd "$1" && find . -type f | sort | xargs md5sum) 2>/dev/null; }
 

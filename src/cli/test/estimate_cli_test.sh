@@ -2,20 +2,9 @@
 # CLI tests of `refold estimate`, `refold train vtm`, `refold eval estimation` and
 # `refold bench estimate`: bad input exits 2 with one clear line; a tiny dataset and a tiny
 # model run end to end. $1: the refold binary.
-set -u
-refold=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-pass() { echo "ok   $1"; }
-fail() { echo "FAIL $1"; fails=$((fails + 1)); }
-expect_error() {
-  local name=$1 want=$2; shift 2
-  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
-  local lines; lines=$(grep -vc '^\s*$' "$tmp/err")
-  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
-  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
-}
+source "$(dirname "$0")/lib.sh"
+# stderr may end in blank lines here: count only the lines with text
+stderr_lines() { grep -vc '^\s*$' "$tmp/err"; }
 
 for sub in estimate "train vtm" "eval estimation" "bench estimate"; do
   $refold $sub --help >/dev/null && pass "$sub --help" || fail "$sub --help"

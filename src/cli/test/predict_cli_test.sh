@@ -2,20 +2,7 @@
 # CLI tests of `refold train predictor`, `refold predict`, `refold eval prediction` and
 # `refold bench predict` on a tiny generated dataset and a tiny net, and the bad-input errors
 # (exit 2, one line on stderr naming the problem).
-set -u
-refold=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-pass() { echo "ok   $1"; }
-fail() { echo "FAIL $1"; fails=$((fails + 1)); }
-expect_error() {
-  local name=$1 want=$2; shift 2
-  "$@" >"$tmp/out" 2>"$tmp/err"; local rc=$?
-  local lines; lines=$(wc -l <"$tmp/err")
-  if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
-  else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
-}
+source "$(dirname "$0")/lib.sh"
 
 "$refold" generate --sequences 3 --out "$tmp/ds" --seed 5 --manipulations-per-sequence 1 \
   --speed 0.6 --substeps 4 --sequences-per-part 1 >/dev/null 2>"$tmp/gen.err" \
