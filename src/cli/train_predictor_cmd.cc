@@ -23,7 +23,7 @@ void AddTrainPredictor(CLI::App& app) {
     int max_sequences = 0, val_sequences = 0;
     predict::TrainOptions o;
     double max_hours = 0;
-    bool residual = false, cumulative = false;
+    bool residual = false, cumulative = false, canonical = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--preset", a->preset, "net size: compact (trains here) or paper (§V-B)")
@@ -42,6 +42,9 @@ void AddTrainPredictor(CLI::App& app) {
                 "decode the change since the input shape instead of the shape (our addition)");
   cmd->add_flag("--cumulative", a->cumulative,
                 "also feed the LSTM the hands' displacement so far (our addition)");
+  cmd->add_flag("--canonical", a->canonical,
+                "predict in a frame turned so the hands' total displacement points along +x "
+                "(our addition)");
   cmd->add_option("--loss-frames", a->o.loss_frames,
                   "decoded frames per example in the training loss: the last + uniform others "
                   "(0: all, paper; a few make a step several times cheaper)");
@@ -60,6 +63,7 @@ void AddTrainPredictor(CLI::App& app) {
     auto config = predict::PredictorConfig::Preset(a->preset);
     if (a->residual) config.residual = true;
     if (a->cumulative) config.cumulative_input = true;
+    if (a->canonical) config.canonical_heading = true;
     a->o.max_seconds = a->max_hours * 3600.0;
     a->o.Validate();
     // bad input first, before any output

@@ -92,6 +92,7 @@ nlohmann::json PredictorConfig::ToJson() const {
           {"init_state", ToString(init_state)}, {"motion_scale", motion_scale},
           {"residual", residual},
           {"cumulative_input", cumulative_input},
+          {"canonical_heading", canonical_heading},
           {"input", "xyz (normalized, per-manipulation frame) + q_r + q_l per vertex"}};
 }
 
@@ -108,6 +109,7 @@ PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
     c.motion_scale = j.at("motion_scale").get<double>();
     c.residual = j.value("residual", false);  // absent in models written before the field
     c.cumulative_input = j.value("cumulative_input", false);
+    c.canonical_heading = j.value("canonical_heading", false);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("predictor config: missing or malformed field (") + e.what() +
                      ")");

@@ -38,6 +38,10 @@ struct PredictorConfig {
   /// normalized units)]: 12 inputs instead of 6, so the LSTM need not integrate ~130 motions to
   /// know where the hands are (our addition, `--cumulative`; an experiment, docs/predictor.md).
   bool cumulative_input = false;
+  /// Predict in a frame turned about z so that the window's total hand displacement points
+  /// along +x, and turn the prediction back (our addition, `--canonical`): the net need not
+  /// learn that a fold towards any direction is the same fold rotated (docs/predictor.md).
+  bool canonical_heading = false;
 
   /// The paper's net: convs 64/128/256, kernels 3/3/5, strides 2/3/1 (32 -> 15 -> 5 -> 1),
   /// dense 256, LSTM 10 x 256.

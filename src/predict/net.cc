@@ -78,14 +78,63 @@ torch::Tensor ShapeNetImpl::Decode(const torch::Tensor& latents) {
   return x.permute({0, 2, 3, 1}).reshape({n, kVertices, 3});
 }
 
+namespace {
+
+// Rotates the XY pairs starting at `channels` of the last dimension of t [B, ...] by the angle
+// -theta (sign +1) or +theta (sign -1), heading [B, 2] = (cos theta, sin theta).
+torch::Tensor RotateXY(const torch::Tensor& t, const torch::Tensor& heading,
+                       std::initializer_list<int64_t> channels, double sign) {
+  std::vector<int64_t> view(t.dim(), 1);
+  view[0] = t.size(0);
+  auto c = heading.select(1, 0).view(view);
+  auto s = heading.select(1, 1).view(view) * sign;
+  std::vector<torch::Tensor> parts;
+  int64_t next = 0;
+  for (int64_t k : channels) {
+    if (k > next) parts.push_back(t.slice(-1, next, k));
+    auto x = t.narrow(-1, k, 1), y = t.narrow(-1, k + 1, 1);
+    parts.push_back(c * x + s * y);
+    parts.push_back(c * y - s * x);
+    next = k + 2;
+  }
+  if (next < t.size(-1)) parts.push_back(t.slice(-1, next));
+  return torch::cat(parts, -1);
+}
+
+}  // namespace
+
+ShapeNetImpl::Canonical ShapeNetImpl::ToCanonical(const torch::Tensor& shape,
+                                                  const torch::Tensor& motions) const {
+  if (!config_.canonical_heading) return {shape, motions, torch::Tensor()};
+  // total XY displacement of both hands over the window; a window in which the hands (almost)
+  // do not move keeps its orientation (cos 1, sin 0)
+  auto total = motions.sum(1);                                   // [B, 6]
+  auto dx = total.select(1, 0) + total.select(1, 3);
+  auto dy = total.select(1, 1) + total.select(1, 4);
+  auto len = (dx * dx + dy * dy).sqrt();
+  const double eps = 1e-4;                                       // normalized units
+  auto moving = len > eps;
+  auto safe = len.clamp_min(eps);
+  auto heading = torch::stack({torch::where(moving, dx / safe, torch::ones_like(dx)),
+                               torch::where(moving, dy / safe, torch::zeros_like(dy))}, 1);
+  return {RotateXY(shape, heading, {0}, 1.0), RotateXY(motions, heading, {0, 3}, 1.0), heading};
+}
+
+torch::Tensor ShapeNetImpl::FromCanonical(const torch::Tensor& shapes,
+                                          const torch::Tensor& heading) const {
+  if (!config_.canonical_heading) return shapes;
+  return RotateXY(shapes, heading, {0}, -1.0);
+}
+
 torch::Tensor ShapeNetImpl::forward(const torch::Tensor& shape, const torch::Tensor& motions,
                                     const std::vector<int64_t>& frames) {
-  auto latents = Latents(Encode(shape), motions);  // [B, T, L]
+  Canonical in = ToCanonical(shape, motions);
+  auto latents = Latents(Encode(in.shape), in.motions);  // [B, T, L]
   if (!frames.empty()) {
     auto idx = torch::tensor(frames, torch::kLong);
     latents = latents.index_select(1, idx);
   }
-  return DecodeFrames(shape, latents);
+  return FromCanonical(DecodeFrames(in.shape, latents), in.heading);
 }
 
 torch::Tensor ShapeNetImpl::DecodeFrames(const torch::Tensor& shape, const torch::Tensor& latents) {

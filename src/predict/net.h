@@ -39,6 +39,16 @@ class ShapeNetImpl : public torch::nn::Module {
   /// Latents [B, F, L] -> shapes [B, F, 1024, 3]; adds the input xyz of `shape` [B, 1024, 5]
   /// when the config is residual.
   torch::Tensor DecodeFrames(const torch::Tensor& shape, const torch::Tensor& latents);
+  /// The inputs turned into the canonical heading frame (config.canonical_heading): rotated
+  /// about z so that the window's total hand displacement (XY, both hands) points along +x.
+  /// `heading` [B, 2] holds (cos, sin) of that direction; without the option the inputs pass
+  /// through unchanged and `heading` is undefined.
+  struct Canonical {
+    torch::Tensor shape, motions, heading;
+  };
+  Canonical ToCanonical(const torch::Tensor& shape, const torch::Tensor& motions) const;
+  /// Shapes [B, F, 1024, 3] predicted in the canonical frame back to the caller's frame.
+  torch::Tensor FromCanonical(const torch::Tensor& shapes, const torch::Tensor& heading) const;
   /// Encode, run the LSTM over all T motions, decode only `frames` (all T when empty).
   /// Returns [B, F, 1024, 3]. No input checks (see Predictor for the checked API).
   torch::Tensor forward(const torch::Tensor& shape, const torch::Tensor& motions,

@@ -59,7 +59,8 @@ double ValidationLoss(Predictor& predictor, const std::vector<ManipulationExampl
 }
 
 torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng) {
-  auto latents = net->Latents(net->Encode(batch.shape), batch.motions);  // [B, T, L]
+  ShapeNetImpl::Canonical in = net->ToCanonical(batch.shape, batch.motions);
+  auto latents = net->Latents(net->Encode(in.shape), in.motions);  // [B, T, L]
   const int64_t b = latents.size(0), l = latents.size(2);
   auto lengths = batch.mask.sum(1).to(torch::kLong);
   std::vector<int64_t> index(b * frames);
@@ -70,7 +71,7 @@ torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rn
   }
   auto idx = torch::tensor(index, torch::kLong).view({b, frames});
   auto chosen = latents.gather(1, idx.unsqueeze(2).expand({b, frames, l}));
-  auto shapes = net->DecodeFrames(batch.shape, chosen);
+  auto shapes = net->FromCanonical(net->DecodeFrames(in.shape, chosen), in.heading);
   auto target = batch.target.gather(1, idx.view({b, frames, 1, 1}).expand({b, frames, kVertices, 3}));
   return (shapes - target).pow(2).mean();
 }

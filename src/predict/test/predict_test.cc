@@ -90,14 +90,19 @@ TEST(ShapeNet, ResidualOutputIsTheInputShapePlusTheDecodersChange) {
   EXPECT_TRUE(PredictorConfig::FromJson(c.ToJson()).residual);
 }
 
-class GradientCheck : public ::testing::TestWithParam<bool> {};
+// (cumulative input, canonical heading)
+class GradientCheck : public ::testing::TestWithParam<std::tuple<bool, bool>> {};
 
-// with and without the cumulative-displacement input (its gradient runs through cumsum)
+// plain, with the cumulative-displacement input (its gradient runs through cumsum) and with the
+// canonical heading (through the heading's dependence on the motions)
 TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   torch::manual_seed(5);
   PredictorConfig config = PredictorConfig::Tiny();
-  config.cumulative_input = GetParam();
-  EXPECT_EQ(PredictorConfig::FromJson(config.ToJson()).cumulative_input, GetParam());
+  config.cumulative_input = std::get<0>(GetParam());
+  config.canonical_heading = std::get<1>(GetParam());
+  EXPECT_EQ(PredictorConfig::FromJson(config.ToJson()).cumulative_input, config.cumulative_input);
+  EXPECT_EQ(PredictorConfig::FromJson(config.ToJson()).canonical_heading,
+            config.canonical_heading);
   Predictor p(config);
   p.To(torch::kFloat64);
   auto shape = RandomShape(1, torch::kFloat64);
@@ -134,7 +139,60 @@ TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   OutcomeGradient g0 = p.FinalGradient(shape, m.slice(0, 0, 1), loss);
   EXPECT_TRUE(torch::allclose(g0.grad[0], g.grad[0], 1e-10, 1e-12));
 }
-INSTANTIATE_TEST_SUITE_P(Predictor, GradientCheck, ::testing::Bool());
+INSTANTIATE_TEST_SUITE_P(Predictor, GradientCheck,
+                         ::testing::Values(std::make_tuple(false, false),
+                                           std::make_tuple(true, false),
+                                           std::make_tuple(false, true)));
+
+// Rotates xyz triples (channels k, k+1 are x, y) of the last dimension by angle a about z.
+torch::Tensor Turn(const torch::Tensor& t, double a, std::vector<int64_t> xs) {
+  auto r = t.clone();
+  for (int64_t k : xs) {
+    auto x = t.select(-1, k), y = t.select(-1, k + 1);
+    r.select(-1, k).copy_(std::cos(a) * x - std::sin(a) * y);
+    r.select(-1, k + 1).copy_(std::sin(a) * x + std::cos(a) * y);
+  }
+  return r;
+}
+
+// With the canonical heading the prediction of a rotated scene is the rotated prediction,
+// for any angle (checked directly, not through the code's own rotation helper); without it
+// a random net is not.
+TEST(Predictor, CanonicalHeadingMakesPredictionsRotationEquivariant) {
+  torch::manual_seed(9);
+  auto shape = RandomShape(2, torch::kFloat64);
+  auto m = torch::randn({2, 5, 6}, torch::kFloat64) * 0.02;
+  for (bool canonical : {true, false}) {
+    PredictorConfig config = PredictorConfig::Tiny();
+    config.canonical_heading = canonical;
+    Predictor p(config);
+    p.To(torch::kFloat64);
+    auto base = p.Rollout(shape, m);
+    double worst = 0;
+    for (double a : {0.7, 2.0, -2.9}) {
+      auto turned = p.Rollout(Turn(shape, a, {0}), Turn(m, a, {0, 3}));
+      worst = std::max(worst, (turned - Turn(base, a, {0})).abs().max().item<double>());
+    }
+    if (canonical) {
+      EXPECT_LT(worst, 1e-10);
+    } else {
+      EXPECT_GT(worst, 1e-3);
+    }
+  }
+  // a window in which no hand moves keeps its orientation: the net sees the input as it is
+  PredictorConfig config = PredictorConfig::Tiny();
+  config.canonical_heading = true;
+  Predictor still(config);
+  PredictorConfig plain_config = PredictorConfig::Tiny();
+  Predictor plain(plain_config);
+  still.To(torch::kFloat64);
+  plain.To(torch::kFloat64);
+  torch::NoGradGuard no_grad;
+  auto sp = still.net()->parameters(), pp = plain.net()->parameters();
+  for (size_t k = 0; k < sp.size(); ++k) sp[k].copy_(pp[k]);
+  auto zero = torch::zeros({2, 5, 6}, torch::kFloat64);
+  EXPECT_TRUE(torch::allclose(still.Rollout(shape, zero), plain.Rollout(shape, zero)));
+}
 
 TEST(Predictor, BatchEqualsTrajectoriesRunOneAtATime) {
   torch::manual_seed(6);
