@@ -23,6 +23,7 @@ struct CommonArgs {
   std::string models;
   bool realtime = false, calibrate = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
+  double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -39,6 +40,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--max-release-shift", a->max_release_shift,
                   "trust region: how far one correction may move a release point (normalized "
                   "units; 0: no limit, the paper)");
+  cmd->add_option("--max-total-shift", a->max_total_shift,
+                  "trust region over the manipulation: how far all corrections together may "
+                  "move a release point from the plan (normalized units; 0: no limit)");
   cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
                   "cloth-table friction of the slip scenario");
   cmd->add_option("--push-distance", a->scenario_options.push_distance,
@@ -56,6 +60,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.controller.realtime = a.realtime;
   o.calibrate = a.calibrate;
   o.optimizer.max_release_shift = a.max_release_shift;
+  o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.Validate();
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;

@@ -90,6 +90,7 @@ void NetPlanner::Begin(const Points& first_frame_mesh, const Points& goal) {
   frame_ = ManipulationFrame(first_frame_mesh);
   goal_ = goal;
   have_offset_ = false;
+  release_shift_ = {};
 }
 
 Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
@@ -117,8 +118,15 @@ CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& go
   p.motions = predict::MotionInput(Scaled(*motions, kNormScale), 0, dtype);
   p.free_frames = free_frames;
   p.hand_active = {now.grasped[0] >= 0, now.grasped[1] >= 0};
+  p.prior_release_shift = release_shift_;
+  const auto before = p.motions.to(torch::kFloat64);
   CorrectionSummary s = OptimizeTrajectory(*predictor_, &p, options_);
   auto m = p.motions.to(torch::kFloat64).contiguous();
+  // the release points moved by the sum of the changes (normalized units)
+  auto moved = (m - before).sum(1)[0];
+  for (int h = 0; h < 2; ++h) {
+    for (int k = 0; k < 3; ++k) release_shift_[h][k] += moved[3 * h + k].item<double>();
+  }
   auto a = m.accessor<double, 3>();
   for (size_t f = 0; f < motions->size(); ++f) {
     for (int h = 0; h < 2; ++h) {

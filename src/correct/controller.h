@@ -95,6 +95,9 @@ class NetPlanner : public Planner {
   Points goal_;
   bool have_offset_ = false;
   Points offset_;   ///< world, prediction - goal at the first check (calibrate)
+  /// How far this manipulation's corrections have moved each release point so far (normalized
+  /// units): OptimizerOptions::max_total_release_shift bounds it.
+  std::array<std::array<double, 3>, 2> release_shift_{};
 };
 
 struct ControllerOptions {

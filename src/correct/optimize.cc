@@ -80,6 +80,10 @@ void OptimizerOptions::Validate() const {
   if (!(max_release_shift >= 0) || !std::isfinite(max_release_shift)) {
     throw std::invalid_argument("OptimizerOptions.max_release_shift must be finite and >= 0");
   }
+  if (!(max_total_release_shift >= 0) || !std::isfinite(max_total_release_shift)) {
+    throw std::invalid_argument(
+        "OptimizerOptions.max_total_release_shift must be finite and >= 0");
+  }
   if (!std::isfinite(time_limit_s)) throw std::invalid_argument("OptimizerOptions.time_limit_s must be finite");
 }
 
@@ -108,20 +112,37 @@ torch::Tensor FreeMask(const TrajectoryProblem& p) {
 
 namespace {
 
-// Scales the release-point shift (sum over the free frames of x - x0, per hand) back onto the
-// ball of radius r, spreading the excess evenly over the free frames.
+// The two trust regions on release-point shifts `shift` [B, 3] of one hand: each row is scaled
+// onto the ball of radius r (this correction; r = 0: none), then prior + row is projected onto
+// the ball of radius total (the whole manipulation; 0: none). The projection is onto a convex
+// set that holds `prior`, so it never lengthens the row: both bounds hold afterwards.
+torch::Tensor BoundShift(torch::Tensor shift, const std::array<double, 3>& prior, double r,
+                         double total) {
+  if (r > 0) shift = shift * (r / (shift.norm(2, 1, true) + 1e-30)).clamp_max(1.0);
+  if (total > 0) {
+    auto p = torch::tensor({prior[0], prior[1], prior[2]}, shift.options()).unsqueeze(0);
+    auto sum = p + shift;
+    shift = sum * (total / (sum.norm(2, 1, true) + 1e-30)).clamp_max(1.0) - p;
+  }
+  return shift;
+}
+
+// Applies BoundShift to the release-point shift (sum over the free frames of x - x0, per hand),
+// spreading the excess evenly over the free frames.
 torch::Tensor LimitReleaseShift(const torch::Tensor& x, const torch::Tensor& x0,
-                                const TrajectoryProblem& p, double r) {
-  if (r <= 0 || p.free_frames == 0) return x;
+                                const TrajectoryProblem& p, const OptimizerOptions& o) {
+  if ((o.max_release_shift <= 0 && o.max_total_release_shift <= 0) || p.free_frames == 0) {
+    return x;
+  }
   auto out = x.clone();
   const auto free = torch::indexing::Slice(0, p.free_frames);
   for (int h = 0; h < 2; ++h) {
     if (!p.hand_active[h]) continue;
     const auto cols = torch::indexing::Slice(3 * h, 3 * h + 3);
-    auto shift = (x - x0).index({0, free, cols}).sum(0);  // [3]
-    const double norm = shift.norm().item<double>();
-    if (norm <= r) continue;
-    auto excess = shift * (1.0 - r / norm) / static_cast<double>(p.free_frames);
+    auto shift = (x - x0).index({0, free, cols}).sum(0).unsqueeze(0);  // [1, 3]
+    auto bounded = BoundShift(shift, p.prior_release_shift[h], o.max_release_shift,
+                              o.max_total_release_shift);
+    auto excess = (shift - bounded)[0] / static_cast<double>(p.free_frames);
     out.index({0, free, cols}).sub_(excess.unsqueeze(0));
   }
   return out;
@@ -168,7 +189,7 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
     m2 = o.beta2 * m2 + (1 - o.beta2) * grad * grad;
     const double c1 = 1 - std::pow(o.beta1, it + 1), c2 = 1 - std::pow(o.beta2, it + 1);
     x = (x - o.learning_rate * (m1 / c1) / ((m2 / c2).sqrt() + o.epsilon)) * mask;
-    x = LimitReleaseShift(x, x0, *p, o.max_release_shift) * mask;
+    x = LimitReleaseShift(x, x0, *p, o);
     ++s.iterations;
   }
   s.final_loss = best_loss;
@@ -213,8 +234,9 @@ CemBasis MakeBasis(const TrajectoryProblem& p, const OptimizerOptions& o, torch:
 
 // The release-shift parameters of each hand scaled back onto the ball of radius r (a ramp
 // profile sums to 1 over the free frames, so those parameters are the shift itself).
-torch::Tensor LimitShiftParams(torch::Tensor params, const CemBasis& b, double r) {
-  if (r <= 0) return params;
+torch::Tensor LimitShiftParams(torch::Tensor params, const CemBasis& b, const TrajectoryProblem& p,
+                               const OptimizerOptions& o) {
+  if (o.max_release_shift <= 0 && o.max_total_release_shift <= 0) return params;
   for (int h = 0; h < 2; ++h) {
     std::vector<int64_t> cols;
     for (size_t k = 0; k < b.hand.size(); ++k) {
@@ -222,9 +244,9 @@ torch::Tensor LimitShiftParams(torch::Tensor params, const CemBasis& b, double r
     }
     if (cols.empty()) continue;
     auto idx = torch::tensor(cols, torch::kLong);
-    auto shift = params.index_select(1, idx);                          // [B, 3]
-    auto scale = (r / (shift.norm(2, 1, true) + 1e-30)).clamp_max(1.0);  // [B, 1]
-    params.index_copy_(1, idx, shift * scale);
+    auto shift = params.index_select(1, idx);  // [B, 3]: the ramp profile sums to 1
+    params.index_copy_(1, idx, BoundShift(shift, p.prior_release_shift[h], o.max_release_shift,
+                                          o.max_total_release_shift));
   }
   return params;
 }
@@ -273,8 +295,7 @@ CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem*
   for (int it = 0; np > 0 && best_loss >= o.loss_threshold && it < o.cem_iterations; ++it) {
     if (o.time_limit_s > 0 && Seconds(start) > o.time_limit_s) break;
     auto params = LimitShiftParams(
-        mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma, basis,
-        o.max_release_shift);
+        mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma, basis, *p, o);
     params[0] = best;  // the incumbent competes again, so the result never gets worse
     torch::Tensor mse;
     auto loss = eval(params, &mse);

@@ -58,6 +58,10 @@ struct OptimizerOptions {
   /// the predictor says the goal is. Without it an inaccurate predictor's gradient rewrote
   /// whole trajectories (outcome errors of 0.5-1.7 cloth lengths). 0: no limit (the paper).
   double max_release_shift = 0.2;
+  /// Trust region over the whole manipulation (our addition): all corrections together may
+  /// move each hand's release point at most this far from the initial plan (normalized units;
+  /// 0: no limit). Without it the per-correction bound still adds up over ~15 checks.
+  double max_total_release_shift = 0;
   /// Wall-clock cap for one correction, seconds (<= 0: none). Checked between iterations.
   double time_limit_s = 0;
   /// Throws std::invalid_argument naming the field.
@@ -71,6 +75,9 @@ struct TrajectoryProblem {
   torch::Tensor motions;  ///< [1, T, 6] Δm_{i:n-1}; rewritten by OptimizeTrajectory
   int free_frames = 0;    ///< rows [0, free_frames) may change
   std::array<bool, 2> hand_active = {true, false};  ///< hands that hold a vertex
+  /// Release-point shift (normalized units, per hand) that earlier corrections of this
+  /// manipulation made; counted against OptimizerOptions::max_total_release_shift.
+  std::array<std::array<double, 3>, 2> prior_release_shift{};
 };
 
 struct CorrectionSummary {

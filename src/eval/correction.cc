@@ -96,6 +96,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"population", base.optimizer.population},
       {"cem_iterations", base.optimizer.cem_iterations},
       {"max_release_shift", base.optimizer.max_release_shift},
+      {"max_total_release_shift", base.optimizer.max_total_release_shift},
       {"material", base.material.name},
       {"table_friction", base.material.table_friction},
       {"speed", base.controller.arc.speed},
@@ -219,7 +220,10 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << st["push_distance_m"].get<double>() << " m along d from frame "
      << st["push_from"].get<int>() << " to half the motion frames; trigger MSE > "
      << st["threshold"].get<double>() << " every " << st["check_interval"].get<int>()
-     << " frames; predictor preset " << st["predictor"].get<std::string>() << ".\n\n"
+     << " frames; trust region per correction " << st["max_release_shift"].get<double>()
+     << ", per manipulation " << st["max_total_release_shift"].get<double>()
+     << " (normalized units, 0 = none); predictor preset " << st["predictor"].get<std::string>()
+     << ".\n\n"
      << "Total wall time " << f(r["wall_s"], 1) << " s. Every run is in " << prefix
      << ".json.\n";
   AtomicWriteString(prefix + ".md", md.str());

@@ -211,5 +211,49 @@ TEST(NetPlanner, CalibrationRemovesThePredictorsErrorOnThePlan) {
   EXPECT_LT(NormalizedMse(calibrated.PredictOutcome(est, other), goal), 1e-10);
 }
 
+// Successive corrections of one manipulation share the total trust region: their release
+// shifts add up to at most max_total_release_shift, and Begin starts a fresh budget.
+TEST(NetPlanner, CorrectionsShareTheManipulationsTrustRegion) {
+  torch::manual_seed(1);
+  auto config = predict::PredictorConfig::Tiny();
+  config.motion_scale = 300;  // a random tiny net that notices the motions
+  predict::Predictor predictor(config);
+  const Points start = FlatCloth();
+  Points goal = FlatCloth();
+  goal.col(0).array() += 0.05f;
+  ShapeEstimate est;
+  est.mesh = start;
+  est.grasped = {0, -1};
+  HandMotions plan(30);
+  for (int f = 0; f < 30; ++f) {
+    for (int h = 0; h < 2; ++h) plan[f][h].setZero();
+    if (f < 20) plan[f][0] = Eigen::Vector3d(0.002, 0, 0.001);
+  }
+  OptimizerOptions o;
+  o.method = Method::kCem;
+  o.max_release_shift = 0.05;        // normalized units, per correction
+  o.max_total_release_shift = 0.08;  // over the manipulation
+  o.loss_threshold = 1e-30;
+  NetPlanner planner(&predictor, o);
+  auto release_shift = [&](const HandMotions& m) {  // normalized units, hand 0
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (int f = 0; f < 30; ++f) d += m[f][0] - plan[f][0];
+    return d.norm() * kNormScale;
+  };
+  for (int round = 0; round < 2; ++round) {
+    planner.Begin(start, goal);
+    HandMotions m = plan;
+    std::vector<double> shifts;
+    for (int k = 0; k < 4; ++k) {
+      planner.Correct(est, goal, 20, &m);
+      shifts.push_back(release_shift(m));
+    }
+    EXPECT_LE(shifts[0], 0.05 + 1e-6) << round;
+    EXPECT_GT(shifts[0], 0.02) << round;             // the first correction moves
+    EXPECT_GT(shifts[1], shifts[0] + 1e-3) << round;  // the second moves on
+    EXPECT_LE(shifts.back(), 0.08 + 1e-6) << round;  // all four stay in the total
+  }
+}
+
 }  // namespace
 }  // namespace refold::correct

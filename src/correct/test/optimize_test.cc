@@ -158,6 +158,37 @@ TEST(OptimizeTrajectory, TrustRegionBoundsTheReleaseShift) {
   EXPECT_THROW(bad.Validate(), std::invalid_argument);
 }
 
+// The whole-manipulation bound counts what earlier corrections moved: with 0.003 already used
+// along x and a total of 0.004, this correction may only bring the sum to the 0.004 ball.
+TEST(OptimizeTrajectory, TotalTrustRegionCountsEarlierCorrections) {
+  auto p = TinyPredictor();
+  for (Method method : {Method::kAdam, Method::kCem}) {
+    for (double prior_x : {0.0, 0.003}) {
+      TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.004));  // needs a shift of 0.096
+      pr.prior_release_shift[0] = {prior_x, 0, 0};
+      const auto before = pr.motions.clone();
+      OptimizerOptions o;
+      o.method = method;
+      o.max_release_shift = 0;  // no per-correction bound: only the total one acts
+      o.max_total_release_shift = 0.004;
+      o.loss_threshold = 1e-30;
+      o.length_weight = 0;
+      o.learning_rate = 5e-3;
+      o.max_iterations = 60;
+      o.cem_iterations = 20;
+      CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
+      auto d = (pr.motions - before).index({0, Slice(0, kFree), Slice(0, 3)}).sum(0);
+      d[0] += prior_x;
+      EXPECT_LE(d.norm().item<double>(), 0.004 + 1e-9) << ToString(method) << " " << prior_x;
+      EXPECT_GT(d.norm().item<double>(), 0.003) << ToString(method) << " " << prior_x;
+      EXPECT_LT(s.final_loss, s.initial_loss) << ToString(method);
+    }
+  }
+  OptimizerOptions bad;
+  bad.max_total_release_shift = NAN;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+}
+
 TEST(OptimizeTrajectory, RejectsMalformedProblems) {
   auto p = TinyPredictor();
   TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.0));
