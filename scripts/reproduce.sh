@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
-# dataset generation, training, Tables I-IV and the demo. About 2.5 hours on a 2-core CPU.
+# dataset generation, training, Tables I-IV and the demo. About 3 hours on a 2-core CPU.
 # Each step resumes (generation, training) or is skipped when its output exists, so a killed
 # run continues with the same command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -15,8 +15,11 @@ M="$OUT/models"
 RES="$OUT/docs/results"
 mkdir -p "$D" "$M" "$RES"
 
-# data (paper §VII-B), plus Table I's three single-step material test sets
+# data (paper §VII-B), plus Table I's three single-step material test sets and Table IV's
+# 50 first-in-sequence test manipulations (the main set's test split has 27)
 $R generate --sequences 1000 --seed 1 --jobs 2 --out "$D/main"
+$R generate --sequences 50 --seed 202 --manipulations-per-sequence 1 --test-only --jobs 2 \
+    --out "$D/test-main"
 for m in tshirt sweater swimsuit; do
   $R generate --material "$m" --manipulations-per-sequence 1 --test-only --sequences 100 \
       --seed 101 --jobs 2 --out "$D/test-$m"
@@ -45,4 +48,8 @@ $R eval correction --models "$M" --dataset "$D/main" --count 9 --optimizer cem -
     --realtime --out "$RES/correction-cem-calibrated-realtime"
 $R eval correction --models "$M" --dataset "$D/main" --count 4 --optimizer adam \
     --out "$RES/correction-adam"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 50 --optimizer cem \
+    --calibrate --out "$RES/correction-cem-calibrated-50"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 50 --optimizer cem \
+    --calibrate --max-total-shift 0.2 --out "$RES/correction-cem-calibrated-total-50"
 $R demo --models "$M" --out "$RES/demo"
