@@ -2,6 +2,7 @@
 // on one manipulation, and Table IV (paper §VII-F; docs/correction.md).
 
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <sstream>
 
@@ -66,6 +67,24 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.scenario_options = a.scenario_options;
   o.scenario_options.Validate();
   return o;
+}
+
+// The common options that differ from their defaults, as command-line text, so a report's
+// command reproduces it.
+std::string NonDefaultOptions(const CommonArgs& a) {
+  const CommonArgs d;
+  std::ostringstream s;
+  s << std::setprecision(6);
+  if (a.material != d.material) s << " --material " << a.material;
+  if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
+  if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;
+  if (a.scenario_options.slip_friction != d.scenario_options.slip_friction) {
+    s << " --slip-friction " << a.scenario_options.slip_friction;
+  }
+  if (a.scenario_options.push_distance != d.scenario_options.push_distance) {
+    s << " --push-distance " << a.scenario_options.push_distance;
+  }
+  return s.str();
 }
 
 Points ReadGoal(const std::string& path) {
@@ -175,7 +194,9 @@ void AddEvalCorrection(CLI::App& app) {
                           a->dataset + " --out " + a->out + " --count " +
                           std::to_string(a->count) + " --scenarios " + a->scenarios +
                           " --optimizer " + a->optimizer + (a->realtime ? " --realtime" : "") +
-                          (a->calibrate ? " --calibrate" : "");
+                          (a->calibrate ? " --calibrate" : "") + NonDefaultOptions(*a) +
+                          (a->perturb_seed != 1 ? " --seed " + std::to_string(a->perturb_seed)
+                                                : std::string());
     eval::WriteCorrectionReport(r, a->out, command);
     std::cout << "eval correction: wrote " << a->out << ".md and " << a->out << ".json\n";
   });
