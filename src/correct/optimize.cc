@@ -232,7 +232,7 @@ CemBasis MakeBasis(const TrajectoryProblem& p, const OptimizerOptions& o, torch:
   return b;
 }
 
-// The release-shift parameters of each hand scaled back onto the ball of radius r (a ramp
+// The release-shift parameters of each hand held to both trust regions (BoundShift; a ramp
 // profile sums to 1 over the free frames, so those parameters are the shift itself).
 torch::Tensor LimitShiftParams(torch::Tensor params, const CemBasis& b, const TrajectoryProblem& p,
                                const OptimizerOptions& o) {
