@@ -73,6 +73,12 @@ RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOp
 
   // Simulate into a local sequence first, so a diverging run appends nothing.
   Sequence local;
+  const size_t frames = static_cast<size_t>(total) + 1;  // reserved: no regrowth copies
+  local.positions.reserve(frames * 3 * kVertices);
+  local.grasped.reserve(frames * 2);
+  local.hands.reserve(frames * 6);
+  local.motions.reserve(frames * 6);
+  local.table.reserve(frames * 2);
   const bool fresh = seq == nullptr || seq->frames() == 0;
   for (int h = 0; h < t.hands; ++h) Grasp(model, state, h, t.grasp_vertex[h]);
   RunResult r;
