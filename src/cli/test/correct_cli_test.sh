@@ -34,6 +34,7 @@ expect_error "fold bad --correct" "--correct must be on or off" "${fold[@]}" --g
 expect_error "fold bad manipulation" "manipulation" "$refold" fold --manipulation "1 2" --goal "$tmp/flat.ply" --models "$tmp/none" --out "$tmp/o"
 expect_error "fold missing models names the command" "refold train predictor" "${fold[@]}" --goal "$tmp/flat.ply" --models "$tmp/none"
 expect_error "fold rgbd missing vtm names the command" "refold train" "${fold[@]}" --goal "$tmp/flat.ply" --estimate rgbd --models "$tmp/none"
+expect_error "fold negative total trust region" "max_total_release_shift" "${fold[@]}" --goal "$tmp/flat.ply" --max-total-shift -1 --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
 expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
 expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"

@@ -18,6 +18,13 @@ grep -q "epoch 1" "$tmp/train.err" && pass "train progress" || fail "train progr
   --batch 2 --max-frames 20 --resume >"$tmp/resume.out" 2>&1 \
   && grep -q "after 2 epochs" "$tmp/resume.out" && [ "$(wc -l <"$tmp/model/train_log.csv")" -eq 3 ] \
   && pass "train --resume" || fail "train --resume ($(cat "$tmp/resume.out"))"
+"$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model_flags" --epochs 1 \
+  --batch 2 --max-frames 20 --canonical --cumulative --residual >/dev/null 2>"$tmp/flags.err" \
+  && grep -q '"canonical_heading": true' "$tmp/model_flags/model.json" \
+  && grep -q '"cumulative_input": true' "$tmp/model_flags/model.json" \
+  && grep -q '"residual": true' "$tmp/model_flags/model.json" \
+  && pass "train --canonical --cumulative --residual records them" \
+  || fail "train --canonical --cumulative --residual ($(cat "$tmp/flags.err"))"
 expect_error "train into a used folder without --resume" "pass --resume" \
   "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model" --epochs 1
 expect_error "train on a missing dataset" "not a dataset directory" \
@@ -51,6 +58,11 @@ PY
   && [ "$(ls "$tmp/pred_all" | grep -c '^frame_')" -eq "$(python3 -c "import json;print(len(json.load(open('$tmp/motions.json'))['motions']))")" ] \
   && cmp -s "$tmp/pred/final.ply" "$tmp/pred_all/final.ply" \
   && pass "predict --all-frames" || fail "predict --all-frames"
+"$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/model_flags" --out "$tmp/pred_flags" >"$tmp/pred_flags.out" 2>&1 \
+  && [ -s "$tmp/pred_flags/final.ply" ] \
+  && pass "predict with a canonical + cumulative + residual model" \
+  || fail "predict with the flags model ($(cat "$tmp/pred_flags.out"))"
 
 expect_error "motions of the wrong width" "expected 6" \
   "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/narrow.json" \
