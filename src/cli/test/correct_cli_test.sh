@@ -2,7 +2,6 @@
 # CLI tests of `refold fold`, `refold eval correction` and `refold demo`: bad input exits 2 with
 # one clear line; with the committed models (models/predictor) a short fold writes its outputs.
 source "$(dirname "$0")/lib.sh"
-src=${REFOLD_SOURCE_DIR:-$(cd "$(dirname "$0")/../../.." && pwd)}
 
 for sub in fold demo; do
   "$refold" $sub --help >/dev/null && pass "$sub --help" || fail "$sub --help"

@@ -84,7 +84,6 @@ import json,sys; j=json.load(sys.stdin); assert j['compact_forward_ms']['mean']>
   && pass "bench estimate json" || fail "bench estimate json"
 
 # the committed compact model estimates an RGBD frame of the half fold (works on a fresh clone)
-src=${REFOLD_SOURCE_DIR:-$(cd "$(dirname "$0")/../../.." && pwd)}
 if [ -f "$src/models/vtm/model.json" ]; then
   "$refold" sim --manipulation "-1 -1 -1 1 1.4 0" --out "$tmp/half" >/dev/null 2>&1 \
     && "$refold" render-rgbd --mesh "$tmp/half/final.ply" --out "$tmp/rgbd" >/dev/null \

@@ -1,10 +1,12 @@
 # Shared preamble of the CLI tests (sourced, not run): $1 is the refold binary.
 #   refold  the binary          tmp    a scratch directory removed on exit
+#   src     the source tree (REFOLD_SOURCE_DIR from CTest, else found from this file)
 #   pass/fail NAME              count failures in $fails
 #   expect_error NAME EXPECTED_SUBSTRING CMD...: exit code 2, one stderr line containing the text
 #   (a script may redefine stderr_lines, which counts the lines of $tmp/err)
 set -u
 refold=$1
+src=${REFOLD_SOURCE_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fails=0
