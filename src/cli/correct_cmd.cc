@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 struct CommonArgs {
   std::string scenario = "none", estimate = "sim", material = "default", optimizer = "adam";
   std::string models;
-  bool realtime = false, calibrate = false;
+  bool realtime = false, calibrate = false, reference = false, audit = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   uint64_t seed = 0;
@@ -38,6 +38,13 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--calibrate", a->calibrate,
                 "take the predictor's error on the initial plan as its bias and correct only "
                 "drift beyond it (off: the paper's rule)");
+  cmd->add_flag("--reference", a->reference,
+                "at every check, take the predictor's error on the robot's own simulated rollout "
+                "of the plan as its bias (off: the paper's rule)")
+      ->excludes("--calibrate");
+  cmd->add_flag("--audit", a->audit,
+                "diagnostic (slow): after each correction, simulate the rest with the old and the "
+                "new motions and log both true outcome errors");
   cmd->add_option("--max-release-shift", a->max_release_shift,
                   "trust region: how far one correction may move a release point (normalized "
                   "units; 0: no limit, the paper)");
@@ -59,7 +66,10 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.material = Material::Named(a.material);
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.controller.realtime = a.realtime;
-  o.calibrate = a.calibrate;
+  o.controller.audit = a.audit;
+  o.calibration = a.reference   ? correct::Calibration::kReference
+                  : a.calibrate ? correct::Calibration::kStart
+                                : correct::Calibration::kOff;
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.Validate();
@@ -76,6 +86,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   std::ostringstream s;
   s << std::setprecision(6);
   if (a.material != d.material) s << " --material " << a.material;
+  if (a.audit) s << " --audit";
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;
   if (a.scenario_options.slip_friction != d.scenario_options.slip_friction) {
@@ -194,7 +205,8 @@ void AddEvalCorrection(CLI::App& app) {
                           a->dataset + " --out " + a->out + " --count " +
                           std::to_string(a->count) + " --scenarios " + a->scenarios +
                           " --optimizer " + a->optimizer + (a->realtime ? " --realtime" : "") +
-                          (a->calibrate ? " --calibrate" : "") + NonDefaultOptions(*a) +
+                          (a->calibrate ? " --calibrate" : "") +
+                          (a->reference ? " --reference" : "") + NonDefaultOptions(*a) +
                           (a->perturb_seed != 1 ? " --seed " + std::to_string(a->perturb_seed)
                                                 : std::string());
     eval::WriteCorrectionReport(r, a->out, command);

@@ -37,7 +37,7 @@ void AddDemo(CLI::App& app) {
   struct Args {
     std::string models = correct::DefaultModelsDir(), out = "demo", estimate = "rgbd";
     std::string manipulation = "1 -1 1 1 -1.4 0", scenario = "push", optimizer = "cem";
-    bool calibrate = false;
+    bool calibrate = false, reference = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--models", a->models, "folder with vtm/ and predictor/")->capture_default_str();
@@ -48,13 +48,19 @@ void AddDemo(CLI::App& app) {
   cmd->add_option("--optimizer", a->optimizer, "adam | cem")->capture_default_str();
   cmd->add_flag("--calibrate", a->calibrate,
                 "remove the predictor's error on the initial plan (see refold fold --help)");
+  cmd->add_flag("--reference", a->reference,
+                "remove the predictor's error on a simulated rollout of the plan at every check "
+                "(see refold fold --help)")
+      ->excludes("--calibrate");
   cmd->callback([a]() {
     const auto t0 = std::chrono::steady_clock::now();
     correct::FoldOptions o;
     o.scenario = correct::ParseScenario(a->scenario);
     o.estimate = correct::ParseEstimateKind(a->estimate);
     o.optimizer.method = correct::ParseMethod(a->optimizer);
-    o.calibrate = a->calibrate;
+    o.calibration = a->reference   ? correct::Calibration::kReference
+                    : a->calibrate ? correct::Calibration::kStart
+                                   : correct::Calibration::kOff;
     const Manipulation m = Manipulation::Parse(a->manipulation);
     EnsureDirectory(a->out);
     nn::ApplyThreadingPolicy();

@@ -79,32 +79,77 @@ ShapeEstimate SimEstimator::Estimate(const Model& model, const State& state) {
   return e;
 }
 
+std::string ToString(Calibration c) {
+  switch (c) {
+    case Calibration::kOff: return "off";
+    case Calibration::kStart: return "start";
+    case Calibration::kReference: return "reference";
+  }
+  return "?";
+}
+
 NetPlanner::NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options,
-                       bool calibrate)
-    : predictor_(predictor), options_(options), calibrate_(calibrate) {
+                       Calibration calibration)
+    : predictor_(predictor), options_(options), calibration_(calibration) {
   if (predictor_ == nullptr) throw std::invalid_argument("NetPlanner: no predictor");
   options_.Validate();
+}
+
+void NetPlanner::SetReference(Reference reference) {
+  if (reference.motions.size() != reference.total_frames) {
+    throw std::invalid_argument("NetPlanner::SetReference: motions do not cover the plan");
+  }
+  CheckGridMesh(reference.outcome, "reference outcome");
+  reference_ = std::move(reference);
+  have_reference_ = true;
 }
 
 void NetPlanner::Begin(const Points& first_frame_mesh, const Points& goal) {
   frame_ = ManipulationFrame(first_frame_mesh);
   goal_ = goal;
-  have_offset_ = false;
+  offsets_.clear();
   release_shift_ = {};
 }
 
-Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
+Points NetPlanner::RawPrediction(const ShapeEstimate& now, const HandMotions& motions) const {
   auto shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, predictor_->dtype());
   auto m = predict::MotionInput(Scaled(motions, kNormScale), 0, predictor_->dtype());
-  auto out = predictor_->Final(shape, m);
-  Points pred = frame_.ToWorld(TensorToPoints(out[0]));
-  if (!calibrate_) return pred;
-  if (!have_offset_) {
-    if (goal_.rows() != pred.rows()) throw std::logic_error("NetPlanner: Begin was not called");
-    offset_ = pred - goal_;
-    have_offset_ = true;
+  return frame_.ToWorld(TensorToPoints(predictor_->Final(shape, m)[0]));
+}
+
+const Points* NetPlanner::Offset(const ShapeEstimate& now, const HandMotions& motions,
+                                 const Points* prediction) {
+  if (calibration_ == Calibration::kOff) return nullptr;
+  if (goal_.rows() != kVertices) throw std::logic_error("NetPlanner: Begin was not called");
+  if (calibration_ == Calibration::kStart) {  // one offset, from the first prediction
+    if (offsets_.empty()) {
+      offsets_[0] = (prediction ? *prediction : RawPrediction(now, motions)) - goal_;
+    }
+    return &offsets_.begin()->second;
   }
-  return pred - offset_;
+  const size_t remaining = motions.size();
+  auto it = offsets_.find(remaining);
+  if (it != offsets_.end()) return &it->second;
+  if (!have_reference_) throw std::logic_error("NetPlanner: kReference without SetReference");
+  if (remaining > reference_.total_frames) {
+    throw std::logic_error("NetPlanner: more motions left than the reference plan has");
+  }
+  const size_t k = reference_.total_frames - remaining;
+  auto state = reference_.states.find(static_cast<int>(k));
+  if (state == reference_.states.end()) {
+    throw std::logic_error("NetPlanner: the reference has no state at frame " + std::to_string(k));
+  }
+  ShapeEstimate ref;
+  ref.mesh = state->second;
+  ref.grasped = reference_.grasped;
+  const HandMotions planned(reference_.motions.begin() + k, reference_.motions.end());
+  return &(offsets_[remaining] = RawPrediction(ref, planned) - reference_.outcome);
+}
+
+Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
+  Points pred = RawPrediction(now, motions);
+  const Points* offset = Offset(now, motions, &pred);
+  return offset ? Points(pred - *offset) : pred;
 }
 
 CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& goal,
@@ -113,7 +158,8 @@ CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& go
   const auto dtype = predictor_->dtype();
   p.shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, dtype);
   // calibrated: aim where the predictor believes the planned trajectory lands
-  const Points target = calibrate_ && have_offset_ ? Points(goal + offset_) : goal;
+  const Points* offset = Offset(now, *motions, nullptr);
+  const Points target = offset ? Points(goal + *offset) : goal;
   p.goal = PointsToTensor(frame_.ToNormalized(target), dtype);
   p.motions = predict::MotionInput(Scaled(*motions, kNormScale), 0, dtype);
   p.free_frames = free_frames;
@@ -165,6 +211,17 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
     planner->Begin(start, goal);
   }
   std::array<bool, 2> active = {t.hands >= 1, t.hands >= 2};
+  // audit: the outcome error of running `rest` (motions from frame `from`) open loop from `now`
+  auto open_loop_error = [&](State now, const HandMotions& rest, int from) {
+    for (int f = from; f < total; ++f) {
+      if (f == mf) {
+        for (int h = 0; h < 2; ++h) Release(&now, h);
+      }
+      StepFrame(model, &now, rest[f - from], disturbance.TableMotion(f));
+    }
+    for (int h = 0; h < 2; ++h) Release(&now, h);
+    return MeanVertexError(now.Positions(), goal);
+  };
   // realtime: a correction computed at `pending_from` that takes over at `apply_at`
   bool pending = false;
   int pending_from = 0, apply_at = 0;
@@ -222,6 +279,10 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
           for (int h = 0; h < 2; ++h) {
             if (!active[h] || static_cast<int>(k) >= mf - f) fresh[k][h].setZero();
           }
+        }
+        if (options.audit) {
+          c.audit_error_old = open_loop_error(s, remaining, f);
+          c.audit_error_new = open_loop_error(s, fresh, f);
         }
         const int lag = options.realtime
                             ? static_cast<int>(std::ceil(c.correction_s / options.arc.frame_time))

@@ -11,6 +11,7 @@
 
 #include <Eigen/Dense>
 #include <array>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,19 +69,39 @@ class SimEstimator : public Estimator {
   ShapeEstimate Estimate(const Model& model, const State& state) override;
 };
 
+/// How NetPlanner removes the predictor's own error (our addition; kOff = the paper).
+///  - kStart: the first prediction of a manipulation (frame 0, the whole planned trajectory)
+///    fixes offset = prediction - goal, the predictor's error on the plan. Later predictions
+///    have it subtracted, and corrections aim at goal + offset. A predictor with a systematic
+///    error then triggers on drift the world causes (slip, a push) rather than on its bias.
+///  - kReference: the same at every check, against a reference rollout of the plan (the
+///    robot's own simulation of it, made before it starts, SetReference): at frame k,
+///    offset_k = prediction(reference state at k, planned motions from k) - reference outcome.
+///    The predictor's error grows along a manipulation (docs/correction.md); this removes it
+///    at the frame where it is made, so what is left is the predicted effect of the
+///    difference between the world and the reference.
+/// With an exact predictor and a plan that reaches the goal both offsets are zero and this is
+/// the paper's rule.
+enum class Calibration { kOff, kStart, kReference };
+std::string ToString(Calibration c);
+
+/// A rollout of the initial plan that the world is expected to follow (kReference).
+struct Reference {
+  std::map<int, Points> states;   ///< manipulation frame -> mesh (world), at least every check
+  std::array<int, 2> grasped = {-1, -1};  ///< the vertex each hand holds while it moves
+  size_t total_frames = 0;        ///< motion + settle frames of the plan
+  Points outcome;                 ///< settled mesh after the plan (world)
+  HandMotions motions;            ///< the planned per-frame world motions (size total_frames)
+};
+
 /// The predictor and optimizer of predict/ and optimize.h, in the manipulation's normalized
-/// frame (ManipulationFrame of the first frame's mesh).
-///
-/// `calibrate` (our addition; off = the paper): the first prediction of a manipulation (frame 0,
-/// the whole planned trajectory) fixes offset = prediction - goal, the predictor's own error on
-/// the plan. Later predictions have it subtracted, and corrections aim at goal + offset. A
-/// predictor with a systematic error then triggers on drift the world causes (slip, a push)
-/// rather than on its own bias; with an exact predictor and a plan that reaches the goal the
-/// offset is zero and this is the paper's rule.
+/// frame (ManipulationFrame of the first frame's mesh), with the calibration of `calibration`.
 class NetPlanner : public Planner {
  public:
   NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options,
-             bool calibrate = false);
+             Calibration calibration = Calibration::kOff);
+  /// The reference of kReference, for the manipulations that follow (kept across Begin).
+  void SetReference(Reference reference);
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
@@ -88,13 +109,20 @@ class NetPlanner : public Planner {
   const OptimizerOptions& options() const { return options_; }
 
  private:
+  Points RawPrediction(const ShapeEstimate& now, const HandMotions& motions) const;
+  /// The offset to remove from predictions from `now` with `motions` left (world; nullptr:
+  /// none). `prediction`: RawPrediction(now, motions) if the caller has it.
+  const Points* Offset(const ShapeEstimate& now, const HandMotions& motions,
+                       const Points* prediction);
+
   const predict::Predictor* predictor_;
   OptimizerOptions options_;
-  bool calibrate_ = false;
+  Calibration calibration_ = Calibration::kOff;
   NormFrame frame_;
   Points goal_;
-  bool have_offset_ = false;
-  Points offset_;   ///< world, prediction - goal at the first check (calibrate)
+  std::map<size_t, Points> offsets_;  ///< remaining frames -> offset (this manipulation)
+  Reference reference_;
+  bool have_reference_ = false;
   /// How far this manipulation's corrections have moved each release point so far (normalized
   /// units): OptimizerOptions::max_total_release_shift bounds it.
   std::array<std::array<double, 3>, 2> release_shift_{};
@@ -111,6 +139,10 @@ struct ControllerOptions {
   ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
   int keep_every = 0;
+  /// Diagnostic (slow): after each correction, simulate the rest of the manipulation from the
+  /// current state with the old and with the new motions (same world, disturbance included)
+  /// and record both true outcome errors, so a log shows whether each correction helped.
+  bool audit = false;
   void Validate() const;
 };
 
@@ -127,6 +159,9 @@ struct CheckRecord {
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
   double estimate_s = 0, predict_s = 0;
   double estimate_error = -1;    ///< ShapeEstimate::truth_error of the check's estimate
+  /// audit: MeanVertexError (cloth lengths) to the goal of the rest of the manipulation run
+  /// open loop with the old and with the corrected motions (-1: not audited).
+  double audit_error_old = -1, audit_error_new = -1;
 };
 
 struct FoldResult {

@@ -42,7 +42,21 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
                 const Points& goal, const FoldOptions& o) {
   Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
-  NetPlanner planner(models.predictor.get(), o.optimizer, o.calibrate);
+  NetPlanner planner(models.predictor.get(), o.optimizer, o.calibration);
+  if (o.calibration == Calibration::kReference) {
+    // the robot's own rollout of its plan, before it starts: undisturbed, nominal friction
+    Model nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
+    ControllerOptions plain = o.controller;
+    plain.keep_every = o.controller.check_interval;
+    FoldResult ref = RunFold(nominal, start, m, goal, {}, plain, nullptr, nullptr);
+    Reference r;
+    for (auto& [frame, mesh] : ref.snapshots) r.states[frame] = std::move(mesh);
+    r.grasped = ref.grasp_vertex;
+    r.total_frames = ref.total_frames;
+    r.outcome = ref.outcome;
+    r.motions = ref.executed;
+    planner.SetReference(std::move(r));
+  }
   SimEstimator sim;
   std::unique_ptr<RgbdEstimator> rgbd;
   Estimator* est = &sim;
@@ -61,7 +75,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["correct"] = o.controller.correct;
   j["realtime"] = o.controller.realtime;
   j["optimizer"] = ToString(o.optimizer.method);
-  j["calibrate"] = o.calibrate;
+  j["calibration"] = ToString(o.calibration);
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;
@@ -84,6 +98,10 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"estimate_s", c.estimate_s},
                       {"estimate_error", c.estimate_error},
                       {"predict_s", c.predict_s}});
+    if (c.audit_error_old >= 0) {
+      checks.back()["audit_error_old"] = c.audit_error_old;
+      checks.back()["audit_error_new"] = c.audit_error_new;
+    }
   }
   j["checks"] = checks;
   return j;

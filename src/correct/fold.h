@@ -36,7 +36,7 @@ struct FoldOptions {
   EstimateKind estimate = EstimateKind::kSim;
   ControllerOptions controller;
   OptimizerOptions optimizer;
-  bool calibrate = false;        ///< NetPlanner's calibrated goal (controller.h; off = paper)
+  Calibration calibration = Calibration::kOff;  ///< NetPlanner's (controller.h; off = paper)
   uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
   Material material;
 };

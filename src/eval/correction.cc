@@ -37,6 +37,19 @@ double Max(const std::vector<double>& v) {
 
 nlohmann::json Num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
+// The report's words for the settings' calibration (older reports wrote a bool "calibrate").
+std::string CalibrationNote(const nlohmann::json& settings) {
+  const std::string c = settings.contains("calibration")
+                            ? settings["calibration"].get<std::string>()
+                            : (settings.value("calibrate", false) ? "start" : "off");
+  if (c == "start") return "; **calibrated goal** (the predictor's error on the initial plan is removed)";
+  if (c == "reference") {
+    return "; **reference calibration** (at each check, the predictor's error on the robot's "
+           "own rollout of the plan is removed)";
+  }
+  return "";
+}
+
 // Simulator settings of the dataset, so the undisturbed scenario matches its physics.
 void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold) {
   if (meta.contains("material") && meta["material"].is_string()) {
@@ -88,7 +101,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"check_interval", base.controller.check_interval},
       {"realtime", base.controller.realtime},
       {"optimizer", correct::ToString(base.optimizer.method)},
-      {"calibrate", base.calibrate},
+      {"calibration", correct::ToString(base.calibration)},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -107,7 +120,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   for (correct::Scenario sc : options.scenarios) {
     const std::string name = correct::ToString(sc);
     std::vector<double> err[2], iou[2], times;
-    int corrections = 0;
+    int corrections = 0, audited = 0, helped = 0;
+    double audit_gain = 0;  // sum over audited corrections of (old - new) true error
     for (int id : ids) {
       auto header = ds.Header(id);
       if (header->spans.empty()) continue;
@@ -132,6 +146,12 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
           times.insert(times.end(), ct.begin(), ct.end());
           all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
           corrections += r.corrections();
+          for (const auto& c : r.checks) {
+            if (c.audit_error_old < 0) continue;
+            ++audited;
+            helped += c.audit_error_new < c.audit_error_old;
+            audit_gain += c.audit_error_old - c.audit_error_new;
+          }
         }
         runs.push_back({{"scenario", name},
                         {"sequence", id},
@@ -160,6 +180,11 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                                {"corrections", corrections},
                                {"correction_time_median_s", Num(Median(times))},
                                {"correction_time_max_s", Num(Max(times))}};
+    if (audited > 0) {
+      report["audit"][name] = {{"corrections", audited},
+                               {"helped", helped},
+                               {"mean_error_change", -audit_gain / audited}};
+    }
   }
   report["correction_time_s"] = {
       {"median", Num(Median(all_times))}, {"max", Num(Max(all_times))}, {"count", all_times.size()}};
@@ -190,9 +215,7 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << "optimizer " << st["optimizer"].get<std::string>()
      << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
                                     : "; the world waits while correcting")
-     << (st.value("calibrate", false) ? "; **calibrated goal** (the predictor's error on the "
-                                        "initial plan is removed)"
-                                      : "")
+     << CalibrationNote(st)
      << ". Unit: length of the side of the cloth.\n\n"
      << "| Scenario | With correction | No correction | paper (with / without) | IoU with | IoU without |\n"
      << "| --- | --- | --- | --- | --- | --- |\n";
@@ -212,8 +235,18 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << " corrections): median " << f(r["correction_time_s"]["median"], 3) << " s, max "
      << f(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
      << f(r["correction_cpu_s"]["median"], 3) << " s, max " << f(r["correction_cpu_s"]["max"], 3)
-     << " s (wall time includes waiting for a core on a shared machine).\n\n"
-     << "Settings: start perturbation N(0, " << st["perturbation"]["translation_m"].get<double>()
+     << " s (wall time includes waiting for a core on a shared machine).\n\n";
+  if (r.contains("audit")) {
+    md << "Audit (each correction's rest of the manipulation simulated open loop with the old "
+          "and the new motions):\n\n| Scenario | corrections | lowered the true error | mean "
+          "change of the true error |\n| --- | --- | --- | --- |\n";
+    for (const auto& [name, a] : r["audit"].items()) {
+      md << "| " << title.at(name) << " | " << a["corrections"].get<int>() << " | "
+         << a["helped"].get<int>() << " | " << f(a["mean_error_change"]) << " |\n";
+    }
+    md << "\n";
+  }
+  md << "Settings: start perturbation N(0, " << st["perturbation"]["translation_m"].get<double>()
      << " m) per axis and N(0, " << st["perturbation"]["rotation_deg"].get<double>()
      << " deg) about z (seed " << st["perturbation"]["seed"].get<uint64_t>()
      << "); slip table friction " << st["slip_friction"].get<double>() << "; push "
