@@ -25,6 +25,7 @@ struct CommonArgs {
   bool realtime = false, calibrate = false, reference = false, audit = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
+  double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -51,6 +52,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--max-total-shift", a->max_total_shift,
                   "trust region over the manipulation: how far all corrections together may "
                   "move a release point from the plan (normalized units; 0: no limit)");
+  cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
+                  "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
+                  "release points move)");
   cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
                   "cloth-table friction of the slip scenario");
   cmd->add_option("--push-distance", a->scenario_options.push_distance,
@@ -72,6 +76,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
                                 : correct::Calibration::kOff;
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
+  o.optimizer.cem_sigma_mid = a.cem_mid_sigma;
   o.optimizer.Validate();
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;
@@ -87,6 +92,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   s << std::setprecision(6);
   if (a.material != d.material) s << " --material " << a.material;
   if (a.audit) s << " --audit";
+  if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;
   if (a.scenario_options.slip_friction != d.scenario_options.slip_friction) {

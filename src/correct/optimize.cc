@@ -73,7 +73,9 @@ void OptimizerOptions::Validate() const {
   }
   if (cem_iterations < 0) throw std::invalid_argument("OptimizerOptions.cem_iterations must be >= 0");
   positive(cem_sigma_end, "cem_sigma_end");
-  positive(cem_sigma_mid, "cem_sigma_mid");
+  if (!(cem_sigma_mid >= 0) || !std::isfinite(cem_sigma_mid)) {
+    throw std::invalid_argument("OptimizerOptions.cem_sigma_mid must be finite and >= 0");
+  }
   if (!(cem_smoothing >= 0 && cem_smoothing < 1)) {
     throw std::invalid_argument("OptimizerOptions.cem_smoothing must be in [0, 1)");
   }
@@ -218,7 +220,8 @@ CemBasis MakeBasis(const TrajectoryProblem& p, const OptimizerOptions& o, torch:
   std::vector<torch::Tensor> rows;
   for (int h = 0; h < 2; ++h) {
     if (!p.hand_active[h]) continue;
-    for (int kind = 0; kind < 2; ++kind) {
+    const int kinds = o.cem_sigma_mid > 0 ? 2 : 1;  // sigma 0: release shifts only
+    for (int kind = 0; kind < kinds; ++kind) {
       for (int a = 0; a < 3; ++a) {
         b.hand.push_back(h);
         b.axis.push_back(a);

@@ -45,8 +45,8 @@ struct OptimizerOptions {
   double learning_rate = 5e-4;
   double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-8;
   /// CEM: candidates per rollout, elites kept, iterations, initial standard deviations of the
-  /// release-point shift and of the mid-course offset (normalized units), smoothing of the
-  /// distribution update.
+  /// release-point shift and of the mid-course offset (normalized units; 0: no mid-course
+  /// offset, only the release points move), smoothing of the distribution update.
   int population = 48;
   int elites = 8;
   int cem_iterations = 6;

@@ -108,6 +108,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"learning_rate", base.optimizer.learning_rate},
       {"population", base.optimizer.population},
       {"cem_iterations", base.optimizer.cem_iterations},
+      {"cem_sigma_mid", base.optimizer.cem_sigma_mid},
       {"max_release_shift", base.optimizer.max_release_shift},
       {"max_total_release_shift", base.optimizer.max_total_release_shift},
       {"material", base.material.name},
@@ -240,7 +241,9 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
     md << "Audit (each correction's rest of the manipulation simulated open loop with the old "
           "and the new motions):\n\n| Scenario | corrections | lowered the true error | mean "
           "change of the true error |\n| --- | --- | --- | --- |\n";
-    for (const auto& [name, a] : r["audit"].items()) {
+    for (const std::string name : {"none", "slip", "push"}) {
+      if (!r["audit"].contains(name)) continue;
+      const auto& a = r["audit"][name];
       md << "| " << title.at(name) << " | " << a["corrections"].get<int>() << " | "
          << a["helped"].get<int>() << " | " << f(a["mean_error_change"]) << " |\n";
     }

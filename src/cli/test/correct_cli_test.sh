@@ -34,6 +34,8 @@ expect_error "fold bad manipulation" "manipulation" "$refold" fold --manipulatio
 expect_error "fold missing models names the command" "refold train predictor" "${fold[@]}" --goal "$tmp/flat.ply" --models "$tmp/none"
 expect_error "fold rgbd missing vtm names the command" "refold train" "${fold[@]}" --goal "$tmp/flat.ply" --estimate rgbd --models "$tmp/none"
 expect_error "fold negative total trust region" "max_total_release_shift" "${fold[@]}" --goal "$tmp/flat.ply" --max-total-shift -1 --models "$tmp/none"
+expect_error "fold --reference with --calibrate" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --reference --calibrate --models "$tmp/none"
+expect_error "fold negative --cem-mid-sigma" "cem_sigma_mid" "${fold[@]}" --goal "$tmp/flat.ply" --cem-mid-sigma -0.1 --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
 expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
 expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"
@@ -54,6 +56,20 @@ assert j["comparison"]["correct"] is False and j["comparison"]["corrections"] ==
 PY
   else
     fail "fold with the committed models (stderr: $(cat "$tmp/err"))"
+  fi
+  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
+       --reference --audit --optimizer cem --models "$src/models" --out "$tmp/g" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/g/log.json" <<'PY' && pass "fold --reference --audit logs its calibration and audits every correction" || fail "fold --reference --audit log"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["calibration"] == "reference" and j["comparison"]["calibration"] == "reference"
+for c in j["checks"]:
+    assert ("audit_error_old" in c) == c["corrected"], c
+    if c["corrected"]:
+        assert c["audit_error_old"] >= 0 and c["audit_error_new"] >= 0
+PY
+  else
+    fail "fold --reference --audit (stderr: $(cat "$tmp/err"))"
   fi
 else
   echo "skip fold with models: $src/models/predictor is not there yet"

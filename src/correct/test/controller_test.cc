@@ -105,6 +105,27 @@ TEST(Controller, OpenLoopReplaysTheSimulatorsOwnRun) {
   EXPECT_TRUE(r.checks.empty());
 }
 
+// The audit's two open-loop rollouts are the outcome of the plan without the correction and
+// the outcome of the run with it (one correction, at frame 10, so the state is mid-run).
+TEST(Controller, AuditSimulatesTheOldAndTheNewRest) {
+  Scene s;
+  s.goal.col(0).array() += 0.01f;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.errors = {0.0, 0.01};
+  SimEstimator est;
+  ControllerOptions o;
+  o.audit = true;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  ASSERT_GE(r.checks.size(), 2u);
+  EXPECT_LT(r.checks[0].audit_error_old, 0);  // no correction, no audit
+  ASSERT_TRUE(r.checks[1].corrected);
+  EXPECT_EQ(r.checks[1].audit_error_old, MeanVertexError(open.outcome, s.goal));
+  EXPECT_EQ(r.checks[1].audit_error_new, MeanVertexError(r.outcome, s.goal));
+  EXPECT_NE(r.checks[1].audit_error_new, r.checks[1].audit_error_old);
+}
+
 TEST(Controller, CorrectedMotionsRunAndSettleFramesStayZero) {
   Scene s;
   FakePlanner planner;

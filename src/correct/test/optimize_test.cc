@@ -111,6 +111,23 @@ TEST(OptimizeTrajectory, CemLowersTheLossOnAReachableGoal) {
               1e-6);
 }
 
+// cem_sigma_mid = 0: the correction is a release-point shift spread evenly over the free
+// frames, so every free frame changes by the same vector.
+TEST(OptimizeTrajectory, CemWithoutMidCourseOffsetsOnlyShiftsTheReleasePoint) {
+  auto p = TinyPredictor();
+  TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.004));
+  const auto before = pr.motions.clone();
+  OptimizerOptions o;
+  o.method = Method::kCem;
+  o.cem_sigma_mid = 0;
+  o.loss_threshold = 1e-30;
+  CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
+  EXPECT_LT(s.final_loss, s.initial_loss);
+  auto change = (pr.motions - before).index({0, Slice(0, kFree), Slice(0, 3)});  // [kFree, 3]
+  EXPECT_GT(change.abs().max().item<double>(), 1e-6);
+  EXPECT_LT((change - change[0].unsqueeze(0)).abs().max().item<double>(), 1e-6);
+}
+
 TEST(OptimizeTrajectory, LeavesATrajectoryThatReachesTheGoalAlone) {
   auto p = TinyPredictor();
   for (Method method : {Method::kAdam, Method::kCem}) {
