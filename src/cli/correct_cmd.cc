@@ -21,6 +21,7 @@ namespace fs = std::filesystem;
 
 struct CommonArgs {
   std::string scenario = "none", estimate = "sim", material = "default", optimizer = "adam";
+  std::string planner = "net";
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
@@ -36,6 +37,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--realtime", a->realtime,
                 "let the old trajectory run while a correction is computed");
   cmd->add_option("--optimizer", a->optimizer, "adam (paper §VI) | cem (batched candidates)");
+  cmd->add_option("--planner", a->planner,
+                  "net: the learned predictor (the paper) | sim: the robot's own simulator, "
+                  "Gauss-Newton on the release points (a baseline)");
   cmd->add_flag("--calibrate", a->calibrate,
                 "take the predictor's error on the initial plan as its bias and correct only "
                 "drift beyond it (off: the paper's rule)");
@@ -69,6 +73,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.estimate = correct::ParseEstimateKind(a.estimate);
   o.material = Material::Named(a.material);
   o.optimizer.method = correct::ParseMethod(a.optimizer);
+  o.planner = correct::ParsePlannerKind(a.planner);
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
   o.calibration = a.reference   ? correct::Calibration::kReference
@@ -91,6 +96,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   std::ostringstream s;
   s << std::setprecision(6);
   if (a.material != d.material) s << " --material " << a.material;
+  if (a.planner != d.planner) s << " --planner " << a.planner;
   if (a.audit) s << " --audit";
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;

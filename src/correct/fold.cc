@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/metrics.h"
+#include "correct/sim_planner.h"
 #include "render/render.h"
 
 namespace refold::correct {
@@ -38,11 +39,21 @@ EstimateKind ParseEstimateKind(const std::string& name) {
   throw InputError("unknown estimate path '" + name + "' (known: sim, rgbd)");
 }
 
-FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
-                const Points& goal, const FoldOptions& o) {
-  Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
-  Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
-  NetPlanner planner(models.predictor.get(), o.optimizer, o.calibration);
+PlannerKind ParsePlannerKind(const std::string& name) {
+  if (name == "net") return PlannerKind::kNet;
+  if (name == "sim") return PlannerKind::kSim;
+  throw InputError("unknown planner '" + name + "' (known: net, sim)");
+}
+
+std::string ToString(PlannerKind k) { return k == PlannerKind::kNet ? "net" : "sim"; }
+
+namespace {
+
+// The learned predictor's planner, with the reference rollout its calibration may need.
+std::unique_ptr<NetPlanner> MakeNetPlanner(const Models& models, const Points& start,
+                                           const Manipulation& m, const Points& goal,
+                                           const FoldOptions& o) {
+  auto planner = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer, o.calibration);
   if (o.calibration == Calibration::kReference) {
     // the robot's own rollout of its plan, before it starts: undisturbed, nominal friction
     Model nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
@@ -55,7 +66,25 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     r.total_frames = ref.total_frames;
     r.outcome = ref.outcome;
     r.motions = ref.executed;
-    planner.SetReference(std::move(r));
+    planner->SetReference(std::move(r));
+  }
+  return planner;
+}
+
+}  // namespace
+
+FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
+                const Points& goal, const FoldOptions& o) {
+  Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
+  Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
+  std::unique_ptr<Planner> planner;
+  if (o.planner == PlannerKind::kSim) {
+    // the robot's simulator: nominal friction, no disturbance
+    planner = std::make_unique<SimPlanner>(
+        ScenarioModel(Scenario::kNone, o.material, o.scenario_options), o.optimizer,
+        o.controller.arc.settle_frames);
+  } else {
+    planner = MakeNetPlanner(models, start, m, goal, o);
   }
   SimEstimator sim;
   std::unique_ptr<RgbdEstimator> rgbd;
@@ -65,7 +94,7 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     rgbd = std::make_unique<RgbdEstimator>(models.vtm.get(), o.rgbd_seed);
     est = rgbd.get();
   }
-  return RunFold(model, start, m, goal, d, o.controller, est, &planner);
+  return RunFold(model, start, m, goal, d, o.controller, est, planner.get());
 }
 
 nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& o) {
@@ -76,6 +105,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["realtime"] = o.controller.realtime;
   j["optimizer"] = ToString(o.optimizer.method);
   j["calibration"] = ToString(o.calibration);
+  j["planner"] = ToString(o.planner);
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;

@@ -27,6 +27,12 @@ struct Models {
 std::string DefaultModelsDir();
 
 enum class EstimateKind { kSim, kRgbd };
+/// The predictor and optimizer of the checks: the learned predictor (NetPlanner, the paper) or
+/// the robot's own simulator (SimPlanner, a baseline; sim_planner.h).
+enum class PlannerKind { kNet, kSim };
+/// "net" or "sim"; InputError otherwise.
+PlannerKind ParsePlannerKind(const std::string& name);
+std::string ToString(PlannerKind k);
 /// "sim" or "rgbd"; InputError otherwise.
 EstimateKind ParseEstimateKind(const std::string& name);
 
@@ -34,6 +40,7 @@ struct FoldOptions {
   Scenario scenario = Scenario::kNone;
   ScenarioOptions scenario_options;
   EstimateKind estimate = EstimateKind::kSim;
+  PlannerKind planner = PlannerKind::kNet;
   ControllerOptions controller;
   OptimizerOptions optimizer;
   Calibration calibration = Calibration::kOff;  ///< NetPlanner's (controller.h; off = paper)

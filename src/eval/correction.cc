@@ -102,6 +102,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"realtime", base.controller.realtime},
       {"optimizer", correct::ToString(base.optimizer.method)},
       {"calibration", correct::ToString(base.calibration)},
+      {"planner", correct::ToString(base.planner)},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -213,7 +214,9 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << "Command: `" << command << "`\n\n"
      << r["manipulations"].get<int>() << " first-in-sequence test manipulations of `"
      << r["dataset"].get<std::string>() << "` per scenario; estimate = the simulator's mesh; "
-     << "optimizer " << st["optimizer"].get<std::string>()
+     << (st.value("planner", "net") == "sim"
+             ? "**planner: the robot's own simulator** (Gauss-Newton on the release points)"
+             : "optimizer " + st["optimizer"].get<std::string>())
      << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
                                     : "; the world waits while correcting")
      << CalibrationNote(st)

@@ -1,0 +1,144 @@
+#include "correct/sim_planner.h"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <optional>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/metrics.h"
+#include "core/normalize.h"
+#include "sim/step.h"
+
+namespace refold::correct {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Scales v onto the ball of radius r (r <= 0: no bound).
+Eigen::Vector2d Clamp(const Eigen::Vector2d& v, double r) {
+  const double n = v.norm();
+  return r > 0 && n > r ? Eigen::Vector2d(v * (r / n)) : v;
+}
+
+}  // namespace
+
+SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_frames)
+    : model_(std::move(model)), options_(options), settle_frames_(settle_frames) {
+  options_.Validate();
+  if (settle_frames_ < 0) throw std::invalid_argument("SimPlanner: settle_frames must be >= 0");
+}
+
+void SimPlanner::Begin(const Points&, const Points&) {
+  release_shift_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+}
+
+Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
+  State s = StateFromMesh(model_, now.mesh);  // the estimate has no velocities: at rest
+  for (int h = 0; h < 2; ++h) {
+    if (now.grasped[h] >= 0) Grasp(model_, &s, h, now.grasped[h]);
+  }
+  const int release = std::max(0, static_cast<int>(motions.size()) - settle_frames_);
+  for (int f = 0; f < static_cast<int>(motions.size()); ++f) {
+    if (f == release) {
+      for (int h = 0; h < 2; ++h) Release(&s, h);
+    }
+    StepFrame(model_, &s, motions[f]);
+  }
+  for (int h = 0; h < 2; ++h) Release(&s, h);
+  return s.Positions();
+}
+
+CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
+                                      int free_frames, HandMotions* motions) {
+  const auto t0 = Clock::now();
+  const std::clock_t cpu0 = std::clock();
+  CorrectionSummary s;
+  s.method = "sim";
+  std::vector<std::pair<int, int>> params;  // (hand, axis) of each parameter
+  for (int h = 0; h < 2 && free_frames > 0; ++h) {
+    if (now.grasped[h] >= 0) params.push_back({h, 0}), params.push_back({h, 1});
+  }
+  const int np = static_cast<int>(params.size());
+  const double bound = options_.max_release_shift / kNormScale;      // m, this correction
+  const double total = options_.max_total_release_shift / kNormScale;  // m, the manipulation
+  // theta (m) -> the motions with hand h's release point moved by theta, spread evenly
+  auto shifted = [&](const Eigen::VectorXd& theta) {
+    HandMotions m = *motions;
+    for (int k = 0; k < free_frames; ++k) {
+      for (int p = 0; p < np; ++p) m[k][params[p].first][params[p].second] += theta[p] / free_frames;
+    }
+    return m;
+  };
+  auto bounded = [&](Eigen::VectorXd theta) {
+    for (int p = 0; p + 1 < np; p += 2) {
+      const int h = params[p].first;
+      Eigen::Vector2d v = Clamp(theta.segment<2>(p), bound);
+      if (total > 0) v = Clamp(release_shift_[h] + v, total) - release_shift_[h];
+      theta.segment<2>(p) = v;
+    }
+    return theta;
+  };
+  // outcome of theta, or nothing when the rollout diverges
+  auto outcome = [&](const Eigen::VectorXd& theta) -> std::optional<Points> {
+    ++s.rollouts;
+    try {
+      return PredictOutcome(now, shifted(theta));
+    } catch (const ComputeError&) {
+      return std::nullopt;
+    }
+  };
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(np);
+  std::optional<Points> base = outcome(theta);
+  if (!base) throw ComputeError("SimPlanner: the rollout of the current plan diverged");
+  double loss = NormalizedMse(*base, goal);
+  s.initial_loss = s.initial_mse = loss;
+  const int steps = std::min(options_.max_iterations, 3);
+  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
+    ++s.iterations;
+    // residual r (normalized units, 3072) and its Jacobian by forward differences
+    auto flat = [](const Points& p, const Points& g) {
+      Eigen::VectorXd r(3 * p.rows());
+      for (int i = 0; i < p.rows(); ++i) {
+        for (int k = 0; k < 3; ++k) r[3 * i + k] = (p(i, k) - g(i, k)) * kNormScale;
+      }
+      return r;
+    };
+    const Eigen::VectorXd r = flat(*base, goal);
+    Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(r.size(), np);
+    for (int p = 0; p < np; ++p) {
+      Eigen::VectorXd t = theta;
+      t[p] += kStep;
+      if (auto o = outcome(t)) jac.col(p) = (flat(*o, goal) - r) / kStep;
+    }
+    // Levenberg-Marquardt damping keeps the step sane where the Jacobian is nearly singular
+    Eigen::MatrixXd a = jac.transpose() * jac;
+    a.diagonal() += 0.1 * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);
+    const Eigen::VectorXd delta = -a.ldlt().solve(jac.transpose() * r);
+    bool improved = false;
+    for (double scale : {1.0, 0.5}) {  // the full step, else half of it
+      const Eigen::VectorXd cand = bounded(theta + scale * delta);
+      auto o = outcome(cand);
+      if (!o) continue;
+      const double l = NormalizedMse(*o, goal);
+      if (l < loss) {
+        theta = cand;
+        base = o;
+        loss = l;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved) break;
+  }
+  *motions = shifted(theta);
+  for (int p = 0; p + 1 < np; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);
+  s.final_loss = s.final_mse = loss;
+  s.converged = loss < options_.loss_threshold;
+  s.time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  return s;
+}
+
+}  // namespace refold::correct

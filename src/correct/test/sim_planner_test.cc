@@ -1,0 +1,90 @@
+#include "correct/sim_planner.h"
+
+#include <gtest/gtest.h>
+
+#include "core/metrics.h"
+#include "core/normalize.h"
+#include "sim/step.h"
+
+namespace refold::correct {
+namespace {
+
+const Manipulation kShort = Manipulation::Parse("1 1 nan nan -0.3 0");
+
+struct Case {
+  Model model = BuildModel();
+  Points start = FlatCloth();
+  Trajectory plan = PlanTrajectory(kShort, start);
+  ShapeEstimate now;
+  Case() {
+    now.mesh = start;
+    now.grasped = plan.grasp_vertex;
+  }
+  // the open-loop outcome of `motions` from the start, through the controller
+  Points OpenLoop(const HandMotions& motions) const {
+    State s = StateFromMesh(model, start);
+    Grasp(model, &s, 0, plan.grasp_vertex[0]);
+    for (int f = 0; f < plan.TotalFrames(); ++f) {
+      if (f == plan.motion_frames) Release(&s, 0);
+      StepFrame(model, &s, motions[f]);
+    }
+    return s.Positions();
+  }
+  HandMotions Shifted(Eigen::Vector3d d) const {  // release point moved by d (m)
+    HandMotions m = plan.motions;
+    for (int f = 0; f < plan.motion_frames; ++f) m[f][0] += d / plan.motion_frames;
+    return m;
+  }
+};
+
+TEST(SimPlanner, PredictsTheSimulatorsOwnOutcome) {
+  Case c;
+  SimPlanner planner(c.model, OptimizerOptions{}, c.plan.settle_frames);
+  planner.Begin(c.start, c.start);
+  EXPECT_EQ(MeanVertexError(planner.PredictOutcome(c.now, c.plan.motions), c.OpenLoop(c.plan.motions)), 0.0);
+}
+
+TEST(SimPlanner, CorrectionReachesAGoalAShiftedReleaseMade) {
+  Case c;
+  const Points goal = c.OpenLoop(c.Shifted({0.02, -0.015, 0}));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;  // run every step
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  planner.Begin(c.start, goal);
+  HandMotions m = c.plan.motions;
+  CorrectionSummary s = planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_LT(s.final_mse, 0.1 * s.initial_mse) << s.initial_mse << " -> " << s.final_mse;
+  EXPECT_EQ(s.final_mse, NormalizedMse(c.OpenLoop(m), goal));  // it reports what it returns
+  for (size_t f = c.plan.motion_frames; f < m.size(); ++f) EXPECT_EQ(m[f][0].norm(), 0.0);
+  Eigen::Vector3d moved = Eigen::Vector3d::Zero();
+  for (int f = 0; f < c.plan.motion_frames; ++f) moved += m[f][0] - c.plan.motions[f][0];
+  // along the fold the outcome follows the release point closely, so x is recovered; a sideways
+  // shift of this small corner fold barely moves the outcome (1.5 cm in y and the 3 mm found
+  // give outcomes 0.1 mm RMS apart), so y is not
+  EXPECT_NEAR(moved.x(), 0.02, 0.005);
+  EXPECT_EQ(moved.z(), 0.0);
+}
+
+TEST(SimPlanner, TrustRegionsBoundTheReleaseShift) {
+  Case c;
+  const Points goal = c.OpenLoop(c.Shifted({0.04, 0, 0}));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;
+  o.max_release_shift = 0.01 * kNormScale;        // 1 cm per correction
+  o.max_total_release_shift = 0.015 * kNormScale;  // 1.5 cm in all
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  planner.Begin(c.start, goal);
+  HandMotions m = c.plan.motions;
+  auto moved = [&]() {
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (int f = 0; f < c.plan.motion_frames; ++f) d += m[f][0] - c.plan.motions[f][0];
+    return d.norm();
+  };
+  planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_NEAR(moved(), 0.01, 1e-6);  // it wants 4 cm, it gets the bound
+  planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_NEAR(moved(), 0.015, 1e-6);  // the second correction stops at the total
+}
+
+}  // namespace
+}  // namespace refold::correct
