@@ -29,27 +29,24 @@ done
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 $R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 20 --workers 0 \
     $(resume "$M/vtm")
-if ! grep -q '"learning_rate": 0.0003' "$M/predictor/model.json" 2>/dev/null; then
-  $R train predictor --preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 \
-      --epochs 27 $(resume "$M/predictor")
-  $R train predictor --preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 \
-      --epochs 38 --lr 3e-4 --resume
+if ! grep -q '^45,' "$M/predictor/train_log.csv" 2>/dev/null; then
+  P=(--preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --cumulative --canonical)
+  $R train predictor "${P[@]}" --epochs 13 $(resume "$M/predictor")
+  $R train predictor "${P[@]}" --epochs 30 --lr 3e-4 --resume
+  $R train predictor "${P[@]}" --epochs 45 --lr 3e-4 --resume
 fi
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
     --materials "$D/test-tshirt" "$D/test-sweater" "$D/test-swimsuit" --out "$RES/estimation"
 $R eval prediction --model "$M/predictor" --dataset "$D/main" --out "$RES/prediction"
-$R eval correction --models "$M" --dataset "$D/main" --count 9 --optimizer cem \
-    --out "$RES/correction-cem"
-$R eval correction --models "$M" --dataset "$D/main" --count 27 --optimizer cem --calibrate \
-    --out "$RES/correction-cem-calibrated"
-$R eval correction --models "$M" --dataset "$D/main" --count 9 --optimizer cem --calibrate \
-    --realtime --out "$RES/correction-cem-calibrated-realtime"
-$R eval correction --models "$M" --dataset "$D/main" --count 4 --optimizer adam \
-    --out "$RES/correction-adam"
-$R eval correction --models "$M" --dataset "$D/test-main" --count 50 --optimizer cem \
-    --calibrate --out "$RES/correction-cem-calibrated-50"
-$R eval correction --models "$M" --dataset "$D/test-main" --count 50 --optimizer cem \
-    --calibrate --max-total-shift 0.2 --out "$RES/correction-cem-calibrated-total-50"
+T=(--models "$M" --dataset "$D/test-main" --count 50 --optimizer cem)
+$R eval correction "${T[@]}" --out "$RES/correction-cem-50"
+$R eval correction "${T[@]}" --calibrate --out "$RES/correction-cem-calibrated-50"
+$R eval correction "${T[@]}" --reference --audit --out "$RES/correction-cem-reference-50"
+$R eval correction "${T[@]}" --reference --realtime --out "$RES/correction-cem-reference-realtime-50"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer adam --reference \
+    --audit --out "$RES/correction-adam-reference-10"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --audit \
+    --out "$RES/correction-sim-10"
 $R demo --models "$M" --out "$RES/demo"

@@ -27,6 +27,7 @@ struct CommonArgs {
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
+  double threshold = correct::ControllerOptions{}.threshold;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -56,6 +57,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--max-total-shift", a->max_total_shift,
                   "trust region over the manipulation: how far all corrections together may "
                   "move a release point from the plan (normalized units; 0: no limit)");
+  cmd->add_option("--threshold", a->threshold,
+                  "trigger: correct when the predicted MSE to the goal (normalized units) exceeds "
+                  "this (paper: 0.003)");
   cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
                   "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
                   "release points move)");
@@ -76,6 +80,8 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.planner = correct::ParsePlannerKind(a.planner);
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
+  o.controller.threshold = a.threshold;
+  o.controller.Validate();
   o.calibration = a.reference   ? correct::Calibration::kReference
                   : a.calibrate ? correct::Calibration::kStart
                                 : correct::Calibration::kOff;
@@ -98,6 +104,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.material != d.material) s << " --material " << a.material;
   if (a.planner != d.planner) s << " --planner " << a.planner;
   if (a.audit) s << " --audit";
+  if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;
