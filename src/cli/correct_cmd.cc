@@ -82,9 +82,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.controller.audit = a.audit;
   o.controller.threshold = a.threshold;
   o.controller.Validate();
-  o.calibration = a.reference   ? correct::Calibration::kReference
-                  : a.calibrate ? correct::Calibration::kStart
-                                : correct::Calibration::kOff;
+  o.calibration = correct::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.cem_sigma_mid = a.cem_mid_sigma;

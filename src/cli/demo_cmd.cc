@@ -58,9 +58,7 @@ void AddDemo(CLI::App& app) {
     o.scenario = correct::ParseScenario(a->scenario);
     o.estimate = correct::ParseEstimateKind(a->estimate);
     o.optimizer.method = correct::ParseMethod(a->optimizer);
-    o.calibration = a->reference   ? correct::Calibration::kReference
-                    : a->calibrate ? correct::Calibration::kStart
-                                   : correct::Calibration::kOff;
+    o.calibration = correct::CalibrationFromFlags(a->calibrate, a->reference);
     const Manipulation m = Manipulation::Parse(a->manipulation);
     EnsureDirectory(a->out);
     nn::ApplyThreadingPolicy();

@@ -141,7 +141,8 @@ struct ControllerOptions {
   int keep_every = 0;
   /// Diagnostic (slow): after each correction, simulate the rest of the manipulation from the
   /// current state with the old and with the new motions (same world, disturbance included)
-  /// and record both true outcome errors, so a log shows whether each correction helped.
+  /// and record both true outcome errors, so a log shows whether each correction helped. The
+  /// new motions are audited as if they applied at once (with `realtime` they start later).
   bool audit = false;
   void Validate() const;
 };

@@ -47,6 +47,10 @@ PlannerKind ParsePlannerKind(const std::string& name) {
 
 std::string ToString(PlannerKind k) { return k == PlannerKind::kNet ? "net" : "sim"; }
 
+Calibration CalibrationFromFlags(bool calibrate, bool reference) {
+  return reference ? Calibration::kReference : calibrate ? Calibration::kStart : Calibration::kOff;
+}
+
 namespace {
 
 // The learned predictor's planner, with the reference rollout its calibration may need.

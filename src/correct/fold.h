@@ -33,6 +33,8 @@ enum class PlannerKind { kNet, kSim };
 /// "net" or "sim"; InputError otherwise.
 PlannerKind ParsePlannerKind(const std::string& name);
 std::string ToString(PlannerKind k);
+/// The calibration the CLI flags `--calibrate` and `--reference` ask for (at most one is set).
+Calibration CalibrationFromFlags(bool calibrate, bool reference);
 /// "sim" or "rgbd"; InputError otherwise.
 EstimateKind ParseEstimateKind(const std::string& name);
 
