@@ -79,77 +79,21 @@ ShapeEstimate SimEstimator::Estimate(const Model& model, const State& state) {
   return e;
 }
 
-std::string ToString(Calibration c) {
-  switch (c) {
-    case Calibration::kOff: return "off";
-    case Calibration::kStart: return "start";
-    case Calibration::kReference: return "reference";
-  }
-  return "?";
-}
-
-NetPlanner::NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options,
-                       Calibration calibration)
-    : predictor_(predictor), options_(options), calibration_(calibration) {
+NetPlanner::NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options)
+    : predictor_(predictor), options_(options) {
   if (predictor_ == nullptr) throw std::invalid_argument("NetPlanner: no predictor");
   options_.Validate();
 }
 
-void NetPlanner::SetReference(Reference reference) {
-  if (reference.motions.size() != reference.total_frames) {
-    throw std::invalid_argument("NetPlanner::SetReference: motions do not cover the plan");
-  }
-  CheckGridMesh(reference.outcome, "reference outcome");
-  reference_ = std::move(reference);
-  have_reference_ = true;
-}
-
-void NetPlanner::Begin(const Points& first_frame_mesh, const Points& goal) {
+void NetPlanner::Begin(const Points& first_frame_mesh, const Points& /*goal*/) {
   frame_ = ManipulationFrame(first_frame_mesh);
-  goal_ = goal;
-  offsets_.clear();
   release_shift_ = {};
 }
 
-Points NetPlanner::RawPrediction(const ShapeEstimate& now, const HandMotions& motions) const {
+Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
   auto shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, predictor_->dtype());
   auto m = predict::MotionInput(Scaled(motions, kNormScale), 0, predictor_->dtype());
   return frame_.ToWorld(TensorToPoints(predictor_->Final(shape, m)[0]));
-}
-
-const Points* NetPlanner::Offset(const ShapeEstimate& now, const HandMotions& motions,
-                                 const Points* prediction) {
-  if (calibration_ == Calibration::kOff) return nullptr;
-  if (goal_.rows() != kVertices) throw std::logic_error("NetPlanner: Begin was not called");
-  if (calibration_ == Calibration::kStart) {  // one offset, from the first prediction
-    if (offsets_.empty()) {
-      offsets_[0] = (prediction ? *prediction : RawPrediction(now, motions)) - goal_;
-    }
-    return &offsets_.begin()->second;
-  }
-  const size_t remaining = motions.size();
-  auto it = offsets_.find(remaining);
-  if (it != offsets_.end()) return &it->second;
-  if (!have_reference_) throw std::logic_error("NetPlanner: kReference without SetReference");
-  if (remaining > reference_.total_frames) {
-    throw std::logic_error("NetPlanner: more motions left than the reference plan has");
-  }
-  const size_t k = reference_.total_frames - remaining;
-  auto state = reference_.states.find(static_cast<int>(k));
-  if (state == reference_.states.end()) {
-    throw std::logic_error("NetPlanner: the reference has no state at frame " + std::to_string(k));
-  }
-  ShapeEstimate ref;
-  ref.mesh = state->second;
-  ref.grasped = reference_.grasped;
-  const HandMotions planned(reference_.motions.begin() + k, reference_.motions.end());
-  return &(offsets_[remaining] = RawPrediction(ref, planned) - reference_.outcome);
-}
-
-Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
-  Points pred = RawPrediction(now, motions);
-  const Points* offset = Offset(now, motions, &pred);
-  return offset ? Points(pred - *offset) : pred;
 }
 
 CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& goal,
@@ -157,10 +101,7 @@ CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& go
   TrajectoryProblem p;
   const auto dtype = predictor_->dtype();
   p.shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, dtype);
-  // calibrated: aim where the predictor believes the planned trajectory lands
-  const Points* offset = Offset(now, *motions, nullptr);
-  const Points target = offset ? Points(goal + *offset) : goal;
-  p.goal = PointsToTensor(frame_.ToNormalized(target), dtype);
+  p.goal = PointsToTensor(frame_.ToNormalized(goal), dtype);
   p.motions = predict::MotionInput(Scaled(*motions, kNormScale), 0, dtype);
   p.free_frames = free_frames;
   p.hand_active = {now.grasped[0] >= 0, now.grasped[1] >= 0};

@@ -11,7 +11,6 @@
 
 #include <Eigen/Dense>
 #include <array>
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -69,39 +68,12 @@ class SimEstimator : public Estimator {
   ShapeEstimate Estimate(const Model& model, const State& state) override;
 };
 
-/// How NetPlanner removes the predictor's own error (our addition; kOff = the paper).
-///  - kStart: the first prediction of a manipulation (frame 0, the whole planned trajectory)
-///    fixes offset = prediction - goal, the predictor's error on the plan. Later predictions
-///    have it subtracted, and corrections aim at goal + offset. A predictor with a systematic
-///    error then triggers on drift the world causes (slip, a push) rather than on its bias.
-///  - kReference: the same at every check, against a reference rollout of the plan (the
-///    robot's own simulation of it, made before it starts, SetReference): at frame k,
-///    offset_k = prediction(reference state at k, planned motions from k) - reference outcome.
-///    The predictor's error grows along a manipulation (docs/correction.md); this removes it
-///    at the frame where it is made, so what is left is the predicted effect of the
-///    difference between the world and the reference.
-/// With an exact predictor and a plan that reaches the goal both offsets are zero and this is
-/// the paper's rule.
-enum class Calibration { kOff, kStart, kReference };
-std::string ToString(Calibration c);
-
-/// A rollout of the initial plan that the world is expected to follow (kReference).
-struct Reference {
-  std::map<int, Points> states;   ///< manipulation frame -> mesh (world), at least every check
-  std::array<int, 2> grasped = {-1, -1};  ///< the vertex each hand holds while it moves
-  size_t total_frames = 0;        ///< motion + settle frames of the plan
-  Points outcome;                 ///< settled mesh after the plan (world)
-  HandMotions motions;            ///< the planned per-frame world motions (size total_frames)
-};
-
 /// The predictor and optimizer of predict/ and optimize.h, in the manipulation's normalized
-/// frame (ManipulationFrame of the first frame's mesh), with the calibration of `calibration`.
+/// frame (ManipulationFrame of the first frame's mesh). Its raw predictions; calibration.h
+/// removes their own error.
 class NetPlanner : public Planner {
  public:
-  NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options,
-             Calibration calibration = Calibration::kOff);
-  /// The reference of kReference, for the manipulations that follow (kept across Begin).
-  void SetReference(Reference reference);
+  NetPlanner(const predict::Predictor* predictor, const OptimizerOptions& options);
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
@@ -109,20 +81,9 @@ class NetPlanner : public Planner {
   const OptimizerOptions& options() const { return options_; }
 
  private:
-  Points RawPrediction(const ShapeEstimate& now, const HandMotions& motions) const;
-  /// The offset to remove from predictions from `now` with `motions` left (world; nullptr:
-  /// none). `prediction`: RawPrediction(now, motions) if the caller has it.
-  const Points* Offset(const ShapeEstimate& now, const HandMotions& motions,
-                       const Points* prediction);
-
   const predict::Predictor* predictor_;
   OptimizerOptions options_;
-  Calibration calibration_ = Calibration::kOff;
   NormFrame frame_;
-  Points goal_;
-  std::map<size_t, Points> offsets_;  ///< remaining frames -> offset (this manipulation)
-  Reference reference_;
-  bool have_reference_ = false;
   /// How far this manipulation's corrections have moved each release point so far (normalized
   /// units): OptimizerOptions::max_total_release_shift bounds it.
   std::array<std::array<double, 3>, 2> release_shift_{};

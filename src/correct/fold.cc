@@ -51,44 +51,24 @@ Calibration CalibrationFromFlags(bool calibrate, bool reference) {
   return reference ? Calibration::kReference : calibrate ? Calibration::kStart : Calibration::kOff;
 }
 
-namespace {
-
-// The learned predictor's planner, with the reference rollout its calibration may need.
-std::unique_ptr<NetPlanner> MakeNetPlanner(const Models& models, const Points& start,
-                                           const Manipulation& m, const Points& goal,
-                                           const FoldOptions& o) {
-  auto planner = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer, o.calibration);
-  if (o.calibration == Calibration::kReference) {
-    // the robot's own rollout of its plan, before it starts: undisturbed, nominal friction
-    Model nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
-    ControllerOptions plain = o.controller;
-    plain.keep_every = o.controller.check_interval;
-    FoldResult ref = RunFold(nominal, start, m, goal, {}, plain, nullptr, nullptr);
-    Reference r;
-    for (auto& [frame, mesh] : ref.snapshots) r.states[frame] = std::move(mesh);
-    r.grasped = ref.grasp_vertex;
-    r.total_frames = ref.total_frames;
-    r.outcome = ref.outcome;
-    r.motions = ref.executed;
-    planner->SetReference(std::move(r));
-  }
-  return planner;
-}
-
-}  // namespace
-
 FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& o) {
   Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
-  std::unique_ptr<Planner> planner;
+  std::unique_ptr<Planner> raw;
   if (o.planner == PlannerKind::kSim) {
     // the robot's simulator: nominal friction, no disturbance
-    planner = std::make_unique<SimPlanner>(
+    raw = std::make_unique<SimPlanner>(
         ScenarioModel(Scenario::kNone, o.material, o.scenario_options), o.optimizer,
         o.controller.arc.settle_frames);
   } else {
-    planner = MakeNetPlanner(models, start, m, goal, o);
+    raw = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer);
+  }
+  CalibratedPlanner planner(raw.get(), o.calibration);
+  if (o.calibration == Calibration::kReference) {
+    // the robot's own rollout of its plan, before it starts: undisturbed, nominal friction
+    planner.SetReference(SimulateReference(
+        ScenarioModel(Scenario::kNone, o.material, o.scenario_options), start, m, o.controller));
   }
   SimEstimator sim;
   std::unique_ptr<RgbdEstimator> rgbd;
@@ -98,7 +78,7 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     rgbd = std::make_unique<RgbdEstimator>(models.vtm.get(), o.rgbd_seed);
     est = rgbd.get();
   }
-  return RunFold(model, start, m, goal, d, o.controller, est, planner.get());
+  return RunFold(model, start, m, goal, d, o.controller, est, &planner);
 }
 
 nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& o) {

@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "correct/calibration.h"
 #include "correct/controller.h"
 #include "correct/rgbd_estimator.h"
 #include "estimate/vtm.h"
