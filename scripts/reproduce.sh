@@ -49,4 +49,6 @@ $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer
     --audit --out "$RES/correction-adam-reference-10"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --audit \
     --out "$RES/correction-sim-10"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference \
+    --audit --out "$RES/correction-sim-reference-10"
 $R demo --models "$M" --out "$RES/demo"
