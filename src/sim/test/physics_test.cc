@@ -106,12 +106,44 @@ TEST(Physics, ClothStaysPutOnAFrictionlessMovingTable) {
 // The half fold -1 -1 -1 1 1.4 0 from the flat cloth: the grasped corners (0, 0) and (0, 31) are
 // folded onto (31, 0) and (31, 31). Checks the corner distance and the folded size against the
 // given tolerances, and that the layers stay apart.
-void CheckHalfFold(double corner_tolerance, double size_tolerance) {
+// The half fold's per-frame hand motions along the paper's arcs with their height above the
+// grasp-release line scaled by `height_scale` (1: the arcs of PlanTrajectory).
+std::vector<std::array<Eigen::Vector3d, 2>> HalfFoldMotions(const Trajectory& t, double height_scale) {
+  std::vector<std::array<Eigen::Vector3d, 2>> motions(t.TotalFrames(), kStill);
+  const int mf = t.motion_frames;
+  for (int h = 0; h < t.hands; ++h) {
+    const Arc& a = t.arcs[h];
+    auto at = [&](double u) {
+      Eigen::Vector3d p = a.At(u), line = a.grasp + u * (a.release - a.grasp);
+      p.z() = line.z() + height_scale * (p.z() - line.z());
+      return p;
+    };
+    for (int f = 0; f < mf; ++f) motions[f][h] = at(double(f + 1) / mf) - at(double(f) / mf);
+  }
+  return motions;
+}
+
+// `height_scale` 1: the paper's arc through RunManipulation; otherwise the flattened arcs of
+// HalfFoldMotions, stepped frame by frame (grasp, motions, release, 40 settle frames).
+void CheckHalfFold(double corner_tolerance, double size_tolerance, double height_scale = 1.0) {
   Model m = BuildModel();
   State s = StateFromMesh(m, FlatCloth());
-  RunResult r = RunManipulation(m, Manipulation::Parse("-1 -1 -1 1 1.4 0"), RunOptions{}, &s,
-                                nullptr);
-  EXPECT_FALSE(r.overstretched);
+  const Manipulation fold = Manipulation::Parse("-1 -1 -1 1 1.4 0");
+  RunResult r;
+  if (height_scale == 1.0) {
+    r = RunManipulation(m, fold, RunOptions{}, &s, nullptr);
+  } else {
+    const Trajectory t = PlanTrajectory(fold, FlatCloth());
+    const auto motions = HalfFoldMotions(t, height_scale);
+    for (int h = 0; h < t.hands; ++h) Grasp(m, &s, h, t.grasp_vertex[h]);
+    for (int f = 0; f < t.TotalFrames(); ++f) {
+      if (f == t.motion_frames) {
+        for (int h = 0; h < 2; ++h) Release(&s, h);
+      }
+      StepFrame(m, &s, motions[f]);
+    }
+  }
+  EXPECT_FALSE(r.overstretched);  // (the frame-by-frame path does not measure it)
   Points p = s.Positions();
   EXPECT_LT((p.row(VertexIndex(0, 0)) - p.row(VertexIndex(31, 0))).norm(), corner_tolerance);
   EXPECT_LT((p.row(VertexIndex(0, 31)) - p.row(VertexIndex(31, 31))).norm(), corner_tolerance);
@@ -138,6 +170,13 @@ TEST(Physics, HalfFoldLaysTheCornersNearTheOppositeCorners) { CheckHalfFold(0.04
 
 // The targets (2 cm, 1 cm), not met yet; run with --gtest_also_run_disabled_tests.
 TEST(Physics, DISABLED_HalfFoldLaysTheCornersOnTheOppositeCorners) { CheckHalfFold(0.02, 0.01); }
+
+// The same targets met by the simulator when the arc does not over-reach: at 0.8 of the paper's
+// height above the grasp-release line the flap (12 cm) can follow without lifting the crease
+// (docs/simulator.md, "Half fold and the arc"; 0.9: 2.0 cm, 0.7: 0.8 cm).
+TEST(Physics, HalfFoldOnAFlatterArcLaysTheCornersOnTheOppositeCorners) {
+  CheckHalfFold(0.02, 0.01, 0.8);
+}
 
 TEST(Physics, EnergyNeverGrowsDuringAFreeSettle) {
   Model m = BuildModel();
