@@ -103,9 +103,6 @@ TEST(Physics, ClothStaysPutOnAFrictionlessMovingTable) {
   EXPECT_NEAR(ClothShiftOnMovingTable(0.0), 0.0, 0.005);
 }
 
-// The half fold -1 -1 -1 1 1.4 0 from the flat cloth: the grasped corners (0, 0) and (0, 31) are
-// folded onto (31, 0) and (31, 31). Checks the corner distance and the folded size against the
-// given tolerances, and that the layers stay apart.
 // The half fold's per-frame hand motions along the paper's arcs with their height above the
 // grasp-release line scaled by `height_scale` (1: the arcs of PlanTrajectory).
 std::vector<std::array<Eigen::Vector3d, 2>> HalfFoldMotions(const Trajectory& t, double height_scale) {
@@ -123,6 +120,9 @@ std::vector<std::array<Eigen::Vector3d, 2>> HalfFoldMotions(const Trajectory& t,
   return motions;
 }
 
+// The half fold -1 -1 -1 1 1.4 0 from the flat cloth: the grasped corners (0, 0) and (0, 31) are
+// folded onto (31, 0) and (31, 31). Checks the corner distance and the folded size against the
+// given tolerances, and that the layers stay apart.
 // `height_scale` 1: the paper's arc through RunManipulation; otherwise the flattened arcs of
 // HalfFoldMotions, stepped frame by frame (grasp, motions, release, 40 settle frames).
 void CheckHalfFold(double corner_tolerance, double size_tolerance, double height_scale = 1.0) {
