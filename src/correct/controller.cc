@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
+#include "sim/run.h"
 #include "sim/step.h"
 
 namespace refold::correct {
@@ -154,13 +155,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   std::array<bool, 2> active = {t.hands >= 1, t.hands >= 2};
   // audit: the outcome error of running `rest` (motions from frame `from`) open loop from `now`
   auto open_loop_error = [&](State now, const HandMotions& rest, int from) {
-    for (int f = from; f < total; ++f) {
-      if (f == mf) {
-        for (int h = 0; h < 2; ++h) Release(&now, h);
-      }
-      StepFrame(model, &now, rest[f - from], disturbance.TableMotion(f));
-    }
-    for (int h = 0; h < 2; ++h) Release(&now, h);
+    RunMotions(model, &now, rest, mf - from, [&](int k) { return disturbance.TableMotion(from + k); });
     return MeanVertexError(now.Positions(), goal);
   };
   // realtime: a correction computed at `pending_from` that takes over at `apply_at`

@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
-#include "sim/step.h"
+#include "sim/run.h"
 
 namespace refold::correct {
 namespace {
@@ -39,14 +39,7 @@ Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& m
   for (int h = 0; h < 2; ++h) {
     if (now.grasped[h] >= 0) Grasp(model_, &s, h, now.grasped[h]);
   }
-  const int release = std::max(0, static_cast<int>(motions.size()) - settle_frames_);
-  for (int f = 0; f < static_cast<int>(motions.size()); ++f) {
-    if (f == release) {
-      for (int h = 0; h < 2; ++h) Release(&s, h);
-    }
-    StepFrame(model_, &s, motions[f]);
-  }
-  for (int h = 0; h < 2; ++h) Release(&s, h);
+  RunMotions(model_, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_));
   return s.Positions();
 }
 

@@ -136,4 +136,17 @@ RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOp
   return r;
 }
 
+void RunMotions(const Model& model, State* state,
+                const std::vector<std::array<Eigen::Vector3d, 2>>& motions, int release,
+                const std::function<Eigen::Vector2d(int)>& table_motion) {
+  for (int k = 0; k < static_cast<int>(motions.size()); ++k) {
+    if (k == release) {
+      for (int h = 0; h < 2; ++h) Release(state, h);
+    }
+    StepFrame(model, state, motions[k],
+              table_motion ? table_motion(k) : Eigen::Vector2d(Eigen::Vector2d::Zero()));
+  }
+  for (int h = 0; h < 2; ++h) Release(state, h);
+}
+
 }  // namespace refold

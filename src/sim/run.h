@@ -3,7 +3,10 @@
 // and record the frames in a Sequence (frame convention of core/sequence.h).
 
 #include <Eigen/Dense>
+#include <array>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "core/sequence.h"
 #include "manip/manipulation.h"
@@ -45,5 +48,13 @@ struct RunResult {
 /// for a manipulation that cannot be planned, std::invalid_argument for bad options.
 RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOptions& options,
                           State* state, Sequence* seq);
+
+/// Steps `state` through given per-frame hand motions (one row per frame, m, world), for
+/// motions not planned by RunManipulation (corrected trajectories, probes): both hands let go
+/// before row `release` and, if still holding, after the last row; `table_motion(k)`, when
+/// given, is the table's XY motion over row k. Throws ComputeError on divergence.
+void RunMotions(const Model& model, State* state,
+                const std::vector<std::array<Eigen::Vector3d, 2>>& motions, int release,
+                const std::function<Eigen::Vector2d(int)>& table_motion = nullptr);
 
 }  // namespace refold

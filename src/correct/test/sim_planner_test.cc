@@ -4,7 +4,7 @@
 
 #include "core/metrics.h"
 #include "core/normalize.h"
-#include "sim/step.h"
+#include "sim/run.h"
 
 namespace refold::correct {
 namespace {
@@ -24,10 +24,7 @@ struct Case {
   Points OpenLoop(const HandMotions& motions) const {
     State s = StateFromMesh(model, start);
     Grasp(model, &s, 0, plan.grasp_vertex[0]);
-    for (int f = 0; f < plan.TotalFrames(); ++f) {
-      if (f == plan.motion_frames) Release(&s, 0);
-      StepFrame(model, &s, motions[f]);
-    }
+    RunMotions(model, &s, motions, plan.motion_frames);
     return s.Positions();
   }
   HandMotions Shifted(Eigen::Vector3d d) const {  // release point moved by d (m)
@@ -41,7 +38,11 @@ TEST(SimPlanner, PredictsTheSimulatorsOwnOutcome) {
   Case c;
   SimPlanner planner(c.model, OptimizerOptions{}, c.plan.settle_frames);
   planner.Begin(c.start, c.start);
-  EXPECT_EQ(MeanVertexError(planner.PredictOutcome(c.now, c.plan.motions), c.OpenLoop(c.plan.motions)), 0.0);
+  // the reference is the dataset's own run of the manipulation (RunManipulation)
+  State run = StateFromMesh(c.model, c.start);
+  RunManipulation(c.model, kShort, RunOptions{}, &run, nullptr);
+  EXPECT_EQ(MeanVertexError(planner.PredictOutcome(c.now, c.plan.motions), run.Positions()), 0.0);
+  EXPECT_EQ(MeanVertexError(c.OpenLoop(c.plan.motions), run.Positions()), 0.0);
 }
 
 TEST(SimPlanner, CorrectionReachesAGoalAShiftedReleaseMade) {

@@ -124,7 +124,7 @@ std::vector<std::array<Eigen::Vector3d, 2>> HalfFoldMotions(const Trajectory& t,
 // folded onto (31, 0) and (31, 31). Checks the corner distance and the folded size against the
 // given tolerances, and that the layers stay apart.
 // `height_scale` 1: the paper's arc through RunManipulation; otherwise the flattened arcs of
-// HalfFoldMotions, stepped frame by frame (grasp, motions, release, 40 settle frames).
+// HalfFoldMotions through RunMotions (grasp, motions, release, 40 settle frames).
 void CheckHalfFold(double corner_tolerance, double size_tolerance, double height_scale = 1.0) {
   Model m = BuildModel();
   State s = StateFromMesh(m, FlatCloth());
@@ -136,12 +136,7 @@ void CheckHalfFold(double corner_tolerance, double size_tolerance, double height
     const Trajectory t = PlanTrajectory(fold, FlatCloth());
     const auto motions = HalfFoldMotions(t, height_scale);
     for (int h = 0; h < t.hands; ++h) Grasp(m, &s, h, t.grasp_vertex[h]);
-    for (int f = 0; f < t.TotalFrames(); ++f) {
-      if (f == t.motion_frames) {
-        for (int h = 0; h < 2; ++h) Release(&s, h);
-      }
-      StepFrame(m, &s, motions[f]);
-    }
+    RunMotions(m, &s, motions, t.motion_frames);
   }
   EXPECT_FALSE(r.overstretched);  // (the frame-by-frame path does not measure it)
   Points p = s.Positions();
