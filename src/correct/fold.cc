@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -55,20 +56,21 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
                 const Points& goal, const FoldOptions& o) {
   Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
+  // the robot's own simulator: nominal friction, no disturbance (built only when used)
+  std::optional<Model> nominal;
+  if (o.planner == PlannerKind::kSim || o.calibration == Calibration::kReference) {
+    nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
+  }
   std::unique_ptr<Planner> raw;
   if (o.planner == PlannerKind::kSim) {
-    // the robot's simulator: nominal friction, no disturbance
-    raw = std::make_unique<SimPlanner>(
-        ScenarioModel(Scenario::kNone, o.material, o.scenario_options), o.optimizer,
-        o.controller.arc.settle_frames);
+    raw = std::make_unique<SimPlanner>(*nominal, o.optimizer, o.controller.arc.settle_frames);
   } else {
     raw = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer);
   }
   CalibratedPlanner planner(raw.get(), o.calibration);
   if (o.calibration == Calibration::kReference) {
-    // the robot's own rollout of its plan, before it starts: undisturbed, nominal friction
-    planner.SetReference(SimulateReference(
-        ScenarioModel(Scenario::kNone, o.material, o.scenario_options), start, m, o.controller));
+    // its rollout of the plan, before the robot starts
+    planner.SetReference(SimulateReference(*nominal, start, m, o.controller));
   }
   SimEstimator sim;
   std::unique_ptr<RgbdEstimator> rgbd;

@@ -46,7 +46,7 @@ struct FoldOptions {
   PlannerKind planner = PlannerKind::kNet;
   ControllerOptions controller;
   OptimizerOptions optimizer;
-  Calibration calibration = Calibration::kOff;  ///< NetPlanner's (controller.h; off = paper)
+  Calibration calibration = Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
   uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
   Material material;
 };

@@ -22,6 +22,15 @@ Eigen::Vector2d Clamp(const Eigen::Vector2d& v, double r) {
   return r > 0 && n > r ? Eigen::Vector2d(v * (r / n)) : v;
 }
 
+// (outcome - goal) in normalized units, flattened to 3 n values.
+Eigen::VectorXd Residual(const Points& outcome, const Points& goal) {
+  Eigen::VectorXd r(3 * outcome.rows());
+  for (int i = 0; i < outcome.rows(); ++i) {
+    for (int k = 0; k < 3; ++k) r[3 * i + k] = (outcome(i, k) - goal(i, k)) * kNormScale;
+  }
+  return r;
+}
+
 }  // namespace
 
 SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_frames)
@@ -91,19 +100,12 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
     ++s.iterations;
     // residual r (normalized units, 3072) and its Jacobian by forward differences
-    auto flat = [](const Points& p, const Points& g) {
-      Eigen::VectorXd r(3 * p.rows());
-      for (int i = 0; i < p.rows(); ++i) {
-        for (int k = 0; k < 3; ++k) r[3 * i + k] = (p(i, k) - g(i, k)) * kNormScale;
-      }
-      return r;
-    };
-    const Eigen::VectorXd r = flat(*base, goal);
+    const Eigen::VectorXd r = Residual(*base, goal);
     Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(r.size(), np);
     for (int p = 0; p < np; ++p) {
       Eigen::VectorXd t = theta;
       t[p] += kStep;
-      if (auto o = outcome(t)) jac.col(p) = (flat(*o, goal) - r) / kStep;
+      if (auto o = outcome(t)) jac.col(p) = (Residual(*o, goal) - r) / kStep;
     }
     // Levenberg-Marquardt damping keeps the step sane where the Jacobian is nearly singular
     Eigen::MatrixXd a = jac.transpose() * jac;

@@ -37,11 +37,9 @@ double Max(const std::vector<double>& v) {
 
 nlohmann::json Num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
-// The report's words for the settings' calibration (older reports wrote a bool "calibrate").
+// The report's words for the settings' calibration.
 std::string CalibrationNote(const nlohmann::json& settings) {
-  const std::string c = settings.contains("calibration")
-                            ? settings["calibration"].get<std::string>()
-                            : (settings.value("calibrate", false) ? "start" : "off");
+  const std::string c = settings["calibration"].get<std::string>();
   if (c == "start") return "; **calibrated goal** (the predictor's error on the initial plan is removed)";
   if (c == "reference") {
     return "; **reference calibration** (at each check, the predictor's error on the robot's "
@@ -214,7 +212,7 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << "Command: `" << command << "`\n\n"
      << r["manipulations"].get<int>() << " first-in-sequence test manipulations of `"
      << r["dataset"].get<std::string>() << "` per scenario; estimate = the simulator's mesh; "
-     << (st.value("planner", "net") == "sim"
+     << (st["planner"].get<std::string>() == "sim"
              ? "**planner: the robot's own simulator** (Gauss-Newton on the release points)"
              : "optimizer " + st["optimizer"].get<std::string>())
      << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
