@@ -16,17 +16,22 @@ void AddManipCommand(CLI::App& app) {
   auto from = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto speed = std::make_shared<double>(ArcOptions{}.speed);
+  auto arc_height = std::make_shared<double>(ArcOptions{}.height_scale);
   cmd->add_option("--manipulation", *text, "\"U1 V1 U2 V2 DX DY\": geodesic grasps, displacement "
                                            "in normalized units (U2 V2 = nan nan: one hand)")
       ->required();
   cmd->add_option("--from", *from, "start mesh (PLY, 32x32 grid, world frame, meters)");
   cmd->add_option("--speed", *speed, "gripper speed along the longer arc, m/s");
+  cmd->add_option("--arc-height", *arc_height,
+                  "arc height above the grasp-release line, as a fraction of the paper's circle "
+                  "(1: the paper's arc)");
   cmd->add_flag("--json", *json, "print JSON instead of a table");
   cmd->callback([=] {
     Manipulation m = Manipulation::Parse(*text);
     Points mesh = from->empty() ? FlatCloth() : ReadGridMeshPly(*from);
     ArcOptions options;
     options.speed = *speed;
+    options.height_scale = *arc_height;
     Trajectory t = PlanTrajectory(m, mesh, options);
     if (*json) {
       nlohmann::json j;

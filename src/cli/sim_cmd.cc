@@ -44,6 +44,7 @@ void AddSimCommand(CLI::App& app) {
     std::string manipulation, from, material = "default", push, out = ".";
     double friction = std::nan("");
     int substeps = SimOptions{}.substeps;
+    double arc_height = ArcOptions{}.height_scale;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--manipulation", a->manipulation,
@@ -58,6 +59,9 @@ void AddSimCommand(CLI::App& app) {
                   "\"DX DY FROM TO\": the table moves DX DY meters in total, evenly over frames "
                   "[FROM, TO) of the manipulation (external interference)");
   cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame");
+  cmd->add_option("--arc-height", a->arc_height,
+                  "arc height above the grasp-release line, as a fraction of the paper's circle "
+                  "(1: the paper's arc)");
   cmd->add_option("--out", a->out, "output directory (created if missing)");
   cmd->callback([a] {
     Manipulation m = Manipulation::Parse(a->manipulation);
@@ -71,6 +75,7 @@ void AddSimCommand(CLI::App& app) {
       options.table_friction = a->friction;
     }
     RunOptions run;
+    run.arc.height_scale = a->arc_height;
     if (!a->push.empty()) {
       std::vector<double> p = ParseNumbers(a->push, 4, "--push \"DX DY FROM TO\"");
       if (p[2] != std::floor(p[2]) || p[3] != std::floor(p[3]) || p[2] < 0 || p[3] <= p[2]) {
@@ -94,6 +99,7 @@ void AddSimCommand(CLI::App& app) {
         {"frames", seq.frames()},
         {"motion_frames", r.motion_frames},
         {"settle_frames", run.arc.settle_frames},
+        {"arc_height", run.arc.height_scale},
         {"simulated_s", (seq.frames() - 1) * options.frame_time},
         {"wall_s", r.wall_s},
         {"max_strain", r.max_strain},

@@ -124,6 +124,7 @@ void GenerateOptions::Validate() const {
     fail("friction must be >= 0 (or NaN for the material's)");
   }
   if (!(speed > 0) || !std::isfinite(speed)) fail("speed must be > 0 (m/s)");
+  if (!(arc_height > 0 && arc_height <= 1)) fail("arc_height must be in (0, 1]");
   if (!(max_strain > 0) || !std::isfinite(max_strain)) fail("max_strain must be > 0");
   if (max_attempts < 1) fail("max_attempts must be >= 1");
   if (sequences_per_part < 1) fail("sequences_per_part must be >= 1");
@@ -143,6 +144,7 @@ nlohmann::json GenerateOptions::Meta() const {
                        {"max", max_displacement},
                        {"unit", "normalized (1.4 per cloth side)"}};
   g["speed"] = speed;
+  g["arc_height"] = arc_height;
   g["settle_frames"] = kSettleFrames;
   g["max_strain"] = max_strain;
   g["max_attempts"] = max_attempts;
@@ -163,6 +165,7 @@ nlohmann::json GenerateOptions::Meta() const {
               {"collision_margin", sim.collision_margin},
               {"cloth_friction", model.cloth_mu_k},
               {"static_friction_factor", sim.static_friction_factor},
+              {"tether_slack", sim.tether_slack},
               {"max_speed", sim.max_speed}};
   const Material& mat = model.material;
   g["material_parameters"] = {{"density", mat.density},
@@ -233,6 +236,7 @@ GeneratedSequence GenerateSequence(const Model& model, const GenerateOptions& op
   State state = StateFromMesh(model, FlatCloth(options.sim.cloth_side));
   RunOptions run;
   run.arc.speed = options.speed;
+  run.arc.height_scale = options.arc_height;
   run.arc.frame_time = options.sim.frame_time;
   run.max_strain = options.max_strain;
   std::map<std::string, long> redraws = {{"diverged", 0}, {"impossible", 0}, {"overstretched", 0}};

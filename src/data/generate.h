@@ -36,6 +36,7 @@ struct GenerateOptions {
   /// Cloth-table friction; NaN = the material's value (the resolved value goes in meta.json).
   double friction = std::numeric_limits<double>::quiet_NaN();
   double speed = ArcOptions{}.speed;  ///< gripper speed, m/s (ArcOptions)
+  double arc_height = ArcOptions{}.height_scale;  ///< arc height scale (ArcOptions)
   /// Redraw a manipulation whose gripper strain (sim RunResult::max_strain) exceeds this.
   double max_strain = 0.05;
   int max_attempts = 50;              ///< draws per manipulation before the sequence fails

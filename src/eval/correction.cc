@@ -61,6 +61,10 @@ void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold
     if (g.contains("speed") && g["speed"].is_number()) {
       fold->controller.arc.speed = g["speed"].get<double>();
     }
+    // datasets made before the arc could be flattened used the paper's circle
+    fold->controller.arc.height_scale =
+        g.contains("arc_height") && g["arc_height"].is_number() ? g["arc_height"].get<double>()
+                                                                : 1.0;
   }
 }
 
@@ -113,6 +117,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"material", base.material.name},
       {"table_friction", base.material.table_friction},
       {"speed", base.controller.arc.speed},
+      {"arc_height", base.controller.arc.height_scale},
       {"predictor", models.predictor->config().preset}};
   std::vector<double> all_times, all_cpu;
   nlohmann::json runs = nlohmann::json::array();

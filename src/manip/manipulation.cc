@@ -1,5 +1,6 @@
 #include "manip/manipulation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -76,6 +77,9 @@ void ArcOptions::Validate() const {
   if (!(frame_time > 0)) throw std::invalid_argument("ArcOptions.frame_time must be > 0 (s)");
   if (settle_frames < 0) throw std::invalid_argument("ArcOptions.settle_frames must be >= 0");
   if (min_frames < 1) throw std::invalid_argument("ArcOptions.min_frames must be >= 1");
+  if (!(height_scale > 0) || !(height_scale <= 1)) {
+    throw std::invalid_argument("ArcOptions.height_scale must be in (0, 1]");
+  }
 }
 
 // The circle lies in the vertical plane through grasp and release. In that plane, with t the
@@ -99,25 +103,76 @@ ArcGeometry Geometry(const Arc& arc) {
   g.a1 = std::atan2(g.h, g.k - g.c);
   return g;
 }
+
+// The point at angle a of the circle, squashed towards the grasp-release line: at horizontal
+// distance `along` from the grasp the line is at height h * along / k.
+Eigen::Vector3d CirclePoint(const Arc& arc, const ArcGeometry& g, double a) {
+  double along = g.c + g.c * std::cos(a);
+  double up = g.c * std::sin(a);
+  double line = g.h * along / g.k;
+  Eigen::Vector3d p = arc.grasp;
+  p.head<2>() += along * g.dir;
+  p.z() += line + arc.height_scale * (up - line);
+  return p;
+}
+
+// A squashed circle is an ellipse, whose length has no closed form: the arc is cut into this
+// many equal angles and measured along the chords (relative error ~1e-6).
+constexpr int kArcSamples = 512;
+
+// Cumulative chord length at the kArcSamples + 1 equally spaced angles.
+std::vector<double> CumulativeLength(const Arc& arc, const ArcGeometry& g) {
+  std::vector<double> s(kArcSamples + 1, 0.0);
+  Eigen::Vector3d prev = arc.grasp;
+  for (int i = 1; i <= kArcSamples; ++i) {
+    Eigen::Vector3d p = CirclePoint(arc, g, g.a0 + (g.a1 - g.a0) * i / kArcSamples);
+    s[i] = s[i - 1] + (p - prev).norm();
+    prev = p;
+  }
+  return s;
+}
+
+// The point at fraction t of the arc's length; `s` is its CumulativeLength, needed only for a
+// squashed arc (on the circle, equal angles are equal lengths).
+Eigen::Vector3d PointAt(const Arc& arc, const ArcGeometry& g, const std::vector<double>& s,
+                        double t) {
+  if (g.k < 1e-12) return arc.grasp + t * (arc.release - arc.grasp);
+  if (t >= 1.0) return arc.release;  // exact end point
+  if (arc.height_scale == 1.0) return CirclePoint(arc, g, g.a0 + t * (g.a1 - g.a0));
+  const double target = t * s.back();
+  const int i = std::clamp(static_cast<int>(std::upper_bound(s.begin(), s.end(), target) -
+                                            s.begin()) - 1, 0, kArcSamples - 1);
+  const double w = s[i + 1] > s[i] ? (target - s[i]) / (s[i + 1] - s[i]) : 0.0;
+  return CirclePoint(arc, g, g.a0 + (g.a1 - g.a0) * (i + w) / kArcSamples);
+}
+
+bool Squashed(const Arc& arc, const ArcGeometry& g) {
+  return g.k >= 1e-12 && arc.height_scale != 1.0;
+}
 }  // namespace
 
 double Arc::Length() const {
   ArcGeometry g = Geometry(*this);
   if (g.k < 1e-12) return std::abs(g.h);
-  return g.c * (g.a0 - g.a1);
+  if (!Squashed(*this, g)) return g.c * (g.a0 - g.a1);
+  return CumulativeLength(*this, g).back();
 }
 
 Eigen::Vector3d Arc::At(double t) const {
   ArcGeometry g = Geometry(*this);
-  if (g.k < 1e-12) return grasp + t * (release - grasp);
-  double a = g.a0 + t * (g.a1 - g.a0);
-  double along = g.c + g.c * std::cos(a);
-  double up = g.c * std::sin(a);
-  Eigen::Vector3d p = grasp;
-  p.head<2>() += along * g.dir;
-  p.z() += up;
-  if (t >= 1.0) return release;  // exact end point
-  return p;
+  return PointAt(*this, g, Squashed(*this, g) ? CumulativeLength(*this, g) : std::vector<double>{},
+                 t);
+}
+
+std::vector<Eigen::Vector3d> Arc::Divide(int segments) const {
+  ArcGeometry g = Geometry(*this);
+  const std::vector<double> s = Squashed(*this, g) ? CumulativeLength(*this, g)
+                                                   : std::vector<double>{};
+  std::vector<Eigen::Vector3d> points(segments + 1);
+  for (int f = 0; f <= segments; ++f) {
+    points[f] = PointAt(*this, g, s, static_cast<double>(f) / segments);
+  }
+  return points;
 }
 
 std::array<Eigen::Vector3d, 2> ReleasePoints(const Manipulation& m,
@@ -162,19 +217,19 @@ Trajectory PlanTrajectory(const Manipulation& m, const Points& mesh, const ArcOp
   auto release = ReleasePoints(m, grasp);
   double longest = 0;
   for (int h = 0; h < t.hands; ++h) {
-    t.arcs[h] = Arc{grasp[h], release[h]};
+    t.arcs[h] = Arc{grasp[h], release[h], options.height_scale};
     longest = std::max(longest, t.arcs[h].Length());
   }
   t.motion_frames = std::max(
       options.min_frames,
       static_cast<int>(std::ceil(longest / (options.speed * options.frame_time) - 1e-9)));
   t.positions.resize(t.motion_frames + 1);
-  for (int f = 0; f <= t.motion_frames; ++f) {
-    double s = static_cast<double>(f) / t.motion_frames;
-    for (int h = 0; h < 2; ++h) {
-      t.positions[f][h] = h < t.hands ? t.arcs[h].At(s)
-                                      : Eigen::Vector3d::Constant(std::nan(""));
-    }
+  for (int h = 0; h < 2; ++h) {
+    const std::vector<Eigen::Vector3d> points =
+        h < t.hands ? t.arcs[h].Divide(t.motion_frames)
+                    : std::vector<Eigen::Vector3d>(t.motion_frames + 1,
+                                                   Eigen::Vector3d::Constant(std::nan("")));
+    for (int f = 0; f <= t.motion_frames; ++f) t.positions[f][h] = points[f];
   }
   t.motions.assign(t.TotalFrames(), {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
   for (int f = 0; f < t.motion_frames; ++f) {

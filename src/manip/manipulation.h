@@ -32,9 +32,14 @@ struct Manipulation {
 /// How arcs become per-frame motions.
 struct ArcOptions {
   /// Gripper speed along the longer arc, m/s. Chosen so random manipulations average about 165
-  /// motion frames like the paper's data (docs/conventions.md): `refold generate` measured a mean
-  /// of 311 motion frames at 0.035 m/s, so 0.035 * 311 / 165 = 0.066 m/s.
-  double speed = 0.066;
+  /// motion frames like the paper's data (docs/conventions.md): on the paper's circle,
+  /// `refold generate` measured a mean of 311 motion frames at 0.035 m/s, so 0.066 m/s; the
+  /// default flatter arc is 9 % shorter on average (3000 random first manipulations), so 0.060.
+  double speed = 0.060;
+  /// Height of the arcs above the straight grasp-release line, as a fraction of the paper's
+  /// circle (1: the paper's arc). 0.8 by default: the paper's circle is longer than the flap it
+  /// carries in a half fold and drags the crease 3 cm (docs/conventions.md, docs/simulator.md).
+  double height_scale = 0.8;
   double frame_time = kFrameTime;  ///< seconds per frame
   int settle_frames = kSettleFrames;  ///< zero-motion frames after release
   int min_frames = 1;              ///< at least this many motion frames
@@ -42,13 +47,17 @@ struct ArcOptions {
 };
 
 /// The Cartesian arc of one hand: the shortest segment of the vertical circle centred at height
-/// grasp.z through the grasp and release points (§VII-A).
+/// grasp.z through the grasp and release points (§VII-A), squashed vertically towards the
+/// straight grasp-release line by `height_scale` (1: the circle itself).
 struct Arc {
   Eigen::Vector3d grasp = Eigen::Vector3d::Zero();    ///< world, meters
   Eigen::Vector3d release = Eigen::Vector3d::Zero();  ///< world, meters
+  double height_scale = 1.0;  ///< ArcOptions::height_scale
   double Length() const;
   /// The point at fraction t in [0, 1] of the arc length.
   Eigen::Vector3d At(double t) const;
+  /// The segments + 1 points that divide the arc evenly by length (At(f / segments)).
+  std::vector<Eigen::Vector3d> Divide(int segments) const;
 };
 
 /// A manipulation turned into hand positions and per-frame motions on a given cloth state.

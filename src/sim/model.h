@@ -62,9 +62,10 @@ struct SimOptions {
   /// Static coefficient = this factor times the kinetic one (1 = ARCSim's single coefficient).
   double static_friction_factor = 1.0;
   /// Tethers (long-range attachments) from every vertex to each held vertex allow this much
-  /// strain beyond the rest distance; negative turns them off. 0.01: about the stretch of
-  /// cotton under a few newtons, and a little room so tethers do not fight the stretch springs.
-  double tether_slack = 0.01;
+  /// strain beyond the rest distance; negative turns them off. 0: a vertex is never farther
+  /// from a gripper than at rest, which holds a cloth hanging from two corners under 2 % strain
+  /// (1 % slack lets the top row sag onto an ellipse and stretch 3.6 %, docs/simulator.md).
+  double tether_slack = 0.0;
   /// A vertex faster than this (m/s) means the simulation diverged (ComputeError).
   double max_speed = 20.0;
 

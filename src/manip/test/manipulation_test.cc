@@ -46,8 +46,10 @@ TEST(Manipulation, HalfFoldKeepsTheHandsDistanceConstant) {
   for (const auto& p : t.positions) EXPECT_NEAR((p[0] - p[1]).norm(), 0.24, 1e-6);
 }
 
-TEST(Manipulation, ArcsLieOnTheirCircleAndRiseAboveTheGrasp) {
-  Trajectory t = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.0 -0.6"), FlatCloth());
+TEST(Manipulation, PaperArcsLieOnTheirCircleAndRiseAboveTheGrasp) {
+  ArcOptions paper;
+  paper.height_scale = 1.0;
+  Trajectory t = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.0 -0.6"), FlatCloth(), paper);
   const Arc& a = t.arcs[0];
   double k = (a.release - a.grasp).head<2>().norm(), h = a.release.z() - a.grasp.z();
   double c = (k * k + h * h) / (2 * k);
@@ -58,6 +60,51 @@ TEST(Manipulation, ArcsLieOnTheirCircleAndRiseAboveTheGrasp) {
     EXPECT_NEAR((p[0] - centre).norm(), c, 1e-9);
     EXPECT_GE(p[0].z(), a.grasp.z() - 1e-12);
   }
+}
+
+// The default arc: at every point, the height above the straight grasp-release line is
+// height_scale times the paper circle's at the same horizontal distance, and the frames divide
+// it evenly by length.
+TEST(Manipulation, DefaultArcsAreThePaperCircleSquashedTowardsTheGraspReleaseLine) {
+  ArcOptions o;
+  ASSERT_EQ(o.height_scale, 0.8);
+  Trajectory t = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.0 -0.6"), FlatCloth(), o);
+  const Arc& a = t.arcs[0];
+  double k = (a.release - a.grasp).head<2>().norm(), h = a.release.z() - a.grasp.z();
+  double c = (k * k + h * h) / (2 * k);
+  Eigen::Vector2d dir = (a.release - a.grasp).head<2>() / k;
+  double top = 0;
+  for (const auto& p : t.positions) {
+    double x = (p[0] - a.grasp).head<2>().dot(dir);
+    EXPECT_NEAR(((p[0] - a.grasp).head<2>() - x * dir).norm(), 0, 1e-9);  // vertical plane
+    double circle = std::sqrt(std::max(0.0, c * c - (x - c) * (x - c)));
+    double line = h * x / k;
+    EXPECT_NEAR(p[0].z() - a.grasp.z() - line, 0.8 * (circle - line), 1e-9);
+    top = std::max(top, p[0].z() - a.grasp.z());
+  }
+  EXPECT_GT(top, 0.7 * c);  // still an arc over the top, not a straight line
+  const int n = t.motion_frames;
+  for (int f = 0; f < n; ++f) {
+    EXPECT_NEAR(t.motions[f][0].norm(), a.Length() / n, 1e-3 * a.Length() / n);
+  }
+  EXPECT_NEAR((t.positions.back()[0] - a.release).norm(), 0, 1e-12);
+  // shorter than the circle, longer than the straight line
+  ArcOptions paper;
+  paper.height_scale = 1.0;
+  double circle_length = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.0 -0.6"),
+                                        FlatCloth(), paper).arcs[0].Length();
+  EXPECT_LT(a.Length(), circle_length);
+  EXPECT_GT(a.Length(), (a.release - a.grasp).norm());
+}
+
+TEST(Manipulation, InvalidArcHeightScaleIsRejected) {
+  ArcOptions o;
+  o.height_scale = 0;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  o.height_scale = 1.5;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  o.height_scale = std::nan("");
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
 }
 
 TEST(Manipulation, SingleHandedMovesOnlyHandZeroAndSettlesWithZeros) {
