@@ -29,4 +29,8 @@ void WriteJsonFile(const std::string& path, const nlohmann::json& j);
 /// not a number or when `count` >= 0 and the count differs.
 std::vector<double> ParseNumbers(const std::string& text, int count, const std::string& what);
 
+/// `--arc-height` (ArcOptions::height_scale) on `cmd`, stored in `*value`; values outside
+/// (0, 1] are rejected naming the option.
+void AddArcHeightOption(CLI::App* cmd, double* value);
+
 }  // namespace refold::cli

@@ -69,9 +69,7 @@ void AddGenerate(CLI::App& app) {
                   "manipulations per sequence (paper: 3; material test sets: 1)");
   cmd->add_flag("--test-only", o->test_only, "put every sequence in the test split");
   cmd->add_option("--speed", o->speed, "gripper speed along the longer arc, m/s");
-  cmd->add_option("--arc-height", o->arc_height,
-                  "arc height above the grasp-release line, as a fraction of the paper's circle "
-                  "(1: the paper's arc)");
+  AddArcHeightOption(cmd, &o->arc_height);
   cmd->add_option("--max-strain", o->max_strain, "redraw manipulations straining more than this");
   cmd->add_option("--max-displacement", o->max_displacement, "longest displacement (normalized)");
   cmd->add_option("--min-displacement", o->min_displacement, "shortest displacement (normalized)");

@@ -56,6 +56,16 @@ std::vector<double> ParseNumbers(const std::string& text, int count, const std::
   return v;
 }
 
+void AddArcHeightOption(CLI::App* cmd, double* value) {
+  cmd->add_option("--arc-height", *value,
+                  "arc height above the grasp-release line, as a fraction of the paper's circle "
+                  "(1: the paper's arc; docs/conventions.md)")
+      ->check([](const std::string& text) {
+        double x = std::strtod(text.c_str(), nullptr);
+        return x > 0 && x <= 1 ? std::string() : std::string("must be in (0, 1]");
+      });
+}
+
 }  // namespace refold::cli
 
 int main(int argc, char** argv) {

@@ -22,9 +22,7 @@ void AddManipCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--from", *from, "start mesh (PLY, 32x32 grid, world frame, meters)");
   cmd->add_option("--speed", *speed, "gripper speed along the longer arc, m/s");
-  cmd->add_option("--arc-height", *arc_height,
-                  "arc height above the grasp-release line, as a fraction of the paper's circle "
-                  "(1: the paper's arc)");
+  AddArcHeightOption(cmd, arc_height.get());
   cmd->add_flag("--json", *json, "print JSON instead of a table");
   cmd->callback([=] {
     Manipulation m = Manipulation::Parse(*text);

@@ -59,9 +59,7 @@ void AddSimCommand(CLI::App& app) {
                   "\"DX DY FROM TO\": the table moves DX DY meters in total, evenly over frames "
                   "[FROM, TO) of the manipulation (external interference)");
   cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame");
-  cmd->add_option("--arc-height", a->arc_height,
-                  "arc height above the grasp-release line, as a fraction of the paper's circle "
-                  "(1: the paper's arc)");
+  AddArcHeightOption(cmd, &a->arc_height);
   cmd->add_option("--out", a->out, "output directory (created if missing)");
   cmd->callback([a] {
     Manipulation m = Manipulation::Parse(a->manipulation);

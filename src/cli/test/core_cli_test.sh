@@ -23,6 +23,23 @@ PY
 import json,sys; j=json.load(sys.stdin); assert j['hands']==1
 assert all(r[3]==0 and r[4]==0 and r[5]==0 for r in j['motions'])" && pass "single-handed moves only hand 0" || fail "single-handed moves only hand 0"
 
+# --arc-height: the paper's circle (1) rises higher than the default 0.8 and takes longer
+"$refold" manip --manipulation "-1 -1 -1 1 1.4 0" --arc-height 1 --json >"$tmp/paper.json" || fail "manip --arc-height 1"
+python3 - "$tmp/m.json" "$tmp/paper.json" <<'PY' && pass "arc height" || fail "arc height"
+import json, sys
+flat, paper = (json.load(open(p)) for p in sys.argv[1:3])
+def top(j):
+    z, best = 0.0, 0.0
+    for r in j["motions"]:
+        z += r[2]; best = max(best, z)
+    return best
+# paper: radius (k^2 + h^2) / 2k with k = 0.24 m, h = 0.2 normalized = 0.24/7 m
+k, h = 0.24, 0.24 / 7
+assert abs(top(paper) - (k * k + h * h) / (2 * k)) < 1e-3, top(paper)
+assert top(flat) < 0.85 * top(paper) and top(flat) > 0.75 * top(paper), (top(flat), top(paper))
+assert flat["motion_frames"] < paper["motion_frames"]
+PY
+expect_error "manip arc height 0" "arc-height" "$refold" manip --manipulation "-1 -1 -1 1 1.4 0" --arc-height 0
 expect_error "manip wrong count" "expected 6 numbers" "$refold" manip --manipulation "1 2 3"
 expect_error "manip not a number" "'abc' is not a number" "$refold" manip --manipulation "-1 -1 -1 1 abc 0"
 expect_error "manip grasp outside" "outside the cloth" "$refold" manip --manipulation "-1 -1.5 -1 1 1 0"
