@@ -24,6 +24,7 @@ struct CommonArgs {
   std::string planner = "net";
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
+  bool identify_friction = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
@@ -41,6 +42,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--planner", a->planner,
                   "net: the learned predictor (the paper) | sim: the robot's own simulator, "
                   "Gauss-Newton on the release points (a baseline)");
+  cmd->add_flag("--identify-friction", a->identify_friction,
+                "with --planner sim: identify the cloth-table friction online from the shape "
+                "changes between checks (our addition)");
   cmd->add_flag("--calibrate", a->calibrate,
                 "take the predictor's error on the initial plan as its bias and correct only "
                 "drift beyond it (off: the paper's rule)");
@@ -78,6 +82,10 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.material = Material::Named(a.material);
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.planner = correct::ParsePlannerKind(a.planner);
+  o.identify_friction = a.identify_friction;
+  if (o.identify_friction && o.planner != correct::PlannerKind::kSim) {
+    throw InputError("--identify-friction needs --planner sim");
+  }
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
   o.controller.threshold = a.threshold;
@@ -101,6 +109,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   s << std::setprecision(6);
   if (a.material != d.material) s << " --material " << a.material;
   if (a.planner != d.planner) s << " --planner " << a.planner;
+  if (a.identify_friction) s << " --identify-friction";
   if (a.audit) s << " --audit";
   if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;

@@ -46,6 +46,9 @@ class CalibratedPlanner : public Planner {
   /// The reference of kReference, for the manipulations that follow (kept across Begin).
   void SetReference(Reference reference);
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
+  void Observe(const ShapeEstimate& now, const HandMotions& executed) override {
+    inner_->Observe(now, executed);
+  }
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;

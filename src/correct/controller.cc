@@ -197,6 +197,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       c.estimate_error = est.truth_error;
       HandMotions remaining(motions.begin() + f, motions.end());
       auto tp = Clock::now();
+      planner->Observe(est, r.executed);
       Points pred = planner->PredictOutcome(est, remaining);
       c.predict_s = Seconds(tp);
       c.predicted_mse = NormalizedMse(pred, goal);

@@ -54,6 +54,10 @@ class Planner {
   /// Called once before a manipulation with the mesh at its first frame (fixes the frame) and
   /// the goal.
   virtual void Begin(const Points& first_frame_mesh, const Points& goal) {}
+  /// Called at every check, before PredictOutcome, with the estimate and every motion the
+  /// robot has executed since the manipulation began (one row per frame). Planners that learn
+  /// about the world while it runs (SimPlanner's friction identification) look here.
+  virtual void Observe(const ShapeEstimate& now, const HandMotions& executed) {}
   /// Predicted final shape (world) after `motions` (the remaining frames, settle included).
   virtual Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) = 0;
   /// Rewrites the first `free_frames` rows of `motions` to bring the outcome to `goal`.

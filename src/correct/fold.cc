@@ -62,8 +62,13 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
   }
   std::unique_ptr<Planner> raw;
+  if (o.identify_friction && o.planner != PlannerKind::kSim) {
+    throw InputError("friction identification needs the simulator planner (--planner sim)");
+  }
   if (o.planner == PlannerKind::kSim) {
-    raw = std::make_unique<SimPlanner>(*nominal, o.optimizer, o.controller.arc.settle_frames);
+    raw = std::make_unique<SimPlanner>(
+        *nominal, o.optimizer, o.controller.arc.settle_frames,
+        o.identify_friction ? SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
   } else {
     raw = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer);
   }
@@ -92,6 +97,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["optimizer"] = ToString(o.optimizer.method);
   j["calibration"] = ToString(o.calibration);
   j["planner"] = ToString(o.planner);
+  j["identify_friction"] = o.identify_friction;
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;

@@ -47,6 +47,8 @@ struct FoldOptions {
   ControllerOptions controller;
   OptimizerOptions optimizer;
   Calibration calibration = Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
+  /// SimPlanner identifies the cloth-table friction online (sim_planner.h); needs kSim.
+  bool identify_friction = false;
   uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
   Material material;
 };

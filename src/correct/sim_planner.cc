@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -10,6 +11,7 @@
 #include "core/metrics.h"
 #include "core/normalize.h"
 #include "sim/run.h"
+#include "sim/step.h"
 
 namespace refold::correct {
 namespace {
@@ -33,22 +35,71 @@ Eigen::VectorXd Residual(const Points& outcome, const Points& goal) {
 
 }  // namespace
 
-SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_frames)
-    : model_(std::move(model)), options_(options), settle_frames_(settle_frames) {
+SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
+                       std::vector<double> friction_candidates)
+    : options_(options), settle_frames_(settle_frames) {
   options_.Validate();
   if (settle_frames_ < 0) throw std::invalid_argument("SimPlanner: settle_frames must be >= 0");
+  for (double mu : friction_candidates) {
+    if (!(mu >= 0) || !std::isfinite(mu)) {
+      throw std::invalid_argument("SimPlanner: friction candidates must be finite and >= 0");
+    }
+  }
+  const Material material = model.material;
+  const SimOptions sim = model.options;
+  const double nominal = model.table_mu_k;
+  models_.push_back(std::move(model));
+  for (double mu : friction_candidates) {
+    if (mu == nominal) continue;
+    SimOptions o = sim;
+    o.table_friction = mu;
+    models_.push_back(BuildModel(material, o));
+  }
+  scores_.assign(models_.size(), 0.0);
 }
 
 void SimPlanner::Begin(const Points&, const Points&) {
   release_shift_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  scores_.assign(models_.size(), 0.0);
+  active_ = 0;
+  last_.reset();
+  last_executed_ = 0;
+}
+
+namespace {
+// `mesh` at rest on `model`, holding the estimate's grasped vertices.
+State AtRest(const Model& model, const ShapeEstimate& e) {
+  State s = StateFromMesh(model, e.mesh);  // the estimate has no velocities
+  for (int h = 0; h < 2; ++h) {
+    if (e.grasped[h] >= 0) Grasp(model, &s, h, e.grasped[h]);
+  }
+  return s;
+}
+}  // namespace
+
+void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) {
+  if (models_.size() > 1 && last_ && executed.size() > last_executed_) {
+    for (size_t c = 0; c < models_.size(); ++c) {
+      State s = AtRest(models_[c], *last_);
+      try {
+        for (size_t f = last_executed_; f < executed.size(); ++f) StepFrame(models_[c], &s, executed[f]);
+        scores_[c] += NormalizedMse(s.Positions(), now.mesh);
+      } catch (const ComputeError&) {
+        scores_[c] = std::numeric_limits<double>::infinity();  // a diverging model explains nothing
+      }
+    }
+    for (size_t c = 0; c < models_.size(); ++c) {
+      if (scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
+    }
+  }
+  last_ = now;
+  last_executed_ = executed.size();
 }
 
 Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
-  State s = StateFromMesh(model_, now.mesh);  // the estimate has no velocities: at rest
-  for (int h = 0; h < 2; ++h) {
-    if (now.grasped[h] >= 0) Grasp(model_, &s, h, now.grasped[h]);
-  }
-  RunMotions(model_, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_));
+  const Model& model = models_[active_];
+  State s = AtRest(model, now);
+  RunMotions(model, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_));
   return s.Positions();
 }
 

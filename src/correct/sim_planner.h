@@ -8,6 +8,15 @@
 // It answers the question the learned predictor cannot: with a model whose predictions are
 // good but not exact (it misses the slip and the push it is correcting), does the online cycle
 // of paper §III-A beat no correction?
+//
+// With friction candidates it also identifies the cloth-table friction while the manipulation
+// runs: at every check it replays the motions executed since the previous check from the
+// previous estimate (at rest) on one model per candidate, adds each replay's NormalizedMse to
+// the current estimate to that candidate's score, and predicts with the candidate of the
+// lowest score so far (the nominal model until there is evidence; our addition).
+
+#include <optional>
+#include <vector>
 
 #include "correct/controller.h"
 #include "sim/model.h"
@@ -19,17 +28,31 @@ class SimPlanner : public Planner {
   /// `model`: the robot's simulator. `options`: loss_threshold, max_iterations (Gauss-Newton
   /// steps, at most 3 are used), max_release_shift and max_total_release_shift (normalized
   /// units, as for NetPlanner). `settle_frames`: the zero rows at the end of every `motions`.
-  SimPlanner(Model model, const OptimizerOptions& options, int settle_frames);
+  /// `friction_candidates` (empty: no identification): cloth-table friction coefficients to
+  /// choose from; the nominal model's own coefficient is always one of them.
+  SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
+             std::vector<double> friction_candidates = {});
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
+  void Observe(const ShapeEstimate& now, const HandMotions& executed) override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;
 
   /// Forward-difference step of the Jacobian, m.
   static constexpr double kStep = 0.005;
+  /// The candidates of `--identify-friction`: a log-spaced grid around the nominal 0.3.
+  static std::vector<double> DefaultFrictionCandidates() { return {0.04, 0.08, 0.15, 0.3, 0.6}; }
+
+  /// The cloth-table friction the predictions use now.
+  double friction() const { return models_[active_].table_mu_k; }
 
  private:
-  Model model_;
+  /// models_[0] is the nominal model; the rest differ only in cloth-table friction.
+  std::vector<Model> models_;
+  std::vector<double> scores_;  ///< summed replay errors per model, this manipulation
+  int active_ = 0;              ///< the model predictions use
+  std::optional<ShapeEstimate> last_;  ///< the previous check's estimate
+  size_t last_executed_ = 0;           ///< executed rows at the previous check
   OptimizerOptions options_;
   int settle_frames_;
   /// Release shift (m, xy per hand) of this manipulation's corrections so far.

@@ -105,6 +105,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"optimizer", correct::ToString(base.optimizer.method)},
       {"calibration", correct::ToString(base.calibration)},
       {"planner", correct::ToString(base.planner)},
+      {"identify_friction", base.identify_friction},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -218,7 +219,9 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << r["manipulations"].get<int>() << " first-in-sequence test manipulations of `"
      << r["dataset"].get<std::string>() << "` per scenario; estimate = the simulator's mesh; "
      << (st["planner"].get<std::string>() == "sim"
-             ? "**planner: the robot's own simulator** (Gauss-Newton on the release points)"
+             ? std::string("**planner: the robot's own simulator** (Gauss-Newton on the release "
+                           "points") +
+                   (st.value("identify_friction", false) ? ", friction identified online)" : ")")
              : "optimizer " + st["optimizer"].get<std::string>())
      << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
                                     : "; the world waits while correcting")

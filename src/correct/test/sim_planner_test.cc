@@ -5,6 +5,7 @@
 #include "core/metrics.h"
 #include "core/normalize.h"
 #include "sim/run.h"
+#include "sim/step.h"
 
 namespace refold::correct {
 namespace {
@@ -85,6 +86,48 @@ TEST(SimPlanner, TrustRegionsBoundTheReleaseShift) {
   EXPECT_NEAR(moved(), 0.01, 1e-6);  // it wants 4 cm, it gets the bound
   planner.Correct(c.now, goal, c.plan.motion_frames, &m);
   EXPECT_NEAR(moved(), 0.015, 1e-6);  // the second correction stops at the total
+}
+
+// Runs `m` open loop in a world whose table has friction `world_mu`, showing the planner the
+// true mesh every 10 frames as the controller does; returns the friction it settles on.
+double IdentifiedFriction(double world_mu, const Manipulation& m) {
+  SimOptions o;
+  o.table_friction = world_mu;
+  const Model world = BuildModel(Material::Named("default"), o);
+  const Trajectory plan = PlanTrajectory(m, FlatCloth());
+  SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
+                     SimPlanner::DefaultFrictionCandidates());
+  planner.Begin(FlatCloth(), FlatCloth());
+  EXPECT_EQ(planner.friction(), 0.3);  // nominal until there is evidence
+  State s = StateFromMesh(world, FlatCloth());
+  for (int h = 0; h < plan.hands; ++h) Grasp(world, &s, h, plan.grasp_vertex[h]);
+  HandMotions executed;
+  for (int f = 0; f < plan.motion_frames; ++f) {
+    if (f % 10 == 0) {
+      ShapeEstimate now;
+      now.mesh = s.Positions();
+      now.grasped = plan.grasp_vertex;
+      planner.Observe(now, executed);
+    }
+    StepFrame(world, &s, plan.motions[f]);
+    executed.push_back(plan.motions[f]);
+  }
+  return planner.friction();
+}
+
+TEST(SimPlanner, IdentifiesTheTablesFrictionFromTheChecks) {
+  // a dragged single corner: how far the rest of the cloth slides depends on the friction
+  const Manipulation drag = Manipulation::Parse("1 1 nan nan -1.2 -0.4");
+  EXPECT_EQ(IdentifiedFriction(0.3, drag), 0.3);
+  const double slippery = IdentifiedFriction(0.05, drag);
+  EXPECT_LE(slippery, 0.08) << "the candidates nearest 0.05 are 0.04 and 0.08";
+  const double rough = IdentifiedFriction(0.8, drag);
+  EXPECT_GE(rough, 0.6);
+}
+
+TEST(SimPlanner, RejectsInvalidFrictionCandidates) {
+  EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {0.1, -0.2}), std::invalid_argument);
+  EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {std::nan("")}), std::invalid_argument);
 }
 
 }  // namespace
