@@ -29,11 +29,10 @@ done
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 $R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 20 --workers 0 \
     $(resume "$M/vtm")
-if ! grep -q '^45,' "$M/predictor/train_log.csv" 2>/dev/null; then
+if ! grep -q '^30,' "$M/predictor/train_log.csv" 2>/dev/null; then
   P=(--preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --cumulative --canonical)
   $R train predictor "${P[@]}" --epochs 13 $(resume "$M/predictor")
   $R train predictor "${P[@]}" --epochs 30 --lr 3e-4 --resume
-  $R train predictor "${P[@]}" --epochs 45 --lr 3e-4 --resume
 fi
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
@@ -42,13 +41,16 @@ $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
 $R eval prediction --model "$M/predictor" --dataset "$D/main" --out "$RES/prediction"
 T=(--models "$M" --dataset "$D/test-main" --count 50 --optimizer cem)
 $R eval correction "${T[@]}" --out "$RES/correction-cem-50"
-$R eval correction "${T[@]}" --calibrate --out "$RES/correction-cem-calibrated-50"
 $R eval correction "${T[@]}" --reference --audit --out "$RES/correction-cem-reference-50"
 $R eval correction "${T[@]}" --reference --realtime --out "$RES/correction-cem-reference-realtime-50"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer cem --calibrate \
+    --out "$RES/correction-cem-calibrated-10"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer adam --reference \
     --audit --out "$RES/correction-adam-reference-10"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --audit \
     --out "$RES/correction-sim-10"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim \
+    --identify-friction --audit --out "$RES/correction-sim-identify-10"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference \
     --audit --out "$RES/correction-sim-reference-10"
 $R demo --models "$M" --out "$RES/demo"
