@@ -128,9 +128,10 @@ void CheckHalfFold(double corner_tolerance, double size_tolerance, const RunOpti
 // The targets on the default arc (docs/conventions.md: 0.8 of the paper's height).
 TEST(Physics, HalfFoldLaysTheCornersOnTheOppositeCorners) { CheckHalfFold(0.02, 0.01, {}); }
 
-// The paper's own arc is longer than the 12 cm flap: it lifts the crease and carries it 3 cm
-// forward (docs/simulator.md, "Half fold and the arc"). A regression bound, not a target.
-TEST(Physics, HalfFoldOnThePapersArcLandsTheCornersWithinFourCentimetres) {
+// The paper's own arc is longer than the 12 cm flap: it lifts the crease and carries it forward,
+// and the corners land 4.2 cm off (docs/simulator.md, "Half fold and the arc"). A regression
+// bound at 4.5 cm, not a target.
+TEST(Physics, HalfFoldOnThePapersArcLandsTheCornersWithinFourAndAHalfCentimetres) {
   RunOptions paper;
   paper.arc.height_scale = 1.0;
   CheckHalfFold(0.045, 0.02, paper);
