@@ -83,21 +83,16 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.planner = correct::ParsePlannerKind(a.planner);
   o.identify_friction = a.identify_friction;
-  if (o.identify_friction && o.planner != correct::PlannerKind::kSim) {
-    throw InputError("--identify-friction needs --planner sim");
-  }
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
   o.controller.threshold = a.threshold;
-  o.controller.Validate();
   o.calibration = correct::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.cem_sigma_mid = a.cem_mid_sigma;
-  o.optimizer.Validate();
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;
-  o.scenario_options.Validate();
+  o.Validate();
   return o;
 }
 

@@ -52,8 +52,19 @@ Calibration CalibrationFromFlags(bool calibrate, bool reference) {
   return reference ? Calibration::kReference : calibrate ? Calibration::kStart : Calibration::kOff;
 }
 
+void FoldOptions::Validate() const {
+  controller.Validate();
+  optimizer.Validate();
+  scenario_options.Validate();
+  if (identify_friction && planner != PlannerKind::kSim) {
+    throw InputError("friction identification (--identify-friction) needs the simulator planner "
+                     "(--planner sim)");
+  }
+}
+
 FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& o) {
+  o.Validate();
   Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
   // the robot's own simulator: nominal friction, no disturbance (built only when used)
@@ -62,9 +73,6 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
   }
   std::unique_ptr<Planner> raw;
-  if (o.identify_friction && o.planner != PlannerKind::kSim) {
-    throw InputError("friction identification needs the simulator planner (--planner sim)");
-  }
   if (o.planner == PlannerKind::kSim) {
     raw = std::make_unique<SimPlanner>(
         *nominal, o.optimizer, o.controller.arc.settle_frames,

@@ -51,6 +51,9 @@ struct FoldOptions {
   bool identify_friction = false;
   uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
   Material material;
+  /// Throws naming what is wrong: the controller's, optimizer's or scenario's options
+  /// (std::invalid_argument), or identify_friction without the simulator planner (InputError).
+  void Validate() const;
 };
 
 /// Runs manipulation `m` from `start` towards `goal`.

@@ -74,8 +74,7 @@ void CorrectionEvalOptions::Validate() const {
   if (count < 1) throw std::invalid_argument("CorrectionEvalOptions.count must be >= 1");
   if (scenarios.empty()) throw std::invalid_argument("CorrectionEvalOptions.scenarios is empty");
   perturbation.Validate();
-  fold.controller.Validate();
-  fold.optimizer.Validate();
+  fold.Validate();
 }
 
 nlohmann::json RunCorrectionEval(const correct::Models& models, const std::string& dataset_dir,
