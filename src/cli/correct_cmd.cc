@@ -86,6 +86,8 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
   o.controller.threshold = a.threshold;
+  // the optimizers stop at half the trigger (OptimizerOptions::loss_threshold), whatever it is
+  o.optimizer.loss_threshold = a.threshold / 2;
   o.calibration = correct::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;

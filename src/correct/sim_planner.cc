@@ -56,6 +56,7 @@ SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_
     models_.push_back(BuildModel(material, o));
   }
   scores_.assign(models_.size(), 0.0);
+  twins_.assign(models_.size(), std::nullopt);
 }
 
 void SimPlanner::Begin(const Points&, const Points&) {
@@ -64,6 +65,11 @@ void SimPlanner::Begin(const Points&, const Points&) {
   active_ = 0;
   last_.reset();
   last_executed_ = 0;
+  twins_.assign(models_.size(), std::nullopt);
+  jacobian_.reset();
+  jacobian_params_.clear();
+  jacobians_ = 0;
+  last_prediction_.reset();
 }
 
 namespace {
@@ -77,15 +83,28 @@ State AtRest(const Model& model, const ShapeEstimate& e) {
 }
 }  // namespace
 
+State SimPlanner::Seeded(int c, const ShapeEstimate& now) const {
+  State s = AtRest(models_[c], now);
+  if (const auto& twin = twins_[c]) {
+    s.vx = twin->vx;
+    s.vy = twin->vy;
+    s.vz = twin->vz;
+  }
+  return s;
+}
+
 void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) {
-  if (models_.size() > 1 && last_ && executed.size() > last_executed_) {
+  if (last_ && executed.size() > last_executed_) {
+    // every model replays (its twin); without identification only the nominal one is used
     for (size_t c = 0; c < models_.size(); ++c) {
-      State s = AtRest(models_[c], *last_);
+      State s = Seeded(static_cast<int>(c), *last_);
       try {
         for (size_t f = last_executed_; f < executed.size(); ++f) StepFrame(models_[c], &s, executed[f]);
         scores_[c] += NormalizedMse(s.Positions(), now.mesh);
+        twins_[c] = std::move(s);
       } catch (const ComputeError&) {
         scores_[c] = std::numeric_limits<double>::infinity();  // a diverging model explains nothing
+        twins_[c].reset();
       }
     }
     for (size_t c = 0; c < models_.size(); ++c) {
@@ -98,9 +117,10 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
 
 Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
   const Model& model = models_[active_];
-  State s = AtRest(model, now);
+  State s = Seeded(active_, now);
   RunMotions(model, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_));
-  return s.Positions();
+  last_prediction_ = Prediction{now.mesh, motions, active_, s.Positions()};
+  return last_prediction_->outcome;
 }
 
 CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
@@ -143,25 +163,41 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
   };
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(np);
-  std::optional<Points> base = outcome(theta);
+  std::optional<Points> base;
+  if (last_prediction_ && last_prediction_->model == active_ &&
+      last_prediction_->motions == *motions && last_prediction_->mesh == now.mesh) {
+    base = last_prediction_->outcome;  // the controller just predicted this plan
+  } else {
+    base = outcome(theta);
+  }
   if (!base) throw ComputeError("SimPlanner: the rollout of the current plan diverged");
   double loss = NormalizedMse(*base, goal);
   s.initial_loss = s.initial_mse = loss;
-  const int steps = std::min(options_.max_iterations, 3);
-  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
-    ++s.iterations;
-    // residual r (normalized units, 3072) and its Jacobian by forward differences
-    const Eigen::VectorXd r = Residual(*base, goal);
+  Eigen::VectorXd r = Residual(*base, goal);
+  // the Jacobian of r: carried from the last correction when the parameters are the same
+  bool fresh = false;
+  auto recompute = [&]() {
     Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(r.size(), np);
     for (int p = 0; p < np; ++p) {
       Eigen::VectorXd t = theta;
       t[p] += kStep;
       if (auto o = outcome(t)) jac.col(p) = (Residual(*o, goal) - r) / kStep;
     }
+    jacobian_ = std::move(jac);
+    jacobian_params_ = params;
+    ++jacobians_;
+    fresh = true;
+  };
+  const int steps = std::min(options_.max_iterations, kMaxSteps);
+  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
+    ++s.iterations;
+    if (!jacobian_ || jacobian_params_ != params) recompute();
+    const Eigen::MatrixXd& jac = *jacobian_;
     // Levenberg-Marquardt damping keeps the step sane where the Jacobian is nearly singular
     Eigen::MatrixXd a = jac.transpose() * jac;
     a.diagonal() += 0.1 * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);
     const Eigen::VectorXd delta = -a.ldlt().solve(jac.transpose() * r);
+    if ((bounded(theta + delta) - theta).norm() < 1e-9) break;  // the trust region is reached
     bool improved = false;
     for (double scale : {1.0, 0.5}) {  // the full step, else half of it
       const Eigen::VectorXd cand = bounded(theta + scale * delta);
@@ -169,14 +205,26 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
       if (!o) continue;
       const double l = NormalizedMse(*o, goal);
       if (l < loss) {
+        // Broyden: make the Jacobian exact along the step just taken
+        const Eigen::VectorXd step = cand - theta, r_new = Residual(*o, goal);
+        if (step.squaredNorm() > 0) {
+          *jacobian_ += ((r_new - r) - *jacobian_ * step) * step.transpose() / step.squaredNorm();
+        }
         theta = cand;
         base = o;
+        r = r_new;
         loss = l;
         improved = true;
         break;
       }
     }
-    if (!improved) break;
+    if (improved) {
+      fresh = false;
+    } else if (!fresh) {
+      jacobian_.reset();  // a carried or updated Jacobian that fails is recomputed once
+    } else {
+      break;
+    }
   }
   *motions = shifted(theta);
   for (int p = 0; p + 1 < np; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);

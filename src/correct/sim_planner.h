@@ -5,6 +5,13 @@
 // what the world will do. It corrects with damped Gauss-Newton on the release-point shift (x, y
 // per held hand), whose Jacobian comes from forward differences, one rollout per parameter.
 //
+// Predictions start from the estimated positions with the velocities of the planner's own
+// replay of the executed motions since the previous check (a twin of the world kept at the
+// checks; at rest before the second check): a cloth caught mid-motion is not at rest, and
+// starting it at rest made the model predict errors that were not there. Corrections carry
+// their Jacobian from one check to the next and update it with Broyden's rank-one rule; forward
+// differences recompute it only when a step fails or the held hands change.
+//
 // It answers the question the learned predictor cannot: with a model whose predictions are
 // good but not exact (it misses the slip and the push it is correcting), does the online cycle
 // of paper §III-A beat no correction?
@@ -26,7 +33,7 @@ namespace refold::correct {
 class SimPlanner : public Planner {
  public:
   /// `model`: the robot's simulator. `options`: loss_threshold, max_iterations (Gauss-Newton
-  /// steps, at most 3 are used), max_release_shift and max_total_release_shift (normalized
+  /// steps, at most kMaxSteps are used), max_release_shift and max_total_release_shift (normalized
   /// units, as for NetPlanner). `settle_frames`: the zero rows at the end of every `motions`.
   /// `friction_candidates` (empty: no identification): cloth-table friction coefficients to
   /// choose from; the nominal model's own coefficient is always one of them.
@@ -38,6 +45,9 @@ class SimPlanner : public Planner {
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;
 
+  /// Cap on the Gauss-Newton steps of one correction (each costs one or two rollouts; the
+  /// forward differences cost one per parameter, only when the Jacobian is recomputed).
+  static constexpr int kMaxSteps = 5;
   /// Forward-difference step of the Jacobian, m.
   static constexpr double kStep = 0.005;
   /// The candidates of `--identify-friction`: a log-spaced grid around the nominal 0.3.
@@ -45,16 +55,37 @@ class SimPlanner : public Planner {
 
   /// The cloth-table friction the predictions use now.
   double friction() const { return models_[active_].table_mu_k; }
+  /// Forward-difference Jacobians computed this manipulation (the rest were Broyden updates).
+  int jacobians() const { return jacobians_; }
 
  private:
+  /// `now` on `model`, moving with the velocities of model `c`'s twin (at rest without one).
+  State Seeded(int c, const ShapeEstimate& now) const;
+
   /// models_[0] is the nominal model; the rest differ only in cloth-table friction.
   std::vector<Model> models_;
+  /// Per model: the state its replay of the executed motions reached at the last check (its
+  /// velocities seed the predictions); empty before the second check.
+  std::vector<std::optional<State>> twins_;
   std::vector<double> scores_;  ///< summed replay errors per model, this manipulation
   int active_ = 0;              ///< the model predictions use
   std::optional<ShapeEstimate> last_;  ///< the previous check's estimate
   size_t last_executed_ = 0;           ///< executed rows at the previous check
   OptimizerOptions options_;
   int settle_frames_;
+  /// The last correction's Jacobian (normalized residual per m of release shift) and the
+  /// (hand, axis) of its columns.
+  std::optional<Eigen::MatrixXd> jacobian_;
+  std::vector<std::pair<int, int>> jacobian_params_;
+  int jacobians_ = 0;
+  /// The last PredictOutcome: its estimate, motions and result (Correct starts from it).
+  struct Prediction {
+    Points mesh;
+    HandMotions motions;
+    int model = -1;
+    Points outcome;
+  };
+  std::optional<Prediction> last_prediction_;
   /// Release shift (m, xy per hand) of this manipulation's corrections so far.
   std::array<Eigen::Vector2d, 2> release_shift_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
 };

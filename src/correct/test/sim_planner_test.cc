@@ -125,6 +125,75 @@ TEST(SimPlanner, IdentifiesTheTablesFrictionFromTheChecks) {
   EXPECT_GE(rough, 0.6);
 }
 
+// The world's state and executed motions at frame `until` of the plan of `m` (checks every 10).
+struct MidRun {
+  Model model = BuildModel();
+  Trajectory plan;
+  State state;
+  HandMotions executed;
+  MidRun(const Manipulation& m, int until, SimPlanner* observer) : plan(PlanTrajectory(m, FlatCloth())) {
+    state = StateFromMesh(model, FlatCloth());
+    for (int h = 0; h < plan.hands; ++h) Grasp(model, &state, h, plan.grasp_vertex[h]);
+    for (int f = 0; f < until; ++f) {
+      if (f % 10 == 0 && observer) observer->Observe(Now(), executed);
+      StepFrame(model, &state, plan.motions[f]);
+      executed.push_back(plan.motions[f]);
+    }
+  }
+  ShapeEstimate Now() const {
+    ShapeEstimate e;
+    e.mesh = state.Positions();
+    e.grasped = state.grasped;
+    return e;
+  }
+  HandMotions Remaining() const { return {plan.motions.begin() + executed.size(), plan.motions.end()}; }
+  Points Outcome() const {  // the world's own outcome of the rest of the plan
+    State s = state;
+    RunMotions(model, &s, Remaining(), plan.motion_frames - static_cast<int>(executed.size()));
+    return s.Positions();
+  }
+};
+
+TEST(SimPlanner, PredictsMidMotionWithTheVelocitiesOfItsReplay) {
+  const Manipulation fold = Manipulation::Parse("1 -1 1 1 -1.4 0");
+  const int frame = 60;  // mid-fold: the flap is in the air and moving
+  SimPlanner twin(BuildModel(), OptimizerOptions{}, 40);
+  twin.Begin(FlatCloth(), FlatCloth());
+  MidRun run(fold, frame, &twin);
+  twin.Observe(run.Now(), run.executed);
+  SimPlanner at_rest(BuildModel(), OptimizerOptions{}, 40);  // never observed: no velocities
+  at_rest.Begin(FlatCloth(), FlatCloth());
+  const Points truth = run.Outcome();
+  const double with_twin = MeanVertexError(twin.PredictOutcome(run.Now(), run.Remaining()), truth);
+  const double without = MeanVertexError(at_rest.PredictOutcome(run.Now(), run.Remaining()), truth);
+  // the model is the world and the checks see its exact mesh, so the replays' velocities are the
+  // world's up to float rounding of the restarted states
+  EXPECT_LT(with_twin, 1e-4);
+  EXPECT_GT(without, 10 * with_twin) << "starting at rest should have cost something";
+}
+
+TEST(SimPlanner, CarriesItsJacobianToTheNextCorrection) {
+  Case c;
+  const Points goal = c.OpenLoop(c.Shifted({0.03, 0, 0}));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;  // run every step
+  o.max_release_shift = 0.01 * kNormScale;  // 1 cm per correction: the first cannot finish
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  planner.Begin(c.start, goal);
+  HandMotions m = c.plan.motions;
+  planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_GE(planner.jacobians(), 1);
+  // the same second correction by the warm planner and by a fresh one
+  HandMotions warm_m = m, cold_m = m;
+  const CorrectionSummary warm = planner.Correct(c.now, goal, c.plan.motion_frames, &warm_m);
+  SimPlanner fresh(c.model, o, c.plan.settle_frames);
+  fresh.Begin(c.start, goal);
+  const CorrectionSummary cold = fresh.Correct(c.now, goal, c.plan.motion_frames, &cold_m);
+  EXPECT_LT(warm.final_mse, warm.initial_mse);
+  EXPECT_LT(warm.rollouts, cold.rollouts) << "warm " << warm.rollouts << ", cold " << cold.rollouts;
+  EXPECT_LT(warm.final_mse, 2 * cold.final_mse) << warm.final_mse << " vs " << cold.final_mse;
+}
+
 TEST(SimPlanner, RejectsInvalidFrictionCandidates) {
   EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {0.1, -0.2}), std::invalid_argument);
   EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {std::nan("")}), std::invalid_argument);
