@@ -29,6 +29,7 @@ struct CommonArgs {
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
   double threshold = correct::ControllerOptions{}.threshold;
+  double time_limit = correct::OptimizerOptions{}.time_limit_s;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -64,6 +65,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--threshold", a->threshold,
                   "trigger: correct when the predicted MSE to the goal (normalized units) exceeds "
                   "this (paper: 0.003)");
+  cmd->add_option("--time-limit", a->time_limit,
+                  "cap on one correction's wall time, s: it returns the best plan found so far "
+                  "(0: none)");
   cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
                   "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
                   "release points move)");
@@ -92,6 +96,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.cem_sigma_mid = a.cem_mid_sigma;
+  o.optimizer.time_limit_s = a.time_limit;
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;
   o.Validate();
@@ -109,6 +114,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.identify_friction) s << " --identify-friction";
   if (a.audit) s << " --audit";
   if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
+  if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;

@@ -189,6 +189,9 @@ void AddTrainVtm(CLI::App& app) {
   cmd->add_option("--workers", a->o.workers, "input-synthesis threads beside training (0: none)");
   cmd->add_option("--seed", a->o.seed, "seed of frame draws, inputs and init");
   cmd->add_option("--max-sequences", a->max_sequences, "use only the first N train sequences");
+  cmd->add_option("--rotation-max-deg", a->o.input.rotation_max_deg,
+                  "augmentation: rotate each input about z by U(-r, r) degrees (the paper gives no "
+                  "range; default 180)");
   cmd->add_flag("--quiet", a->quiet, "no progress line");
   cmd->callback([a] {
     nn::ApplyThreadingPolicy();

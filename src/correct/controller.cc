@@ -210,6 +210,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
         c.correction_s = Seconds(tc);
         c.corrected = true;
         c.correction_iterations = cs.iterations;
+        c.correction_rollouts = cs.rollouts;
         c.correction_cpu_s = cs.cpu_s;
         c.predicted_mse_after = cs.final_mse;
         for (size_t k = 0; k < fresh.size(); ++k) {  // settle frames and idle hands stay zero

@@ -122,6 +122,7 @@ struct CheckRecord {
   double correction_s = 0;       ///< wall time of the correction
   double correction_cpu_s = 0;   ///< its process CPU time (CorrectionSummary::cpu_s)
   int correction_iterations = 0;
+  int correction_rollouts = 0;   ///< trajectories the correction simulated or predicted
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
   double estimate_s = 0, predict_s = 0;
   double estimate_error = -1;    ///< ShapeEstimate::truth_error of the check's estimate

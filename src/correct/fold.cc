@@ -124,6 +124,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"correction_s", c.correction_s},
                       {"correction_cpu_s", c.correction_cpu_s},
                       {"correction_iterations", c.correction_iterations},
+                      {"correction_rollouts", c.correction_rollouts},
                       {"late_frames", c.late_frames},
                       {"estimate_s", c.estimate_s},
                       {"estimate_error", c.estimate_error},

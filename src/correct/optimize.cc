@@ -86,7 +86,9 @@ void OptimizerOptions::Validate() const {
     throw std::invalid_argument(
         "OptimizerOptions.max_total_release_shift must be finite and >= 0");
   }
-  if (!std::isfinite(time_limit_s)) throw std::invalid_argument("OptimizerOptions.time_limit_s must be finite");
+  if (!(time_limit_s >= 0) || !std::isfinite(time_limit_s)) {
+    throw std::invalid_argument("OptimizerOptions.time_limit_s must be finite and >= 0");
+  }
 }
 
 torch::Tensor TrajectoryLoss(const torch::Tensor& outcome, const torch::Tensor& motions,

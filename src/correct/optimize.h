@@ -62,7 +62,8 @@ struct OptimizerOptions {
   /// move each hand's release point at most this far from the initial plan (normalized units;
   /// 0: no limit). Without it the per-correction bound still adds up over ~15 checks.
   double max_total_release_shift = 0;
-  /// Wall-clock cap for one correction, seconds (<= 0: none). Checked between iterations.
+  /// Wall-clock cap for one correction, seconds (0: none; `--time-limit`). Checked between
+  /// iterations, so one iteration may run past it.
   double time_limit_s = 0;
   /// Throws std::invalid_argument naming the field.
   void Validate() const;

@@ -189,7 +189,11 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     fresh = true;
   };
   const int steps = std::min(options_.max_iterations, kMaxSteps);
-  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
+  auto out_of_time = [&]() {
+    return options_.time_limit_s > 0 &&
+           std::chrono::duration<double>(Clock::now() - t0).count() > options_.time_limit_s;
+  };
+  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold && !out_of_time(); ++it) {
     ++s.iterations;
     if (!jacobian_ || jacobian_params_ != params) recompute();
     const Eigen::MatrixXd& jac = *jacobian_;
@@ -197,6 +201,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     Eigen::MatrixXd a = jac.transpose() * jac;
     a.diagonal() += 0.1 * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);
     const Eigen::VectorXd delta = -a.ldlt().solve(jac.transpose() * r);
+    const double before = loss;
     if ((bounded(theta + delta) - theta).norm() < 1e-9) break;  // the trust region is reached
     bool improved = false;
     for (double scale : {1.0, 0.5}) {  // the full step, else half of it
@@ -220,6 +225,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
     if (improved) {
       fresh = false;
+      if (loss > (1 - kMinGain) * before) break;  // diminishing returns
     } else if (!fresh) {
       jacobian_.reset();  // a carried or updated Jacobian that fails is recomputed once
     } else {

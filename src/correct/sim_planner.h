@@ -33,8 +33,8 @@ namespace refold::correct {
 class SimPlanner : public Planner {
  public:
   /// `model`: the robot's simulator. `options`: loss_threshold, max_iterations (Gauss-Newton
-  /// steps, at most kMaxSteps are used), max_release_shift and max_total_release_shift (normalized
-  /// units, as for NetPlanner). `settle_frames`: the zero rows at the end of every `motions`.
+  /// steps, at most kMaxSteps are used), time_limit_s (checked before each step),
+  /// max_release_shift and max_total_release_shift (normalized units, as for NetPlanner). `settle_frames`: the zero rows at the end of every `motions`.
   /// `friction_candidates` (empty: no identification): cloth-table friction coefficients to
   /// choose from; the nominal model's own coefficient is always one of them.
   SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
@@ -48,6 +48,8 @@ class SimPlanner : public Planner {
   /// Cap on the Gauss-Newton steps of one correction (each costs one or two rollouts; the
   /// forward differences cost one per parameter, only when the Jacobian is recomputed).
   static constexpr int kMaxSteps = 5;
+  /// A correction stops after a step that lowers its loss by less than this fraction.
+  static constexpr double kMinGain = 0.1;
   /// Forward-difference step of the Jacobian, m.
   static constexpr double kStep = 0.005;
   /// The candidates of `--identify-friction`: a log-spaced grid around the nominal 0.3.

@@ -39,6 +39,7 @@ expect_error "fold --reference with --calibrate" "excludes" "${fold[@]}" --goal 
 expect_error "fold negative --cem-mid-sigma" "cem_sigma_mid" "${fold[@]}" --goal "$tmp/flat.ply" --cem-mid-sigma -0.1 --models "$tmp/none"
 expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --goal "$tmp/flat.ply" --planner oracle --models "$tmp/none"
 expect_error "fold zero threshold" "threshold must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
+expect_error "fold negative time limit" "time_limit_s must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
 expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
 expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"

@@ -194,6 +194,21 @@ TEST(SimPlanner, CarriesItsJacobianToTheNextCorrection) {
   EXPECT_LT(warm.final_mse, 2 * cold.final_mse) << warm.final_mse << " vs " << cold.final_mse;
 }
 
+TEST(SimPlanner, StopsAtItsTimeLimit) {
+  Case c;
+  const Points goal = c.OpenLoop(c.Shifted({0.03, 0, 0}));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;
+  o.time_limit_s = 1e-9;  // spent by the base rollout: no step may start
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  planner.Begin(c.start, goal);
+  HandMotions m = c.plan.motions;
+  const CorrectionSummary s = planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_EQ(s.iterations, 0);
+  EXPECT_EQ(s.rollouts, 1);
+  EXPECT_TRUE(m == c.plan.motions) << "the plan found so far is the plan it was given";
+}
+
 TEST(SimPlanner, RejectsInvalidFrictionCandidates) {
   EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {0.1, -0.2}), std::invalid_argument);
   EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {std::nan("")}), std::invalid_argument);
