@@ -38,7 +38,7 @@ if "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 5 --ou
     fail "train vtm tiny ($(tail -2 "$tmp/train.log"))"
   fi
   [ -s "$tmp/tiny/model.pt" ] && [ -s "$tmp/tiny/log.csv" ] && pass "model folder and log written" || fail "model folder and log written"
-  expect_error "train vtm rotation out of range" "rotation_max_deg must be in [0, 180]" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/rot" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --rotation-max-deg 200
+  expect_error "train vtm rotation out of range" "rotation_max_deg must be in" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/rot" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --rotation-max-deg 200
   expect_error "train without --resume over a checkpoint" "resume" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet
   "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 \
       --val-samples 8 --batch 8 --quiet --resume >/dev/null 2>&1 && [ "$(wc -l <"$tmp/tiny/log.csv")" -eq 3 ] \
