@@ -49,8 +49,13 @@ $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer
     --audit --out "$RES/correction-adam-reference-10"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --audit \
     --out "$RES/correction-sim-10"
-$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim \
-    --identify-friction --audit --out "$RES/correction-sim-identify-10"
+S=(--models "$M" --dataset "$D/test-main" --planner sim --identify-friction)
+$R eval correction "${S[@]}" --count 50 --audit --out "$RES/correction-sim-identify-50"
+$R eval correction "${S[@]}" --count 10 --threshold 0.001 --audit \
+    --out "$RES/correction-sim-identify-t001-10"
+$R eval correction "${S[@]}" --count 10 --realtime --out "$RES/correction-sim-identify-realtime-10"
+$R eval correction "${S[@]}" --count 10 --scenarios slip --slip-friction 0.175 --audit \
+    --out "$RES/correction-sim-identify-slip0175-10"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference \
     --audit --out "$RES/correction-sim-reference-10"
 $R demo --models "$M" --out "$RES/demo"

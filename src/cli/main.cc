@@ -61,7 +61,9 @@ void AddArcHeightOption(CLI::App* cmd, double* value) {
                   "arc height above the grasp-release line, as a fraction of the paper's circle "
                   "(1: the paper's arc; docs/conventions.md)")
       ->check([](const std::string& text) {
-        double x = std::strtod(text.c_str(), nullptr);
+        char* end = nullptr;
+        const double x = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0') return std::string("is not a number");
         return x > 0 && x <= 1 ? std::string() : std::string("must be in (0, 1]");
       });
 }

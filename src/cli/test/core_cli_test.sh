@@ -40,6 +40,7 @@ assert top(flat) < 0.85 * top(paper) and top(flat) > 0.75 * top(paper), (top(fla
 assert flat["motion_frames"] < paper["motion_frames"]
 PY
 expect_error "manip arc height 0" "arc-height" "$refold" manip --manipulation "-1 -1 -1 1 1.4 0" --arc-height 0
+expect_error "manip arc height not a number" "is not a number" "$refold" manip --manipulation "-1 -1 -1 1 1.4 0" --arc-height high
 expect_error "manip wrong count" "expected 6 numbers" "$refold" manip --manipulation "1 2 3"
 expect_error "manip not a number" "'abc' is not a number" "$refold" manip --manipulation "-1 -1 -1 1 abc 0"
 expect_error "manip grasp outside" "outside the cloth" "$refold" manip --manipulation "-1 -1.5 -1 1 1 0"
