@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
-# dataset generation, training, Tables I-IV and the demo. About 3.5 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 1.7 h).
+# dataset generation, training, Tables I-IV and the demo. About 4.5 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 2.8 h).
 # Each step resumes (generation, training) or is skipped when its output exists, so a killed
 # run continues with the same command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
