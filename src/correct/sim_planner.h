@@ -34,7 +34,8 @@ class SimPlanner : public Planner {
  public:
   /// `model`: the robot's simulator. `options`: loss_threshold, max_iterations (Gauss-Newton
   /// steps, at most kMaxSteps are used), time_limit_s (checked before each step),
-  /// max_release_shift and max_total_release_shift (normalized units, as for NetPlanner). `settle_frames`: the zero rows at the end of every `motions`.
+  /// max_release_shift and max_total_release_shift (normalized units, as for NetPlanner).
+  /// `settle_frames`: the zero rows at the end of every `motions`.
   /// `friction_candidates` (empty: no identification): cloth-table friction coefficients to
   /// choose from; the nominal model's own coefficient is always one of them.
   SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
@@ -61,7 +62,7 @@ class SimPlanner : public Planner {
   int jacobians() const { return jacobians_; }
 
  private:
-  /// `now` on `model`, moving with the velocities of model `c`'s twin (at rest without one).
+  /// `now` on model `c`, moving with the velocities of that model's twin (at rest without one).
   State Seeded(int c, const ShapeEstimate& now) const;
 
   /// models_[0] is the nominal model; the rest differ only in cloth-table friction.
