@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
-# dataset generation, training, Tables I-IV and the demo. About 4.5 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 2.8 h).
+# dataset generation, training, Tables I-IV and the demo. About 4.7 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 2.9 h).
 # Each step resumes (generation, training) or is skipped when its output exists, so a killed
 # run continues with the same command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -54,8 +54,8 @@ $R eval correction "${S[@]}" --count 50 --audit --out "$RES/correction-sim-ident
 $R eval correction "${S[@]}" --count 10 --threshold 0.001 --audit \
     --out "$RES/correction-sim-identify-t001-10"
 $R eval correction "${S[@]}" --count 10 --realtime --out "$RES/correction-sim-identify-realtime-10"
-$R eval correction "${S[@]}" --count 10 --scenarios slip --slip-friction 0.175 --audit \
-    --out "$RES/correction-sim-identify-slip0175-10"
+$R eval correction "${S[@]}" --count 50 --scenarios slip --slip-friction 0.175 --audit \
+    --out "$RES/correction-sim-identify-slip0175-50"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference \
     --audit --out "$RES/correction-sim-reference-10"
 $R demo --models "$M" --out "$RES/demo"
