@@ -227,6 +227,7 @@ void AddEvalCorrection(CLI::App& app) {
       throw InputError("--dataset " + a->dataset + ": no meta.json (make one with `refold "
                        "generate`)");
     }
+    EnsureParentDirectory(a->out);
     nn::ApplyThreadingPolicy();
     correct::Models models = correct::Models::Load(a->models, false);
     nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);

@@ -302,6 +302,7 @@ void AddEvalEstimation(CLI::App& app) {
     std::string prefix = a->out;
     for (const char* ext : {".md", ".json"})
       if (prefix.size() > 5 && fs::path(prefix).extension() == ext) prefix = fs::path(prefix).replace_extension("").string();
+    EnsureParentDirectory(prefix);
     const auto t0 = std::chrono::steady_clock::now();
     Estimator est = Estimator::Load(a->model);
     auto ds = std::make_shared<const Dataset>(a->dataset);

@@ -168,6 +168,7 @@ void AddEvalPrediction(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "seed of the start frames");
   cmd->add_option("--angle", a->angle_deg, "rotation (degrees about z) of the equivariance check");
   cmd->callback([a] {
+    EnsureParentDirectory(a->out);
     nn::ApplyThreadingPolicy();
     auto predictor = predict::Predictor::Load(a->model);
     auto test = predict::LoadExamples(a->dataset, "test", 0);

@@ -68,4 +68,9 @@ void EnsureDirectory(const std::string& dir) {
   if (access(dir.c_str(), W_OK) != 0) throw InputError("directory " + dir + " is not writable");
 }
 
+void EnsureParentDirectory(const std::string& path) {
+  const fs::path dir = fs::path(path).parent_path();
+  EnsureDirectory(dir.empty() ? "." : dir.string());
+}
+
 }  // namespace refold

@@ -24,4 +24,8 @@ std::string ReadFileBytes(const std::string& path);
 /// Creates `dir` (and parents) if missing; throws InputError when that fails.
 void EnsureDirectory(const std::string& dir);
 
+/// Creates the directory that will hold `path` (a file or a report prefix) if missing, so a
+/// long job finds out before it starts, not when it writes; InputError when that fails.
+void EnsureParentDirectory(const std::string& path);
+
 }  // namespace refold

@@ -55,7 +55,7 @@ for f in ["outcome.ply", "log.json", "errors.png", "filmstrip.png"]:
     assert os.path.getsize(os.path.join(d, f)) > 0, f
 j = json.load(open(os.path.join(d, "log.json")))
 assert 0 <= j["iou"] <= 1 and j["outcome_error"] >= 0
-assert j["checks"] and all("predicted_error" in c and "corrected" in c and "correction_s" in c for c in j["checks"])
+assert j["checks"] and all("predicted_error" in c and "corrected" in c and "correction_s" in c and "correction_rollouts" in c for c in j["checks"])
 assert j["comparison"]["correct"] is False and j["comparison"]["corrections"] == 0
 PY
   else
@@ -74,6 +74,16 @@ for c in j["checks"]:
 PY
   else
     fail "fold --reference --audit (stderr: $(cat "$tmp/err"))"
+  fi
+  # a report prefix in a folder that does not exist yet: created before the runs, not after
+  if "$refold" generate --sequences 1 --manipulations-per-sequence 1 --test-only --seed 3 \
+       --out "$tmp/ds1" >/dev/null 2>&1 &&
+     "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
+       --planner sim --out "$tmp/new/dir/t4" >"$tmp/out" 2>"$tmp/err" &&
+     [ -s "$tmp/new/dir/t4.md" ] && [ -s "$tmp/new/dir/t4.json" ]; then
+    pass "eval correction creates the folder of its report"
+  else
+    fail "eval correction into a new folder (stderr: $(tail -2 "$tmp/err"))"
   fi
 else
   echo "skip fold with models: $src/models/predictor is not there yet"
