@@ -189,11 +189,12 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     fresh = true;
   };
   const int steps = std::min(options_.max_iterations, kMaxSteps);
+  auto elapsed = [&]() { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   auto out_of_time = [&]() {
-    return options_.time_limit_s > 0 &&
-           std::chrono::duration<double>(Clock::now() - t0).count() > options_.time_limit_s;
+    return options_.time_limit_s > 0 && elapsed() > options_.time_limit_s;
   };
-  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold && !out_of_time(); ++it) {
+  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold && !out_of_time();
+       ++it) {
     ++s.iterations;
     if (!jacobian_ || jacobian_params_ != params) recompute();
     const Eigen::MatrixXd& jac = *jacobian_;
@@ -236,7 +237,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   for (int p = 0; p + 1 < np; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);
   s.final_loss = s.final_mse = loss;
   s.converged = loss < options_.loss_threshold;
-  s.time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  s.time_s = elapsed();
   s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   return s;
 }
