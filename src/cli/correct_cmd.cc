@@ -24,7 +24,7 @@ struct CommonArgs {
   std::string planner = "net";
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
-  bool identify_friction = false;
+  bool identify_friction = false, oracle = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
@@ -46,6 +46,10 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--identify-friction", a->identify_friction,
                 "with --planner sim: identify the cloth-table friction online from the shape "
                 "changes between checks (our addition)");
+  cmd->add_flag("--oracle", a->oracle,
+                "with --planner sim, diagnostic: the planner's simulator knows the scenario's "
+                "friction and table motion in advance (an upper bound, no robot's knowledge)")
+      ->excludes("--identify-friction");
   cmd->add_flag("--calibrate", a->calibrate,
                 "take the predictor's error on the initial plan as its bias and correct only "
                 "drift beyond it (off: the paper's rule)");
@@ -87,11 +91,10 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.planner = correct::ParsePlannerKind(a.planner);
   o.identify_friction = a.identify_friction;
+  o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
-  o.controller.threshold = a.threshold;
-  // the optimizers stop at half the trigger (OptimizerOptions::loss_threshold), whatever it is
-  o.optimizer.loss_threshold = a.threshold / 2;
+  o.SetTrigger(a.threshold);
   o.calibration = correct::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
@@ -112,6 +115,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.material != d.material) s << " --material " << a.material;
   if (a.planner != d.planner) s << " --planner " << a.planner;
   if (a.identify_friction) s << " --identify-friction";
+  if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";
   if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;

@@ -1,6 +1,5 @@
 #include "correct/controller.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -8,17 +7,13 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
+#include "core/stopwatch.h"
 #include "sim/run.h"
 #include "sim/step.h"
 
 namespace refold::correct {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
 
 Points TensorToPoints(const torch::Tensor& t) {  // [1024, 3]
   auto c = t.to(torch::kFloat32).contiguous();
@@ -136,7 +131,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   options.Validate();
   CheckGridMesh(start, "start mesh");
   CheckGridMesh(goal, "goal mesh");
-  const auto t0 = Clock::now();
+  const Stopwatch wall;
   Trajectory t = PlanTrajectory(m, start, options.arc);
   const int mf = t.motion_frames, total = t.TotalFrames();
   HandMotions motions = t.motions;
@@ -191,23 +186,23 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
     if (check) {
       CheckRecord c;
       c.frame = f;
-      auto te = Clock::now();
+      const Stopwatch te;
       ShapeEstimate est = estimator->Estimate(model, s);
-      c.estimate_s = Seconds(te);
+      c.estimate_s = te.Seconds();
       c.estimate_error = est.truth_error;
       HandMotions remaining(motions.begin() + f, motions.end());
-      auto tp = Clock::now();
+      const Stopwatch tp;
       planner->Observe(est, r.executed);
       Points pred = planner->PredictOutcome(est, remaining);
-      c.predict_s = Seconds(tp);
+      c.predict_s = tp.Seconds();
       c.predicted_mse = NormalizedMse(pred, goal);
       c.predicted_mse_after = c.predicted_mse;
       c.triggered = c.predicted_mse > options.threshold;
       if (c.triggered && options.correct) {
         HandMotions fresh = remaining;
-        auto tc = Clock::now();
+        const Stopwatch tc;
         CorrectionSummary cs = planner->Correct(est, goal, mf - f, &fresh);
-        c.correction_s = Seconds(tc);
+        c.correction_s = tc.Seconds();
         c.corrected = true;
         c.correction_iterations = cs.iterations;
         c.correction_rollouts = cs.rollouts;
@@ -249,7 +244,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   }
   r.outcome = s.Positions();
   r.snapshots.emplace_back(total, r.outcome);
-  r.wall_s = Seconds(t0);
+  r.wall_s = wall.Seconds();
   return r;
 }
 

@@ -60,6 +60,13 @@ void FoldOptions::Validate() const {
     throw InputError("friction identification (--identify-friction) needs the simulator planner "
                      "(--planner sim)");
   }
+  if (oracle && planner != PlannerKind::kSim) {
+    throw InputError("the oracle (--oracle) needs the simulator planner (--planner sim)");
+  }
+  if (oracle && identify_friction) {
+    throw InputError("--oracle and --identify-friction exclude each other: the oracle knows the "
+                     "friction");
+  }
 }
 
 FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
@@ -74,9 +81,11 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
   }
   std::unique_ptr<Planner> raw;
   if (o.planner == PlannerKind::kSim) {
-    raw = std::make_unique<SimPlanner>(
-        *nominal, o.optimizer, o.controller.arc.settle_frames,
+    auto sim = std::make_unique<SimPlanner>(
+        o.oracle ? model : *nominal, o.optimizer, o.controller.arc.settle_frames,
         o.identify_friction ? SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
+    if (o.oracle) sim->SetTableMotion([d](int f) { return d.TableMotion(f); });
+    raw = std::move(sim);
   } else {
     raw = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer);
   }
@@ -106,6 +115,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["calibration"] = ToString(o.calibration);
   j["planner"] = ToString(o.planner);
   j["identify_friction"] = o.identify_friction;
+  j["oracle"] = o.oracle;
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;

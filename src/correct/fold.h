@@ -49,10 +49,22 @@ struct FoldOptions {
   Calibration calibration = Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
   /// SimPlanner identifies the cloth-table friction online (sim_planner.h); needs kSim.
   bool identify_friction = false;
+  /// SimPlanner's model is the world's: the scenario's friction and table motion, known in
+  /// advance (a diagnostic upper bound, no robot's knowledge); needs kSim, excludes
+  /// identify_friction.
+  bool oracle = false;
   uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
   Material material;
+  /// Sets the trigger (controller.threshold) and the optimizers' stop (optimizer.loss_threshold)
+  /// to half of it, so that a correction aims well under the trigger and the next check does not
+  /// fire again on the same drift. The defaults already keep this ratio (0.003, 0.0015).
+  void SetTrigger(double threshold) {
+    controller.threshold = threshold;
+    optimizer.loss_threshold = threshold / 2;
+  }
   /// Throws naming what is wrong: the controller's, optimizer's or scenario's options
-  /// (std::invalid_argument), or identify_friction without the simulator planner (InputError).
+  /// (std::invalid_argument), identify_friction or oracle without the simulator planner, or
+  /// both together (InputError).
   void Validate() const;
 };
 

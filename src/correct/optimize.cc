@@ -1,23 +1,16 @@
 #include "correct/optimize.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+#include <ctime>
 #include <sstream>
 #include <stdexcept>
 
-#include <ctime>
-
 #include "core/error.h"
+#include "core/stopwatch.h"
 
 namespace refold::correct {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point since) {
-  return std::chrono::duration<double>(Clock::now() - since).count();
-}
 
 void CheckProblem(const TrajectoryProblem& p) {
   predict::CheckShapeTensor(p.shape, "current shape");
@@ -153,7 +146,7 @@ torch::Tensor LimitReleaseShift(const torch::Tensor& x, const torch::Tensor& x0,
 }
 
 CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem* p,
-                          const OptimizerOptions& o, Clock::time_point start) {
+                          const OptimizerOptions& o, const Stopwatch& start) {
   CorrectionSummary s;
   const int hands = Hands(*p);
   const auto dtype = predictor.dtype();
@@ -185,7 +178,7 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
       s.final_mse = (g.outcome[0] - goal).pow(2).mean().item<double>();
     }
     if (loss < o.loss_threshold || it >= o.max_iterations ||
-        (o.time_limit_s > 0 && Seconds(start) > o.time_limit_s)) {
+        (o.time_limit_s > 0 && start.Seconds() > o.time_limit_s)) {
       break;
     }
     auto grad = g.grad * mask;
@@ -271,7 +264,7 @@ torch::Tensor CandidateMotions(const torch::Tensor& base, const CemBasis& b,
 }
 
 CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem* p,
-                         const OptimizerOptions& o, Clock::time_point start) {
+                         const OptimizerOptions& o, const Stopwatch& start) {
   CorrectionSummary s;
   const int hands = Hands(*p);
   const auto dtype = predictor.dtype();
@@ -298,7 +291,7 @@ CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem*
   auto sigma = torch::tensor(basis.sigma0, torch::kFloat64).to(dtype);
   torch::manual_seed(12345);  // candidates are seeded: the same problem gives the same answer
   for (int it = 0; np > 0 && best_loss >= o.loss_threshold && it < o.cem_iterations; ++it) {
-    if (o.time_limit_s > 0 && Seconds(start) > o.time_limit_s) break;
+    if (o.time_limit_s > 0 && start.Seconds() > o.time_limit_s) break;
     auto params = LimitShiftParams(
         mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma, basis, *p, o);
     params[0] = best;  // the incumbent competes again, so the result never gets worse
@@ -328,12 +321,12 @@ CorrectionSummary OptimizeTrajectory(const predict::Predictor& predictor, Trajec
                                      const OptimizerOptions& options) {
   options.Validate();
   CheckProblem(*p);
-  const auto start = Clock::now();
+  const Stopwatch start;
   const std::clock_t cpu0 = std::clock();
   CorrectionSummary s = options.method == Method::kAdam ? RunAdam(predictor, p, options, start)
                                                         : RunCem(predictor, p, options, start);
   s.method = ToString(options.method);
-  s.time_s = Seconds(start);
+  s.time_s = start.Seconds();
   s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   s.converged = s.final_loss < options.loss_threshold;
   std::ostringstream msg;

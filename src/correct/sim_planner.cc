@@ -1,6 +1,5 @@
 #include "correct/sim_planner.h"
 
-#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <limits>
@@ -10,13 +9,12 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
+#include "core/stopwatch.h"
 #include "sim/run.h"
 #include "sim/step.h"
 
 namespace refold::correct {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 // Scales v onto the ball of radius r (r <= 0: no bound).
 Eigen::Vector2d Clamp(const Eigen::Vector2d& v, double r) {
@@ -83,6 +81,10 @@ State AtRest(const Model& model, const ShapeEstimate& e) {
 }
 }  // namespace
 
+Eigen::Vector2d SimPlanner::TableMotion(int frame) const {
+  return table_motion_ ? table_motion_(frame) : Eigen::Vector2d::Zero();
+}
+
 State SimPlanner::Seeded(int c, const ShapeEstimate& now) const {
   State s = AtRest(models_[c], now);
   if (const auto& twin = twins_[c]) {
@@ -99,7 +101,9 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     for (size_t c = 0; c < models_.size(); ++c) {
       State s = Seeded(static_cast<int>(c), *last_);
       try {
-        for (size_t f = last_executed_; f < executed.size(); ++f) StepFrame(models_[c], &s, executed[f]);
+        for (size_t f = last_executed_; f < executed.size(); ++f) {
+          StepFrame(models_[c], &s, executed[f], TableMotion(static_cast<int>(f)));
+        }
         scores_[c] += NormalizedMse(s.Positions(), now.mesh);
         twins_[c] = std::move(s);
       } catch (const ComputeError&) {
@@ -118,14 +122,16 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
 Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
   const Model& model = models_[active_];
   State s = Seeded(active_, now);
-  RunMotions(model, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_));
+  const int from = static_cast<int>(last_executed_);  // the frame `now` was observed at
+  RunMotions(model, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_),
+             [&](int k) { return TableMotion(from + k); });
   last_prediction_ = Prediction{now.mesh, motions, active_, s.Positions()};
   return last_prediction_->outcome;
 }
 
 CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
                                       int free_frames, HandMotions* motions) {
-  const auto t0 = Clock::now();
+  const Stopwatch wall;
   const std::clock_t cpu0 = std::clock();
   CorrectionSummary s;
   s.method = "sim";
@@ -189,9 +195,8 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     fresh = true;
   };
   const int steps = std::min(options_.max_iterations, kMaxSteps);
-  auto elapsed = [&]() { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   auto out_of_time = [&]() {
-    return options_.time_limit_s > 0 && elapsed() > options_.time_limit_s;
+    return options_.time_limit_s > 0 && wall.Seconds() > options_.time_limit_s;
   };
   for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold && !out_of_time();
        ++it) {
@@ -237,7 +242,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   for (int p = 0; p + 1 < np; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);
   s.final_loss = s.final_mse = loss;
   s.converged = loss < options_.loss_threshold;
-  s.time_s = elapsed();
+  s.time_s = wall.Seconds();
   s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   return s;
 }

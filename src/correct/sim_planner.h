@@ -22,6 +22,7 @@
 // the current estimate to that candidate's score, and predicts with the candidate of the
 // lowest score so far (the nominal model until there is evidence; our addition).
 
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -56,6 +57,13 @@ class SimPlanner : public Planner {
   /// The candidates of `--identify-friction`: a log-spaced grid around the nominal 0.3.
   static std::vector<double> DefaultFrictionCandidates() { return {0.04, 0.08, 0.15, 0.3, 0.6}; }
 
+  /// The table's XY motion over manipulation frame f (m), which the predictions and replays
+  /// then apply: the world's disturbance, known in advance (`--oracle`, an upper bound of what
+  /// identifying it could achieve; no robot knows this). Empty: the table stays still.
+  void SetTableMotion(std::function<Eigen::Vector2d(int)> table_motion) {
+    table_motion_ = std::move(table_motion);
+  }
+
   /// The cloth-table friction the predictions use now.
   double friction() const { return models_[active_].table_mu_k; }
   /// Forward-difference Jacobians computed this manipulation (the rest were Broyden updates).
@@ -64,6 +72,8 @@ class SimPlanner : public Planner {
  private:
   /// `now` on model `c`, moving with the velocities of that model's twin (at rest without one).
   State Seeded(int c, const ShapeEstimate& now) const;
+  /// The table's motion over manipulation frame `frame` in the predictions (zero by default).
+  Eigen::Vector2d TableMotion(int frame) const;
 
   /// models_[0] is the nominal model; the rest differ only in cloth-table friction.
   std::vector<Model> models_;
@@ -74,6 +84,7 @@ class SimPlanner : public Planner {
   int active_ = 0;              ///< the model predictions use
   std::optional<ShapeEstimate> last_;  ///< the previous check's estimate
   size_t last_executed_ = 0;           ///< executed rows at the previous check
+  std::function<Eigen::Vector2d(int)> table_motion_;  ///< per manipulation frame; empty: none
   OptimizerOptions options_;
   int settle_frames_;
   /// The last correction's Jacobian (normalized residual per m of release shift) and the

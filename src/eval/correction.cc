@@ -105,6 +105,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"calibration", correct::ToString(base.calibration)},
       {"planner", correct::ToString(base.planner)},
       {"identify_friction", base.identify_friction},
+      {"oracle", base.oracle},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -220,7 +221,10 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << (st["planner"].get<std::string>() == "sim"
              ? std::string("**planner: the robot's own simulator** (Gauss-Newton on the release "
                            "points") +
-                   (st.value("identify_friction", false) ? ", friction identified online)" : ")")
+                   (st.value("identify_friction", false) ? ", friction identified online)"
+                    : st.value("oracle", false)
+                        ? "; **oracle**: it knows the scenario's friction and table motion)"
+                        : ")")
              : "optimizer " + st["optimizer"].get<std::string>())
      << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
                                     : "; the world waits while correcting")

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+#include <vector>
+
 #include "core/metrics.h"
 #include "core/normalize.h"
 #include "sim/run.h"
@@ -131,15 +134,21 @@ struct MidRun {
   Trajectory plan;
   State state;
   HandMotions executed;
-  MidRun(const Manipulation& m, int until, SimPlanner* observer) : plan(PlanTrajectory(m, FlatCloth())) {
+  std::function<Eigen::Vector2d(int)> table;  ///< the table's motion per frame (none: still)
+  MidRun(const Manipulation& m, int until, std::vector<SimPlanner*> observers,
+         std::function<Eigen::Vector2d(int)> table_motion = nullptr)
+      : plan(PlanTrajectory(m, FlatCloth())), table(std::move(table_motion)) {
     state = StateFromMesh(model, FlatCloth());
     for (int h = 0; h < plan.hands; ++h) Grasp(model, &state, h, plan.grasp_vertex[h]);
     for (int f = 0; f < until; ++f) {
-      if (f % 10 == 0 && observer) observer->Observe(Now(), executed);
-      StepFrame(model, &state, plan.motions[f]);
+      if (f % 10 == 0) {
+        for (SimPlanner* o : observers) o->Observe(Now(), executed);
+      }
+      StepFrame(model, &state, plan.motions[f], Table(f));
       executed.push_back(plan.motions[f]);
     }
   }
+  Eigen::Vector2d Table(int f) const { return table ? table(f) : Eigen::Vector2d::Zero(); }
   ShapeEstimate Now() const {
     ShapeEstimate e;
     e.mesh = state.Positions();
@@ -149,7 +158,9 @@ struct MidRun {
   HandMotions Remaining() const { return {plan.motions.begin() + executed.size(), plan.motions.end()}; }
   Points Outcome() const {  // the world's own outcome of the rest of the plan
     State s = state;
-    RunMotions(model, &s, Remaining(), plan.motion_frames - static_cast<int>(executed.size()));
+    const int from = static_cast<int>(executed.size());
+    RunMotions(model, &s, Remaining(), plan.motion_frames - from,
+               [&](int k) { return Table(from + k); });
     return s.Positions();
   }
 };
@@ -159,7 +170,7 @@ TEST(SimPlanner, PredictsMidMotionWithTheVelocitiesOfItsReplay) {
   const int frame = 60;  // mid-fold: the flap is in the air and moving
   SimPlanner twin(BuildModel(), OptimizerOptions{}, 40);
   twin.Begin(FlatCloth(), FlatCloth());
-  MidRun run(fold, frame, &twin);
+  MidRun run(fold, frame, {&twin});
   twin.Observe(run.Now(), run.executed);
   SimPlanner at_rest(BuildModel(), OptimizerOptions{}, 40);  // never observed: no velocities
   at_rest.Begin(FlatCloth(), FlatCloth());
@@ -170,6 +181,27 @@ TEST(SimPlanner, PredictsMidMotionWithTheVelocitiesOfItsReplay) {
   // world's up to float rounding of the restarted states
   EXPECT_LT(with_twin, 1e-4);
   EXPECT_GT(without, 10 * with_twin) << "starting at rest should have cost something";
+}
+
+TEST(SimPlanner, PredictsAPushItIsToldOf) {
+  const Manipulation fold = Manipulation::Parse("1 -1 1 1 -1.4 0");
+  // the push scenario's shape: 3 cm along -x over frames [10, 50)
+  auto push = [](int f) {
+    return f >= 10 && f < 50 ? Eigen::Vector2d(-0.03 / 40, 0) : Eigen::Vector2d::Zero();
+  };
+  SimPlanner oracle(BuildModel(), OptimizerOptions{}, 40);
+  oracle.SetTableMotion(push);
+  oracle.Begin(FlatCloth(), FlatCloth());
+  SimPlanner blind(BuildModel(), OptimizerOptions{}, 40);
+  blind.Begin(FlatCloth(), FlatCloth());
+  const int frame = 30;  // the push is under way
+  MidRun run(fold, frame, {&oracle, &blind}, push);
+  for (SimPlanner* p : {&oracle, &blind}) p->Observe(run.Now(), run.executed);
+  const Points truth = run.Outcome();
+  const double told = MeanVertexError(oracle.PredictOutcome(run.Now(), run.Remaining()), truth);
+  const double not_told = MeanVertexError(blind.PredictOutcome(run.Now(), run.Remaining()), truth);
+  EXPECT_LT(told, 1e-4);
+  EXPECT_GT(not_told, 0.01) << "20 more frames of the push move the cloth by ~1.5 cm";
 }
 
 TEST(SimPlanner, CarriesItsJacobianToTheNextCorrection) {
