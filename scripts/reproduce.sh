@@ -39,23 +39,26 @@ fi
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
     --materials "$D/test-tshirt" "$D/test-sweater" "$D/test-swimsuit" --out "$RES/estimation"
 $R eval prediction --model "$M/predictor" --dataset "$D/main" --out "$RES/prediction"
-T=(--models "$M" --dataset "$D/test-main" --count 50 --optimizer cem)
+# the reports of sessions 5-6 were made at the slip friction of that time, 0.05
+# (docs/conventions.md); the default is now the paper's severity, 0.175
+OLD=(--slip-friction 0.05)
+T=(--models "$M" --dataset "$D/test-main" --count 50 --optimizer cem "${OLD[@]}")
 $R eval correction "${T[@]}" --out "$RES/correction-cem-50"
 $R eval correction "${T[@]}" --reference --audit --out "$RES/correction-cem-reference-50"
 $R eval correction "${T[@]}" --reference --realtime --out "$RES/correction-cem-reference-realtime-50"
-$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer cem --calibrate \
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer cem --calibrate "${OLD[@]}" \
     --out "$RES/correction-cem-calibrated-10"
-$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer adam --reference \
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --optimizer adam --reference "${OLD[@]}" \
     --audit --out "$RES/correction-adam-reference-10"
-$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --audit \
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --audit "${OLD[@]}" \
     --out "$RES/correction-sim-10"
-S=(--models "$M" --dataset "$D/test-main" --planner sim --identify-friction)
+S=(--models "$M" --dataset "$D/test-main" --planner sim --identify-friction "${OLD[@]}")
 $R eval correction "${S[@]}" --count 50 --audit --out "$RES/correction-sim-identify-50"
 $R eval correction "${S[@]}" --count 10 --threshold 0.001 --audit \
     --out "$RES/correction-sim-identify-t001-10"
 $R eval correction "${S[@]}" --count 10 --realtime --out "$RES/correction-sim-identify-realtime-10"
-$R eval correction "${S[@]}" --count 50 --scenarios slip --slip-friction 0.175 --audit \
-    --out "$RES/correction-sim-identify-slip0175-50"
-$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference \
+$R eval correction --models "$M" --dataset "$D/test-main" --planner sim --identify-friction \
+    --count 50 --scenarios slip --audit --out "$RES/correction-sim-identify-slip0175-50"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference "${OLD[@]}" \
     --audit --out "$RES/correction-sim-reference-10"
 $R demo --models "$M" --out "$RES/demo"

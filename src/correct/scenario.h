@@ -3,7 +3,8 @@
 // undisturbed scenario honest (docs/correction.md).
 //
 //   none  the simulator as in the dataset
-//   slip  cloth-table friction lowered from the material's 0.3 to `slip_friction` (0.05)
+//   slip  cloth-table friction lowered from the material's 0.3 to `slip_friction` (0.175: the
+//         value whose no-correction error, 0.061 cloth lengths, matches the paper's 0.059)
 //   push  the table moves `push_distance` (0.03 m) along the manipulation's displacement
 //         direction, evenly over the manipulation's frames [push_from, push_to) with
 //         push_from = 10 and push_to = max(11, motion_frames / 2) (halfway through the motion)
@@ -27,8 +28,9 @@ std::string ToString(Scenario s);
 std::vector<Scenario> AllScenarios();
 
 struct ScenarioOptions {
-  /// Cloth-table (kinetic) friction of the slip scenario; the default material has 0.3.
-  double slip_friction = 0.05;
+  /// Cloth-table (kinetic) friction of the slip scenario; the default material has 0.3. Until
+  /// session 7 it was 0.05, a slip about 3x as severe as the paper's (docs/conventions.md).
+  double slip_friction = 0.175;
   /// Total table travel of the push scenario, meters (the hardware test moved the cloth "a few
   /// centimeters").
   double push_distance = 0.03;

@@ -72,7 +72,8 @@ class SimPlanner : public Planner {
  private:
   /// `now` on model `c`, moving with the velocities of that model's twin (at rest without one).
   State Seeded(int c, const ShapeEstimate& now) const;
-  /// The table's motion over manipulation frame `frame` in the predictions (zero by default).
+  /// The table's motion over manipulation frame `frame` in the predictions and replays (the
+  /// known one; zero by default).
   Eigen::Vector2d TableMotion(int frame) const;
 
   /// models_[0] is the nominal model; the rest differ only in cloth-table friction.

@@ -126,6 +126,9 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   for (correct::Scenario sc : options.scenarios) {
     const std::string name = correct::ToString(sc);
     std::vector<double> err[2], iou[2], times;
+    // the errors of the manipulations whose run with correction corrected at least once
+    // (with, without) and of the rest (never over the trigger: with = without)
+    std::vector<double> corrected_err[2], uncorrected_err;
     int corrections = 0, audited = 0, helped = 0;
     double audit_gain = 0;  // sum over audited corrections of (old - new) true error
     for (int id : ids) {
@@ -152,6 +155,12 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
           times.insert(times.end(), ct.begin(), ct.end());
           all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
           corrections += r.corrections();
+          if (r.corrections() > 0) {
+            corrected_err[0].push_back(err[0].back());
+            corrected_err[1].push_back(e);
+          } else {
+            uncorrected_err.push_back(e);
+          }
           for (const auto& c : r.checks) {
             if (c.audit_error_old < 0) continue;
             ++audited;
@@ -186,6 +195,11 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                                {"corrections", corrections},
                                {"correction_time_median_s", Num(Median(times))},
                                {"correction_time_max_s", Num(Max(times))}};
+    report["triggered"][name] = {{"count", corrected_err[1].size()},
+                                 {"with_correction", Num(Mean(corrected_err[1]))},
+                                 {"without_correction", Num(Mean(corrected_err[0]))},
+                                 {"untriggered_count", uncorrected_err.size()},
+                                 {"untriggered_error", Num(Mean(uncorrected_err))}};
     if (audited > 0) {
       report["audit"][name] = {{"corrections", audited},
                                {"helped", helped},
@@ -221,8 +235,8 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << (st["planner"].get<std::string>() == "sim"
              ? std::string("**planner: the robot's own simulator** (Gauss-Newton on the release "
                            "points") +
-                   (st.value("identify_friction", false) ? ", friction identified online)"
-                    : st.value("oracle", false)
+                   (st.value("identify_friction", false) ? ", friction identified online" : "") +
+                   (st.value("oracle", false)
                         ? "; **oracle**: it knows the scenario's friction and table motion)"
                         : ")")
              : "optimizer " + st["optimizer"].get<std::string>())
@@ -249,6 +263,20 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << f(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
      << f(r["correction_cpu_s"]["median"], 3) << " s, max " << f(r["correction_cpu_s"]["max"], 3)
      << " s (wall time includes waiting for a core on a shared machine).\n\n";
+  if (r.contains("triggered")) {
+    md << "Where the error is: the manipulations that corrected at least once, and the rest, "
+          "whose predicted error never crossed the trigger (their runs with and without "
+          "correction are the same):\n\n| Scenario | corrected: count | with | without | never "
+          "triggered: count | error |\n| --- | --- | --- | --- | --- | --- |\n";
+    for (const std::string name : {"none", "slip", "push"}) {
+      if (!r["triggered"].contains(name)) continue;
+      const auto& t = r["triggered"][name];
+      md << "| " << title.at(name) << " | " << t["count"].get<int>() << " | "
+         << f(t["with_correction"]) << " | " << f(t["without_correction"]) << " | "
+         << t["untriggered_count"].get<int>() << " | " << f(t["untriggered_error"]) << " |\n";
+    }
+    md << "\n";
+  }
   if (r.contains("audit")) {
     md << "Audit (each correction's rest of the manipulation simulated open loop with the old "
           "and the new motions):\n\n| Scenario | corrections | lowered the true error | mean "

@@ -84,6 +84,16 @@ PY
        --planner sim --out "$tmp/new/dir/t4" >"$tmp/out" 2>"$tmp/err" &&
      [ -s "$tmp/new/dir/t4.md" ] && [ -s "$tmp/new/dir/t4.json" ]; then
     pass "eval correction creates the folder of its report"
+    python3 - "$tmp/new/dir/t4.json" <<'PY' && pass "eval correction splits its error into corrected and never-triggered runs" || fail "eval correction triggered split"
+import json, sys
+r = json.load(open(sys.argv[1]))
+t = r["triggered"]["none"]
+n = t["count"] + t["untriggered_count"]
+assert n == r["manipulations"], (n, r["manipulations"])
+parts = [(t["count"], t["with_correction"]), (t["untriggered_count"], t["untriggered_error"])]
+mean = sum(c * e for c, e in parts if c) / n
+assert abs(mean - r["table4"]["none"]["with_correction"]) < 1e-12, (mean, r["table4"])
+PY
   else
     fail "eval correction into a new folder (stderr: $(tail -2 "$tmp/err"))"
   fi

@@ -47,7 +47,7 @@ TEST(Scenario, SlipLowersOnlyTheTableFriction) {
   Model none = ScenarioModel(Scenario::kNone, Material{});
   Model slip = ScenarioModel(Scenario::kSlip, Material{});
   EXPECT_DOUBLE_EQ(none.table_mu_k, 0.3);
-  EXPECT_DOUBLE_EQ(slip.table_mu_k, 0.05);
+  EXPECT_DOUBLE_EQ(slip.table_mu_k, 0.175);  // the documented default (docs/conventions.md)
   EXPECT_DOUBLE_EQ(slip.cloth_mu_k, none.cloth_mu_k);
 }
 
