@@ -24,7 +24,7 @@ struct CommonArgs {
   std::string planner = "net";
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
-  bool identify_friction = false, oracle = false;
+  bool identify_friction = false, mid_course = false, oracle = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
@@ -46,6 +46,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--identify-friction", a->identify_friction,
                 "with --planner sim: identify the cloth-table friction online from the shape "
                 "changes between checks (our addition)");
+  cmd->add_flag("--mid-course", a->mid_course,
+                "with --planner sim: corrections also move each held hand's path mid-course "
+                "(x, y, z), not only its release point (our addition)");
   cmd->add_flag("--oracle", a->oracle,
                 "with --planner sim, diagnostic: the planner's simulator knows the scenario's "
                 "friction and table motion in advance (an upper bound, no robot's knowledge)")
@@ -91,6 +94,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.planner = correct::ParsePlannerKind(a.planner);
   o.identify_friction = a.identify_friction;
+  o.mid_course = a.mid_course;
   o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
@@ -115,6 +119,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.material != d.material) s << " --material " << a.material;
   if (a.planner != d.planner) s << " --planner " << a.planner;
   if (a.identify_friction) s << " --identify-friction";
+  if (a.mid_course) s << " --mid-course";
   if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";
   if (a.threshold != d.threshold) s << " --threshold " << a.threshold;

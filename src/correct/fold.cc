@@ -60,6 +60,10 @@ void FoldOptions::Validate() const {
     throw InputError("friction identification (--identify-friction) needs the simulator planner "
                      "(--planner sim)");
   }
+  if (mid_course && planner != PlannerKind::kSim) {
+    throw InputError("mid-course shaping (--mid-course) needs the simulator planner "
+                     "(--planner sim)");
+  }
   if (oracle && planner != PlannerKind::kSim) {
     throw InputError("the oracle (--oracle) needs the simulator planner (--planner sim)");
   }
@@ -85,6 +89,7 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
         o.oracle ? model : *nominal, o.optimizer, o.controller.arc.settle_frames,
         o.identify_friction ? SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
     if (o.oracle) sim->SetTableMotion([d](int f) { return d.TableMotion(f); });
+    sim->ShapeMidCourse(o.mid_course);
     raw = std::move(sim);
   } else {
     raw = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer);
@@ -115,6 +120,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["calibration"] = ToString(o.calibration);
   j["planner"] = ToString(o.planner);
   j["identify_friction"] = o.identify_friction;
+  j["mid_course"] = o.mid_course;
   j["oracle"] = o.oracle;
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;

@@ -49,6 +49,8 @@ struct FoldOptions {
   Calibration calibration = Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
   /// SimPlanner identifies the cloth-table friction online (sim_planner.h); needs kSim.
   bool identify_friction = false;
+  /// SimPlanner's corrections also shape the path mid-course (sim_planner.h); needs kSim.
+  bool mid_course = false;
   /// SimPlanner's model is the world's: the scenario's friction and table motion, known in
   /// advance (a diagnostic upper bound, no robot's knowledge); needs kSim, excludes
   /// identify_friction.
@@ -63,8 +65,8 @@ struct FoldOptions {
     optimizer.loss_threshold = threshold / 2;
   }
   /// Throws naming what is wrong: the controller's, optimizer's or scenario's options
-  /// (std::invalid_argument), identify_friction or oracle without the simulator planner, or
-  /// both together (InputError).
+  /// (std::invalid_argument), identify_friction, mid_course or oracle without the simulator
+  /// planner, or the oracle with identify_friction (InputError).
   void Validate() const;
 };
 

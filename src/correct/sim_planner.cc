@@ -139,23 +139,41 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   for (int h = 0; h < 2 && free_frames > 0; ++h) {
     if (now.grasped[h] >= 0) params.push_back({h, 0}), params.push_back({h, 1});
   }
+  const int nrelease = static_cast<int>(params.size());
+  if (mid_course_) {  // axes 2, 3, 4: the mid-course offset's x, y, z
+    for (int p = 0; p < nrelease; p += 2) {
+      for (int a = 2; a < 5; ++a) params.push_back({params[p].first, a});
+    }
+  }
   const int np = static_cast<int>(params.size());
   const double bound = options_.max_release_shift / kNormScale;      // m, this correction
   const double total = options_.max_total_release_shift / kNormScale;  // m, the manipulation
-  // theta (m) -> the motions with hand h's release point moved by theta, spread evenly
+  // theta (m) -> the motions with hand h's release point moved by theta, spread evenly, and
+  // its path moved by the mid-course offsets
   auto shifted = [&](const Eigen::VectorXd& theta) {
     HandMotions m = *motions;
     for (int k = 0; k < free_frames; ++k) {
-      for (int p = 0; p < np; ++p) m[k][params[p].first][params[p].second] += theta[p] / free_frames;
+      // a sin-shaped mid-course offset: 0 now and at the release
+      const double bump = std::sin(M_PI * (k + 1) / free_frames) - std::sin(M_PI * k / free_frames);
+      for (int p = 0; p < np; ++p) {
+        const auto [h, a] = params[p];
+        if (a < 2) m[k][h][a] += theta[p] / free_frames;
+        else m[k][h][a - 2] += theta[p] * bump;
+      }
     }
     return m;
   };
   auto bounded = [&](Eigen::VectorXd theta) {
-    for (int p = 0; p + 1 < np; p += 2) {
+    for (int p = 0; p + 1 < nrelease; p += 2) {
       const int h = params[p].first;
       Eigen::Vector2d v = Clamp(theta.segment<2>(p), bound);
       if (total > 0) v = Clamp(release_shift_[h] + v, total) - release_shift_[h];
       theta.segment<2>(p) = v;
+    }
+    for (int p = nrelease; p + 2 < np; p += 3) {  // a mid-course offset, in the same ball
+      Eigen::Vector3d v = theta.segment<3>(p);
+      if (bound > 0 && v.norm() > bound) v *= bound / v.norm();
+      theta.segment<3>(p) = v;
     }
     return theta;
   };
@@ -239,7 +257,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
   }
   *motions = shifted(theta);
-  for (int p = 0; p + 1 < np; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);
+  for (int p = 0; p + 1 < nrelease; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);
   s.final_loss = s.final_mse = loss;
   s.converged = loss < options_.loss_threshold;
   s.time_s = wall.Seconds();

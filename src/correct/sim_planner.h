@@ -3,7 +3,8 @@
 // It predicts by simulating the remaining motions from the estimated shape on the robot's own
 // simulator: nominal material and friction, no disturbance, because the robot does not know
 // what the world will do. It corrects with damped Gauss-Newton on the release-point shift (x, y
-// per held hand), whose Jacobian comes from forward differences, one rollout per parameter.
+// per held hand; with ShapeMidCourse also a mid-course offset), whose Jacobian comes from
+// forward differences, one rollout per parameter.
 //
 // Predictions start from the estimated positions with the velocities of the planner's own
 // replay of the executed motions since the previous check (a twin of the world kept at the
@@ -64,6 +65,12 @@ class SimPlanner : public Planner {
     table_motion_ = std::move(table_motion);
   }
 
+  /// Corrections also shape the path (`--mid-course`, our addition): per held hand, besides the
+  /// release shift, an offset (x, y, z) that grows as sin(pi k / F) over the F free frames, so
+  /// it is zero now and at the release. Its Jacobian costs 3 more rollouts per hand; the
+  /// per-correction trust region bounds it too.
+  void ShapeMidCourse(bool on) { mid_course_ = on; }
+
   /// The cloth-table friction the predictions use now.
   double friction() const { return models_[active_].table_mu_k; }
   /// Forward-difference Jacobians computed this manipulation (the rest were Broyden updates).
@@ -86,6 +93,7 @@ class SimPlanner : public Planner {
   std::optional<ShapeEstimate> last_;  ///< the previous check's estimate
   size_t last_executed_ = 0;           ///< executed rows at the previous check
   std::function<Eigen::Vector2d(int)> table_motion_;  ///< per manipulation frame; empty: none
+  bool mid_course_ = false;
   OptimizerOptions options_;
   int settle_frames_;
   /// The last correction's Jacobian (normalized residual per m of release shift) and the

@@ -105,6 +105,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"calibration", correct::ToString(base.calibration)},
       {"planner", correct::ToString(base.planner)},
       {"identify_friction", base.identify_friction},
+      {"mid_course", base.mid_course},
       {"oracle", base.oracle},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
@@ -235,6 +236,7 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << (st["planner"].get<std::string>() == "sim"
              ? std::string("**planner: the robot's own simulator** (Gauss-Newton on the release "
                            "points") +
+                   (st.value("mid_course", false) ? " and mid-course" : "") +
                    (st.value("identify_friction", false) ? ", friction identified online" : "") +
                    (st.value("oracle", false)
                         ? "; **oracle**: it knows the scenario's friction and table motion)"

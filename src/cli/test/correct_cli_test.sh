@@ -30,6 +30,7 @@ expect_error "fold goal missing" "missing.ply" "${fold[@]}" --goal "$tmp/missing
 expect_error "fold unknown scenario" "unknown scenario 'wind'" "${fold[@]}" --goal "$tmp/flat.ply" --scenario wind --models "$tmp/none"
 expect_error "fold unknown estimate" "unknown estimate path" "${fold[@]}" --goal "$tmp/flat.ply" --estimate lidar --models "$tmp/none"
 expect_error "fold identify friction without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --identify-friction --models "$tmp/none"
+expect_error "fold mid-course without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --mid-course --models "$tmp/none"
 expect_error "fold oracle without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --oracle --models "$tmp/none"
 expect_error "fold oracle with identify friction" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --planner sim --oracle --identify-friction --models "$tmp/none"
 expect_error "fold bad --correct" "--correct must be on or off" "${fold[@]}" --goal "$tmp/flat.ply" --correct maybe --models "$tmp/none"

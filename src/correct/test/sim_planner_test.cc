@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <vector>
 
@@ -68,6 +69,33 @@ TEST(SimPlanner, CorrectionReachesAGoalAShiftedReleaseMade) {
   // give outcomes 0.1 mm RMS apart), so y is not
   EXPECT_NEAR(moved.x(), 0.02, 0.005);
   EXPECT_EQ(moved.z(), 0.0);
+}
+
+TEST(SimPlanner, MidCourseShapingReachesWhatReleaseShiftsCannot) {
+  Case c;
+  // the goal: the plan's path raised mid-course by up to 3 cm, to the same release point
+  HandMotions raised = c.plan.motions;
+  const int frames = c.plan.motion_frames;
+  for (int k = 0; k < frames; ++k) {
+    raised[k][0].z() += 0.03 * (std::sin(M_PI * (k + 1) / frames) - std::sin(M_PI * k / frames));
+  }
+  const Points goal = c.OpenLoop(raised);
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;  // run every step
+  SimPlanner release_only(c.model, o, c.plan.settle_frames), shaped(c.model, o, c.plan.settle_frames);
+  shaped.ShapeMidCourse(true);
+  HandMotions m_release = c.plan.motions, m_shaped = c.plan.motions;
+  for (SimPlanner* p : {&release_only, &shaped}) p->Begin(c.start, goal);
+  const CorrectionSummary a = release_only.Correct(c.now, goal, frames, &m_release);
+  const CorrectionSummary b = shaped.Correct(c.now, goal, frames, &m_shaped);
+  EXPECT_GT(a.initial_mse, 0);
+  EXPECT_LT(b.final_mse, 0.5 * a.final_mse) << a.final_mse << " vs " << b.final_mse;
+  EXPECT_EQ(b.final_mse, NormalizedMse(c.OpenLoop(m_shaped), goal));  // it reports what it returns
+  for (size_t f = frames; f < m_shaped.size(); ++f) EXPECT_EQ(m_shaped[f][0].norm(), 0.0);
+  // an offset that is zero at the release: the hand's path ends where the release shift puts it
+  Eigen::Vector3d end_shaped = Eigen::Vector3d::Zero();
+  for (int k = 0; k < frames; ++k) end_shaped += m_shaped[k][0] - c.plan.motions[k][0];
+  EXPECT_NEAR(end_shaped.z(), 0.0, 1e-9) << "the release shift moves x and y only";
 }
 
 TEST(SimPlanner, TrustRegionsBoundTheReleaseShift) {
