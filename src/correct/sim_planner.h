@@ -96,8 +96,8 @@ class SimPlanner : public Planner {
   bool mid_course_ = false;
   OptimizerOptions options_;
   int settle_frames_;
-  /// The last correction's Jacobian (normalized residual per m of release shift) and the
-  /// (hand, axis) of its columns.
+  /// The last correction's Jacobian (normalized residual per m of release shift or mid-course
+  /// offset) and the (hand, axis) of its columns (axis 0-1: release shift, 2-4: offset).
   std::optional<Eigen::MatrixXd> jacobian_;
   std::vector<std::pair<int, int>> jacobian_params_;
   int jacobians_ = 0;

@@ -82,7 +82,8 @@ TEST(SimPlanner, MidCourseShapingReachesWhatReleaseShiftsCannot) {
   const Points goal = c.OpenLoop(raised);
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // run every step
-  SimPlanner release_only(c.model, o, c.plan.settle_frames), shaped(c.model, o, c.plan.settle_frames);
+  SimPlanner release_only(c.model, o, c.plan.settle_frames);
+  SimPlanner shaped(c.model, o, c.plan.settle_frames);
   shaped.ShapeMidCourse(true);
   HandMotions m_release = c.plan.motions, m_shaped = c.plan.motions;
   for (SimPlanner* p : {&release_only, &shaped}) p->Begin(c.start, goal);
