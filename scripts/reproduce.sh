@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
-# dataset generation, training, Tables I-IV and the demo. About 4.7 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 2.9 h).
+# dataset generation, training, Tables I-IV and the demo. About 6 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 4.2 h).
 # Each step resumes (generation, training) or is skipped when its output exists, so a killed
 # run continues with the same command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -61,4 +61,10 @@ $R eval correction --models "$M" --dataset "$D/test-main" --planner sim --identi
     --count 50 --scenarios slip --audit --out "$RES/correction-sim-identify-slip0175-50"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference "${OLD[@]}" \
     --audit --out "$RES/correction-sim-reference-10"
+# session 7: the default slip (0.175); the oracle (diagnostic)
+N=(--models "$M" --dataset "$D/test-main" --count 50 --planner sim --identify-friction)
+$R eval correction "${N[@]}" --realtime --out "$RES/correction-sim-identify-realtime-50"
+$R eval correction "${N[@]}" --mid-course --scenarios push --out "$RES/correction-sim-midcourse-push-50"
+$R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --oracle \
+    --scenarios push --out "$RES/correction-sim-oracle-push-10"
 $R demo --models "$M" --out "$RES/demo"
