@@ -17,9 +17,10 @@ namespace refold::correct {
 namespace {
 
 // Scales v onto the ball of radius r (r <= 0: no bound).
-Eigen::Vector2d Clamp(const Eigen::Vector2d& v, double r) {
+template <int N>
+Eigen::Matrix<double, N, 1> Clamp(const Eigen::Matrix<double, N, 1>& v, double r) {
   const double n = v.norm();
-  return r > 0 && n > r ? Eigen::Vector2d(v * (r / n)) : v;
+  return r > 0 && n > r ? Eigen::Matrix<double, N, 1>(v * (r / n)) : v;
 }
 
 // (outcome - goal) in normalized units, flattened to 3 n values.
@@ -166,14 +167,12 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   auto bounded = [&](Eigen::VectorXd theta) {
     for (int p = 0; p + 1 < nrelease; p += 2) {
       const int h = params[p].first;
-      Eigen::Vector2d v = Clamp(theta.segment<2>(p), bound);
-      if (total > 0) v = Clamp(release_shift_[h] + v, total) - release_shift_[h];
+      Eigen::Vector2d v = Clamp<2>(theta.segment<2>(p), bound);
+      if (total > 0) v = Clamp<2>(release_shift_[h] + v, total) - release_shift_[h];
       theta.segment<2>(p) = v;
     }
     for (int p = nrelease; p + 2 < np; p += 3) {  // a mid-course offset, in the same ball
-      Eigen::Vector3d v = theta.segment<3>(p);
-      if (bound > 0 && v.norm() > bound) v *= bound / v.norm();
-      theta.segment<3>(p) = v;
+      theta.segment<3>(p) = Clamp<3>(theta.segment<3>(p), bound);
     }
     return theta;
   };
