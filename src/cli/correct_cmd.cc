@@ -22,6 +22,7 @@ namespace fs = std::filesystem;
 struct CommonArgs {
   std::string scenario = "none", estimate = "sim", material = "default", optimizer = "adam";
   std::string planner = "net";
+  std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
   bool identify_friction = false, mid_course = false, oracle = false;
@@ -78,6 +79,11 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
                   "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
                   "release points move)");
+  cmd->add_option("--goal-frame", a->goal_frame,
+                  "where outcome and goal are compared, by the trigger, the corrector and the "
+                  "reported errors: world (where they lie on the table) | cloth (with their XY "
+                  "centres together, the paper's normalized format)")
+      ->capture_default_str();
   cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
                   "cloth-table friction of the slip scenario");
   cmd->add_option("--push-distance", a->scenario_options.push_distance,
@@ -99,6 +105,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.controller.realtime = a.realtime;
   o.controller.audit = a.audit;
   o.SetTrigger(a.threshold);
+  o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
   o.calibration = correct::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
@@ -123,6 +130,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";
   if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
+  if (a.goal_frame != d.goal_frame) s << " --goal-frame " << a.goal_frame;
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
@@ -208,14 +216,25 @@ void AddFold(CLI::App& app) {
   });
 }
 
+// The perturbation options that differ from their defaults, as command-line text.
+std::string PerturbationOptions(const correct::Perturbation& p) {
+  const correct::Perturbation d;
+  std::ostringstream s;
+  s << std::setprecision(6);
+  if (p.translation != d.translation) s << " --perturb-translation " << p.translation;
+  if (p.rotation_deg != d.rotation_deg) s << " --perturb-rotation " << p.rotation_deg;
+  return s.str();
+}
+
 void AddEvalCorrection(CLI::App& app) {
   CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
   auto* cmd = ev->add_subcommand(
       "correction", "Table IV: outcome error with and without trajectory correction per scenario");
   struct Args : CommonArgs {
-    std::string dataset, out, scenarios = "none,slip,push";
+    std::string dataset, out, scenarios = "none,slip,push", runs = "both";
     int count = 50;
     uint64_t perturb_seed = 1;
+    correct::Perturbation perturbation;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--dataset", a->dataset, "dataset directory (its test split)")->required();
@@ -223,15 +242,34 @@ void AddEvalCorrection(CLI::App& app) {
   cmd->add_option("--count", a->count, "first-in-sequence test manipulations per scenario");
   cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push");
   cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations");
+  cmd->add_option("--perturb-translation", a->perturbation.translation,
+                  "start perturbation: standard deviation of the shift per axis, m")
+      ->capture_default_str();
+  cmd->add_option("--perturb-rotation", a->perturbation.rotation_deg,
+                  "start perturbation: standard deviation of the turn about z, degrees")
+      ->capture_default_str();
+  cmd->add_option("--correct", a->runs,
+                  "which runs: both (the table) | off | on (e.g. off alone to calibrate a "
+                  "scenario against the paper's error without correction)")
+      ->capture_default_str();
   AddCommon(cmd, a.get());
   cmd->callback([a]() {
     eval::CorrectionEvalOptions o;
     o.fold = MakeFoldOptions(*a);
     o.count = a->count;
     o.seed = a->perturb_seed;
+    o.perturbation = a->perturbation;
+    if (a->runs == "both") {
+      o.runs = {true, true};
+    } else if (a->runs == "off" || a->runs == "on") {
+      o.runs = {a->runs == "off", a->runs == "on"};
+    } else {
+      throw InputError("--correct: expected both, off or on, got '" + a->runs + "'");
+    }
     o.scenarios.clear();
     std::stringstream ss(a->scenarios);
     for (std::string tok; std::getline(ss, tok, ',');) o.scenarios.push_back(correct::ParseScenario(tok));
+    o.Validate();
     if (!fs::exists(fs::path(a->dataset) / "meta.json")) {
       throw InputError("--dataset " + a->dataset + ": no meta.json (make one with `refold "
                        "generate`)");
@@ -247,7 +285,9 @@ void AddEvalCorrection(CLI::App& app) {
                           (a->calibrate ? " --calibrate" : "") +
                           (a->reference ? " --reference" : "") + NonDefaultOptions(*a) +
                           (a->perturb_seed != 1 ? " --seed " + std::to_string(a->perturb_seed)
-                                                : std::string());
+                                                : std::string()) +
+                          PerturbationOptions(a->perturbation) +
+                          (a->runs != "both" ? " --correct " + a->runs : std::string());
     eval::WriteCorrectionReport(r, a->out, command);
     std::cout << "eval correction: wrote " << a->out << ".md and " << a->out << ".json\n";
   });

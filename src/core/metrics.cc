@@ -83,6 +83,24 @@ double NormalizedMse(const Points& a, const Points& b) {
   return sum / (3.0 * a.rows());
 }
 
+GoalFrame ParseGoalFrame(const std::string& name) {
+  if (name == "world") return GoalFrame::kWorld;
+  if (name == "cloth") return GoalFrame::kCloth;
+  throw InputError("unknown goal frame '" + name + "' (expected world or cloth)");
+}
+
+std::string ToString(GoalFrame frame) { return frame == GoalFrame::kWorld ? "world" : "cloth"; }
+
+Points InGoalFrame(const Points& shape, const Points& goal, GoalFrame frame) {
+  if (frame == GoalFrame::kWorld) return shape;
+  CheckSameShape(shape, goal);
+  const Eigen::Vector2d d = XyBoxCentre(goal) - XyBoxCentre(shape);
+  Points moved = shape;
+  moved.col(0).array() += static_cast<float>(d.x());
+  moved.col(1).array() += static_cast<float>(d.y());
+  return moved;
+}
+
 double XyIou(const Points& a, const Points& b, const IouOptions& options) {
   CheckGridMesh(a, "IoU shape a");
   CheckGridMesh(b, "IoU shape b");

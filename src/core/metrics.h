@@ -3,6 +3,8 @@
 // otherwise; errors are in cloth-side units (distance / cloth side, equal to normalized
 // distance / 1.4).
 
+#include <string>
+
 #include "core/grid.h"
 
 namespace refold {
@@ -18,6 +20,20 @@ double MinSymmetryVertexError(const Points& truth, const Points& estimate,
 /// Mean squared error over all vertex coordinates in normalized units (the trigger and the
 /// corrector's loss). Translation-free, so no frame is needed: world meshes in, kNormScale applied.
 double NormalizedMse(const Points& a, const Points& b);
+
+/// Where an outcome is compared with its goal (docs/conventions.md, "Goal frame").
+/// kWorld: vertex by vertex where they lie on the table. kCloth: after moving the outcome in XY
+/// so that the centre of its XY bounding box is the goal's, as the paper's normalized format
+/// centres every shape (§IV-A-2): only the cloth's shape and orientation count, not where on
+/// the table it lies (a push that carries the whole cloth costs nothing by itself).
+enum class GoalFrame { kWorld, kCloth };
+/// "world" or "cloth"; InputError otherwise.
+GoalFrame ParseGoalFrame(const std::string& name);
+std::string ToString(GoalFrame frame);
+
+/// `shape` as it is compared with `goal` in `frame`: itself (kWorld), or moved in XY so that
+/// its XY bounding-box centre is the goal's (kCloth).
+Points InGoalFrame(const Points& shape, const Points& goal, GoalFrame frame);
 
 /// Options of the XY-projection IoU.
 struct IouOptions {

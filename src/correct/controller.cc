@@ -151,7 +151,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   // audit: the outcome error of running `rest` (motions from frame `from`) open loop from `now`
   auto open_loop_error = [&](State now, const HandMotions& rest, int from) {
     RunMotions(model, &now, rest, mf - from, [&](int k) { return disturbance.TableMotion(from + k); });
-    return MeanVertexError(now.Positions(), goal);
+    return MeanVertexError(InGoalFrame(now.Positions(), goal, options.goal_frame), goal);
   };
   // realtime: a correction computed at `pending_from` that takes over at `apply_at`
   bool pending = false;
@@ -195,7 +195,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       planner->Observe(est, r.executed);
       Points pred = planner->PredictOutcome(est, remaining);
       c.predict_s = tp.Seconds();
-      c.predicted_mse = NormalizedMse(pred, goal);
+      c.predicted_mse = NormalizedMse(InGoalFrame(pred, goal, options.goal_frame), goal);
       c.predicted_mse_after = c.predicted_mse;
       c.triggered = c.predicted_mse > options.threshold;
       if (c.triggered && options.correct) {

@@ -53,6 +53,10 @@ Calibration CalibrationFromFlags(bool calibrate, bool reference) {
 }
 
 void FoldOptions::Validate() const {
+  if (controller.goal_frame != optimizer.goal_frame) {
+    throw std::logic_error("FoldOptions: the controller and the optimizer compare with the goal "
+                           "in different frames (use SetGoalFrame)");
+  }
   controller.Validate();
   optimizer.Validate();
   scenario_options.Validate();
@@ -110,6 +114,11 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
   return RunFold(model, start, m, goal, d, o.controller, est, &planner);
 }
 
+OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame frame) {
+  const Points framed = InGoalFrame(outcome, goal, frame);
+  return {MeanVertexError(framed, goal), XyIou(framed, goal)};
+}
+
 nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& o) {
   nlohmann::json j;
   j["scenario"] = ToString(o.scenario);
@@ -126,8 +135,14 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;
   j["total_frames"] = r.total_frames;
-  j["outcome_error"] = MeanVertexError(r.outcome, goal);
-  j["iou"] = XyIou(r.outcome, goal);
+  j["goal_frame"] = ToString(o.goal_frame());
+  const OutcomeScore score = ScoreOutcome(r.outcome, goal, o.goal_frame());
+  j["outcome_error"] = score.error;
+  j["iou"] = score.iou;
+  for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
+    const OutcomeScore s = ScoreOutcome(r.outcome, goal, f);
+    j[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
+  }
   j["corrections"] = r.corrections();
   j["wall_s"] = r.wall_s;
   nlohmann::json checks = nlohmann::json::array();

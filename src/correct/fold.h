@@ -64,6 +64,13 @@ struct FoldOptions {
     controller.threshold = threshold;
     optimizer.loss_threshold = threshold / 2;
   }
+  /// Where outcomes and predictions are compared with the goal: the trigger's, the
+  /// optimizers' and the reported errors' frame (core/metrics.h).
+  void SetGoalFrame(GoalFrame frame) {
+    controller.goal_frame = frame;
+    optimizer.goal_frame = frame;
+  }
+  GoalFrame goal_frame() const { return controller.goal_frame; }
   /// Throws naming what is wrong: the controller's, optimizer's or scenario's options
   /// (std::invalid_argument), identify_friction, mid_course or oracle without the simulator
   /// planner, or the oracle with identify_friction (InputError).
@@ -74,8 +81,15 @@ struct FoldOptions {
 FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& options);
 
-/// The log of one run: outcome_error (cloth lengths, labels kept), iou (XY projection), the
-/// checks, correction times.
+/// The outcome error (cloth lengths, labels kept) and XY-projection IoU of `outcome` against
+/// `goal` in `frame`.
+struct OutcomeScore {
+  double error = 0, iou = 0;
+};
+OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame frame);
+
+/// The log of one run: outcome_error and iou in the options' goal frame (and both frames under
+/// `world` and `cloth`), the checks, correction times.
 nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& options);
 
 /// One curve of the Fig. 7 plot: NormalizedMse(prediction, goal) at each check.

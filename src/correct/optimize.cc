@@ -84,10 +84,28 @@ void OptimizerOptions::Validate() const {
   }
 }
 
-torch::Tensor TrajectoryLoss(const torch::Tensor& outcome, const torch::Tensor& motions,
-                             const torch::Tensor& goal, double length_weight, int hands) {
+torch::Tensor OutcomeInGoalFrame(const torch::Tensor& outcome, const torch::Tensor& goal,
+                                 GoalFrame frame) {
+  if (frame == GoalFrame::kWorld) return outcome;
+  auto g = goal.to(outcome.scalar_type());
+  auto centre = [](const torch::Tensor& t, int64_t dim) { return (t.amax(dim) + t.amin(dim)) / 2; };
+  auto xy = torch::tensor({1.0, 1.0, 0.0}, outcome.options());
+  auto shift = (centre(g, 0).unsqueeze(0) - centre(outcome, 1)) * xy;  // [B, 3], no z
+  return outcome + shift.unsqueeze(1);
+}
+
+namespace {
+// the MSE part of eq. 4 per candidate: [B]
+torch::Tensor GoalMse(const torch::Tensor& outcome, const torch::Tensor& goal, GoalFrame frame) {
   auto g = goal.to(outcome.scalar_type()).unsqueeze(0);
-  auto mse = (outcome - g).pow(2).mean({1, 2});
+  return (OutcomeInGoalFrame(outcome, goal, frame) - g).pow(2).mean({1, 2});
+}
+}  // namespace
+
+torch::Tensor TrajectoryLoss(const torch::Tensor& outcome, const torch::Tensor& motions,
+                             const torch::Tensor& goal, double length_weight, int hands,
+                             GoalFrame frame) {
+  auto mse = GoalMse(outcome, goal, frame);
   if (length_weight == 0) return mse;
   const int64_t b = motions.size(0), t = motions.size(1);
   auto per_hand = motions.reshape({b, t, 2, 3});
@@ -157,7 +175,7 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
   const auto x0 = x.clone();
   auto fixed = (p->motions.to(dtype) * (1 - mask)).detach();  // non-free rows as given
   auto loss_fn = [&](const torch::Tensor& out, const torch::Tensor& m) {
-    return TrajectoryLoss(out, m, goal, o.length_weight, hands);
+    return TrajectoryLoss(out, m, goal, o.length_weight, hands, o.goal_frame);
   };
   auto m1 = torch::zeros_like(x), m2 = torch::zeros_like(x);
   torch::Tensor best = x + fixed;
@@ -168,14 +186,14 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
     const double loss = g.loss[0].item<double>();
     if (it == 0) {
       s.initial_loss = loss;
-      s.initial_mse = (g.outcome[0] - goal).pow(2).mean().item<double>();
+      s.initial_mse = GoalMse(g.outcome, goal, o.goal_frame)[0].item<double>();
       best_loss = loss;
       s.final_mse = s.initial_mse;
     }
     if (loss < best_loss || it == 0) {
       best_loss = loss;
       best = (x + fixed).detach().clone();
-      s.final_mse = (g.outcome[0] - goal).pow(2).mean().item<double>();
+      s.final_mse = GoalMse(g.outcome, goal, o.goal_frame)[0].item<double>();
     }
     if (loss < o.loss_threshold || it >= o.max_iterations ||
         (o.time_limit_s > 0 && start.Seconds() > o.time_limit_s)) {
@@ -277,8 +295,8 @@ CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem*
     auto m = CandidateMotions(base, basis, params);
     auto out = predictor.Final(shape, m);
     s.rollouts += static_cast<int>(params.size(0));
-    if (mse) *mse = (out - goal.unsqueeze(0)).pow(2).mean({1, 2});
-    return TrajectoryLoss(out, m, goal, o.length_weight, hands);
+    if (mse) *mse = GoalMse(out, goal, o.goal_frame);
+    return TrajectoryLoss(out, m, goal, o.length_weight, hands, o.goal_frame);
   };
   torch::Tensor mse0;
   auto zero = torch::zeros({1, np}, dtype);

@@ -21,6 +21,7 @@
 #include <array>
 #include <string>
 
+#include "core/metrics.h"
 #include "predict/predictor.h"
 
 namespace refold::correct {
@@ -39,6 +40,8 @@ struct OptimizerOptions {
   /// Stop when L falls below this: half the trigger threshold (0.003), so a corrected trajectory
   /// does not trigger again at the next check unless the world changes.
   double loss_threshold = 0.0015;
+  /// where the predicted outcome is compared with the goal in the loss (core/metrics.h)
+  GoalFrame goal_frame = GoalFrame::kWorld;
   /// Adam: iteration cap and step size (normalized units per frame; a frame moves a hand about
   /// 0.008 units, so one step changes a 100-frame path end by at most 0.05 units ~ 9 mm).
   int max_iterations = 40;
@@ -98,9 +101,16 @@ struct CorrectionSummary {
 /// Eq. 4 per candidate: MSE over the 1024 x 3 coordinates of outcome [B, 1024, 3] against
 /// goal [1024, 3], plus w times eq. 5 on motions [B, T, 6] (mean over the `hands` held of the
 /// summed per-frame motion norms; a smoothed norm sqrt(|x|^2 + 1e-12) so the gradient is defined
-/// at zero motion). Returns [B].
+/// at zero motion). In the cloth goal frame each outcome is first moved in XY onto the goal's
+/// XY bounding-box centre (OutcomeInGoalFrame). Returns [B].
 torch::Tensor TrajectoryLoss(const torch::Tensor& outcome, const torch::Tensor& motions,
-                             const torch::Tensor& goal, double length_weight, int hands);
+                             const torch::Tensor& goal, double length_weight, int hands,
+                             GoalFrame frame = GoalFrame::kWorld);
+
+/// InGoalFrame (core/metrics.h) for a batch of outcomes [B, 1024, 3] against goal [1024, 3];
+/// differentiable (the gradient of the bounding-box centre reaches the extreme vertices).
+torch::Tensor OutcomeInGoalFrame(const torch::Tensor& outcome, const torch::Tensor& goal,
+                                 GoalFrame frame);
 
 /// [1, T, 6] mask: 1 on the free rows of the active hands, 0 elsewhere.
 torch::Tensor FreeMask(const TrajectoryProblem& problem);

@@ -194,9 +194,13 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     base = outcome(theta);
   }
   if (!base) throw ComputeError("SimPlanner: the rollout of the current plan diverged");
-  double loss = NormalizedMse(*base, goal);
+  // an outcome as it is compared with the goal, its loss and its residual
+  auto framed = [&](const Points& o) { return InGoalFrame(o, goal, options_.goal_frame); };
+  auto loss_of = [&](const Points& o) { return NormalizedMse(framed(o), goal); };
+  auto residual_of = [&](const Points& o) { return Residual(framed(o), goal); };
+  double loss = loss_of(*base);
   s.initial_loss = s.initial_mse = loss;
-  Eigen::VectorXd r = Residual(*base, goal);
+  Eigen::VectorXd r = residual_of(*base);
   // the Jacobian of r: carried from the last correction when the parameters are the same
   bool fresh = false;
   auto recompute = [&]() {
@@ -204,7 +208,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     for (int p = 0; p < np; ++p) {
       Eigen::VectorXd t = theta;
       t[p] += kStep;
-      if (auto o = outcome(t)) jac.col(p) = (Residual(*o, goal) - r) / kStep;
+      if (auto o = outcome(t)) jac.col(p) = (residual_of(*o) - r) / kStep;
     }
     jacobian_ = std::move(jac);
     jacobian_params_ = params;
@@ -231,10 +235,10 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
       const Eigen::VectorXd cand = bounded(theta + scale * delta);
       auto o = outcome(cand);
       if (!o) continue;
-      const double l = NormalizedMse(*o, goal);
+      const double l = loss_of(*o);
       if (l < loss) {
         // Broyden: make the Jacobian exact along the step just taken
-        const Eigen::VectorXd step = cand - theta, r_new = Residual(*o, goal);
+        const Eigen::VectorXd step = cand - theta, r_new = residual_of(*o);
         if (step.squaredNorm() > 0) {
           *jacobian_ += ((r_new - r) - *jacobian_ * step) * step.transpose() / step.squaredNorm();
         }

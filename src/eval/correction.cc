@@ -73,6 +73,7 @@ void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold
 void CorrectionEvalOptions::Validate() const {
   if (count < 1) throw std::invalid_argument("CorrectionEvalOptions.count must be >= 1");
   if (scenarios.empty()) throw std::invalid_argument("CorrectionEvalOptions.scenarios is empty");
+  if (!runs[0] && !runs[1]) throw std::invalid_argument("CorrectionEvalOptions.runs: none chosen");
   perturbation.Validate();
   fold.Validate();
 }
@@ -95,6 +96,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"perturbation", {{"translation_m", options.perturbation.translation},
                         {"rotation_deg", options.perturbation.rotation_deg},
                         {"seed", options.seed}}},
+      {"goal_frame", ToString(base.goal_frame())},
+      {"runs", {{"without_correction", options.runs[0]}, {"with_correction", options.runs[1]}}},
       {"slip_friction", base.scenario_options.slip_friction},
       {"push_distance_m", base.scenario_options.push_distance},
       {"push_from", base.scenario_options.push_from},
@@ -127,6 +130,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   for (correct::Scenario sc : options.scenarios) {
     const std::string name = correct::ToString(sc);
     std::vector<double> err[2], iou[2], times;
+    // both goal frames, for the report's comparison: [frame][with]
+    std::vector<double> frame_err[2][2], frame_iou[2][2];
     // the errors of the manipulations whose run with correction corrected at least once
     // (with, without) and of the rest (never over the trigger: with = without)
     std::vector<double> corrected_err[2], uncorrected_err;
@@ -143,13 +148,22 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                                                  options.seed, static_cast<uint64_t>(id));
       const Points goal = ds.Frame(id, last);
       for (int with = 0; with < 2; ++with) {
+        if (!options.runs[with]) continue;
         correct::FoldOptions fo = base;
         fo.scenario = sc;
         fo.controller.correct = with == 1;
         correct::FoldResult r = correct::Fold(models, start, m, goal, fo);
-        const double e = MeanVertexError(r.outcome, goal), u = XyIou(r.outcome, goal);
+        const correct::OutcomeScore score = correct::ScoreOutcome(r.outcome, goal, fo.goal_frame());
+        const double e = score.error, u = score.iou;
         err[with].push_back(e);
         iou[with].push_back(u);
+        nlohmann::json by_frame;
+        for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
+          const correct::OutcomeScore s = correct::ScoreOutcome(r.outcome, goal, f);
+          frame_err[static_cast<int>(f)][with].push_back(s.error);
+          frame_iou[static_cast<int>(f)][with].push_back(s.iou);
+          by_frame[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
+        }
         auto ct = r.correction_times();
         auto cc = r.correction_cpu_times();
         if (with == 1) {
@@ -157,8 +171,10 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
           all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
           corrections += r.corrections();
           if (r.corrections() > 0) {
-            corrected_err[0].push_back(err[0].back());
-            corrected_err[1].push_back(e);
+            if (options.runs[0]) {  // the split needs the run without correction
+              corrected_err[0].push_back(err[0].back());
+              corrected_err[1].push_back(e);
+            }
           } else {
             uncorrected_err.push_back(e);
           }
@@ -174,6 +190,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                         {"correct", with == 1},
                         {"outcome_error", e},
                         {"iou", u},
+                        {"world", by_frame["world"]},
+                        {"cloth", by_frame["cloth"]},
                         {"corrections", r.corrections()},
                         {"correction_s", ct},
                         {"correction_cpu_s", cc},
@@ -191,6 +209,14 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                               {"without_correction", Num(Mean(err[0]))}};
     report["iou"][name] = {{"with_correction", Num(Mean(iou[1]))},
                            {"without_correction", Num(Mean(iou[0]))}};
+    for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
+      const int k = static_cast<int>(f);
+      report["by_goal_frame"][ToString(f)][name] = {
+          {"outcome_error", {{"with_correction", Num(Mean(frame_err[k][1]))},
+                             {"without_correction", Num(Mean(frame_err[k][0]))}}},
+          {"iou", {{"with_correction", Num(Mean(frame_iou[k][1]))},
+                   {"without_correction", Num(Mean(frame_iou[k][0]))}}}};
+    }
     report["details"][name] = {{"median_error_with", Num(Median(err[1]))},
                                {"median_error_without", Num(Median(err[0]))},
                                {"corrections", corrections},
@@ -244,8 +270,12 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
              : "optimizer " + st["optimizer"].get<std::string>())
      << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
                                     : "; the world waits while correcting")
-     << CalibrationNote(st)
-     << ". Unit: length of the side of the cloth.\n\n"
+     << CalibrationNote(st) << "; goal frame **" << st.value("goal_frame", "world") << "** ("
+     << (st.value("goal_frame", "world") == "cloth"
+             ? "outcome and goal compared with their XY centres together, as the paper's "
+               "normalized format centres every shape"
+             : "outcome and goal compared where they lie on the table")
+     << ", docs/conventions.md). Unit: length of the side of the cloth.\n\n"
      << "| Scenario | With correction | No correction | paper (with / without) | IoU with | IoU without |\n"
      << "| --- | --- | --- | --- | --- | --- |\n";
   const std::map<std::string, std::string> paper = {
@@ -265,6 +295,24 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << f(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
      << f(r["correction_cpu_s"]["median"], 3) << " s, max " << f(r["correction_cpu_s"]["max"], 3)
      << " s (wall time includes waiting for a core on a shared machine).\n\n";
+  if (r.contains("by_goal_frame")) {
+    md << "The same runs scored in both goal frames (the trigger and the corrector used the one "
+          "above):\n\n| Scenario | world: with | world: without | cloth: with | cloth: "
+          "without | cloth IoU with | cloth IoU without |\n| --- | --- | --- | --- | --- | --- "
+          "| --- |\n";
+    const auto& w = r["by_goal_frame"]["world"];
+    const auto& c = r["by_goal_frame"]["cloth"];
+    for (const std::string name : {"none", "slip", "push"}) {
+      if (!w.contains(name)) continue;
+      md << "| " << title.at(name) << " | " << f(w[name]["outcome_error"]["with_correction"])
+         << " | " << f(w[name]["outcome_error"]["without_correction"]) << " | "
+         << f(c[name]["outcome_error"]["with_correction"]) << " | "
+         << f(c[name]["outcome_error"]["without_correction"]) << " | "
+         << f(c[name]["iou"]["with_correction"], 3) << " | "
+         << f(c[name]["iou"]["without_correction"], 3) << " |\n";
+    }
+    md << "\n";
+  }
   if (r.contains("triggered")) {
     md << "Where the error is: the manipulations that corrected at least once, and the rest, "
           "whose predicted error never crossed the trigger (their runs with and without "

@@ -5,6 +5,7 @@
 // (correct/scenario.h Perturbation), towards the recorded outcome as the goal, with the
 // simulator's own mesh as the estimate (the paper's isolated experiment).
 
+#include <array>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -19,6 +20,8 @@ struct CorrectionEvalOptions {
   uint64_t seed = 1;                  ///< seed of the start perturbations
   std::vector<correct::Scenario> scenarios = correct::AllScenarios();
   correct::Perturbation perturbation;
+  /// which runs per manipulation: [0] without correction, [1] with (`--correct off|on|both`)
+  std::array<bool, 2> runs = {true, true};
   correct::FoldOptions fold;          ///< controller / optimizer / scenario settings (not the scenario)
   bool progress = true;               ///< one line per run on stderr
   void Validate() const;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "core/symmetry.h"
 
 namespace refold {
@@ -27,6 +28,36 @@ TEST(Metrics, NormalizedMseScalesMeters) {
   Points a = FlatCloth(), b = FlatCloth();
   b.col(0).array() += 0.24f / 1.4f;  // 1 normalized unit in x for every vertex
   EXPECT_NEAR(NormalizedMse(a, b), 1.0 / 3.0, 1e-5);
+}
+
+TEST(Metrics, ClothGoalFrameIgnoresWhereOnTheTableTheShapeLies) {
+  Points goal = FlatCloth();
+  goal.col(2) = goal.col(0).array().square();  // some relief, so z is seen to stay
+  Points moved = goal;
+  moved.col(0).array() += 0.03f;  // 3 cm along x, 1 cm along y
+  moved.col(1).array() -= 0.01f;
+  EXPECT_GT(MeanVertexError(InGoalFrame(moved, goal, GoalFrame::kWorld), goal), 0.1);
+  EXPECT_NEAR(MeanVertexError(InGoalFrame(moved, goal, GoalFrame::kCloth), goal), 0.0, 1e-6);
+  // a lift is not a shift on the table: the cloth frame keeps z
+  Points lifted = goal;
+  lifted.col(2).array() += 0.012f;
+  EXPECT_NEAR(MeanVertexError(InGoalFrame(lifted, goal, GoalFrame::kCloth), goal), 0.05, 1e-6);
+  // the bounding-box centres meet, not the means: one outlying vertex moves the box
+  Points stretched = goal;
+  stretched(0, 0) -= 0.024f;  // corner (0, 0) 2.4 cm further out in -x
+  const Points framed = InGoalFrame(stretched, goal, GoalFrame::kCloth);
+  EXPECT_NEAR(framed(1, 0) - goal(1, 0), 0.012, 1e-6);
+}
+
+TEST(Metrics, ParseGoalFrameNamesTheChoices) {
+  EXPECT_EQ(ParseGoalFrame("world"), GoalFrame::kWorld);
+  EXPECT_EQ(ParseGoalFrame(ToString(GoalFrame::kCloth)), GoalFrame::kCloth);
+  try {
+    ParseGoalFrame("table");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("world or cloth"), std::string::npos);
+  }
 }
 
 TEST(Metrics, IouOfShapeWithItselfIsOne) {

@@ -79,6 +79,25 @@ TEST(Controller, TriggerFiresExactlyWhenThePredictedErrorExceedsTheThreshold) {
   EXPECT_GE(r.checks.back().frame + 10, r.motion_frames);
 }
 
+TEST(Controller, InTheClothFrameOnlyTheShapeTriggers) {
+  // the fake prediction is the goal moved by the same amount along x, y and z: in the cloth
+  // frame the XY part is no error, so the predicted MSE is a third of the world frame's
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.shift = 0;
+  planner.errors = {0.006, 0.0093};
+  SimEstimator est;
+  ControllerOptions o;
+  o.goal_frame = GoalFrame::kCloth;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  ASSERT_GE(r.checks.size(), 2u);
+  EXPECT_NEAR(r.checks[0].predicted_mse, 0.002, 1e-6);
+  EXPECT_FALSE(r.checks[0].triggered);  // 0.006 in the world frame would have fired
+  EXPECT_NEAR(r.checks[1].predicted_mse, 0.0031, 1e-6);
+  EXPECT_TRUE(r.checks[1].corrected);
+}
+
 TEST(Controller, WithoutCorrectionItOnlyWatches) {
   Scene s;
   FakePlanner planner;

@@ -59,6 +59,50 @@ TEST(TrajectoryLoss, IsMsePlusWeightedMeanHandPathLength) {
   EXPECT_NEAR(l2[0].item<double>(), 0.01 + 0.01 * 1.0, 1e-6);
 }
 
+TEST(TrajectoryLoss, ClothFrameMatchesTheMeshMetricAndItsGradientTheDifferences) {
+  torch::manual_seed(3);
+  auto goal = torch::rand({kVertices, 3}, torch::kFloat64);
+  auto out = torch::rand({2, kVertices, 3}, torch::kFloat64);
+  auto m = torch::zeros({2, 4, 6}, torch::kFloat64);
+  // the batched tensor form agrees with the mesh form of core/metrics.h
+  Points g(kVertices, 3), o(kVertices, 3);
+  for (int i = 0; i < kVertices; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      g(i, k) = static_cast<float>(goal[i][k].item<double>());
+      o(i, k) = static_cast<float>(out[1][i][k].item<double>());
+    }
+  }
+  const Points framed = InGoalFrame(o, g, GoalFrame::kCloth);
+  auto framed_t = OutcomeInGoalFrame(out, goal, GoalFrame::kCloth);
+  for (int i : {0, 100, 1023}) {
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(framed_t[1][i][k].item<double>(), framed(i, k), 1e-5);
+  }
+  // translation in XY costs nothing in the cloth frame, everything in the world frame
+  auto shifted = out.clone();
+  shifted.index({Slice(), Slice(), 0}) += 0.3;
+  EXPECT_NEAR((TrajectoryLoss(shifted, m, goal, 0, 1, GoalFrame::kCloth) -
+               TrajectoryLoss(out, m, goal, 0, 1, GoalFrame::kCloth)).abs().max().item<double>(),
+              0.0, 1e-12);
+  EXPECT_GT((TrajectoryLoss(shifted, m, goal, 0, 1) - TrajectoryLoss(out, m, goal, 0, 1))
+                .abs().max().item<double>(), 0.01);
+  // the gradient through the bounding-box centre against central differences
+  auto x = out.clone().requires_grad_(true);
+  TrajectoryLoss(x, m, goal, 0, 1, GoalFrame::kCloth).sum().backward();
+  const double h = 1e-6;
+  const int64_t extreme = out[0].select(1, 0).argmax().item<int64_t>();  // sets the box's x
+  for (int64_t i : {int64_t{0}, int64_t{37}, extreme}) {
+    for (int k = 0; k < 3; ++k) {
+      auto plus = out.clone(), minus = out.clone();
+      plus[0][i][k] += h;
+      minus[0][i][k] -= h;
+      const double fd = (TrajectoryLoss(plus, m, goal, 0, 1, GoalFrame::kCloth)[0] -
+                         TrajectoryLoss(minus, m, goal, 0, 1, GoalFrame::kCloth)[0])
+                            .item<double>() / (2 * h);
+      EXPECT_NEAR(x.grad()[0][i][k].item<double>(), fd, 1e-7) << i << " " << k;
+    }
+  }
+}
+
 TEST(OptimizeTrajectory, AdamLowersTheLossOnAReachableGoal) {
   auto p = TinyPredictor();
   TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.004));

@@ -71,6 +71,28 @@ TEST(SimPlanner, CorrectionReachesAGoalAShiftedReleaseMade) {
   EXPECT_EQ(moved.z(), 0.0);
 }
 
+TEST(SimPlanner, InTheClothFrameAPlanThatFoldsRightElsewhereIsLeftAlone) {
+  Case c;
+  Points goal = c.OpenLoop(c.plan.motions);
+  goal.col(0).array() += 0.03f;  // the same fold 3 cm along x, as if the table had moved
+  OptimizerOptions o;
+  o.goal_frame = GoalFrame::kCloth;
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  planner.Begin(c.start, goal);
+  HandMotions m = c.plan.motions;
+  CorrectionSummary s = planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_LT(s.initial_mse, 1e-10);
+  EXPECT_EQ(s.iterations, 0);
+  EXPECT_EQ(m, c.plan.motions);
+  // the world frame sees a 3 cm error and moves the release point after it
+  o.goal_frame = GoalFrame::kWorld;
+  SimPlanner world(c.model, o, c.plan.settle_frames);
+  world.Begin(c.start, goal);
+  CorrectionSummary w = world.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_GT(w.initial_mse, 0.01);
+  EXPECT_GT(w.iterations, 0);
+}
+
 TEST(SimPlanner, MidCourseShapingReachesWhatReleaseShiftsCannot) {
   Case c;
   // the goal: the plan's path raised mid-course by up to 3 cm, to the same release point
