@@ -39,9 +39,12 @@ fi
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
     --materials "$D/test-tshirt" "$D/test-sweater" "$D/test-swimsuit" --out "$RES/estimation"
 $R eval prediction --model "$M/predictor" --dataset "$D/main" --out "$RES/prediction"
+# the reports of sessions 5-7 compared outcomes with goals in the world frame with a 1.5 degree
+# start perturbation (the defaults are now the cloth frame and 2.5 degrees, docs/conventions.md)
+W=(--goal-frame world --perturb-rotation 1.5)
 # the reports of sessions 5-6 were made at the slip friction of that time, 0.05
 # (docs/conventions.md); the default is now the paper's severity, 0.175
-OLD=(--slip-friction 0.05)
+OLD=(--slip-friction 0.05 "${W[@]}")
 T=(--models "$M" --dataset "$D/test-main" --count 50 --optimizer cem "${OLD[@]}")
 $R eval correction "${T[@]}" --out "$RES/correction-cem-50"
 $R eval correction "${T[@]}" --reference --audit --out "$RES/correction-cem-reference-50"
@@ -58,13 +61,13 @@ $R eval correction "${S[@]}" --count 10 --threshold 0.001 --audit \
     --out "$RES/correction-sim-identify-t001-10"
 $R eval correction "${S[@]}" --count 10 --realtime --out "$RES/correction-sim-identify-realtime-10"
 $R eval correction --models "$M" --dataset "$D/test-main" --planner sim --identify-friction \
-    --count 50 --scenarios slip --audit --out "$RES/correction-sim-identify-slip0175-50"
+    --count 50 --scenarios slip --audit "${W[@]}" --out "$RES/correction-sim-identify-slip0175-50"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --reference "${OLD[@]}" \
     --audit --out "$RES/correction-sim-reference-10"
 # session 7: the default slip (0.175); the oracle (diagnostic)
-N=(--models "$M" --dataset "$D/test-main" --count 50 --planner sim --identify-friction)
+N=(--models "$M" --dataset "$D/test-main" --count 50 --planner sim --identify-friction "${W[@]}")
 $R eval correction "${N[@]}" --realtime --out "$RES/correction-sim-identify-realtime-50"
 $R eval correction "${N[@]}" --mid-course --scenarios push --out "$RES/correction-sim-midcourse-push-50"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --oracle \
-    --scenarios push --out "$RES/correction-sim-oracle-push-10"
+    --scenarios push "${W[@]}" --out "$RES/correction-sim-oracle-push-10"
 $R demo --models "$M" --out "$RES/demo"

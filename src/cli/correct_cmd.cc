@@ -85,9 +85,11 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
                   "centres together, the paper's normalized format)")
       ->capture_default_str();
   cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
-                  "cloth-table friction of the slip scenario");
+                  "cloth-table friction of the slip scenario")
+      ->capture_default_str();
   cmd->add_option("--push-distance", a->scenario_options.push_distance,
-                  "table travel of the push scenario, m");
+                  "table travel of the push scenario, m")
+      ->capture_default_str();
   cmd->add_option("--models", a->models, "folder with predictor/ (and vtm/ for --estimate rgbd)")
       ->required();
 }

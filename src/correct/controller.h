@@ -96,9 +96,9 @@ class NetPlanner : public Planner {
 struct ControllerOptions {
   int check_interval = 10;    ///< frames between checks (paper §VII-G)
   double threshold = 0.003;   ///< trigger: NormalizedMse(prediction, goal) above this
-  /// where predictions are compared with the goal (core/metrics.h); the optimizer's loss must
-  /// use the same (FoldOptions::SetGoalFrame sets both)
-  GoalFrame goal_frame = GoalFrame::kWorld;
+  /// where predictions are compared with the goal (core/metrics.h; docs/conventions.md, "Goal
+  /// frame"); the optimizer's loss must use the same (FoldOptions::SetGoalFrame sets both)
+  GoalFrame goal_frame = GoalFrame::kCloth;
   bool correct = true;        ///< false: estimate and predict only (the "no correction" runs)
   /// false: the world waits while a correction is computed. true: the old trajectory keeps
   /// running for ceil(correction wall time / frame time) frames, then the new one takes over

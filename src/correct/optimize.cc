@@ -196,7 +196,7 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
       s.final_mse = GoalMse(g.outcome, goal, o.goal_frame)[0].item<double>();
     }
     if (loss < o.loss_threshold || it >= o.max_iterations ||
-        (o.time_limit_s > 0 && start.Seconds() > o.time_limit_s)) {
+        o.OutOfTime(start)) {
       break;
     }
     auto grad = g.grad * mask;
@@ -309,7 +309,7 @@ CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem*
   auto sigma = torch::tensor(basis.sigma0, torch::kFloat64).to(dtype);
   torch::manual_seed(12345);  // candidates are seeded: the same problem gives the same answer
   for (int it = 0; np > 0 && best_loss >= o.loss_threshold && it < o.cem_iterations; ++it) {
-    if (o.time_limit_s > 0 && start.Seconds() > o.time_limit_s) break;
+    if (o.OutOfTime(start)) break;
     auto params = LimitShiftParams(
         mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma, basis, *p, o);
     params[0] = best;  // the incumbent competes again, so the result never gets worse

@@ -22,6 +22,7 @@
 #include <string>
 
 #include "core/metrics.h"
+#include "core/stopwatch.h"
 #include "predict/predictor.h"
 
 namespace refold::correct {
@@ -41,7 +42,7 @@ struct OptimizerOptions {
   /// does not trigger again at the next check unless the world changes.
   double loss_threshold = 0.0015;
   /// where the predicted outcome is compared with the goal in the loss (core/metrics.h)
-  GoalFrame goal_frame = GoalFrame::kWorld;
+  GoalFrame goal_frame = GoalFrame::kCloth;
   /// Adam: iteration cap and step size (normalized units per frame; a frame moves a hand about
   /// 0.008 units, so one step changes a 100-frame path end by at most 0.05 units ~ 9 mm).
   int max_iterations = 40;
@@ -68,6 +69,10 @@ struct OptimizerOptions {
   /// Wall-clock cap for one correction, seconds (0: none; `--time-limit`). Checked between
   /// iterations, so one iteration may run past it.
   double time_limit_s = 0;
+  /// Whether a correction started at `started` has used up time_limit_s.
+  bool OutOfTime(const Stopwatch& started) const {
+    return time_limit_s > 0 && started.Seconds() > time_limit_s;
+  }
   /// Throws std::invalid_argument naming the field.
   void Validate() const;
 };

@@ -63,7 +63,9 @@ Model ScenarioModel(Scenario scenario, const Material& material,
 /// translation of N(0, translation) meters per axis.
 struct Perturbation {
   double translation = 0.003;  ///< meters (std per axis)
-  double rotation_deg = 1.5;   ///< degrees (std)
+  /// degrees (std): 2.5 matches the paper's undisturbed error without correction, 0.026
+  /// (docs/conventions.md, "Disturbance scenarios"; 1.5 before session 8)
+  double rotation_deg = 2.5;
   void Validate() const;
 };
 

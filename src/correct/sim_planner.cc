@@ -216,11 +216,8 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     fresh = true;
   };
   const int steps = std::min(options_.max_iterations, kMaxSteps);
-  auto out_of_time = [&]() {
-    return options_.time_limit_s > 0 && wall.Seconds() > options_.time_limit_s;
-  };
-  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold && !out_of_time();
-       ++it) {
+  for (int it = 0;
+       np > 0 && it < steps && loss >= options_.loss_threshold && !options_.OutOfTime(wall); ++it) {
     ++s.iterations;
     if (!jacobian_ || jacobian_params_ != params) recompute();
     const Eigen::MatrixXd& jac = *jacobian_;

@@ -28,9 +28,10 @@ struct CorrectionEvalOptions {
 };
 
 /// Runs the experiment; the JSON holds table4.<scenario>.{with_correction,without_correction}
-/// (mean outcome error, cloth lengths), iou.<scenario>.{...} (mean XY-projection IoU),
-/// correction_time_s.{median,max,count} over every correction of the with-correction runs, the
-/// settings and every run.
+/// (mean outcome error, cloth lengths), iou.<scenario>.{...} (mean XY-projection IoU), both in
+/// the fold options' goal frame, by_goal_frame.<world|cloth>.<scenario> (the same runs scored in
+/// each frame), correction_time_s.{median,max,count} over every correction of the
+/// with-correction runs, the settings and every run.
 nlohmann::json RunCorrectionEval(const correct::Models& models, const std::string& dataset_dir,
                                  const CorrectionEvalOptions& options);
 

@@ -97,29 +97,29 @@ assert n == r["manipulations"], (n, r["manipulations"])
 parts = [(t["count"], t["with_correction"]), (t["untriggered_count"], t["untriggered_error"])]
 mean = sum(c * e for c, e in parts if c) / n
 assert abs(mean - r["table4"]["none"]["with_correction"]) < 1e-12, (mean, r["table4"])
-# the table is the world frame's column of the both-frames comparison
-assert r["settings"]["goal_frame"] == "world"
-assert r["by_goal_frame"]["world"]["none"]["outcome_error"] == r["table4"]["none"]
+# the table is the default (cloth) frame's column of the both-frames comparison
+assert r["settings"]["goal_frame"] == "cloth"
+assert r["by_goal_frame"]["cloth"]["none"]["outcome_error"] == r["table4"]["none"]
 PY
     if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
-         --planner sim --goal-frame cloth --correct off --perturb-translation 0.01 \
+         --planner sim --goal-frame world --correct off --perturb-translation 0.01 \
          --out "$tmp/t4off" >"$tmp/out" 2>"$tmp/err"; then
-      python3 - "$tmp/t4off.json" "$tmp/new/dir/t4.json" "$tmp/t4off.md" <<'PY' && pass "eval correction --correct off --goal-frame cloth runs and scores only what it was asked" || fail "eval correction --correct off --goal-frame cloth"
+      python3 - "$tmp/t4off.json" "$tmp/new/dir/t4.json" "$tmp/t4off.md" <<'PY' && pass "eval correction --correct off --goal-frame world runs and scores only what it was asked" || fail "eval correction --correct off --goal-frame world"
 import json, sys
 r, both = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 assert [x["correct"] for x in r["runs"]] == [False], r["runs"]
 assert r["table4"]["none"]["with_correction"] is None
-assert r["settings"]["goal_frame"] == "cloth" and r["settings"]["perturbation"]["translation_m"] == 0.01
+assert r["settings"]["goal_frame"] == "world" and r["settings"]["perturbation"]["translation_m"] == 0.01
 run = r["runs"][0]
-assert run["outcome_error"] == run["cloth"]["outcome_error"] and run["cloth"]["outcome_error"] <= run["world"]["outcome_error"]
-# a larger shift of the start moves the world error, not (much) the cloth one
+assert run["outcome_error"] == run["world"]["outcome_error"] != run["cloth"]["outcome_error"]
+# a larger shift of the start: a larger error where the cloth lies
 b = [x for x in both["runs"] if not x["correct"]][0]
 assert run["world"]["outcome_error"] > b["world"]["outcome_error"], (run, b)
 md = open(sys.argv[3]).read()
-assert "--goal-frame cloth" in md and "--correct off" in md and "goal frame **cloth**" in md
+assert "--goal-frame world" in md and "--correct off" in md and "goal frame **world**" in md
 PY
     else
-      fail "eval correction --correct off (stderr: $(tail -2 "$tmp/err"))"
+      fail "eval correction --correct off --goal-frame world (stderr: $(tail -2 "$tmp/err"))"
     fi
   else
     fail "eval correction into a new folder (stderr: $(tail -2 "$tmp/err"))"

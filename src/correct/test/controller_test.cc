@@ -61,6 +61,7 @@ TEST(Controller, TriggerFiresExactlyWhenThePredictedErrorExceedsTheThreshold) {
   planner.errors = {0.0029, 0.0031, 0.002, 0.02, 0.001, 0.0031, 0.0};
   SimEstimator est;
   ControllerOptions o;
+  o.goal_frame = GoalFrame::kWorld;  // the fake's offsets count whole only there
   FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
   ASSERT_GE(r.checks.size(), 2u);
   std::vector<int> want_free;
@@ -140,8 +141,11 @@ TEST(Controller, AuditSimulatesTheOldAndTheNewRest) {
   ASSERT_GE(r.checks.size(), 2u);
   EXPECT_LT(r.checks[0].audit_error_old, 0);  // no correction, no audit
   ASSERT_TRUE(r.checks[1].corrected);
-  EXPECT_EQ(r.checks[1].audit_error_old, MeanVertexError(open.outcome, s.goal));
-  EXPECT_EQ(r.checks[1].audit_error_new, MeanVertexError(r.outcome, s.goal));
+  auto error = [&](const Points& outcome) {
+    return MeanVertexError(InGoalFrame(outcome, s.goal, o.goal_frame), s.goal);
+  };
+  EXPECT_EQ(r.checks[1].audit_error_old, error(open.outcome));
+  EXPECT_EQ(r.checks[1].audit_error_new, error(r.outcome));
   EXPECT_NE(r.checks[1].audit_error_new, r.checks[1].audit_error_old);
 }
 

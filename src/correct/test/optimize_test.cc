@@ -195,6 +195,7 @@ TEST(OptimizeTrajectory, TrustRegionBoundsTheReleaseShift) {
     const auto before = pr.motions.clone();
     OptimizerOptions o;
     o.method = method;
+    o.goal_frame = GoalFrame::kWorld;  // the tiny net's outcome mostly moves with the release
     o.max_release_shift = bound;
     o.loss_threshold = 1e-30;  // run to the cap
     o.length_weight = 0;
@@ -230,6 +231,7 @@ TEST(OptimizeTrajectory, TotalTrustRegionCountsEarlierCorrections) {
       const auto before = pr.motions.clone();
       OptimizerOptions o;
       o.method = method;
+      o.goal_frame = GoalFrame::kWorld;  // as above
       o.max_release_shift = 0;  // no per-correction bound: only the total one acts
       o.max_total_release_shift = 0.004;
       o.loss_threshold = 1e-30;

@@ -55,12 +55,16 @@ TEST(SimPlanner, CorrectionReachesAGoalAShiftedReleaseMade) {
   const Points goal = c.OpenLoop(c.Shifted({0.02, -0.015, 0}));
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // run every step
+  // where the release point went is read from where the fold lies: the world frame (in the
+  // cloth frame part of a release shift is a shift of the whole cloth, which costs nothing)
+  o.goal_frame = GoalFrame::kWorld;
   SimPlanner planner(c.model, o, c.plan.settle_frames);
   planner.Begin(c.start, goal);
   HandMotions m = c.plan.motions;
   CorrectionSummary s = planner.Correct(c.now, goal, c.plan.motion_frames, &m);
   EXPECT_LT(s.final_mse, 0.1 * s.initial_mse) << s.initial_mse << " -> " << s.final_mse;
-  EXPECT_EQ(s.final_mse, NormalizedMse(c.OpenLoop(m), goal));  // it reports what it returns
+  // it reports what it returns
+  EXPECT_EQ(s.final_mse, NormalizedMse(InGoalFrame(c.OpenLoop(m), goal, o.goal_frame), goal));
   for (size_t f = c.plan.motion_frames; f < m.size(); ++f) EXPECT_EQ(m[f][0].norm(), 0.0);
   Eigen::Vector3d moved = Eigen::Vector3d::Zero();
   for (int f = 0; f < c.plan.motion_frames; ++f) moved += m[f][0] - c.plan.motions[f][0];
@@ -113,7 +117,9 @@ TEST(SimPlanner, MidCourseShapingReachesWhatReleaseShiftsCannot) {
   const CorrectionSummary b = shaped.Correct(c.now, goal, frames, &m_shaped);
   EXPECT_GT(a.initial_mse, 0);
   EXPECT_LT(b.final_mse, 0.5 * a.final_mse) << a.final_mse << " vs " << b.final_mse;
-  EXPECT_EQ(b.final_mse, NormalizedMse(c.OpenLoop(m_shaped), goal));  // it reports what it returns
+  // it reports what it returns
+  EXPECT_EQ(b.final_mse,
+            NormalizedMse(InGoalFrame(c.OpenLoop(m_shaped), goal, o.goal_frame), goal));
   for (size_t f = frames; f < m_shaped.size(); ++f) EXPECT_EQ(m_shaped[f][0].norm(), 0.0);
   // an offset that is zero at the release: the hand's path ends where the release shift puts it
   Eigen::Vector3d end_shaped = Eigen::Vector3d::Zero();
