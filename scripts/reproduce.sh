@@ -70,4 +70,22 @@ $R eval correction "${N[@]}" --realtime --out "$RES/correction-sim-identify-real
 $R eval correction "${N[@]}" --mid-course --scenarios push --out "$RES/correction-sim-midcourse-push-50"
 $R eval correction --models "$M" --dataset "$D/test-main" --count 10 --planner sim --oracle \
     --scenarios push "${W[@]}" --out "$RES/correction-sim-oracle-push-10"
+# session 8: the cloth goal frame and the 2.5 degree start perturbation (the defaults); the
+# uncorrected runs that matched the perturbation and rechecked the slip friction
+C=(--models "$M" --dataset "$D/test-main" --count 50 --correct off)
+$R eval correction "${C[@]}" --perturb-rotation 1.5 --out "$RES/calibration/uncorrected-rot1.5"
+for r in 2.3 2.4 2.5 3.5; do
+  $R eval correction "${C[@]}" --scenarios none --perturb-rotation $r \
+      --out "$RES/calibration/uncorrected-none-rot$r"
+done
+$R eval correction "${C[@]}" --scenarios slip,push --out "$RES/calibration/uncorrected-slip-push-rot2.5"
+$R eval correction "${C[@]}" --scenarios slip --slip-friction 0.2 \
+    --out "$RES/calibration/uncorrected-slip0.2-rot2.5"
+G=(--models "$M" --dataset "$D/test-main" --planner sim --identify-friction)
+$R eval correction "${G[@]}" --count 50 --scenarios none,push \
+    --out "$RES/correction-sim-identify-cloth-none-push-50"
+$R eval correction "${G[@]}" --count 50 --scenarios slip --out "$RES/correction-sim-identify-cloth-slip-50"
+$R eval correction "${G[@]}" --count 10 --realtime --out "$RES/correction-sim-identify-cloth-realtime-10"
+$R eval correction "${G[@]}" --count 10 --scenarios slip,push --time-limit 1 \
+    --out "$RES/correction-sim-identify-cloth-tl1-10"
 $R demo --models "$M" --out "$RES/demo"
