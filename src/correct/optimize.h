@@ -107,7 +107,8 @@ struct CorrectionSummary {
 /// goal [1024, 3], plus w times eq. 5 on motions [B, T, 6] (mean over the `hands` held of the
 /// summed per-frame motion norms; a smoothed norm sqrt(|x|^2 + 1e-12) so the gradient is defined
 /// at zero motion). In the cloth goal frame each outcome is first moved in XY onto the goal's
-/// XY bounding-box centre (OutcomeInGoalFrame). Returns [B].
+/// XY bounding-box centre (OutcomeInGoalFrame); `frame` defaults to the world, eq. 4 as
+/// written. Returns [B].
 torch::Tensor TrajectoryLoss(const torch::Tensor& outcome, const torch::Tensor& motions,
                              const torch::Tensor& goal, double length_weight, int hands,
                              GoalFrame frame = GoalFrame::kWorld);
