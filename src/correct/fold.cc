@@ -136,12 +136,13 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["motion_frames"] = r.motion_frames;
   j["total_frames"] = r.total_frames;
   j["goal_frame"] = ToString(o.goal_frame());
-  const OutcomeScore score = ScoreOutcome(r.outcome, goal, o.goal_frame());
-  j["outcome_error"] = score.error;
-  j["iou"] = score.iou;
   for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
     const OutcomeScore s = ScoreOutcome(r.outcome, goal, f);
     j[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
+    if (f == o.goal_frame()) {
+      j["outcome_error"] = s.error;
+      j["iou"] = s.iou;
+    }
   }
   j["corrections"] = r.corrections();
   j["wall_s"] = r.wall_s;

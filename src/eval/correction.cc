@@ -127,11 +127,15 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   std::vector<double> all_times, all_cpu;
   nlohmann::json runs = nlohmann::json::array();
   const auto t0 = std::chrono::steady_clock::now();
+  const int chosen = static_cast<int>(base.goal_frame());  // the frame of table4 and iou
   for (correct::Scenario sc : options.scenarios) {
     const std::string name = correct::ToString(sc);
-    std::vector<double> err[2], iou[2], times;
-    // both goal frames, for the report's comparison: [frame][with]
+    std::vector<double> times;
+    // the errors and IoUs in both goal frames, for the report's comparison: [frame][with];
+    // err and iou are the chosen frame's
     std::vector<double> frame_err[2][2], frame_iou[2][2];
+    auto& err = frame_err[chosen];
+    auto& iou = frame_iou[chosen];
     // the errors of the manipulations whose run with correction corrected at least once
     // (with, without) and of the rest (never over the trigger: with = without)
     std::vector<double> corrected_err[2], uncorrected_err;
@@ -153,10 +157,6 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
         fo.scenario = sc;
         fo.controller.correct = with == 1;
         correct::FoldResult r = correct::Fold(models, start, m, goal, fo);
-        const correct::OutcomeScore score = correct::ScoreOutcome(r.outcome, goal, fo.goal_frame());
-        const double e = score.error, u = score.iou;
-        err[with].push_back(e);
-        iou[with].push_back(u);
         nlohmann::json by_frame;
         for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
           const correct::OutcomeScore s = correct::ScoreOutcome(r.outcome, goal, f);
@@ -164,6 +164,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
           frame_iou[static_cast<int>(f)][with].push_back(s.iou);
           by_frame[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
         }
+        const double e = err[with].back(), u = iou[with].back();
         auto ct = r.correction_times();
         auto cc = r.correction_cpu_times();
         if (with == 1) {
