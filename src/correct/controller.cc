@@ -52,6 +52,12 @@ int FoldResult::corrections() const {
   return n;
 }
 
+int FoldResult::skipped() const {
+  int n = 0;
+  for (const auto& c : checks) n += c.skipped;
+  return n;
+}
+
 std::vector<double> FoldResult::correction_times() const {
   std::vector<double> t;
   for (const auto& c : checks) {
@@ -203,31 +209,35 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
         const Stopwatch tc;
         CorrectionSummary cs = planner->Correct(est, goal, mf - f, &fresh);
         c.correction_s = tc.Seconds();
-        c.corrected = true;
-        c.correction_iterations = cs.iterations;
-        c.correction_rollouts = cs.rollouts;
-        c.correction_cpu_s = cs.cpu_s;
-        c.predicted_mse_after = cs.final_mse;
-        for (size_t k = 0; k < fresh.size(); ++k) {  // settle frames and idle hands stay zero
-          for (int h = 0; h < 2; ++h) {
-            if (!active[h] || static_cast<int>(k) >= mf - f) fresh[k][h].setZero();
-          }
-        }
-        if (options.audit) {
-          c.audit_error_old = open_loop_error(s, remaining, f);
-          c.audit_error_new = open_loop_error(s, fresh, f);
-        }
-        const int lag = options.realtime
-                            ? static_cast<int>(std::ceil(c.correction_s / options.arc.frame_time))
-                            : 0;
-        if (lag == 0) {
-          std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
+        if (cs.skipped) {
+          c.skipped = true;  // the plan stands; nothing was searched
         } else {
-          pending = true;
-          pending_from = f;
-          apply_at = std::min(f + lag, mf);
-          c.late_frames = apply_at - f;
-          pending_motions = std::move(fresh);
+          c.corrected = true;
+          c.correction_iterations = cs.iterations;
+          c.correction_rollouts = cs.rollouts;
+          c.correction_cpu_s = cs.cpu_s;
+          c.predicted_mse_after = cs.final_mse;
+          for (size_t k = 0; k < fresh.size(); ++k) {  // settle frames and idle hands stay zero
+            for (int h = 0; h < 2; ++h) {
+              if (!active[h] || static_cast<int>(k) >= mf - f) fresh[k][h].setZero();
+            }
+          }
+          if (options.audit) {
+            c.audit_error_old = open_loop_error(s, remaining, f);
+            c.audit_error_new = open_loop_error(s, fresh, f);
+          }
+          const int lag = options.realtime
+                              ? static_cast<int>(std::ceil(c.correction_s / options.arc.frame_time))
+                              : 0;
+          if (lag == 0) {
+            std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
+          } else {
+            pending = true;
+            pending_from = f;
+            apply_at = std::min(f + lag, mf);
+            c.late_frames = apply_at - f;
+            pending_motions = std::move(fresh);
+          }
         }
       }
       r.checks.push_back(c);

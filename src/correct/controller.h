@@ -121,6 +121,8 @@ struct CheckRecord {
   double predicted_mse = 0;      ///< NormalizedMse(prediction, goal) before any correction
   bool triggered = false;        ///< predicted_mse > threshold
   bool corrected = false;        ///< a correction ran
+  /// triggered, but the planner declined to search again (CorrectionSummary::skipped)
+  bool skipped = false;
   double predicted_mse_after = 0;  ///< MSE part of the corrected trajectory's loss (normalized)
   double correction_s = 0;       ///< wall time of the correction
   double correction_cpu_s = 0;   ///< its process CPU time (CorrectionSummary::cpu_s)
@@ -145,6 +147,7 @@ struct FoldResult {
   std::array<int, 2> grasp_vertex = {-1, -1};
   double wall_s = 0;
   int corrections() const;
+  int skipped() const;  ///< checks whose correction the planner declined
   std::vector<double> correction_times() const;
   std::vector<double> correction_cpu_times() const;
 };

@@ -145,6 +145,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
     }
   }
   j["corrections"] = r.corrections();
+  j["corrections_skipped"] = r.skipped();
   j["wall_s"] = r.wall_s;
   nlohmann::json checks = nlohmann::json::array();
   for (const auto& c : r.checks) {
@@ -152,6 +153,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"predicted_error", c.predicted_mse},
                       {"triggered", c.triggered},
                       {"corrected", c.corrected},
+                      {"correction_skipped", c.skipped},
                       {"predicted_error_after", c.predicted_mse_after},
                       {"correction_s", c.correction_s},
                       {"correction_cpu_s", c.correction_cpu_s},

@@ -100,6 +100,9 @@ struct CorrectionSummary {
   double time_s = 0;           ///< wall-clock seconds
   double cpu_s = 0;            ///< process CPU seconds (the wall time inflates on a loaded machine)
   bool converged = false;      ///< final_loss < loss_threshold
+  /// The planner declined to search (SimPlanner: the last correction found no better plan and
+  /// the prediction has not moved away from it since); the motions are unchanged.
+  bool skipped = false;
   std::string message;
 };
 

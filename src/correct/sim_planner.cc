@@ -69,6 +69,7 @@ void SimPlanner::Begin(const Points&, const Points&) {
   jacobian_params_.clear();
   jacobians_ = 0;
   last_prediction_.reset();
+  stall_.reset();
 }
 
 namespace {
@@ -200,6 +201,14 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   auto residual_of = [&](const Points& o) { return Residual(framed(o), goal); };
   double loss = loss_of(*base);
   s.initial_loss = s.initial_mse = loss;
+  if (stall_ && stall_->model == active_ && stall_->params == params &&
+      loss <= (1 + kMinGain) * stall_->loss && 2 * free_frames > stall_->free_frames) {
+    s.skipped = true;  // the same search would stall again
+    s.final_loss = s.final_mse = loss;
+    s.time_s = wall.Seconds();
+    s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+    return s;
+  }
   Eigen::VectorXd r = residual_of(*base);
   // the Jacobian of r: carried from the last correction when the parameters are the same
   bool fresh = false;
@@ -216,8 +225,12 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     fresh = true;
   };
   const int steps = std::min(options_.max_iterations, kMaxSteps);
-  for (int it = 0;
-       np > 0 && it < steps && loss >= options_.loss_threshold && !options_.OutOfTime(wall); ++it) {
+  bool out_of_time = false;
+  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
+    if (options_.OutOfTime(wall)) {
+      out_of_time = true;
+      break;
+    }
     ++s.iterations;
     if (!jacobian_ || jacobian_params_ != params) recompute();
     const Eigen::MatrixXd& jac = *jacobian_;
@@ -255,6 +268,12 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     } else {
       break;
     }
+  }
+  // a search that ran its course without a real gain is not repeated from the same loss
+  if (np > 0 && !out_of_time && loss > (1 - kMinGain) * s.initial_loss) {
+    stall_ = Stall{active_, params, loss, free_frames};
+  } else {
+    stall_.reset();
   }
   *motions = shifted(theta);
   for (int p = 0; p + 1 < nrelease; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);

@@ -11,7 +11,10 @@
 // checks; at rest before the second check): a cloth caught mid-motion is not at rest, and
 // starting it at rest made the model predict errors that were not there. Corrections carry
 // their Jacobian from one check to the next and update it with Broyden's rank-one rule; forward
-// differences recompute it only when a step fails or the held hands change.
+// differences recompute it only when a step fails or the held hands change. A correction that
+// cannot lower the loss by kMinGain (a local minimum of the release points, or a goal they cannot
+// reach) is not searched again until the predicted loss grows by kMinGain or the model or the
+// held hands change: repeating it at every check cost 8 rollouts a time for nothing.
 //
 // It answers the question the learned predictor cannot: with a model whose predictions are
 // good but not exact (it misses the slip and the push it is correcting), does the online cycle
@@ -109,6 +112,15 @@ class SimPlanner : public Planner {
     Points outcome;
   };
   std::optional<Prediction> last_prediction_;
+  /// The last correction, when it stalled (lowered the loss by less than kMinGain): its model,
+  /// parameters and final loss. Corrections from no higher a loss are skipped.
+  struct Stall {
+    int model = -1;
+    std::vector<std::pair<int, int>> params;
+    double loss = 0;
+    int free_frames = 0;
+  };
+  std::optional<Stall> stall_;
   /// Release shift (m, xy per hand) of this manipulation's corrections so far.
   std::array<Eigen::Vector2d, 2> release_shift_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
 };

@@ -194,6 +194,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                         {"world", by_frame["world"]},
                         {"cloth", by_frame["cloth"]},
                         {"corrections", r.corrections()},
+                        {"corrections_skipped", r.skipped()},
                         {"correction_s", ct},
                         {"correction_cpu_s", cc},
                         {"motion_frames", r.motion_frames},
@@ -201,7 +202,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
         if (options.progress) {
           std::cerr << "eval correction: " << name << " seq " << id
                     << (with ? " with" : " without") << " correction: error " << e << ", iou "
-                    << u << ", " << r.corrections() << " corrections, " << r.wall_s << " s\n";
+                    << u << ", " << r.corrections() << " corrections (" << r.skipped()
+                    << " skipped), " << r.wall_s << " s\n";
         }
       }
     }

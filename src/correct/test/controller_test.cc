@@ -20,6 +20,7 @@ class FakePlanner : public Planner {
   std::vector<int> corrected_at, free_frames;
   double shift = 0.0005;
   double sleep_s = 0;
+  bool skip = false;  // decline every correction (CorrectionSummary::skipped)
   Points goal;
 
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override {
@@ -34,8 +35,13 @@ class FakePlanner : public Planner {
     corrected_at.push_back(frame_of_call_.empty() ? -1 : 0);
     free_frames.push_back(free);
     if (sleep_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
-    for (auto& row : *motions) row[0].y() += shift;
     CorrectionSummary s;
+    if (skip) {
+      s.skipped = true;  // it still scribbles, to show the controller ignores its motions
+      for (auto& row : *motions) row[0].y() += shift;
+      return s;
+    }
+    for (auto& row : *motions) row[0].y() += shift;
     s.iterations = 1;
     return s;
   }
@@ -168,6 +174,32 @@ TEST(Controller, CorrectedMotionsRunAndSettleFramesStayZero) {
     EXPECT_EQ(r.executed[f][1].norm(), 0.0) << f;  // hand 1 holds nothing
   }
   EXPECT_GT(MeanVertexError(r.outcome, open.outcome), 0.0);
+}
+
+TEST(Controller, ASkippedCorrectionLeavesThePlanAndCountsAsNone) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.skip = true;
+  planner.sleep_s = 0.05;  // would delay a realtime correction by 2 frames
+  planner.errors = {0.01, 0.01};
+  SimEstimator est;
+  ControllerOptions o;
+  o.realtime = true;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  ASSERT_GE(r.checks.size(), 2u);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_TRUE(r.checks[k].triggered);
+    EXPECT_TRUE(r.checks[k].skipped);
+    EXPECT_FALSE(r.checks[k].corrected);
+    EXPECT_EQ(r.checks[k].late_frames, 0);
+  }
+  EXPECT_EQ(r.corrections(), 0);
+  EXPECT_EQ(r.skipped(), 2);
+  EXPECT_TRUE(r.correction_times().empty());
+  EXPECT_TRUE(r.executed == open.executed);
+  EXPECT_EQ(MeanVertexError(r.outcome, open.outcome), 0.0);
 }
 
 TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewReleasePoint) {

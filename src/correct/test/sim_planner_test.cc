@@ -283,6 +283,49 @@ TEST(SimPlanner, CarriesItsJacobianToTheNextCorrection) {
   EXPECT_LT(warm.final_mse, 2 * cold.final_mse) << warm.final_mse << " vs " << cold.final_mse;
 }
 
+TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
+  Case c;
+  // a goal the release points cannot reach: the path raised mid-course (as above)
+  HandMotions raised = c.plan.motions;
+  const int frames = c.plan.motion_frames;
+  for (int k = 0; k < frames; ++k) {
+    raised[k][0].z() += 0.03 * (std::sin(M_PI * (k + 1) / frames) - std::sin(M_PI * k / frames));
+  }
+  const Points goal = c.OpenLoop(raised);
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;  // run every step
+  // from Begin, corrections from the same state gain less and less, until one gains under
+  // kMinGain
+  auto stalled = [&](SimPlanner* planner, HandMotions* m) {
+    planner->Begin(c.start, goal);
+    *m = c.plan.motions;
+    for (int k = 0; k < 8; ++k) {
+      const CorrectionSummary s = planner->Correct(c.now, goal, frames, m);
+      EXPECT_FALSE(s.skipped) << k;
+      if (s.final_loss > (1 - SimPlanner::kMinGain) * s.initial_loss) return true;
+    }
+    return false;
+  };
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  HandMotions m;
+  ASSERT_TRUE(stalled(&planner, &m));
+  const HandMotions at_stall = m;
+  const CorrectionSummary again = planner.Correct(c.now, goal, frames, &m);
+  EXPECT_TRUE(again.skipped);
+  EXPECT_EQ(again.iterations, 0);
+  EXPECT_LE(again.rollouts, 1) << "at most the rollout of the plan itself";
+  EXPECT_TRUE(m == at_stall);
+  // it searches again once the horizon has halved
+  ASSERT_TRUE(stalled(&planner, &m));
+  EXPECT_FALSE(planner.Correct(c.now, goal, frames / 2, &m).skipped);
+  // or the loss has grown by kMinGain
+  ASSERT_TRUE(stalled(&planner, &m));
+  Points farther = goal;
+  farther.col(2).array() += 0.01f;  // 1 cm higher everywhere
+  EXPECT_FALSE(planner.Correct(c.now, farther, frames, &m).skipped);
+  // (and after Begin: `stalled` begins anew on a stalled planner and expects a search)
+}
+
 TEST(SimPlanner, StopsAtItsTimeLimit) {
   Case c;
   const Points goal = c.OpenLoop(c.Shifted({0.03, 0, 0}));
