@@ -88,4 +88,9 @@ $R eval correction "${G[@]}" --count 50 --scenarios slip --out "$RES/correction-
 $R eval correction "${G[@]}" --count 10 --realtime --out "$RES/correction-sim-identify-cloth-realtime-10"
 $R eval correction "${G[@]}" --count 10 --scenarios slip,push --time-limit 1 \
     --out "$RES/correction-sim-identify-cloth-tl1-10"
+# session 9: not repeating stalled searches (an option: it raised every error)
+for sc in none,push slip; do
+  $R eval correction "${G[@]}" --count 50 --scenarios $sc --skip-stalled \
+      --out "$RES/correction-sim-identify-cloth-skip-stalled-${sc/,/-}-50"
+done
 $R demo --models "$M" --out "$RES/demo"

@@ -25,12 +25,13 @@ struct CommonArgs {
   std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
-  bool identify_friction = false, mid_course = false, oracle = false;
+  bool identify_friction = false, mid_course = false, oracle = false, skip_stalled = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
   double threshold = correct::ControllerOptions{}.threshold;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
+  int rollout_threads = correct::OptimizerOptions{}.rollout_threads;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -76,6 +77,15 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--time-limit", a->time_limit,
                   "cap on one correction's wall time, s: it returns the best plan found so far "
                   "(0: none)");
+  cmd->add_flag("--skip-stalled", a->skip_stalled,
+                "with --planner sim: do not repeat a correction that gained under 10 % until the "
+                "prediction moves away from it or half its horizon has run (fewer stops, larger "
+                "errors on Table IV)");
+  cmd->add_option("--rollout-threads", a->rollout_threads,
+                  "with --planner sim: threads for the rollouts of one correction (the same "
+                  "results for any count; 2 halves a correction's wall time on an otherwise idle "
+                  "2-core machine)")
+      ->capture_default_str();
   cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
                   "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
                   "release points move)");
@@ -113,6 +123,8 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.cem_sigma_mid = a.cem_mid_sigma;
   o.optimizer.time_limit_s = a.time_limit;
+  o.optimizer.rollout_threads = a.rollout_threads;
+  o.optimizer.skip_stalled = a.skip_stalled;
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;
   o.Validate();
@@ -134,6 +146,8 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
   if (a.goal_frame != d.goal_frame) s << " --goal-frame " << a.goal_frame;
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
+  if (a.skip_stalled) s << " --skip-stalled";
+  if (a.rollout_threads != d.rollout_threads) s << " --rollout-threads " << a.rollout_threads;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;

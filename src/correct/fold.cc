@@ -131,6 +131,8 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["identify_friction"] = o.identify_friction;
   j["mid_course"] = o.mid_course;
   j["oracle"] = o.oracle;
+  j["skip_stalled"] = o.optimizer.skip_stalled;
+  j["rollout_threads"] = o.optimizer.rollout_threads;
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;

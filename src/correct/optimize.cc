@@ -82,6 +82,9 @@ void OptimizerOptions::Validate() const {
   if (!(time_limit_s >= 0) || !std::isfinite(time_limit_s)) {
     throw std::invalid_argument("OptimizerOptions.time_limit_s must be finite and >= 0");
   }
+  if (rollout_threads < 1 || rollout_threads > 64) {
+    throw std::invalid_argument("OptimizerOptions.rollout_threads must be in [1, 64]");
+  }
 }
 
 torch::Tensor OutcomeInGoalFrame(const torch::Tensor& outcome, const torch::Tensor& goal,

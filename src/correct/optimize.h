@@ -69,6 +69,16 @@ struct OptimizerOptions {
   /// Wall-clock cap for one correction, seconds (0: none; `--time-limit`). Checked between
   /// iterations, so one iteration may run past it.
   double time_limit_s = 0;
+  /// SimPlanner: rollouts that do not depend on each other (the Jacobian's columns, the full
+  /// and the half step) run side by side on this many threads (`--rollout-threads`). The
+  /// results are the same for any count; with 2 or more the half step is simulated alongside
+  /// the full one even when the full one is taken. 1: one after another, as before.
+  int rollout_threads = 1;
+  /// SimPlanner (`--skip-stalled`): a correction that lowered the loss by less than 10 % is not
+  /// searched again until the loss grows 10 %, the horizon halves, or the model or the held
+  /// hands change (sim_planner.h). Off by default: on the Table IV runs it halved the
+  /// corrections but raised every scenario's error (docs/correction.md).
+  bool skip_stalled = false;
   /// Whether a correction started at `started` has used up time_limit_s.
   bool OutOfTime(const Stopwatch& started) const {
     return time_limit_s > 0 && started.Seconds() > time_limit_s;

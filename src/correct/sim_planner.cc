@@ -5,6 +5,7 @@
 #include <limits>
 #include <optional>
 #include <stdexcept>
+#include <thread>
 
 #include "core/error.h"
 #include "core/metrics.h"
@@ -121,13 +122,39 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
   last_executed_ = executed.size();
 }
 
-Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
+Points SimPlanner::Rollout(const ShapeEstimate& now, const HandMotions& motions) const {
   const Model& model = models_[active_];
   State s = Seeded(active_, now);
   const int from = static_cast<int>(last_executed_);  // the frame `now` was observed at
   RunMotions(model, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_),
              [&](int k) { return TableMotion(from + k); });
-  last_prediction_ = Prediction{now.mesh, motions, active_, s.Positions()};
+  return s.Positions();
+}
+
+std::vector<std::optional<Points>> SimPlanner::Rollouts(
+    const ShapeEstimate& now, const std::vector<HandMotions>& plans) const {
+  std::vector<std::optional<Points>> out(plans.size());
+  auto run = [&](size_t first, size_t stride) {
+    for (size_t k = first; k < plans.size(); k += stride) {
+      try {
+        out[k] = Rollout(now, plans[k]);
+      } catch (const ComputeError&) {
+        out[k].reset();
+      }
+    }
+  };
+  // each rollout is deterministic and owns its state (the step workspace is per thread), so
+  // how they are spread over threads changes nothing but the time
+  const size_t threads = std::min<size_t>(options_.rollout_threads, plans.size());
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < threads; ++t) pool.emplace_back(run, t, threads);
+  run(0, std::max<size_t>(threads, 1));
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
+  last_prediction_ = Prediction{now.mesh, motions, active_, Rollout(now, motions)};
   return last_prediction_->outcome;
 }
 
@@ -177,15 +204,14 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
     return theta;
   };
-  // outcome of theta, or nothing when the rollout diverges
-  auto outcome = [&](const Eigen::VectorXd& theta) -> std::optional<Points> {
-    ++s.rollouts;
-    try {
-      return PredictOutcome(now, shifted(theta));
-    } catch (const ComputeError&) {
-      return std::nullopt;
-    }
+  // outcomes of each theta, side by side; nothing for a rollout that diverges
+  auto outcomes = [&](const std::vector<Eigen::VectorXd>& thetas) {
+    std::vector<HandMotions> plans;
+    for (const auto& t : thetas) plans.push_back(shifted(t));
+    s.rollouts += static_cast<int>(plans.size());
+    return Rollouts(now, plans);
   };
+  auto outcome = [&](const Eigen::VectorXd& theta) { return outcomes({theta})[0]; };
   Eigen::VectorXd theta = Eigen::VectorXd::Zero(np);
   std::optional<Points> base;
   if (last_prediction_ && last_prediction_->model == active_ &&
@@ -201,7 +227,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   auto residual_of = [&](const Points& o) { return Residual(framed(o), goal); };
   double loss = loss_of(*base);
   s.initial_loss = s.initial_mse = loss;
-  if (stall_ && stall_->model == active_ && stall_->params == params &&
+  if (options_.skip_stalled && stall_ && stall_->model == active_ && stall_->params == params &&
       loss <= (1 + kMinGain) * stall_->loss && 2 * free_frames > stall_->free_frames) {
     s.skipped = true;  // the same search would stall again
     s.final_loss = s.final_mse = loss;
@@ -214,10 +240,11 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   bool fresh = false;
   auto recompute = [&]() {
     Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(r.size(), np);
+    std::vector<Eigen::VectorXd> probes(np, theta);
+    for (int p = 0; p < np; ++p) probes[p][p] += kStep;
+    const auto probed = outcomes(probes);
     for (int p = 0; p < np; ++p) {
-      Eigen::VectorXd t = theta;
-      t[p] += kStep;
-      if (auto o = outcome(t)) jac.col(p) = (residual_of(*o) - r) / kStep;
+      if (probed[p]) jac.col(p) = (residual_of(*probed[p]) - r) / kStep;
     }
     jacobian_ = std::move(jac);
     jacobian_params_ = params;
@@ -241,9 +268,14 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     const double before = loss;
     if ((bounded(theta + delta) - theta).norm() < 1e-9) break;  // the trust region is reached
     bool improved = false;
-    for (double scale : {1.0, 0.5}) {  // the full step, else half of it
-      const Eigen::VectorXd cand = bounded(theta + scale * delta);
-      auto o = outcome(cand);
+    // the full step, else half of it; with threads to spare both are simulated at once
+    const std::vector<Eigen::VectorXd> cands = {bounded(theta + delta),
+                                                bounded(theta + 0.5 * delta)};
+    std::vector<std::optional<Points>> tried;
+    if (options_.rollout_threads > 1) tried = outcomes(cands);
+    for (size_t k = 0; k < cands.size(); ++k) {
+      const Eigen::VectorXd& cand = cands[k];
+      const std::optional<Points> o = k < tried.size() ? tried[k] : outcome(cand);
       if (!o) continue;
       const double l = loss_of(*o);
       if (l < loss) {

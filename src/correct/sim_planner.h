@@ -11,10 +11,10 @@
 // checks; at rest before the second check): a cloth caught mid-motion is not at rest, and
 // starting it at rest made the model predict errors that were not there. Corrections carry
 // their Jacobian from one check to the next and update it with Broyden's rank-one rule; forward
-// differences recompute it only when a step fails or the held hands change. A correction that
-// cannot lower the loss by kMinGain (a local minimum of the release points, or a goal they cannot
-// reach) is not searched again until the predicted loss grows by kMinGain or the model or the
-// held hands change: repeating it at every check cost 8 rollouts a time for nothing.
+// differences recompute it only when a step fails or the held hands change. With
+// OptimizerOptions::skip_stalled, a correction that cannot lower the loss by kMinGain is not
+// searched again until the predicted loss grows by kMinGain, the horizon halves, or the model or
+// the held hands change.
 //
 // It answers the question the learned predictor cannot: with a model whose predictions are
 // good but not exact (it misses the slip and the push it is correcting), does the online cycle
@@ -82,6 +82,13 @@ class SimPlanner : public Planner {
  private:
   /// `now` on model `c`, moving with the velocities of that model's twin (at rest without one).
   State Seeded(int c, const ShapeEstimate& now) const;
+  /// The outcome of `motions` from `now` on the active model (PredictOutcome without its
+  /// memory; safe to call from several threads at once).
+  Points Rollout(const ShapeEstimate& now, const HandMotions& motions) const;
+  /// Rollout of each of `plans`, on up to options_.rollout_threads threads; nothing for a plan
+  /// whose rollout diverged.
+  std::vector<std::optional<Points>> Rollouts(const ShapeEstimate& now,
+                                              const std::vector<HandMotions>& plans) const;
   /// The table's motion over manipulation frame `frame` in the predictions and replays (the
   /// known one; zero by default).
   Eigen::Vector2d TableMotion(int frame) const;
@@ -113,7 +120,7 @@ class SimPlanner : public Planner {
   };
   std::optional<Prediction> last_prediction_;
   /// The last correction, when it stalled (lowered the loss by less than kMinGain): its model,
-  /// parameters and final loss. Corrections from no higher a loss are skipped.
+  /// parameters, final loss and free frames (OptimizerOptions::skip_stalled reads it).
   struct Stall {
     int model = -1;
     std::vector<std::pair<int, int>> params;

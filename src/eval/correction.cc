@@ -110,6 +110,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"identify_friction", base.identify_friction},
       {"mid_course", base.mid_course},
       {"oracle", base.oracle},
+      {"skip_stalled", base.optimizer.skip_stalled},
+      {"rollout_threads", base.optimizer.rollout_threads},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -267,6 +269,7 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
                            "points") +
                    (st.value("mid_course", false) ? " and mid-course" : "") +
                    (st.value("identify_friction", false) ? ", friction identified online" : "") +
+                   (st.value("skip_stalled", false) ? ", stalled searches not repeated" : "") +
                    (st.value("oracle", false)
                         ? "; **oracle**: it knows the scenario's friction and table motion)"
                         : ")")

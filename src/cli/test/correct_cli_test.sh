@@ -43,6 +43,7 @@ expect_error "fold negative --cem-mid-sigma" "cem_sigma_mid" "${fold[@]}" --goal
 expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --goal "$tmp/flat.ply" --planner oracle --models "$tmp/none"
 expect_error "fold zero threshold" "threshold must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
 expect_error "fold negative time limit" "time_limit_s must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
+expect_error "fold zero rollout threads" "rollout_threads must be in" "${fold[@]}" --goal "$tmp/flat.ply" --rollout-threads 0 --models "$tmp/none"
 expect_error "fold unknown goal frame" "world or cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
 expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"

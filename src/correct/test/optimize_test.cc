@@ -218,6 +218,9 @@ TEST(OptimizeTrajectory, TrustRegionBoundsTheReleaseShift) {
   OptimizerOptions bad;
   bad.max_release_shift = -1;
   EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  OptimizerOptions no_threads;
+  no_threads.rollout_threads = 0;
+  EXPECT_THROW(no_threads.Validate(), std::invalid_argument);
 }
 
 // The whole-manipulation bound counts what earlier corrections moved: with 0.003 already used

@@ -294,6 +294,7 @@ TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   const Points goal = c.OpenLoop(raised);
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // run every step
+  o.skip_stalled = true;
   // from Begin, corrections from the same state gain less and less, until one gains under
   // kMinGain
   auto stalled = [&](SimPlanner* planner, HandMotions* m) {
@@ -324,6 +325,32 @@ TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   farther.col(2).array() += 0.01f;  // 1 cm higher everywhere
   EXPECT_FALSE(planner.Correct(c.now, farther, frames, &m).skipped);
   // (and after Begin: `stalled` begins anew on a stalled planner and expects a search)
+  // by default it searches again every time
+  o.skip_stalled = false;
+  SimPlanner always(c.model, o, c.plan.settle_frames);
+  ASSERT_TRUE(stalled(&always, &m));
+  EXPECT_FALSE(always.Correct(c.now, goal, frames, &m).skipped);
+}
+
+TEST(SimPlanner, RolloutsOnThreadsChangeNothingButTheTime) {
+  Case c;
+  const Points goal = c.OpenLoop(c.Shifted({0.02, -0.015, 0}));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;  // run every step
+  o.goal_frame = GoalFrame::kWorld;
+  HandMotions serial_m = c.plan.motions, threaded_m = c.plan.motions;
+  SimPlanner serial(c.model, o, c.plan.settle_frames);
+  o.rollout_threads = 3;  // more threads than some batches have rollouts
+  SimPlanner threaded(c.model, o, c.plan.settle_frames);
+  for (SimPlanner* p : {&serial, &threaded}) p->Begin(c.start, goal);
+  const CorrectionSummary a = serial.Correct(c.now, goal, c.plan.motion_frames, &serial_m);
+  const CorrectionSummary b = threaded.Correct(c.now, goal, c.plan.motion_frames, &threaded_m);
+  EXPECT_GT(a.iterations, 0);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.final_loss, b.final_loss);
+  EXPECT_TRUE(serial_m == threaded_m);
+  // the threaded one also simulates each half step its full step made unnecessary
+  EXPECT_GE(b.rollouts, a.rollouts);
 }
 
 TEST(SimPlanner, StopsAtItsTimeLimit) {
