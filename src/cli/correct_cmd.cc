@@ -83,8 +83,8 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
                 "errors on Table IV)");
   cmd->add_option("--rollout-threads", a->rollout_threads,
                   "with --planner sim: threads for the rollouts of one correction (the same "
-                  "results for any count; 2 halves a correction's wall time on an otherwise idle "
-                  "2-core machine)")
+                  "results for any count; 2 made it 1.27x faster on this project's 2-vCPU VM, "
+                  "docs/threading.md)")
       ->capture_default_str();
   cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
                   "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
