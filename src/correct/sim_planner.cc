@@ -302,7 +302,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
   }
   // a search that ran its course without a real gain is not repeated from the same loss
-  if (np > 0 && !out_of_time && loss > (1 - kMinGain) * s.initial_loss) {
+  if (options_.skip_stalled && np > 0 && !out_of_time && loss > (1 - kMinGain) * s.initial_loss) {
     stall_ = Stall{active_, params, loss, free_frames};
   } else {
     stall_.reset();

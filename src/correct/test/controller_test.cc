@@ -35,14 +35,11 @@ class FakePlanner : public Planner {
     corrected_at.push_back(frame_of_call_.empty() ? -1 : 0);
     free_frames.push_back(free);
     if (sleep_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
-    CorrectionSummary s;
-    if (skip) {
-      s.skipped = true;  // it still scribbles, to show the controller ignores its motions
-      for (auto& row : *motions) row[0].y() += shift;
-      return s;
-    }
+    // a skipping fake still scribbles, to show the controller ignores its motions
     for (auto& row : *motions) row[0].y() += shift;
-    s.iterations = 1;
+    CorrectionSummary s;
+    s.skipped = skip;
+    s.iterations = skip ? 0 : 1;
     return s;
   }
 

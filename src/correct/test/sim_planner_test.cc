@@ -37,6 +37,15 @@ struct Case {
     for (int f = 0; f < plan.motion_frames; ++f) m[f][0] += d / plan.motion_frames;
     return m;
   }
+  // the plan's path raised mid-course by up to `height` (m), to the same release point
+  HandMotions Raised(double height) const {
+    HandMotions m = plan.motions;
+    const int frames = plan.motion_frames;
+    for (int k = 0; k < frames; ++k) {
+      m[k][0].z() += height * (std::sin(M_PI * (k + 1) / frames) - std::sin(M_PI * k / frames));
+    }
+    return m;
+  }
 };
 
 TEST(SimPlanner, PredictsTheSimulatorsOwnOutcome) {
@@ -100,12 +109,8 @@ TEST(SimPlanner, InTheClothFrameAPlanThatFoldsRightElsewhereIsLeftAlone) {
 TEST(SimPlanner, MidCourseShapingReachesWhatReleaseShiftsCannot) {
   Case c;
   // the goal: the plan's path raised mid-course by up to 3 cm, to the same release point
-  HandMotions raised = c.plan.motions;
   const int frames = c.plan.motion_frames;
-  for (int k = 0; k < frames; ++k) {
-    raised[k][0].z() += 0.03 * (std::sin(M_PI * (k + 1) / frames) - std::sin(M_PI * k / frames));
-  }
-  const Points goal = c.OpenLoop(raised);
+  const Points goal = c.OpenLoop(c.Raised(0.03));
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // run every step
   SimPlanner release_only(c.model, o, c.plan.settle_frames);
@@ -286,12 +291,8 @@ TEST(SimPlanner, CarriesItsJacobianToTheNextCorrection) {
 TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   Case c;
   // a goal the release points cannot reach: the path raised mid-course (as above)
-  HandMotions raised = c.plan.motions;
   const int frames = c.plan.motion_frames;
-  for (int k = 0; k < frames; ++k) {
-    raised[k][0].z() += 0.03 * (std::sin(M_PI * (k + 1) / frames) - std::sin(M_PI * k / frames));
-  }
-  const Points goal = c.OpenLoop(raised);
+  const Points goal = c.OpenLoop(c.Raised(0.03));
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // run every step
   o.skip_stalled = true;
