@@ -93,4 +93,12 @@ for sc in none,push slip; do
   $R eval correction "${G[@]}" --count 50 --scenarios $sc --skip-stalled \
       --out "$RES/correction-sim-identify-cloth-skip-stalled-${sc/,/-}-50"
 done
+# session 10: one Gauss-Newton step per correction (an option), and realtime runs whose delay
+# counts the whole check (estimate, prediction, correction)
+for sc in none,push slip; do
+  $R eval correction "${G[@]}" --count 50 --scenarios $sc --one-step \
+      --out "$RES/correction-sim-identify-cloth-one-step-${sc/,/-}-50"
+done
+$R eval correction "${G[@]}" --count 10 --realtime --one-step \
+    --out "$RES/correction-sim-identify-cloth-one-step-realtime-10"
 $R demo --models "$M" --out "$RES/demo"

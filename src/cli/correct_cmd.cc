@@ -26,12 +26,14 @@ struct CommonArgs {
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
   bool identify_friction = false, mid_course = false, oracle = false, skip_stalled = false;
+  bool one_step = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
   double threshold = correct::ControllerOptions{}.threshold;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
   int rollout_threads = correct::OptimizerOptions{}.rollout_threads;
+  int max_iterations = correct::OptimizerOptions{}.max_iterations;
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -86,6 +88,14 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
                   "results for any count; 2 made it 1.27x faster on this project's 2-vCPU VM, "
                   "docs/threading.md)")
       ->capture_default_str();
+  cmd->add_flag("--one-step", a->one_step,
+                "with --planner sim: one Gauss-Newton step per correction, checked by one "
+                "rollout, its damping adapted between corrections (cheaper corrections; the next "
+                "check goes on from it)");
+  cmd->add_option("--max-iterations", a->max_iterations,
+                  "cap on one correction's iterations: adam's gradient steps, or the sim "
+                  "planner's Gauss-Newton steps (of which it uses at most 5)")
+      ->capture_default_str();
   cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
                   "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
                   "release points move)");
@@ -125,6 +135,8 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.time_limit_s = a.time_limit;
   o.optimizer.rollout_threads = a.rollout_threads;
   o.optimizer.skip_stalled = a.skip_stalled;
+  o.optimizer.max_iterations = a.max_iterations;
+  o.optimizer.one_step = a.one_step;
   o.rgbd_seed = a.seed;
   o.scenario_options = a.scenario_options;
   o.Validate();
@@ -147,7 +159,9 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.goal_frame != d.goal_frame) s << " --goal-frame " << a.goal_frame;
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
   if (a.skip_stalled) s << " --skip-stalled";
+  if (a.one_step) s << " --one-step";
   if (a.rollout_threads != d.rollout_threads) s << " --rollout-threads " << a.rollout_threads;
+  if (a.max_iterations != d.max_iterations) s << " --max-iterations " << a.max_iterations;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;

@@ -226,9 +226,10 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
             c.audit_error_old = open_loop_error(s, remaining, f);
             c.audit_error_new = open_loop_error(s, fresh, f);
           }
-          const int lag = options.realtime
-                              ? static_cast<int>(std::ceil(c.correction_s / options.arc.frame_time))
-                              : 0;
+          // the world ran on through the whole check: estimate, prediction and correction
+          const double busy_s = c.estimate_s + c.predict_s + c.correction_s;
+          const int lag =
+              options.realtime ? static_cast<int>(std::ceil(busy_s / options.arc.frame_time)) : 0;
           if (lag == 0) {
             std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
           } else {

@@ -101,8 +101,9 @@ struct ControllerOptions {
   GoalFrame goal_frame = GoalFrame::kCloth;
   bool correct = true;        ///< false: estimate and predict only (the "no correction" runs)
   /// false: the world waits while a correction is computed. true: the old trajectory keeps
-  /// running for ceil(correction wall time / frame time) frames, then the new one takes over
-  /// (docs/correction.md: how the two are spliced).
+  /// running for ceil(check wall time / frame time) frames, then the new one takes over; the
+  /// check's time is its estimate's, prediction's and correction's (before session 10 only the
+  /// correction's counted; docs/correction.md: how the two are spliced).
   bool realtime = false;
   ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.

@@ -125,6 +125,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["estimate"] = o.estimate == EstimateKind::kSim ? "sim" : "rgbd";
   j["correct"] = o.controller.correct;
   j["realtime"] = o.controller.realtime;
+  j["realtime_delay"] = "estimate + prediction + correction";  // before session 10: correction
   j["optimizer"] = ToString(o.optimizer.method);
   j["calibration"] = ToString(o.calibration);
   j["planner"] = ToString(o.planner);
@@ -133,6 +134,8 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["oracle"] = o.oracle;
   j["skip_stalled"] = o.optimizer.skip_stalled;
   j["rollout_threads"] = o.optimizer.rollout_threads;
+  j["one_step"] = o.optimizer.one_step;
+  j["max_iterations"] = o.optimizer.max_iterations;
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;

@@ -79,6 +79,13 @@ struct OptimizerOptions {
   /// hands change (sim_planner.h). Off by default: on the Table IV runs it halved the
   /// corrections but raised every scenario's error (docs/correction.md).
   bool skip_stalled = false;
+  /// SimPlanner (`--one-step`, our addition): a correction takes one Gauss-Newton step and
+  /// checks it with one rollout, a real-time iteration in the sense of nonlinear MPC (Diehl et
+  /// al. 2005): the next check continues where it stopped. A step that fails is not retried at
+  /// half length (unless its Jacobian is fresh); the next correction's step is damped more
+  /// instead. A correction then costs one rollout with a carried Jacobian, and one or two
+  /// more than the parameters with a fresh one.
+  bool one_step = false;
   /// Whether a correction started at `started` has used up time_limit_s.
   bool OutOfTime(const Stopwatch& started) const {
     return time_limit_s > 0 && started.Seconds() > time_limit_s;

@@ -1,5 +1,6 @@
 #include "correct/sim_planner.h"
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <limits>
@@ -69,6 +70,7 @@ void SimPlanner::Begin(const Points&, const Points&) {
   jacobian_.reset();
   jacobian_params_.clear();
   jacobians_ = 0;
+  damping_ = kDamping;
   last_prediction_.reset();
   stall_.reset();
 }
@@ -251,7 +253,8 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     ++jacobians_;
     fresh = true;
   };
-  const int steps = std::min(options_.max_iterations, kMaxSteps);
+  const int steps = options_.one_step ? std::min(options_.max_iterations, 1)
+                                      : std::min(options_.max_iterations, kMaxSteps);
   bool out_of_time = false;
   for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
     if (options_.OutOfTime(wall)) {
@@ -263,27 +266,29 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     const Eigen::MatrixXd& jac = *jacobian_;
     // Levenberg-Marquardt damping keeps the step sane where the Jacobian is nearly singular
     Eigen::MatrixXd a = jac.transpose() * jac;
-    a.diagonal() += 0.1 * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);
+    a.diagonal() += damping_ * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);
     const Eigen::VectorXd delta = -a.ldlt().solve(jac.transpose() * r);
     const double before = loss;
     if ((bounded(theta + delta) - theta).norm() < 1e-9) break;  // the trust region is reached
     bool improved = false;
-    // the full step, else half of it; with threads to spare both are simulated at once
-    const std::vector<Eigen::VectorXd> cands = {bounded(theta + delta),
-                                                bounded(theta + 0.5 * delta)};
+    // the full step, else half of it (one_step: the full step only); with threads to spare
+    // both are simulated at once
+    std::vector<Eigen::VectorXd> cands = {bounded(theta + delta)};
+    if (!options_.one_step || fresh) cands.push_back(bounded(theta + 0.5 * delta));
     std::vector<std::optional<Points>> tried;
-    if (options_.rollout_threads > 1) tried = outcomes(cands);
+    if (options_.rollout_threads > 1 && cands.size() > 1) tried = outcomes(cands);
     for (size_t k = 0; k < cands.size(); ++k) {
       const Eigen::VectorXd& cand = cands[k];
       const std::optional<Points> o = k < tried.size() ? tried[k] : outcome(cand);
       if (!o) continue;
       const double l = loss_of(*o);
+      const Eigen::VectorXd step = cand - theta, r_new = residual_of(*o);
+      // Broyden: make the Jacobian exact along the step just taken (one_step learns from a
+      // failed step too, having no second try)
+      if ((l < loss || options_.one_step) && step.squaredNorm() > 0) {
+        *jacobian_ += ((r_new - r) - *jacobian_ * step) * step.transpose() / step.squaredNorm();
+      }
       if (l < loss) {
-        // Broyden: make the Jacobian exact along the step just taken
-        const Eigen::VectorXd step = cand - theta, r_new = residual_of(*o);
-        if (step.squaredNorm() > 0) {
-          *jacobian_ += ((r_new - r) - *jacobian_ * step) * step.transpose() / step.squaredNorm();
-        }
         theta = cand;
         base = o;
         r = r_new;
@@ -291,6 +296,13 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
         improved = true;
         break;
       }
+    }
+    if (options_.one_step) {
+      // shorter steps after a failure; after two in a row the Jacobian is recomputed
+      damping_ = improved ? kDamping : damping_ * 4;
+      if (damping_ > kRecomputeDamping) jacobian_.reset();
+      if (!jacobian_) damping_ = kDamping;
+      break;
     }
     if (improved) {
       fresh = false;

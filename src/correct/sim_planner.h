@@ -14,7 +14,8 @@
 // differences recompute it only when a step fails or the held hands change. With
 // OptimizerOptions::skip_stalled, a correction that cannot lower the loss by kMinGain is not
 // searched again until the predicted loss grows by kMinGain, the horizon halves, or the model or
-// the held hands change.
+// the held hands change. With OptimizerOptions::one_step a correction is a single step checked
+// by a single rollout (a real-time iteration), whose damping adapts between corrections.
 //
 // It answers the question the learned predictor cannot: with a model whose predictions are
 // good but not exact (it misses the slip and the push it is correcting), does the online cycle
@@ -56,6 +57,11 @@ class SimPlanner : public Planner {
   static constexpr int kMaxSteps = 5;
   /// A correction stops after a step that lowers its loss by less than this fraction.
   static constexpr double kMinGain = 0.1;
+  /// Levenberg-Marquardt damping, relative to the diagonal of JᵀJ. With one_step it grows * 4
+  /// after a step that did not lower the loss, for the next correction, and is back to kDamping
+  /// after one that did; past kRecomputeDamping (two failures in a row) the Jacobian is
+  /// recomputed.
+  static constexpr double kDamping = 0.1, kRecomputeDamping = 1;
   /// Forward-difference step of the Jacobian, m.
   static constexpr double kStep = 0.005;
   /// The candidates of `--identify-friction`: a log-spaced grid around the nominal 0.3.
@@ -111,6 +117,7 @@ class SimPlanner : public Planner {
   std::optional<Eigen::MatrixXd> jacobian_;
   std::vector<std::pair<int, int>> jacobian_params_;
   int jacobians_ = 0;
+  double damping_ = kDamping;  ///< the next step's (adapted only with one_step)
   /// The last PredictOutcome: its estimate, motions and result (Correct starts from it).
   struct Prediction {
     Points mesh;

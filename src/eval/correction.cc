@@ -104,6 +104,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"threshold", base.controller.threshold},
       {"check_interval", base.controller.check_interval},
       {"realtime", base.controller.realtime},
+      // what delays a realtime correction (before session 10: the correction alone)
+      {"realtime_delay", "estimate + prediction + correction"},
       {"optimizer", correct::ToString(base.optimizer.method)},
       {"calibration", correct::ToString(base.calibration)},
       {"planner", correct::ToString(base.planner)},
@@ -112,6 +114,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"oracle", base.oracle},
       {"skip_stalled", base.optimizer.skip_stalled},
       {"rollout_threads", base.optimizer.rollout_threads},
+      {"one_step", base.optimizer.one_step},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -127,6 +130,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"arc_height", base.controller.arc.height_scale},
       {"predictor", models.predictor->config().preset}};
   std::vector<double> all_times, all_cpu;
+  std::vector<double> check_times;  // estimate + prediction of every check with correction on
   nlohmann::json runs = nlohmann::json::array();
   const auto t0 = std::chrono::steady_clock::now();
   const int chosen = static_cast<int>(base.goal_frame());  // the frame of table4 and iou
@@ -169,9 +173,14 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
         const double e = err[with].back(), u = iou[with].back();
         auto ct = r.correction_times();
         auto cc = r.correction_cpu_times();
+        std::vector<int> rollouts, frames;  // of each correction, as ct and cc
+        for (const auto& c : r.checks) {
+          if (c.corrected) rollouts.push_back(c.correction_rollouts), frames.push_back(c.frame);
+        }
         if (with == 1) {
           times.insert(times.end(), ct.begin(), ct.end());
           all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
+          for (const auto& c : r.checks) check_times.push_back(c.estimate_s + c.predict_s);
           corrections += r.corrections();
           if (r.corrections() > 0) {
             if (options.runs[0]) {  // the split needs the run without correction
@@ -199,6 +208,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                         {"corrections_skipped", r.skipped()},
                         {"correction_s", ct},
                         {"correction_cpu_s", cc},
+                        {"correction_rollouts", rollouts},
+                        {"correction_frames", frames},
                         {"motion_frames", r.motion_frames},
                         {"wall_s", r.wall_s}});
         if (options.progress) {
@@ -241,6 +252,11 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   report["correction_time_s"] = {
       {"median", Num(Median(all_times))}, {"max", Num(Max(all_times))}, {"count", all_times.size()}};
   report["correction_cpu_s"] = {{"median", Num(Median(all_cpu))}, {"max", Num(Max(all_cpu))}};
+  // what every check costs before any correction: the robot waits for it too, or (realtime)
+  // acts on a state that old
+  report["check_time_s"] = {{"median", Num(Median(check_times))},
+                            {"max", Num(Max(check_times))},
+                            {"count", check_times.size()}};
   report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report["runs"] = runs;
   return report;
@@ -270,12 +286,15 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
                    (st.value("mid_course", false) ? " and mid-course" : "") +
                    (st.value("identify_friction", false) ? ", friction identified online" : "") +
                    (st.value("skip_stalled", false) ? ", stalled searches not repeated" : "") +
+                   (st.value("one_step", false) ? ", **one step per correction**" : "") +
                    (st.value("oracle", false)
                         ? "; **oracle**: it knows the scenario's friction and table motion)"
                         : ")")
              : "optimizer " + st["optimizer"].get<std::string>())
-     << (st["realtime"].get<bool>() ? "; **realtime** (the old trajectory runs while correcting)"
-                                    : "; the world waits while correcting")
+     << (st["realtime"].get<bool>()
+             ? "; **realtime** (the old trajectory runs while the check estimates, predicts and "
+               "corrects)"
+             : "; the world waits while correcting")
      << CalibrationNote(st) << "; goal frame **" << st.value("goal_frame", "world") << "** ("
      << (st.value("goal_frame", "world") == "cloth"
              ? "outcome and goal compared with their XY centres together, as the paper's "
@@ -300,7 +319,14 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << " corrections): median " << f(r["correction_time_s"]["median"], 3) << " s, max "
      << f(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
      << f(r["correction_cpu_s"]["median"], 3) << " s, max " << f(r["correction_cpu_s"]["max"], 3)
-     << " s (wall time includes waiting for a core on a shared machine).\n\n";
+     << " s (wall time includes waiting for a core on a shared machine).";
+  if (r.contains("check_time_s") && r["check_time_s"]["count"].get<int>() > 0) {
+    md << " Every check's estimate and prediction, before any correction ("
+       << r["check_time_s"]["count"].get<int>() << " checks): median "
+       << f(r["check_time_s"]["median"], 3) << " s, max " << f(r["check_time_s"]["max"], 3)
+       << " s wall.";
+  }
+  md << "\n\n";
   if (r.contains("by_goal_frame")) {
     md << "The same runs scored in both goal frames (the trigger and the corrector used the one "
           "above):\n\n| Scenario | world: with | world: without | cloth: with | cloth: "

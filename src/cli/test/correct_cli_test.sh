@@ -44,6 +44,7 @@ expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --go
 expect_error "fold zero threshold" "threshold must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
 expect_error "fold negative time limit" "time_limit_s must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
 expect_error "fold zero rollout threads" "rollout_threads must be in" "${fold[@]}" --goal "$tmp/flat.ply" --rollout-threads 0 --models "$tmp/none"
+expect_error "fold negative iterations" "max_iterations must be >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --max-iterations -1 --models "$tmp/none"
 expect_error "fold unknown goal frame" "world or cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
 expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
@@ -101,6 +102,11 @@ assert abs(mean - r["table4"]["none"]["with_correction"]) < 1e-12, (mean, r["tab
 # the table is the default (cloth) frame's column of the both-frames comparison
 assert r["settings"]["goal_frame"] == "cloth"
 assert r["by_goal_frame"]["cloth"]["none"]["outcome_error"] == r["table4"]["none"]
+# per correction: its rollouts and frame, as its times; every check's own time
+for run in r["runs"]:
+    assert len(run["correction_rollouts"]) == len(run["correction_frames"]) == run["corrections"], run
+    assert all(n >= 1 for n in run["correction_rollouts"]), run
+assert r["check_time_s"]["count"] >= 1 and r["check_time_s"]["median"] > 0, r["check_time_s"]
 PY
     if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
          --planner sim --goal-frame world --correct off --perturb-translation 0.01 \

@@ -19,13 +19,17 @@ class FakePlanner : public Planner {
   std::vector<double> errors;
   std::vector<int> corrected_at, free_frames;
   double shift = 0.0005;
-  double sleep_s = 0;
+  double sleep_s = 0;          // how long a correction takes
+  double predict_sleep_s = 0;  // how long a prediction takes
   bool skip = false;  // decline every correction (CorrectionSummary::skipped)
   Points goal;
 
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override {
     const double e = calls_ < static_cast<int>(errors.size()) ? errors[calls_] : 0.0;
     ++calls_;
+    if (predict_sleep_s > 0) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(predict_sleep_s));
+    }
     Points p = goal;
     p.array() += static_cast<float>(std::sqrt(e) / kNormScale);
     return p;
@@ -224,6 +228,24 @@ TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewRelea
   if (r.checks.size() > 1) {
     EXPECT_GE(r.checks[1].frame, late);
   }
+}
+
+// The world runs on through the whole check, not only through the correction: a slow
+// prediction delays the new trajectory too.
+TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.errors = {0.01};
+  planner.predict_sleep_s = 0.1;  // 2.5 frames of 0.04 s; the correction itself is instant
+  SimEstimator est;
+  ControllerOptions o;
+  o.realtime = true;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  ASSERT_TRUE(r.checks[0].corrected);
+  EXPECT_GE(r.checks[0].predict_s, 0.1);
+  EXPECT_LT(r.checks[0].correction_s, 0.04);
+  EXPECT_GE(r.checks[0].late_frames, 3);
 }
 
 TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {

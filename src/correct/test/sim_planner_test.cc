@@ -288,6 +288,33 @@ TEST(SimPlanner, CarriesItsJacobianToTheNextCorrection) {
   EXPECT_LT(warm.final_mse, 2 * cold.final_mse) << warm.final_mse << " vs " << cold.final_mse;
 }
 
+// --one-step: a correction is one step checked by one rollout, plus one per parameter when the
+// Jacobian is fresh; over several checks the corrections still converge.
+TEST(SimPlanner, OneStepCorrectionsCostOneRolloutWithACarriedJacobian) {
+  Case c;
+  const Points goal = c.OpenLoop(c.Shifted({0.03, 0, 0}));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;
+  o.goal_frame = GoalFrame::kWorld;  // a release shift shows as such (see above)
+  o.one_step = true;
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  planner.Begin(c.start, goal);
+  HandMotions m = c.plan.motions;
+  double first_loss = 0, last_loss = 0;
+  for (int k = 0; k < 5; ++k) {
+    planner.PredictOutcome(c.now, m);  // the check's prediction, which the correction reuses
+    const CorrectionSummary s = planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+    EXPECT_EQ(s.iterations, 1) << k;
+    // one hand: 2 Jacobian columns the first time, then only the step's own rollout
+    EXPECT_EQ(s.rollouts, k == 0 ? 3 : 1) << k;
+    EXPECT_LE(s.final_mse, s.initial_mse) << k;
+    if (k == 0) first_loss = s.initial_mse;
+    last_loss = s.final_mse;
+  }
+  EXPECT_LT(last_loss, 0.1 * first_loss) << first_loss << " -> " << last_loss;
+  EXPECT_EQ(planner.jacobians(), 1);
+}
+
 TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   Case c;
   // a goal the release points cannot reach: the path raised mid-course (as above)
