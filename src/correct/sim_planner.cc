@@ -271,8 +271,8 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     const double before = loss;
     if ((bounded(theta + delta) - theta).norm() < 1e-9) break;  // the trust region is reached
     bool improved = false;
-    // the full step, else half of it (one_step: the full step only); with threads to spare
-    // both are simulated at once
+    // the full step, else half of it (one_step: the full step only, unless the Jacobian is
+    // fresh); with threads to spare both are simulated at once
     std::vector<Eigen::VectorXd> cands = {bounded(theta + delta)};
     if (!options_.one_step || fresh) cands.push_back(bounded(theta + 0.5 * delta));
     std::vector<std::optional<Points>> tried;
@@ -283,8 +283,8 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
       if (!o) continue;
       const double l = loss_of(*o);
       const Eigen::VectorXd step = cand - theta, r_new = residual_of(*o);
-      // Broyden: make the Jacobian exact along the step just taken (one_step learns from a
-      // failed step too, having no second try)
+      // Broyden: make the Jacobian exact along the step just simulated, if it is taken (one_step
+      // learns from a failed step too, having no second try)
       if ((l < loss || options_.one_step) && step.squaredNorm() > 0) {
         *jacobian_ += ((r_new - r) - *jacobian_ * step) * step.transpose() / step.squaredNorm();
       }
