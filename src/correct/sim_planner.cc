@@ -253,8 +253,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     ++jacobians_;
     fresh = true;
   };
-  const int steps = options_.one_step ? std::min(options_.max_iterations, 1)
-                                      : std::min(options_.max_iterations, kMaxSteps);
+  const int steps = std::min(options_.max_iterations, kMaxSteps);  // one_step stops after one
   bool out_of_time = false;
   for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
     if (options_.OutOfTime(wall)) {
@@ -282,13 +281,15 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
       const std::optional<Points> o = k < tried.size() ? tried[k] : outcome(cand);
       if (!o) continue;
       const double l = loss_of(*o);
+      const bool taken = l < loss;
+      // one_step learns from a failed step too, having no second try
+      if (!taken && !options_.one_step) continue;
+      // Broyden: make the Jacobian exact along the step just simulated
       const Eigen::VectorXd step = cand - theta, r_new = residual_of(*o);
-      // Broyden: make the Jacobian exact along the step just simulated, if it is taken (one_step
-      // learns from a failed step too, having no second try)
-      if ((l < loss || options_.one_step) && step.squaredNorm() > 0) {
+      if (step.squaredNorm() > 0) {
         *jacobian_ += ((r_new - r) - *jacobian_ * step) * step.transpose() / step.squaredNorm();
       }
-      if (l < loss) {
+      if (taken) {
         theta = cand;
         base = o;
         r = r_new;
@@ -300,8 +301,10 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     if (options_.one_step) {
       // shorter steps after a failure; after two in a row the Jacobian is recomputed
       damping_ = improved ? kDamping : damping_ * 4;
-      if (damping_ > kRecomputeDamping) jacobian_.reset();
-      if (!jacobian_) damping_ = kDamping;
+      if (damping_ > kRecomputeDamping) {
+        jacobian_.reset();
+        damping_ = kDamping;
+      }
       break;
     }
     if (improved) {

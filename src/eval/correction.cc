@@ -176,11 +176,11 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
         std::vector<int> rollouts, frames;  // of each correction, as ct and cc
         for (const auto& c : r.checks) {
           if (c.corrected) rollouts.push_back(c.correction_rollouts), frames.push_back(c.frame);
+          if (with == 1) check_times.push_back(c.estimate_s + c.predict_s);
         }
         if (with == 1) {
           times.insert(times.end(), ct.begin(), ct.end());
           all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
-          for (const auto& c : r.checks) check_times.push_back(c.estimate_s + c.predict_s);
           corrections += r.corrections();
           if (r.corrections() > 0) {
             if (options.runs[0]) {  // the split needs the run without correction
