@@ -26,7 +26,7 @@ Eigen::Matrix<double, N, 1> Clamp(const Eigen::Matrix<double, N, 1>& v, double r
 }
 
 // (outcome - goal) in normalized units, flattened to 3 n values.
-Eigen::VectorXd Residual(const Points& outcome, const Points& goal) {
+Eigen::VectorXd GoalResidual(const Points& outcome, const Points& goal) {
   Eigen::VectorXd r(3 * outcome.rows());
   for (int i = 0; i < outcome.rows(); ++i) {
     for (int k = 0; k < 3; ++k) r[3 * i + k] = (outcome(i, k) - goal(i, k)) * kNormScale;
@@ -160,144 +160,213 @@ Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& m
   return last_prediction_->outcome;
 }
 
+// The search of one correction: its parameters, the plan they rewrite and the goal it aims at.
+// Per held hand: the release point's shift in x and y (axes 0, 1; spread evenly over the free
+// frames) and, with mid-course shaping, an offset (x, y, z: axes 2-4) of its path that grows as
+// sin(pi k / F); theta holds them in meters.
+class SimPlanner::Search {
+ public:
+  /// `prior`: the manipulation's earlier release shifts (m, per hand), which
+  /// options.max_total_release_shift bounds together with this correction's.
+  Search(const ShapeEstimate& now, int free_frames, bool mid_course, const HandMotions& plan,
+         const Points& goal, const OptimizerOptions& options,
+         const std::array<Eigen::Vector2d, 2>& prior)
+      : free_frames_(free_frames),
+        plan_(plan),
+        goal_(goal),
+        goal_frame_(options.goal_frame),
+        bound_(options.max_release_shift / kNormScale),
+        total_(options.max_total_release_shift / kNormScale),
+        prior_(prior) {
+    for (int h = 0; h < 2 && free_frames > 0; ++h) {
+      if (now.grasped[h] >= 0) params_.push_back({h, 0}), params_.push_back({h, 1});
+    }
+    nrelease_ = static_cast<int>(params_.size());
+    if (mid_course) {
+      for (int p = 0; p < nrelease_; p += 2) {
+        for (int a = 2; a < 5; ++a) params_.push_back({params_[p].first, a});
+      }
+    }
+  }
+
+  const std::vector<std::pair<int, int>>& params() const { return params_; }
+  int size() const { return static_cast<int>(params_.size()); }
+
+  /// The plan with theta applied.
+  HandMotions Plan(const Eigen::VectorXd& theta) const {
+    HandMotions m = plan_;
+    for (int k = 0; k < free_frames_; ++k) {
+      // a sin-shaped mid-course offset: 0 now and at the release
+      const double bump =
+          std::sin(M_PI * (k + 1) / free_frames_) - std::sin(M_PI * k / free_frames_);
+      for (int p = 0; p < size(); ++p) {
+        const auto [h, a] = params_[p];
+        if (a < 2) m[k][h][a] += theta[p] / free_frames_;
+        else m[k][h][a - 2] += theta[p] * bump;
+      }
+    }
+    return m;
+  }
+
+  /// theta inside the trust regions: each release shift in the per-correction ball and, added
+  /// to the earlier shifts, in the manipulation's; each mid-course offset in the per-correction
+  /// ball.
+  Eigen::VectorXd Bounded(Eigen::VectorXd theta) const {
+    for (int p = 0; p + 1 < nrelease_; p += 2) {
+      const int h = params_[p].first;
+      Eigen::Vector2d v = Clamp<2>(theta.segment<2>(p), bound_);
+      if (total_ > 0) v = Clamp<2>(prior_[h] + v, total_) - prior_[h];
+      theta.segment<2>(p) = v;
+    }
+    for (int p = nrelease_; p + 2 < size(); p += 3) {  // a mid-course offset
+      theta.segment<3>(p) = Clamp<3>(theta.segment<3>(p), bound_);
+    }
+    return theta;
+  }
+
+  /// Adds theta's release shifts to `shift` (per hand, m).
+  void AddReleaseShift(const Eigen::VectorXd& theta, std::array<Eigen::Vector2d, 2>* shift) const {
+    for (int p = 0; p + 1 < nrelease_; p += 2) (*shift)[params_[p].first] += theta.segment<2>(p);
+  }
+
+  /// An outcome's loss and residual as it is compared with the goal.
+  double Loss(const Points& outcome) const {
+    return NormalizedMse(InGoalFrame(outcome, goal_, goal_frame_), goal_);
+  }
+  Eigen::VectorXd Residual(const Points& outcome) const {
+    return GoalResidual(InGoalFrame(outcome, goal_, goal_frame_), goal_);
+  }
+
+ private:
+  int free_frames_;
+  HandMotions plan_;
+  const Points& goal_;
+  GoalFrame goal_frame_;
+  double bound_, total_;  // trust regions, m: per correction and per manipulation (0: none)
+  std::array<Eigen::Vector2d, 2> prior_;
+  std::vector<std::pair<int, int>> params_;  // (hand, axis)
+  int nrelease_ = 0;                         // the release shifts come first
+};
+
+// A point of the search: its parameters, outcome, residual to the goal and loss.
+struct SimPlanner::Iterate {
+  Eigen::VectorXd theta;
+  Points outcome;
+  Eigen::VectorXd residual;
+  double loss = 0;
+};
+
+std::vector<std::optional<Points>> SimPlanner::Outcomes(const ShapeEstimate& now,
+                                                        const Search& search,
+                                                        const std::vector<Eigen::VectorXd>& thetas,
+                                                        CorrectionSummary* summary) const {
+  std::vector<HandMotions> plans;
+  for (const auto& t : thetas) plans.push_back(search.Plan(t));
+  summary->rollouts += static_cast<int>(plans.size());
+  return Rollouts(now, plans);
+}
+
+void SimPlanner::RecomputeJacobian(const ShapeEstimate& now, const Search& search,
+                                   const Iterate& at, CorrectionSummary* summary) {
+  const int np = search.size();
+  Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(at.residual.size(), np);
+  std::vector<Eigen::VectorXd> probes(np, at.theta);
+  for (int p = 0; p < np; ++p) probes[p][p] += kStep;
+  const auto probed = Outcomes(now, search, probes, summary);
+  for (int p = 0; p < np; ++p) {
+    if (probed[p]) jac.col(p) = (search.Residual(*probed[p]) - at.residual) / kStep;
+  }
+  jacobian_ = std::move(jac);
+  jacobian_params_ = search.params();
+  ++jacobians_;
+}
+
+bool SimPlanner::Step(const ShapeEstimate& now, const Search& search, const Eigen::VectorXd& delta,
+                      bool fresh, Iterate* at, CorrectionSummary* summary) {
+  // the full step, else half of it (one_step: the full step only, unless the Jacobian is
+  // fresh); with threads to spare both are simulated at once
+  std::vector<Eigen::VectorXd> cands = {search.Bounded(at->theta + delta)};
+  if (!options_.one_step || fresh) cands.push_back(search.Bounded(at->theta + 0.5 * delta));
+  std::vector<std::optional<Points>> tried;
+  if (options_.rollout_threads > 1 && cands.size() > 1) tried = Outcomes(now, search, cands, summary);
+  for (size_t k = 0; k < cands.size(); ++k) {
+    const Eigen::VectorXd& cand = cands[k];
+    const std::optional<Points> o =
+        k < tried.size() ? tried[k] : Outcomes(now, search, {cand}, summary)[0];
+    if (!o) continue;
+    const double l = search.Loss(*o);
+    const bool taken = l < at->loss;
+    // one_step learns from a failed step too, having no second try
+    if (!taken && !options_.one_step) continue;
+    // Broyden: make the Jacobian exact along the step just simulated
+    const Eigen::VectorXd step = cand - at->theta, r_new = search.Residual(*o);
+    if (step.squaredNorm() > 0) {
+      *jacobian_ += ((r_new - at->residual) - *jacobian_ * step) * step.transpose() /
+                    step.squaredNorm();
+    }
+    if (taken) {
+      *at = Iterate{cand, *o, r_new, l};
+      return true;
+    }
+  }
+  return false;
+}
+
 CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
                                       int free_frames, HandMotions* motions) {
   const Stopwatch wall;
   const std::clock_t cpu0 = std::clock();
   CorrectionSummary s;
   s.method = "sim";
-  std::vector<std::pair<int, int>> params;  // (hand, axis) of each parameter
-  for (int h = 0; h < 2 && free_frames > 0; ++h) {
-    if (now.grasped[h] >= 0) params.push_back({h, 0}), params.push_back({h, 1});
-  }
-  const int nrelease = static_cast<int>(params.size());
-  if (mid_course_) {  // axes 2, 3, 4: the mid-course offset's x, y, z
-    for (int p = 0; p < nrelease; p += 2) {
-      for (int a = 2; a < 5; ++a) params.push_back({params[p].first, a});
-    }
-  }
-  const int np = static_cast<int>(params.size());
-  const double bound = options_.max_release_shift / kNormScale;      // m, this correction
-  const double total = options_.max_total_release_shift / kNormScale;  // m, the manipulation
-  // theta (m) -> the motions with hand h's release point moved by theta, spread evenly, and
-  // its path moved by the mid-course offsets
-  auto shifted = [&](const Eigen::VectorXd& theta) {
-    HandMotions m = *motions;
-    for (int k = 0; k < free_frames; ++k) {
-      // a sin-shaped mid-course offset: 0 now and at the release
-      const double bump = std::sin(M_PI * (k + 1) / free_frames) - std::sin(M_PI * k / free_frames);
-      for (int p = 0; p < np; ++p) {
-        const auto [h, a] = params[p];
-        if (a < 2) m[k][h][a] += theta[p] / free_frames;
-        else m[k][h][a - 2] += theta[p] * bump;
-      }
-    }
-    return m;
-  };
-  auto bounded = [&](Eigen::VectorXd theta) {
-    for (int p = 0; p + 1 < nrelease; p += 2) {
-      const int h = params[p].first;
-      Eigen::Vector2d v = Clamp<2>(theta.segment<2>(p), bound);
-      if (total > 0) v = Clamp<2>(release_shift_[h] + v, total) - release_shift_[h];
-      theta.segment<2>(p) = v;
-    }
-    for (int p = nrelease; p + 2 < np; p += 3) {  // a mid-course offset, in the same ball
-      theta.segment<3>(p) = Clamp<3>(theta.segment<3>(p), bound);
-    }
-    return theta;
-  };
-  // outcomes of each theta, side by side; nothing for a rollout that diverges
-  auto outcomes = [&](const std::vector<Eigen::VectorXd>& thetas) {
-    std::vector<HandMotions> plans;
-    for (const auto& t : thetas) plans.push_back(shifted(t));
-    s.rollouts += static_cast<int>(plans.size());
-    return Rollouts(now, plans);
-  };
-  auto outcome = [&](const Eigen::VectorXd& theta) { return outcomes({theta})[0]; };
-  Eigen::VectorXd theta = Eigen::VectorXd::Zero(np);
-  std::optional<Points> base;
-  if (last_prediction_ && last_prediction_->model == active_ &&
-      last_prediction_->motions == *motions && last_prediction_->mesh == now.mesh) {
-    base = last_prediction_->outcome;  // the controller just predicted this plan
-  } else {
-    base = outcome(theta);
-  }
-  if (!base) throw ComputeError("SimPlanner: the rollout of the current plan diverged");
-  // an outcome as it is compared with the goal, its loss and its residual
-  auto framed = [&](const Points& o) { return InGoalFrame(o, goal, options_.goal_frame); };
-  auto loss_of = [&](const Points& o) { return NormalizedMse(framed(o), goal); };
-  auto residual_of = [&](const Points& o) { return Residual(framed(o), goal); };
-  double loss = loss_of(*base);
-  s.initial_loss = s.initial_mse = loss;
-  if (options_.skip_stalled && stall_ && stall_->model == active_ && stall_->params == params &&
-      loss <= (1 + kMinGain) * stall_->loss && 2 * free_frames > stall_->free_frames) {
-    s.skipped = true;  // the same search would stall again
+  auto finish = [&](double loss) {
     s.final_loss = s.final_mse = loss;
+    s.converged = loss < options_.loss_threshold;
     s.time_s = wall.Seconds();
     s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     return s;
-  }
-  Eigen::VectorXd r = residual_of(*base);
-  // the Jacobian of r: carried from the last correction when the parameters are the same
-  bool fresh = false;
-  auto recompute = [&]() {
-    Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(r.size(), np);
-    std::vector<Eigen::VectorXd> probes(np, theta);
-    for (int p = 0; p < np; ++p) probes[p][p] += kStep;
-    const auto probed = outcomes(probes);
-    for (int p = 0; p < np; ++p) {
-      if (probed[p]) jac.col(p) = (residual_of(*probed[p]) - r) / kStep;
-    }
-    jacobian_ = std::move(jac);
-    jacobian_params_ = params;
-    ++jacobians_;
-    fresh = true;
   };
+  const Search search(now, free_frames, mid_course_, *motions, goal, options_, release_shift_);
+  const int np = search.size();
+  Iterate at{Eigen::VectorXd::Zero(np), {}, {}, 0};
+  if (last_prediction_ && last_prediction_->model == active_ &&
+      last_prediction_->motions == *motions && last_prediction_->mesh == now.mesh) {
+    at.outcome = last_prediction_->outcome;  // the controller just predicted this plan
+  } else {
+    std::optional<Points> base = Outcomes(now, search, {at.theta}, &s)[0];
+    if (!base) throw ComputeError("SimPlanner: the rollout of the current plan diverged");
+    at.outcome = std::move(*base);
+  }
+  at.loss = search.Loss(at.outcome);
+  s.initial_loss = s.initial_mse = at.loss;
+  if (options_.skip_stalled && stall_ && stall_->model == active_ &&
+      stall_->params == search.params() && at.loss <= (1 + kMinGain) * stall_->loss &&
+      2 * free_frames > stall_->free_frames) {
+    s.skipped = true;  // the same search would stall again
+    return finish(at.loss);
+  }
+  at.residual = search.Residual(at.outcome);
   const int steps = std::min(options_.max_iterations, kMaxSteps);  // one_step stops after one
   bool out_of_time = false;
-  for (int it = 0; np > 0 && it < steps && loss >= options_.loss_threshold; ++it) {
+  bool fresh = false;  // the Jacobian was computed at this correction and not yet stepped on
+  for (int it = 0; np > 0 && it < steps && at.loss >= options_.loss_threshold; ++it) {
     if (options_.OutOfTime(wall)) {
       out_of_time = true;
       break;
     }
     ++s.iterations;
-    if (!jacobian_ || jacobian_params_ != params) recompute();
+    // the Jacobian: carried from the last correction when the parameters are the same
+    if (!jacobian_ || jacobian_params_ != search.params()) {
+      RecomputeJacobian(now, search, at, &s);
+      fresh = true;
+    }
     const Eigen::MatrixXd& jac = *jacobian_;
     // Levenberg-Marquardt damping keeps the step sane where the Jacobian is nearly singular
     Eigen::MatrixXd a = jac.transpose() * jac;
     a.diagonal() += damping_ * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);
-    const Eigen::VectorXd delta = -a.ldlt().solve(jac.transpose() * r);
-    const double before = loss;
-    if ((bounded(theta + delta) - theta).norm() < 1e-9) break;  // the trust region is reached
-    bool improved = false;
-    // the full step, else half of it (one_step: the full step only, unless the Jacobian is
-    // fresh); with threads to spare both are simulated at once
-    std::vector<Eigen::VectorXd> cands = {bounded(theta + delta)};
-    if (!options_.one_step || fresh) cands.push_back(bounded(theta + 0.5 * delta));
-    std::vector<std::optional<Points>> tried;
-    if (options_.rollout_threads > 1 && cands.size() > 1) tried = outcomes(cands);
-    for (size_t k = 0; k < cands.size(); ++k) {
-      const Eigen::VectorXd& cand = cands[k];
-      const std::optional<Points> o = k < tried.size() ? tried[k] : outcome(cand);
-      if (!o) continue;
-      const double l = loss_of(*o);
-      const bool taken = l < loss;
-      // one_step learns from a failed step too, having no second try
-      if (!taken && !options_.one_step) continue;
-      // Broyden: make the Jacobian exact along the step just simulated
-      const Eigen::VectorXd step = cand - theta, r_new = residual_of(*o);
-      if (step.squaredNorm() > 0) {
-        *jacobian_ += ((r_new - r) - *jacobian_ * step) * step.transpose() / step.squaredNorm();
-      }
-      if (taken) {
-        theta = cand;
-        base = o;
-        r = r_new;
-        loss = l;
-        improved = true;
-        break;
-      }
-    }
+    const Eigen::VectorXd delta = -a.ldlt().solve(jac.transpose() * at.residual);
+    const double before = at.loss;
+    if ((search.Bounded(at.theta + delta) - at.theta).norm() < 1e-9) break;  // the trust region is reached
+    const bool improved = Step(now, search, delta, fresh, &at, &s);
     if (options_.one_step) {
       // shorter steps after a failure; after two in a row the Jacobian is recomputed
       damping_ = improved ? kDamping : damping_ * 4;
@@ -309,7 +378,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
     if (improved) {
       fresh = false;
-      if (loss > (1 - kMinGain) * before) break;  // diminishing returns
+      if (at.loss > (1 - kMinGain) * before) break;  // diminishing returns
     } else if (!fresh) {
       jacobian_.reset();  // a carried or updated Jacobian that fails is recomputed once
     } else {
@@ -317,18 +386,14 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
   }
   // a search that ran its course without a real gain is not repeated from the same loss
-  if (options_.skip_stalled && np > 0 && !out_of_time && loss > (1 - kMinGain) * s.initial_loss) {
-    stall_ = Stall{active_, params, loss, free_frames};
+  if (options_.skip_stalled && np > 0 && !out_of_time && at.loss > (1 - kMinGain) * s.initial_loss) {
+    stall_ = Stall{active_, search.params(), at.loss, free_frames};
   } else {
     stall_.reset();
   }
-  *motions = shifted(theta);
-  for (int p = 0; p + 1 < nrelease; p += 2) release_shift_[params[p].first] += theta.segment<2>(p);
-  s.final_loss = s.final_mse = loss;
-  s.converged = loss < options_.loss_threshold;
-  s.time_s = wall.Seconds();
-  s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
-  return s;
+  *motions = search.Plan(at.theta);
+  search.AddReleaseShift(at.theta, &release_shift_);
+  return finish(at.loss);
 }
 
 }  // namespace refold::correct

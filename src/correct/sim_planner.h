@@ -99,6 +99,22 @@ class SimPlanner : public Planner {
   /// known one; zero by default).
   Eigen::Vector2d TableMotion(int frame) const;
 
+  class Search;    // one correction's parameters, plan and goal (sim_planner.cc)
+  struct Iterate;  // a point of that search
+  /// The outcomes of `thetas` (Rollouts of their plans), counted in `summary`.
+  std::vector<std::optional<Points>> Outcomes(const ShapeEstimate& now, const Search& search,
+                                              const std::vector<Eigen::VectorXd>& thetas,
+                                              CorrectionSummary* summary) const;
+  /// The Jacobian of the residual at `at` by forward differences, one rollout per parameter.
+  void RecomputeJacobian(const ShapeEstimate& now, const Search& search, const Iterate& at,
+                         CorrectionSummary* summary);
+  /// Tries the damped Gauss-Newton step `delta` from `*at`: the full step, and half of it
+  /// unless one_step with a carried Jacobian (`fresh`: computed at this correction). Moves
+  /// `*at` to the first that lowers the loss and returns whether one did. The Jacobian is
+  /// Broyden-updated along the step taken (one_step: along a failed one too).
+  bool Step(const ShapeEstimate& now, const Search& search, const Eigen::VectorXd& delta,
+            bool fresh, Iterate* at, CorrectionSummary* summary);
+
   /// models_[0] is the nominal model; the rest differ only in cloth-table friction.
   std::vector<Model> models_;
   /// Per model: the state its replay of the executed motions reached at the last check (its
