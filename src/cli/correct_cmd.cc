@@ -145,11 +145,17 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
 
 // The common options that differ from their defaults, as command-line text, so a report's
 // command reproduces it.
+constexpr const char* kEstimateHelp =
+    "sim (the simulator's mesh) | rgbd (rendered RGBD -> perception -> VtM + refinement, the "
+    "paper's) | rgbd-model (rendered RGBD -> perception -> the robot's simulator fitted to the "
+    "points)";
+
 std::string NonDefaultOptions(const CommonArgs& a) {
   const CommonArgs d;
   std::ostringstream s;
   s << std::setprecision(6);
   if (a.material != d.material) s << " --material " << a.material;
+  if (a.estimate != d.estimate) s << " --estimate " << a.estimate;
   if (a.planner != d.planner) s << " --planner " << a.planner;
   if (a.identify_friction) s << " --identify-friction";
   if (a.mid_course) s << " --mid-course";
@@ -193,8 +199,7 @@ void AddFold(CLI::App& app) {
       ->required();
   cmd->add_option("--from", a->from, "start mesh (PLY; default: the flat cloth)");
   cmd->add_option("--correct", a->correct, "on | off");
-  cmd->add_option("--estimate", a->estimate, "sim (the simulator's mesh) | rgbd (rendered RGBD "
-                                             "-> perception -> VtM + refinement)");
+  cmd->add_option("--estimate", a->estimate, kEstimateHelp);
   cmd->add_option("--seed", a->seed, "sensor-noise seed of the rgbd path");
   cmd->add_option("--out", a->out, "output folder")->required();
   AddCommon(cmd, a.get());
@@ -272,6 +277,7 @@ void AddEvalCorrection(CLI::App& app) {
   cmd->add_option("--count", a->count, "first-in-sequence test manipulations per scenario");
   cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push");
   cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations");
+  cmd->add_option("--estimate", a->estimate, kEstimateHelp)->capture_default_str();
   cmd->add_option("--perturb-translation", a->perturbation.translation,
                   "start perturbation: standard deviation of the shift per axis, m")
       ->capture_default_str();
@@ -306,7 +312,8 @@ void AddEvalCorrection(CLI::App& app) {
     }
     EnsureParentDirectory(a->out);
     nn::ApplyThreadingPolicy();
-    correct::Models models = correct::Models::Load(a->models, false);
+    correct::Models models =
+        correct::Models::Load(a->models, o.fold.estimate == correct::EstimateKind::kRgbd);
     nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
     std::string command = "refold eval correction --models " + a->models + " --dataset " +
                           a->dataset + " --out " + a->out + " --count " +

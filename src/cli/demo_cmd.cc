@@ -1,10 +1,13 @@
-// `refold demo`: the system on an embedded default. A half fold of the flat cloth is disturbed by
-// the table moving 3 cm along the fold direction (paper §VII-C scenario 3); the shape is
-// estimated from rendered RGBD through perception, VtM and refinement; the fold runs with and
-// without trajectory correction; a small report (Markdown + HTML with the pictures and numbers)
-// is written. Uses the committed compact models (models/vtm, models/predictor).
+// `refold demo`: the system on an embedded default. A corner fold of the flat cloth is disturbed
+// by the table moving 3 cm along the fold direction (paper §VII-C scenario 3); the shape is
+// estimated from rendered RGBD (perception, then the robot's simulator fitted to the points:
+// `rgbd-model`); the simulator planner corrects at a trigger of 0.001; the fold runs with and
+// without correction, and once more through the paper's pipeline with the compact nets (VtM,
+// learned predictor, CEM, trigger 0.003); a small report (Markdown + HTML with the pictures and
+// numbers) is written. Uses the committed compact models (models/vtm, models/predictor).
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <filesystem>
 #include <iomanip>
@@ -30,92 +33,167 @@ std::string Fixed(double x, int p) {
   return s.str();
 }
 
+// One fold of the demo: its label in the report, its options and what it gave.
+struct DemoRun {
+  std::string label;
+  correct::FoldOptions options;
+  correct::FoldResult result;
+  nlohmann::json log;
+  cv::Scalar color;  ///< its curve in the Fig. 7 plot (the first two runs)
+  bool dashed = false;
+};
+
+std::string EstimateWords(correct::EstimateKind k) {
+  switch (k) {
+    case correct::EstimateKind::kRgbd:
+      return "rendered RGBD -> GrabCut segmentation -> points -> voxels -> VtM + refinement with "
+             "the tracker";
+    case correct::EstimateKind::kRgbdModel:
+      return "rendered RGBD -> GrabCut segmentation -> points; the robot's simulator replays its "
+             "motions and is fitted to the points";
+    case correct::EstimateKind::kSim: return "the simulator's mesh";
+  }
+  return "";
+}
+
+std::string PlannerWords(const correct::FoldOptions& o) {
+  if (o.planner == correct::PlannerKind::kSim) {
+    return "the robot's simulator, friction identified online, one Gauss-Newton step per "
+           "correction";
+  }
+  return "the learned predictor (compact), " + correct::ToString(o.optimizer.method);
+}
+
 void AddDemo(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "demo", "Fold under external interference with RGBD estimation, with and without "
               "trajectory correction; writes a report");
   struct Args {
-    std::string models = correct::DefaultModelsDir(), out = "demo", estimate = "rgbd";
-    std::string manipulation = "1 -1 1 1 -1.4 0", scenario = "push", optimizer = "cem";
-    bool calibrate = false, reference = false;
+    std::string models = correct::DefaultModelsDir(), out = "demo", estimate = "rgbd-model";
+    std::string manipulation = "1 1 nan nan -1.6 -0.4", scenario = "push", optimizer = "cem";
+    std::string planner = "sim";
+    double threshold = 0.001;
+    bool calibrate = false, reference = false, skip_paper = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--models", a->models, "folder with vtm/ and predictor/")->capture_default_str();
   cmd->add_option("--out", a->out, "report folder")->capture_default_str();
-  cmd->add_option("--estimate", a->estimate, "rgbd | sim")->capture_default_str();
+  cmd->add_option("--estimate", a->estimate, "rgbd-model | rgbd | sim")->capture_default_str();
+  cmd->add_option("--planner", a->planner,
+                  "sim (the robot's simulator) | net (the learned predictor)")
+      ->capture_default_str();
+  cmd->add_option("--threshold", a->threshold,
+                  "trigger MSE (the paper's is 0.003; docs/conventions.md says why 0.001)")
+      ->capture_default_str();
   cmd->add_option("--manipulation", a->manipulation, "the fold")->capture_default_str();
   cmd->add_option("--scenario", a->scenario, "none | slip | push")->capture_default_str();
-  cmd->add_option("--optimizer", a->optimizer, "adam | cem")->capture_default_str();
+  cmd->add_option("--optimizer", a->optimizer, "adam | cem (the net planner's)")
+      ->capture_default_str();
   cmd->add_flag("--calibrate", a->calibrate,
                 "remove the predictor's error on the initial plan (see refold fold --help)");
   cmd->add_flag("--reference", a->reference,
                 "remove the predictor's error on a simulated rollout of the plan at every check "
                 "(see refold fold --help)")
       ->excludes("--calibrate");
+  cmd->add_flag("--skip-paper", a->skip_paper,
+                "leave out the third fold, the paper's pipeline with the compact nets (rgbd "
+                "estimate through VtM, learned predictor, CEM, trigger 0.003)");
   cmd->callback([a]() {
     const auto t0 = std::chrono::steady_clock::now();
     correct::FoldOptions o;
     o.scenario = correct::ParseScenario(a->scenario);
     o.estimate = correct::ParseEstimateKind(a->estimate);
+    o.planner = correct::ParsePlannerKind(a->planner);
     o.optimizer.method = correct::ParseMethod(a->optimizer);
     o.calibration = correct::CalibrationFromFlags(a->calibrate, a->reference);
+    if (!(a->threshold > 0) || !std::isfinite(a->threshold)) {
+      throw InputError("--threshold must be a finite number > 0");
+    }
+    o.SetTrigger(a->threshold);
+    if (o.planner == correct::PlannerKind::kSim) {
+      o.identify_friction = true;
+      o.optimizer.one_step = true;
+    }
+    o.Validate();
     const Manipulation m = Manipulation::Parse(a->manipulation);
+    std::vector<DemoRun> runs(2);
+    runs[0] = {"with correction", o, {}, {}, cv::Scalar(200, 80, 0), false};
+    runs[1] = {"without correction", o, {}, {}, cv::Scalar(0, 0, 200), true};
+    runs[0].options.controller.correct = true;
+    runs[1].options.controller.correct = false;
+    if (!a->skip_paper) {
+      correct::FoldOptions paper;
+      paper.scenario = o.scenario;
+      paper.estimate = correct::EstimateKind::kRgbd;
+      paper.planner = correct::PlannerKind::kNet;
+      paper.optimizer.method = correct::Method::kCem;
+      runs.push_back({"paper's pipeline, with correction", paper, {}, {}, {}, false});
+    }
+    bool need_vtm = false;
+    for (const auto& r : runs) need_vtm |= r.options.estimate == correct::EstimateKind::kRgbd;
     EnsureDirectory(a->out);
     nn::ApplyThreadingPolicy();
-    correct::Models models =
-        correct::Models::Load(a->models, o.estimate == correct::EstimateKind::kRgbd);
+    correct::Models models = correct::Models::Load(a->models, need_vtm);
     const Points start = FlatCloth();
     // the goal: the same fold, undisturbed, open loop
     Model plain = BuildModel(o.material);
     const Points goal =
         correct::RunFold(plain, start, m, start, {}, o.controller, nullptr, nullptr).outcome;
-    std::cerr << "demo: goal simulated; folding with correction...\n";
-    correct::FoldOptions with = o, without = o;
-    with.controller.correct = true;
-    without.controller.correct = false;
-    correct::FoldResult rw = correct::Fold(models, start, m, goal, with);
-    std::cerr << "demo: ... and without\n";
-    correct::FoldResult ro = correct::Fold(models, start, m, goal, without);
+    std::cerr << "demo: goal simulated\n";
+    for (auto& r : runs) {
+      std::cerr << "demo: folding, " << r.label << "...\n";
+      r.result = correct::Fold(models, start, m, goal, r.options);
+      r.log = correct::FoldLog(r.result, goal, r.options);
+    }
     const fs::path out(a->out);
     WriteGridMeshPly((out / "goal.ply").string(), goal);
-    WriteGridMeshPly((out / "outcome_with.ply").string(), rw.outcome);
-    WriteGridMeshPly((out / "outcome_without.ply").string(), ro.outcome);
-    nlohmann::json lw = correct::FoldLog(rw, goal, with), lo = correct::FoldLog(ro, goal, without);
-    WriteJsonFile((out / "log.json").string(),
-                  {{"manipulation", m.ToString()}, {"with_correction", lw},
-                   {"without_correction", lo}});
+    WriteGridMeshPly((out / "outcome_with.ply").string(), runs[0].result.outcome);
+    WriteGridMeshPly((out / "outcome_without.ply").string(), runs[1].result.outcome);
+    if (runs.size() > 2) WriteGridMeshPly((out / "outcome_paper.ply").string(), runs[2].result.outcome);
+    nlohmann::json log = {{"manipulation", m.ToString()},
+                          {"with_correction", runs[0].log},
+                          {"without_correction", runs[1].log}};
+    if (runs.size() > 2) log["paper_pipeline"] = runs[2].log;
+    WriteJsonFile((out / "log.json").string(), log);
+    // Fig. 7 compares the two runs of one configuration (the paper's row has its own trigger
+    // and a scale of its own)
+    std::vector<correct::ErrorSeries> series;
+    for (size_t k = 0; k < 2; ++k) {
+      series.push_back(correct::SeriesOf(runs[k].result, runs[k].label, runs[k].color, runs[k].dashed));
+    }
     WritePng((out / "errors.png").string(),
-             correct::PlotErrors(
-                 {correct::SeriesOf(rw, "with correction", cv::Scalar(200, 80, 0), false),
-                  correct::SeriesOf(ro, "without correction", cv::Scalar(0, 0, 200), true)},
-                 o.controller.threshold, "scenario " + a->scenario + ", estimate " + a->estimate));
+             correct::PlotErrors(series, o.controller.threshold,
+                                 "scenario " + a->scenario + ", estimate " + a->estimate));
     WritePng((out / "filmstrip_with.png").string(),
-             correct::Filmstrip(rw, goal, 5, "with correction"));
+             correct::Filmstrip(runs[0].result, goal, 5, "with correction"));
     WritePng((out / "filmstrip_without.png").string(),
-             correct::Filmstrip(ro, goal, 5, "without correction"));
+             correct::Filmstrip(runs[1].result, goal, 5, "without correction"));
     RenderOptions rop;
     rop.extent = 0.40;
     rop.fixed_centre = true;
     rop.title = "goal";
-    cv::Mat g = RenderMeshPanels(goal, rop);
-    rop.title = "with correction";
-    cv::Mat w = RenderMeshPanels(rw.outcome, rop);
-    rop.title = "without correction";
-    cv::Mat n = RenderMeshPanels(ro.outcome, rop);
-    WritePng((out / "outcomes.png").string(), Tile({g, w, n}));
-    auto times = rw.correction_times();
-    double tmax = 0, tsum = 0;
-    for (double t : times) {
-      tmax = std::max(tmax, t);
-      tsum += t;
+    std::vector<cv::Mat> panels = {RenderMeshPanels(goal, rop)};
+    for (const auto& r : runs) {
+      rop.title = r.label;
+      panels.push_back(RenderMeshPanels(r.result.outcome, rop));
     }
-    double est_err = 0;
-    int est_n = 0;
-    for (const auto& c : rw.checks) {
-      if (c.estimate_error >= 0) {
-        est_err += c.estimate_error;
-        ++est_n;
+    WritePng((out / "outcomes.png").string(), Tile(panels));
+    // per run: corrections, their mean and max time, the mean estimation error at the checks
+    struct Stats {
+      double tmean = 0, tmax = 0, est = -1;
+    };
+    std::vector<Stats> stats;
+    for (const auto& r : runs) {
+      Stats st;
+      const auto times = r.result.correction_times();
+      for (double t : times) st.tmax = std::max(st.tmax, t), st.tmean += t / times.size();
+      double sum = 0;
+      int n = 0;
+      for (const auto& c : r.result.checks) {
+        if (c.estimate_error >= 0) sum += c.estimate_error, ++n;
       }
+      if (n > 0) st.est = sum / n;
+      stats.push_back(st);
     }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -123,45 +201,64 @@ void AddDemo(CLI::App& app) {
     md << "# refold demo\n\n"
        << "Manipulation `" << m.ToString() << "` on the flat cloth; scenario **" << a->scenario
        << "** (push: the table moves 3 cm along the fold direction from frame 10 to half the "
-       << "motion); estimate **" << a->estimate << "**"
-       << (o.estimate == correct::EstimateKind::kRgbd
-               ? " (rendered RGBD -> GrabCut segmentation -> points -> voxels -> VtM + refinement "
-                 "with the tracker)"
-               : " (the simulator's mesh)")
-       << "; optimizer " << a->optimizer << "; models `" << a->models << "`.\n"
-       << "The goal is the same fold simulated without disturbance.\n\n"
-       << "| | with correction | without correction |\n| --- | --- | --- |\n"
-       << "| outcome error (cloth lengths) | " << Fixed(lw["outcome_error"], 4) << " | "
-       << Fixed(lo["outcome_error"], 4) << " |\n"
-       << "| IoU with the goal (XY projection) | " << Fixed(lw["iou"], 3) << " | "
-       << Fixed(lo["iou"], 3) << " |\n"
-       << "| corrections | " << rw.corrections() << " | 0 |\n\n"
-       << "Correction time: mean " << Fixed(times.empty() ? 0 : tsum / times.size(), 3)
-       << " s, max " << Fixed(tmax, 3) << " s. Mean estimation error at the checks: "
-       << (est_n ? Fixed(est_err / est_n, 4) : std::string("n/a")) << " cloth lengths. "
-       << "Total time " << Fixed(wall, 1) << " s.\n\n"
+       << "motion). The goal is the same fold simulated without disturbance; models `"
+       << a->models << "`.\n\n"
+       << "- **with / without correction**: estimate **" << a->estimate << "** ("
+       << EstimateWords(o.estimate) << "); planner: " << PlannerWords(o) << "; trigger MSE > "
+       << a->threshold << (a->threshold != 0.003 ? " (the paper's: 0.003)" : "") << ".\n";
+    if (runs.size() > 2) {
+      md << "- **paper's pipeline**: estimate rgbd (" << EstimateWords(correct::EstimateKind::kRgbd)
+         << "); planner: " << PlannerWords(runs[2].options)
+         << "; trigger MSE > 0.003. Our compact nets are far less accurate than the paper's "
+            "(docs/results/README.md), which is why this path is not the demo's default.\n";
+    }
+    md << "\n| |";
+    for (const auto& r : runs) md << " " << r.label << " |";
+    md << "\n| --- |";
+    for (size_t k = 0; k < runs.size(); ++k) md << " --- |";
+    auto row = [&](const std::string& name, auto cell) {
+      md << "\n| " << name << " |";
+      for (size_t k = 0; k < runs.size(); ++k) md << " " << cell(k) << " |";
+    };
+    row("outcome error (cloth lengths)", [&](size_t k) { return Fixed(runs[k].log["outcome_error"], 4); });
+    row("IoU with the goal (XY projection)", [&](size_t k) { return Fixed(runs[k].log["iou"], 3); });
+    row("corrections", [&](size_t k) { return std::to_string(runs[k].result.corrections()); });
+    row("correction time, mean / max (s)", [&](size_t k) {
+      return runs[k].result.corrections() ? Fixed(stats[k].tmean, 2) + " / " + Fixed(stats[k].tmax, 2)
+                                          : std::string("—");
+    });
+    row("mean estimation error at the checks (cloth lengths)", [&](size_t k) {
+      return stats[k].est >= 0 ? Fixed(stats[k].est, 4) : std::string("n/a");
+    });
+    md << "\n\nTotal time " << Fixed(wall, 1) << " s.\n\n"
        << "![outcomes](outcomes.png)\n\n"
-       << "Predicted error to the goal at each check (paper Fig. 7):\n\n![errors](errors.png)\n\n"
+       << "Predicted error to the goal at each check, with and without correction (paper Fig. 7):\n\n![errors](errors.png)\n\n"
        << "![with](filmstrip_with.png)\n\n![without](filmstrip_without.png)\n";
     AtomicWriteString((out / "report.md").string(), md.str());
     std::ostringstream html;
     html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>refold demo</title></head>"
          << "<body style=\"font-family:sans-serif;max-width:1300px\"><h1>refold demo</h1>"
          << "<p>Manipulation <code>" << m.ToString() << "</code>, scenario <b>" << a->scenario
-         << "</b>, estimate <b>" << a->estimate << "</b>, optimizer " << a->optimizer << ".</p>"
-         << "<table border=1 cellpadding=4><tr><th></th><th>with correction</th><th>without</th>"
-         << "</tr><tr><td>outcome error (cloth lengths)</td><td>" << Fixed(lw["outcome_error"], 4)
-         << "</td><td>" << Fixed(lo["outcome_error"], 4) << "</td></tr><tr><td>IoU</td><td>"
-         << Fixed(lw["iou"], 3) << "</td><td>" << Fixed(lo["iou"], 3)
-         << "</td></tr><tr><td>corrections</td><td>" << rw.corrections()
-         << "</td><td>0</td></tr></table><p>Correction time max " << Fixed(tmax, 3)
-         << " s; total " << Fixed(wall, 1) << " s.</p>"
+         << "</b>; estimate <b>" << a->estimate << "</b> (" << EstimateWords(o.estimate)
+         << "); planner: " << PlannerWords(o) << "; trigger MSE &gt; " << a->threshold << ".</p>"
+         << "<table border=1 cellpadding=4><tr><th></th>";
+    for (const auto& r : runs) html << "<th>" << r.label << "</th>";
+    html << "</tr><tr><td>outcome error (cloth lengths)</td>";
+    for (const auto& r : runs) html << "<td>" << Fixed(r.log["outcome_error"], 4) << "</td>";
+    html << "</tr><tr><td>IoU</td>";
+    for (const auto& r : runs) html << "<td>" << Fixed(r.log["iou"], 3) << "</td>";
+    html << "</tr><tr><td>corrections</td>";
+    for (const auto& r : runs) html << "<td>" << r.result.corrections() << "</td>";
+    html << "</tr></table><p>Total " << Fixed(wall, 1) << " s.</p>"
          << "<img src=\"outcomes.png\"><br><img src=\"errors.png\"><br>"
          << "<img src=\"filmstrip_with.png\"><br><img src=\"filmstrip_without.png\"></body></html>\n";
     AtomicWriteString((out / "report.html").string(), html.str());
-    std::cout << "demo: outcome error " << Fixed(lw["outcome_error"], 4)
-              << " with correction, " << Fixed(lo["outcome_error"], 4) << " without; report: "
-              << fs::absolute(out / "report.html").string() << " (and report.md)\n";
+    std::cout << "demo: outcome error " << Fixed(runs[0].log["outcome_error"], 4)
+              << " with correction, " << Fixed(runs[1].log["outcome_error"], 4) << " without";
+    if (runs.size() > 2) {
+      std::cout << ", " << Fixed(runs[2].log["outcome_error"], 4) << " by the paper's pipeline";
+    }
+    std::cout << "; report: " << fs::absolute(out / "report.html").string() << " (and report.md)\n";
   });
 }
 

@@ -193,6 +193,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       CheckRecord c;
       c.frame = f;
       const Stopwatch te;
+      estimator->Executed(r.executed);
       ShapeEstimate est = estimator->Estimate(model, s);
       c.estimate_s = te.Seconds();
       c.estimate_error = est.truth_error;

@@ -42,6 +42,10 @@ class Estimator {
   virtual ~Estimator() = default;
   /// Called once before a manipulation with the known start mesh (world).
   virtual void Begin(const Points& start_mesh) {}
+  /// Called before each Estimate with every motion the robot has executed since the
+  /// manipulation began (one row per frame): estimators that track the cloth with a model of
+  /// the robot's own motions (ModelTrackingEstimator) look here.
+  virtual void Executed(const HandMotions& executed) {}
   /// The shape of the simulated scene now (the estimator may only look, not touch).
   virtual ShapeEstimate Estimate(const Model& model, const State& state) = 0;
 };

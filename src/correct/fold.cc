@@ -37,7 +37,17 @@ Models Models::Load(const std::string& dir, bool need_vtm) {
 EstimateKind ParseEstimateKind(const std::string& name) {
   if (name == "sim") return EstimateKind::kSim;
   if (name == "rgbd") return EstimateKind::kRgbd;
-  throw InputError("unknown estimate path '" + name + "' (known: sim, rgbd)");
+  if (name == "rgbd-model") return EstimateKind::kRgbdModel;
+  throw InputError("unknown estimate path '" + name + "' (known: sim, rgbd, rgbd-model)");
+}
+
+std::string ToString(EstimateKind k) {
+  switch (k) {
+    case EstimateKind::kSim: return "sim";
+    case EstimateKind::kRgbd: return "rgbd";
+    case EstimateKind::kRgbdModel: return "rgbd-model";
+  }
+  return "?";
 }
 
 PlannerKind ParsePlannerKind(const std::string& name) {
@@ -84,7 +94,8 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
   // the robot's own simulator: nominal friction, no disturbance (built only when used)
   std::optional<Model> nominal;
-  if (o.planner == PlannerKind::kSim || o.calibration == Calibration::kReference) {
+  if (o.planner == PlannerKind::kSim || o.calibration == Calibration::kReference ||
+      o.estimate == EstimateKind::kRgbdModel) {
     nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
   }
   std::unique_ptr<Planner> raw;
@@ -104,11 +115,14 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     planner.SetReference(SimulateReference(*nominal, start, m, o.controller));
   }
   SimEstimator sim;
-  std::unique_ptr<RgbdEstimator> rgbd;
+  std::unique_ptr<Estimator> rgbd;
   Estimator* est = &sim;
   if (o.estimate == EstimateKind::kRgbd) {
     if (!models.vtm) throw InputError("models: the rgbd estimate path needs MODELS_DIR/vtm");
     rgbd = std::make_unique<RgbdEstimator>(models.vtm.get(), o.rgbd_seed);
+    est = rgbd.get();
+  } else if (o.estimate == EstimateKind::kRgbdModel) {
+    rgbd = std::make_unique<ModelTrackingEstimator>(*nominal, o.rgbd_seed);
     est = rgbd.get();
   }
   return RunFold(model, start, m, goal, d, o.controller, est, &planner);
@@ -122,7 +136,7 @@ OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame f
 nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& o) {
   nlohmann::json j;
   j["scenario"] = ToString(o.scenario);
-  j["estimate"] = o.estimate == EstimateKind::kSim ? "sim" : "rgbd";
+  j["estimate"] = ToString(o.estimate);
   j["correct"] = o.controller.correct;
   j["realtime"] = o.controller.realtime;
   j["realtime_delay"] = "estimate + prediction + correction";  // before session 10: correction

@@ -11,6 +11,7 @@
 #include "correct/calibration.h"
 #include "correct/controller.h"
 #include "correct/rgbd_estimator.h"
+#include "correct/tracking_estimator.h"
 #include "estimate/vtm.h"
 #include "predict/predictor.h"
 
@@ -27,7 +28,9 @@ struct Models {
 /// The repository's committed compact models (SOURCE_DIR/models).
 std::string DefaultModelsDir();
 
-enum class EstimateKind { kSim, kRgbd };
+/// kSim: the simulator's own mesh; kRgbd: perception + VtM + tracker (the paper's path);
+/// kRgbdModel: perception + the robot's simulator fitted to the points (tracking_estimator.h).
+enum class EstimateKind { kSim, kRgbd, kRgbdModel };
 /// The predictor and optimizer of the checks: the learned predictor (NetPlanner, the paper) or
 /// the robot's own simulator (SimPlanner, a baseline; sim_planner.h).
 enum class PlannerKind { kNet, kSim };
@@ -36,8 +39,9 @@ PlannerKind ParsePlannerKind(const std::string& name);
 std::string ToString(PlannerKind k);
 /// The calibration the CLI flags `--calibrate` and `--reference` ask for (at most one is set).
 Calibration CalibrationFromFlags(bool calibrate, bool reference);
-/// "sim" or "rgbd"; InputError otherwise.
+/// "sim", "rgbd" or "rgbd-model"; InputError otherwise.
 EstimateKind ParseEstimateKind(const std::string& name);
+std::string ToString(EstimateKind k);
 
 struct FoldOptions {
   Scenario scenario = Scenario::kNone;

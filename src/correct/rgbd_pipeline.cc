@@ -26,7 +26,6 @@ struct RgbdPipeline::Impl {
 
 RgbdPipeline::RgbdPipeline(const estimate::VtmModel* vtm, uint64_t seed)
     : impl_(std::make_unique<Impl>()) {
-  if (vtm == nullptr) throw std::invalid_argument("RgbdPipeline: no VtM model");
   impl_->vtm = vtm;
   impl_->seed = seed;
 }
@@ -39,22 +38,37 @@ void RgbdPipeline::Reset(const Points& start_mesh) {
   impl_->frames = 0;
 }
 
-Points RgbdPipeline::Estimate(const Points& cloth,
-                              const std::vector<std::pair<int, Eigen::Vector3d>>& held) {
+Points RgbdPipeline::Observe(const Points& cloth, const std::vector<Eigen::Vector3d>& grippers) {
   Impl& s = *impl_;
-  std::vector<Eigen::Vector3d> grippers;
-  std::vector<estimate::GripperHint> hints;
-  for (const auto& [v, p] : held) {
-    grippers.push_back(p);
-    hints.push_back({v, p});
-  }
   RgbdOptions ro = s.rgbd;
   ro.seed = s.seed + 7919 * s.frames++;
   RgbdFrame frame = RenderRgbd(cloth, grippers, s.camera, ro);
   cv::Mat mask = SegmentCloth(frame.color, frame.depth, s.camera, s.segment, s.previous_mask,
                               grippers);
   s.previous_mask = mask;
-  Points points = BackProjectMask(frame.depth, mask, s.camera, s.back_project, grippers);
+  return BackProjectMask(frame.depth, mask, s.camera, s.back_project, grippers);
+}
+
+Points RgbdPipeline::SyntheticView(const Points& mesh,
+                                   const std::vector<Eigen::Vector3d>& grippers) const {
+  const Impl& s = *impl_;
+  RgbdOptions ro = s.rgbd;
+  ro.noise = false;
+  RgbdFrame frame = RenderRgbd(mesh, grippers, s.camera, ro);
+  return BackProjectMask(frame.depth, frame.cloth_mask, s.camera, s.back_project, grippers);
+}
+
+Points RgbdPipeline::Estimate(const Points& cloth,
+                              const std::vector<std::pair<int, Eigen::Vector3d>>& held) {
+  Impl& s = *impl_;
+  if (s.vtm == nullptr) throw std::invalid_argument("RgbdPipeline::Estimate: no VtM model");
+  std::vector<Eigen::Vector3d> grippers;
+  std::vector<estimate::GripperHint> hints;
+  for (const auto& [v, p] : held) {
+    grippers.push_back(p);
+    hints.push_back({v, p});
+  }
+  Points points = Observe(cloth, grippers);
   if (points.rows() < 20) {
     if (!s.tracker.previous()) throw ComputeError("rgbd estimate: no cloth points in view");
     return *s.tracker.previous();

@@ -17,6 +17,7 @@ namespace refold::correct {
 
 class RgbdPipeline {
  public:
+  /// `vtm` may be null when only Observe and SyntheticView are used.
   RgbdPipeline(const estimate::VtmModel* vtm, uint64_t seed);
   ~RgbdPipeline();
   /// A new manipulation: the tracker's labeling is aligned to `start_mesh` (world).
@@ -27,6 +28,14 @@ class RgbdPipeline {
   /// (world, tracker labeling). ComputeError when no cloth is in view and there is no previous
   /// result.
   Points Estimate(const Points& cloth, const std::vector<std::pair<int, Eigen::Vector3d>>& held);
+
+  /// The perception half of Estimate: the world points (m) of the cloth in a noisy synthetic
+  /// RGBD frame of `cloth` held at `grippers`, segmented (tracking the previous mask) and
+  /// back-projected. Empty when no cloth is in view.
+  Points Observe(const Points& cloth, const std::vector<Eigen::Vector3d>& grippers);
+  /// What the camera would see of `mesh` held at `grippers`: its noise-free depth on its true
+  /// silhouette, back-projected like Observe's (the model side of estimate/point_fit.h).
+  Points SyntheticView(const Points& mesh, const std::vector<Eigen::Vector3d>& grippers) const;
 
  private:
   struct Impl;

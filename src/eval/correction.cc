@@ -86,7 +86,6 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   if (ids.empty()) throw InputError(dataset_dir + ": the test split is empty");
   if (static_cast<int>(ids.size()) > options.count) ids.resize(options.count);
   correct::FoldOptions base = options.fold;
-  base.estimate = correct::EstimateKind::kSim;
   ApplyDatasetSettings(ds.meta(), &base);
 
   nlohmann::json report;
@@ -109,6 +108,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"optimizer", correct::ToString(base.optimizer.method)},
       {"calibration", correct::ToString(base.calibration)},
       {"planner", correct::ToString(base.planner)},
+      {"estimate", correct::ToString(base.estimate)},
       {"identify_friction", base.identify_friction},
       {"mid_course", base.mid_course},
       {"oracle", base.oracle},
@@ -262,6 +262,17 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   return report;
 }
 
+namespace {
+// How a report says which estimate path its checks used.
+std::string EstimateText(const std::string& kind) {
+  if (kind == "rgbd") return "rendered RGBD through perception, VtM and the tracker (the paper's)";
+  if (kind == "rgbd-model") {
+    return "**rendered RGBD through perception, fitted by the robot's simulator** (rgbd-model)";
+  }
+  return "the simulator's mesh";
+}
+}  // namespace
+
 void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
                            const std::string& command) {
   AtomicWriteString(prefix + ".json", r.dump(2) + "\n");
@@ -279,7 +290,8 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
   md << "# Table IV: error between outcome shape and goal shape\n\n"
      << "Command: `" << command << "`\n\n"
      << r["manipulations"].get<int>() << " first-in-sequence test manipulations of `"
-     << r["dataset"].get<std::string>() << "` per scenario; estimate = the simulator's mesh; "
+     << r["dataset"].get<std::string>() << "` per scenario; estimate = "
+     << EstimateText(st.value("estimate", std::string("sim"))) << "; "
      << (st["planner"].get<std::string>() == "sim"
              ? std::string("**planner: the robot's own simulator** (Gauss-Newton on the release "
                            "points") +

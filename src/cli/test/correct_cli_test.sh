@@ -47,6 +47,9 @@ expect_error "fold zero rollout threads" "rollout_threads must be in" "${fold[@]
 expect_error "fold negative iterations" "max_iterations must be >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --max-iterations -1 --models "$tmp/none"
 expect_error "fold unknown goal frame" "world or cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
+expect_error "fold unknown estimate" "known: sim, rgbd, rgbd-model" "${fold[@]}" --goal "$tmp/flat.ply" --estimate camera --models "$tmp/none"
+expect_error "demo zero threshold" "threshold must be a finite number > 0" "$refold" demo --threshold 0 --out "$tmp/d"
+expect_error "demo unknown planner" "unknown planner 'best'" "$refold" demo --planner best --out "$tmp/d"
 expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
 expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"
 expect_error "eval bad --correct" "expected both, off or on" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --correct maybe --out "$tmp/r"
@@ -82,6 +85,19 @@ for c in j["checks"]:
 PY
   else
     fail "fold --reference --audit (stderr: $(cat "$tmp/err"))"
+  fi
+  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
+       --estimate rgbd-model --planner sim --models "$src/models" --out "$tmp/rm" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/rm/log.json" <<'PY' && pass "fold --estimate rgbd-model tracks the cloth from its RGBD points" || fail "fold --estimate rgbd-model log"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["estimate"] == "rgbd-model", j["estimate"]
+errors = [c["estimate_error"] for c in j["checks"]]
+# a few millimetres on the 24 cm cloth; the VtM path is off by 0.15-0.46 here
+assert errors and max(errors) < 0.03, errors
+PY
+  else
+    fail "fold --estimate rgbd-model (stderr: $(cat "$tmp/err"))"
   fi
   # a report prefix in a folder that does not exist yet: created before the runs, not after
   if "$refold" generate --sequences 1 --manipulations-per-sequence 1 --test-only --seed 3 \

@@ -1,0 +1,75 @@
+#include "correct/tracking_estimator.h"
+
+#include <gtest/gtest.h>
+
+#include "core/metrics.h"
+#include "sim/run.h"
+
+namespace refold::correct {
+namespace {
+
+// Predicts the estimate as it is and never corrects: the controller only watches.
+class Watcher : public Planner {
+ public:
+  Points PredictOutcome(const ShapeEstimate& now, const HandMotions&) override { return now.mesh; }
+  CorrectionSummary Correct(const ShapeEstimate&, const Points&, int, HandMotions*) override {
+    return {};
+  }
+};
+
+const Manipulation kFold = Manipulation::Parse("1 1 nan nan -0.8 0");
+
+// Fewer rounds than the default keep the test short.
+estimate::PointFitOptions QuickFit() {
+  estimate::PointFitOptions o;
+  o.rounds = 4;
+  return o;
+}
+
+TEST(ModelTrackingEstimator, FollowsAPushedClothTheModelAloneLoses) {
+  const Model model = BuildModel();
+  const Points start = FlatCloth();
+  ControllerOptions o;
+  o.correct = false;
+  o.keep_every = o.check_interval;
+  const Disturbance push = DisturbanceFor(Scenario::kPush, kFold, start, o.arc);
+  ModelTrackingEstimator estimator(model, 3, QuickFit());
+  Watcher watcher;
+  const FoldResult world = RunFold(model, start, kFold, start, push, o, &estimator, &watcher);
+  // the robot's model alone: the same motions, the table still
+  const FoldResult alone = RunFold(model, start, kFold, start, {}, o, nullptr, nullptr);
+  ASSERT_GE(world.checks.size(), 4u);
+  double worst_estimate = 0, worst_model = 0;
+  for (const CheckRecord& c : world.checks) {
+    const Points* seen = nullptr;
+    for (const auto& [f, mesh] : alone.snapshots) {
+      if (f == c.frame) seen = &mesh;
+    }
+    ASSERT_NE(seen, nullptr) << c.frame;
+    Points truth;
+    for (const auto& [f, mesh] : world.snapshots) {
+      if (f == c.frame) truth = mesh;
+    }
+    worst_estimate = std::max(worst_estimate, c.estimate_error);
+    worst_model = std::max(worst_model, MeanVertexError(*seen, truth));
+  }
+  EXPECT_GT(worst_model, 0.03);  // the push moved the cloth by more than 7 mm
+  EXPECT_LT(worst_estimate, 0.4 * worst_model) << worst_estimate << " against " << worst_model;
+}
+
+TEST(ModelTrackingEstimator, KeepsTheSimulatorsLabelsAndGrasps) {
+  const Model model = BuildModel();
+  const Points start = FlatCloth();
+  ModelTrackingEstimator estimator(model, 5, QuickFit());
+  estimator.Begin(start);
+  State s = StateFromMesh(model, start);
+  Grasp(model, &s, 0, VertexIndex(31, 31));
+  estimator.Executed({});
+  const ShapeEstimate e = estimator.Estimate(model, s);
+  EXPECT_EQ(e.grasped[0], VertexIndex(31, 31));
+  EXPECT_EQ(e.grasped[1], -1);
+  EXPECT_LT(e.truth_error, 0.01);  // the flat cloth at rest, through sensor noise
+}
+
+}  // namespace
+}  // namespace refold::correct

@@ -1,0 +1,210 @@
+#include "estimate/point_fit.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/springs.h"
+
+namespace refold::estimate {
+
+void PointFitOptions::Validate() const {
+  auto fail = [](const std::string& m) { throw std::invalid_argument("PointFitOptions." + m); };
+  auto positive = [](double v) { return v > 0 && std::isfinite(v); };
+  if (rounds < 1) fail("rounds must be >= 1");
+  if (iterations < 1) fail("iterations must be >= 1");
+  if (!(data_step > 0 && data_step <= 1)) fail("data_step must be in (0, 1]");
+  if (!positive(spacing)) fail("spacing must be finite and > 0");
+  if (!positive(max_match_distance)) fail("max_match_distance must be finite and > 0");
+  if (!positive(visible_distance)) fail("visible_distance must be finite and > 0");
+}
+
+namespace {
+
+// The centroids of the points in each cube of a world-fixed grid of side `spacing`: two clouds
+// of the same surface thin out to the same pattern, wherever they came from.
+Points Thinned(const Points& points, double spacing) {
+  std::map<std::array<int, 3>, std::pair<Eigen::RowVector3d, int>> cells;
+  for (int q = 0; q < points.rows(); ++q) {
+    std::array<int, 3> key;
+    for (int c = 0; c < 3; ++c) key[c] = static_cast<int>(std::floor(points(q, c) / spacing));
+    auto& [sum, n] = cells.try_emplace(key, Eigen::RowVector3d::Zero(), 0).first->second;
+    sum += points.row(q).cast<double>();
+    ++n;
+  }
+  Points out(cells.size(), 3);
+  int k = 0;
+  for (const auto& [key, cell] : cells) out.row(k++) = (cell.first / cell.second).cast<float>();
+  return out;
+}
+
+// The index of the nearest row of `among` to `p` and the squared distance (brute force: 1024
+// vertices against a few thousand points).
+std::pair<int, float> Nearest(const Eigen::RowVector3f& p, const Points& among) {
+  float best = std::numeric_limits<float>::infinity();
+  int arg = -1;
+  for (int k = 0; k < among.rows(); ++k) {
+    const float d = (among.row(k) - p).squaredNorm();
+    if (d < best) best = d, arg = k;
+  }
+  return {arg, best};
+}
+
+// Per vertex of `mesh` in view: the sum and count of its matches in `cloud` (points whose
+// nearest vertex in view it is, and its own nearest point), outliers left out. A vertex out of
+// view takes no point: where the flap hangs close over the base, the flap's points would
+// otherwise pull the hidden base up.
+struct Anchors {
+  Points sum = Points::Zero(kVertices, 3);
+  std::vector<int> count = std::vector<int>(kVertices, 0);
+  double mean_distance = 0;  // of the cloud's points to their nearest vertex in view (inliers)
+
+  Anchors(const Points& mesh, const Points& cloud, const std::vector<bool>& visible,
+          float max_d2) {
+    std::vector<int> index;  // the vertices in view
+    for (int v = 0; v < kVertices; ++v) {
+      if (visible[v]) index.push_back(v);
+    }
+    Points in_view(index.size(), 3);
+    for (size_t k = 0; k < index.size(); ++k) in_view.row(k) = mesh.row(index[k]);
+    int inliers = 0;
+    for (int q = 0; q < cloud.rows() && !index.empty(); ++q) {
+      const auto [k, d2] = Nearest(cloud.row(q), in_view);
+      if (d2 > max_d2) continue;
+      const int v = index[k];
+      sum.row(v) += cloud.row(q);
+      ++count[v];
+      mean_distance += std::sqrt(d2);
+      ++inliers;
+    }
+    if (inliers > 0) mean_distance /= inliers;
+    for (int v = 0; v < kVertices; ++v) {
+      if (!visible[v]) continue;
+      const auto [q, d2] = Nearest(mesh.row(v), cloud);
+      if (q < 0 || d2 > max_d2) continue;
+      sum.row(v) += cloud.row(q);
+      ++count[v];
+    }
+  }
+  Eigen::RowVector3f Mean(int v) const { return sum.row(v) / static_cast<float>(count[v]); }
+};
+
+void CheckInput(const Points& prior, const Points& observed, const std::vector<Pin>& pins) {
+  if (prior.rows() != kVertices || !prior.allFinite()) {
+    throw InputError("point fit: the prior must be a finite mesh of " + std::to_string(kVertices) +
+                     " vertices, got " + std::to_string(prior.rows()));
+  }
+  if (observed.rows() == 0) throw InputError("point fit: the observed point cloud is empty");
+  if (!observed.allFinite()) throw InputError("point fit: the observed point cloud has NaN or inf");
+  for (const auto& [v, p] : pins) {
+    if (v < 0 || v >= kVertices) {
+      throw InputError("point fit: pinned vertex " + std::to_string(v) + " is not in [0, " +
+                       std::to_string(kVertices) + ")");
+    }
+    if (!p.allFinite()) throw InputError("point fit: a pin's position is not finite");
+  }
+}
+
+}  // namespace
+
+PointFitResult FitToPoints(const Points& prior, const Points& observed, const std::vector<Pin>& pins,
+                           const SyntheticView& synthetic, const PointFitOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  options.Validate();
+  CheckInput(prior, observed, pins);
+  if (!synthetic) throw std::invalid_argument("FitToPoints: no synthetic view");
+  const Points cloud = Thinned(observed, options.spacing);
+  // every spring keeps its length in the prior: the prior's local shape, folds included
+  const std::vector<Spring> springs = GridSprings(prior);
+  std::vector<bool> pinned(kVertices, false);
+  for (const auto& pin : pins) pinned[pin.first] = true;
+  const float max_d2 = static_cast<float>(std::pow(options.max_match_distance, 2));
+  const float vis_d2 = static_cast<float>(std::pow(options.visible_distance, 2));
+  const float step = static_cast<float>(options.data_step);
+
+  PointFitResult r;
+  const std::vector<bool> all(kVertices, true);
+  r.distance_before = Anchors(prior, cloud, all, max_d2).mean_distance;
+  Points mesh = prior, best = prior;
+  double best_residual = std::numeric_limits<double>::infinity();
+  for (int round = 0;; ++round) {
+    const Points seen = Thinned(synthetic(mesh), options.spacing);
+    std::vector<bool> visible(kVertices, false);
+    for (int v = 0; v < kVertices; ++v) visible[v] = Nearest(mesh.row(v), seen).second <= vis_d2;
+    const Anchors obs(mesh, cloud, visible, max_d2), syn(mesh, seen, visible, max_d2);
+    // how far each vertex with observed matches should still move, and the mean of that: the
+    // mesh that looks most like the observation is returned (the prior when no round helped)
+    std::vector<Eigen::RowVector3f> move(kVertices, Eigen::RowVector3f::Zero());
+    double residual = 0;
+    int moving = 0;
+    for (int v = 0; v < kVertices; ++v) {
+      if (pinned[v] || obs.count[v] == 0) continue;
+      move[v] = syn.count[v] > 0 ? Eigen::RowVector3f(obs.Mean(v) - syn.Mean(v))
+                                 : Eigen::RowVector3f(obs.Mean(v) - mesh.row(v));
+      residual += move[v].norm();
+      ++moving;
+    }
+    residual = moving > 0 ? residual / moving : 0.0;
+    if (round == 0) r.residual_before = residual;
+    if (residual < best_residual) best_residual = residual, best = mesh;
+    if (round == options.rounds) break;
+    ++r.rounds;
+    // where each vertex with observed matches should go; in the interior of what is in view
+    // only along the surface normal (in its plane a vertex's anchors do not see it move), at
+    // the silhouette (the grid's edge, or where the view ends) in full
+    std::vector<Eigen::RowVector3f> target(kVertices);
+    std::vector<int> pull(kVertices, 0);  // 0: none, 1: along the normal, 2: in full
+    std::vector<Eigen::RowVector3f> normal(kVertices, Eigen::RowVector3f::Zero());
+    for (int v = 0; v < kVertices; ++v) {
+      if (pinned[v] || obs.count[v] == 0) continue;
+      target[v] = mesh.row(v) + move[v];
+      const int i = VertexRow(v), j = VertexCol(v);
+      bool silhouette = i == 0 || j == 0 || i == kGrid - 1 || j == kGrid - 1;
+      for (int k = 0; k < 4 && !silhouette; ++k) {
+        const int n = VertexIndex(i + (k == 0) - (k == 1), j + (k == 2) - (k == 3));
+        silhouette = visible[n] != visible[v];
+      }
+      pull[v] = silhouette ? 2 : 1;
+      if (!silhouette) {
+        const Eigen::Vector3f du = (mesh.row(VertexIndex(i + 1, j)) - mesh.row(VertexIndex(i - 1, j))).transpose();
+        const Eigen::Vector3f dv = (mesh.row(VertexIndex(i, j + 1)) - mesh.row(VertexIndex(i, j - 1))).transpose();
+        normal[v] = du.cross(dv).normalized().transpose();
+      }
+    }
+    for (int it = 0; it < options.iterations; ++it) {
+      for (int v = 0; v < kVertices; ++v) {
+        if (pull[v] == 0) continue;
+        Eigen::RowVector3f to = target[v] - mesh.row(v);
+        if (pull[v] == 1) to = to.dot(normal[v]) * normal[v];
+        mesh.row(v) += step * to;
+      }
+      // forwards and backwards in turn, so that a move at one edge reaches the other
+      for (size_t k = 0; k < springs.size(); ++k) {
+        const Spring& sp = springs[it % 2 == 0 ? k : springs.size() - 1 - k];
+        const bool fa = pinned[sp.a], fb = pinned[sp.b];
+        if (fa && fb) continue;
+        const Eigen::RowVector3f d = mesh.row(sp.b) - mesh.row(sp.a);
+        const float len = d.norm();
+        if (len < 1e-9f) continue;
+        const float strength = sp.type == SpringType::kBend ? 0.5f : 1.0f;
+        const Eigen::RowVector3f fix = strength * (len - sp.rest) / len * d;
+        if (fa) mesh.row(sp.b) -= fix;
+        else if (fb) mesh.row(sp.a) += fix;
+        else mesh.row(sp.a) += 0.5f * fix, mesh.row(sp.b) -= 0.5f * fix;
+      }
+      for (const auto& [v, p] : pins) mesh.row(v) = p.cast<float>().transpose();
+      for (int v = 0; v < kVertices; ++v) mesh(v, 2) = std::max(mesh(v, 2), 0.0f);
+    }
+  }
+  r.residual_after = best_residual;
+  r.distance_after = Anchors(best, cloud, all, max_d2).mean_distance;
+  r.mesh = std::move(best);
+  r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace refold::estimate
