@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
-# dataset generation, training, Tables I-IV and the demo. About 6 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 4.2 h).
+# dataset generation, training, Tables I-IV and the demo. About 9 hours on a 2-core CPU (estimated from its parts: training ≈ 1.2 h, Table IV ≈ 4.2 h before session 11, whose runs add ≈ 2.7 h).
 # Each step resumes (generation, training) or is skipped when its output exists, so a killed
 # run continues with the same command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -101,4 +101,14 @@ for sc in none,push slip; do
 done
 $R eval correction "${G[@]}" --count 10 --realtime --one-step \
     --out "$RES/correction-sim-identify-cloth-one-step-realtime-10"
+# session 11: the trigger at MSE 0.001 with one step per correction (every Table IV target),
+# its realtime run, and the same through the RGBD path fitted by the robot's simulator
+for sc in none,push slip; do
+  $R eval correction "${G[@]}" --count 50 --scenarios $sc --one-step --threshold 0.001 \
+      --out "$RES/correction-sim-identify-cloth-one-step-t001-${sc/,/-}-50"
+done
+$R eval correction "${G[@]}" --count 10 --realtime --one-step --threshold 0.001 \
+    --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-10"
+$R eval correction "${G[@]}" --count 10 --one-step --threshold 0.001 --estimate rgbd-model \
+    --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-10"
 $R demo --models "$M" --out "$RES/demo"
