@@ -136,32 +136,21 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
     std::vector<bool> visible(kVertices, false);
     for (int v = 0; v < kVertices; ++v) visible[v] = Nearest(mesh.row(v), seen).second <= vis_d2;
     const Anchors obs(mesh, cloud, visible, max_d2), syn(mesh, seen, visible, max_d2);
-    // how far each vertex with observed matches should still move, and the mean of that: the
-    // mesh that looks most like the observation is returned (the prior when no round helped)
-    std::vector<Eigen::RowVector3f> move(kVertices, Eigen::RowVector3f::Zero());
-    double residual = 0;
-    int moving = 0;
-    for (int v = 0; v < kVertices; ++v) {
-      if (pinned[v] || obs.count[v] == 0) continue;
-      move[v] = syn.count[v] > 0 ? Eigen::RowVector3f(obs.Mean(v) - syn.Mean(v))
-                                 : Eigen::RowVector3f(obs.Mean(v) - mesh.row(v));
-      residual += move[v].norm();
-      ++moving;
-    }
-    residual = moving > 0 ? residual / moving : 0.0;
-    if (round == 0) r.residual_before = residual;
-    if (residual < best_residual) best_residual = residual, best = mesh;
-    if (round == options.rounds) break;
-    ++r.rounds;
-    // where each vertex with observed matches should go; in the interior of what is in view
-    // only along the surface normal (in its plane a vertex's anchors do not see it move), at
-    // the silhouette (the grid's edge, or where the view ends) in full
+    // where each vertex with observed matches should go: by the difference of its anchors; in
+    // the interior of what is in view only along the surface normal (in its plane a vertex's
+    // anchors do not see it move), at the silhouette (the grid's edge, or where the view ends)
+    // in full
     std::vector<Eigen::RowVector3f> target(kVertices);
     std::vector<int> pull(kVertices, 0);  // 0: none, 1: along the normal, 2: in full
     std::vector<Eigen::RowVector3f> normal(kVertices, Eigen::RowVector3f::Zero());
+    double residual = 0;  // the mean length of those moves
+    int moving = 0;
     for (int v = 0; v < kVertices; ++v) {
       if (pinned[v] || obs.count[v] == 0) continue;
-      target[v] = mesh.row(v) + move[v];
+      const Eigen::RowVector3f move = syn.count[v] > 0
+                                          ? Eigen::RowVector3f(obs.Mean(v) - syn.Mean(v))
+                                          : Eigen::RowVector3f(obs.Mean(v) - mesh.row(v));
+      target[v] = mesh.row(v) + move;
       const int i = VertexRow(v), j = VertexCol(v);
       bool silhouette = i == 0 || j == 0 || i == kGrid - 1 || j == kGrid - 1;
       for (int k = 0; k < 4 && !silhouette; ++k) {
@@ -170,11 +159,21 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
       }
       pull[v] = silhouette ? 2 : 1;
       if (!silhouette) {
-        const Eigen::Vector3f du = (mesh.row(VertexIndex(i + 1, j)) - mesh.row(VertexIndex(i - 1, j))).transpose();
-        const Eigen::Vector3f dv = (mesh.row(VertexIndex(i, j + 1)) - mesh.row(VertexIndex(i, j - 1))).transpose();
+        const Eigen::Vector3f du =
+            (mesh.row(VertexIndex(i + 1, j)) - mesh.row(VertexIndex(i - 1, j))).transpose();
+        const Eigen::Vector3f dv =
+            (mesh.row(VertexIndex(i, j + 1)) - mesh.row(VertexIndex(i, j - 1))).transpose();
         normal[v] = du.cross(dv).normalized().transpose();
       }
+      residual += silhouette ? move.norm() : std::abs(move.dot(normal[v]));
+      ++moving;
     }
+    // the mesh that looks most like the observation is returned (the prior when no round helped)
+    residual = moving > 0 ? residual / moving : 0.0;
+    if (round == 0) r.residual_before = residual;
+    if (residual < best_residual) best_residual = residual, best = mesh;
+    if (round == options.rounds) break;
+    ++r.rounds;
     for (int it = 0; it < options.iterations; ++it) {
       for (int v = 0; v < kVertices; ++v) {
         if (pull[v] == 0) continue;

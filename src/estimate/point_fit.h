@@ -51,8 +51,9 @@ struct PointFitResult {
   Points mesh;                  ///< the fitted mesh, world frame, meters
   /// mean distance, m, of the observed points to their nearest vertex: before and after
   double distance_before = 0, distance_after = 0;
-  /// mean length, m, of (observed anchor - synthetic anchor) over the vertices with observed
-  /// matches: of the prior and of the returned mesh (the lowest over the rounds)
+  /// mean length, m, of the moves the anchors ask for (the difference of observed and
+  /// synthetic anchor; in the interior its part along the normal) over the vertices with
+  /// observed matches: at the prior and at the returned mesh (the lowest over the rounds)
   double residual_before = 0, residual_after = 0;
   int rounds = 0;
   double time_ms = 0;
