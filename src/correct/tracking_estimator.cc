@@ -19,7 +19,6 @@ void ModelTrackingEstimator::Begin(const Points& start_mesh) {
   twin_.reset();
   executed_.clear();
   stepped_ = 0;
-  last_fit_ = {};
 }
 
 namespace {
@@ -62,10 +61,10 @@ ShapeEstimate ModelTrackingEstimator::Estimate(const Model& /*world*/, const Sta
   if (observed.rows() < 20) {
     e.mesh = prior;  // nothing in view: the model alone
   } else {
-    last_fit_ = estimate::FitToPoints(
-        prior, observed, pins,
-        [&](const Points& mesh) { return pipeline_.SyntheticView(mesh, grippers); }, fit_);
-    e.mesh = last_fit_.mesh;
+    e.mesh = estimate::FitToPoints(
+                 prior, observed, pins,
+                 [&](const Points& mesh) { return pipeline_.SyntheticView(mesh, grippers); }, fit_)
+                 .mesh;
   }
   for (int v = 0; v < kVertices; ++v) {  // the twin goes on from the estimate, at its velocities
     twin.x[v] = e.mesh(v, 0);

@@ -29,9 +29,6 @@ class ModelTrackingEstimator : public Estimator {
   void Executed(const HandMotions& executed) override { executed_ = executed; }
   ShapeEstimate Estimate(const Model& model, const State& state) override;
 
-  /// The last check's fit (for logs and tests).
-  const estimate::PointFitResult& last_fit() const { return last_fit_; }
-
  private:
   Model model_;
   RgbdPipeline pipeline_;
@@ -40,7 +37,6 @@ class ModelTrackingEstimator : public Estimator {
   std::optional<State> twin_;  ///< at the last estimate, with the twin's velocities
   HandMotions executed_;
   size_t stepped_ = 0;         ///< executed rows the twin has replayed
-  estimate::PointFitResult last_fit_;
 };
 
 }  // namespace refold::correct

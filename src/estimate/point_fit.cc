@@ -93,6 +93,26 @@ struct Anchors {
   Eigen::RowVector3f Mean(int v) const { return sum.row(v) / static_cast<float>(count[v]); }
 };
 
+// One Gauss-Seidel sweep over the springs (in list order or backwards): each back to its rest
+// length, bend springs at half strength; a pinned end does not move.
+void ProjectSprings(const std::vector<Spring>& springs, const std::vector<bool>& pinned,
+                    bool forwards, Points* mesh) {
+  Points& m = *mesh;
+  for (size_t k = 0; k < springs.size(); ++k) {
+    const Spring& sp = springs[forwards ? k : springs.size() - 1 - k];
+    const bool fa = pinned[sp.a], fb = pinned[sp.b];
+    if (fa && fb) continue;
+    const Eigen::RowVector3f d = m.row(sp.b) - m.row(sp.a);
+    const float len = d.norm();
+    if (len < 1e-9f) continue;
+    const float strength = sp.type == SpringType::kBend ? 0.5f : 1.0f;
+    const Eigen::RowVector3f fix = strength * (len - sp.rest) / len * d;
+    if (fa) m.row(sp.b) -= fix;
+    else if (fb) m.row(sp.a) += fix;
+    else m.row(sp.a) += 0.5f * fix, m.row(sp.b) -= 0.5f * fix;
+  }
+}
+
 void CheckInput(const Points& prior, const Points& observed, const std::vector<Pin>& pins) {
   if (prior.rows() != kVertices || !prior.allFinite()) {
     throw InputError("point fit: the prior must be a finite mesh of " + std::to_string(kVertices) +
@@ -182,19 +202,7 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
         mesh.row(v) += step * to;
       }
       // forwards and backwards in turn, so that a move at one edge reaches the other
-      for (size_t k = 0; k < springs.size(); ++k) {
-        const Spring& sp = springs[it % 2 == 0 ? k : springs.size() - 1 - k];
-        const bool fa = pinned[sp.a], fb = pinned[sp.b];
-        if (fa && fb) continue;
-        const Eigen::RowVector3f d = mesh.row(sp.b) - mesh.row(sp.a);
-        const float len = d.norm();
-        if (len < 1e-9f) continue;
-        const float strength = sp.type == SpringType::kBend ? 0.5f : 1.0f;
-        const Eigen::RowVector3f fix = strength * (len - sp.rest) / len * d;
-        if (fa) mesh.row(sp.b) -= fix;
-        else if (fb) mesh.row(sp.a) += fix;
-        else mesh.row(sp.a) += 0.5f * fix, mesh.row(sp.b) -= 0.5f * fix;
-      }
+      ProjectSprings(springs, pinned, it % 2 == 0, &mesh);
       for (const auto& [v, p] : pins) mesh.row(v) = p.cast<float>().transpose();
       for (int v = 0; v < kVertices; ++v) mesh(v, 2) = std::max(mesh(v, 2), 0.0f);
     }
