@@ -143,13 +143,13 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   return o;
 }
 
-// The common options that differ from their defaults, as command-line text, so a report's
-// command reproduces it.
 constexpr const char* kEstimateHelp =
     "sim (the simulator's mesh) | rgbd (rendered RGBD -> perception -> VtM + refinement, the "
     "paper's) | rgbd-model (rendered RGBD -> perception -> the robot's simulator fitted to the "
     "points)";
 
+// The common options that differ from their defaults, as command-line text, so a report's
+// command reproduces it.
 std::string NonDefaultOptions(const CommonArgs& a) {
   const CommonArgs d;
   std::ostringstream s;
