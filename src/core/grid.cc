@@ -1,6 +1,7 @@
 #include "core/grid.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "core/error.h"
@@ -9,6 +10,16 @@ namespace refold {
 
 Eigen::Vector2d Geodesic(int index) {
   return {GeodesicCoord(VertexRow(index)), GeodesicCoord(VertexCol(index))};
+}
+
+int NearestMeshVertex(const Points& mesh, const Eigen::Vector3d& p, int except) {
+  int best = -1;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (int v = 0; v < mesh.rows(); ++v) {
+    const double d = (mesh.row(v).cast<double>().transpose() - p).squaredNorm();
+    if (d < best_d && v != except) best_d = d, best = v;
+  }
+  return best;
 }
 
 int NearestVertex(double u, double v) {

@@ -34,6 +34,10 @@ Eigen::Vector2d Geodesic(int index);
 /// Throws InputError when u or v is not finite or outside [-1, 1].
 int NearestVertex(double u, double v);
 
+/// The row of `mesh` nearest to `p` (the first on ties), other than `except` (-1: none); -1 for
+/// an empty mesh.
+int NearestMeshVertex(const Points& mesh, const Eigen::Vector3d& p, int except = -1);
+
 /// The flat cloth of the given side length, centred on the world origin at z = 0.
 Points FlatCloth(double side = kClothSide);
 

@@ -1,7 +1,5 @@
 #include "correct/rgbd_estimator.h"
 
-#include <limits>
-
 #include "core/metrics.h"
 
 namespace refold::correct {
@@ -20,17 +18,10 @@ ShapeEstimate RgbdEstimator::Estimate(const Model& model, const State& state) {
   ShapeEstimate e;
   e.mesh = pipeline_.Estimate(truth, held);
   for (int h = 0; h < 2; ++h) {
-    if (!state.holding(h)) continue;
-    int best = -1;
-    double best_d = std::numeric_limits<double>::infinity();
-    for (int v = 0; v < kVertices; ++v) {
-      const double d = (e.mesh.row(v).cast<double>().transpose() - state.hands[h]).squaredNorm();
-      if (d < best_d && (h == 0 || v != e.grasped[0])) {
-        best_d = d;
-        best = v;
-      }
+    // hand 1 cannot hold the vertex hand 0 holds
+    if (state.holding(h)) {
+      e.grasped[h] = NearestMeshVertex(e.mesh, state.hands[h], h == 0 ? -1 : e.grasped[0]);
     }
-    e.grasped[h] = best;
   }
   e.truth_error = MeanVertexError(truth, e.mesh);
   return e;

@@ -1,7 +1,5 @@
 #include "correct/tracking_estimator.h"
 
-#include <limits>
-
 #include "core/metrics.h"
 #include "sim/step.h"
 
@@ -21,19 +19,6 @@ void ModelTrackingEstimator::Begin(const Points& start_mesh) {
   stepped_ = 0;
 }
 
-namespace {
-// The vertex of `mesh` nearest to `p`, other than `taken`.
-int NearestVertex(const Points& mesh, const Eigen::Vector3d& p, int taken) {
-  int best = -1;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (int v = 0; v < mesh.rows(); ++v) {
-    const double d = (mesh.row(v).cast<double>().transpose() - p).squaredNorm();
-    if (d < best_d && v != taken) best_d = d, best = v;
-  }
-  return best;
-}
-}  // namespace
-
 ShapeEstimate ModelTrackingEstimator::Estimate(const Model& /*world*/, const State& state) {
   if (!twin_) twin_ = StateFromMesh(model_, start_);
   State& twin = *twin_;
@@ -41,7 +26,8 @@ ShapeEstimate ModelTrackingEstimator::Estimate(const Model& /*world*/, const Sta
   // twin's vertex nearest to it
   for (int h = 0; h < 2; ++h) {
     if (state.holding(h) && !twin.holding(h)) {
-      Grasp(model_, &twin, h, NearestVertex(twin.Positions(), state.hands[h], twin.grasped[1 - h]));
+      Grasp(model_, &twin, h,
+            NearestMeshVertex(twin.Positions(), state.hands[h], twin.grasped[1 - h]));
     }
   }
   for (; stepped_ < executed_.size(); ++stepped_) {

@@ -63,8 +63,10 @@ struct Anchors {
   std::vector<int> count = std::vector<int>(kVertices, 0);
   double mean_distance = 0;  // of the cloud's points to their nearest vertex in view (inliers)
 
+  /// `nearest_point`: each vertex's nearest point of `cloud` (index, squared distance), when
+  /// the caller has it already.
   Anchors(const Points& mesh, const Points& cloud, const std::vector<bool>& visible,
-          float max_d2) {
+          float max_d2, const std::vector<std::pair<int, float>>* nearest_point = nullptr) {
     std::vector<int> index;  // the vertices in view
     for (int v = 0; v < kVertices; ++v) {
       if (visible[v]) index.push_back(v);
@@ -84,7 +86,7 @@ struct Anchors {
     if (inliers > 0) mean_distance /= inliers;
     for (int v = 0; v < kVertices; ++v) {
       if (!visible[v]) continue;
-      const auto [q, d2] = Nearest(mesh.row(v), cloud);
+      const auto [q, d2] = nearest_point ? (*nearest_point)[v] : Nearest(mesh.row(v), cloud);
       if (q < 0 || d2 > max_d2) continue;
       sum.row(v) += cloud.row(q);
       ++count[v];
@@ -153,9 +155,15 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
   double best_residual = std::numeric_limits<double>::infinity();
   for (int round = 0;; ++round) {
     const Points seen = Thinned(synthetic(mesh), options.spacing);
+    // a vertex is in view when a synthetic point lies near it; that nearest point is also its
+    // own match in the synthetic anchors
+    std::vector<std::pair<int, float>> to_seen(kVertices);
     std::vector<bool> visible(kVertices, false);
-    for (int v = 0; v < kVertices; ++v) visible[v] = Nearest(mesh.row(v), seen).second <= vis_d2;
-    const Anchors obs(mesh, cloud, visible, max_d2), syn(mesh, seen, visible, max_d2);
+    for (int v = 0; v < kVertices; ++v) {
+      to_seen[v] = Nearest(mesh.row(v), seen);
+      visible[v] = to_seen[v].second <= vis_d2;
+    }
+    const Anchors obs(mesh, cloud, visible, max_d2), syn(mesh, seen, visible, max_d2, &to_seen);
     // where each vertex with observed matches should go: by the difference of its anchors; in
     // the interior of what is in view only along the surface normal (in its plane a vertex's
     // anchors do not see it move), at the silhouette (the grid's edge, or where the view ends)

@@ -32,6 +32,17 @@ TEST(Grid, NearestVertexRoundsAndRejectsOutsidePoints) {
   EXPECT_THROW(NearestVertex(0, std::nan("")), InputError);
 }
 
+TEST(Grid, NearestMeshVertexSkipsTheExcludedOne) {
+  const Points flat = FlatCloth();
+  const int corner = VertexIndex(0, 0);
+  const Eigen::Vector3d near_corner = flat.row(corner).cast<double>().transpose() +
+                                      Eigen::Vector3d(0.001, 0.0005, 0.01);
+  EXPECT_EQ(NearestMeshVertex(flat, near_corner), corner);
+  // without the corner, its neighbour along the first grid axis (7.7 mm away, the nearer one)
+  EXPECT_EQ(NearestMeshVertex(flat, near_corner, corner), VertexIndex(1, 0));
+  EXPECT_EQ(NearestMeshVertex(Points(0, 3), near_corner), -1);
+}
+
 TEST(Grid, FacesCoverEachCellOnceCounterClockwise) {
   const auto& faces = GridFaces();
   ASSERT_EQ(faces.size(), 2u * 31 * 31);
