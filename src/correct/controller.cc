@@ -227,10 +227,12 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
             c.audit_error_old = open_loop_error(s, remaining, f);
             c.audit_error_new = open_loop_error(s, fresh, f);
           }
-          // the world ran on through the whole check: estimate, prediction and correction
+          // the world ran on through the whole check: estimate, prediction and correction;
+          // before the first frame the robot waits for its plan, as any robot does
           const double busy_s = c.estimate_s + c.predict_s + c.correction_s;
-          const int lag =
-              options.realtime ? static_cast<int>(std::ceil(busy_s / options.arc.frame_time)) : 0;
+          const int lag = options.realtime && f > 0
+                              ? static_cast<int>(std::ceil(busy_s / options.arc.frame_time))
+                              : 0;
           if (lag == 0) {
             std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
           } else {
@@ -241,6 +243,11 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
             pending_motions = std::move(fresh);
           }
         }
+      }
+      if (options.realtime && options.correct && f == 0 && !c.corrected) {
+        const Stopwatch tr;
+        planner->Prepare(est, goal, mf - f, remaining);
+        c.prepare_s = tr.Seconds();
       }
       r.checks.push_back(c);
       r.snapshots.emplace_back(f, s.Positions());

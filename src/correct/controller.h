@@ -67,6 +67,12 @@ class Planner {
   /// Rewrites the first `free_frames` rows of `motions` to bring the outcome to `goal`.
   virtual CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal,
                                     int free_frames, HandMotions* motions) = 0;
+  /// Called with realtime at the first check (frame 0) when it did not correct: the robot has
+  /// not started moving, so work done here costs the world nothing. Planners precompute what
+  /// later corrections would otherwise compute while the world runs on (SimPlanner: the
+  /// Jacobian). Arguments as for Correct; `motions` stay as they are.
+  virtual void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
+                       const HandMotions& motions) {}
 };
 
 /// The `sim` estimate path: the simulator's own mesh and grasp state (the paper's isolated
@@ -107,7 +113,9 @@ struct ControllerOptions {
   /// false: the world waits while a correction is computed. true: the old trajectory keeps
   /// running for ceil(check wall time / frame time) frames, then the new one takes over; the
   /// check's time is its estimate's, prediction's and correction's (before session 10 only the
-  /// correction's counted; docs/correction.md: how the two are spliced).
+  /// correction's counted; docs/correction.md: how the two are spliced). The check at frame 0
+  /// is the exception: the robot has not started moving, so it starts when that check is done
+  /// (and the planner's Prepare with it; before session 12 the old trajectory ran through it).
   bool realtime = false;
   ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
@@ -134,6 +142,7 @@ struct CheckRecord {
   int correction_iterations = 0;
   int correction_rollouts = 0;   ///< trajectories the correction simulated or predicted
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
+  double prepare_s = 0;          ///< realtime, frame 0: wall time of Planner::Prepare
   double estimate_s = 0, predict_s = 0;
   double estimate_error = -1;    ///< ShapeEstimate::truth_error of the check's estimate
   /// audit: MeanVertexError (cloth lengths) to the goal of the rest of the manipulation run

@@ -179,6 +179,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"correction_iterations", c.correction_iterations},
                       {"correction_rollouts", c.correction_rollouts},
                       {"late_frames", c.late_frames},
+                      {"prepare_s", c.prepare_s},
                       {"estimate_s", c.estimate_s},
                       {"estimate_error", c.estimate_error},
                       {"predict_s", c.predict_s}});

@@ -312,6 +312,30 @@ bool SimPlanner::Step(const ShapeEstimate& now, const Search& search, const Eige
   return false;
 }
 
+SimPlanner::Iterate SimPlanner::Unchanged(const ShapeEstimate& now, const Search& search,
+                                          const HandMotions& plan, CorrectionSummary* summary) {
+  Iterate at{Eigen::VectorXd::Zero(search.size()), {}, {}, 0};
+  if (last_prediction_ && last_prediction_->model == active_ && last_prediction_->motions == plan &&
+      last_prediction_->mesh == now.mesh) {
+    at.outcome = last_prediction_->outcome;  // the controller just predicted this plan
+  } else {
+    std::optional<Points> base = Outcomes(now, search, {at.theta}, summary)[0];
+    if (!base) throw ComputeError("SimPlanner: the rollout of the current plan diverged");
+    at.outcome = std::move(*base);
+  }
+  at.loss = search.Loss(at.outcome);
+  at.residual = search.Residual(at.outcome);
+  return at;
+}
+
+void SimPlanner::Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
+                         const HandMotions& motions) {
+  const Search search(now, free_frames, mid_course_, motions, goal, options_, release_shift_);
+  if (search.size() == 0 || (jacobian_ && jacobian_params_ == search.params())) return;
+  CorrectionSummary unused;
+  RecomputeJacobian(now, search, Unchanged(now, search, motions, &unused), &unused);
+}
+
 CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
                                       int free_frames, HandMotions* motions) {
   const Stopwatch wall;
@@ -327,16 +351,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   };
   const Search search(now, free_frames, mid_course_, *motions, goal, options_, release_shift_);
   const int np = search.size();
-  Iterate at{Eigen::VectorXd::Zero(np), {}, {}, 0};
-  if (last_prediction_ && last_prediction_->model == active_ &&
-      last_prediction_->motions == *motions && last_prediction_->mesh == now.mesh) {
-    at.outcome = last_prediction_->outcome;  // the controller just predicted this plan
-  } else {
-    std::optional<Points> base = Outcomes(now, search, {at.theta}, &s)[0];
-    if (!base) throw ComputeError("SimPlanner: the rollout of the current plan diverged");
-    at.outcome = std::move(*base);
-  }
-  at.loss = search.Loss(at.outcome);
+  Iterate at = Unchanged(now, search, *motions, &s);
   s.initial_loss = s.initial_mse = at.loss;
   if (options_.skip_stalled && stall_ && stall_->model == active_ &&
       stall_->params == search.params() && at.loss <= (1 + kMinGain) * stall_->loss &&
@@ -344,7 +359,6 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     s.skipped = true;  // the same search would stall again
     return finish(at.loss);
   }
-  at.residual = search.Residual(at.outcome);
   const int steps = std::min(options_.max_iterations, kMaxSteps);  // one_step stops after one
   bool out_of_time = false;
   bool fresh = false;  // the Jacobian was computed at this correction and not yet stepped on

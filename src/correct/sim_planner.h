@@ -11,7 +11,8 @@
 // checks; at rest before the second check): a cloth caught mid-motion is not at rest, and
 // starting it at rest made the model predict errors that were not there. Corrections carry
 // their Jacobian from one check to the next and update it with Broyden's rank-one rule; forward
-// differences recompute it only when a step fails or the held hands change. With
+// differences recompute it only when a step fails or the held hands change (and, realtime,
+// Prepare computes the first one at frame 0, before the robot moves). With
 // OptimizerOptions::skip_stalled, a correction that cannot lower the loss by kMinGain is not
 // searched again until the predicted loss grows by kMinGain, the horizon halves, or the model or
 // the held hands change. With OptimizerOptions::one_step a correction is a single step checked
@@ -51,6 +52,10 @@ class SimPlanner : public Planner {
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;
+  /// Computes the Jacobian at the current plan by forward differences (when none is carried),
+  /// so that the first correction steps at once.
+  void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
+               const HandMotions& motions) override;
 
   /// Cap on the Gauss-Newton steps of one correction (each costs one or two rollouts; the
   /// forward differences cost one per parameter, only when the Jacobian is recomputed).
@@ -105,6 +110,10 @@ class SimPlanner : public Planner {
   std::vector<std::optional<Points>> Outcomes(const ShapeEstimate& now, const Search& search,
                                               const std::vector<Eigen::VectorXd>& thetas,
                                               CorrectionSummary* summary) const;
+  /// The search's start: the outcome of `plan` unchanged (the last prediction's when it was of
+  /// this plan and estimate, else one rollout, counted in `summary`), its loss and residual.
+  Iterate Unchanged(const ShapeEstimate& now, const Search& search, const HandMotions& plan,
+                    CorrectionSummary* summary);
   /// The Jacobian of the residual at `at` by forward differences, one rollout per parameter.
   void RecomputeJacobian(const ShapeEstimate& now, const Search& search, const Iterate& at,
                          CorrectionSummary* summary);

@@ -46,6 +46,10 @@ class FakePlanner : public Planner {
     s.iterations = skip ? 0 : 1;
     return s;
   }
+  void Prepare(const ShapeEstimate&, const Points&, int free, const HandMotions&) override {
+    prepared_free_frames.push_back(free);
+  }
+  std::vector<int> prepared_free_frames;
 
  private:
   int calls_ = 0;
@@ -207,27 +211,58 @@ TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewRelea
   Scene s;
   FakePlanner planner;
   planner.goal = s.goal;
-  planner.errors = {0.01};
+  planner.errors = {0.0, 0.01};  // a correction at frame 10, while the hands move
   planner.sleep_s = 0.1;  // 2.5 frames of 0.04 s -> 3 late frames
   SimEstimator est;
   ControllerOptions o;
   o.realtime = true;
   FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
   FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
-  ASSERT_TRUE(r.checks[0].corrected);
-  const int late = r.checks[0].late_frames;
+  ASSERT_GE(r.checks.size(), 2u);
+  ASSERT_TRUE(r.checks[1].corrected);
+  const int late = r.checks[1].late_frames;
   EXPECT_GE(late, 3);
-  for (int f = 0; f < late; ++f) EXPECT_EQ(r.executed[f][0], open.executed[f][0]) << f;
+  for (int f = 0; f < 10 + late; ++f) EXPECT_EQ(r.executed[f][0], open.executed[f][0]) << f;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum_open = Eigen::Vector3d::Zero();
   for (int f = 0; f < r.motion_frames; ++f) {
     sum += r.executed[f][0];
     sum_open += open.executed[f][0];
   }
-  EXPECT_NEAR(sum.y() - sum_open.y(), planner.shift * r.motion_frames, 1e-9);
+  EXPECT_NEAR(sum.y() - sum_open.y(), planner.shift * (r.motion_frames - 10), 1e-9);
   // no check runs while the correction is pending
-  if (r.checks.size() > 1) {
-    EXPECT_GE(r.checks[1].frame, late);
+  if (r.checks.size() > 2) {
+    EXPECT_GE(r.checks[2].frame, 10 + late);
   }
+}
+
+// Before the first frame the robot has not started: it waits for the frame-0 check, and a
+// planner may prepare there (only with realtime, only when that check did not correct).
+TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
+  Scene s;
+  SimEstimator est;
+  ControllerOptions o;
+  o.realtime = true;
+  FakePlanner corrects;
+  corrects.goal = s.goal;
+  corrects.errors = {0.01};
+  corrects.sleep_s = 0.1;  // would be 3 late frames later on
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &corrects);
+  ASSERT_TRUE(r.checks[0].corrected);
+  EXPECT_EQ(r.checks[0].late_frames, 0);
+  EXPECT_TRUE(corrects.prepared_free_frames.empty());
+
+  FakePlanner calm;
+  calm.goal = s.goal;
+  calm.errors = {0.0};
+  r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &calm);
+  ASSERT_FALSE(r.checks[0].triggered);
+  EXPECT_EQ(calm.prepared_free_frames, std::vector<int>{r.motion_frames});
+
+  FakePlanner waits;
+  waits.goal = s.goal;
+  o.realtime = false;
+  RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &waits);
+  EXPECT_TRUE(waits.prepared_free_frames.empty());
 }
 
 // The world runs on through the whole check, not only through the correction: a slow
@@ -236,16 +271,17 @@ TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   Scene s;
   FakePlanner planner;
   planner.goal = s.goal;
-  planner.errors = {0.01};
+  planner.errors = {0.0, 0.01};
   planner.predict_sleep_s = 0.1;  // 2.5 frames of 0.04 s; the correction itself is instant
   SimEstimator est;
   ControllerOptions o;
   o.realtime = true;
   FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
-  ASSERT_TRUE(r.checks[0].corrected);
-  EXPECT_GE(r.checks[0].predict_s, 0.1);
-  EXPECT_LT(r.checks[0].correction_s, 0.04);
-  EXPECT_GE(r.checks[0].late_frames, 3);
+  ASSERT_GE(r.checks.size(), 2u);
+  ASSERT_TRUE(r.checks[1].corrected);
+  EXPECT_GE(r.checks[1].predict_s, 0.1);
+  EXPECT_LT(r.checks[1].correction_s, 0.04);
+  EXPECT_GE(r.checks[1].late_frames, 3);
 }
 
 TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {

@@ -315,6 +315,30 @@ TEST(SimPlanner, OneStepCorrectionsCostOneRolloutWithACarriedJacobian) {
   EXPECT_EQ(planner.jacobians(), 1);
 }
 
+// Prepare (realtime, before the robot moves) computes the Jacobian the first correction needs,
+// so that correction costs only its step's rollout; with a Jacobian carried it does nothing.
+TEST(SimPlanner, PrepareLeavesTheFirstCorrectionOneRollout) {
+  Case c;
+  const Points goal = c.OpenLoop(c.Shifted({0.03, 0, 0}));
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;
+  o.goal_frame = GoalFrame::kWorld;
+  o.one_step = true;
+  SimPlanner planner(c.model, o, c.plan.settle_frames);
+  planner.Begin(c.start, goal);
+  HandMotions m = c.plan.motions;
+  planner.PredictOutcome(c.now, m);
+  planner.Prepare(c.now, goal, c.plan.motion_frames, m);
+  EXPECT_EQ(planner.jacobians(), 1);
+  EXPECT_TRUE(m == c.plan.motions);
+  planner.Prepare(c.now, goal, c.plan.motion_frames, m);
+  EXPECT_EQ(planner.jacobians(), 1);
+  const CorrectionSummary s = planner.Correct(c.now, goal, c.plan.motion_frames, &m);
+  EXPECT_EQ(s.rollouts, 1);
+  EXPECT_LT(s.final_mse, 0.5 * s.initial_mse) << s.initial_mse << " -> " << s.final_mse;
+  EXPECT_EQ(planner.jacobians(), 1);
+}
+
 TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   Case c;
   // a goal the release points cannot reach: the path raised mid-course (as above)
