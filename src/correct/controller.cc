@@ -195,7 +195,8 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       const Stopwatch te;
       estimator->Executed(r.executed);
       ShapeEstimate est = estimator->Estimate(model, s);
-      c.estimate_s = te.Seconds();
+      c.sensor_s = est.sensor_s;
+      c.estimate_s = te.Seconds() - est.sensor_s;
       c.estimate_error = est.truth_error;
       HandMotions remaining(motions.begin() + f, motions.end());
       const Stopwatch tp;

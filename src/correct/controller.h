@@ -34,6 +34,9 @@ struct ShapeEstimate {
   std::array<int, 2> grasped = {-1, -1};
   /// Mean vertex distance to the simulator's mesh, cloth lengths (-1: not measured).
   double truth_error = -1;
+  /// Of the time the estimate took, the simulated sensor's (rendering the camera frame, s): a
+  /// real camera's frame costs the robot nothing, so the controller does not count it.
+  double sensor_s = 0;
 };
 
 /// Function (a) of Fig. 1.
@@ -143,7 +146,9 @@ struct CheckRecord {
   int correction_rollouts = 0;   ///< trajectories the correction simulated or predicted
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
   double prepare_s = 0;          ///< realtime, frame 0: wall time of Planner::Prepare
-  double estimate_s = 0, predict_s = 0;
+  /// wall times, s: the estimate (without its simulated sensor's rendering, sensor_s) and the
+  /// prediction (with the planner's Observe)
+  double estimate_s = 0, predict_s = 0, sensor_s = 0;
   double estimate_error = -1;    ///< ShapeEstimate::truth_error of the check's estimate
   /// audit: MeanVertexError (cloth lengths) to the goal of the rest of the manipulation run
   /// open loop with the old and with the corrected motions (-1: not audited).

@@ -181,6 +181,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"late_frames", c.late_frames},
                       {"prepare_s", c.prepare_s},
                       {"estimate_s", c.estimate_s},
+                      {"sensor_s", c.sensor_s},
                       {"estimate_error", c.estimate_error},
                       {"predict_s", c.predict_s}});
     if (c.audit_error_old >= 0) {

@@ -17,6 +17,7 @@ ShapeEstimate RgbdEstimator::Estimate(const Model& model, const State& state) {
   const Points truth = state.Positions();
   ShapeEstimate e;
   e.mesh = pipeline_.Estimate(truth, held);
+  e.sensor_s = pipeline_.last_render_s();
   for (int h = 0; h < 2; ++h) {
     // hand 1 cannot hold the vertex hand 0 holds
     if (state.holding(h)) {

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "estimate/tracker.h"
 #include "perception/camera.h"
 #include "perception/rgbd_render.h"
@@ -22,6 +23,7 @@ struct RgbdPipeline::Impl {
   estimate::Tracker tracker;
   cv::Mat previous_mask;
   uint64_t frames = 0;
+  double render_s = 0;  // the last noisy frame's
 };
 
 RgbdPipeline::RgbdPipeline(const estimate::VtmModel* vtm, uint64_t seed)
@@ -42,18 +44,23 @@ Points RgbdPipeline::Observe(const Points& cloth, const std::vector<Eigen::Vecto
   Impl& s = *impl_;
   RgbdOptions ro = s.rgbd;
   ro.seed = s.seed + 7919 * s.frames++;
+  const Stopwatch render;
   RgbdFrame frame = RenderRgbd(cloth, grippers, s.camera, ro);
+  s.render_s = render.Seconds();
   cv::Mat mask = SegmentCloth(frame.color, frame.depth, s.camera, s.segment, s.previous_mask,
                               grippers);
   s.previous_mask = mask;
   return BackProjectMask(frame.depth, mask, s.camera, s.back_project, grippers);
 }
 
+double RgbdPipeline::last_render_s() const { return impl_->render_s; }
+
 Points RgbdPipeline::SyntheticView(const Points& mesh,
                                    const std::vector<Eigen::Vector3d>& grippers) const {
   const Impl& s = *impl_;
   RgbdOptions ro = s.rgbd;
   ro.noise = false;
+  ro.cloth_only = true;  // only the cloth's pixels are back-projected
   RgbdFrame frame = RenderRgbd(mesh, grippers, s.camera, ro);
   return BackProjectMask(frame.depth, frame.cloth_mask, s.camera, s.back_project, grippers);
 }

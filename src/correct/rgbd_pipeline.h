@@ -36,6 +36,9 @@ class RgbdPipeline {
   /// What the camera would see of `mesh` held at `grippers`: its noise-free depth on its true
   /// silhouette, back-projected like Observe's (the model side of estimate/point_fit.h).
   Points SyntheticView(const Points& mesh, const std::vector<Eigen::Vector3d>& grippers) const;
+  /// Wall time of the last Observe's (or Estimate's) rendering of the noisy frame, s: the
+  /// simulated sensor's work, which a real camera does for free.
+  double last_render_s() const;
 
  private:
   struct Impl;

@@ -44,6 +44,7 @@ ShapeEstimate ModelTrackingEstimator::Estimate(const Model& /*world*/, const Sta
   const Points truth = state.Positions();
   const Points observed = pipeline_.Observe(truth, grippers);
   ShapeEstimate e;
+  e.sensor_s = pipeline_.last_render_s();
   if (observed.rows() < 20) {
     e.mesh = prior;  // nothing in view: the model alone
   } else {

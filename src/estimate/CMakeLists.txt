@@ -1,9 +1,9 @@
 # module estimate: VtM net, its training, refinement and the online tracker (docs/estimation.md).
 # Refinement and the tracker are plain C++; the net, training and the estimator need refold_nn
 # (LibTorch), refold_perception and refold_data, and are built when those targets exist.
-set(REFOLD_ESTIMATE_SOURCES gaussian_mesh.cc refine.cc tracker.cc point_fit.cc)
+set(REFOLD_ESTIMATE_SOURCES gaussian_mesh.cc refine.cc tracker.cc point_fit.cc point_grid.cc)
 set(REFOLD_ESTIMATE_TESTS test/gaussian_mesh_test.cc test/refine_test.cc test/tracker_test.cc
-    test/point_fit_test.cc)
+    test/point_fit_test.cc test/point_grid_test.cc)
 set(REFOLD_ESTIMATE_TORCH OFF)
 if(TARGET refold_nn AND TARGET refold_perception AND TARGET refold_data)
   set(REFOLD_ESTIMATE_TORCH ON)
@@ -20,7 +20,7 @@ if(REFOLD_ESTIMATE_TORCH)
   target_compile_definitions(refold_estimate PUBLIC REFOLD_HAVE_VTM=1)
   refold_use_torch_pch(refold_estimate)
   # refine.cc has its own flags, so it cannot share the precompiled header
-  set_source_files_properties(refine.cc gaussian_mesh.cc tracker.cc point_fit.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(refine.cc gaussian_mesh.cc tracker.cc point_fit.cc point_grid.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 refold_add_test(estimate_test SOURCES ${REFOLD_ESTIMATE_TESTS} LIBS refold_estimate)

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/springs.h"
+#include "estimate/point_grid.h"
 
 namespace refold::estimate {
 
@@ -42,18 +43,6 @@ Points Thinned(const Points& points, double spacing) {
   return out;
 }
 
-// The index of the nearest row of `among` to `p` and the squared distance (brute force: 1024
-// vertices against a few thousand points).
-std::pair<int, float> Nearest(const Eigen::RowVector3f& p, const Points& among) {
-  float best = std::numeric_limits<float>::infinity();
-  int arg = -1;
-  for (int k = 0; k < among.rows(); ++k) {
-    const float d = (among.row(k) - p).squaredNorm();
-    if (d < best) best = d, arg = k;
-  }
-  return {arg, best};
-}
-
 // Per vertex of `mesh` in view: the sum and count of its matches in `cloud` (points whose
 // nearest vertex in view it is, and its own nearest point), outliers left out. A vertex out of
 // view takes no point: where the flap hangs close over the base, the flap's points would
@@ -63,20 +52,23 @@ struct Anchors {
   std::vector<int> count = std::vector<int>(kVertices, 0);
   double mean_distance = 0;  // of the cloud's points to their nearest vertex in view (inliers)
 
-  /// `nearest_point`: each vertex's nearest point of `cloud` (index, squared distance), when
-  /// the caller has it already.
-  Anchors(const Points& mesh, const Points& cloud, const std::vector<bool>& visible,
-          float max_d2, const std::vector<std::pair<int, float>>* nearest_point = nullptr) {
+  /// `cloud_grid` indexes `cloud` with radius `max_d`, the outlier distance (`max_d2` its
+  /// square). `nearest_point`: each vertex's nearest point of `cloud` (index, squared
+  /// distance), when the caller has it already.
+  Anchors(const Points& mesh, const Points& cloud, const PointGrid& cloud_grid,
+          const std::vector<bool>& visible, double max_d, float max_d2,
+          const std::vector<std::pair<int, float>>* nearest_point = nullptr) {
     std::vector<int> index;  // the vertices in view
     for (int v = 0; v < kVertices; ++v) {
       if (visible[v]) index.push_back(v);
     }
     Points in_view(index.size(), 3);
     for (size_t k = 0; k < index.size(); ++k) in_view.row(k) = mesh.row(index[k]);
+    const PointGrid view_grid(in_view, max_d);
     int inliers = 0;
     for (int q = 0; q < cloud.rows() && !index.empty(); ++q) {
-      const auto [k, d2] = Nearest(cloud.row(q), in_view);
-      if (d2 > max_d2) continue;
+      const auto [k, d2] = view_grid.Nearest(cloud.row(q));
+      if (k < 0 || d2 > max_d2) continue;
       const int v = index[k];
       sum.row(v) += cloud.row(q);
       ++count[v];
@@ -86,7 +78,7 @@ struct Anchors {
     if (inliers > 0) mean_distance /= inliers;
     for (int v = 0; v < kVertices; ++v) {
       if (!visible[v]) continue;
-      const auto [q, d2] = nearest_point ? (*nearest_point)[v] : Nearest(mesh.row(v), cloud);
+      const auto [q, d2] = nearest_point ? (*nearest_point)[v] : cloud_grid.Nearest(mesh.row(v));
       if (q < 0 || d2 > max_d2) continue;
       sum.row(v) += cloud.row(q);
       ++count[v];
@@ -144,26 +136,30 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
   const std::vector<Spring> springs = GridSprings(prior);
   std::vector<bool> pinned(kVertices, false);
   for (const auto& pin : pins) pinned[pin.first] = true;
-  const float max_d2 = static_cast<float>(std::pow(options.max_match_distance, 2));
+  const double max_d = options.max_match_distance;
+  const float max_d2 = static_cast<float>(std::pow(max_d, 2));
+  const PointGrid cloud_grid(cloud, max_d);
   const float vis_d2 = static_cast<float>(std::pow(options.visible_distance, 2));
   const float step = static_cast<float>(options.data_step);
 
   PointFitResult r;
   const std::vector<bool> all(kVertices, true);
-  r.distance_before = Anchors(prior, cloud, all, max_d2).mean_distance;
+  r.distance_before = Anchors(prior, cloud, cloud_grid, all, max_d, max_d2).mean_distance;
   Points mesh = prior, best = prior;
   double best_residual = std::numeric_limits<double>::infinity();
   for (int round = 0;; ++round) {
     const Points seen = Thinned(synthetic(mesh), options.spacing);
+    const PointGrid seen_grid(seen, std::max(max_d, options.visible_distance));
     // a vertex is in view when a synthetic point lies near it; that nearest point is also its
     // own match in the synthetic anchors
     std::vector<std::pair<int, float>> to_seen(kVertices);
     std::vector<bool> visible(kVertices, false);
     for (int v = 0; v < kVertices; ++v) {
-      to_seen[v] = Nearest(mesh.row(v), seen);
+      to_seen[v] = seen_grid.Nearest(mesh.row(v));
       visible[v] = to_seen[v].second <= vis_d2;
     }
-    const Anchors obs(mesh, cloud, visible, max_d2), syn(mesh, seen, visible, max_d2, &to_seen);
+    const Anchors obs(mesh, cloud, cloud_grid, visible, max_d, max_d2),
+        syn(mesh, seen, seen_grid, visible, max_d, max_d2, &to_seen);
     // where each vertex with observed matches should go: by the difference of its anchors; in
     // the interior of what is in view only along the surface normal (in its plane a vertex's
     // anchors do not see it move), at the silhouette (the grid's edge, or where the view ends)
@@ -216,7 +212,7 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
     }
   }
   r.residual_after = best_residual;
-  r.distance_after = Anchors(best, cloud, all, max_d2).mean_distance;
+  r.distance_after = Anchors(best, cloud, cloud_grid, all, max_d, max_d2).mean_distance;
   r.mesh = std::move(best);
   r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;

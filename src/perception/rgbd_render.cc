@@ -13,6 +13,7 @@ namespace refold {
 
 void RgbdOptions::Validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("RgbdOptions." + m); };
+  if (cloth_only && noise) fail("cloth_only needs noise off (the noise draws run over every pixel)");
   if (!(depth_noise_base >= 0)) fail("depth_noise_base must be >= 0");
   if (!(depth_noise_quad >= 0)) fail("depth_noise_quad must be >= 0");
   if (!(grazing_cos_lost >= 0 && grazing_cos_lost <= grazing_cos_partial &&
@@ -132,6 +133,16 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
   const Eigen::Matrix3d rot = camera.camera_to_world.linear();
   const cv::Vec3d wood(85, 145, 195), cloth_c(options.cloth_bgr[0], options.cloth_bgr[1],
                                               options.cloth_bgr[2]);
+  // cloth_only: the covered pixels and their 4-neighbours, whose depth the back-projection's
+  // edge filter compares with
+  cv::Mat needed;
+  if (options.cloth_only) {
+    cv::Mat covered(camera.height, camera.width, CV_8UC1);
+    for (int y = 0; y < camera.height; ++y) {
+      for (int x = 0; x < camera.width; ++x) covered.at<uint8_t>(y, x) = zb.Id(x, y) >= 0;
+    }
+    cv::dilate(covered, needed, cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3)));
+  }
   for (int y = 0; y < camera.height; ++y) {
     auto* crow = out.color.ptr<cv::Vec3b>(y);
     auto* drow = out.depth.ptr<uint16_t>(y);
@@ -140,6 +151,13 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
     for (int x = 0; x < camera.width; ++x) {
       int32_t id = zb.Id(x, y);
       double z = zb.Depth(x, y);
+      if (options.cloth_only && !needed.at<uint8_t>(y, x)) {
+        crow[x] = cv::Vec3b(0, 0, 0);
+        drow[x] = 0;
+        mrow[x] = static_cast<uint8_t>(SceneMaterial::kNothing);
+        krow[x] = 0;
+        continue;
+      }
       {
         // table (z = 0 inside its extent), else floor
         Eigen::Vector3d ray_c((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1.0);
@@ -175,7 +193,8 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
       Eigen::Vector3d view = (rot * ray_c).normalized();  // from camera to the point
       Eigen::Vector3d n = t.n;
       double uv_u = 0, uv_v = 0;
-      if (t.material == SceneMaterial::kCloth) {
+      // the smooth normal serves the shading and the grazing-angle dropout only
+      if (t.material == SceneMaterial::kCloth && !options.cloth_only) {
         // barycentric coordinates of p in the 3D triangle
         Eigen::Vector3d e1 = t.v[1] - t.v[0], e2 = t.v[2] - t.v[0], d = p - t.v[0];
         double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), dp1 = d.dot(e1),
@@ -194,8 +213,8 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
       if (n.dot(view) > 0) n = -n;  // two-sided: face the camera
       const double lambert = std::max(0.0, n.dot(light));
       const double shade = 0.45 + 0.55 * lambert;
-      cv::Vec3b c;
-      switch (t.material) {
+      cv::Vec3b c(0, 0, 0);
+      switch (options.cloth_only ? SceneMaterial::kNothing : t.material) {
         case SceneMaterial::kTable:
           if (options.table_texture == TableTexture::kWood) {
             c = Shade(wood, shade * WoodShade(p.x(), p.y()));

@@ -19,6 +19,11 @@ enum class TableTexture { kWood, kChecker };
 
 struct RgbdOptions {
   bool noise = true;            ///< false: exact depth (rounded to depth units), clean colour
+  /// true (needs noise off): only the pixels the cloth or a hand covers are rendered, without
+  /// colour; their depth, material and cloth mask are the full render's, elsewhere depth is 0,
+  /// material kNothing and colour black. For callers that back-project the cloth only, such as
+  /// FitToPoints' synthetic views: the table, the floor and the shading are most of a render.
+  bool cloth_only = false;
   uint64_t seed = 0;            ///< noise seed
   double depth_noise_base = 0.0008;  ///< depth std at zero range, m
   double depth_noise_quad = 0.0012;  ///< depth std growth, m per m^2: std = base + quad z^2

@@ -284,6 +284,33 @@ TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   EXPECT_GE(r.checks[1].late_frames, 3);
 }
 
+// The simulated camera's rendering is the world's work, not the robot's: it is logged apart
+// and does not delay a realtime correction.
+TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
+  class SlowCamera : public SimEstimator {
+   public:
+    ShapeEstimate Estimate(const Model& model, const State& state) override {
+      std::this_thread::sleep_for(std::chrono::duration<double>(0.2));  // "rendering"
+      ShapeEstimate e = SimEstimator::Estimate(model, state);
+      e.sensor_s = 0.2;
+      return e;
+    }
+  };
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.errors = {0.0, 0.01};
+  SlowCamera est;
+  ControllerOptions o;
+  o.realtime = true;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  ASSERT_GE(r.checks.size(), 2u);
+  ASSERT_TRUE(r.checks[1].corrected);
+  EXPECT_EQ(r.checks[1].sensor_s, 0.2);
+  EXPECT_LT(r.checks[1].estimate_s, 0.1);
+  EXPECT_LE(r.checks[1].late_frames, 2);  // 0.2 s would be 5 frames
+}
+
 TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {
   Scene s;
   ControllerOptions o;

@@ -1,8 +1,10 @@
 #include "perception/rgbd_render.h"
+#include "perception/segment.h"
 
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "perception/test/test_scenes.h"
 
@@ -11,6 +13,7 @@ namespace {
 
 using testing::FlatScene;
 using testing::LiftedCornerScene;
+using testing::TestScene;
 
 TEST(RenderRgbd, FlatClothDepthMatchesGeometry) {
   Camera cam = DefaultCamera();
@@ -31,6 +34,37 @@ TEST(RenderRgbd, FlatClothDepthMatchesGeometry) {
   cv::Scalar cloth = cv::mean(f.color, f.cloth_mask);
   cv::Scalar table = cv::mean(f.color, f.material == static_cast<int>(SceneMaterial::kTable));
   EXPECT_GT(cv::norm(cloth - table), 60.0);
+}
+
+// A cloth-only render is the full one on the cloth's pixels (depth, material, mask) and empty
+// elsewhere, so the cloth's back-projection is the same; with noise it is refused.
+TEST(RenderRgbd, ClothOnlyIsTheFullRenderOnTheClothsPixels) {
+  Camera cam = DefaultCamera();
+  const TestScene scene = LiftedCornerScene();
+  RgbdOptions o;
+  o.noise = false;
+  const RgbdFrame full = RenderRgbd(scene.mesh, scene.grippers, cam, o);
+  o.cloth_only = true;
+  const RgbdFrame cloth = RenderRgbd(scene.mesh, scene.grippers, cam, o);
+  ASSERT_GT(cv::countNonZero(full.cloth_mask), 1000);
+  EXPECT_EQ(cv::norm(full.cloth_mask, cloth.cloth_mask, cv::NORM_L1), 0.0);
+  cv::Mat depth_full, depth_cloth, material_full, material_cloth;
+  full.depth.copyTo(depth_full, full.cloth_mask);
+  cloth.depth.copyTo(depth_cloth, full.cloth_mask);
+  full.material.copyTo(material_full, full.cloth_mask);
+  cloth.material.copyTo(material_cloth, full.cloth_mask);
+  EXPECT_EQ(cv::norm(depth_full, depth_cloth, cv::NORM_L1), 0.0);
+  EXPECT_EQ(cv::norm(material_full, material_cloth, cv::NORM_L1), 0.0);
+  EXPECT_EQ(cv::norm(cloth.color, cv::NORM_L1), 0.0);
+  // the table is left out: far fewer pixels have depth
+  EXPECT_LT(cv::countNonZero(cloth.depth), cv::countNonZero(full.depth) / 4);
+  const Points a = BackProjectMask(full.depth, full.cloth_mask, cam, {}, scene.grippers);
+  const Points b = BackProjectMask(cloth.depth, cloth.cloth_mask, cam, {}, scene.grippers);
+  ASSERT_GT(a.rows(), 500);
+  ASSERT_EQ(a.rows(), b.rows());
+  EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0f);
+  o.noise = true;
+  EXPECT_THROW(RenderRgbd(scene.mesh, scene.grippers, cam, o), std::invalid_argument);
 }
 
 TEST(RenderRgbd, NoiseIsSeededAndGrowsWithRange) {
