@@ -111,4 +111,13 @@ $R eval correction "${G[@]}" --count 10 --realtime --one-step --threshold 0.001 
     --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-10"
 $R eval correction "${G[@]}" --count 10 --one-step --threshold 0.001 --estimate rgbd-model \
     --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-10"
+# session 12: realtime, the robot waiting for its frame-0 check (and preparing the Jacobian
+# there), on 50; the same realtime run through the RGBD path fitted by the robot's simulator
+# (since session 12 the session-11 realtime line above measures this behaviour too)
+for sc in none,push slip; do
+  $R eval correction "${G[@]}" --count 50 --scenarios $sc --realtime --one-step --threshold 0.001 \
+      --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-${sc/,/-}-50"
+done
+$R eval correction "${G[@]}" --count 10 --realtime --one-step --threshold 0.001 \
+    --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-realtime-10"
 $R demo --models "$M" --out "$RES/demo"
