@@ -19,9 +19,10 @@ enum class TableTexture { kWood, kChecker };
 
 struct RgbdOptions {
   bool noise = true;            ///< false: exact depth (rounded to depth units), clean colour
-  /// true (needs noise off): only the pixels the cloth or a hand covers are rendered, without
-  /// colour; their depth, material and cloth mask are the full render's, elsewhere depth is 0,
-  /// material kNothing and colour black. For callers that back-project the cloth only, such as
+  /// true (needs noise off): only the pixels the cloth or a hand covers, and their 4-neighbours
+  /// (which the back-projection's edge filter reads), are rendered, without colour; their
+  /// depth, material and cloth mask are the full render's, elsewhere depth is 0, material
+  /// kNothing and colour black. For callers that back-project the cloth only, such as
   /// FitToPoints' synthetic views: the table, the floor and the shading are most of a render.
   bool cloth_only = false;
   uint64_t seed = 0;            ///< noise seed
