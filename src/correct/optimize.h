@@ -70,7 +70,8 @@ struct OptimizerOptions {
   /// iterations, so one iteration may run past it.
   double time_limit_s = 0;
   /// SimPlanner: rollouts that do not depend on each other (the Jacobian's columns, the full
-  /// and the half step) run side by side on this many threads (`--rollout-threads`). The
+  /// and the half step, the friction candidates' replays at each check) run side by side on
+  /// this many threads (`--rollout-threads`). The
   /// results are the same for any count; with 2 or more the half step is simulated alongside
   /// the full one even when the full one is taken. 1: one after another, as before.
   int rollout_threads = 1;

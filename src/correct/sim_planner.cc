@@ -102,8 +102,10 @@ State SimPlanner::Seeded(int c, const ShapeEstimate& now) const {
 
 void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) {
   if (last_ && executed.size() > last_executed_) {
-    // every model replays (its twin); without identification only the nominal one is used
-    for (size_t c = 0; c < models_.size(); ++c) {
+    // every model replays (its twin); without identification only the nominal one is used.
+    // The replays are independent (each writes only its own model's entries), so they share
+    // the rollout threads like a correction's rollouts.
+    auto replay = [&](size_t c) {
       State s = Seeded(static_cast<int>(c), *last_);
       try {
         for (size_t f = last_executed_; f < executed.size(); ++f) {
@@ -115,7 +117,8 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
         scores_[c] = std::numeric_limits<double>::infinity();  // a diverging model explains nothing
         twins_[c].reset();
       }
-    }
+    };
+    OnThreads(models_.size(), replay);
     for (size_t c = 0; c < models_.size(); ++c) {
       if (scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
     }
@@ -136,23 +139,27 @@ Points SimPlanner::Rollout(const ShapeEstimate& now, const HandMotions& motions)
 std::vector<std::optional<Points>> SimPlanner::Rollouts(
     const ShapeEstimate& now, const std::vector<HandMotions>& plans) const {
   std::vector<std::optional<Points>> out(plans.size());
-  auto run = [&](size_t first, size_t stride) {
-    for (size_t k = first; k < plans.size(); k += stride) {
-      try {
-        out[k] = Rollout(now, plans[k]);
-      } catch (const ComputeError&) {
-        out[k].reset();
-      }
+  OnThreads(plans.size(), [&](size_t k) {
+    try {
+      out[k] = Rollout(now, plans[k]);
+    } catch (const ComputeError&) {
+      out[k].reset();
     }
+  });
+  return out;
+}
+
+void SimPlanner::OnThreads(size_t count, const std::function<void(size_t)>& job) const {
+  // each job is deterministic and owns its state (the step workspace is per thread), so how
+  // they are spread over threads changes nothing but the time
+  auto run = [&](size_t first, size_t stride) {
+    for (size_t k = first; k < count; k += stride) job(k);
   };
-  // each rollout is deterministic and owns its state (the step workspace is per thread), so
-  // how they are spread over threads changes nothing but the time
-  const size_t threads = std::min<size_t>(options_.rollout_threads, plans.size());
+  const size_t threads = std::min<size_t>(options_.rollout_threads, count);
   std::vector<std::thread> pool;
   for (size_t t = 1; t < threads; ++t) pool.emplace_back(run, t, threads);
   run(0, std::max<size_t>(threads, 1));
   for (auto& t : pool) t.join();
-  return out;
 }
 
 Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {

@@ -100,6 +100,9 @@ class SimPlanner : public Planner {
   /// whose rollout diverged.
   std::vector<std::optional<Points>> Rollouts(const ShapeEstimate& now,
                                               const std::vector<HandMotions>& plans) const;
+  /// Runs job(0), ..., job(count - 1) on up to options_.rollout_threads threads (jobs must
+  /// not touch each other's data).
+  void OnThreads(size_t count, const std::function<void(size_t)>& job) const;
   /// The table's motion over manipulation frame `frame` in the predictions and replays (the
   /// known one; zero by default).
   Eigen::Vector2d TableMotion(int frame) const;

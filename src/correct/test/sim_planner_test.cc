@@ -405,6 +405,44 @@ TEST(SimPlanner, RolloutsOnThreadsChangeNothingButTheTime) {
   EXPECT_GE(b.rollouts, a.rollouts);
 }
 
+// The friction candidates' replays at the checks share the threads too: the same scores, the
+// same friction, the same predictions.
+TEST(SimPlanner, ReplaysOnThreadsChangeNothing) {
+  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  OptimizerOptions o;
+  SimPlanner serial(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
+  o.rollout_threads = 2;
+  SimPlanner threaded(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
+  SimOptions slippery;
+  slippery.table_friction = 0.1;
+  // the world slips; both planners watch the same checks
+  const Model world = BuildModel(Material::Named("default"), slippery);
+  State s = StateFromMesh(world, FlatCloth());
+  for (int h = 0; h < plan.hands; ++h) Grasp(world, &s, h, plan.grasp_vertex[h]);
+  HandMotions executed;
+  for (SimPlanner* p : {&serial, &threaded}) p->Begin(FlatCloth(), FlatCloth());
+  for (int f = 0; f < plan.motion_frames; ++f) {
+    if (f % 10 == 0) {
+      ShapeEstimate now;
+      now.mesh = s.Positions();
+      now.grasped = plan.grasp_vertex;
+      serial.Observe(now, executed);
+      threaded.Observe(now, executed);
+      EXPECT_EQ(serial.friction(), threaded.friction()) << f;
+      if (f % 40 == 0) {  // the twins' velocities seed the predictions
+        const HandMotions rest(plan.motions.begin() + f, plan.motions.end());
+        EXPECT_EQ(
+            MeanVertexError(serial.PredictOutcome(now, rest), threaded.PredictOutcome(now, rest)),
+            0.0)
+            << f;
+      }
+    }
+    StepFrame(world, &s, plan.motions[f]);
+    executed.push_back(plan.motions[f]);
+  }
+  EXPECT_NE(serial.friction(), 0.3);  // it did identify something
+}
+
 TEST(SimPlanner, StopsAtItsTimeLimit) {
   Case c;
   const Points goal = c.OpenLoop(c.Shifted({0.03, 0, 0}));
