@@ -87,6 +87,48 @@ struct Anchors {
   Eigen::RowVector3f Mean(int v) const { return sum.row(v) / static_cast<float>(count[v]); }
 };
 
+// Where each vertex with observed matches should go: by the difference of its anchors (towards
+// its observed anchor when it has no synthetic one). In the interior of what is in view only
+// along the surface normal (in its plane a vertex's anchors do not see it move), at the
+// silhouette (the grid's edge, or where the view ends) in full. Held vertices do not move.
+struct Targets {
+  enum Pull { kNone, kAlongNormal, kFull };
+  std::vector<Eigen::RowVector3f> target = std::vector<Eigen::RowVector3f>(kVertices);
+  std::vector<Pull> pull = std::vector<Pull>(kVertices, kNone);
+  std::vector<Eigen::RowVector3f> normal =
+      std::vector<Eigen::RowVector3f>(kVertices, Eigen::RowVector3f::Zero());
+  double residual = 0;  // the mean length of those moves (0: none)
+
+  Targets(const Points& mesh, const Anchors& obs, const Anchors& syn,
+          const std::vector<bool>& visible, const std::vector<bool>& pinned) {
+    int moving = 0;
+    for (int v = 0; v < kVertices; ++v) {
+      if (pinned[v] || obs.count[v] == 0) continue;
+      const Eigen::RowVector3f move = syn.count[v] > 0
+                                          ? Eigen::RowVector3f(obs.Mean(v) - syn.Mean(v))
+                                          : Eigen::RowVector3f(obs.Mean(v) - mesh.row(v));
+      target[v] = mesh.row(v) + move;
+      const int i = VertexRow(v), j = VertexCol(v);
+      bool silhouette = i == 0 || j == 0 || i == kGrid - 1 || j == kGrid - 1;
+      for (int k = 0; k < 4 && !silhouette; ++k) {
+        const int n = VertexIndex(i + (k == 0) - (k == 1), j + (k == 2) - (k == 3));
+        silhouette = visible[n] != visible[v];
+      }
+      pull[v] = silhouette ? kFull : kAlongNormal;
+      if (!silhouette) {
+        const Eigen::Vector3f du =
+            (mesh.row(VertexIndex(i + 1, j)) - mesh.row(VertexIndex(i - 1, j))).transpose();
+        const Eigen::Vector3f dv =
+            (mesh.row(VertexIndex(i, j + 1)) - mesh.row(VertexIndex(i, j - 1))).transpose();
+        normal[v] = du.cross(dv).normalized().transpose();
+      }
+      residual += silhouette ? move.norm() : std::abs(move.dot(normal[v]));
+      ++moving;
+    }
+    residual = moving > 0 ? residual / moving : 0.0;
+  }
+};
+
 // One Gauss-Seidel sweep over the springs (in list order or backwards): each back to its rest
 // length, bend springs at half strength; a pinned end does not move.
 void ProjectSprings(const std::vector<Spring>& springs, const std::vector<bool>& pinned,
@@ -160,49 +202,17 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
     }
     const Anchors obs(mesh, cloud, cloud_grid, visible, max_d, max_d2),
         syn(mesh, seen, seen_grid, visible, max_d, max_d2, &to_seen);
-    // where each vertex with observed matches should go: by the difference of its anchors; in
-    // the interior of what is in view only along the surface normal (in its plane a vertex's
-    // anchors do not see it move), at the silhouette (the grid's edge, or where the view ends)
-    // in full
-    std::vector<Eigen::RowVector3f> target(kVertices);
-    std::vector<int> pull(kVertices, 0);  // 0: none, 1: along the normal, 2: in full
-    std::vector<Eigen::RowVector3f> normal(kVertices, Eigen::RowVector3f::Zero());
-    double residual = 0;  // the mean length of those moves
-    int moving = 0;
-    for (int v = 0; v < kVertices; ++v) {
-      if (pinned[v] || obs.count[v] == 0) continue;
-      const Eigen::RowVector3f move = syn.count[v] > 0
-                                          ? Eigen::RowVector3f(obs.Mean(v) - syn.Mean(v))
-                                          : Eigen::RowVector3f(obs.Mean(v) - mesh.row(v));
-      target[v] = mesh.row(v) + move;
-      const int i = VertexRow(v), j = VertexCol(v);
-      bool silhouette = i == 0 || j == 0 || i == kGrid - 1 || j == kGrid - 1;
-      for (int k = 0; k < 4 && !silhouette; ++k) {
-        const int n = VertexIndex(i + (k == 0) - (k == 1), j + (k == 2) - (k == 3));
-        silhouette = visible[n] != visible[v];
-      }
-      pull[v] = silhouette ? 2 : 1;
-      if (!silhouette) {
-        const Eigen::Vector3f du =
-            (mesh.row(VertexIndex(i + 1, j)) - mesh.row(VertexIndex(i - 1, j))).transpose();
-        const Eigen::Vector3f dv =
-            (mesh.row(VertexIndex(i, j + 1)) - mesh.row(VertexIndex(i, j - 1))).transpose();
-        normal[v] = du.cross(dv).normalized().transpose();
-      }
-      residual += silhouette ? move.norm() : std::abs(move.dot(normal[v]));
-      ++moving;
-    }
+    const Targets t(mesh, obs, syn, visible, pinned);
     // the mesh that looks most like the observation is returned (the prior when no round helped)
-    residual = moving > 0 ? residual / moving : 0.0;
-    if (round == 0) r.residual_before = residual;
-    if (residual < best_residual) best_residual = residual, best = mesh;
+    if (round == 0) r.residual_before = t.residual;
+    if (t.residual < best_residual) best_residual = t.residual, best = mesh;
     if (round == options.rounds) break;
     ++r.rounds;
     for (int it = 0; it < options.iterations; ++it) {
       for (int v = 0; v < kVertices; ++v) {
-        if (pull[v] == 0) continue;
-        Eigen::RowVector3f to = target[v] - mesh.row(v);
-        if (pull[v] == 1) to = to.dot(normal[v]) * normal[v];
+        if (t.pull[v] == Targets::kNone) continue;
+        Eigen::RowVector3f to = t.target[v] - mesh.row(v);
+        if (t.pull[v] == Targets::kAlongNormal) to = to.dot(t.normal[v]) * t.normal[v];
         mesh.row(v) += step * to;
       }
       // forwards and backwards in turn, so that a move at one edge reaches the other
