@@ -153,17 +153,14 @@ TEST(SimPlanner, TrustRegionsBoundTheReleaseShift) {
   EXPECT_NEAR(moved(), 0.015, 1e-6);  // the second correction stops at the total
 }
 
-// Runs `m` open loop in a world whose table has friction `world_mu`, showing the planner the
-// true mesh every 10 frames as the controller does; returns the friction it settles on.
-double IdentifiedFriction(double world_mu, const Manipulation& m) {
+// Runs `plan` open loop in a world whose table has friction `world_mu`, showing `check` the
+// true mesh (with the plan's grasps) and the motions executed so far every 10 frames, as the
+// controller does.
+void WatchOpenLoop(double world_mu, const Trajectory& plan,
+                   const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
   SimOptions o;
   o.table_friction = world_mu;
   const Model world = BuildModel(Material::Named("default"), o);
-  const Trajectory plan = PlanTrajectory(m, FlatCloth());
-  SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
-                     SimPlanner::DefaultFrictionCandidates());
-  planner.Begin(FlatCloth(), FlatCloth());
-  EXPECT_EQ(planner.friction(), 0.3);  // nominal until there is evidence
   State s = StateFromMesh(world, FlatCloth());
   for (int h = 0; h < plan.hands; ++h) Grasp(world, &s, h, plan.grasp_vertex[h]);
   HandMotions executed;
@@ -172,11 +169,23 @@ double IdentifiedFriction(double world_mu, const Manipulation& m) {
       ShapeEstimate now;
       now.mesh = s.Positions();
       now.grasped = plan.grasp_vertex;
-      planner.Observe(now, executed);
+      check(f, now, executed);
     }
     StepFrame(world, &s, plan.motions[f]);
     executed.push_back(plan.motions[f]);
   }
+}
+
+// The friction the planner settles on watching `m` run on a table of friction `world_mu`.
+double IdentifiedFriction(double world_mu, const Manipulation& m) {
+  const Trajectory plan = PlanTrajectory(m, FlatCloth());
+  SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
+                     SimPlanner::DefaultFrictionCandidates());
+  planner.Begin(FlatCloth(), FlatCloth());
+  EXPECT_EQ(planner.friction(), 0.3);  // nominal until there is evidence
+  WatchOpenLoop(world_mu, plan, [&](int, const ShapeEstimate& now, const HandMotions& executed) {
+    planner.Observe(now, executed);
+  });
   return planner.friction();
 }
 
@@ -413,33 +422,20 @@ TEST(SimPlanner, ReplaysOnThreadsChangeNothing) {
   SimPlanner serial(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
   o.rollout_threads = 2;
   SimPlanner threaded(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
-  SimOptions slippery;
-  slippery.table_friction = 0.1;
-  // the world slips; both planners watch the same checks
-  const Model world = BuildModel(Material::Named("default"), slippery);
-  State s = StateFromMesh(world, FlatCloth());
-  for (int h = 0; h < plan.hands; ++h) Grasp(world, &s, h, plan.grasp_vertex[h]);
-  HandMotions executed;
   for (SimPlanner* p : {&serial, &threaded}) p->Begin(FlatCloth(), FlatCloth());
-  for (int f = 0; f < plan.motion_frames; ++f) {
-    if (f % 10 == 0) {
-      ShapeEstimate now;
-      now.mesh = s.Positions();
-      now.grasped = plan.grasp_vertex;
-      serial.Observe(now, executed);
-      threaded.Observe(now, executed);
-      EXPECT_EQ(serial.friction(), threaded.friction()) << f;
-      if (f % 40 == 0) {  // the twins' velocities seed the predictions
-        const HandMotions rest(plan.motions.begin() + f, plan.motions.end());
-        EXPECT_EQ(
-            MeanVertexError(serial.PredictOutcome(now, rest), threaded.PredictOutcome(now, rest)),
-            0.0)
-            << f;
-      }
+  // the world slips; both planners watch the same checks
+  WatchOpenLoop(0.1, plan, [&](int f, const ShapeEstimate& now, const HandMotions& executed) {
+    serial.Observe(now, executed);
+    threaded.Observe(now, executed);
+    EXPECT_EQ(serial.friction(), threaded.friction()) << f;
+    if (f % 40 == 0) {  // the twins' velocities seed the predictions
+      const HandMotions rest(plan.motions.begin() + f, plan.motions.end());
+      EXPECT_EQ(
+          MeanVertexError(serial.PredictOutcome(now, rest), threaded.PredictOutcome(now, rest)),
+          0.0)
+          << f;
     }
-    StepFrame(world, &s, plan.motions[f]);
-    executed.push_back(plan.motions[f]);
-  }
+  });
   EXPECT_NE(serial.friction(), 0.3);  // it did identify something
 }
 
