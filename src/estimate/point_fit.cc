@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <stdexcept>
+#include <utility>
 
 #include "core/error.h"
 #include "core/springs.h"
@@ -43,6 +44,35 @@ Points Thinned(const Points& points, double spacing) {
   return out;
 }
 
+// The vertices of a mesh in view, and a grid over their positions for the clouds' points to
+// find their nearest one (built once per round, shared by both clouds' anchors).
+struct InView {
+  std::vector<bool> visible;
+  std::vector<int> index;  // the vertices in view, ascending
+  Points points;           // their positions, in that order
+  PointGrid grid;          // over `points` (which it refers to: InView is not copied)
+
+  InView(const Points& mesh, std::vector<bool> in_view, double radius)
+      : visible(std::move(in_view)), index(Visible(visible)), points(Rows(mesh, index)),
+        grid(points, radius) {}
+  InView(const InView&) = delete;
+  InView& operator=(const InView&) = delete;
+
+ private:
+  static std::vector<int> Visible(const std::vector<bool>& visible) {
+    std::vector<int> index;
+    for (int v = 0; v < kVertices; ++v) {
+      if (visible[v]) index.push_back(v);
+    }
+    return index;
+  }
+  static Points Rows(const Points& mesh, const std::vector<int>& index) {
+    Points p(index.size(), 3);
+    for (size_t k = 0; k < index.size(); ++k) p.row(k) = mesh.row(index[k]);
+    return p;
+  }
+};
+
 // Per vertex of `mesh` in view: the sum and count of its matches in `cloud` (points whose
 // nearest vertex in view it is, and its own nearest point), outliers left out. A vertex out of
 // view takes no point: where the flap hangs close over the base, the flap's points would
@@ -52,24 +82,16 @@ struct Anchors {
   std::vector<int> count = std::vector<int>(kVertices, 0);
   double mean_distance = 0;  // of the cloud's points to their nearest vertex in view (inliers)
 
-  /// `cloud_grid` indexes `cloud` with radius `max_d`, the outlier distance (`max_d2` its
-  /// square). `nearest_point`: each vertex's nearest point of `cloud` (index, squared
-  /// distance), when the caller has it already.
-  Anchors(const Points& mesh, const Points& cloud, const PointGrid& cloud_grid,
-          const std::vector<bool>& visible, double max_d, float max_d2,
-          const std::vector<std::pair<int, float>>* nearest_point = nullptr) {
-    std::vector<int> index;  // the vertices in view
-    for (int v = 0; v < kVertices; ++v) {
-      if (visible[v]) index.push_back(v);
-    }
-    Points in_view(index.size(), 3);
-    for (size_t k = 0; k < index.size(); ++k) in_view.row(k) = mesh.row(index[k]);
-    const PointGrid view_grid(in_view, max_d);
+  /// `cloud_grid` indexes `cloud` with a radius of at least the outlier distance (`max_d2` its
+  /// square); `view` is of `mesh`, its grid of the same radius. `nearest_point`: each vertex's
+  /// nearest point of `cloud` (index, squared distance), when the caller has it already.
+  Anchors(const Points& mesh, const Points& cloud, const PointGrid& cloud_grid, const InView& view,
+          float max_d2, const std::vector<std::pair<int, float>>* nearest_point = nullptr) {
     int inliers = 0;
-    for (int q = 0; q < cloud.rows() && !index.empty(); ++q) {
-      const auto [k, d2] = view_grid.Nearest(cloud.row(q));
+    for (int q = 0; q < cloud.rows() && !view.index.empty(); ++q) {
+      const auto [k, d2] = view.grid.Nearest(cloud.row(q));
       if (k < 0 || d2 > max_d2) continue;
-      const int v = index[k];
+      const int v = view.index[k];
       sum.row(v) += cloud.row(q);
       ++count[v];
       mean_distance += std::sqrt(d2);
@@ -77,7 +99,7 @@ struct Anchors {
     }
     if (inliers > 0) mean_distance /= inliers;
     for (int v = 0; v < kVertices; ++v) {
-      if (!visible[v]) continue;
+      if (!view.visible[v]) continue;
       const auto [q, d2] = nearest_point ? (*nearest_point)[v] : cloud_grid.Nearest(mesh.row(v));
       if (q < 0 || d2 > max_d2) continue;
       sum.row(v) += cloud.row(q);
@@ -186,7 +208,8 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
 
   PointFitResult r;
   const std::vector<bool> all(kVertices, true);
-  r.distance_before = Anchors(prior, cloud, cloud_grid, all, max_d, max_d2).mean_distance;
+  r.distance_before =
+      Anchors(prior, cloud, cloud_grid, InView(prior, all, max_d), max_d2).mean_distance;
   Points mesh = prior, best = prior;
   double best_residual = std::numeric_limits<double>::infinity();
   for (int round = 0;; ++round) {
@@ -200,9 +223,10 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
       to_seen[v] = seen_grid.Nearest(mesh.row(v));
       visible[v] = to_seen[v].second <= vis_d2;
     }
-    const Anchors obs(mesh, cloud, cloud_grid, visible, max_d, max_d2),
-        syn(mesh, seen, seen_grid, visible, max_d, max_d2, &to_seen);
-    const Targets t(mesh, obs, syn, visible, pinned);
+    const InView view(mesh, std::move(visible), max_d);
+    const Anchors obs(mesh, cloud, cloud_grid, view, max_d2),
+        syn(mesh, seen, seen_grid, view, max_d2, &to_seen);
+    const Targets t(mesh, obs, syn, view.visible, pinned);
     // the mesh that looks most like the observation is returned (the prior when no round helped)
     if (round == 0) r.residual_before = t.residual;
     if (t.residual < best_residual) best_residual = t.residual, best = mesh;
@@ -222,7 +246,8 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
     }
   }
   r.residual_after = best_residual;
-  r.distance_after = Anchors(best, cloud, cloud_grid, all, max_d, max_d2).mean_distance;
+  r.distance_after =
+      Anchors(best, cloud, cloud_grid, InView(best, all, max_d), max_d2).mean_distance;
   r.mesh = std::move(best);
   r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return r;
