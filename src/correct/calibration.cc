@@ -91,4 +91,10 @@ CorrectionSummary CalibratedPlanner::Correct(const ShapeEstimate& now, const Poi
   return inner_->Correct(now, offset ? Points(goal + *offset) : goal, free_frames, motions);
 }
 
+void CalibratedPlanner::Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
+                                const HandMotions& motions) {
+  const Points* offset = Offset(now, motions, nullptr);  // as Correct aims
+  inner_->Prepare(now, offset ? Points(goal + *offset) : goal, free_frames, motions);
+}
+
 }  // namespace refold::correct

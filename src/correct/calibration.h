@@ -46,9 +46,13 @@ class CalibratedPlanner : public Planner {
   /// The reference of kReference, for the manipulations that follow (kept across Begin).
   void SetReference(Reference reference);
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
+  // every Planner call reaches the inner planner (before session 13 Prepare, the only one
+  // not passed on, did not)
   void Observe(const ShapeEstimate& now, const HandMotions& executed) override {
     inner_->Observe(now, executed);
   }
+  void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
+               const HandMotions& motions) override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;

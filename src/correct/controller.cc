@@ -1,5 +1,6 @@
 #include "correct/controller.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -162,6 +163,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   // realtime: a correction computed at `pending_from` that takes over at `apply_at`
   bool pending = false;
   int pending_from = 0, apply_at = 0;
+  int next_check = 0;  // realtime: not before the last check is done
   HandMotions pending_motions;
   auto splice = [&]() {
     // frames [pending_from, apply_at) ran the old motions; keep the new release point by
@@ -188,7 +190,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       splice();
       pending = false;
     }
-    const bool check = checking && !pending && f < mf && f % options.check_interval == 0;
+    const bool check = checking && f < mf && f == next_check;
     if (check) {
       CheckRecord c;
       c.frame = f;
@@ -245,11 +247,16 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
           }
         }
       }
+      if (options.realtime && f > 0) {
+        const double busy_s = c.estimate_s + c.predict_s + c.correction_s;
+        c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
+      }
       if (options.realtime && options.correct && f == 0 && !c.corrected) {
         const Stopwatch tr;
         planner->Prepare(est, goal, mf - f, remaining);
         c.prepare_s = tr.Seconds();
       }
+      next_check = f + std::max(options.check_interval, c.busy_frames);
       r.checks.push_back(c);
       r.snapshots.emplace_back(f, s.Positions());
     } else if (options.keep_every > 0 && f % options.keep_every == 0) {

@@ -114,11 +114,14 @@ struct ControllerOptions {
   GoalFrame goal_frame = GoalFrame::kCloth;
   bool correct = true;        ///< false: estimate and predict only (the "no correction" runs)
   /// false: the world waits while a correction is computed. true: the old trajectory keeps
-  /// running for ceil(check wall time / frame time) frames, then the new one takes over; the
-  /// check's time is its estimate's, prediction's and correction's (before session 10 only the
-  /// correction's counted; docs/correction.md: how the two are spliced). The check at frame 0
-  /// is the exception: the robot has not started moving, so it starts when that check is done
-  /// (and the planner's Prepare with it; before session 12 the old trajectory ran through it).
+  /// running for ceil(t / frame time) frames, then the new one takes over; t is the check's
+  /// wall time: its estimate's, prediction's and correction's (before session 10 only the
+  /// correction's counted; docs/correction.md: how the two are spliced). The next check starts
+  /// check_interval frames after this one or, when this one took longer, as soon as it is done
+  /// (since session 13; before, a check that did not correct cost no frames). The check at
+  /// frame 0 is the exception: the robot has not started moving, so it starts when that check
+  /// is done (and the planner's Prepare with it; before session 12 the old trajectory ran
+  /// through it).
   bool realtime = false;
   ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
@@ -145,6 +148,9 @@ struct CheckRecord {
   int correction_iterations = 0;
   int correction_rollouts = 0;   ///< trajectories the correction simulated or predicted
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
+  /// realtime: frames the check took (ceil(wall time / frame time); 0 at frame 0, where the
+  /// robot waits); the next check waits for them
+  int busy_frames = 0;
   double prepare_s = 0;          ///< realtime, frame 0: wall time of Planner::Prepare
   /// wall times, s: the estimate (without its simulated sensor's rendering, sensor_s) and the
   /// prediction (with the planner's Observe)

@@ -179,6 +179,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"correction_iterations", c.correction_iterations},
                       {"correction_rollouts", c.correction_rollouts},
                       {"late_frames", c.late_frames},
+                      {"busy_frames", c.busy_frames},
                       {"prepare_s", c.prepare_s},
                       {"estimate_s", c.estimate_s},
                       {"sensor_s", c.sensor_s},

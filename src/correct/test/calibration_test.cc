@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include "core/metrics.h"
 #include "sim/run.h"
 
@@ -98,15 +101,42 @@ class RecordingPlanner : public Planner {
  public:
   Points bias;
   Points asked;
+  std::vector<std::string> calls;
+  void Begin(const Points&, const Points&) override { calls.push_back("begin"); }
+  void Observe(const ShapeEstimate&, const HandMotions&) override { calls.push_back("observe"); }
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions&) override {
+    calls.push_back("predict");
     return now.mesh + bias;
   }
   CorrectionSummary Correct(const ShapeEstimate&, const Points& goal, int,
                             HandMotions*) override {
+    calls.push_back("correct");
     asked = goal;
     return {};
   }
+  void Prepare(const ShapeEstimate&, const Points& goal, int, const HandMotions&) override {
+    calls.push_back("prepare");
+    asked = goal;
+  }
 };
+
+// Every call of the Planner interface reaches the inner planner, once.
+TEST(CalibratedPlanner, PassesEveryCallOn) {
+  RecordingPlanner inner;
+  inner.bias = Points::Zero(kVertices, 3);
+  ShapeEstimate est;
+  est.mesh = FlatCloth();
+  HandMotions motions(5);
+  for (auto& row : motions) row = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  CalibratedPlanner planner(&inner, Calibration::kOff);
+  planner.Begin(est.mesh, est.mesh);
+  planner.Observe(est, motions);
+  planner.PredictOutcome(est, motions);
+  planner.Correct(est, est.mesh, 5, &motions);
+  planner.Prepare(est, est.mesh, 5, motions);
+  EXPECT_EQ(inner.calls,
+            (std::vector<std::string>{"begin", "observe", "predict", "correct", "prepare"}));
+}
 
 TEST(CalibratedPlanner, CorrectionsAimAtTheGoalPlusTheOffset) {
   RecordingPlanner inner;

@@ -284,6 +284,36 @@ TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   EXPECT_GE(r.checks[1].late_frames, 3);
 }
 
+// A realtime check takes the robot's computer for its whole wall time, whether it corrects or
+// not: the next one starts check_interval frames later or, when it took longer, once it is done.
+TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
+  Scene s;
+  const Manipulation longer = Manipulation::Parse("1 1 nan nan -0.5 0");
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.predict_sleep_s = 0.5;  // 12.5 frames of 0.04 s; nothing triggers
+  SimEstimator est;
+  ControllerOptions o;
+  o.realtime = true;
+  FoldResult r = RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &planner);
+  ASSERT_GE(r.checks.size(), 3u);
+  EXPECT_EQ(r.checks[0].busy_frames, 0);  // the robot waits for the first one
+  EXPECT_EQ(r.checks[1].frame, 10);
+  for (size_t k = 1; k + 1 < r.checks.size(); ++k) {
+    EXPECT_GE(r.checks[k].busy_frames, 13) << k;
+    EXPECT_EQ(r.checks[k + 1].frame - r.checks[k].frame, r.checks[k].busy_frames) << k;
+  }
+  // the world waiting: every check_interval frames
+  FakePlanner waits;
+  waits.goal = s.goal;
+  o.realtime = false;
+  r = RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &waits);
+  for (size_t k = 0; k < r.checks.size(); ++k) {
+    EXPECT_EQ(r.checks[k].frame, 10 * static_cast<int>(k));
+    EXPECT_EQ(r.checks[k].busy_frames, 0);
+  }
+}
+
 // The simulated camera's rendering is the world's work, not the robot's: it is logged apart
 // and does not delay a realtime correction.
 TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
