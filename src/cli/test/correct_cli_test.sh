@@ -99,6 +99,27 @@ PY
   else
     fail "fold --estimate rgbd-model (stderr: $(cat "$tmp/err"))"
   fi
+  # realtime: the frame-0 check prepares the planner's Jacobian through the CLI (session 12's
+  # never reached the planner), so the first later correction is one rollout; one check at a time
+  if "$refold" sim --manipulation "1 1 nan nan -0.6 0" --out "$tmp/own" >/dev/null 2>&1 &&
+     "$refold" fold --goal "$tmp/own/final.ply" --manipulation "1 1 nan nan -0.6 0" --scenario push \
+       --planner sim --one-step --threshold 0.0005 --realtime --models "$src/models" \
+       --out "$tmp/rt" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/rt/log.json" <<'PY' && pass "fold --realtime prepares at frame 0 and checks one at a time" || fail "fold --realtime log"
+import json, sys
+checks = json.load(open(sys.argv[1]))["checks"]
+first = checks[0]
+# its own outcome as the goal: nothing to correct at frame 0, where the robot waits
+assert first["frame"] == 0 and not first["corrected"] and first["busy_frames"] == 0, first
+assert first["prepare_s"] > 0.05, first  # simulated the plan once per Jacobian column
+later = [c for c in checks if c["corrected"]]
+assert later and later[0]["correction_rollouts"] == 1, later  # the push triggers; one step
+for a, b in zip(checks, checks[1:]):
+    assert b["frame"] - a["frame"] == max(10, a["busy_frames"]), (a, b)
+PY
+  else
+    fail "fold --realtime (stderr: $(cat "$tmp/err"))"
+  fi
   # a report prefix in a folder that does not exist yet: created before the runs, not after
   if "$refold" generate --sequences 1 --manipulations-per-sequence 1 --test-only --seed 3 \
        --out "$tmp/ds1" >/dev/null 2>&1 &&
