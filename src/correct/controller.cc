@@ -163,7 +163,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   // realtime: a correction computed at `pending_from` that takes over at `apply_at`
   bool pending = false;
   int pending_from = 0, apply_at = 0;
-  int next_check = 0;  // realtime: not before the last check is done
+  int next_check = 0;  // check_interval after the last check or, realtime, once it is done
   HandMotions pending_motions;
   auto splice = [&]() {
     // frames [pending_from, apply_at) ran the old motions; keep the new release point by
