@@ -208,8 +208,9 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       c.predicted_mse = NormalizedMse(InGoalFrame(pred, goal, options.goal_frame), goal);
       c.predicted_mse_after = c.predicted_mse;
       c.triggered = c.predicted_mse > options.threshold;
+      HandMotions fresh;  // the corrected motions, when c.corrected
       if (c.triggered && options.correct) {
-        HandMotions fresh = remaining;
+        fresh = remaining;
         const Stopwatch tc;
         CorrectionSummary cs = planner->Correct(est, goal, mf - f, &fresh);
         c.correction_s = tc.Seconds();
@@ -230,26 +231,22 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
             c.audit_error_old = open_loop_error(s, remaining, f);
             c.audit_error_new = open_loop_error(s, fresh, f);
           }
-          // the world ran on through the whole check: estimate, prediction and correction;
-          // before the first frame the robot waits for its plan, as any robot does
-          const double busy_s = c.estimate_s + c.predict_s + c.correction_s;
-          const int lag = options.realtime && f > 0
-                              ? static_cast<int>(std::ceil(busy_s / options.arc.frame_time))
-                              : 0;
-          if (lag == 0) {
-            std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
-          } else {
-            pending = true;
-            pending_from = f;
-            apply_at = std::min(f + lag, mf);
-            c.late_frames = apply_at - f;
-            pending_motions = std::move(fresh);
-          }
         }
       }
+      // realtime: the world ran on through the whole check (estimate, prediction and
+      // correction); before the first frame the robot waits for its plan, as any robot does
       if (options.realtime && f > 0) {
         const double busy_s = c.estimate_s + c.predict_s + c.correction_s;
         c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
+      }
+      if (c.corrected && c.busy_frames == 0) {
+        std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
+      } else if (c.corrected) {  // the new motions take over when the check is done
+        pending = true;
+        pending_from = f;
+        apply_at = std::min(f + c.busy_frames, mf);
+        c.late_frames = apply_at - f;
+        pending_motions = std::move(fresh);
       }
       if (options.realtime && options.correct && f == 0 && !c.corrected) {
         const Stopwatch tr;

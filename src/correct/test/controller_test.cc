@@ -207,17 +207,23 @@ TEST(Controller, ASkippedCorrectionLeavesThePlanAndCountsAsNone) {
   EXPECT_EQ(MeanVertexError(r.outcome, open.outcome), 0.0);
 }
 
+// A realtime fold of kShort whose planner corrects at its second check (frame 10, while the
+// hands move), seen through `est`.
+FoldResult RealtimeCorrectionAtTen(const Scene& s, FakePlanner* planner, Estimator* est) {
+  planner->goal = s.goal;
+  planner->errors = {0.0, 0.01};
+  ControllerOptions o;
+  o.realtime = true;
+  return RunFold(s.model, s.start, kShort, s.goal, {}, o, est, planner);
+}
+
 TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewReleasePoint) {
   Scene s;
   FakePlanner planner;
-  planner.goal = s.goal;
-  planner.errors = {0.0, 0.01};  // a correction at frame 10, while the hands move
   planner.sleep_s = 0.1;  // 2.5 frames of 0.04 s -> 3 late frames
   SimEstimator est;
-  ControllerOptions o;
-  o.realtime = true;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
-  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, {}, nullptr, nullptr);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
   const int late = r.checks[1].late_frames;
@@ -270,13 +276,9 @@ TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
 TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   Scene s;
   FakePlanner planner;
-  planner.goal = s.goal;
-  planner.errors = {0.0, 0.01};
   planner.predict_sleep_s = 0.1;  // 2.5 frames of 0.04 s; the correction itself is instant
   SimEstimator est;
-  ControllerOptions o;
-  o.realtime = true;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
   EXPECT_GE(r.checks[1].predict_s, 0.1);
@@ -328,12 +330,8 @@ TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
   };
   Scene s;
   FakePlanner planner;
-  planner.goal = s.goal;
-  planner.errors = {0.0, 0.01};
   SlowCamera est;
-  ControllerOptions o;
-  o.realtime = true;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
   EXPECT_EQ(r.checks[1].sensor_s, 0.2);
