@@ -42,7 +42,8 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--scenario", a->scenario, "none | slip | push (paper §VII-C)");
   cmd->add_option("--material", a->material, "cloth material (default, tshirt, sweater, swimsuit)");
   cmd->add_flag("--realtime", a->realtime,
-                "let the old trajectory run while a correction is computed");
+                "let the old trajectory run while a check estimates, predicts and corrects (one "
+                "check at a time; docs/conventions.md, \"Realtime\")");
   cmd->add_option("--optimizer", a->optimizer, "adam (paper §VI) | cem (batched candidates)");
   cmd->add_option("--planner", a->planner,
                   "net: the learned predictor (the paper) | sim: the robot's own simulator, "
