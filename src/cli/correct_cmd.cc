@@ -267,7 +267,7 @@ void AddEvalCorrection(CLI::App& app) {
   auto* cmd = ev->add_subcommand(
       "correction", "Table IV: outcome error with and without trajectory correction per scenario");
   struct Args : CommonArgs {
-    std::string dataset, out, scenarios = "none,slip,push", runs = "both";
+    std::string dataset, out, scenarios = "none,slip,push", runs = "both", logs;
     int count = 50;
     uint64_t perturb_seed = 1;
     correct::Perturbation perturbation;
@@ -289,9 +289,13 @@ void AddEvalCorrection(CLI::App& app) {
                   "which runs: both (the table) | off | on (e.g. off alone to calibrate a "
                   "scenario against the paper's error without correction)")
       ->capture_default_str();
+  cmd->add_option("--logs", a->logs,
+                  "also write each run's check log (as refold fold's log.json) to "
+                  "LOGS/<scenario>-<sequence>-<with|without>.json");
   AddCommon(cmd, a.get());
   cmd->callback([a]() {
     eval::CorrectionEvalOptions o;
+    o.logs_dir = a->logs;
     o.fold = MakeFoldOptions(*a);
     o.count = a->count;
     o.seed = a->perturb_seed;
@@ -312,6 +316,7 @@ void AddEvalCorrection(CLI::App& app) {
                        "generate`)");
     }
     EnsureParentDirectory(a->out);
+    if (!a->logs.empty()) EnsureDirectory(a->logs);
     nn::ApplyThreadingPolicy();
     correct::Models models =
         correct::Models::Load(a->models, o.fold.estimate == correct::EstimateKind::kRgbd);

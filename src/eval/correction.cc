@@ -163,6 +163,11 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
         fo.scenario = sc;
         fo.controller.correct = with == 1;
         correct::FoldResult r = correct::Fold(models, start, m, goal, fo);
+        if (!options.logs_dir.empty()) {
+          AtomicWriteString(options.logs_dir + "/" + name + "-" + std::to_string(id) + "-" +
+                                (with ? "with" : "without") + ".json",
+                            correct::FoldLog(r, goal, fo).dump(1) + "\n");
+        }
         nlohmann::json by_frame;
         for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
           const correct::OutcomeScore s = correct::ScoreOutcome(r.outcome, goal, f);

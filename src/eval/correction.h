@@ -24,6 +24,9 @@ struct CorrectionEvalOptions {
   std::array<bool, 2> runs = {true, true};
   correct::FoldOptions fold;          ///< controller / optimizer / scenario settings (not the scenario)
   bool progress = true;               ///< one line per run on stderr
+  /// When set, each run's check log (refold fold's log.json) is written to
+  /// LOGS_DIR/<scenario>-<sequence>-<with|without>.json, to see why a run went as it did.
+  std::string logs_dir;
   void Validate() const;
 };
 

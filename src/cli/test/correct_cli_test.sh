@@ -124,9 +124,20 @@ PY
   if "$refold" generate --sequences 1 --manipulations-per-sequence 1 --test-only --seed 3 \
        --out "$tmp/ds1" >/dev/null 2>&1 &&
      "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
-       --planner sim --out "$tmp/new/dir/t4" >"$tmp/out" 2>"$tmp/err" &&
+       --planner sim --logs "$tmp/logs" --out "$tmp/new/dir/t4" >"$tmp/out" 2>"$tmp/err" &&
      [ -s "$tmp/new/dir/t4.md" ] && [ -s "$tmp/new/dir/t4.json" ]; then
     pass "eval correction creates the folder of its report"
+    python3 - "$tmp/new/dir/t4.json" "$tmp/logs" <<'PY' && pass "eval correction --logs writes each run's check log, as the report scored it" || fail "eval correction --logs"
+import json, os, sys
+r = json.load(open(sys.argv[1]))
+names = sorted(os.listdir(sys.argv[2]))
+assert len(names) == len(r["runs"]) == 2, names
+for run in r["runs"]:
+    log = json.load(open(os.path.join(sys.argv[2], "none-%d-%s.json" % (
+        run["sequence"], "with" if run["correct"] else "without"))))
+    assert log["outcome_error"] == run["outcome_error"] and log["corrections"] == run["corrections"]
+    assert log["checks"] and log["checks"][0]["frame"] == 0, log["checks"][:1]
+PY
     python3 - "$tmp/new/dir/t4.json" <<'PY' && pass "eval correction splits its error into corrected and never-triggered runs" || fail "eval correction triggered split"
 import json, sys
 r = json.load(open(sys.argv[1]))
