@@ -1,5 +1,5 @@
 // Simulator micro-benchmarks: one frame of the resting cloth, of the half fold's middle, and the
-// collision candidate search. Speeds are reported, never asserted.
+// collision candidate search (flat and folded). Speeds are reported, never asserted.
 
 #include <benchmark/benchmark.h>
 
@@ -66,6 +66,21 @@ void BM_FindCollisionPairs(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_FindCollisionPairs);
+
+// The same on the settled half fold: two layers, a few hundred pairs (what the steps see).
+void BM_FindCollisionPairsFolded(benchmark::State& st) {
+  Model m = BuildModel();
+  State s = StateFromMesh(m, FlatCloth());
+  RunManipulation(m, Manipulation::Parse("-1 -1 -1 1 1.4 0"), RunOptions{}, &s, nullptr);
+  sim::HashGrid grid;
+  sim::CollisionPairs pairs;
+  for (auto _ : st) {
+    sim::FindCollisionPairs(m, s.x.data(), s.y.data(), s.z.data(), 0.012f, &grid, &pairs);
+    benchmark::DoNotOptimize(pairs.a.data());
+  }
+  st.counters["pairs"] = pairs.size();
+}
+BENCHMARK(BM_FindCollisionPairsFolded);
 
 }  // namespace
 }  // namespace refold
