@@ -69,6 +69,7 @@ void SimPlanner::Begin(const Points&, const Points&) {
   twins_.assign(models_.size(), std::nullopt);
   jacobian_.reset();
   jacobian_params_.clear();
+  prepared_model_ = -1;
   jacobians_ = 0;
   damping_ = kDamping;
   last_prediction_.reset();
@@ -341,6 +342,7 @@ void SimPlanner::Prepare(const ShapeEstimate& now, const Points& goal, int free_
   if (search.size() == 0 || (jacobian_ && jacobian_params_ == search.params())) return;
   CorrectionSummary unused;
   RecomputeJacobian(now, search, Unchanged(now, search, motions, &unused), &unused);
+  prepared_model_ = active_;
 }
 
 CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
@@ -366,6 +368,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     s.skipped = true;  // the same search would stall again
     return finish(at.loss);
   }
+  if (prepared_model_ >= 0 && prepared_model_ != active_) jacobian_.reset();  // see prepared_model_
   const int steps = std::min(options_.max_iterations, kMaxSteps);  // one_step stops after one
   bool out_of_time = false;
   bool fresh = false;  // the Jacobian was computed at this correction and not yet stepped on
@@ -381,6 +384,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
       fresh = true;
     }
     const Eigen::MatrixXd& jac = *jacobian_;
+    prepared_model_ = -1;  // stepped with from here on
     // Levenberg-Marquardt damping keeps the step sane where the Jacobian is nearly singular
     Eigen::MatrixXd a = jac.transpose() * jac;
     a.diagonal() += damping_ * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);

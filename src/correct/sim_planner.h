@@ -12,7 +12,8 @@
 // starting it at rest made the model predict errors that were not there. Corrections carry
 // their Jacobian from one check to the next and update it with Broyden's rank-one rule; forward
 // differences recompute it only when a step fails or the held hands change (and, realtime,
-// Prepare computes the first one at frame 0, before the robot moves). With
+// Prepare computes the first one at frame 0, before the robot moves, on the nominal model; it
+// is recomputed if the friction identified by the first correction differs). With
 // OptimizerOptions::skip_stalled, a correction that cannot lower the loss by kMinGain is not
 // searched again until the predicted loss grows by kMinGain, the horizon halves, or the model or
 // the held hands change. With OptimizerOptions::one_step a correction is a single step checked
@@ -144,6 +145,13 @@ class SimPlanner : public Planner {
   /// offset) and the (hand, axis) of its columns (axis 0-1: release shift, 2-4: offset).
   std::optional<Eigen::MatrixXd> jacobian_;
   std::vector<std::pair<int, int>> jacobian_params_;
+  /// The model Prepare computed the carried Jacobian on, until a correction steps with it (-1:
+  /// not Prepare's). Prepare's is a guess made before any evidence: when the first checks
+  /// identify another friction, the first correction recomputes it on that model (session 14:
+  /// kept, it made the first realtime corrections under slip small). A Jacobian that
+  /// corrections have stepped with is carried across friction changes: its Broyden updates
+  /// came from rollouts of the identified model.
+  int prepared_model_ = -1;
   int jacobians_ = 0;
   double damping_ = kDamping;  ///< the next step's (adapted only with one_step)
   /// The last PredictOutcome: its estimate, motions and result (Correct starts from it).

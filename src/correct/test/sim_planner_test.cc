@@ -348,6 +348,42 @@ TEST(SimPlanner, PrepareLeavesTheFirstCorrectionOneRollout) {
   EXPECT_EQ(planner.jacobians(), 1);
 }
 
+// Prepare's Jacobian, of the nominal model before any evidence, is not used once the checks
+// identify another friction: the first correction computes that model's, and carries it on.
+TEST(SimPlanner, RecomputesPreparesJacobianWhenTheIdentifiedFrictionDiffers) {
+  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;  // every correction steps
+  o.one_step = true;
+  SimPlanner planner(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
+  const Points goal = FlatCloth();  // anything the plan misses
+  planner.Begin(FlatCloth(), goal);
+  std::vector<int> rollouts;    // of the corrections at frames 30 and 40
+  std::vector<double> friction;  // identified at those frames
+  WatchOpenLoop(0.05, plan, [&](int f, const ShapeEstimate& now, const HandMotions& executed) {
+    planner.Observe(now, executed);
+    HandMotions rest(plan.motions.begin() + f, plan.motions.end());
+    const int free = plan.motion_frames - f;
+    if (f == 0) {
+      planner.Prepare(now, goal, free, rest);
+      EXPECT_EQ(planner.jacobians(), 1);
+    }
+    if (f == 30 || f == 40) {
+      friction.push_back(planner.friction());
+      planner.PredictOutcome(now, rest);
+      rollouts.push_back(planner.Correct(now, goal, free, &rest).rollouts);
+    }
+  });
+  ASSERT_EQ(rollouts.size(), 2u);
+  EXPECT_LE(friction[0], 0.08);  // identified: not the nominal model Prepare computed on
+  EXPECT_EQ(friction[1], friction[0]);
+  // a fresh Jacobian (one rollout per column), then its step (and the half step if that fails)
+  EXPECT_GE(rollouts[0], 3);
+  EXPECT_LE(rollouts[0], 4);
+  EXPECT_EQ(rollouts[1], 1);  // carried: the step's own rollout
+  EXPECT_EQ(planner.jacobians(), 2);
+}
+
 TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   Case c;
   // a goal the release points cannot reach: the path raised mid-course (as above)
