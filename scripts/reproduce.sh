@@ -115,7 +115,9 @@ $R eval correction "${G[@]}" --count 10 --one-step --threshold 0.001 --estimate 
 # there), on 50; the same realtime run through the RGBD path fitted by the robot's simulator
 # (since session 12 the session-11 realtime line above measures this behaviour too; since
 # session 13 every realtime line measures one check at a time, and the frame-0 preparation
-# reaches the planner: session 12's reports were made without either)
+# reaches the planner: session 12's reports were made without either; since session 14 the
+# first correction recomputes that Jacobian when the identified friction differs, and the two
+# 50-manipulation reports below were remade with it)
 for sc in none,push slip; do
   $R eval correction "${G[@]}" --count 50 --scenarios $sc --realtime --one-step --threshold 0.001 \
       --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-${sc/,/-}-50"
