@@ -148,7 +148,7 @@ class SimPlanner : public Planner {
   /// The model Prepare computed the carried Jacobian on, until a correction steps with it (-1:
   /// not Prepare's). Prepare's is a guess made before any evidence: when the first checks
   /// identify another friction, the first correction recomputes it on that model (session 14:
-  /// kept, it made the first realtime corrections under slip small). A Jacobian that
+  /// stepping with it made the first realtime corrections under slip small). A Jacobian that
   /// corrections have stepped with is carried across friction changes: its Broyden updates
   /// came from rollouts of the identified model.
   int prepared_model_ = -1;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <tuple>
 #include <vector>
@@ -33,13 +34,13 @@ std::vector<std::tuple<int, int, float>> BruteForce(const Model& model, const St
   return out;
 }
 
-// A cloth folded in half (two layers 8 mm apart), mid-fold and crumpled by a dragged corner.
+// A half fold and a dragged corner, each settled, and the half fold three quarters through
+// (the flap in the air above the base).
 std::vector<State> Shapes(const Model& model) {
   std::vector<State> shapes;
   for (const char* m : {"-1 -1 -1 1 1.4 0", "1 1 nan nan -1.2 -0.4"}) {
     State s = StateFromMesh(model, FlatCloth());
-    RunOptions o;
-    RunManipulation(model, Manipulation::Parse(m), o, &s, nullptr);
+    RunManipulation(model, Manipulation::Parse(m), RunOptions{}, &s, nullptr);
     shapes.push_back(s);
   }
   State mid = StateFromMesh(model, FlatCloth());
