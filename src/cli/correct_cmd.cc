@@ -31,6 +31,7 @@ struct CommonArgs {
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
   double threshold = correct::ControllerOptions{}.threshold;
+  double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
   int rollout_threads = correct::OptimizerOptions{}.rollout_threads;
   int max_iterations = correct::OptimizerOptions{}.max_iterations;
@@ -44,6 +45,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--realtime", a->realtime,
                 "let the old trajectory run while a check estimates, predicts and corrects (one "
                 "check at a time; docs/conventions.md, \"Realtime\")");
+  cmd->add_option("--realtime-speedup", a->realtime_speedup,
+                  "with --realtime, diagnostic: count each check's time divided by this, as on a "
+                  "computer that many times as fast (1: this one)");
   cmd->add_option("--optimizer", a->optimizer, "adam (paper §VI) | cem (batched candidates)");
   cmd->add_option("--planner", a->planner,
                   "net: the learned predictor (the paper) | sim: the robot's own simulator, "
@@ -126,6 +130,10 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.mid_course = a.mid_course;
   o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
+  if (a.realtime_speedup != 1.0 && !a.realtime) {
+    throw InputError("--realtime-speedup needs --realtime");
+  }
+  o.controller.realtime_speedup = a.realtime_speedup;
   o.controller.audit = a.audit;
   o.SetTrigger(a.threshold);
   o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
@@ -163,6 +171,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";
   if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
+  if (a.realtime_speedup != d.realtime_speedup) s << " --realtime-speedup " << a.realtime_speedup;
   if (a.goal_frame != d.goal_frame) s << " --goal-frame " << a.goal_frame;
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
   if (a.skip_stalled) s << " --skip-stalled";

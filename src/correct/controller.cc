@@ -45,6 +45,9 @@ void ControllerOptions::Validate() const {
     throw std::invalid_argument("ControllerOptions.threshold must be finite and > 0");
   }
   if (keep_every < 0) throw std::invalid_argument("ControllerOptions.keep_every must be >= 0");
+  if (!(realtime_speedup > 0) || !std::isfinite(realtime_speedup)) {
+    throw std::invalid_argument("ControllerOptions.realtime_speedup must be finite and > 0");
+  }
 }
 
 int FoldResult::corrections() const {
@@ -236,7 +239,8 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       // realtime: the world ran on through the whole check (estimate, prediction and
       // correction); before the first frame the robot waits for its plan, as any robot does
       if (options.realtime && f > 0) {
-        const double busy_s = c.estimate_s + c.predict_s + c.correction_s;
+        const double busy_s =
+            (c.estimate_s + c.predict_s + c.correction_s) / options.realtime_speedup;
         c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
       }
       if (c.corrected && c.busy_frames == 0) {

@@ -123,6 +123,10 @@ struct ControllerOptions {
   /// is done (and the planner's Prepare with it; before session 12 the old trajectory ran
   /// through it).
   bool realtime = false;
+  /// Realtime only, a diagnostic: a check's wall time counts as t / realtime_speedup, as on a
+  /// computer that many times as fast (session 14: it told the clock's share of realtime's
+  /// gap from the planner's). 1: this computer.
+  double realtime_speedup = 1.0;
   ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
   int keep_every = 0;

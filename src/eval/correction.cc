@@ -36,6 +36,12 @@ double Max(const std::vector<double>& v) {
 }
 
 nlohmann::json Num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+// x as a person writes it ("4", "0.5").
+std::string Plain(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
 
 // The report's words for the settings' calibration.
 std::string CalibrationNote(const nlohmann::json& settings) {
@@ -105,6 +111,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"realtime", base.controller.realtime},
       // what delays a realtime correction (before session 10: the correction alone)
       {"realtime_delay", "estimate + prediction + correction"},
+      {"realtime_speedup", base.controller.realtime_speedup},
       {"optimizer", correct::ToString(base.optimizer.method)},
       {"calibration", correct::ToString(base.calibration)},
       {"planner", correct::ToString(base.planner)},
@@ -310,7 +317,12 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
              : "optimizer " + st["optimizer"].get<std::string>())
      << (st["realtime"].get<bool>()
              ? "; **realtime** (the old trajectory runs while the check estimates, predicts and "
-               "corrects)"
+               "corrects)" +
+                   (st.value("realtime_speedup", 1.0) != 1.0
+                        ? " with each check's time divided by " +
+                              Plain(st["realtime_speedup"].get<double>()) +
+                              " (**diagnostic**: a computer that much faster)"
+                        : std::string())
              : "; the world waits while correcting")
      << CalibrationNote(st) << "; goal frame **" << st.value("goal_frame", "world") << "** ("
      << (st.value("goal_frame", "world") == "cloth"

@@ -44,6 +44,8 @@ expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --go
 expect_error "fold zero threshold" "threshold must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
 expect_error "fold negative time limit" "time_limit_s must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
 expect_error "fold zero rollout threads" "rollout_threads must be in" "${fold[@]}" --goal "$tmp/flat.ply" --rollout-threads 0 --models "$tmp/none"
+expect_error "fold --realtime-speedup without --realtime" "needs --realtime" "${fold[@]}" --goal "$tmp/flat.ply" --realtime-speedup 2 --models "$tmp/none"
+expect_error "fold zero --realtime-speedup" "realtime_speedup must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --realtime --realtime-speedup 0 --models "$tmp/none"
 expect_error "fold negative iterations" "max_iterations must be >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --max-iterations -1 --models "$tmp/none"
 expect_error "fold unknown goal frame" "world or cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <stdexcept>
 #include <thread>
 
 #include "core/metrics.h"
@@ -314,6 +317,32 @@ TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
     EXPECT_EQ(r.checks[k].frame, 10 * static_cast<int>(k));
     EXPECT_EQ(r.checks[k].busy_frames, 0);
   }
+}
+
+// The diagnostic realtime_speedup divides each check's time: the same 0.5 s checks then keep
+// the robot's computer busy half as many frames.
+TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
+  Scene s;
+  const Manipulation longer = Manipulation::Parse("1 1 nan nan -0.5 0");
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.predict_sleep_s = 0.5;  // 12.5 frames of 0.04 s; nothing triggers
+  SimEstimator est;
+  ControllerOptions o;
+  o.realtime = true;
+  o.realtime_speedup = 2;
+  FoldResult r = RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &planner);
+  ASSERT_GE(r.checks.size(), 3u);
+  for (size_t k = 1; k + 1 < r.checks.size(); ++k) {
+    const CheckRecord& c = r.checks[k];
+    const double t = c.estimate_s + c.predict_s + c.correction_s;
+    EXPECT_GE(t, 0.5) << k;
+    EXPECT_EQ(c.busy_frames, static_cast<int>(std::ceil(t / 2 / o.arc.frame_time))) << k;
+    EXPECT_EQ(r.checks[k + 1].frame - c.frame, std::max(10, c.busy_frames)) << k;
+  }
+  o.realtime_speedup = 0;
+  EXPECT_THROW(RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &planner),
+               std::invalid_argument);
 }
 
 // The simulated camera's rendering is the world's work, not the robot's: it is logged apart
