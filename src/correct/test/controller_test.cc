@@ -289,18 +289,25 @@ TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   EXPECT_GE(r.checks[1].late_frames, 3);
 }
 
+const Manipulation kLongerDrag = Manipulation::Parse("1 1 nan nan -0.5 0");
+
+// kLongerDrag under `o`, with checks that each take 0.5 s (12.5 frames of 0.04 s) and never
+// trigger.
+FoldResult HalfSecondChecks(const Scene& s, const ControllerOptions& o) {
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.predict_sleep_s = 0.5;
+  SimEstimator est;
+  return RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &planner);
+}
+
 // A realtime check takes the robot's computer for its whole wall time, whether it corrects or
 // not: the next one starts check_interval frames later or, when it took longer, once it is done.
 TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
   Scene s;
-  const Manipulation longer = Manipulation::Parse("1 1 nan nan -0.5 0");
-  FakePlanner planner;
-  planner.goal = s.goal;
-  planner.predict_sleep_s = 0.5;  // 12.5 frames of 0.04 s; nothing triggers
-  SimEstimator est;
   ControllerOptions o;
   o.realtime = true;
-  FoldResult r = RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &planner);
+  FoldResult r = HalfSecondChecks(s, o);
   ASSERT_GE(r.checks.size(), 3u);
   EXPECT_EQ(r.checks[0].busy_frames, 0);  // the robot waits for the first one
   EXPECT_EQ(r.checks[1].frame, 10);
@@ -311,8 +318,9 @@ TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
   // the world waiting: every check_interval frames
   FakePlanner waits;
   waits.goal = s.goal;
+  SimEstimator est;
   o.realtime = false;
-  r = RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &waits);
+  r = RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &waits);
   for (size_t k = 0; k < r.checks.size(); ++k) {
     EXPECT_EQ(r.checks[k].frame, 10 * static_cast<int>(k));
     EXPECT_EQ(r.checks[k].busy_frames, 0);
@@ -323,15 +331,10 @@ TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
 // the robot's computer busy half as many frames.
 TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
   Scene s;
-  const Manipulation longer = Manipulation::Parse("1 1 nan nan -0.5 0");
-  FakePlanner planner;
-  planner.goal = s.goal;
-  planner.predict_sleep_s = 0.5;  // 12.5 frames of 0.04 s; nothing triggers
-  SimEstimator est;
   ControllerOptions o;
   o.realtime = true;
   o.realtime_speedup = 2;
-  FoldResult r = RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &planner);
+  FoldResult r = HalfSecondChecks(s, o);
   ASSERT_GE(r.checks.size(), 3u);
   for (size_t k = 1; k + 1 < r.checks.size(); ++k) {
     const CheckRecord& c = r.checks[k];
@@ -341,8 +344,7 @@ TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
     EXPECT_EQ(r.checks[k + 1].frame - c.frame, std::max(10, c.busy_frames)) << k;
   }
   o.realtime_speedup = 0;
-  EXPECT_THROW(RunFold(s.model, s.start, longer, s.goal, {}, o, &est, &planner),
-               std::invalid_argument);
+  EXPECT_THROW(HalfSecondChecks(s, o), std::invalid_argument);
 }
 
 // The simulated camera's rendering is the world's work, not the robot's: it is logged apart
