@@ -130,9 +130,6 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.mid_course = a.mid_course;
   o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
-  if (a.realtime_speedup != 1.0 && !a.realtime) {
-    throw InputError("--realtime-speedup needs --realtime");
-  }
   o.controller.realtime_speedup = a.realtime_speedup;
   o.controller.audit = a.audit;
   o.SetTrigger(a.threshold);

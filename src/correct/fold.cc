@@ -70,6 +70,9 @@ void FoldOptions::Validate() const {
   controller.Validate();
   optimizer.Validate();
   scenario_options.Validate();
+  if (controller.realtime_speedup != 1.0 && !controller.realtime) {
+    throw InputError("--realtime-speedup needs --realtime");
+  }
   if (identify_friction && planner != PlannerKind::kSim) {
     throw InputError("friction identification (--identify-friction) needs the simulator planner "
                      "(--planner sim)");

@@ -77,7 +77,8 @@ struct FoldOptions {
   GoalFrame goal_frame() const { return controller.goal_frame; }
   /// Throws naming what is wrong: the controller's, optimizer's or scenario's options
   /// (std::invalid_argument), identify_friction, mid_course or oracle without the simulator
-  /// planner, or the oracle with identify_friction (InputError).
+  /// planner, the oracle with identify_friction, or a realtime_speedup without realtime
+  /// (InputError).
   void Validate() const;
 };
 
