@@ -57,19 +57,21 @@ SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_
     models_.push_back(BuildModel(material, o));
   }
   scores_.assign(models_.size(), 0.0);
+  ruled_out_.assign(models_.size(), false);
   twins_.assign(models_.size(), std::nullopt);
 }
 
 void SimPlanner::Begin(const Points&, const Points&) {
   release_shift_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   scores_.assign(models_.size(), 0.0);
+  ruled_out_.assign(models_.size(), false);
   active_ = 0;
   last_.reset();
   last_executed_ = 0;
   twins_.assign(models_.size(), std::nullopt);
   jacobian_.reset();
   jacobian_params_.clear();
-  prepared_model_ = -1;
+  prepared_.clear();
   jacobians_ = 0;
   damping_ = kDamping;
   last_prediction_.reset();
@@ -107,6 +109,7 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     // The replays are independent (each writes only its own model's entries), so they share
     // the rollout threads like a correction's rollouts.
     auto replay = [&](size_t c) {
+      if (ruled_out_[c]) return;
       State s = Seeded(static_cast<int>(c), *last_);
       try {
         for (size_t f = last_executed_; f < executed.size(); ++f) {
@@ -121,16 +124,27 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     };
     OnThreads(models_.size(), replay);
     for (size_t c = 0; c < models_.size(); ++c) {
-      if (scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
+      if (!ruled_out_[c] && scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
+    }
+    for (size_t c = 0; c < models_.size(); ++c) {
+      if (scores_[c] > kRuleOutRatio * scores_[active_]) ruled_out_[c] = true;
     }
   }
   last_ = now;
   last_executed_ = executed.size();
 }
 
-Points SimPlanner::Rollout(const ShapeEstimate& now, const HandMotions& motions) const {
-  const Model& model = models_[active_];
-  State s = Seeded(active_, now);
+std::vector<double> SimPlanner::candidates() const {
+  std::vector<double> out;
+  for (size_t c = 0; c < models_.size(); ++c) {
+    if (!ruled_out_[c]) out.push_back(models_[c].table_mu_k);
+  }
+  return out;
+}
+
+Points SimPlanner::Rollout(int c, const ShapeEstimate& now, const HandMotions& motions) const {
+  const Model& model = models_[c];
+  State s = Seeded(c, now);
   const int from = static_cast<int>(last_executed_);  // the frame `now` was observed at
   RunMotions(model, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_),
              [&](int k) { return TableMotion(from + k); });
@@ -340,9 +354,37 @@ void SimPlanner::Prepare(const ShapeEstimate& now, const Points& goal, int free_
                          const HandMotions& motions) {
   const Search search(now, free_frames, mid_course_, motions, goal, options_, release_shift_);
   if (search.size() == 0 || (jacobian_ && jacobian_params_ == search.params())) return;
+  // per model (not ruled out), its base rollout then one probe per parameter, all on the
+  // threads; the active model's base is the last prediction's
+  const int np = search.size(), stride = np + 1;
+  std::vector<std::optional<Points>> out(models_.size() * stride);
   CorrectionSummary unused;
-  RecomputeJacobian(now, search, Unchanged(now, search, motions, &unused), &unused);
-  prepared_model_ = active_;
+  out[active_ * stride] = Unchanged(now, search, motions, &unused).outcome;
+  OnThreads(out.size(), [&](size_t k) {
+    const int c = static_cast<int>(k) / stride, p = static_cast<int>(k) % stride - 1;
+    if (ruled_out_[c] || (c == active_ && p < 0)) return;
+    Eigen::VectorXd theta = Eigen::VectorXd::Zero(np);
+    if (p >= 0) theta[p] = kStep;
+    try {
+      out[k] = Rollout(c, now, search.Plan(theta));
+    } catch (const ComputeError&) {
+      out[k].reset();  // that model gets no Jacobian; a correction on it computes one
+    }
+  });
+  prepared_.assign(models_.size(), std::nullopt);
+  for (size_t c = 0; c < models_.size(); ++c) {
+    if (!out[c * stride]) continue;
+    const Eigen::VectorXd base = search.Residual(*out[c * stride]);
+    Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(base.size(), np);
+    for (int p = 0; p < np; ++p) {
+      const auto& probed = out[c * stride + 1 + p];
+      if (probed) jac.col(p) = (search.Residual(*probed) - base) / kStep;
+    }
+    prepared_[c] = std::move(jac);
+    ++jacobians_;
+  }
+  jacobian_ = prepared_[active_];
+  jacobian_params_ = search.params();
 }
 
 CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
@@ -368,7 +410,10 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     s.skipped = true;  // the same search would stall again
     return finish(at.loss);
   }
-  if (prepared_model_ >= 0 && prepared_model_ != active_) jacobian_.reset();  // see prepared_model_
+  if (!prepared_.empty()) {  // the first correction after Prepare: see prepared_
+    jacobian_ = prepared_[active_];
+    prepared_.clear();
+  }
   const int steps = std::min(options_.max_iterations, kMaxSteps);  // one_step stops after one
   bool out_of_time = false;
   bool fresh = false;  // the Jacobian was computed at this correction and not yet stepped on
@@ -384,7 +429,6 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
       fresh = true;
     }
     const Eigen::MatrixXd& jac = *jacobian_;
-    prepared_model_ = -1;  // stepped with from here on
     // Levenberg-Marquardt damping keeps the step sane where the Jacobian is nearly singular
     Eigen::MatrixXd a = jac.transpose() * jac;
     a.diagonal() += damping_ * a.diagonal() + Eigen::VectorXd::Constant(np, 1e-6);

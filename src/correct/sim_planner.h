@@ -12,8 +12,8 @@
 // starting it at rest made the model predict errors that were not there. Corrections carry
 // their Jacobian from one check to the next and update it with Broyden's rank-one rule; forward
 // differences recompute it only when a step fails or the held hands change (and, realtime,
-// Prepare computes the first one at frame 0, before the robot moves, on the nominal model; it
-// is recomputed if the friction identified by the first correction differs). With
+// Prepare computes the first one at frame 0, before the robot moves, on every friction
+// candidate; the first correction starts from the identified model's). With
 // OptimizerOptions::skip_stalled, a correction that cannot lower the loss by kMinGain is not
 // searched again until the predicted loss grows by kMinGain, the horizon halves, or the model or
 // the held hands change. With OptimizerOptions::one_step a correction is a single step checked
@@ -27,7 +27,9 @@
 // runs: at every check it replays the motions executed since the previous check from the
 // previous estimate (at rest) on one model per candidate, adds each replay's NormalizedMse to
 // the current estimate to that candidate's score, and predicts with the candidate of the
-// lowest score so far (the nominal model until there is evidence; our addition).
+// lowest score so far (the nominal model until there is evidence; our addition). A candidate
+// whose score passes kRuleOutRatio times the lowest is ruled out: it is no longer replayed and
+// can no longer be chosen (its replays were most of a late check's time).
 
 #include <functional>
 #include <optional>
@@ -53,8 +55,9 @@ class SimPlanner : public Planner {
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;
-  /// Computes the Jacobian at the current plan by forward differences (when none is carried),
-  /// so that the first correction steps at once.
+  /// Computes the Jacobian at the current plan by forward differences (when none is carried)
+  /// on every model, so that the first correction steps at once whichever friction the
+  /// checks identify by then. Costs (1 + parameters) rollouts per friction candidate.
   void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                const HandMotions& motions) override;
 
@@ -72,6 +75,9 @@ class SimPlanner : public Planner {
   static constexpr double kStep = 0.005;
   /// The candidates of `--identify-friction`: a log-spaced grid around the nominal 0.3.
   static std::vector<double> DefaultFrictionCandidates() { return {0.04, 0.08, 0.15, 0.3, 0.6}; }
+  /// A friction candidate whose summed replay error passes this many times the lowest is ruled
+  /// out for the rest of the manipulation.
+  static constexpr double kRuleOutRatio = 10;
 
   /// The table's XY motion over manipulation frame f (m), which the predictions and replays
   /// then apply: the world's disturbance, known in advance (`--oracle`, an upper bound of what
@@ -88,6 +94,8 @@ class SimPlanner : public Planner {
 
   /// The cloth-table friction the predictions use now.
   double friction() const { return models_[active_].table_mu_k; }
+  /// The friction candidates not ruled out (the nominal one first, then in the given order).
+  std::vector<double> candidates() const;
   /// Forward-difference Jacobians computed this manipulation (the rest were Broyden updates).
   int jacobians() const { return jacobians_; }
 
@@ -96,7 +104,11 @@ class SimPlanner : public Planner {
   State Seeded(int c, const ShapeEstimate& now) const;
   /// The outcome of `motions` from `now` on the active model (PredictOutcome without its
   /// memory; safe to call from several threads at once).
-  Points Rollout(const ShapeEstimate& now, const HandMotions& motions) const;
+  Points Rollout(const ShapeEstimate& now, const HandMotions& motions) const {
+    return Rollout(active_, now, motions);
+  }
+  /// The same on model `c`.
+  Points Rollout(int c, const ShapeEstimate& now, const HandMotions& motions) const;
   /// Rollout of each of `plans`, on up to options_.rollout_threads threads; nothing for a plan
   /// whose rollout diverged.
   std::vector<std::optional<Points>> Rollouts(const ShapeEstimate& now,
@@ -133,8 +145,9 @@ class SimPlanner : public Planner {
   /// Per model: the state its replay of the executed motions reached at the last check (its
   /// velocities seed the predictions); empty before the second check.
   std::vector<std::optional<State>> twins_;
-  std::vector<double> scores_;  ///< summed replay errors per model, this manipulation
-  int active_ = 0;              ///< the model predictions use
+  std::vector<double> scores_;   ///< summed replay errors per model, this manipulation
+  std::vector<bool> ruled_out_;  ///< per model: its score passed kRuleOutRatio times the lowest
+  int active_ = 0;               ///< the model predictions use
   std::optional<ShapeEstimate> last_;  ///< the previous check's estimate
   size_t last_executed_ = 0;           ///< executed rows at the previous check
   std::function<Eigen::Vector2d(int)> table_motion_;  ///< per manipulation frame; empty: none
@@ -145,13 +158,12 @@ class SimPlanner : public Planner {
   /// offset) and the (hand, axis) of its columns (axis 0-1: release shift, 2-4: offset).
   std::optional<Eigen::MatrixXd> jacobian_;
   std::vector<std::pair<int, int>> jacobian_params_;
-  /// The model Prepare computed the carried Jacobian on, until a correction steps with it (-1:
-  /// not Prepare's). Prepare's is a guess made before any evidence: when the first checks
-  /// identify another friction, the first correction recomputes it on that model (session 14:
-  /// stepping with it made the first realtime corrections under slip small). A Jacobian that
-  /// corrections have stepped with is carried across friction changes: its Broyden updates
-  /// came from rollouts of the identified model.
-  int prepared_model_ = -1;
+  /// Per model, Prepare's Jacobians, until the first correction takes the identified model's
+  /// (session 14: stepping with the nominal model's under slip made the first realtime
+  /// corrections small; recomputing it there cost 4-6 s while the old plan ran on). A Jacobian
+  /// that corrections have stepped with is carried across friction changes: its Broyden
+  /// updates came from rollouts of the identified model. Empty: none prepared.
+  std::vector<std::optional<Eigen::MatrixXd>> prepared_;
   int jacobians_ = 0;
   double damping_ = kDamping;  ///< the next step's (adapted only with one_step)
   /// The last PredictOutcome: its estimate, motions and result (Correct starts from it).

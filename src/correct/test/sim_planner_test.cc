@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <vector>
@@ -348,40 +349,98 @@ TEST(SimPlanner, PrepareLeavesTheFirstCorrectionOneRollout) {
   EXPECT_EQ(planner.jacobians(), 1);
 }
 
-// Prepare's Jacobian, of the nominal model before any evidence, is not used once the checks
-// identify another friction: the first correction computes that model's, and carries it on.
-TEST(SimPlanner, RecomputesPreparesJacobianWhenTheIdentifiedFrictionDiffers) {
+// Prepare computes a Jacobian on every friction candidate, before any evidence: the first
+// correction steps at once with the model the checks identify by then, and carries it on.
+TEST(SimPlanner, PreparesAJacobianOnEveryFrictionCandidate) {
   const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // every correction steps
   o.one_step = true;
-  SimPlanner planner(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
+  const std::vector<double> candidates = SimPlanner::DefaultFrictionCandidates();
+  SimPlanner planner(BuildModel(), o, plan.settle_frames, candidates);
   const Points goal = FlatCloth();  // anything the plan misses
   planner.Begin(FlatCloth(), goal);
-  std::vector<int> rollouts;    // of the corrections at frames 30 and 40
-  std::vector<double> friction;  // identified at those frames
+  std::vector<CorrectionSummary> corrections;  // at frames 30 and 40
+  std::vector<double> friction;                // identified at those frames
   WatchOpenLoop(0.05, plan, [&](int f, const ShapeEstimate& now, const HandMotions& executed) {
     planner.Observe(now, executed);
     HandMotions rest(plan.motions.begin() + f, plan.motions.end());
     const int free = plan.motion_frames - f;
     if (f == 0) {
       planner.Prepare(now, goal, free, rest);
-      EXPECT_EQ(planner.jacobians(), 1);
+      EXPECT_EQ(planner.jacobians(), static_cast<int>(candidates.size()));
     }
     if (f == 30 || f == 40) {
       friction.push_back(planner.friction());
       planner.PredictOutcome(now, rest);
-      rollouts.push_back(planner.Correct(now, goal, free, &rest).rollouts);
+      corrections.push_back(planner.Correct(now, goal, free, &rest));
     }
   });
-  ASSERT_EQ(rollouts.size(), 2u);
-  EXPECT_LE(friction[0], 0.08);  // identified: not the nominal model Prepare computed on
+  ASSERT_EQ(corrections.size(), 2u);
+  EXPECT_LE(friction[0], 0.08);  // identified: not the nominal model
   EXPECT_EQ(friction[1], friction[0]);
-  // a fresh Jacobian (one rollout per column), then its step (and the half step if that fails)
-  EXPECT_GE(rollouts[0], 3);
-  EXPECT_LE(rollouts[0], 4);
-  EXPECT_EQ(rollouts[1], 1);  // carried: the step's own rollout
-  EXPECT_EQ(planner.jacobians(), 2);
+  for (const CorrectionSummary& c : corrections) {
+    EXPECT_EQ(c.rollouts, 1);  // the step's own: its Jacobian was prepared, then carried
+    EXPECT_LT(c.final_mse, c.initial_mse);
+  }
+  EXPECT_EQ(planner.jacobians(), static_cast<int>(candidates.size()));
+}
+
+// A candidate's Jacobian, prepared beside the model it predicts with, is the one it would
+// prepare predicting with that candidate: two planners that differ only in which of the same
+// two frictions is nominal correct alike once the checks identify the other.
+TEST(SimPlanner, PreparesEachCandidatesJacobianAsItsOwnModels) {
+  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  OptimizerOptions o;
+  o.loss_threshold = 1e-30;
+  o.one_step = true;
+  SimOptions slippery;
+  slippery.table_friction = 0.08;
+  SimPlanner rough_nominal(BuildModel(), o, plan.settle_frames, {0.08});
+  // Material{}, as BuildModel() (Named("default") differs in the last digits)
+  SimPlanner slippery_nominal(BuildModel(Material{}, slippery), o, plan.settle_frames, {0.3});
+  const Points goal = FlatCloth();
+  std::vector<HandMotions> corrected;
+  for (SimPlanner* planner : {&rough_nominal, &slippery_nominal}) {
+    planner->Begin(FlatCloth(), goal);
+    WatchOpenLoop(0.05, plan, [&](int f, const ShapeEstimate& now, const HandMotions& executed) {
+      planner->Observe(now, executed);
+      HandMotions rest(plan.motions.begin() + f, plan.motions.end());
+      const int free = plan.motion_frames - f;
+      if (f == 0) planner->Prepare(now, goal, free, rest);
+      if (f == 30) {
+        EXPECT_EQ(planner->friction(), 0.08);
+        planner->PredictOutcome(now, rest);
+        EXPECT_EQ(planner->Correct(now, goal, free, &rest).rollouts, 1);
+        corrected.push_back(rest);
+      }
+    });
+  }
+  ASSERT_EQ(corrected.size(), 2u);
+  EXPECT_TRUE(corrected[0] == corrected[1]);
+  const HandMotions unchanged(plan.motions.begin() + 30, plan.motions.end());
+  EXPECT_FALSE(corrected[0] == unchanged);
+}
+
+// A candidate whose replays are far off is no longer replayed or chosen; the identified one
+// stays. (On a table of 0.05 this drag rules nothing out: the others' scores stay within 2-5
+// times the best's.)
+TEST(SimPlanner, RulesOutTheFrictionsTheChecksContradict) {
+  const Manipulation drag = Manipulation::Parse("1 1 nan nan -1.2 -0.4");
+  const Trajectory plan = PlanTrajectory(drag, FlatCloth());
+  for (const double world_mu : {0.3, 0.8}) {
+    SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
+                       SimPlanner::DefaultFrictionCandidates());
+    planner.Begin(FlatCloth(), FlatCloth());
+    EXPECT_EQ(planner.candidates(), (std::vector<double>{0.3, 0.04, 0.08, 0.15, 0.6}));
+    WatchOpenLoop(world_mu, plan, [&](int, const ShapeEstimate& now, const HandMotions& executed) {
+      planner.Observe(now, executed);
+    });
+    const std::vector<double> left = planner.candidates();
+    EXPECT_LT(left.size(), 5u) << world_mu;
+    EXPECT_NE(std::find(left.begin(), left.end(), planner.friction()), left.end());
+    EXPECT_EQ(std::find(left.begin(), left.end(), 0.04), left.end()) << world_mu;  // the farthest off
+  }
 }
 
 TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {

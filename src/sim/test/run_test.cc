@@ -83,6 +83,26 @@ TEST(RunManipulation, TwoIdenticalRunsGiveIdenticalBytes) {
   EXPECT_EQ(std::memcmp(a.hands.data(), b.hands.data(), a.hands.size() * 4), 0);
 }
 
+// Each frame depends only on (model, state, motions): not on what the thread simulated before
+// (StepFrame's scratch buffers are per thread and reused).
+TEST(StepFrame, DoesNotDependOnWhatTheThreadSimulatedBefore) {
+  SimOptions slippery;
+  slippery.table_friction = 0.08;
+  const Model rough = BuildModel(), slick = BuildModel(Material::Named("default"), slippery);
+  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  auto drag = [&](const Model& m, int frames) {
+    State s = StateFromMesh(m, FlatCloth());
+    Grasp(m, &s, 0, plan.grasp_vertex[0]);
+    for (int f = 0; f < frames; ++f) StepFrame(m, &s, plan.motions[f]);
+    return s;
+  };
+  const State alone = drag(slick, 10);
+  drag(rough, 30);  // something else first, on this thread
+  const State after = drag(slick, 10);
+  EXPECT_TRUE(alone.x == after.x && alone.y == after.y && alone.z == after.z);
+  EXPECT_TRUE(alone.vx == after.vx && alone.vy == after.vy && alone.vz == after.vz);
+}
+
 TEST(RunManipulation, PushMovesTheTableOverTheGivenFrames) {
   Model m = BuildModel();
   State s = StateFromMesh(m, FlatCloth());
