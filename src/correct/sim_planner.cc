@@ -126,7 +126,9 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     for (size_t c = 0; c < models_.size(); ++c) {
       if (!ruled_out_[c] && scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
     }
-    for (size_t c = 0; c < models_.size(); ++c) {
+    // an exact replay (a score of 0: the world is the robot's own simulator and nothing has
+    // disturbed it yet) gives no scale to compare with
+    for (size_t c = 0; c < models_.size() && scores_[active_] > 0; ++c) {
       if (scores_[c] > kRuleOutRatio * scores_[active_]) ruled_out_[c] = true;
     }
   }
