@@ -116,11 +116,13 @@ $R eval correction "${G[@]}" --count 10 --one-step --threshold 0.001 --estimate 
 # (since session 12 the session-11 realtime line above measures this behaviour too; since
 # session 13 every realtime line measures one check at a time, and the frame-0 preparation
 # reaches the planner: session 12's reports were made without either; since session 14 the
-# first correction recomputes that Jacobian when the identified friction differs, and the two
-# 50-manipulation reports below were remade with it)
-for sc in none,push slip; do
+# first correction recomputes that Jacobian when the identified friction differs; since
+# session 15 Prepare computes one on every friction candidate and candidates far off are ruled
+# out, and the 50-manipulation reports below were remade with it, none and push in reports of
+# their own, each on one core beside the other)
+for sc in none push slip; do
   $R eval correction "${G[@]}" --count 50 --scenarios $sc --realtime --one-step --threshold 0.001 \
-      --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-${sc/,/-}-50"
+      --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-$sc-50"
 done
 $R eval correction "${G[@]}" --count 10 --realtime --one-step --threshold 0.001 --rollout-threads 2 \
     --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-threads2-10"
