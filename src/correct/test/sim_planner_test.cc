@@ -443,6 +443,26 @@ TEST(SimPlanner, RulesOutTheFrictionsTheChecksContradict) {
   }
 }
 
+// A model that replays the world exactly (a score of 0) gives no scale to rule the others out
+// against. Here the robot's simulator is the world's, to the bit, and the first replay (from
+// the cloth at rest) is exact; later ones start from the estimate, not the world's state, and
+// are not.
+TEST(SimPlanner, AnExactReplayRulesNothingOut) {
+  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  SimOptions rough;
+  rough.table_friction = 0.3;  // as WatchOpenLoop builds its world
+  SimPlanner planner(BuildModel(Material::Named("default"), rough), OptimizerOptions{},
+                     plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
+  planner.Begin(FlatCloth(), FlatCloth());
+  std::vector<size_t> left;  // candidates after the checks at frames 10 and 20
+  WatchOpenLoop(0.3, plan, [&](int f, const ShapeEstimate& now, const HandMotions& executed) {
+    planner.Observe(now, executed);
+    if (f == 10 || f == 20) left.push_back(planner.candidates().size());
+  });
+  EXPECT_EQ(left, (std::vector<size_t>{5, 1}));
+  EXPECT_EQ(planner.friction(), 0.3);
+}
+
 TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   Case c;
   // a goal the release points cannot reach: the path raised mid-course (as above)
