@@ -128,8 +128,10 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     }
     // an exact replay (a score of 0: the world is the robot's own simulator and nothing has
     // disturbed it yet) gives no scale to compare with
-    for (size_t c = 0; c < models_.size() && scores_[active_] > 0; ++c) {
-      if (scores_[c] > kRuleOutRatio * scores_[active_]) ruled_out_[c] = true;
+    if (scores_[active_] > 0) {
+      for (size_t c = 0; c < models_.size(); ++c) {
+        if (scores_[c] > kRuleOutRatio * scores_[active_]) ruled_out_[c] = true;
+      }
     }
   }
   last_ = now;
@@ -290,17 +292,22 @@ std::vector<std::optional<Points>> SimPlanner::Outcomes(const ShapeEstimate& now
   return Rollouts(now, plans);
 }
 
+Eigen::MatrixXd SimPlanner::ForwardDifferences(const Search& search, const Eigen::VectorXd& base,
+                                               const std::optional<Points>* probed) {
+  Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(base.size(), search.size());
+  for (int p = 0; p < search.size(); ++p) {
+    if (probed[p]) jac.col(p) = (search.Residual(*probed[p]) - base) / kStep;
+  }
+  return jac;
+}
+
 void SimPlanner::RecomputeJacobian(const ShapeEstimate& now, const Search& search,
                                    const Iterate& at, CorrectionSummary* summary) {
   const int np = search.size();
-  Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(at.residual.size(), np);
   std::vector<Eigen::VectorXd> probes(np, at.theta);
   for (int p = 0; p < np; ++p) probes[p][p] += kStep;
   const auto probed = Outcomes(now, search, probes, summary);
-  for (int p = 0; p < np; ++p) {
-    if (probed[p]) jac.col(p) = (search.Residual(*probed[p]) - at.residual) / kStep;
-  }
-  jacobian_ = std::move(jac);
+  jacobian_ = ForwardDifferences(search, at.residual, probed.data());
   jacobian_params_ = search.params();
   ++jacobians_;
 }
@@ -377,12 +384,7 @@ void SimPlanner::Prepare(const ShapeEstimate& now, const Points& goal, int free_
   for (size_t c = 0; c < models_.size(); ++c) {
     if (!out[c * stride]) continue;
     const Eigen::VectorXd base = search.Residual(*out[c * stride]);
-    Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(base.size(), np);
-    for (int p = 0; p < np; ++p) {
-      const auto& probed = out[c * stride + 1 + p];
-      if (probed) jac.col(p) = (search.Residual(*probed) - base) / kStep;
-    }
-    prepared_[c] = std::move(jac);
+    prepared_[c] = ForwardDifferences(search, base, &out[c * stride + 1]);
     ++jacobians_;
   }
   jacobian_ = prepared_[active_];

@@ -130,6 +130,10 @@ class SimPlanner : public Planner {
   /// this plan and estimate, else one rollout, counted in `summary`), its loss and residual.
   Iterate Unchanged(const ShapeEstimate& now, const Search& search, const HandMotions& plan,
                     CorrectionSummary* summary);
+  /// Forward differences: column p is (residual of probed[p] - base) / kStep, zero where that
+  /// probe diverged. `probed` holds search.size() outcomes, one per parameter stepped by kStep.
+  static Eigen::MatrixXd ForwardDifferences(const Search& search, const Eigen::VectorXd& base,
+                                            const std::optional<Points>* probed);
   /// The Jacobian of the residual at `at` by forward differences, one rollout per parameter.
   void RecomputeJacobian(const ShapeEstimate& now, const Search& search, const Iterate& at,
                          CorrectionSummary* summary);
