@@ -268,12 +268,24 @@ std::string PerturbationOptions(const correct::Perturbation& p) {
   return s.str();
 }
 
+// --count N, or --sequences A,B,... when chosen
+template <class Args>
+std::string SelectionOptions(const Args& a) {
+  if (a.sequences.empty()) return " --count " + std::to_string(a.count);
+  std::string out = " --sequences ";
+  for (size_t i = 0; i < a.sequences.size(); ++i) {
+    out += (i ? "," : "") + std::to_string(a.sequences[i]);
+  }
+  return out;
+}
+
 void AddEvalCorrection(CLI::App& app) {
   CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
   auto* cmd = ev->add_subcommand(
       "correction", "Table IV: outcome error with and without trajectory correction per scenario");
   struct Args : CommonArgs {
     std::string dataset, out, scenarios = "none,slip,push", runs = "both", logs;
+    std::vector<int> sequences;
     int count = 50;
     uint64_t perturb_seed = 1;
     correct::Perturbation perturbation;
@@ -282,6 +294,10 @@ void AddEvalCorrection(CLI::App& app) {
   cmd->add_option("--dataset", a->dataset, "dataset directory (its test split)")->required();
   cmd->add_option("--out", a->out, "report path prefix: writes OUT.md and OUT.json")->required();
   cmd->add_option("--count", a->count, "first-in-sequence test manipulations per scenario");
+  cmd->add_option("--sequences", a->sequences,
+                  "only these test sequences, comma-separated (instead of the first --count; "
+                  "each keeps its start perturbation, so one run of a table can be redone)")
+      ->delimiter(',');
   cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push");
   cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations");
   cmd->add_option("--estimate", a->estimate, kEstimateHelp)->capture_default_str();
@@ -304,6 +320,7 @@ void AddEvalCorrection(CLI::App& app) {
     o.logs_dir = a->logs;
     o.fold = MakeFoldOptions(*a);
     o.count = a->count;
+    o.sequences = a->sequences;
     o.seed = a->perturb_seed;
     o.perturbation = a->perturbation;
     if (a->runs == "both") {
@@ -328,8 +345,8 @@ void AddEvalCorrection(CLI::App& app) {
         correct::Models::Load(a->models, o.fold.estimate == correct::EstimateKind::kRgbd);
     nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
     std::string command = "refold eval correction --models " + a->models + " --dataset " +
-                          a->dataset + " --out " + a->out + " --count " +
-                          std::to_string(a->count) + " --scenarios " + a->scenarios +
+                          a->dataset + " --out " + a->out + SelectionOptions(*a) +
+                          " --scenarios " + a->scenarios +
                           " --optimizer " + a->optimizer + (a->realtime ? " --realtime" : "") +
                           (a->calibrate ? " --calibrate" : "") +
                           (a->reference ? " --reference" : "") + NonDefaultOptions(*a) +

@@ -78,6 +78,12 @@ void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold
 
 void CorrectionEvalOptions::Validate() const {
   if (count < 1) throw std::invalid_argument("CorrectionEvalOptions.count must be >= 1");
+  for (size_t i = 0; i < sequences.size(); ++i) {
+    if (std::count(sequences.begin(), sequences.end(), sequences[i]) > 1) {
+      throw std::invalid_argument("CorrectionEvalOptions.sequences: " +
+                                  std::to_string(sequences[i]) + " is listed twice");
+    }
+  }
   if (scenarios.empty()) throw std::invalid_argument("CorrectionEvalOptions.scenarios is empty");
   if (!runs[0] && !runs[1]) throw std::invalid_argument("CorrectionEvalOptions.runs: none chosen");
   perturbation.Validate();
@@ -90,7 +96,17 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   Dataset ds(dataset_dir);
   std::vector<int> ids = ds.Split("test");
   if (ids.empty()) throw InputError(dataset_dir + ": the test split is empty");
-  if (static_cast<int>(ids.size()) > options.count) ids.resize(options.count);
+  if (!options.sequences.empty()) {
+    for (int id : options.sequences) {
+      if (std::find(ids.begin(), ids.end(), id) == ids.end()) {
+        throw InputError(dataset_dir + ": sequence " + std::to_string(id) +
+                         " is not in the test split");
+      }
+    }
+    ids = options.sequences;
+  } else if (static_cast<int>(ids.size()) > options.count) {
+    ids.resize(options.count);
+  }
   correct::FoldOptions base = options.fold;
   ApplyDatasetSettings(ds.meta(), &base);
 

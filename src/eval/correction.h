@@ -17,6 +17,9 @@ namespace refold::eval {
 
 struct CorrectionEvalOptions {
   int count = 50;                     ///< test manipulations per scenario (paper: 50)
+  /// When not empty: only these test sequences (ids), in this order, instead of the first
+  /// `count`; each keeps its own start perturbation, so a run of the table can be redone alone.
+  std::vector<int> sequences;
   uint64_t seed = 1;                  ///< seed of the start perturbations
   std::vector<correct::Scenario> scenarios = correct::AllScenarios();
   correct::Perturbation perturbation;

@@ -178,6 +178,27 @@ PY
     else
       fail "eval correction --correct off --goal-frame world (stderr: $(tail -2 "$tmp/err"))"
     fi
+    # one run of the table redone alone: the same sequence, perturbation and outcome
+    seq=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["runs"][0]["sequence"])' "$tmp/new/dir/t4.json")
+    if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences "$seq" \
+         --scenarios none --planner sim --correct off --out "$tmp/t4one" >"$tmp/out" 2>"$tmp/err"; then
+      python3 - "$tmp/t4one.json" "$tmp/new/dir/t4.json" "$tmp/t4one.md" <<'PY' && pass "eval correction --sequences redoes one run of a table" || fail "eval correction --sequences"
+import json, sys
+one, both = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+b = [x for x in both["runs"] if not x["correct"]][0]
+assert [x["sequence"] for x in one["runs"]] == [b["sequence"]], one["runs"]
+assert one["runs"][0]["outcome_error"] == b["outcome_error"], (one["runs"][0], b)
+assert "--sequences %d" % b["sequence"] in open(sys.argv[3]).read()
+PY
+    else
+      fail "eval correction --sequences (stderr: $(tail -2 "$tmp/err"))"
+    fi
+    expect_error "eval --sequences outside the test split" "sequence 999 is not in the test split" \
+      "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences 999 \
+      --scenarios none --planner sim --out "$tmp/t4bad"
+    expect_error "eval --sequences listed twice" "listed twice" \
+      "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences "$seq,$seq" \
+      --scenarios none --planner sim --out "$tmp/t4bad"
   else
     fail "eval correction into a new folder (stderr: $(tail -2 "$tmp/err"))"
   fi
