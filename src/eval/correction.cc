@@ -133,6 +133,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"planner", correct::ToString(base.planner)},
       {"estimate", correct::ToString(base.estimate)},
       {"identify_friction", base.identify_friction},
+      {"defer_identification", base.defer_identification},
       {"mid_course", base.mid_course},
       {"oracle", base.oracle},
       {"skip_stalled", base.optimizer.skip_stalled},
@@ -154,6 +155,9 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"predictor", models.predictor->config().preset}};
   std::vector<double> all_times, all_cpu;
   std::vector<double> check_times;  // estimate + prediction of every check with correction on
+  // each check's prediction time over the frames it predicted, of every run: how fast this
+  // machine is, which realtime results depend on
+  std::vector<double> frame_times;
   nlohmann::json runs = nlohmann::json::array();
   const auto t0 = std::chrono::steady_clock::now();
   const int chosen = static_cast<int>(base.goal_frame());  // the frame of table4 and iou
@@ -205,6 +209,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
         for (const auto& c : r.checks) {
           if (c.corrected) rollouts.push_back(c.correction_rollouts), frames.push_back(c.frame);
           if (with == 1) check_times.push_back(c.estimate_s + c.predict_s);
+          const int predicted = r.total_frames - c.frame;
+          if (c.predict_s > 0 && predicted > 0) frame_times.push_back(c.predict_s / predicted);
         }
         if (with == 1) {
           times.insert(times.end(), ct.begin(), ct.end());
@@ -285,6 +291,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   report["check_time_s"] = {{"median", Num(Median(check_times))},
                             {"max", Num(Max(check_times))},
                             {"count", check_times.size()}};
+  report["prediction_s_per_frame"] = {{"median", Num(Median(frame_times))},
+                                      {"count", frame_times.size()}};
   report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   report["runs"] = runs;
   return report;
@@ -325,6 +333,7 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
                            "points") +
                    (st.value("mid_course", false) ? " and mid-course" : "") +
                    (st.value("identify_friction", false) ? ", friction identified online" : "") +
+                   (st.value("defer_identification", false) ? " (after each check)" : "") +
                    (st.value("skip_stalled", false) ? ", stalled searches not repeated" : "") +
                    (st.value("one_step", false) ? ", **one step per correction**" : "") +
                    (st.value("oracle", false)
@@ -370,6 +379,12 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
        << r["check_time_s"]["count"].get<int>() << " checks): median "
        << f(r["check_time_s"]["median"], 3) << " s, max " << f(r["check_time_s"]["max"], 3)
        << " s wall.";
+  }
+  if (r.contains("prediction_s_per_frame") && r["prediction_s_per_frame"]["count"].get<int>() > 0) {
+    md << " A prediction took a median "
+       << f(Num(1e3 * r["prediction_s_per_frame"]["median"].get<double>()), 3)
+       << " ms per frame it predicted: the speed of this machine, on which realtime results "
+          "depend (the same runs on a machine twice as fast are half as late).";
   }
   md << "\n\n";
   if (r.contains("by_goal_frame")) {

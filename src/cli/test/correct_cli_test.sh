@@ -157,6 +157,9 @@ for run in r["runs"]:
     assert len(run["correction_rollouts"]) == len(run["correction_frames"]) == run["corrections"], run
     assert all(n >= 1 for n in run["correction_rollouts"]), run
 assert r["check_time_s"]["count"] >= 1 and r["check_time_s"]["median"] > 0, r["check_time_s"]
+# the machine's speed: every check's prediction time over the frames it predicted
+p = r["prediction_s_per_frame"]
+assert p["count"] >= r["check_time_s"]["count"] and 0 < p["median"] < r["check_time_s"]["max"], p
 PY
     if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
          --planner sim --goal-frame world --correct off --perturb-translation 0.01 \
