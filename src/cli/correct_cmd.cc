@@ -26,7 +26,7 @@ struct CommonArgs {
   std::string models;
   bool realtime = false, calibrate = false, reference = false, audit = false;
   bool identify_friction = false, mid_course = false, oracle = false, skip_stalled = false;
-  bool one_step = false, defer_identification = false;
+  bool one_step = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
@@ -55,10 +55,6 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--identify-friction", a->identify_friction,
                 "with --planner sim: identify the cloth-table friction online from the shape "
                 "changes between checks (our addition)");
-  cmd->add_flag("--defer-identification", a->defer_identification,
-                "with --identify-friction --realtime: replay the friction candidates that did not "
-                "predict after each check, so a correction is handed over without waiting for "
-                "them (our addition)");
   cmd->add_flag("--mid-course", a->mid_course,
                 "with --planner sim: corrections also move each held hand's path mid-course "
                 "(x, y, z), not only its release point (our addition)");
@@ -131,7 +127,6 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.method = correct::ParseMethod(a.optimizer);
   o.planner = correct::ParsePlannerKind(a.planner);
   o.identify_friction = a.identify_friction;
-  o.defer_identification = a.defer_identification;
   o.mid_course = a.mid_course;
   o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
@@ -169,7 +164,6 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.estimate != d.estimate) s << " --estimate " << a.estimate;
   if (a.planner != d.planner) s << " --planner " << a.planner;
   if (a.identify_friction) s << " --identify-friction";
-  if (a.defer_identification) s << " --defer-identification";
   if (a.mid_course) s << " --mid-course";
   if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";

@@ -53,7 +53,6 @@ class CalibratedPlanner : public Planner {
   }
   void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                const HandMotions& motions) override;
-  void AfterCheck() override { inner_->AfterCheck(); }
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;

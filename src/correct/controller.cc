@@ -236,29 +236,19 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
           }
         }
       }
-      {
-        const Stopwatch ta;
-        planner->AfterCheck();
-        c.after_s = ta.Seconds();
-      }
       // realtime: the world ran on through the whole check (estimate, prediction and
-      // correction; the new motions take over then, before AfterCheck's work is done); before
-      // the first frame the robot waits for its plan, as any robot does
-      int decided_frames = 0;
+      // correction); before the first frame the robot waits for its plan, as any robot does
       if (options.realtime && f > 0) {
-        auto frames = [&](double s) {
-          return static_cast<int>(std::ceil(s / options.realtime_speedup / options.arc.frame_time));
-        };
-        const double decided_s = c.estimate_s + c.predict_s + c.correction_s;
-        decided_frames = frames(decided_s);
-        c.busy_frames = frames(decided_s + c.after_s);
+        const double busy_s =
+            (c.estimate_s + c.predict_s + c.correction_s) / options.realtime_speedup;
+        c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
       }
-      if (c.corrected && decided_frames == 0) {
+      if (c.corrected && c.busy_frames == 0) {
         std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
-      } else if (c.corrected) {  // the new motions take over when the correction is done
+      } else if (c.corrected) {  // the new motions take over when the check is done
         pending = true;
         pending_from = f;
-        apply_at = std::min(f + decided_frames, mf);
+        apply_at = std::min(f + c.busy_frames, mf);
         c.late_frames = apply_at - f;
         pending_motions = std::move(fresh);
       }

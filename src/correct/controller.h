@@ -76,11 +76,6 @@ class Planner {
   /// Jacobian). Arguments as for Correct; `motions` stay as they are.
   virtual void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                        const HandMotions& motions) {}
-  /// Called at the end of every check, once its correction (if any) is on its way: work that
-  /// the check's decision does not wait for (SimPlanner with deferred identification replays
-  /// here the friction candidates it did not predict with). Realtime, its time delays the next
-  /// check but not the correction's hand-over.
-  virtual void AfterCheck() {}
 };
 
 /// The `sim` estimate path: the simulator's own mesh and grasp state (the paper's isolated
@@ -157,12 +152,10 @@ struct CheckRecord {
   int correction_iterations = 0;
   int correction_rollouts = 0;   ///< trajectories the correction simulated or predicted
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
-  /// realtime: frames the check took (ceil(wall time / frame time), AfterCheck's included; 0
-  /// at frame 0, where the robot waits); the next check waits for them
+  /// realtime: frames the check took (ceil(wall time / frame time); 0 at frame 0, where the
+  /// robot waits); the next check waits for them
   int busy_frames = 0;
   double prepare_s = 0;          ///< realtime, frame 0: wall time of Planner::Prepare
-  /// wall time of Planner::AfterCheck: in busy_frames, not in late_frames
-  double after_s = 0;
   /// wall times, s: the estimate (without its simulated sensor's rendering, sensor_s) and the
   /// prediction (with the planner's Observe)
   double estimate_s = 0, predict_s = 0, sensor_s = 0;

@@ -84,13 +84,6 @@ void FoldOptions::Validate() const {
   if (oracle && planner != PlannerKind::kSim) {
     throw InputError("the oracle (--oracle) needs the simulator planner (--planner sim)");
   }
-  if (defer_identification && !identify_friction) {
-    throw InputError("--defer-identification needs --identify-friction");
-  }
-  if (defer_identification && !controller.realtime) {
-    throw InputError("--defer-identification needs --realtime (when the world waits, nothing is "
-                     "gained by deferring)");
-  }
   if (oracle && identify_friction) {
     throw InputError("--oracle and --identify-friction exclude each other: the oracle knows the "
                      "friction");
@@ -115,7 +108,6 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
         o.identify_friction ? SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
     if (o.oracle) sim->SetTableMotion([d](int f) { return d.TableMotion(f); });
     sim->ShapeMidCourse(o.mid_course);
-    sim->DeferIdentification(o.defer_identification);
     raw = std::move(sim);
   } else {
     raw = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer);
@@ -156,7 +148,6 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["calibration"] = ToString(o.calibration);
   j["planner"] = ToString(o.planner);
   j["identify_friction"] = o.identify_friction;
-  j["defer_identification"] = o.defer_identification;
   j["mid_course"] = o.mid_course;
   j["oracle"] = o.oracle;
   j["skip_stalled"] = o.optimizer.skip_stalled;
@@ -194,7 +185,6 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"late_frames", c.late_frames},
                       {"busy_frames", c.busy_frames},
                       {"prepare_s", c.prepare_s},
-                      {"after_s", c.after_s},
                       {"estimate_s", c.estimate_s},
                       {"sensor_s", c.sensor_s},
                       {"estimate_error", c.estimate_error},

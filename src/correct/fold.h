@@ -53,9 +53,6 @@ struct FoldOptions {
   Calibration calibration = Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
   /// SimPlanner identifies the cloth-table friction online (sim_planner.h); needs kSim.
   bool identify_friction = false;
-  /// SimPlanner replays the friction candidates that do not predict after each check
-  /// (SimPlanner::DeferIdentification); needs identify_friction and realtime.
-  bool defer_identification = false;
   /// SimPlanner's corrections also shape the path mid-course (sim_planner.h); needs kSim.
   bool mid_course = false;
   /// SimPlanner's model is the world's: the scenario's friction and table motion, known in
@@ -80,8 +77,8 @@ struct FoldOptions {
   GoalFrame goal_frame() const { return controller.goal_frame; }
   /// Throws naming what is wrong: the controller's, optimizer's or scenario's options
   /// (std::invalid_argument), identify_friction, mid_course or oracle without the simulator
-  /// planner, the oracle with identify_friction, or a realtime_speedup or
-  /// defer_identification without realtime (InputError).
+  /// planner, the oracle with identify_friction, or a realtime_speedup without realtime
+  /// (InputError).
   void Validate() const;
 };
 

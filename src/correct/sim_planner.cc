@@ -69,7 +69,6 @@ void SimPlanner::Begin(const Points&, const Points&) {
   last_.reset();
   last_executed_ = 0;
   twins_.assign(models_.size(), std::nullopt);
-  deferred_.reset();
   jacobian_.reset();
   jacobian_params_.clear();
   prepared_.clear();
@@ -105,67 +104,38 @@ State SimPlanner::Seeded(int c, const ShapeEstimate& now) const {
 }
 
 void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) {
-  AfterCheck();  // a deferred replay not done yet comes first: the scores cover the same frames
   if (last_ && executed.size() > last_executed_) {
-    // every model replays (its twin); without identification only the nominal one is used
-    Replay replay{*last_, last_executed_,
-                  HandMotions(executed.begin() + static_cast<std::ptrdiff_t>(last_executed_),
-                              executed.end()),
-                  now.mesh};
-    std::vector<size_t> now_models, later_models;
+    // every model replays (its twin); without identification only the nominal one is used.
+    // The replays are independent (each writes only its own model's entries), so they share
+    // the rollout threads like a correction's rollouts.
+    auto replay = [&](size_t c) {
+      if (ruled_out_[c]) return;
+      State s = Seeded(static_cast<int>(c), *last_);
+      try {
+        for (size_t f = last_executed_; f < executed.size(); ++f) {
+          StepFrame(models_[c], &s, executed[f], TableMotion(static_cast<int>(f)));
+        }
+        scores_[c] += NormalizedMse(s.Positions(), now.mesh);
+        twins_[c] = std::move(s);
+      } catch (const ComputeError&) {
+        scores_[c] = std::numeric_limits<double>::infinity();  // a diverging model explains nothing
+        twins_[c].reset();
+      }
+    };
+    OnThreads(models_.size(), replay);
     for (size_t c = 0; c < models_.size(); ++c) {
-      if (ruled_out_[c]) continue;
-      (defer_identification_ && static_cast<int>(c) != active_ ? later_models : now_models)
-          .push_back(c);
+      if (!ruled_out_[c] && scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
     }
-    ReplayOn(now_models, replay);
-    if (later_models.empty()) {
-      Identify();
-    } else {
-      deferred_ = Deferred{std::move(replay), std::move(later_models)};
+    // an exact replay (a score of 0: the world is the robot's own simulator and nothing has
+    // disturbed it yet) gives no scale to compare with
+    if (scores_[active_] > 0) {
+      for (size_t c = 0; c < models_.size(); ++c) {
+        if (scores_[c] > kRuleOutRatio * scores_[active_]) ruled_out_[c] = true;
+      }
     }
   }
   last_ = now;
   last_executed_ = executed.size();
-}
-
-void SimPlanner::AfterCheck() {
-  if (!deferred_) return;
-  ReplayOn(deferred_->models, deferred_->replay);
-  deferred_.reset();
-  Identify();
-}
-
-void SimPlanner::ReplayOn(const std::vector<size_t>& which, const Replay& r) {
-  // the replays are independent (each writes only its own model's entries), so they share the
-  // rollout threads like a correction's rollouts
-  OnThreads(which.size(), [&](size_t k) {
-    const size_t c = which[k];
-    State s = Seeded(static_cast<int>(c), r.from);
-    try {
-      for (size_t i = 0; i < r.motions.size(); ++i) {
-        StepFrame(models_[c], &s, r.motions[i], TableMotion(static_cast<int>(r.first + i)));
-      }
-      scores_[c] += NormalizedMse(s.Positions(), r.to);
-      twins_[c] = std::move(s);
-    } catch (const ComputeError&) {
-      scores_[c] = std::numeric_limits<double>::infinity();  // a diverging model explains nothing
-      twins_[c].reset();
-    }
-  });
-}
-
-void SimPlanner::Identify() {
-  for (size_t c = 0; c < models_.size(); ++c) {
-    if (!ruled_out_[c] && scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
-  }
-  // an exact replay (a score of 0: the world is the robot's own simulator and nothing has
-  // disturbed it yet) gives no scale to compare with
-  if (scores_[active_] > 0) {
-    for (size_t c = 0; c < models_.size(); ++c) {
-      if (scores_[c] > kRuleOutRatio * scores_[active_]) ruled_out_[c] = true;
-    }
-  }
 }
 
 std::vector<double> SimPlanner::candidates() const {

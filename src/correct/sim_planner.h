@@ -60,8 +60,6 @@ class SimPlanner : public Planner {
   /// checks identify by then. Costs (1 + parameters) rollouts per friction candidate.
   void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                const HandMotions& motions) override;
-  /// With deferred identification: the replays Observe left for after the check.
-  void AfterCheck() override;
 
   /// Cap on the Gauss-Newton steps of one correction (each costs one or two rollouts; the
   /// forward differences cost one per parameter, only when the Jacobian is recomputed).
@@ -94,13 +92,6 @@ class SimPlanner : public Planner {
   /// per-correction trust region bounds it too.
   void ShapeMidCourse(bool on) { mid_course_ = on; }
 
-  /// Identification after the check (`--defer-identification`, realtime, our addition): at a
-  /// check, Observe replays only the model that predicts; the other candidates replay the same
-  /// frames in AfterCheck, once the check has decided, and then the lowest score is chosen. So
-  /// a realtime correction is handed over without waiting for them, and each check predicts
-  /// with the friction identified up to the check before it.
-  void DeferIdentification(bool on) { defer_identification_ = on; }
-
   /// The cloth-table friction the predictions use now.
   double friction() const { return models_[active_].table_mu_k; }
   /// The friction candidates not ruled out (the nominal one first, then in the given order).
@@ -128,18 +119,6 @@ class SimPlanner : public Planner {
   /// The table's motion over manipulation frame `frame` in the predictions and replays (the
   /// known one; zero by default).
   Eigen::Vector2d TableMotion(int frame) const;
-  /// The motions executed between two checks (from frame `first`) and the estimates at both.
-  struct Replay {
-    ShapeEstimate from;
-    size_t first = 0;
-    HandMotions motions;
-    Points to;
-  };
-  /// Replays `r` on each model of `which` (on the rollout threads): adds its NormalizedMse to
-  /// `r.to` to the model's score and keeps the state reached as its twin.
-  void ReplayOn(const std::vector<size_t>& which, const Replay& r);
-  /// Chooses the model of the lowest score and rules out those past kRuleOutRatio times it.
-  void Identify();
 
   class Search;    // one correction's parameters, plan and goal (sim_planner.cc)
   struct Iterate;  // a point of that search
@@ -177,13 +156,6 @@ class SimPlanner : public Planner {
   size_t last_executed_ = 0;           ///< executed rows at the previous check
   std::function<Eigen::Vector2d(int)> table_motion_;  ///< per manipulation frame; empty: none
   bool mid_course_ = false;
-  bool defer_identification_ = false;
-  /// Observe's replays left for AfterCheck (defer_identification_): the replay and its models.
-  struct Deferred {
-    Replay replay;
-    std::vector<size_t> models;
-  };
-  std::optional<Deferred> deferred_;
   OptimizerOptions options_;
   int settle_frames_;
   /// The last correction's Jacobian (normalized residual per m of release shift or mid-course

@@ -133,7 +133,6 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"planner", correct::ToString(base.planner)},
       {"estimate", correct::ToString(base.estimate)},
       {"identify_friction", base.identify_friction},
-      {"defer_identification", base.defer_identification},
       {"mid_course", base.mid_course},
       {"oracle", base.oracle},
       {"skip_stalled", base.optimizer.skip_stalled},
@@ -333,7 +332,6 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
                            "points") +
                    (st.value("mid_course", false) ? " and mid-course" : "") +
                    (st.value("identify_friction", false) ? ", friction identified online" : "") +
-                   (st.value("defer_identification", false) ? " (after each check)" : "") +
                    (st.value("skip_stalled", false) ? ", stalled searches not repeated" : "") +
                    (st.value("one_step", false) ? ", **one step per correction**" : "") +
                    (st.value("oracle", false)

@@ -52,13 +52,7 @@ class FakePlanner : public Planner {
   void Prepare(const ShapeEstimate&, const Points&, int free, const HandMotions&) override {
     prepared_free_frames.push_back(free);
   }
-  void AfterCheck() override {
-    ++after_checks;
-    if (after_sleep_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(after_sleep_s));
-  }
   std::vector<int> prepared_free_frames;
-  int after_checks = 0;
-  double after_sleep_s = 0;  // how long the work after a check takes
 
  private:
   int calls_ = 0;
@@ -333,29 +327,6 @@ TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
   }
 }
 
-// Planner::AfterCheck's work keeps the robot's computer busy but does not hold the correction
-// back: it is handed over when the correction is done, and the next check waits for both.
-TEST(Controller, RealtimeWorkAfterACheckDelaysTheNextCheckNotTheCorrection) {
-  Scene s;
-  FakePlanner planner;
-  planner.goal = s.goal;
-  planner.errors = {0, 1, 0, 0, 0};  // the check at frame 10 corrects
-  planner.after_sleep_s = 0.5;
-  SimEstimator est;
-  ControllerOptions o;
-  o.realtime = true;
-  FoldResult r = RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &planner);
-  ASSERT_GE(r.checks.size(), 3u);
-  EXPECT_EQ(planner.after_checks, static_cast<int>(r.checks.size()));
-  const CheckRecord& c = r.checks[1];
-  ASSERT_TRUE(c.corrected);
-  EXPECT_GE(c.after_s, 0.5);
-  EXPECT_LE(c.late_frames, 2);      // 0.5 s would be 13 frames
-  EXPECT_GE(c.busy_frames, 13);
-  EXPECT_EQ(r.checks[2].frame - c.frame, c.busy_frames);
-  EXPECT_EQ(r.checks[0].busy_frames, 0);  // at frame 0 the robot waits for all of it
-}
-
 // The diagnostic realtime_speedup divides each check's time: the same 0.5 s checks then keep
 // the robot's computer busy half as many frames.
 TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
@@ -367,7 +338,7 @@ TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
   ASSERT_GE(r.checks.size(), 3u);
   for (size_t k = 1; k + 1 < r.checks.size(); ++k) {
     const CheckRecord& c = r.checks[k];
-    const double t = c.estimate_s + c.predict_s + c.correction_s + c.after_s;
+    const double t = c.estimate_s + c.predict_s + c.correction_s;
     EXPECT_GE(t, 0.5) << k;
     EXPECT_EQ(c.busy_frames, static_cast<int>(std::ceil(t / 2 / o.arc.frame_time))) << k;
     EXPECT_EQ(r.checks[k + 1].frame - c.frame, std::max(10, c.busy_frames)) << k;

@@ -463,63 +463,6 @@ TEST(SimPlanner, AnExactReplayRulesNothingOut) {
   EXPECT_EQ(planner.friction(), 0.3);
 }
 
-// Deferred identification replays the same frames from the same states, only later: once its
-// AfterCheck is done it has chosen, ruled out and predicts exactly as the planner that replays
-// every candidate in Observe; between the two it still predicts with the check before's choice.
-TEST(SimPlanner, DeferredIdentificationChoosesAsTheImmediateOneAfterTheCheck) {
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
-  auto make = [&]() {
-    return SimPlanner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
-                      SimPlanner::DefaultFrictionCandidates());
-  };
-  // 0.05: another friction is chosen; 0.8: candidates are ruled out
-  for (const double world_mu : {0.05, 0.8}) {
-    SimPlanner now_planner = make(), later_planner = make();
-    later_planner.DeferIdentification(true);
-    now_planner.Begin(FlatCloth(), FlatCloth());
-    later_planner.Begin(FlatCloth(), FlatCloth());
-    double chosen_before = now_planner.friction();
-    int switches = 0;
-    WatchOpenLoop(world_mu, plan, [&](int f, const ShapeEstimate& now, const HandMotions& executed) {
-      const HandMotions rest(plan.motions.begin() + f, plan.motions.end());
-      now_planner.Observe(now, executed);
-      later_planner.Observe(now, executed);
-      EXPECT_EQ(later_planner.friction(), chosen_before) << world_mu << " " << f;
-      later_planner.AfterCheck();
-      EXPECT_EQ(later_planner.friction(), now_planner.friction()) << world_mu << " " << f;
-      EXPECT_EQ(later_planner.candidates(), now_planner.candidates()) << world_mu << " " << f;
-      EXPECT_TRUE(later_planner.PredictOutcome(now, rest) == now_planner.PredictOutcome(now, rest))
-          << world_mu << " " << f;
-      switches += now_planner.friction() != chosen_before;
-      chosen_before = now_planner.friction();
-    });
-    if (world_mu < 0.3) EXPECT_GE(switches, 1);  // there was a choice to defer
-    if (world_mu > 0.3) EXPECT_LT(now_planner.candidates().size(), 5u);
-  }
-}
-
-// An AfterCheck that does not come is made up at the next Observe, so the scores always cover
-// the same frames.
-TEST(SimPlanner, DeferredReplaysNotDoneByTheNextCheckAreDoneFirst) {
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
-  SimPlanner with = SimPlanner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
-                               SimPlanner::DefaultFrictionCandidates());
-  SimPlanner without = SimPlanner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
-                                  SimPlanner::DefaultFrictionCandidates());
-  with.DeferIdentification(true);
-  without.DeferIdentification(true);
-  with.Begin(FlatCloth(), FlatCloth());
-  without.Begin(FlatCloth(), FlatCloth());
-  WatchOpenLoop(0.05, plan, [&](int, const ShapeEstimate& now, const HandMotions& executed) {
-    with.Observe(now, executed);
-    with.AfterCheck();
-    without.Observe(now, executed);
-  });
-  without.AfterCheck();
-  EXPECT_EQ(with.friction(), without.friction());
-  EXPECT_EQ(with.candidates(), without.candidates());
-}
-
 TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   Case c;
   // a goal the release points cannot reach: the path raised mid-course (as above)
