@@ -129,5 +129,8 @@ $R eval correction "${G[@]}" --count 10 --realtime --one-step --threshold 0.001 
 for sc in none,push slip; do
   $R eval correction "${G[@]}" --count 10 --scenarios $sc --realtime --one-step --threshold 0.001 \
       --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-realtime-${sc/,/-}-10"
+  # the same at the paper's trigger (session 16): the RGBD estimate's error is near 0.001
+  $R eval correction "${G[@]}" --count 10 --scenarios $sc --realtime --one-step --threshold 0.003 \
+      --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t003-rgbd-model-realtime-${sc/,/-}-10"
 done
 $R demo --models "$M" --out "$RES/demo"
