@@ -293,11 +293,13 @@ void AddEvalCorrection(CLI::App& app) {
   auto a = std::make_shared<Args>();
   cmd->add_option("--dataset", a->dataset, "dataset directory (its test split)")->required();
   cmd->add_option("--out", a->out, "report path prefix: writes OUT.md and OUT.json")->required();
-  cmd->add_option("--count", a->count, "first-in-sequence test manipulations per scenario");
+  auto* count = cmd->add_option("--count", a->count,
+                                 "first-in-sequence test manipulations per scenario");
   cmd->add_option("--sequences", a->sequences,
                   "only these test sequences, comma-separated (instead of the first --count; "
                   "each keeps its start perturbation, so one run of a table can be redone)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->excludes(count);
   cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push");
   cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations");
   cmd->add_option("--estimate", a->estimate, kEstimateHelp)->capture_default_str();

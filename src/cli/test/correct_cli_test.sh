@@ -199,6 +199,9 @@ PY
     expect_error "eval --sequences outside the test split" "sequence 999 is not in the test split" \
       "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences 999 \
       --scenarios none --planner sim --out "$tmp/t4bad"
+    expect_error "eval --sequences with --count" "excludes" \
+      "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences "$seq" --count 1 \
+      --scenarios none --planner sim --out "$tmp/t4bad"
     expect_error "eval --sequences listed twice" "listed twice" \
       "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences "$seq,$seq" \
       --scenarios none --planner sim --out "$tmp/t4bad"
