@@ -126,6 +126,9 @@ for sc in none push slip; do
 done
 $R eval correction "${G[@]}" --count 10 --realtime --one-step --threshold 0.001 --rollout-threads 2 \
     --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-threads2-10"
+# a robot with two cores (session 16; alone on the machine)
+$R eval correction "${G[@]}" --count 50 --scenarios push --realtime --one-step --threshold 0.001 \
+    --rollout-threads 2 --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-threads2-push-50"
 for sc in none,push slip; do
   $R eval correction "${G[@]}" --count 10 --scenarios $sc --realtime --one-step --threshold 0.001 \
       --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-realtime-${sc/,/-}-10"
