@@ -269,12 +269,11 @@ std::string PerturbationOptions(const correct::Perturbation& p) {
 }
 
 // --count N, or --sequences A,B,... when chosen
-template <class Args>
-std::string SelectionOptions(const Args& a) {
-  if (a.sequences.empty()) return " --count " + std::to_string(a.count);
+std::string SelectionOptions(int count, const std::vector<int>& sequences) {
+  if (sequences.empty()) return " --count " + std::to_string(count);
   std::string out = " --sequences ";
-  for (size_t i = 0; i < a.sequences.size(); ++i) {
-    out += (i ? "," : "") + std::to_string(a.sequences[i]);
+  for (size_t i = 0; i < sequences.size(); ++i) {
+    out += (i ? "," : "") + std::to_string(sequences[i]);
   }
   return out;
 }
@@ -347,7 +346,7 @@ void AddEvalCorrection(CLI::App& app) {
         correct::Models::Load(a->models, o.fold.estimate == correct::EstimateKind::kRgbd);
     nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
     std::string command = "refold eval correction --models " + a->models + " --dataset " +
-                          a->dataset + " --out " + a->out + SelectionOptions(*a) +
+                          a->dataset + " --out " + a->out + SelectionOptions(a->count, a->sequences) +
                           " --scenarios " + a->scenarios +
                           " --optimizer " + a->optimizer + (a->realtime ? " --realtime" : "") +
                           (a->calibrate ? " --calibrate" : "") +
