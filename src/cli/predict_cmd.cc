@@ -194,8 +194,11 @@ void AddEvalPrediction(CLI::App& app) {
                      std::to_string(train.size()) +
                      " train manipulations). Error unit: side of the cloth; time: one "
                      "batch-1 prediction of the final shape on this CPU (1 thread).\n\n"
-                     "| n_frames | test error (sd) / median | train error | time | paper test / "
-                     "train / time |\n|---|---|---|---|---|\n";
+                     "\"Nothing moves\" is the error of taking the start shape s_i as the "
+                     "prediction of s_{i+n} on the same test starts: a net that does not beat it "
+                     "has not learned what the hands do.\n\n"
+                     "| n_frames | test error (sd) / median | nothing moves (test) | train error | "
+                     "time | paper test / train / time |\n|---|---|---|---|---|---|\n";
     int row = 0;
     for (int h : {50, 100, 200}) {
       auto te = predict::EvaluateHorizon(predictor, test, h, a->seed);
@@ -206,12 +209,14 @@ void AddEvalPrediction(CLI::App& app) {
                           {"time_ms", te.time_ms},     {"test_sd", te.stddev},
                           {"test_median", te.median},  {"train_sd", tr.stddev},
                           {"time_median_ms", te.time_median_ms},
+                          {"test_nothing_moves", te.still_mean},
                           {"paper", {{"test", paper[row][0]}, {"train", paper[row][1]},
                                      {"time_ms", paper[row][2]}}}};
       char line[256];
       std::snprintf(line, sizeof line,
-                    "| %d | %.4f (%.4f) / %.4f | %.4f | %.1f ms | %.3f / %.3f / %.1f ms |\n", h,
-                    te.mean, te.stddev, te.median, tr.mean, te.time_ms, paper[row][0],
+                    "| %d | %.4f (%.4f) / %.4f | %.4f | %.4f | %.1f ms | %.3f / %.3f / %.1f ms |\n",
+                    h, te.mean, te.stddev, te.median, te.still_mean, tr.mean, te.time_ms,
+                    paper[row][0],
                     paper[row][1], paper[row][2]);
       md += line;
       std::fputs(line, stdout);

@@ -48,6 +48,9 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--loss-frames", a->o.loss_frames,
                   "decoded frames per example in the training loss: the last + uniform others "
                   "(0: all, paper; a few make a step several times cheaper)");
+  cmd->add_option("--reconstruction-weight", a->o.reconstruction_weight,
+                  "weight of an auxiliary loss: the autoencoder's reconstruction of the input "
+                  "shape (0: off, the paper; our addition, direct decoding only)");
   cmd->add_option("--max-frames", a->o.max_frames,
                   "cap on the frames after the start frame (0: to the manipulation's end)");
   cmd->add_option("--steps-per-epoch", a->o.steps_per_epoch,
@@ -67,6 +70,7 @@ void AddTrainPredictor(CLI::App& app) {
     a->o.max_seconds = a->max_hours * 3600.0;
     a->o.Validate();
     // bad input first, before any output
+    predict::CheckTrainSetup(config, a->o);
     predict::CheckTrainOutput(a->out, a->resume);
     std::string dataset_id = predict::DatasetId(a->dataset);
     auto plan = nn::ApplyThreadingPolicy();

@@ -46,7 +46,7 @@ HorizonStats EvaluateHorizon(const Predictor& predictor,
   HorizonStats st;
   st.horizon = horizon;
   Rng rng(seed, static_cast<uint64_t>(horizon));
-  std::vector<double> errors, times;
+  std::vector<double> errors, times, still;
   for (const auto& ex : examples) {
     const int64_t n = ex.steps();  // frames 0..n
     int64_t i = 0, h = horizon;
@@ -69,10 +69,12 @@ HorizonStats EvaluateHorizon(const Predictor& predictor,
     auto p = pred[0].to(torch::kFloat32);
     if (rotate_angle != 0.0) p = RotateZ(p, -rotate_angle);
     errors.push_back(MeanDistanceSide(p, truth));
+    still.push_back(MeanDistanceSide(ex.positions[i], truth));
   }
   st.count = static_cast<int>(errors.size());
   Stats(errors, &st.mean, &st.stddev, &st.median);
-  double sd_unused;
+  double sd_unused, median_unused;
+  Stats(still, &st.still_mean, &sd_unused, &median_unused);
   Stats(times, &st.time_ms, &sd_unused, &st.time_median_ms);
   return st;
 }

@@ -17,6 +17,9 @@ struct HorizonStats {
   int horizon = 0;
   int count = 0;
   double mean = 0, stddev = 0, median = 0;  ///< cloth-side units
+  /// The "nothing moves" baseline on the same starts: s_i taken as the prediction of
+  /// s_{i+horizon}; what a net must beat to have learned anything about the hands.
+  double still_mean = 0;
   double time_ms = 0;                       ///< mean time per prediction
   double time_median_ms = 0;
 };

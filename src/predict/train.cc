@@ -29,6 +29,7 @@ void TrainOptions::Validate() const {
   if (steps_per_epoch < 0) fail("steps_per_epoch must be >= 0");
   if (val_starts < 1) fail("val_starts must be >= 1");
   if (!(max_seconds >= 0)) fail("max_seconds must be >= 0");
+  if (!(reconstruction_weight >= 0)) fail("reconstruction_weight must be >= 0");
 }
 
 double ValidationLoss(Predictor& predictor, const std::vector<ManipulationExample>& val,
@@ -76,6 +77,19 @@ torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rn
   return (shapes - target).pow(2).mean();
 }
 
+torch::Tensor ReconstructionMse(ShapeNet& net, const Batch& batch) {
+  ShapeNetImpl::Canonical in = net->ToCanonical(batch.shape, batch.motions);
+  auto shapes = net->FromCanonical(net->Decode(net->Encode(in.shape)).unsqueeze(1), in.heading);
+  return (shapes.squeeze(1) - batch.shape.slice(2, 0, 3)).pow(2).mean();
+}
+
+void CheckTrainSetup(const PredictorConfig& config, const TrainOptions& options) {
+  if (config.residual && options.reconstruction_weight > 0) {
+    throw InputError("--reconstruction-weight needs direct decoding: a residual net (--residual) "
+                     "decodes the change since s_i, not s_i");
+  }
+}
+
 void CheckTrainOutput(const std::string& out_dir, bool resume) {
   const std::string ckpt = (fs::path(out_dir) / "checkpoint").string();
   if (resume && !nn::HasCheckpoint(ckpt)) {
@@ -96,6 +110,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   options.Validate();
   if (train.empty()) throw InputError("training set is empty");
   if (val.empty()) throw InputError("validation set is empty");
+  CheckTrainSetup(config, options);
   EnsureDirectory(out_dir);
   const std::string ckpt = (fs::path(out_dir) / "checkpoint").string();
   auto t0 = std::chrono::steady_clock::now();
@@ -149,14 +164,18 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
       auto loss = options.loss_frames > 0
                       ? SampledFramesMse(net, bt, options.loss_frames, &rng)
                       : MaskedMse(net->forward(bt.shape, bt.motions), bt);
+      double prediction_loss = loss.item<double>();
+      if (options.reconstruction_weight > 0) {
+        loss = loss + options.reconstruction_weight * ReconstructionMse(net, bt);
+      }
       loss.backward();
       if (options.grad_clip > 0) {
         torch::nn::utils::clip_grad_norm_(net->parameters(), options.grad_clip);
       }
       adam.step();
       ++state.step;
-      double l = loss.item<double>();
-      if (!std::isfinite(l)) {
+      double l = prediction_loss;  // the logged train loss stays the prediction's
+      if (!std::isfinite(loss.item<double>())) {
         throw ComputeError("training diverged (loss " + std::to_string(l) + ") at epoch " +
                            std::to_string(epoch + 1) + "; lower --lr");
       }
@@ -199,6 +218,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
                        {"rotate", options.rotate},
                        {"max_frames", options.max_frames},
                        {"loss_frames", options.loss_frames},
+                       {"reconstruction_weight", options.reconstruction_weight},
                        {"seed", options.seed}};
       predictor.Save(out_dir, info);
     }

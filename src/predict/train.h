@@ -25,6 +25,8 @@ struct TrainOptions {
   int max_frames = 0;          ///< cap on the window after the start frame (0: to the end, paper)
   int loss_frames = 0;         ///< decoded frames per example in the training loss: its last
                                ///< frame + uniform others (0: every frame, paper)
+  double reconstruction_weight = 0;  ///< weight of an auxiliary loss: the decoder's shape from
+                                     ///< the encoder's latent of s_i against s_i (0: off, paper)
   int steps_per_epoch = 0;     ///< optimizer steps per epoch (0: one pass, ceil(train / batch))
   int val_starts = 3;          ///< fixed start frames per validation example (0, n/3, 2n/3)
   uint64_t seed = 1;           ///< batches, starts, angles and initial weights
@@ -38,6 +40,10 @@ struct TrainOptions {
 /// last target frame plus frames - 1 drawn uniformly (with replacement) from its window. The
 /// decoder dominates a step's cost, so this is ~T/frames times cheaper; validation stays exact.
 torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng);
+
+/// MSE of the autoencoder alone: Decode(Encode(s_i)) against s_i's xyz (the batch's input
+/// shapes), in the caller's frame. Direct decoding only (a residual net decodes a change).
+torch::Tensor ReconstructionMse(ShapeNet& net, const Batch& batch);
 
 struct TrainSummary {
   bool converged = false;      ///< stopped by early stopping (else by epochs / time)
@@ -63,6 +69,10 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
 /// Throws InputError when `out_dir` holds a checkpoint and `resume` is false, or holds none
 /// and `resume` is true (checked by TrainPredictor too; commands call it before loading data).
 void CheckTrainOutput(const std::string& out_dir, bool resume);
+
+/// Throws InputError when `options` ask for what `config` cannot train: a reconstruction loss
+/// on a residual net (checked by TrainPredictor too; commands call it before loading data).
+void CheckTrainSetup(const PredictorConfig& config, const TrainOptions& options);
 
 /// Validation loss: masked MSE over fixed start frames, no rotation.
 double ValidationLoss(class Predictor& predictor, const std::vector<ManipulationExample>& val,

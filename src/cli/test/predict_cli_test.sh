@@ -25,8 +25,16 @@ grep -q "epoch 1" "$tmp/train.err" && pass "train progress" || fail "train progr
   && grep -q '"residual": true' "$tmp/model_flags/model.json" \
   && pass "train --canonical --cumulative --residual records them" \
   || fail "train --canonical --cumulative --residual ($(cat "$tmp/flags.err"))"
+"$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model_recon" --epochs 1 \
+  --batch 2 --max-frames 20 --reconstruction-weight 0.5 >/dev/null 2>"$tmp/recon.err" \
+  && grep -q '"reconstruction_weight": 0.5' "$tmp/model_recon/model.json" \
+  && pass "train --reconstruction-weight records it" \
+  || fail "train --reconstruction-weight ($(cat "$tmp/recon.err"))"
 expect_error "train into a used folder without --resume" "pass --resume" \
   "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model" --epochs 1
+expect_error "reconstruction loss on a residual net" "needs direct decoding" \
+  "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/m3" --residual \
+  --reconstruction-weight 1
 expect_error "train on a missing dataset" "not a dataset directory" \
   "$refold" train predictor --dataset "$tmp/nope" --out "$tmp/m2"
 
@@ -98,6 +106,7 @@ j = json.load(open(sys.argv[1]))
 for h in ("50", "100", "200"):
     r = j["table3"][h]
     assert r["test"] > 0 and r["train"] > 0 and r["time_ms"] > 0, r
+    assert r["test_nothing_moves"] > 0, r
 assert j["rotation"]["rotated"] > 0
 PY
 

@@ -323,6 +323,59 @@ TEST(Training, SampledFramesLossPicksEachExamplesOwnFrames) {
   EXPECT_NEAR(sampled, mean_all, 0.05 * mean_all);
 }
 
+TEST(Training, ReconstructionLossIsTheAutoencodersErrorAndTrainingLowersIt) {
+  torch::manual_seed(5);
+  auto ex = SyntheticExamples(3, 10, 2, 31);
+  std::vector<const ManipulationExample*> group;
+  for (auto& e : ex) group.push_back(&e);
+  Rng rng(1);
+  Batch b = MakeBatch(group, &rng, false, 0);
+  ShapeNet net(PredictorConfig::Tiny());  // plain heading: Decode(Encode(x)) against x by hand
+  auto recon = [&] {
+    torch::NoGradGuard ng;
+    auto xyz = b.shape.slice(2, 0, 3);
+    return (net->Decode(net->Encode(b.shape)) - xyz).pow(2).mean().item<double>();
+  };
+  const double before = recon();
+  EXPECT_NEAR(ReconstructionMse(net, b).item<double>(), before, 1e-6 * before);
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(1e-2));
+  for (int s = 0; s < 40; ++s) {
+    adam.zero_grad();
+    ReconstructionMse(net, b).backward();
+    adam.step();
+  }
+  EXPECT_LT(recon(), 0.5 * before);
+  // in the canonical frame the reconstruction is turned back: it is compared in the caller's
+  auto canon_config = PredictorConfig::Tiny();
+  canon_config.canonical_heading = true;
+  ShapeNet canon(canon_config);
+  torch::NoGradGuard ng;
+  auto in = canon->ToCanonical(b.shape, b.motions);
+  auto back = canon->FromCanonical(canon->Decode(canon->Encode(in.shape)).unsqueeze(1), in.heading);
+  double by_hand = (back.squeeze(1) - b.shape.slice(2, 0, 3)).pow(2).mean().item<double>();
+  EXPECT_NEAR(ReconstructionMse(canon, b).item<double>(), by_hand, 1e-6 * by_hand);
+}
+
+TEST(Training, ReconstructionLossNeedsDirectDecoding) {
+  auto train = SyntheticExamples(3, 10, 2, 41), val = SyntheticExamples(1, 10, 2, 42);
+  TrainOptions o;
+  o.epochs = 1;
+  o.progress = false;
+  o.reconstruction_weight = 1.0;
+  auto residual = PredictorConfig::Tiny();
+  residual.residual = true;
+  auto dir = TempDir("recon");
+  try {
+    TrainPredictor(residual, train, val, o, dir, false);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("direct decoding"), std::string::npos) << e.what();
+  }
+  o.reconstruction_weight = -1;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  fs::remove_all(dir);
+}
+
 TEST(Examples, BatchRotatesMeshesAndMotionsTogether) {
   auto ex = SyntheticExamples(1, 10, 2, 3);
   std::vector<const ManipulationExample*> group{&ex[0]};
@@ -406,6 +459,14 @@ TEST(Evaluate, HorizonProtocolAndShortExamples) {
   double mean_last = 0;
   for (const auto& e : ex) mean_last += ErrorAlong(p, e).back() / 3;
   EXPECT_NEAR(b.mean, mean_last, 1e-5);
+  // the "nothing moves" baseline of the whole examples: s_0 against s_n, by hand
+  double still = 0;
+  for (const auto& e : ex) {
+    auto d = e.positions[e.steps()] - e.positions[0];
+    still += d.pow(2).sum(-1).sqrt().mean().item<double>() / 1.4 / 3;
+  }
+  EXPECT_GT(still, 0);
+  EXPECT_NEAR(b.still_mean, still, 1e-6);
 }
 
 }  // namespace
