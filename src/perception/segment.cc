@@ -11,6 +11,8 @@
 namespace refold {
 namespace {
 
+constexpr uint64_t kGrabCutSeed = 0x5eed6c0d;  // any fixed value: masks are reproducible
+
 std::string Describe(const cv::Mat& m) {
   std::ostringstream s;
   const int depth = m.depth();
@@ -362,6 +364,10 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
   if (fg < 4 || bg < 4) return result;
   cv::Mat bgd_model, fgd_model;
   const int iters = tracked ? options.track_iterations : options.cold_iterations;
+  // GrabCut seeds its colour models with k-means on OpenCV's thread-wide RNG, whose state
+  // carries over from every earlier call: reset it, so a frame's mask depends on the frame
+  // alone and a run gives the same result whatever ran before it in the process
+  cv::theRNG() = cv::RNG(kGrabCutSeed);
   cv::grabCut(small, gc, cv::Rect(), bgd_model, fgd_model, iters, cv::GC_INIT_WITH_MASK);
   inf.iterations = iters;
   cv::Mat small_fg = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);

@@ -103,6 +103,38 @@ TEST_P(SegmentScenes, NoiseFreePointsLieOnTheMesh) {
 
 INSTANTIATE_TEST_SUITE_P(Perception, SegmentScenes, ::testing::Values(0, 1, 2));
 
+TEST(Segment, MaskDoesNotDependOnOpenCVsRandomState) {
+  // GrabCut's k-means draws from cv::theRNG(): the mask must not depend on what drew before
+  Camera cam = DefaultCamera();
+  int differing_runs = 0;
+  for (const TestScene& s : AllScenes()) {
+    for (uint64_t noise : {11, 12, 13}) {
+      RgbdOptions ro;
+      ro.seed = noise;
+      RgbdFrame f = RenderRgbd(s.mesh, s.grippers, cam, ro);
+      cv::Mat shifted;
+      cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, -4);
+      cv::warpAffine(f.cloth_mask, shifted, shift, f.cloth_mask.size(), cv::INTER_NEAREST);
+      SegmentOptions full;
+      full.grabcut_scale = 1.0;
+      // cold start, tracking from a shifted mask, at full resolution
+      for (int variant = 0; variant < 3; ++variant) {
+        auto segment = [&] {
+          return SegmentCloth(f.color, f.depth, cam, variant == 2 ? full : SegmentOptions{},
+                              variant == 0 ? cv::Mat() : shifted, s.grippers);
+        };
+        cv::theRNG() = cv::RNG(1);
+        cv::Mat a = segment();
+        for (uint64_t state : {2ull, 12345ull, 987654321ull}) {
+          cv::theRNG() = cv::RNG(state);
+          if (cv::countNonZero(a != segment()) > 0) ++differing_runs;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(differing_runs, 0);
+}
+
 TEST(Segment, HandIsExcluded) {
   auto s = testing::LiftedCornerScene();
   Camera cam = DefaultCamera();
