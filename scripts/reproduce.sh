@@ -30,7 +30,8 @@ resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 $R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 20 --workers 0 \
     $(resume "$M/vtm")
 if ! grep -q '^30,' "$M/predictor/train_log.csv" 2>/dev/null; then
-  P=(--preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --cumulative --canonical)
+  P=(--preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --cumulative --canonical
+     --reconstruction-weight 1)
   $R train predictor "${P[@]}" --epochs 13 $(resume "$M/predictor")
   $R train predictor "${P[@]}" --epochs 30 --lr 3e-4 --resume
 fi
