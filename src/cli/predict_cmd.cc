@@ -216,8 +216,7 @@ void AddEvalPrediction(CLI::App& app) {
       std::snprintf(line, sizeof line,
                     "| %d | %.4f (%.4f) / %.4f | %.4f | %.4f | %.1f ms | %.3f / %.3f / %.1f ms |\n",
                     h, te.mean, te.stddev, te.median, te.still_mean, tr.mean, te.time_ms,
-                    paper[row][0],
-                    paper[row][1], paper[row][2]);
+                    paper[row][0], paper[row][1], paper[row][2]);
       md += line;
       std::fputs(line, stdout);
       ++row;
