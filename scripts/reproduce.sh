@@ -137,4 +137,12 @@ for sc in none,push slip; do
   $R eval correction "${G[@]}" --count 10 --scenarios $sc --realtime --one-step --threshold 0.003 \
       --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t003-rgbd-model-realtime-${sc/,/-}-10"
 done
+# session 17: the learned predictor at the current defaults (CEM with --reference, the best
+# learned configuration); the RGBD path on 50, not realtime, at both triggers
+$R eval correction --models "$M" --dataset "$D/test-main" --count 50 --optimizer cem --reference \
+    --out "$RES/correction-cem-reference-cloth-50"
+for t in 001 003; do
+  $R eval correction "${G[@]}" --count 50 --one-step --threshold 0.$t --estimate rgbd-model \
+      --out "$RES/correction-sim-identify-cloth-one-step-t$t-rgbd-model-50"
+done
 $R demo --models "$M" --out "$RES/demo"
