@@ -51,6 +51,15 @@ double DistanceToMesh(const Eigen::Vector3d& p, const Points& mesh) {
   return best;
 }
 
+// The previous frame's mask as tracking sees it when the cloth has moved a little: the true
+// mask shifted by (6, -4) px.
+cv::Mat ShiftedMask(const cv::Mat& mask) {
+  cv::Mat shifted;
+  cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, -4);
+  cv::warpAffine(mask, shifted, shift, mask.size(), cv::INTER_NEAREST);
+  return shifted;
+}
+
 class SegmentScenes : public ::testing::TestWithParam<int> {};
 
 TEST_P(SegmentScenes, MaskMatchesTrueSilhouette) {
@@ -70,10 +79,8 @@ TEST_P(SegmentScenes, MaskMatchesTrueSilhouette) {
   EXPECT_EQ(info.iterations, 1);
   EXPECT_GE(MaskIoU(tracked, f.cloth_mask), 0.95) << s.name;
   // tracking from a shifted previous mask (the cloth moved a little)
-  cv::Mat shifted;
-  cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, -4);
-  cv::warpAffine(f.cloth_mask, shifted, shift, f.cloth_mask.size(), cv::INTER_NEAREST);
-  cv::Mat moved = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, shifted, s.grippers);
+  cv::Mat moved =
+      SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, ShiftedMask(f.cloth_mask), s.grippers);
   EXPECT_GE(MaskIoU(moved, f.cloth_mask), 0.95) << s.name;
   // full-resolution GrabCut is at least as good
   SegmentOptions full;
@@ -112,9 +119,7 @@ TEST(Segment, MaskDoesNotDependOnOpenCVsRandomState) {
       RgbdOptions ro;
       ro.seed = noise;
       RgbdFrame f = RenderRgbd(s.mesh, s.grippers, cam, ro);
-      cv::Mat shifted;
-      cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, -4);
-      cv::warpAffine(f.cloth_mask, shifted, shift, f.cloth_mask.size(), cv::INTER_NEAREST);
+      const cv::Mat shifted = ShiftedMask(f.cloth_mask);
       SegmentOptions full;
       full.grabcut_scale = 1.0;
       // cold start, tracking from a shifted mask, at full resolution
