@@ -4,6 +4,7 @@
 // executable directly (not a library) so the registrars always run.
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <functional>
 #include <string>
 
@@ -28,6 +29,11 @@ void WriteJsonFile(const std::string& path, const nlohmann::json& j);
 /// Parses a whitespace-separated list of numbers; throws InputError naming `what` when a token is
 /// not a number or when `count` >= 0 and the count differs.
 std::vector<double> ParseNumbers(const std::string& text, int count, const std::string& what);
+
+/// "U1 V1 U2 V2" (geodesic grasp points of hand 0 and hand 1; "nan nan" for hand 1: one hand)
+/// as the grid vertex each hand holds (-1: none). Throws InputError naming `what` for a point
+/// outside [-1, 1]^2 or a missing hand 0.
+std::array<int, 2> ParseGrasp(const std::string& text, const std::string& what);
 
 /// `--arc-height` (ArcOptions::height_scale) on `cmd`, stored in `*value`; values outside
 /// (0, 1] are rejected naming the option.

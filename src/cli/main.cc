@@ -2,6 +2,7 @@
 // stderr naming the problem), 1 any other failure.
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -9,6 +10,7 @@
 #include "cli/command.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/grid.h"
 
 namespace refold::cli {
 namespace {
@@ -54,6 +56,21 @@ std::vector<double> ParseNumbers(const std::string& text, int count, const std::
                      std::to_string(v.size()));
   }
   return v;
+}
+
+std::array<int, 2> ParseGrasp(const std::string& text, const std::string& what) {
+  const std::vector<double> g = ParseNumbers(text, 4, what);
+  std::array<int, 2> grasped = {-1, -1};
+  for (int h = 0; h < 2; ++h) {
+    const double u = g[2 * h], v = g[2 * h + 1];
+    if (std::isnan(u) && std::isnan(v) && h == 1) continue;
+    if (!std::isfinite(u) || !std::isfinite(v) || std::abs(u) > 1 || std::abs(v) > 1) {
+      throw InputError(what + ": hand " + std::to_string(h) + " point (" + std::to_string(u) +
+                       ", " + std::to_string(v) + ") is outside the cloth [-1, 1]^2");
+    }
+    grasped[h] = NearestVertex(u, v);
+  }
+  return grasped;
 }
 
 void AddArcHeightOption(CLI::App* cmd, double* value) {

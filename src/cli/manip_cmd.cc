@@ -5,6 +5,7 @@
 #include "cli/command.h"
 #include "core/ply.h"
 #include "manip/manipulation.h"
+#include "predict/motions_json.h"
 
 namespace refold::cli {
 namespace {
@@ -36,17 +37,12 @@ void AddManipCommand(CLI::App& app) {
       j["manipulation"] = m.ToArray();
       j["hands"] = t.hands;
       j["grasp_vertex"] = t.grasp_vertex;
-      j["motion_frames"] = t.motion_frames;
-      j["settle_frames"] = t.settle_frames;
       for (int h = 0; h < t.hands; ++h) {
         j["grasp"].push_back({t.arcs[h].grasp.x(), t.arcs[h].grasp.y(), t.arcs[h].grasp.z()});
         j["release"].push_back(
             {t.arcs[h].release.x(), t.arcs[h].release.y(), t.arcs[h].release.z()});
       }
-      auto& motions = j["motions"] = nlohmann::json::array();
-      for (const auto& f : t.motions) {
-        motions.push_back({f[0].x(), f[0].y(), f[0].z(), f[1].x(), f[1].y(), f[1].z()});
-      }
+      j.update(predict::MotionsJson(t.motions, t.settle_frames));  // motion/settle frames, rows
       std::cout << j.dump(1) << "\n";
       return;
     }

@@ -17,60 +17,13 @@
 #include "predict/bench.h"
 #include "predict/evaluate.h"
 #include "predict/examples.h"
+#include "predict/motions_json.h"
 #include "predict/predictor.h"
 #include "render/render.h"
 
 namespace refold::cli {
 namespace {
 namespace fs = std::filesystem;
-
-// Motions file: {"motions": [[dx0 dy0 dz0 dx1 dy1 dz1], ...]} (the output of `refold manip
-// --json`, meters, world frame) or a bare array of such rows, or rows of [[x,y,z],[x,y,z]].
-predict::HandMotions ReadMotionsJson(const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFileBytes(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(path + ": not valid JSON");
-  }
-  const nlohmann::json* rows = &j;
-  if (j.is_object()) {
-    if (!j.contains("motions")) throw InputError(path + ": no \"motions\" array");
-    rows = &j["motions"];
-  }
-  if (!rows->is_array() || rows->empty()) throw InputError(path + ": motions must be a non-empty array");
-  predict::HandMotions m;
-  for (size_t f = 0; f < rows->size(); ++f) {
-    const auto& r = (*rows)[f];
-    std::vector<double> v;
-    auto number = [&](const nlohmann::json& x) {
-      if (x.is_null()) return std::nan("");  // JSON has no NaN: null reads as NaN
-      if (!x.is_number()) throw InputError(path + ": frame " + std::to_string(f) + ": not a number");
-      return x.get<double>();
-    };
-    if (r.is_array() && r.size() == 2 && r[0].is_array()) {
-      for (const auto& hand : r) {
-        if (!hand.is_array() || hand.size() != 3) {
-          throw InputError(path + ": frame " + std::to_string(f) + ": a hand needs 3 values");
-        }
-        for (const auto& x : hand) v.push_back(number(x));
-      }
-    } else if (r.is_array()) {
-      for (const auto& x : r) v.push_back(number(x));
-    }
-    if (v.size() != 6) {
-      throw InputError(path + ": frame " + std::to_string(f) + " has " + std::to_string(v.size()) +
-                       " values, expected 6 (hand 0 dx dy dz, hand 1 dx dy dz)");
-    }
-    for (size_t k = 0; k < 6; ++k) {
-      if (!std::isfinite(v[k])) {
-        throw InputError(path + ": frame " + std::to_string(f) + " has a non-finite motion");
-      }
-    }
-    m.push_back({Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5])});
-  }
-  return m;
-}
 
 void AddPredict(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -95,20 +48,10 @@ void AddPredict(CLI::App& app) {
   cmd->add_option("--settle", a->settle, "zero-motion frames appended after the motions");
   cmd->callback([a] {
     nn::ApplyThreadingPolicy();
-    auto g = ParseNumbers(a->grasp, 4, "--grasp");
-    std::array<int, 2> grasped = {-1, -1};
-    for (int h = 0; h < 2; ++h) {
-      double u = g[2 * h], v = g[2 * h + 1];
-      if (std::isnan(u) && std::isnan(v) && h == 1) continue;
-      if (!std::isfinite(u) || !std::isfinite(v) || std::abs(u) > 1 || std::abs(v) > 1) {
-        throw InputError("--grasp: hand " + std::to_string(h) + " point (" + std::to_string(u) +
-                         ", " + std::to_string(v) + ") is outside the cloth [-1, 1]^2");
-      }
-      grasped[h] = NearestVertex(u, v);
-    }
+    const std::array<int, 2> grasped = ParseGrasp(a->grasp, "--grasp");
     if (a->settle < 0) throw InputError("--settle must be >= 0");
     Points mesh = ReadGridMeshPly(a->mesh);
-    auto motions = ReadMotionsJson(a->motions);
+    auto motions = predict::ReadMotionsJson(a->motions).motions;
     auto predictor = predict::Predictor::Load(a->model);
     EnsureDirectory(a->out);
     auto t0 = std::chrono::steady_clock::now();

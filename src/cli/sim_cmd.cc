@@ -45,6 +45,7 @@ void AddSimCommand(CLI::App& app) {
     double friction = std::nan("");
     int substeps = SimOptions{}.substeps;
     double arc_height = ArcOptions{}.height_scale;
+    bool all_frames = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--manipulation", a->manipulation,
@@ -61,6 +62,9 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame");
   AddArcHeightOption(cmd, &a->arc_height);
   cmd->add_option("--out", a->out, "output directory (created if missing)");
+  cmd->add_flag("--all-frames", a->all_frames,
+                "also write every frame as frame_NNNN.ply (frame 0: the start, frame f: after f "
+                "frames' motions)");
   cmd->callback([a] {
     Manipulation m = Manipulation::Parse(a->manipulation);
     Material material = Material::Named(a->material);
@@ -114,10 +118,15 @@ void AddSimCommand(CLI::App& app) {
     WritePng(a->out + "/final.png", RenderMeshPanels(final_mesh, ro));
     WriteSequenceFile(a->out + "/frames.h5", seq, summary);
     WriteJsonFile(a->out + "/summary.json", summary);
+    for (int f = 0; a->all_frames && f < seq.frames(); ++f) {
+      char name[32];
+      std::snprintf(name, sizeof name, "/frame_%04d.ply", f);
+      WriteGridMeshPly(a->out + name, seq.Frame(f));
+    }
     std::printf("%s\n%d frames (%.2f s simulated) in %.2f s wall; wrote %s/{final.ply,final.png,"
-                "frames.h5,summary.json}\n",
+                "frames.h5,summary.json}%s\n",
                 r.message.c_str(), seq.frames(), (seq.frames() - 1) * options.frame_time,
-                r.wall_s, a->out.c_str());
+                r.wall_s, a->out.c_str(), a->all_frames ? " and frame_NNNN.ply" : "");
   });
 }
 

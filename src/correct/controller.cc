@@ -135,6 +135,34 @@ Disturbance DisturbanceFor(Scenario scenario, const Manipulation& m, const Point
   return MakeDisturbance(scenario, m, t.motion_frames, options);
 }
 
+CheckPrediction PredictCheck(Planner& planner, const ShapeEstimate& now,
+                             const HandMotions& remaining, const Points& goal, double threshold,
+                             GoalFrame frame) {
+  CheckPrediction p;
+  p.outcome = planner.PredictOutcome(now, remaining);
+  p.mse = NormalizedMse(InGoalFrame(p.outcome, goal, frame), goal);
+  p.triggered = p.mse > threshold;
+  return p;
+}
+
+CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const Points& goal,
+                             const HandMotions& remaining, int free_frames,
+                             const std::array<bool, 2>& active) {
+  CheckCorrection c;
+  c.motions = remaining;
+  c.summary = planner.Correct(now, goal, free_frames, &c.motions);
+  if (c.summary.skipped) {  // the plan stands, whatever the planner wrote
+    c.motions = remaining;
+    return c;
+  }
+  for (size_t k = 0; k < c.motions.size(); ++k) {  // settle frames and idle hands stay zero
+    for (int h = 0; h < 2; ++h) {
+      if (!active[h] || static_cast<int>(k) >= free_frames) c.motions[k][h].setZero();
+    }
+  }
+  return c;
+}
+
 FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
                    const Points& goal, const Disturbance& disturbance,
                    const ControllerOptions& options, Estimator* estimator, Planner* planner) {
@@ -206,17 +234,18 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       HandMotions remaining(motions.begin() + f, motions.end());
       const Stopwatch tp;
       planner->Observe(est, r.executed);
-      Points pred = planner->PredictOutcome(est, remaining);
+      const CheckPrediction p =
+          PredictCheck(*planner, est, remaining, goal, options.threshold, options.goal_frame);
       c.predict_s = tp.Seconds();
-      c.predicted_mse = NormalizedMse(InGoalFrame(pred, goal, options.goal_frame), goal);
+      c.predicted_mse = p.mse;
       c.predicted_mse_after = c.predicted_mse;
-      c.triggered = c.predicted_mse > options.threshold;
+      c.triggered = p.triggered;
       HandMotions fresh;  // the corrected motions, when c.corrected
       if (c.triggered && options.correct) {
-        fresh = remaining;
         const Stopwatch tc;
-        CorrectionSummary cs = planner->Correct(est, goal, mf - f, &fresh);
+        CheckCorrection cc = CorrectCheck(*planner, est, goal, remaining, mf - f, active);
         c.correction_s = tc.Seconds();
+        const CorrectionSummary& cs = cc.summary;
         if (cs.skipped) {
           c.skipped = true;  // the plan stands; nothing was searched
         } else {
@@ -225,11 +254,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
           c.correction_rollouts = cs.rollouts;
           c.correction_cpu_s = cs.cpu_s;
           c.predicted_mse_after = cs.final_mse;
-          for (size_t k = 0; k < fresh.size(); ++k) {  // settle frames and idle hands stay zero
-            for (int h = 0; h < 2; ++h) {
-              if (!active[h] || static_cast<int>(k) >= mf - f) fresh[k][h].setZero();
-            }
-          }
+          fresh = std::move(cc.motions);
           if (options.audit) {
             c.audit_error_old = open_loop_error(s, remaining, f);
             c.audit_error_new = open_loop_error(s, fresh, f);

@@ -181,6 +181,29 @@ struct FoldResult {
   std::vector<double> correction_cpu_times() const;
 };
 
+/// A check's prediction (RunFold's at every check; `refold correct`'s for a robot's own loop):
+/// the planner's predicted outcome (world) of the `remaining` motions (settle rows included),
+/// its NormalizedMse to the goal in `frame`, and whether that is above `threshold`.
+struct CheckPrediction {
+  Points outcome;
+  double mse = 0;
+  bool triggered = false;
+};
+CheckPrediction PredictCheck(Planner& planner, const ShapeEstimate& now,
+                             const HandMotions& remaining, const Points& goal, double threshold,
+                             GoalFrame frame);
+
+/// A check's correction: the planner rewrites the first `free_frames` rows of `remaining`;
+/// the rows after them (settle frames) and the hands that hold nothing (`active` false) are
+/// set back to zero, whatever the planner wrote there.
+struct CheckCorrection {
+  CorrectionSummary summary;
+  HandMotions motions;  ///< the corrected remaining motions (unchanged when summary.skipped)
+};
+CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const Points& goal,
+                             const HandMotions& remaining, int free_frames,
+                             const std::array<bool, 2>& active);
+
 /// Runs manipulation `m` from `start` (world mesh, at rest) on `model` with the disturbance and
 /// the online cycle. `estimator` and `planner` are used for the checks (planner may be null
 /// only when checks are not wanted: then the run is open-loop).

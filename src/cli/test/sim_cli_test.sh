@@ -25,9 +25,24 @@ assert j["wall_s"] > 0 and j["max_strain"] < 0.05
 PY
 head -c 3 "$tmp/run/final.ply" | grep -q ply && pass "final.ply is a PLY" || fail "final.ply is a PLY"
 
-# the same run twice gives the same mesh bytes
-"$refold" sim --manipulation "$short" --out "$tmp/run2" >/dev/null 2>&1
+# the same run twice gives the same mesh bytes; --all-frames adds every frame's mesh
+"$refold" sim --manipulation "$short" --out "$tmp/run2" --all-frames >/dev/null 2>&1
 cmp -s "$tmp/run/final.ply" "$tmp/run2/final.ply" && pass "deterministic" || fail "deterministic"
+frames=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["frames"])' "$tmp/run/summary.json")
+last=$(printf "frame_%04d.ply" $((frames - 1)))
+[ "$(ls "$tmp/run2" | grep -c '^frame_[0-9]*\.ply$')" -eq "$frames" ] && [ ! -e "$tmp/run/frame_0000.ply" ] &&
+  cmp -s "$tmp/run2/$last" "$tmp/run2/final.ply" && pass "sim --all-frames writes every frame, the last one final.ply" ||
+  fail "sim --all-frames"
+python3 - "$tmp/run2/frame_0000.ply" "$tmp/run2/frame_0010.ply" <<'PY' && pass "frame 0 is the flat start, frame 10 has moved" || fail "sim --all-frames frame content"
+import struct, sys
+def z(path):  # binary little-endian PLY: 1024 vertices of 3 floats after the header
+    data = open(path, "rb").read()
+    body = data[data.index(b"end_header\n") + len(b"end_header\n"):]
+    xyz = struct.unpack("<3072f", body[:3072 * 4])
+    return xyz[2::3]
+assert max(abs(v) for v in z(sys.argv[1])) < 1e-6
+assert max(z(sys.argv[2])) > 0.005  # the held corner is lifted
+PY
 
 # chaining: start from the previous result; friction and push are recorded
 "$refold" sim --manipulation "-1 -1 nan nan 0.3 0.3" --from "$tmp/run/final.ply" --friction 0.1 \

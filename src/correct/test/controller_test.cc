@@ -401,6 +401,47 @@ namespace {
 
 // Successive corrections of one manipulation share the total trust region: their release
 // shifts add up to at most max_total_release_shift, and Begin starts a fresh budget.
+// The check `refold correct` runs for a robot, outside RunFold.
+TEST(CheckOutsideAFold, PredictionTriggersOnlyAboveTheThreshold) {
+  FakePlanner planner;
+  planner.goal = FlatCloth();
+  planner.errors = {0.0029, 0.0031};
+  const HandMotions rest(5, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  ShapeEstimate now{FlatCloth(), {0, -1}};
+  CheckPrediction below = PredictCheck(planner, now, rest, planner.goal, 0.003, GoalFrame::kWorld);
+  CheckPrediction above = PredictCheck(planner, now, rest, planner.goal, 0.003, GoalFrame::kWorld);
+  EXPECT_NEAR(below.mse, 0.0029, 1e-7);
+  EXPECT_FALSE(below.triggered);
+  EXPECT_NEAR(above.mse, 0.0031, 1e-7);
+  EXPECT_TRUE(above.triggered);
+  EXPECT_LT(MeanVertexError(below.outcome, planner.goal), MeanVertexError(above.outcome, planner.goal));
+}
+
+TEST(CheckOutsideAFold, CorrectionKeepsSettleRowsAndIdleHandsZero) {
+  FakePlanner planner;  // adds `shift` to hand 0's y on every row it gets
+  planner.goal = FlatCloth();
+  const Eigen::Vector3d step(0.001, 0, 0);
+  HandMotions rest(3, {step, Eigen::Vector3d::Zero()});
+  rest.resize(5, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});  // two settle rows
+  ShapeEstimate now{FlatCloth(), {0, -1}};
+  CheckCorrection c = CorrectCheck(planner, now, planner.goal, rest, 3, {true, false});
+  ASSERT_EQ(c.motions.size(), 5u);
+  ASSERT_EQ(planner.free_frames, std::vector<int>{3});
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_DOUBLE_EQ(c.motions[k][0].x(), 0.001);
+    EXPECT_DOUBLE_EQ(c.motions[k][0].y(), planner.shift);
+  }
+  for (int k = 3; k < 5; ++k) EXPECT_TRUE(c.motions[k][0].isZero()) << k;
+  // a hand that holds nothing does not move, whatever the planner wrote
+  CheckCorrection idle = CorrectCheck(planner, now, planner.goal, rest, 3, {false, true});
+  for (const auto& row : idle.motions) EXPECT_TRUE(row[0].isZero());
+  // a skipped correction hands the plan back as it was
+  planner.skip = true;
+  CheckCorrection skipped = CorrectCheck(planner, now, planner.goal, rest, 3, {true, false});
+  EXPECT_TRUE(skipped.summary.skipped);
+  for (size_t k = 0; k < rest.size(); ++k) EXPECT_EQ(skipped.motions[k][0], rest[k][0]) << k;
+}
+
 TEST(NetPlanner, CorrectionsShareTheManipulationsTrustRegion) {
   torch::manual_seed(1);
   auto config = predict::PredictorConfig::Tiny();

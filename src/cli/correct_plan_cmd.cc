@@ -1,0 +1,225 @@
+// `refold correct`: one check of the online cycle (paper §III-A, Fig. 1 (b)-(d)) on a shape the
+// caller estimated, for a robot that runs its own loop: predict the outcome of the remaining
+// motions, compare it with the goal and, when the trigger fires, write the corrected motions.
+// It is the check `refold fold` makes every 10 frames (correct/controller.h PredictCheck,
+// CorrectCheck), without the simulated world (docs/correction.md, "One check on a robot").
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "cli/command.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/grid.h"
+#include "core/metrics.h"
+#include "core/ply.h"
+#include "correct/controller.h"
+#include "correct/fold.h"
+#include "correct/scenario.h"
+#include "correct/sim_planner.h"
+#include "nn/threading.h"
+#include "predict/motions_json.h"
+#include "render/render.h"
+
+namespace refold::cli {
+namespace {
+namespace fs = std::filesystem;
+
+// The zero rows at the end of `m` (the settle frames, when the file does not say).
+int TrailingZeroRows(const predict::HandMotions& m) {
+  int n = 0;
+  for (auto f = m.rbegin(); f != m.rend() && (*f)[0].isZero() && (*f)[1].isZero(); ++f) ++n;
+  return n;
+}
+
+// Per hand, how far the corrected motions move the release point (world, m).
+nlohmann::json ReleaseShift(const predict::HandMotions& before, const predict::HandMotions& after) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int h = 0; h < 2; ++h) {
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < before.size(); ++k) d += after[k][h] - before[k][h];
+    j.push_back({d.x(), d.y(), d.z()});
+  }
+  return j;
+}
+
+void AddCorrect(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "correct",
+      "One check of the online cycle on an estimated shape (for a robot's own loop): predict the "
+      "outcome of the remaining motions, compare it with the goal, write corrected motions when "
+      "the trigger fires");
+  struct Args {
+    std::string mesh, start, grasp, motions, goal, out, models = correct::DefaultModelsDir();
+    std::string planner = "net", optimizer = "adam", material = "default";
+    std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
+    double threshold = correct::ControllerOptions{}.threshold;
+    int settle = 0;
+    bool force = false, one_step = false, json = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--mesh", a->mesh,
+                  "the cloth now (PLY, 32x32 grid, world frame, meters; e.g. `refold estimate`'s "
+                  "output)")
+      ->required();
+  cmd->add_option("--grasp", a->grasp,
+                  "\"U1 V1 U2 V2\": the geodesic points hand 0 and hand 1 hold (nan nan: none)")
+      ->required();
+  cmd->add_option("--motions", a->motions,
+                  "JSON of the remaining per-frame hand motions from now on, meters (the rest of "
+                  "`refold manip --json`'s rows; its settle_frames are kept)")
+      ->required();
+  cmd->add_option("--goal", a->goal, "goal mesh (32x32 grid PLY, world frame, meters)")->required();
+  cmd->add_option("--out", a->out,
+                  "output folder: motions.json, decision.json, predicted.ply, corrected.ply, "
+                  "decision.png")
+      ->required();
+  cmd->add_option("--start", a->start,
+                  "the cloth at the manipulation's first frame (fixes the learned predictor's "
+                  "frame; default: --mesh)");
+  cmd->add_option("--settle", a->settle,
+                  "zero-motion frames to append (besides the file's settle_frames or, when it "
+                  "does not say, its trailing zero rows)");
+  cmd->add_option("--models", a->models, "folder with predictor/")->capture_default_str();
+  cmd->add_option("--planner", a->planner,
+                  "net: the learned predictor (the paper) | sim: the robot's own simulator, "
+                  "Gauss-Newton on the release points, starting from the mesh at rest");
+  cmd->add_option("--optimizer", a->optimizer, "with --planner net: adam (paper §VI) | cem");
+  cmd->add_flag("--one-step", a->one_step,
+                "with --planner sim: one Gauss-Newton step, checked by one rollout");
+  cmd->add_option("--material", a->material,
+                  "with --planner sim: cloth material (default, tshirt, sweater, swimsuit)");
+  cmd->add_option("--threshold", a->threshold,
+                  "trigger: the predicted outcome's MSE to the goal (normalized units^2) above "
+                  "this corrects; the correction aims under half of it")
+      ->capture_default_str();
+  cmd->add_option("--goal-frame", a->goal_frame,
+                  "where prediction and goal are compared: world | cloth (XY centres together)")
+      ->capture_default_str();
+  cmd->add_flag("--force", a->force, "correct even when the trigger does not fire");
+  cmd->add_flag("--json", a->json, "print decision.json on stdout");
+  cmd->callback([a] {
+    // inputs first, models last: bad input fails fast
+    correct::FoldOptions o;
+    o.planner = correct::ParsePlannerKind(a->planner);
+    o.optimizer.method = correct::ParseMethod(a->optimizer);
+    o.optimizer.one_step = a->one_step;
+    o.material = Material::Named(a->material);
+    if (!(a->threshold > 0 && std::isfinite(a->threshold))) {
+      throw InputError("--threshold must be a finite number > 0");
+    }
+    o.SetTrigger(a->threshold);
+    o.SetGoalFrame(ParseGoalFrame(a->goal_frame));
+    o.Validate();
+    if (a->one_step && o.planner != correct::PlannerKind::kSim) {
+      throw InputError("--one-step needs --planner sim");
+    }
+    if (a->settle < 0) throw InputError("--settle must be >= 0");
+    correct::ShapeEstimate now;
+    now.mesh = ReadGridMeshPly(a->mesh);
+    CheckGridMesh(now.mesh, a->mesh);
+    const Points start = a->start.empty() ? now.mesh : ReadGridMeshPly(a->start);
+    CheckGridMesh(start, a->start.empty() ? a->mesh : a->start);
+    const Points goal = ReadGridMeshPly(a->goal);
+    CheckGridMesh(goal, a->goal);
+    now.grasped = ParseGrasp(a->grasp, "--grasp");
+    predict::MotionsFile file = predict::ReadMotionsJson(a->motions);
+    predict::HandMotions remaining = file.motions;
+    const int file_settle =
+        file.settle_frames >= 0 ? file.settle_frames : TrailingZeroRows(remaining);
+    const int free_frames = static_cast<int>(remaining.size()) - file_settle;
+    if (free_frames < 1) {
+      throw InputError(a->motions + ": no motion frames left (every row is a settle frame), "
+                       "nothing to correct");
+    }
+    const std::array<bool, 2> active = {now.grasped[0] >= 0, now.grasped[1] >= 0};
+    for (size_t f = 0; f < remaining.size(); ++f) {
+      for (int h = 0; h < 2; ++h) {
+        if (!active[h] && !remaining[f][h].isZero()) {
+          throw InputError(a->motions + ": frame " + std::to_string(f) + " moves hand " +
+                           std::to_string(h) + ", which --grasp says holds nothing");
+        }
+      }
+    }
+    remaining.resize(remaining.size() + a->settle, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+    const int settle = file_settle + a->settle;
+    EnsureDirectory(a->out);
+    nn::ApplyThreadingPolicy();
+
+    correct::Models models;
+    std::unique_ptr<correct::Planner> planner;
+    if (o.planner == correct::PlannerKind::kSim) {
+      planner = std::make_unique<correct::SimPlanner>(
+          correct::ScenarioModel(correct::Scenario::kNone, o.material), o.optimizer, settle);
+    } else {
+      models = correct::Models::Load(a->models, false);
+      planner = std::make_unique<correct::NetPlanner>(models.predictor.get(), o.optimizer);
+    }
+    planner->Begin(start, goal);
+    const auto t0 = std::chrono::steady_clock::now();
+    const correct::CheckPrediction p = correct::PredictCheck(
+        *planner, now, remaining, goal, o.controller.threshold, o.goal_frame());
+    const double predict_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    nlohmann::json d;
+    d["planner"] = a->planner;
+    if (o.planner == correct::PlannerKind::kNet) d["optimizer"] = a->optimizer;
+    d["goal_frame"] = a->goal_frame;
+    d["threshold"] = o.controller.threshold;
+    d["free_frames"] = free_frames;
+    d["settle_frames"] = settle;
+    d["predicted_mse"] = p.mse;
+    d["predicted_error"] = MeanVertexError(InGoalFrame(p.outcome, goal, o.goal_frame()), goal);
+    d["triggered"] = p.triggered;
+    d["predict_s"] = predict_s;
+    predict::HandMotions out = remaining;
+    Points corrected_outcome = p.outcome;
+    bool corrected = false;
+    if (p.triggered || a->force) {
+      correct::CheckCorrection c =
+          correct::CorrectCheck(*planner, now, goal, remaining, free_frames, active);
+      const correct::CorrectionSummary& s = c.summary;
+      corrected = !s.skipped;
+      d["correction"] = {{"method", s.method},     {"iterations", s.iterations},
+                         {"rollouts", s.rollouts}, {"initial_mse", s.initial_mse},
+                         {"final_mse", s.final_mse}, {"time_s", s.time_s},
+                         {"cpu_s", s.cpu_s},       {"converged", s.converged},
+                         {"message", s.message}};
+      if (corrected) {
+        out = std::move(c.motions);
+        corrected_outcome = planner->PredictOutcome(now, out);
+        d["release_shift_m"] = ReleaseShift(remaining, out);
+      }
+    }
+    d["corrected"] = corrected;
+    d["predicted_mse_after"] =
+        NormalizedMse(InGoalFrame(corrected_outcome, goal, o.goal_frame()), goal);
+    WriteJsonFile((fs::path(a->out) / "motions.json").string(), predict::MotionsJson(out, settle));
+    WriteGridMeshPly((fs::path(a->out) / "predicted.ply").string(), p.outcome);
+    WriteGridMeshPly((fs::path(a->out) / "corrected.ply").string(), corrected_outcome);
+    WriteJsonFile((fs::path(a->out) / "decision.json").string(), d);
+    RenderOptions ro;
+    ro.title = "goal";
+    const cv::Mat g = RenderMeshPanels(goal, ro);
+    ro.title = "predicted, MSE " + std::to_string(p.mse);
+    const cv::Mat before = RenderMeshPanels(p.outcome, ro);
+    ro.title = corrected ? "corrected, MSE " + std::to_string(d["predicted_mse_after"].get<double>())
+                         : std::string("not corrected");
+    const cv::Mat after = RenderMeshPanels(corrected_outcome, ro);
+    WritePng((fs::path(a->out) / "decision.png").string(), Tile({g, before, after}, true));
+    if (a->json) {
+      std::cout << d.dump(2) << "\n";
+    } else {
+      std::cout << "correct: predicted MSE " << p.mse << " (trigger " << o.controller.threshold
+                << "), " << (corrected ? "corrected to " : "not corrected: ")
+                << d["predicted_mse_after"].get<double>() << "; wrote " << a->out
+                << "/{motions.json,decision.json,predicted.ply,corrected.ply,decision.png}\n";
+    }
+  });
+}
+
+CommandRegistrar reg(62, AddCorrect);
+
+}  // namespace
+}  // namespace refold::cli
