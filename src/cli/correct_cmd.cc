@@ -30,6 +30,7 @@ struct CommonArgs {
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
+  double fit_accept_ratio = correct::FoldOptions{}.fit_accept_ratio;
   double threshold = correct::ControllerOptions{}.threshold;
   double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
@@ -101,6 +102,10 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
                   "cap on one correction's iterations: adam's gradient steps, or the sim "
                   "planner's Gauss-Newton steps (of which it uses at most 5)")
       ->capture_default_str();
+  cmd->add_option("--fit-accept-ratio", a->fit_accept_ratio,
+                  "with --estimate rgbd-model: take a check's fit to the points only when it "
+                  "lowers their residual to under this fraction of the model's (1: any fit)")
+      ->capture_default_str();
   cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
                   "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
                   "release points move)");
@@ -144,6 +149,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.max_iterations = a.max_iterations;
   o.optimizer.one_step = a.one_step;
   o.rgbd_seed = a.seed;
+  o.fit_accept_ratio = a.fit_accept_ratio;
   o.scenario_options = a.scenario_options;
   o.Validate();
   return o;
@@ -176,6 +182,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.rollout_threads != d.rollout_threads) s << " --rollout-threads " << a.rollout_threads;
   if (a.max_iterations != d.max_iterations) s << " --max-iterations " << a.max_iterations;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
+  if (a.fit_accept_ratio != d.fit_accept_ratio) s << " --fit-accept-ratio " << a.fit_accept_ratio;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;
   if (a.scenario_options.slip_friction != d.scenario_options.slip_friction) {

@@ -84,6 +84,9 @@ void FoldOptions::Validate() const {
   if (oracle && planner != PlannerKind::kSim) {
     throw InputError("the oracle (--oracle) needs the simulator planner (--planner sim)");
   }
+  if (!(fit_accept_ratio > 0 && fit_accept_ratio <= 1)) {
+    throw InputError("--fit-accept-ratio must be in (0, 1], got " + std::to_string(fit_accept_ratio));
+  }
   if (oracle && identify_friction) {
     throw InputError("--oracle and --identify-friction exclude each other: the oracle knows the "
                      "friction");
@@ -125,7 +128,9 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     rgbd = std::make_unique<RgbdEstimator>(models.vtm.get(), o.rgbd_seed);
     est = rgbd.get();
   } else if (o.estimate == EstimateKind::kRgbdModel) {
-    rgbd = std::make_unique<ModelTrackingEstimator>(*nominal, o.rgbd_seed);
+    estimate::PointFitOptions fit;
+    fit.accept_ratio = o.fit_accept_ratio;
+    rgbd = std::make_unique<ModelTrackingEstimator>(*nominal, o.rgbd_seed, fit);
     est = rgbd.get();
   }
   return RunFold(model, start, m, goal, d, o.controller, est, &planner);
@@ -153,6 +158,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["skip_stalled"] = o.optimizer.skip_stalled;
   j["rollout_threads"] = o.optimizer.rollout_threads;
   j["one_step"] = o.optimizer.one_step;
+  j["fit_accept_ratio"] = o.fit_accept_ratio;
   j["max_iterations"] = o.optimizer.max_iterations;
   j["material"] = o.material.name;
   j["threshold"] = o.controller.threshold;

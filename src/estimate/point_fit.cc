@@ -23,6 +23,7 @@ void PointFitOptions::Validate() const {
   if (!positive(spacing)) fail("spacing must be finite and > 0");
   if (!positive(max_match_distance)) fail("max_match_distance must be finite and > 0");
   if (!positive(visible_distance)) fail("visible_distance must be finite and > 0");
+  if (!(accept_ratio > 0 && accept_ratio <= 1)) fail("accept_ratio must be in (0, 1]");
 }
 
 namespace {
@@ -244,6 +245,11 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
       for (const auto& [v, p] : pins) mesh.row(v) = p.cast<float>().transpose();
       for (int v = 0; v < kVertices; ++v) mesh(v, 2) = std::max(mesh(v, 2), 0.0f);
     }
+  }
+  r.kept_prior = !(best_residual < options.accept_ratio * r.residual_before);
+  if (r.kept_prior) {  // no round explains the points clearly better than the prior
+    best = prior;
+    best_residual = r.residual_before;
   }
   r.residual_after = best_residual;
   r.distance_after =

@@ -24,7 +24,8 @@
 // nothing, at the edges the slide, which the springs carry inwards. A mesh that is right does
 // not move at all. What the camera cannot see keeps the prior's shape. Of the meshes the rounds
 // pass through (the prior included), the one whose anchors differ least is returned: where the
-// view is poor (a flap coming down onto the base) a round can make things worse.
+// view is poor (a flap coming down onto the base) a round can make things worse. With
+// accept_ratio < 1 it must also differ clearly less than the prior's, or the prior stands.
 
 #include <Eigen/Dense>
 #include <functional>
@@ -43,6 +44,11 @@ struct PointFitOptions {
   double spacing = 0.004;            ///< m: each cloud is thinned to one centroid per cube this big
   double max_match_distance = 0.03;  ///< m: a match farther than this is an outlier
   double visible_distance = 0.0035;  ///< m: a vertex with a synthetic point this near is in view
+  /// The fitted mesh is returned only when its residual is under this fraction of the prior's;
+  /// otherwise the prior is. Fitting a right mesh to noisy points also lowers the residual (by
+  /// 15-40 % on the rendered frames of docs/correction.md, "Tracking with the robot's model"),
+  /// and taking such a fit only adds the noise. 1: any round that lowers it, (0, 1].
+  double accept_ratio = 1.0;
   /// Throws std::invalid_argument naming the field and the rule.
   void Validate() const;
 };
@@ -55,6 +61,7 @@ struct PointFitResult {
   /// synthetic anchor; in the interior its part along the normal) over the vertices with
   /// observed matches: at the prior and at the returned mesh (the lowest over the rounds)
   double residual_before = 0, residual_after = 0;
+  bool kept_prior = false;      ///< the prior was returned (no round, or none under accept_ratio)
   int rounds = 0;
   double time_ms = 0;
 };

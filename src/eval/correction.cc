@@ -138,6 +138,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"skip_stalled", base.optimizer.skip_stalled},
       {"rollout_threads", base.optimizer.rollout_threads},
       {"one_step", base.optimizer.one_step},
+      {"fit_accept_ratio", base.fit_accept_ratio},
       {"length_weight", base.optimizer.length_weight},
       {"loss_threshold", base.optimizer.loss_threshold},
       {"max_iterations", base.optimizer.max_iterations},
@@ -439,6 +440,10 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << " frames; trust region per correction " << st["max_release_shift"].get<double>()
      << ", per manipulation " << st["max_total_release_shift"].get<double>()
      << " (normalized units, 0 = none); predictor preset " << st["predictor"].get<std::string>()
+     << (st.value("estimate", std::string("sim")) == "rgbd-model"
+             ? "; a fit to the points taken when its residual is under " +
+                   f(st.value("fit_accept_ratio", 1.0), 2) + " of the model's"
+             : std::string())
      << ".\n\n"
      << "Total wall time " << f(r["wall_s"], 1) << " s. Every run is in " << prefix
      << ".json.\n";

@@ -86,6 +86,28 @@ TEST(FitToPoints, LeavesAMeshThatIsRightWhereItIs) {
   EXPECT_LT(MeanVertexError(r.mesh, prior), 0.0006 / kClothSide) << MeanVertexError(r.mesh, prior);
 }
 
+TEST(FitToPoints, AnAcceptRatioKeepsARightPriorAndStillTakesUpAMiss) {
+  PointFitOptions gated;
+  gated.accept_ratio = 0.75;
+  // a right prior: the default fit moves it by the noise, the gated one leaves it exactly
+  const Points right = testing::BentCloth();
+  const Points noisy = OverheadView(right, 0.0005);
+  const PointFitResult loose = FitToPoints(right, noisy, {}, kOverhead);
+  const PointFitResult kept = FitToPoints(right, noisy, {}, kOverhead, gated);
+  EXPECT_FALSE(loose.kept_prior);
+  EXPECT_GT(loose.residual_after, gated.accept_ratio * loose.residual_before);  // noise only
+  EXPECT_TRUE(kept.kept_prior);
+  EXPECT_EQ(kept.mesh, right);
+  EXPECT_EQ(kept.residual_after, kept.residual_before);
+  // a prior 4 mm and 2 mm off: the points say so clearly, and the fit is taken as before
+  const Points truth = Moved(FlatCloth(), 0.004f, 0.002f);
+  const PointFitResult moved = FitToPoints(FlatCloth(), OverheadView(truth, 0.0005), {}, kOverhead, gated);
+  EXPECT_FALSE(moved.kept_prior);
+  EXPECT_LT(MeanVertexError(moved.mesh, truth), 0.4 * MeanVertexError(FlatCloth(), truth));
+  gated.accept_ratio = 0;
+  EXPECT_THROW(FitToPoints(right, noisy, {}, kOverhead, gated), std::invalid_argument);
+}
+
 TEST(FitToPoints, HiddenVerticesFollowTheirSeenNeighbours) {
   // a half fold whose flap hides the base under it; the whole cloth has moved 4 mm
   const Points prior = testing::FoldedCloth(), truth = Moved(testing::FoldedCloth(), 0.004f, 0.0f);
