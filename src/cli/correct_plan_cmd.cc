@@ -99,7 +99,7 @@ void AddCorrect(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--force", a->force, "correct even when the trigger does not fire");
   cmd->add_flag("--json", a->json, "print decision.json on stdout");
-  cmd->callback([a] {
+  cmd->callback([a, cmd] {
     // inputs first, models last: bad input fails fast
     correct::FoldOptions o;
     o.planner = correct::ParsePlannerKind(a->planner);
@@ -112,8 +112,12 @@ void AddCorrect(CLI::App& app) {
     o.SetTrigger(a->threshold);
     o.SetGoalFrame(ParseGoalFrame(a->goal_frame));
     o.Validate();
-    if (a->one_step && o.planner != correct::PlannerKind::kSim) {
-      throw InputError("--one-step needs --planner sim");
+    const bool sim = o.planner == correct::PlannerKind::kSim;
+    if (a->one_step && !sim) throw InputError("--one-step needs --planner sim");
+    if (cmd->count("--material") > 0 && !sim) throw InputError("--material needs --planner sim");
+    if (cmd->count("--optimizer") > 0 && sim) {
+      throw InputError("--optimizer is the learned predictor's (--planner net); the simulator "
+                       "planner uses Gauss-Newton");
     }
     if (a->settle < 0) throw InputError("--settle must be >= 0");
     correct::ShapeEstimate now;
@@ -149,7 +153,7 @@ void AddCorrect(CLI::App& app) {
 
     correct::Models models;
     std::unique_ptr<correct::Planner> planner;
-    if (o.planner == correct::PlannerKind::kSim) {
+    if (sim) {
       planner = std::make_unique<correct::SimPlanner>(
           correct::ScenarioModel(correct::Scenario::kNone, o.material), o.optimizer, settle);
     } else {

@@ -40,6 +40,10 @@ expect_error "correct grasp outside the cloth" "outside the cloth" "$refold" cor
 expect_error "correct unknown planner" "unknown planner 'best'" "${c[@]}" --goal "$tmp/flat.ply" --planner best --out "$tmp/o"
 expect_error "correct --one-step without the sim planner" "--one-step needs --planner sim" "${c[@]}" \
   --goal "$tmp/flat.ply" --one-step --out "$tmp/o"
+expect_error "correct --optimizer with the sim planner" "--optimizer is the learned predictor's" "${c[@]}" \
+  --goal "$tmp/flat.ply" --planner sim --optimizer cem --out "$tmp/o"
+expect_error "correct --material with the learned predictor" "--material needs --planner sim" "${c[@]}" \
+  --goal "$tmp/flat.ply" --material tshirt --out "$tmp/o"
 expect_error "correct zero threshold" "--threshold must be a finite number > 0" "${c[@]}" --goal "$tmp/flat.ply" \
   --threshold 0 --out "$tmp/o"
 expect_error "correct unknown goal frame" "world or cloth" "${c[@]}" --goal "$tmp/flat.ply" --goal-frame table --out "$tmp/o"
