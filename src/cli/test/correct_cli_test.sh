@@ -8,20 +8,7 @@ for sub in fold demo; do
 done
 "$refold" eval correction --help >/dev/null && pass "eval correction --help" || fail "eval correction --help"
 
-python3 - "$tmp" <<'PY'
-import sys, math
-d = sys.argv[1]
-def ply(path, pts):
-    with open(path, "w") as f:
-        f.write("ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
-                "property float z\nend_header\n" % len(pts))
-        for p in pts: f.write("%s %s %s\n" % p)
-flat = [(0.12 * (-1 + 2 * i / 31), 0.12 * (-1 + 2 * j / 31), 0.0) for i in range(32) for j in range(32)]
-ply(d + "/flat.ply", flat)
-ply(d + "/small.ply", flat[:100])
-bad = list(flat); bad[17] = ("nan", 0.0, 0.0)
-ply(d + "/nan.ply", bad)
-PY
+write_test_meshes "$tmp"
 
 fold=("$refold" fold --manipulation "1 1 nan nan -0.3 0" --out "$tmp/o")
 expect_error "fold goal not 32x32" "small.ply" "${fold[@]}" --goal "$tmp/small.ply" --models "$tmp/none"

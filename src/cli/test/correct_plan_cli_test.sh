@@ -6,22 +6,9 @@ source "$(dirname "$0")/lib.sh"
 
 "$refold" correct --help >/dev/null && pass "correct --help" || fail "correct --help"
 
-python3 - "$tmp" <<'PY'
-import sys
-d = sys.argv[1]
-def ply(path, pts):
-    with open(path, "w") as f:
-        f.write("ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
-                "property float z\nend_header\n" % len(pts))
-        for p in pts: f.write("%s %s %s\n" % p)
-flat = [(0.12 * (-1 + 2 * i / 31), 0.12 * (-1 + 2 * j / 31), 0.0) for i in range(32) for j in range(32)]
-ply(d + "/flat.ply", flat)
-ply(d + "/small.ply", flat[:100])
-bad = list(flat); bad[17] = ("nan", 0.0, 0.0)
-ply(d + "/nan.ply", bad)
-open(d + "/settle_only.json", "w").write('{"motions": [[0, 0, 0, 0, 0, 0]]}')
-open(d + "/hand1.json", "w").write('[[0.001, 0, 0, 0, 0.001, 0], [0, 0, 0, 0, 0, 0]]')
-PY
+write_test_meshes "$tmp"
+printf '{"motions": [[0, 0, 0, 0, 0, 0]]}' >"$tmp/settle_only.json"
+printf '[[0.001, 0, 0, 0, 0.001, 0], [0, 0, 0, 0, 0, 0]]' >"$tmp/hand1.json"
 "$refold" manip --manipulation "1 1 nan nan -1.0 0" --json >"$tmp/plan.json" || fail "manip --json"
 
 c=("$refold" correct --mesh "$tmp/flat.ply" --grasp "1 1 nan nan" --motions "$tmp/plan.json")

@@ -20,3 +20,21 @@ expect_error() {
   if [ $rc -eq 2 ] && [ "$lines" -eq 1 ] && grep -q -- "$want" "$tmp/err"; then pass "$name"
   else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
 }
+# write_test_meshes DIR: DIR/flat.ply (the flat 32x32 cloth, ASCII PLY), DIR/small.ply (its first
+# 100 vertices: not a grid) and DIR/nan.ply (vertex 17 NaN), for the bad-input tests
+write_test_meshes() {
+  python3 - "$1" <<'PY'
+import sys
+d = sys.argv[1]
+def ply(path, pts):
+    with open(path, "w") as f:
+        f.write("ply\nformat ascii 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+                "property float z\nend_header\n" % len(pts))
+        for p in pts: f.write("%s %s %s\n" % p)
+flat = [(0.12 * (-1 + 2 * i / 31), 0.12 * (-1 + 2 * j / 31), 0.0) for i in range(32) for j in range(32)]
+ply(d + "/flat.ply", flat)
+ply(d + "/small.ply", flat[:100])
+bad = list(flat); bad[17] = ("nan", 0.0, 0.0)
+ply(d + "/nan.ply", bad)
+PY
+}
