@@ -399,8 +399,6 @@ TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {
 namespace refold::correct {
 namespace {
 
-// Successive corrections of one manipulation share the total trust region: their release
-// shifts add up to at most max_total_release_shift, and Begin starts a fresh budget.
 // The check `refold correct` runs for a robot, outside RunFold.
 TEST(CheckOutsideAFold, PredictionTriggersOnlyAboveTheThreshold) {
   FakePlanner planner;
@@ -442,6 +440,8 @@ TEST(CheckOutsideAFold, CorrectionKeepsSettleRowsAndIdleHandsZero) {
   for (size_t k = 0; k < rest.size(); ++k) EXPECT_EQ(skipped.motions[k][0], rest[k][0]) << k;
 }
 
+// Successive corrections of one manipulation share the total trust region: their release
+// shifts add up to at most max_total_release_shift, and Begin starts a fresh budget.
 TEST(NetPlanner, CorrectionsShareTheManipulationsTrustRegion) {
   torch::manual_seed(1);
   auto config = predict::PredictorConfig::Tiny();
