@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <utility>
+
 #include "core/metrics.h"
 #include "sim/run.h"
 
@@ -55,6 +57,33 @@ TEST(ModelTrackingEstimator, FollowsAPushedClothTheModelAloneLoses) {
   }
   EXPECT_GT(worst_model, 0.03);  // the push moved the cloth by more than 7 mm
   EXPECT_LT(worst_estimate, 0.4 * worst_model) << worst_estimate << " against " << worst_model;
+}
+
+// The mean and the worst estimate error over the checks of kFold, watched, not corrected.
+std::pair<double, double> EstimateErrors(const Disturbance& d, double accept_ratio) {
+  const Model model = BuildModel();
+  ControllerOptions o;
+  o.correct = false;
+  estimate::PointFitOptions fit = QuickFit();
+  fit.accept_ratio = accept_ratio;
+  ModelTrackingEstimator estimator(model, 3, fit);
+  Watcher watcher;
+  const FoldResult r = RunFold(model, FlatCloth(), kFold, FlatCloth(), d, o, &estimator, &watcher);
+  double sum = 0, worst = 0;
+  for (const CheckRecord& c : r.checks) sum += c.estimate_error, worst = std::max(worst, c.estimate_error);
+  return {sum / r.checks.size(), worst};
+}
+
+TEST(ModelTrackingEstimator, AnAcceptRatioKeepsAnUndisturbedTwinOnTrackAndStillFollowsAPush) {
+  // undisturbed, the twin replays the world exactly: fits to noisy points only add noise
+  const double loose = EstimateErrors({}, 1.0).first, gated = EstimateErrors({}, 0.6).first;
+  EXPECT_LT(gated, 0.5 * loose) << gated << " against " << loose;
+  // pushed, the points say clearly that the cloth moved, and the fits are still taken
+  ControllerOptions o;
+  const Disturbance push = DisturbanceFor(Scenario::kPush, kFold, FlatCloth(), o.arc);
+  const double pushed_worst = EstimateErrors(push, 0.6).second;
+  const double unfitted_worst = EstimateErrors(push, 1e-9).second;  // no fit is ever taken
+  EXPECT_LT(pushed_worst, 0.6 * unfitted_worst) << pushed_worst << " against " << unfitted_worst;
 }
 
 TEST(ModelTrackingEstimator, KeepsTheSimulatorsLabelsAndGrasps) {
