@@ -83,6 +83,9 @@ $R eval correction "${C[@]}" --scenarios slip,push --out "$RES/calibration/uncor
 $R eval correction "${C[@]}" --scenarios slip --slip-friction 0.2 \
     --out "$RES/calibration/uncorrected-slip0.2-rot2.5"
 G=(--models "$M" --dataset "$D/test-main" --planner sim --identify-friction)
+# the rgbd-model reports before session 18 took every fit to the points (ratio 1; the default
+# is now 0.6, docs/correction.md)
+F1=(--fit-accept-ratio 1)
 $R eval correction "${G[@]}" --count 50 --scenarios none,push \
     --out "$RES/correction-sim-identify-cloth-none-push-50"
 $R eval correction "${G[@]}" --count 50 --scenarios slip --out "$RES/correction-sim-identify-cloth-slip-50"
@@ -110,7 +113,7 @@ for sc in none,push slip; do
 done
 $R eval correction "${G[@]}" --count 10 --realtime --one-step --threshold 0.001 \
     --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-10"
-$R eval correction "${G[@]}" --count 10 --one-step --threshold 0.001 --estimate rgbd-model \
+$R eval correction "${G[@]}" --count 10 --one-step --threshold 0.001 --estimate rgbd-model "${F1[@]}" \
     --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-10"
 # session 12: realtime, the robot waiting for its frame-0 check (and preparing the Jacobian
 # there), on 50; the same realtime run through the RGBD path fitted by the robot's simulator
@@ -132,17 +135,28 @@ $R eval correction "${G[@]}" --count 50 --scenarios push --realtime --one-step -
     --rollout-threads 2 --out "$RES/correction-sim-identify-cloth-one-step-t001-realtime-threads2-push-50"
 for sc in none,push slip; do
   $R eval correction "${G[@]}" --count 10 --scenarios $sc --realtime --one-step --threshold 0.001 \
-      --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-realtime-${sc/,/-}-10"
+      --estimate rgbd-model "${F1[@]}" --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-realtime-${sc/,/-}-10"
   # the same at the paper's trigger (session 16): the RGBD estimate's error is near 0.001
   $R eval correction "${G[@]}" --count 10 --scenarios $sc --realtime --one-step --threshold 0.003 \
-      --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t003-rgbd-model-realtime-${sc/,/-}-10"
+      --estimate rgbd-model "${F1[@]}" --out "$RES/correction-sim-identify-cloth-one-step-t003-rgbd-model-realtime-${sc/,/-}-10"
 done
 # session 17: the learned predictor at the current defaults (CEM with --reference, the best
 # learned configuration); the RGBD path on 50, not realtime, at both triggers
 $R eval correction --models "$M" --dataset "$D/test-main" --count 50 --optimizer cem --reference \
     --out "$RES/correction-cem-reference-cloth-50"
 for t in 001 003; do
-  $R eval correction "${G[@]}" --count 50 --one-step --threshold 0.$t --estimate rgbd-model \
+  $R eval correction "${G[@]}" --count 50 --one-step --threshold 0.$t --estimate rgbd-model "${F1[@]}" \
       --out "$RES/correction-sim-identify-cloth-one-step-t$t-rgbd-model-50"
 done
+# session 18: the RGBD path taking a fit only when it explains the points clearly better than
+# the twin (the default ratio 0.6), on test-main and on a second set of 50 (seed 303)
+$R eval correction "${G[@]}" --count 50 --one-step --threshold 0.001 --estimate rgbd-model \
+    --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-fit06-50"
+$R generate --sequences 50 --seed 303 --manipulations-per-sequence 1 --test-only --jobs 2 \
+    --out "$D/val-303"
+$R eval correction --models "$M" --dataset "$D/val-303" --planner sim --identify-friction --count 50 \
+    --one-step --threshold 0.001 --estimate rgbd-model --out "$RES/correction-val303-rgbd-model-fit06-50"
+$R eval correction --models "$M" --dataset "$D/val-303" --planner sim --identify-friction --count 50 \
+    --one-step --threshold 0.001 --estimate rgbd-model "${F1[@]}" --correct on \
+    --out "$RES/correction-val303-rgbd-model-fit1-50"
 $R demo --models "$M" --out "$RES/demo"
