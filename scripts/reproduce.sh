@@ -152,6 +152,8 @@ done
 # the twin (the default ratio 0.6), on test-main and on a second set of 50 (seed 303)
 $R eval correction "${G[@]}" --count 50 --one-step --threshold 0.001 --estimate rgbd-model \
     --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-fit06-50"
+$R eval correction "${G[@]}" --count 50 --one-step --threshold 0.003 --estimate rgbd-model --correct on \
+    --out "$RES/correction-sim-identify-cloth-one-step-t003-rgbd-model-fit06-50"
 $R generate --sequences 50 --seed 303 --manipulations-per-sequence 1 --test-only --jobs 2 \
     --out "$D/val-303"
 $R eval correction --models "$M" --dataset "$D/val-303" --planner sim --identify-friction --count 50 \
