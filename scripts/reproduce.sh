@@ -154,6 +154,10 @@ $R eval correction "${G[@]}" --count 50 --one-step --threshold 0.001 --estimate 
     --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-fit06-50"
 $R eval correction "${G[@]}" --count 50 --one-step --threshold 0.003 --estimate rgbd-model --correct on \
     --out "$RES/correction-sim-identify-cloth-one-step-t003-rgbd-model-fit06-50"
+for sc in none,push slip; do
+  $R eval correction "${G[@]}" --count 10 --scenarios $sc --realtime --one-step --threshold 0.001 \
+      --estimate rgbd-model --out "$RES/correction-sim-identify-cloth-one-step-t001-rgbd-model-fit06-realtime-${sc/,/-}-10"
+done
 $R generate --sequences 50 --seed 303 --manipulations-per-sequence 1 --test-only --jobs 2 \
     --out "$D/val-303"
 $R eval correction --models "$M" --dataset "$D/val-303" --planner sim --identify-friction --count 50 \
