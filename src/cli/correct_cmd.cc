@@ -194,12 +194,6 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   return s.str();
 }
 
-Points ReadGoal(const std::string& path) {
-  Points goal = ReadGridMeshPly(path);
-  CheckGridMesh(goal, path);
-  return goal;
-}
-
 void AddFold(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "fold", "Fold towards a goal mesh in simulation with online estimation, prediction and "
@@ -223,7 +217,7 @@ void AddFold(CLI::App& app) {
       throw InputError("--correct must be on or off, got '" + a->correct + "'");
     }
     correct::FoldOptions o = MakeFoldOptions(*a);
-    const Points goal = ReadGoal(a->goal);
+    const Points goal = ReadGridMeshPly(a->goal);
     const Manipulation m = Manipulation::Parse(a->manipulation);
     Points start = a->from.empty() ? FlatCloth() : ReadGridMeshPly(a->from);
     CheckGridMesh(start, a->from.empty() ? "flat cloth" : a->from);

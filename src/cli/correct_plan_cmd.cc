@@ -4,7 +4,6 @@
 // It is the check `refold fold` makes every 10 frames (correct/controller.h PredictCheck,
 // CorrectCheck), without the simulated world (docs/correction.md, "One check on a robot").
 
-#include <chrono>
 #include <filesystem>
 #include <iostream>
 
@@ -14,6 +13,7 @@
 #include "core/grid.h"
 #include "core/metrics.h"
 #include "core/ply.h"
+#include "core/stopwatch.h"
 #include "correct/controller.h"
 #include "correct/fold.h"
 #include "correct/scenario.h"
@@ -120,16 +120,13 @@ void AddCorrect(CLI::App& app) {
                        "planner uses Gauss-Newton");
     }
     if (a->settle < 0) throw InputError("--settle must be >= 0");
-    correct::ShapeEstimate now;
+    correct::ShapeEstimate now;  // ReadGridMeshPly rejects what is not a finite 32x32 grid
     now.mesh = ReadGridMeshPly(a->mesh);
-    CheckGridMesh(now.mesh, a->mesh);
     const Points start = a->start.empty() ? now.mesh : ReadGridMeshPly(a->start);
-    CheckGridMesh(start, a->start.empty() ? a->mesh : a->start);
     const Points goal = ReadGridMeshPly(a->goal);
-    CheckGridMesh(goal, a->goal);
     now.grasped = ParseGrasp(a->grasp, "--grasp");
     predict::MotionsFile file = predict::ReadMotionsJson(a->motions);
-    predict::HandMotions remaining = file.motions;
+    predict::HandMotions remaining = std::move(file.motions);
     const int file_settle =
         file.settle_frames >= 0 ? file.settle_frames : TrailingZeroRows(remaining);
     const int free_frames = static_cast<int>(remaining.size()) - file_settle;
@@ -161,11 +158,10 @@ void AddCorrect(CLI::App& app) {
       planner = std::make_unique<correct::NetPlanner>(models.predictor.get(), o.optimizer);
     }
     planner->Begin(start, goal);
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch predicting;
     const correct::CheckPrediction p = correct::PredictCheck(
         *planner, now, remaining, goal, o.controller.threshold, o.goal_frame());
-    const double predict_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double predict_s = predicting.Seconds();
     nlohmann::json d;
     d["planner"] = a->planner;
     if (o.planner == correct::PlannerKind::kNet) d["optimizer"] = a->optimizer;
