@@ -46,8 +46,7 @@ class CalibratedPlanner : public Planner {
   /// The reference of kReference, for the manipulations that follow (kept across Begin).
   void SetReference(Reference reference);
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
-  // every Planner call reaches the inner planner (before session 13 Prepare, the only one
-  // not passed on, did not)
+  // every Planner call, Prepare included, reaches the inner planner
   void Observe(const ShapeEstimate& now, const HandMotions& executed) override {
     inner_->Observe(now, executed);
   }

@@ -115,17 +115,15 @@ struct ControllerOptions {
   bool correct = true;        ///< false: estimate and predict only (the "no correction" runs)
   /// false: the world waits while a correction is computed. true: the old trajectory keeps
   /// running for ceil(t / frame time) frames, then the new one takes over; t is the check's
-  /// wall time: its estimate's, prediction's and correction's (before session 10 only the
-  /// correction's counted; docs/correction.md: how the two are spliced). The next check starts
-  /// check_interval frames after this one or, when this one took longer, as soon as it is done
-  /// (since session 13; before, a check that did not correct cost no frames). The check at
-  /// frame 0 is the exception: the robot has not started moving, so it starts when that check
-  /// is done (and the planner's Prepare with it; before session 12 the old trajectory ran
-  /// through it).
+  /// wall time: its estimate's, prediction's and correction's (docs/correction.md: how the two
+  /// are spliced). The next check starts check_interval frames after this one or, when this one
+  /// took longer, as soon as it is done, whether it corrected or not. The check at frame 0 is
+  /// the exception: the robot has not started moving, so it starts when that check is done (and
+  /// the planner's Prepare with it).
   bool realtime = false;
   /// Realtime only, a diagnostic: a check's wall time counts as t / realtime_speedup, as on a
-  /// computer that many times as fast (session 14: it told the clock's share of realtime's
-  /// gap from the planner's). 1: this computer.
+  /// computer that many times as fast (it separates the clock's share of realtime's gap from
+  /// the planner's). 1: this computer.
   double realtime_speedup = 1.0;
   ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.

@@ -147,7 +147,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   j["estimate"] = ToString(o.estimate);
   j["correct"] = o.controller.correct;
   j["realtime"] = o.controller.realtime;
-  j["realtime_delay"] = "estimate + prediction + correction";  // before session 10: correction
+  j["realtime_delay"] = "estimate + prediction + correction";
   j["realtime_speedup"] = o.controller.realtime_speedup;
   j["optimizer"] = ToString(o.optimizer.method);
   j["calibration"] = ToString(o.calibration);

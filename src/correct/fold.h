@@ -62,8 +62,8 @@ struct FoldOptions {
   uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
   /// rgbd-model: a check's fit to the points is taken only when it lowers the anchors'
   /// residual to under this fraction of the model's prior (estimate/point_fit.h accept_ratio;
-  /// docs/correction.md, "Tracking with the robot's model"). 1: any fit that lowers it (before
-  /// session 18). 0.6: under what fits of a right prior to the noise reach (0.59 at the least).
+  /// docs/correction.md, "Tracking with the robot's model"). 1: any fit that lowers it. 0.6:
+  /// under what fits of a right prior to the noise reach (0.59 at the least).
   double fit_accept_ratio = 0.6;
   Material material;
   /// Sets the trigger (controller.threshold) and the optimizers' stop (optimizer.loss_threshold)

@@ -73,7 +73,7 @@ struct OptimizerOptions {
   /// and the half step, the friction candidates' replays at each check) run side by side on
   /// this many threads (`--rollout-threads`). The
   /// results are the same for any count; with 2 or more the half step is simulated alongside
-  /// the full one even when the full one is taken. 1: one after another, as before.
+  /// the full one even when the full one is taken. 1: one after another.
   int rollout_threads = 1;
   /// SimPlanner (`--skip-stalled`): a correction that lowered the loss by less than 10 % is not
   /// searched again until the loss grows 10 %, the horizon halves, or the model or the held

@@ -28,8 +28,8 @@ std::string ToString(Scenario s);
 std::vector<Scenario> AllScenarios();
 
 struct ScenarioOptions {
-  /// Cloth-table (kinetic) friction of the slip scenario; the default material has 0.3. Until
-  /// session 7 it was 0.05, a slip about 3x as severe as the paper's (docs/conventions.md).
+  /// Cloth-table (kinetic) friction of the slip scenario; the default material has 0.3. 0.175
+  /// matches the paper's error without correction (docs/conventions.md).
   double slip_friction = 0.175;
   /// Total table travel of the push scenario, meters (the hardware test moved the cloth "a few
   /// centimeters").
@@ -64,7 +64,7 @@ Model ScenarioModel(Scenario scenario, const Material& material,
 struct Perturbation {
   double translation = 0.003;  ///< meters (std per axis)
   /// degrees (std): 2.5 matches the paper's undisturbed error without correction, 0.026
-  /// (docs/conventions.md, "Disturbance scenarios"; 1.5 before session 8)
+  /// (docs/conventions.md, "Disturbance scenarios")
   double rotation_deg = 2.5;
   void Validate() const;
 };

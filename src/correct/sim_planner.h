@@ -163,8 +163,8 @@ class SimPlanner : public Planner {
   std::optional<Eigen::MatrixXd> jacobian_;
   std::vector<std::pair<int, int>> jacobian_params_;
   /// Per model, Prepare's Jacobians, until the first correction takes the identified model's
-  /// (session 14: stepping with the nominal model's under slip made the first realtime
-  /// corrections small; recomputing it there cost 4-6 s while the old plan ran on). A Jacobian
+  /// (stepping with the nominal model's under slip makes the first realtime corrections small;
+  /// recomputing it there costs 4-6 s while the old plan runs on). A Jacobian
   /// that corrections have stepped with is carried across friction changes: its Broyden
   /// updates came from rollouts of the identified model. Empty: none prepared.
   std::vector<std::optional<Eigen::MatrixXd>> prepared_;

@@ -125,7 +125,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"threshold", base.controller.threshold},
       {"check_interval", base.controller.check_interval},
       {"realtime", base.controller.realtime},
-      // what delays a realtime correction (before session 10: the correction alone)
+      // what delays a realtime correction
       {"realtime_delay", "estimate + prediction + correction"},
       {"realtime_speedup", base.controller.realtime_speedup},
       {"optimizer", correct::ToString(base.optimizer.method)},

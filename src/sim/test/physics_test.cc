@@ -1,4 +1,4 @@
-// Physics of the default material, with numbers (issue 3). Expected values come from the
+// Physics of the default material, with numbers. Expected values come from the
 // physics (rest lengths, geometry of the fold, the table's motion), never from the simulator.
 
 #include <gtest/gtest.h>
@@ -125,7 +125,7 @@ void CheckHalfFold(double corner_tolerance, double size_tolerance, const RunOpti
   EXPECT_GT(closest, 0.5 * m.options.thickness);
 }
 
-// The issue's targets on the default arc (docs/conventions.md: 0.8 of the paper's height).
+// The fold's accuracy targets on the default arc (docs/conventions.md: 0.8 of the paper's height).
 TEST(Physics, HalfFoldLaysTheCornersOnTheOppositeCorners) { CheckHalfFold(0.02, 0.01, {}); }
 
 // The paper's own arc is longer than the 12 cm flap: it lifts the crease and carries it forward,
