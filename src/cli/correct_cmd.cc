@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "cli/command.h"
+#include "cli/pipeline.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/ply.h"
@@ -20,18 +21,16 @@ namespace {
 namespace fs = std::filesystem;
 
 struct CommonArgs {
-  std::string scenario = "none", estimate = "sim", material = "default", optimizer = "adam";
-  std::string planner = "net";
+  PipelineArgs pipe;
+  std::string scenario = "none", material = "default";
   std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
-  std::string models;
+  std::string models = correct::DefaultModelsDir();
   bool realtime = false, calibrate = false, reference = false, audit = false;
-  bool identify_friction = false, mid_course = false, oracle = false, skip_stalled = false;
-  bool one_step = false;
+  bool mid_course = false, oracle = false, skip_stalled = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
   double fit_accept_ratio = correct::FoldOptions{}.fit_accept_ratio;
-  double threshold = correct::ControllerOptions{}.threshold;
   double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
   int rollout_threads = correct::OptimizerOptions{}.rollout_threads;
@@ -40,79 +39,39 @@ struct CommonArgs {
   correct::ScenarioOptions scenario_options;
 };
 
+constexpr const char* kDiagnostics = "Diagnostics and experiments";
+
 void AddCommon(CLI::App* cmd, CommonArgs* a) {
-  cmd->add_option("--scenario", a->scenario, "none | slip | push (paper §VII-C)");
-  cmd->add_option("--material", a->material, "cloth material (default, tshirt, sweater, swimsuit)");
+  AddPipelineOptions(cmd, &a->pipe, PipelineScope::kFold);
+  cmd->add_option("--scenario", a->scenario, "none | slip | push (paper §VII-C)")
+      ->capture_default_str();
+  cmd->add_option("--material", a->material, "default | tshirt | sweater | swimsuit")
+      ->capture_default_str();
+  cmd->add_option("--models", a->models, "folder with predictor/ and vtm/")->capture_default_str();
   cmd->add_flag("--realtime", a->realtime,
-                "let the old trajectory run while a check estimates, predicts and corrects (one "
-                "check at a time; docs/conventions.md, \"Realtime\")");
-  cmd->add_option("--realtime-speedup", a->realtime_speedup,
-                  "with --realtime, diagnostic: count each check's time divided by this, as on a "
-                  "computer that many times as fast (1: this one)");
-  cmd->add_option("--optimizer", a->optimizer, "adam (paper §VI) | cem (batched candidates)");
-  cmd->add_option("--planner", a->planner,
-                  "net: the learned predictor (the paper) | sim: the robot's own simulator, "
-                  "Gauss-Newton on the release points (a baseline)");
-  cmd->add_flag("--identify-friction", a->identify_friction,
-                "with --planner sim: identify the cloth-table friction online from the shape "
-                "changes between checks (our addition)");
-  cmd->add_flag("--mid-course", a->mid_course,
-                "with --planner sim: corrections also move each held hand's path mid-course "
-                "(x, y, z), not only its release point (our addition)");
-  cmd->add_flag("--oracle", a->oracle,
-                "with --planner sim, diagnostic: the planner's simulator knows the scenario's "
-                "friction and table motion in advance (an upper bound, no robot's knowledge)")
-      ->excludes("--identify-friction");
-  cmd->add_flag("--calibrate", a->calibrate,
-                "take the predictor's error on the initial plan as its bias and correct only "
-                "drift beyond it (off: the paper's rule)");
-  cmd->add_flag("--reference", a->reference,
-                "at every check, take the predictor's error on the robot's own simulated rollout "
-                "of the plan as its bias (off: the paper's rule)")
-      ->excludes("--calibrate");
-  cmd->add_flag("--audit", a->audit,
-                "diagnostic (slow): after each correction, simulate the rest with the old and the "
-                "new motions and log both true outcome errors");
-  cmd->add_option("--max-release-shift", a->max_release_shift,
-                  "trust region: how far one correction may move a release point (normalized "
-                  "units; 0: no limit, the paper)");
-  cmd->add_option("--max-total-shift", a->max_total_shift,
-                  "trust region over the manipulation: how far all corrections together may "
-                  "move a release point from the plan (normalized units; 0: no limit)");
-  cmd->add_option("--threshold", a->threshold,
-                  "trigger: correct when the predicted MSE to the goal (normalized units) exceeds "
-                  "this (paper: 0.003)");
-  cmd->add_option("--time-limit", a->time_limit,
-                  "cap on one correction's wall time, s: it returns the best plan found so far "
-                  "(0: none)");
-  cmd->add_flag("--skip-stalled", a->skip_stalled,
-                "with --planner sim: do not repeat a correction that gained under 10 % until the "
-                "prediction moves away from it or half its horizon has run (fewer stops, larger "
-                "errors on Table IV)");
-  cmd->add_option("--rollout-threads", a->rollout_threads,
-                  "with --planner sim: threads for the rollouts of one correction (the same "
-                  "results for any count; 2 made it 1.27x faster on this project's 2-vCPU VM, "
-                  "docs/threading.md)")
-      ->capture_default_str();
-  cmd->add_flag("--one-step", a->one_step,
-                "with --planner sim: one Gauss-Newton step per correction, checked by one "
-                "rollout, its damping adapted between corrections (cheaper corrections; the next "
-                "check goes on from it)");
-  cmd->add_option("--max-iterations", a->max_iterations,
-                  "cap on one correction's iterations: adam's gradient steps, or the sim "
-                  "planner's Gauss-Newton steps (of which it uses at most 5)")
-      ->capture_default_str();
+                "the old trajectory runs while a check estimates, predicts and corrects; "
+                "default: off (the world waits)");
   cmd->add_option("--fit-accept-ratio", a->fit_accept_ratio,
-                  "with --estimate rgbd-model: take a check's fit to the points only when it "
-                  "lowers their residual to under this fraction of the model's (1: any fit)")
+                  "with --estimate rgbd-model: take a fit to the points only when it lowers "
+                  "their residual to under this fraction of the model's, in (0, 1]")
       ->capture_default_str();
-  cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
-                  "CEM: initial spread of the mid-course offset (normalized units; 0: only the "
-                  "release points move)");
   cmd->add_option("--goal-frame", a->goal_frame,
-                  "where outcome and goal are compared, by the trigger, the corrector and the "
-                  "reported errors: world (where they lie on the table) | cloth (with their XY "
-                  "centres together, the paper's normalized format)")
+                  "where outcome and goal are compared: world | cloth (XY centres together)")
+      ->capture_default_str();
+  cmd->add_option("--max-release-shift", a->max_release_shift,
+                  "trust region of one correction: release-point move, normalized units (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--max-total-shift", a->max_total_shift,
+                  "trust region of all corrections together: release-point move from the plan, "
+                  "normalized units (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--max-iterations", a->max_iterations,
+                  "cap on one correction's iterations (adam steps; sim planner: at most 5 used)")
+      ->capture_default_str();
+  cmd->add_option("--time-limit", a->time_limit, "cap on one correction's wall time, s (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--rollout-threads", a->rollout_threads,
+                  "with --planner sim: threads for one correction's rollouts")
       ->capture_default_str();
   cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
                   "cloth-table friction of the slip scenario")
@@ -120,24 +79,59 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--push-distance", a->scenario_options.push_distance,
                   "table travel of the push scenario, m")
       ->capture_default_str();
-  cmd->add_option("--models", a->models, "folder with predictor/ (and vtm/ for --estimate rgbd)")
-      ->required();
+  cmd->add_option("--realtime-speedup", a->realtime_speedup,
+                  "with --realtime: each check's time counts divided by this")
+      ->capture_default_str()
+      ->group(kDiagnostics);
+  cmd->add_flag("--oracle", a->oracle,
+                "with --planner sim: the planner knows the scenario's friction and table motion; "
+                "default: off")
+      ->excludes("--identify-friction")
+      ->group(kDiagnostics);
+  cmd->add_flag("--audit", a->audit,
+                "after each correction, simulate the rest with the old and the new motions and "
+                "log both outcome errors; default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--skip-stalled", a->skip_stalled,
+                "with --planner sim: do not repeat a correction that gained under 10 % until the "
+                "prediction moves or half its horizon has run; default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--mid-course", a->mid_course,
+                "with --planner sim: corrections also move each held hand's path mid-course; "
+                "default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--calibrate", a->calibrate,
+                "take the predictor's error on the initial plan as its bias; default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--reference", a->reference,
+                "at every check, take the predictor's error on the robot's simulated rollout as "
+                "its bias; default: off")
+      ->excludes("--calibrate")
+      ->group(kDiagnostics);
+  cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
+                  "with --optimizer cem: initial spread of the mid-course offset, normalized "
+                  "units (0: release points only)")
+      ->capture_default_str()
+      ->group(kDiagnostics);
+}
+
+// After parsing: the pipeline's choices for what the command line did not give; the oracle
+// replaces friction identification unless both are asked for.
+void Resolve(const CLI::App& cmd, CommonArgs* a) {
+  ResolvePipeline(cmd, &a->pipe);
+  if (a->oracle && !Given(cmd, "--identify-friction")) a->pipe.chosen.identify_friction = false;
 }
 
 correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   correct::FoldOptions o;
+  ApplyPipeline(a.pipe.chosen, &o);
   o.scenario = correct::ParseScenario(a.scenario);
-  o.estimate = correct::ParseEstimateKind(a.estimate);
   o.material = Material::Named(a.material);
-  o.optimizer.method = correct::ParseMethod(a.optimizer);
-  o.planner = correct::ParsePlannerKind(a.planner);
-  o.identify_friction = a.identify_friction;
   o.mid_course = a.mid_course;
   o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
   o.controller.realtime_speedup = a.realtime_speedup;
   o.controller.audit = a.audit;
-  o.SetTrigger(a.threshold);
   o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
   o.calibration = correct::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
@@ -147,7 +141,6 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.optimizer.rollout_threads = a.rollout_threads;
   o.optimizer.skip_stalled = a.skip_stalled;
   o.optimizer.max_iterations = a.max_iterations;
-  o.optimizer.one_step = a.one_step;
   o.rgbd_seed = a.seed;
   o.fit_accept_ratio = a.fit_accept_ratio;
   o.scenario_options = a.scenario_options;
@@ -155,30 +148,24 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   return o;
 }
 
-constexpr const char* kEstimateHelp =
-    "sim (the simulator's mesh) | rgbd (rendered RGBD -> perception -> VtM + refinement, the "
-    "paper's) | rgbd-model (rendered RGBD -> perception -> the robot's simulator fitted to the "
-    "points)";
-
-// The common options that differ from their defaults, as command-line text, so a report's
-// command reproduces it.
+// The options that differ from their defaults, as command-line text, so a report's command
+// reproduces it.
 std::string NonDefaultOptions(const CommonArgs& a) {
   const CommonArgs d;
   std::ostringstream s;
   s << std::setprecision(6);
+  s << PipelineCommandText(a.pipe);
   if (a.material != d.material) s << " --material " << a.material;
-  if (a.estimate != d.estimate) s << " --estimate " << a.estimate;
-  if (a.planner != d.planner) s << " --planner " << a.planner;
-  if (a.identify_friction) s << " --identify-friction";
+  if (a.realtime) s << " --realtime";
+  if (a.calibrate) s << " --calibrate";
+  if (a.reference) s << " --reference";
   if (a.mid_course) s << " --mid-course";
   if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";
-  if (a.threshold != d.threshold) s << " --threshold " << a.threshold;
   if (a.realtime_speedup != d.realtime_speedup) s << " --realtime-speedup " << a.realtime_speedup;
   if (a.goal_frame != d.goal_frame) s << " --goal-frame " << a.goal_frame;
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
   if (a.skip_stalled) s << " --skip-stalled";
-  if (a.one_step) s << " --one-step";
   if (a.rollout_threads != d.rollout_threads) s << " --rollout-threads " << a.rollout_threads;
   if (a.max_iterations != d.max_iterations) s << " --max-iterations " << a.max_iterations;
   if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
@@ -205,13 +192,15 @@ void AddFold(CLI::App& app) {
   cmd->add_option("--goal", a->goal, "goal mesh (32x32 grid PLY, world frame, meters)")->required();
   cmd->add_option("--manipulation", a->manipulation, "initial manipulation \"U1 V1 U2 V2 DX DY\"")
       ->required();
-  cmd->add_option("--from", a->from, "start mesh (PLY; default: the flat cloth)");
-  cmd->add_option("--correct", a->correct, "on | off");
-  cmd->add_option("--estimate", a->estimate, kEstimateHelp);
-  cmd->add_option("--seed", a->seed, "sensor-noise seed of the rgbd path");
+  cmd->add_option("--from", a->from, "start mesh (32x32 grid PLY, world frame, meters); default: "
+                  "the flat cloth");
+  cmd->add_option("--correct", a->correct, "on | off: the run whose outcome.ply is written "
+                  "(the other is logged as its comparison)")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "sensor-noise seed of the rgbd paths")->capture_default_str();
   cmd->add_option("--out", a->out, "output folder")->required();
   AddCommon(cmd, a.get());
-  cmd->callback([a]() {
+  cmd->callback([a, cmd]() {
+    Resolve(*cmd, a.get());
     // inputs first, models last: bad input fails fast
     if (a->correct != "on" && a->correct != "off") {
       throw InputError("--correct must be on or off, got '" + a->correct + "'");
@@ -233,6 +222,7 @@ void AddFold(CLI::App& app) {
     correct::FoldResult cmp = correct::Fold(models, start, m, goal, other);
     WriteGridMeshPly((fs::path(a->out) / "outcome.ply").string(), r.outcome);
     nlohmann::json log = correct::FoldLog(r, goal, main);
+    log["pipeline"] = a->pipe.pipeline;
     log["goal"] = a->goal;
     log["manipulation"] = m.ToString();
     nlohmann::json c = correct::FoldLog(cmp, goal, other);
@@ -243,7 +233,7 @@ void AddFold(CLI::App& app) {
     cv::Mat plot = correct::PlotErrors(
         {correct::SeriesOf(with, "with correction", cv::Scalar(200, 80, 0), false),
          correct::SeriesOf(without, "without correction", cv::Scalar(0, 0, 200), true)},
-        o.controller.threshold, "scenario " + a->scenario + ", estimate " + a->estimate);
+        o.controller.threshold, "scenario " + a->scenario + ", estimate " + a->pipe.chosen.estimate);
     WritePng((fs::path(a->out) / "errors.png").string(), plot);
     WritePng((fs::path(a->out) / "filmstrip.png").string(),
              correct::Filmstrip(r, goal, 6,
@@ -294,15 +284,17 @@ void AddEvalCorrection(CLI::App& app) {
   cmd->add_option("--dataset", a->dataset, "dataset directory (its test split)")->required();
   cmd->add_option("--out", a->out, "report path prefix: writes OUT.md and OUT.json")->required();
   auto* count = cmd->add_option("--count", a->count,
-                                 "first-in-sequence test manipulations per scenario");
+                                 "first-in-sequence test manipulations per scenario")
+                   ->capture_default_str();
   cmd->add_option("--sequences", a->sequences,
-                  "only these test sequences, comma-separated (instead of the first --count; "
-                  "each keeps its start perturbation, so one run of a table can be redone)")
+                  "only these test sequences, comma-separated, each with its own start "
+                  "perturbation (instead of --count)")
       ->delimiter(',')
       ->excludes(count);
-  cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push");
-  cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations");
-  cmd->add_option("--estimate", a->estimate, kEstimateHelp)->capture_default_str();
+  cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations")
+      ->capture_default_str();
   cmd->add_option("--perturb-translation", a->perturbation.translation,
                   "start perturbation: standard deviation of the shift per axis, m")
       ->capture_default_str();
@@ -310,14 +302,14 @@ void AddEvalCorrection(CLI::App& app) {
                   "start perturbation: standard deviation of the turn about z, degrees")
       ->capture_default_str();
   cmd->add_option("--correct", a->runs,
-                  "which runs: both (the table) | off | on (e.g. off alone to calibrate a "
-                  "scenario against the paper's error without correction)")
+                  "which runs: both | off (without correction only) | on (with correction only)")
       ->capture_default_str();
   cmd->add_option("--logs", a->logs,
-                  "also write each run's check log (as refold fold's log.json) to "
-                  "LOGS/<scenario>-<sequence>-<with|without>.json");
+                  "folder: also write each run's check log to "
+                  "LOGS/<scenario>-<sequence>-<with|without>.json; default: none");
   AddCommon(cmd, a.get());
-  cmd->callback([a]() {
+  cmd->callback([a, cmd]() {
+    Resolve(*cmd, a.get());
     eval::CorrectionEvalOptions o;
     o.logs_dir = a->logs;
     o.fold = MakeFoldOptions(*a);
@@ -348,10 +340,7 @@ void AddEvalCorrection(CLI::App& app) {
     nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
     std::string command = "refold eval correction --models " + a->models + " --dataset " +
                           a->dataset + " --out " + a->out + SelectionOptions(a->count, a->sequences) +
-                          " --scenarios " + a->scenarios +
-                          " --optimizer " + a->optimizer + (a->realtime ? " --realtime" : "") +
-                          (a->calibrate ? " --calibrate" : "") +
-                          (a->reference ? " --reference" : "") + NonDefaultOptions(*a) +
+                          " --scenarios " + a->scenarios + NonDefaultOptions(*a) +
                           (a->perturb_seed != 1 ? " --seed " + std::to_string(a->perturb_seed)
                                                 : std::string()) +
                           PerturbationOptions(a->perturbation) +

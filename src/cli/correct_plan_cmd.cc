@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "cli/command.h"
+#include "cli/pipeline.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/grid.h"
@@ -52,11 +53,11 @@ void AddCorrect(CLI::App& app) {
       "the trigger fires");
   struct Args {
     std::string mesh, start, grasp, motions, goal, out, models = correct::DefaultModelsDir();
-    std::string planner = "net", optimizer = "adam", material = "default";
+    PipelineArgs pipe;
+    std::string material = "default";
     std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
-    double threshold = correct::ControllerOptions{}.threshold;
     int settle = 0;
-    bool force = false, one_step = false, json = false;
+    bool force = false, json = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--mesh", a->mesh,
@@ -76,44 +77,30 @@ void AddCorrect(CLI::App& app) {
                   "decision.png")
       ->required();
   cmd->add_option("--start", a->start,
-                  "the cloth at the manipulation's first frame (fixes the learned predictor's "
-                  "frame; default: --mesh)");
+                  "the cloth at the manipulation's first frame (PLY); default: --mesh");
   cmd->add_option("--settle", a->settle,
-                  "zero-motion frames to append (besides the file's settle_frames or, when it "
-                  "does not say, its trailing zero rows)");
+                  "zero-motion frames to append after the file's settle frames")
+      ->capture_default_str();
   cmd->add_option("--models", a->models, "folder with predictor/")->capture_default_str();
-  cmd->add_option("--planner", a->planner,
-                  "net: the learned predictor (the paper) | sim: the robot's own simulator, "
-                  "Gauss-Newton on the release points, starting from the mesh at rest");
-  cmd->add_option("--optimizer", a->optimizer, "with --planner net: adam (paper §VI) | cem");
-  cmd->add_flag("--one-step", a->one_step,
-                "with --planner sim: one Gauss-Newton step, checked by one rollout");
+  AddPipelineOptions(cmd, &a->pipe, PipelineScope::kCheck);
   cmd->add_option("--material", a->material,
-                  "with --planner sim: cloth material (default, tshirt, sweater, swimsuit)");
-  cmd->add_option("--threshold", a->threshold,
-                  "trigger: the predicted outcome's MSE to the goal (normalized units^2) above "
-                  "this corrects; the correction aims under half of it")
+                  "with --planner sim: default | tshirt | sweater | swimsuit")
       ->capture_default_str();
   cmd->add_option("--goal-frame", a->goal_frame,
                   "where prediction and goal are compared: world | cloth (XY centres together)")
       ->capture_default_str();
-  cmd->add_flag("--force", a->force, "correct even when the trigger does not fire");
-  cmd->add_flag("--json", a->json, "print decision.json on stdout");
+  cmd->add_flag("--force", a->force, "correct even when the trigger does not fire; default: off");
+  cmd->add_flag("--json", a->json, "print decision.json on stdout; default: off");
   cmd->callback([a, cmd] {
     // inputs first, models last: bad input fails fast
+    ResolvePipeline(*cmd, &a->pipe);
     correct::FoldOptions o;
-    o.planner = correct::ParsePlannerKind(a->planner);
-    o.optimizer.method = correct::ParseMethod(a->optimizer);
-    o.optimizer.one_step = a->one_step;
+    ApplyPipeline(a->pipe.chosen, &o);
     o.material = Material::Named(a->material);
-    if (!(a->threshold > 0 && std::isfinite(a->threshold))) {
-      throw InputError("--threshold must be a finite number > 0");
-    }
-    o.SetTrigger(a->threshold);
     o.SetGoalFrame(ParseGoalFrame(a->goal_frame));
     o.Validate();
     const bool sim = o.planner == correct::PlannerKind::kSim;
-    if (a->one_step && !sim) throw InputError("--one-step needs --planner sim");
+    if (a->pipe.chosen.one_step && !sim) throw InputError("--one-step needs --planner sim");
     if (cmd->count("--material") > 0 && !sim) throw InputError("--material needs --planner sim");
     if (cmd->count("--optimizer") > 0 && sim) {
       throw InputError("--optimizer is the learned predictor's (--planner net); the simulator "
@@ -163,8 +150,10 @@ void AddCorrect(CLI::App& app) {
         *planner, now, remaining, goal, o.controller.threshold, o.goal_frame());
     const double predict_s = predicting.Seconds();
     nlohmann::json d;
-    d["planner"] = a->planner;
-    if (o.planner == correct::PlannerKind::kNet) d["optimizer"] = a->optimizer;
+    d["pipeline"] = a->pipe.pipeline;
+    d["planner"] = a->pipe.chosen.planner;
+    if (o.planner == correct::PlannerKind::kNet) d["optimizer"] = a->pipe.chosen.optimizer;
+    d["one_step"] = o.optimizer.one_step;
     d["goal_frame"] = a->goal_frame;
     d["threshold"] = o.controller.threshold;
     d["free_frames"] = free_frames;

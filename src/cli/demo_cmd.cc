@@ -3,7 +3,7 @@
 // estimated from rendered RGBD (perception, then the robot's simulator fitted to the points:
 // `rgbd-model`); the simulator planner corrects at a trigger of 0.001; the fold runs with and
 // without correction, and once more through the paper's pipeline with the compact nets (VtM,
-// learned predictor, CEM, trigger 0.003); a small report (Markdown + HTML with the pictures and
+// learned predictor, Adam, trigger 0.003); a small report (Markdown + HTML with the pictures and
 // numbers) is written. Uses the committed compact models (models/vtm, models/predictor).
 
 #include <algorithm>
@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "cli/command.h"
+#include "cli/pipeline.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/metrics.h"
@@ -64,57 +65,62 @@ std::string PlannerWords(const correct::FoldOptions& o) {
   return "the learned predictor (compact), " + correct::ToString(o.optimizer.method);
 }
 
+// One frame for all the outcome panels: centred on the XY box of every shape and wide enough to
+// show each whole (a cloth that slid far is framed, not cropped), the same for all, so where
+// they lie can be compared.
+RenderOptions FrameAll(const std::vector<Points>& shapes) {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e9), hi = -lo;
+  for (const Points& s : shapes) {
+    for (Eigen::Index i = 0; i < s.rows(); ++i) {
+      const Eigen::Vector2d p(s(i, 0), s(i, 1));
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  }
+  RenderOptions o;
+  o.fixed_centre = true;
+  o.centre = (lo + hi) / 2;
+  o.extent = std::max(0.40, (hi - lo).maxCoeff() + 0.04);  // meters, 2 cm margin each side
+  return o;
+}
+
 void AddDemo(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "demo", "Fold under external interference with RGBD estimation, with and without "
-              "trajectory correction; writes a report");
+              "trajectory correction, and once through the paper's pipeline; writes a report");
   struct Args {
-    std::string models = correct::DefaultModelsDir(), out = "demo", estimate = "rgbd-model";
-    std::string manipulation = "1 1 nan nan -1.6 -0.4", scenario = "push", optimizer = "cem";
-    std::string planner = "sim";
-    double threshold = 0.001;
+    PipelineArgs pipe;
+    std::string models = correct::DefaultModelsDir(), out = "demo";
+    std::string manipulation = "1 1 nan nan -1.6 -0.4", scenario = "push";
     bool calibrate = false, reference = false, skip_paper = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--models", a->models, "folder with vtm/ and predictor/")->capture_default_str();
   cmd->add_option("--out", a->out, "report folder")->capture_default_str();
-  cmd->add_option("--estimate", a->estimate, "rgbd-model | rgbd | sim")->capture_default_str();
-  cmd->add_option("--planner", a->planner,
-                  "sim (the robot's simulator) | net (the learned predictor)")
+  AddPipelineOptions(cmd, &a->pipe, PipelineScope::kFold);
+  cmd->add_option("--manipulation", a->manipulation, "the fold, \"U1 V1 U2 V2 DX DY\"")
       ->capture_default_str();
-  cmd->add_option("--threshold", a->threshold,
-                  "trigger MSE (the paper's is 0.003; docs/conventions.md says why 0.001)")
-      ->capture_default_str();
-  cmd->add_option("--manipulation", a->manipulation, "the fold")->capture_default_str();
   cmd->add_option("--scenario", a->scenario, "none | slip | push")->capture_default_str();
-  cmd->add_option("--optimizer", a->optimizer, "adam | cem (the net planner's)")
-      ->capture_default_str();
-  cmd->add_flag("--calibrate", a->calibrate,
-                "remove the predictor's error on the initial plan (see refold fold --help)");
-  cmd->add_flag("--reference", a->reference,
-                "remove the predictor's error on a simulated rollout of the plan at every check "
-                "(see refold fold --help)")
-      ->excludes("--calibrate");
   cmd->add_flag("--skip-paper", a->skip_paper,
-                "leave out the third fold, the paper's pipeline with the compact nets (rgbd "
-                "estimate through VtM, learned predictor, CEM, trigger 0.003)");
-  cmd->callback([a]() {
+                "leave out the third fold, through the paper's pipeline; default: off");
+  cmd->add_flag("--calibrate", a->calibrate,
+                "take the predictor's error on the initial plan as its bias; default: off")
+      ->group("Diagnostics and experiments");
+  cmd->add_flag("--reference", a->reference,
+                "at every check, take the predictor's error on the robot's simulated rollout as "
+                "its bias; default: off")
+      ->excludes("--calibrate")
+      ->group("Diagnostics and experiments");
+  cmd->callback([a, cmd]() {
     const auto t0 = std::chrono::steady_clock::now();
+    ResolvePipeline(*cmd, &a->pipe);
     correct::FoldOptions o;
+    ApplyPipeline(a->pipe.chosen, &o);
     o.scenario = correct::ParseScenario(a->scenario);
-    o.estimate = correct::ParseEstimateKind(a->estimate);
-    o.planner = correct::ParsePlannerKind(a->planner);
-    o.optimizer.method = correct::ParseMethod(a->optimizer);
     o.calibration = correct::CalibrationFromFlags(a->calibrate, a->reference);
-    if (!(a->threshold > 0) || !std::isfinite(a->threshold)) {
-      throw InputError("--threshold must be a finite number > 0");
-    }
-    o.SetTrigger(a->threshold);
-    if (o.planner == correct::PlannerKind::kSim) {
-      o.identify_friction = true;
-      o.optimizer.one_step = true;
-    }
     o.Validate();
+    const double threshold = o.controller.threshold;
+    const std::string estimate = a->pipe.chosen.estimate;
     const Manipulation m = Manipulation::Parse(a->manipulation);
     std::vector<DemoRun> runs(2);
     runs[0] = {"with correction", o, {}, {}, cv::Scalar(200, 80, 0), false};
@@ -123,10 +129,8 @@ void AddDemo(CLI::App& app) {
     runs[1].options.controller.correct = false;
     if (!a->skip_paper) {
       correct::FoldOptions paper;
+      ApplyPipeline(PipelineNamed("paper"), &paper);
       paper.scenario = o.scenario;
-      paper.estimate = correct::EstimateKind::kRgbd;
-      paper.planner = correct::PlannerKind::kNet;
-      paper.optimizer.method = correct::Method::kCem;
       runs.push_back({"paper's pipeline, with correction", paper, {}, {}, {}, false});
     }
     bool need_vtm = false;
@@ -163,14 +167,14 @@ void AddDemo(CLI::App& app) {
     }
     WritePng((out / "errors.png").string(),
              correct::PlotErrors(series, o.controller.threshold,
-                                 "scenario " + a->scenario + ", estimate " + a->estimate));
+                                 "scenario " + a->scenario + ", estimate " + estimate));
     WritePng((out / "filmstrip_with.png").string(),
              correct::Filmstrip(runs[0].result, goal, 5, "with correction"));
     WritePng((out / "filmstrip_without.png").string(),
              correct::Filmstrip(runs[1].result, goal, 5, "without correction"));
-    RenderOptions rop;
-    rop.extent = 0.40;
-    rop.fixed_centre = true;
+    std::vector<Points> shown = {goal};
+    for (const auto& r : runs) shown.push_back(r.result.outcome);
+    RenderOptions rop = FrameAll(shown);
     rop.title = "goal";
     std::vector<cv::Mat> panels = {RenderMeshPanels(goal, rop)};
     for (const auto& r : runs) {
@@ -203,9 +207,9 @@ void AddDemo(CLI::App& app) {
        << "** (push: the table moves 3 cm along the fold direction from frame 10 to half the "
        << "motion). The goal is the same fold simulated without disturbance; models `"
        << a->models << "`.\n\n"
-       << "- **with / without correction**: estimate **" << a->estimate << "** ("
+       << "- **with / without correction**: estimate **" << estimate << "** ("
        << EstimateWords(o.estimate) << "); planner: " << PlannerWords(o) << "; trigger MSE > "
-       << a->threshold << (a->threshold != 0.003 ? " (the paper's: 0.003)" : "") << ".\n";
+       << threshold << (threshold != 0.003 ? " (the paper's: 0.003)" : "") << ".\n";
     if (runs.size() > 2) {
       md << "- **paper's pipeline**: estimate rgbd (" << EstimateWords(correct::EstimateKind::kRgbd)
          << "); planner: " << PlannerWords(runs[2].options)
@@ -239,8 +243,8 @@ void AddDemo(CLI::App& app) {
     html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>refold demo</title></head>"
          << "<body style=\"font-family:sans-serif;max-width:1300px\"><h1>refold demo</h1>"
          << "<p>Manipulation <code>" << m.ToString() << "</code>, scenario <b>" << a->scenario
-         << "</b>; estimate <b>" << a->estimate << "</b> (" << EstimateWords(o.estimate)
-         << "); planner: " << PlannerWords(o) << "; trigger MSE &gt; " << a->threshold << ".</p>"
+         << "</b>; estimate <b>" << estimate << "</b> (" << EstimateWords(o.estimate)
+         << "); planner: " << PlannerWords(o) << "; trigger MSE &gt; " << threshold << ".</p>"
          << "<table border=1 cellpadding=4><tr><th></th>";
     for (const auto& r : runs) html << "<th>" << r.label << "</th>";
     html << "</tr><tr><td>outcome error (cloth lengths)</td>";

@@ -16,10 +16,11 @@ expect_error "fold goal NaN" "nan.ply" "${fold[@]}" --goal "$tmp/nan.ply" --mode
 expect_error "fold goal missing" "missing.ply" "${fold[@]}" --goal "$tmp/missing.ply" --models "$tmp/none"
 expect_error "fold unknown scenario" "unknown scenario 'wind'" "${fold[@]}" --goal "$tmp/flat.ply" --scenario wind --models "$tmp/none"
 expect_error "fold unknown estimate" "unknown estimate path" "${fold[@]}" --goal "$tmp/flat.ply" --estimate lidar --models "$tmp/none"
-expect_error "fold identify friction without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --identify-friction --models "$tmp/none"
-expect_error "fold mid-course without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --mid-course --models "$tmp/none"
-expect_error "fold oracle without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --oracle --models "$tmp/none"
+expect_error "fold identify friction without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --planner net --identify-friction --models "$tmp/none"
+expect_error "fold mid-course without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline paper --mid-course --models "$tmp/none"
+expect_error "fold oracle without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline paper --oracle --models "$tmp/none"
 expect_error "fold oracle with identify friction" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --planner sim --oracle --identify-friction --models "$tmp/none"
+expect_error "fold unknown pipeline" "expected best or paper" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline fast --models "$tmp/none"
 expect_error "fold bad --correct" "--correct must be on or off" "${fold[@]}" --goal "$tmp/flat.ply" --correct maybe --models "$tmp/none"
 expect_error "fold bad manipulation" "manipulation" "$refold" fold --manipulation "1 2" --goal "$tmp/flat.ply" --models "$tmp/none" --out "$tmp/o"
 expect_error "fold missing models names the command" "refold train predictor" "${fold[@]}" --goal "$tmp/flat.ply" --models "$tmp/none"
@@ -28,7 +29,7 @@ expect_error "fold negative total trust region" "max_total_release_shift" "${fol
 expect_error "fold --reference with --calibrate" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --reference --calibrate --models "$tmp/none"
 expect_error "fold negative --cem-mid-sigma" "cem_sigma_mid" "${fold[@]}" --goal "$tmp/flat.ply" --cem-mid-sigma -0.1 --models "$tmp/none"
 expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --goal "$tmp/flat.ply" --planner oracle --models "$tmp/none"
-expect_error "fold zero threshold" "threshold must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
+expect_error "fold zero threshold" "--threshold must be a finite number > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
 expect_error "fold negative time limit" "time_limit_s must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
 expect_error "fold zero rollout threads" "rollout_threads must be in" "${fold[@]}" --goal "$tmp/flat.ply" --rollout-threads 0 --models "$tmp/none"
 expect_error "fold --realtime-speedup without --realtime" "needs --realtime" "${fold[@]}" --goal "$tmp/flat.ply" --realtime-speedup 2 --models "$tmp/none"
@@ -63,11 +64,12 @@ PY
     fail "fold with the committed models (stderr: $(cat "$tmp/err"))"
   fi
   if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
-       --reference --audit --optimizer cem --models "$src/models" --out "$tmp/g" >"$tmp/out" 2>"$tmp/err"; then
+       --pipeline paper --estimate sim --reference --audit --optimizer cem --models "$src/models" --out "$tmp/g" >"$tmp/out" 2>"$tmp/err"; then
     python3 - "$tmp/g/log.json" <<'PY' && pass "fold --reference --audit logs its calibration and audits every correction" || fail "fold --reference --audit log"
 import json, sys
 j = json.load(open(sys.argv[1]))
 assert j["calibration"] == "reference" and j["comparison"]["calibration"] == "reference"
+assert j["pipeline"] == "paper" and j["planner"] == "net" and j["estimate"] == "sim", j
 for c in j["checks"]:
     assert ("audit_error_old" in c) == c["corrected"], c
     if c["corrected"]:
@@ -76,24 +78,47 @@ PY
   else
     fail "fold --reference --audit (stderr: $(cat "$tmp/err"))"
   fi
+  # no flags (above) is the best pipeline: the same run as its five flags spelled out
   if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
-       --estimate rgbd-model --planner sim --models "$src/models" --out "$tmp/rm" >"$tmp/out" 2>"$tmp/err"; then
-    python3 - "$tmp/rm/log.json" <<'PY' && pass "fold --estimate rgbd-model tracks the cloth from its RGBD points" || fail "fold --estimate rgbd-model log"
-import json, sys
-j = json.load(open(sys.argv[1]))
-assert j["estimate"] == "rgbd-model", j["estimate"]
-errors = [c["estimate_error"] for c in j["checks"]]
+       --estimate rgbd-model --planner sim --identify-friction --one-step --threshold 0.001 \
+       --models "$src/models" --out "$tmp/rm" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/rm" "$tmp/f" <<'PY' && pass "fold with no flags is the five-flag best pipeline, tracking the cloth from its RGBD points" || fail "fold default pipeline"
+import json, os, sys
+spelled, default = (json.load(open(os.path.join(d, "log.json"))) for d in sys.argv[1:])
+for j in (spelled, default):
+    assert j["pipeline"] == "best" and j["estimate"] == "rgbd-model" and j["planner"] == "sim", j
+    assert j["identify_friction"] and j["one_step"] and j["threshold"] == 0.001, j
+errors = [c["estimate_error"] for c in spelled["checks"]]
 # a few millimetres on the 24 cm cloth; the VtM path is off by 0.15-0.46 here
 assert errors and max(errors) < 0.03, errors
+def outcome(j):
+    return [(c["frame"], c["predicted_error"], c["corrected"], c["estimate_error"]) for c in j["checks"]]
+assert outcome(spelled) == outcome(default) and spelled["outcome_error"] == default["outcome_error"]
+assert spelled["comparison"]["outcome_error"] == default["comparison"]["outcome_error"]
+meshes = [open(os.path.join(d, "outcome.ply"), "rb").read() for d in sys.argv[1:]]
+assert meshes[0] == meshes[1]
 PY
   else
-    fail "fold --estimate rgbd-model (stderr: $(cat "$tmp/err"))"
+    fail "fold five-flag best pipeline (stderr: $(cat "$tmp/err"))"
   fi
-  # realtime: the frame-0 check prepares the planner's Jacobian through the CLI (session 12's
-  # never reached the planner), so the first later correction is one rollout; one check at a time
+  # --pipeline paper: rendered RGBD through VtM, the learned predictor, Adam, trigger 0.003
+  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
+       --pipeline paper --models "$src/models" --out "$tmp/paper" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/paper/log.json" <<'PY' && pass "fold --pipeline paper runs the paper's configuration" || fail "fold --pipeline paper"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["pipeline"] == "paper" and j["estimate"] == "rgbd" and j["planner"] == "net", j
+assert j["optimizer"] == "adam" and j["threshold"] == 0.003, j
+assert not j["identify_friction"] and not j["one_step"] and j["calibration"] == "off", j
+PY
+  else
+    fail "fold --pipeline paper (stderr: $(cat "$tmp/err"))"
+  fi
+  # realtime: the frame-0 check prepares the planner's Jacobian through the CLI, so the first
+  # later correction is one rollout; one check at a time
   if "$refold" sim --manipulation "1 1 nan nan -0.6 0" --out "$tmp/own" >/dev/null 2>&1 &&
      "$refold" fold --goal "$tmp/own/final.ply" --manipulation "1 1 nan nan -0.6 0" --scenario push \
-       --planner sim --one-step --threshold 0.0005 --realtime --models "$src/models" \
+       --estimate sim --no-identify-friction --threshold 0.0005 --realtime --models "$src/models" \
        --out "$tmp/rt" >"$tmp/out" 2>"$tmp/err"; then
     python3 - "$tmp/rt/log.json" <<'PY' && pass "fold --realtime prepares at frame 0 and checks one at a time" || fail "fold --realtime log"
 import json, sys
@@ -168,6 +193,23 @@ assert "--goal-frame world" in md and "--correct off" in md and "goal frame **wo
 PY
     else
       fail "eval correction --correct off --goal-frame world (stderr: $(tail -2 "$tmp/err"))"
+    fi
+    # the report names its pipeline: nothing for the best (the default), one word for the paper's
+    if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
+         --pipeline paper --correct off --out "$tmp/t4paper" >"$tmp/out" 2>"$tmp/err"; then
+      python3 - "$tmp/t4paper" "$tmp/new/dir/t4" <<'PY' && pass "eval correction --pipeline paper records the paper's configuration" || fail "eval correction --pipeline paper"
+import json, sys
+paper, best = (json.load(open(p + ".json"))["settings"] for p in sys.argv[1:])
+assert (paper["estimate"], paper["planner"], paper["optimizer"], paper["threshold"]) == ("rgbd", "net", "adam", 0.003), paper
+assert not paper["identify_friction"] and not paper["one_step"], paper
+assert (best["estimate"], best["planner"], best["threshold"]) == ("rgbd-model", "sim", 0.001), best
+assert best["identify_friction"] and best["one_step"] and best["fit_accept_ratio"] == 0.6, best
+commands = [open(p + ".md").read().split("`")[1] for p in sys.argv[1:]]
+assert "--pipeline paper" in commands[0] and "--estimate" not in commands[0], commands[0]
+assert "--pipeline" not in commands[1] and "--planner" not in commands[1], commands[1]
+PY
+    else
+      fail "eval correction --pipeline paper (stderr: $(tail -2 "$tmp/err"))"
     fi
     # one run of the table redone alone: the same sequence, perturbation and outcome
     seq=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["runs"][0]["sequence"])' "$tmp/new/dir/t4.json")

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CLI tests of `refold correct` (one check of the online cycle on a given shape, for a robot's
 # own loop): bad input exits 2 with one clear line; with the simulator planner, a goal the plan
-# reaches is left alone and a goal it misses gets motions that reach it.
+# reaches is left alone and a goal it misses gets motions that reach it; no flags is the best
+# pipeline, --pipeline paper the paper's.
 source "$(dirname "$0")/lib.sh"
 
 "$refold" correct --help >/dev/null && pass "correct --help" || fail "correct --help"
@@ -26,17 +27,18 @@ expect_error "correct grasp outside the cloth" "outside the cloth" "$refold" cor
   --grasp "1.5 1 nan nan" --motions "$tmp/plan.json" --goal "$tmp/flat.ply" --out "$tmp/o"
 expect_error "correct unknown planner" "unknown planner 'best'" "${c[@]}" --goal "$tmp/flat.ply" --planner best --out "$tmp/o"
 expect_error "correct --one-step without the sim planner" "--one-step needs --planner sim" "${c[@]}" \
-  --goal "$tmp/flat.ply" --one-step --out "$tmp/o"
+  --goal "$tmp/flat.ply" --planner net --one-step --out "$tmp/o"
 expect_error "correct --optimizer with the sim planner" "--optimizer is the learned predictor's" "${c[@]}" \
   --goal "$tmp/flat.ply" --planner sim --optimizer cem --out "$tmp/o"
 expect_error "correct --material with the learned predictor" "--material needs --planner sim" "${c[@]}" \
-  --goal "$tmp/flat.ply" --material tshirt --out "$tmp/o"
+  --goal "$tmp/flat.ply" --pipeline paper --material tshirt --out "$tmp/o"
 expect_error "correct zero threshold" "--threshold must be a finite number > 0" "${c[@]}" --goal "$tmp/flat.ply" \
   --threshold 0 --out "$tmp/o"
+expect_error "correct unknown pipeline" "expected best or paper" "${c[@]}" --goal "$tmp/flat.ply" --pipeline fast --out "$tmp/o"
 expect_error "correct unknown goal frame" "world or cloth" "${c[@]}" --goal "$tmp/flat.ply" --goal-frame table --out "$tmp/o"
 expect_error "correct negative --settle" "--settle must be >= 0" "${c[@]}" --goal "$tmp/flat.ply" --settle -1 --out "$tmp/o"
 expect_error "correct missing models names the command" "refold train predictor" "${c[@]}" --goal "$tmp/flat.ply" \
-  --models "$tmp/none" --out "$tmp/o"
+  --pipeline paper --models "$tmp/none" --out "$tmp/o"
 [ ! -e "$tmp/o/motions.json" ] && pass "bad input writes no motions" || fail "bad input wrote motions.json"
 
 # the plan's own outcome, and the outcome of a longer fold, as goals
@@ -61,13 +63,14 @@ else
   fail "correct on a reached goal (stderr: $(cat "$tmp/err"))"
 fi
 
-if "${c[@]}" --goal "$tmp/far/final.ply" --planner sim --out "$tmp/fix" --json >"$tmp/out" 2>"$tmp/err"; then
+if "${c[@]}" --goal "$tmp/far/final.ply" --planner sim --no-one-step --out "$tmp/fix" --json >"$tmp/out" 2>"$tmp/err"; then
   python3 - "$tmp/fix" "$tmp/plan.json" "$tmp/out" <<'PY' && pass "correct moves the release point towards a goal the plan misses" || fail "correct on a missed goal"
 import json, os, sys
 d, plan = sys.argv[1], json.load(open(sys.argv[2]))
 j = json.load(open(os.path.join(d, "decision.json")))
 assert json.load(open(sys.argv[3])) == j  # --json prints the decision
 assert j["triggered"] and j["corrected"] and j["correction"]["rollouts"] >= 3, j
+assert not j["one_step"] and j["threshold"] == 0.001, j
 assert j["predicted_mse_after"] < 0.5 * j["predicted_mse"], j
 # the goal's fold reaches 0.3 x 0.12 m further along -x (its y shift is small, and in the cloth
 # frame the shape decides it, not where the cloth lies)
@@ -124,12 +127,32 @@ else
   fail "correct --settle (stderr: $(cat "$tmp/err"))"
 fi
 
+# no flags: the best pipeline, the same decision as its three flags spelled out
+if "${c[@]}" --goal "$tmp/far/final.ply" --out "$tmp/best" >"$tmp/out" 2>"$tmp/err" &&
+   "${c[@]}" --goal "$tmp/far/final.ply" --planner sim --one-step --threshold 0.001 \
+     --out "$tmp/spelled" >"$tmp/out" 2>"$tmp/err"; then
+  python3 - "$tmp/best" "$tmp/spelled" <<'PY' && pass "correct with no flags is --planner sim --one-step --threshold 0.001" || fail "correct default pipeline"
+import json, os, sys
+a, b = (json.load(open(os.path.join(d, "decision.json"))) for d in sys.argv[1:])
+assert a["pipeline"] == "best" and a["planner"] == "sim" and a["one_step"] and a["threshold"] == 0.001, a
+assert a["corrected"], a
+for j in (a, b):
+    j.pop("predict_s"); j["correction"].pop("time_s"); j["correction"].pop("cpu_s")
+assert a == b, (a, b)
+m = [open(os.path.join(d, "motions.json")).read() for d in sys.argv[1:]]
+assert m[0] == m[1]
+PY
+else
+  fail "correct default pipeline (stderr: $(cat "$tmp/err"))"
+fi
+
 if [ -f "$src/models/predictor/model.json" ]; then
-  if "${c[@]}" --goal "$tmp/far/final.ply" --models "$src/models" --optimizer cem --force \
+  if "${c[@]}" --goal "$tmp/far/final.ply" --models "$src/models" --pipeline paper --optimizer cem --force \
        --out "$tmp/net" >"$tmp/out" 2>"$tmp/err"; then
     python3 - "$tmp/net/decision.json" <<'PY' && pass "correct with the learned predictor and CEM" || fail "correct --planner net"
 import json, sys
 j = json.load(open(sys.argv[1]))
+assert j["pipeline"] == "paper" and j["threshold"] == 0.003 and not j["one_step"], j
 assert j["planner"] == "net" and j["optimizer"] == "cem" and j["correction"]["method"] == "cem", j
 # CEM keeps the incumbent: never worse than the plan it was given
 assert j["corrected"] and j["predicted_mse_after"] <= j["predicted_mse"] + 1e-9, j

@@ -1,0 +1,99 @@
+#include "cli/pipeline.h"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace refold::cli {
+
+Pipeline PipelineNamed(const std::string& name) {
+  if (name == "best") return {"rgbd-model", "sim", "adam", true, true, 0.001};
+  if (name == "paper") return {"rgbd", "net", "adam", false, false, 0.003};
+  throw InputError("--pipeline: expected best or paper, got '" + name + "'");
+}
+
+bool Given(const CLI::App& cmd, const std::string& name) {
+  const CLI::Option* o = cmd.get_option_no_throw(name);
+  return o != nullptr && o->count() > 0;
+}
+
+void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope) {
+  const bool fold = scope == PipelineScope::kFold;
+  cmd->add_option("--pipeline", a->pipeline,
+                  std::string("best: ") +
+                      (fold ? "--estimate rgbd-model --planner sim --identify-friction "
+                            : "--planner sim ") +
+                      "--one-step --threshold 0.001 | paper: " +
+                      (fold ? "--estimate rgbd " : "") +
+                      "--planner net --optimizer adam --threshold 0.003")
+      ->capture_default_str();
+  Pipeline& c = a->chosen;
+  if (fold) {
+    cmd->add_option("--estimate", c.estimate,
+                    "sim (the simulator's mesh) | rgbd (rendered RGBD -> perception -> VtM + "
+                    "refinement) | rgbd-model (rendered RGBD -> perception -> the robot's "
+                    "simulator fitted to the points); default: from --pipeline");
+  }
+  cmd->add_option("--planner", c.planner,
+                  "net (the learned predictor) | sim (the robot's simulator, Gauss-Newton on the "
+                  "release points); default: from --pipeline");
+  cmd->add_option("--optimizer", c.optimizer,
+                  "with --planner net: adam | cem; default: adam");
+  if (fold) {
+    cmd->add_flag("--identify-friction,!--no-identify-friction", c.identify_friction,
+                  "with --planner sim: identify the cloth-table friction online; default: from "
+                  "--pipeline");
+  }
+  cmd->add_flag("--one-step,!--no-one-step", c.one_step,
+                "with --planner sim: one Gauss-Newton step per correction, checked by one "
+                "rollout; default: from --pipeline");
+  cmd->add_option("--threshold", c.threshold,
+                  "trigger: predicted MSE to the goal, normalized units^2; the correction aims "
+                  "under half of it; default: from --pipeline (best 0.001, paper 0.003)");
+}
+
+void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a) {
+  const Pipeline p = PipelineNamed(a->pipeline);
+  Pipeline& c = a->chosen;
+  if (!Given(cmd, "--estimate")) c.estimate = p.estimate;
+  if (!Given(cmd, "--planner")) c.planner = p.planner;
+  if (!Given(cmd, "--optimizer")) c.optimizer = p.optimizer;
+  const bool sim = c.planner == "sim";
+  if (!Given(cmd, "--identify-friction")) c.identify_friction = p.identify_friction && sim;
+  if (!Given(cmd, "--one-step")) c.one_step = p.one_step && sim;
+  if (!Given(cmd, "--threshold")) c.threshold = p.threshold;
+}
+
+void ApplyPipeline(const Pipeline& p, correct::FoldOptions* o) {
+  if (!p.estimate.empty()) o->estimate = correct::ParseEstimateKind(p.estimate);
+  o->planner = correct::ParsePlannerKind(p.planner);
+  o->optimizer.method = correct::ParseMethod(p.optimizer);
+  o->identify_friction = p.identify_friction;
+  o->optimizer.one_step = p.one_step;
+  if (!(p.threshold > 0 && std::isfinite(p.threshold))) {
+    throw InputError("--threshold must be a finite number > 0");
+  }
+  o->SetTrigger(p.threshold);
+}
+
+std::string PipelineCommandText(const PipelineArgs& a) {
+  const Pipeline p = PipelineNamed(a.pipeline);
+  const Pipeline& c = a.chosen;
+  const bool sim = c.planner == "sim";
+  std::ostringstream s;
+  s << std::setprecision(6);
+  if (a.pipeline != "best") s << " --pipeline " << a.pipeline;
+  if (c.estimate != p.estimate) s << " --estimate " << c.estimate;
+  if (c.planner != p.planner) s << " --planner " << c.planner;
+  if (c.optimizer != p.optimizer) s << " --optimizer " << c.optimizer;
+  if (c.identify_friction != (p.identify_friction && sim)) {
+    s << (c.identify_friction ? " --identify-friction" : " --no-identify-friction");
+  }
+  if (c.one_step != (p.one_step && sim)) s << (c.one_step ? " --one-step" : " --no-one-step");
+  if (c.threshold != p.threshold) s << " --threshold " << c.threshold;
+  return s.str();
+}
+
+}  // namespace refold::cli

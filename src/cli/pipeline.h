@@ -1,0 +1,54 @@
+#pragma once
+// The options that choose the fold pipeline, declared once for `refold fold`, `refold eval
+// correction`, `refold demo` and `refold correct`. `--pipeline best` (the default) is refold's
+// best measured configuration, `--pipeline paper` the paper's; an explicit flag overrides the
+// pipeline's choice of that option (docs/correction.md, "Pipelines").
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "correct/fold.h"
+
+namespace refold::cli {
+
+/// What a pipeline chooses.
+struct Pipeline {
+  std::string estimate, planner, optimizer;
+  bool identify_friction = false, one_step = false;  ///< applied with the sim planner only
+  double threshold = 0;
+};
+
+/// "best": rgbd-model, sim planner, friction identified, one step, trigger 0.001;
+/// "paper": rgbd (VtM + refinement), learned predictor, Adam, trigger 0.003.
+/// InputError for another name.
+Pipeline PipelineNamed(const std::string& name);
+
+/// The chosen pipeline and its choices after ResolvePipeline.
+struct PipelineArgs {
+  std::string pipeline = "best";
+  Pipeline chosen;
+};
+
+/// kFold: fold, eval correction, demo (all options); kCheck: `refold correct`, one check on a
+/// given shape (no --estimate, no --identify-friction).
+enum class PipelineScope { kFold, kCheck };
+
+/// Declares --pipeline, --estimate (kFold), --planner, --optimizer, --identify-friction (kFold),
+/// --one-step and --threshold on `cmd`.
+void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope);
+
+/// After parsing: each choice not given on the command line takes the pipeline's value; with
+/// a planner other than sim, identify-friction and one-step are off unless given.
+void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a);
+
+/// Sets the estimate, planner, optimizer, friction identification, one-step and trigger of `o`.
+void ApplyPipeline(const Pipeline& p, correct::FoldOptions* o);
+
+/// The command-line text that selects `a`: " --pipeline paper" for the paper's, then each
+/// choice that differs from the pipeline's.
+std::string PipelineCommandText(const PipelineArgs& a);
+
+/// Whether `name` was given on `cmd`'s command line (false for an option `cmd` lacks).
+bool Given(const CLI::App& cmd, const std::string& name);
+
+}  // namespace refold::cli
