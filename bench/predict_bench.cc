@@ -10,6 +10,7 @@ namespace refold::predict {
 namespace {
 
 PredictorConfig Config(int64_t preset) {
+  if (preset == 2) return PredictorConfig::Vertex();
   return preset == 0 ? PredictorConfig::Compact() : PredictorConfig::Paper();
 }
 
@@ -23,9 +24,9 @@ void BM_FinalShape(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(p.Final(shape, m));
   state.SetLabel(p.config().preset);
 }
-// args: preset (0 compact, 1 paper), frames, batch
-BENCHMARK(BM_FinalShape)->Args({0, 100, 1})->Args({1, 100, 1})->Args({0, 100, 32})
-    ->Args({1, 100, 32})->Unit(benchmark::kMillisecond);
+// args: preset (0 compact, 1 paper, 2 vertex), frames, batch
+BENCHMARK(BM_FinalShape)->Args({0, 100, 1})->Args({1, 100, 1})->Args({2, 100, 1})
+    ->Args({0, 100, 32})->Args({1, 100, 32})->Args({2, 100, 32})->Unit(benchmark::kMillisecond);
 
 void BM_Gradient(benchmark::State& state) {
   nn::ApplyThreadingPolicy();
@@ -41,7 +42,7 @@ void BM_Gradient(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(p.FinalGradient(shape, m, loss).grad);
   state.SetLabel(p.config().preset);
 }
-BENCHMARK(BM_Gradient)->Args({0, 200, 1})->Args({0, 200, 32})->Args({1, 200, 1})
+BENCHMARK(BM_Gradient)->Args({0, 200, 1})->Args({0, 200, 32})->Args({2, 200, 1})->Args({2, 200, 32})->Args({1, 200, 1})
     ->Args({1, 200, 32})->Unit(benchmark::kMillisecond);
 
 }  // namespace

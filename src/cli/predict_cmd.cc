@@ -5,7 +5,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
+
+#include <opencv2/imgproc.hpp>
 
 #include "cli/command.h"
 #include "core/atomic_file.h"
@@ -139,9 +143,12 @@ void AddEvalPrediction(CLI::App& app) {
                      "batch-1 prediction of the final shape on this CPU (1 thread).\n\n"
                      "\"Nothing moves\" is the error of taking the start shape s_i as the "
                      "prediction of s_{i+n} on the same test starts: a net that does not beat it "
-                     "has not learned what the hands do.\n\n"
-                     "| n_frames | test error (sd) / median | nothing moves (test) | train error | "
-                     "time | paper test / train / time |\n|---|---|---|---|---|---|\n";
+                     "has not learned what the hands do. \"Kinematic\" moves each held vertex "
+                     "with its hand (the summed motions) and leaves every other vertex where it "
+                     "was.\n\n"
+                     "| n_frames | test error (sd) / median | nothing moves (test) | kinematic "
+                     "(test) | train error | time | paper test / train / time |\n"
+                     "|---|---|---|---|---|---|---|\n";
     int row = 0;
     for (int h : {50, 100, 200}) {
       auto te = predict::EvaluateHorizon(predictor, test, h, a->seed);
@@ -153,12 +160,15 @@ void AddEvalPrediction(CLI::App& app) {
                           {"test_median", te.median},  {"train_sd", tr.stddev},
                           {"time_median_ms", te.time_median_ms},
                           {"test_nothing_moves", te.still_mean},
+                          {"test_kinematic", te.kinematic_mean},
                           {"paper", {{"test", paper[row][0]}, {"train", paper[row][1]},
                                      {"time_ms", paper[row][2]}}}};
       char line[256];
       std::snprintf(line, sizeof line,
-                    "| %d | %.4f (%.4f) / %.4f | %.4f | %.4f | %.1f ms | %.3f / %.3f / %.1f ms |\n",
-                    h, te.mean, te.stddev, te.median, te.still_mean, tr.mean, te.time_ms,
+                    "| %d | %.4f (%.4f) / %.4f | %.4f | %.4f | %.4f | %.1f ms | %.3f / %.3f / "
+                    "%.1f ms |\n",
+                    h, te.mean, te.stddev, te.median, te.still_mean, te.kinematic_mean, tr.mean,
+                    te.time_ms,
                     paper[row][0], paper[row][1], paper[row][2]);
       md += line;
       std::fputs(line, stdout);
@@ -208,6 +218,149 @@ void AddEvalPrediction(CLI::App& app) {
   });
 }
 
+
+// A training run's validation curve: (samples seen = step x batch, validation MSE) per epoch.
+struct Curve {
+  std::string label;
+  std::vector<double> samples, val;
+};
+
+Curve ReadCurve(const std::string& dir) {
+  Curve c;
+  c.label = fs::path(dir).lexically_normal().filename().string();
+  if (c.label.empty()) c.label = fs::path(dir).lexically_normal().parent_path().filename();
+  std::ifstream in(fs::path(dir) / "train_log.csv");
+  if (!in) throw InputError(dir + ": no train_log.csv");
+  double batch = 16;
+  std::ifstream mj(fs::path(dir) / "model.json");
+  if (mj) {
+    try {
+      auto j = nlohmann::json::parse(mj);
+      batch = j.at("training").value("batch", 16.0);
+    } catch (const nlohmann::json::exception&) {
+      throw InputError(dir + "/model.json: not JSON with a training section");
+    }
+  }
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> cols;
+  {
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) cols.push_back(f);
+  }
+  auto col = [&](const std::string& name) {
+    for (size_t k = 0; k < cols.size(); ++k) {
+      if (cols[k] == name) return static_cast<int>(k);
+    }
+    throw InputError(dir + "/train_log.csv: no column " + name);
+  };
+  const int step = col("step"), val = col("val_loss");
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    for (std::string f; std::getline(ss, f, ',');) v.push_back(std::atof(f.c_str()));
+    if (static_cast<int>(v.size()) <= std::max(step, val)) continue;
+    if (v[step] > 0 && v[val] > 0) {
+      c.samples.push_back(v[step] * batch);
+      c.val.push_back(v[val]);
+    }
+  }
+  if (c.samples.empty()) throw InputError(dir + "/train_log.csv: no epochs logged");
+  return c;
+}
+
+// Log-log plot of the curves (OpenCV drawing; decade grid with 2 and 5 ticks).
+cv::Mat PlotCurves(const std::vector<Curve>& curves, const std::string& title) {
+  const int w = 900, h = 560, left = 90, right = 230, top = 50, bottom = 70;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  double x0 = 1e300, x1 = 0, y0 = 1e300, y1 = 0;
+  for (const auto& c : curves) {
+    for (size_t k = 0; k < c.samples.size(); ++k) {
+      x0 = std::min(x0, c.samples[k]);
+      x1 = std::max(x1, c.samples[k]);
+      y0 = std::min(y0, c.val[k]);
+      y1 = std::max(y1, c.val[k]);
+    }
+  }
+  double lx0 = std::floor(std::log10(x0)), lx1 = std::ceil(std::log10(x1));
+  double ly0 = std::floor(std::log10(y0)), ly1 = std::ceil(std::log10(y1));
+  if (lx1 <= lx0) lx1 = lx0 + 1;
+  if (ly1 <= ly0) ly1 = ly0 + 1;
+  auto px = [&](double x) {
+    return left + static_cast<int>((std::log10(x) - lx0) / (lx1 - lx0) * (w - left - right));
+  };
+  auto py = [&](double y) {
+    return h - bottom - static_cast<int>((std::log10(y) - ly0) / (ly1 - ly0) * (h - top - bottom));
+  };
+  const cv::Scalar grid(225, 225, 225), ink(0, 0, 0);
+  auto label = [&](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return std::string(b);
+  };
+  for (double d = lx0; d <= lx1; ++d) {
+    for (double m : {1.0, 2.0, 5.0}) {
+      double x = m * std::pow(10.0, d);
+      if (std::log10(x) > lx1 + 1e-9) break;
+      cv::line(img, {px(x), top}, {px(x), h - bottom}, grid, 1);
+      cv::putText(img, label(x), {px(x) - 18, h - bottom + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.42,
+                  ink, 1, cv::LINE_AA);
+    }
+  }
+  for (double d = ly0; d <= ly1; ++d) {
+    for (double m : {1.0, 2.0, 5.0}) {
+      double y = m * std::pow(10.0, d);
+      if (std::log10(y) > ly1 + 1e-9) break;
+      cv::line(img, {left, py(y)}, {w - right, py(y)}, grid, 1);
+      cv::putText(img, label(y), {8, py(y) + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.42, ink, 1,
+                  cv::LINE_AA);
+    }
+  }
+  cv::rectangle(img, {left, top}, {w - right, h - bottom}, ink, 1);
+  cv::putText(img, "training samples seen (windows = steps x batch)",
+              {left + 80, h - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, ink, 1, cv::LINE_AA);
+  cv::putText(img, "validation MSE (normalized units^2)", {8, top - 12},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, ink, 1, cv::LINE_AA);
+  cv::putText(img, title, {left + 200, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.55, ink, 1, cv::LINE_AA);
+  const cv::Scalar colours[] = {{200, 60, 20}, {20, 140, 20}, {20, 20, 200}, {150, 20, 150},
+                                {20, 150, 170}, {100, 100, 100}};
+  for (size_t c = 0; c < curves.size(); ++c) {
+    const cv::Scalar col = colours[c % 6];
+    std::vector<cv::Point> pts;
+    for (size_t k = 0; k < curves[c].samples.size(); ++k) {
+      pts.push_back({px(curves[c].samples[k]), py(curves[c].val[k])});
+    }
+    cv::polylines(img, pts, false, col, 2, cv::LINE_AA);
+    for (const auto& p : pts) cv::circle(img, p, 3, col, -1, cv::LINE_AA);
+    const int ly = top + 20 + 24 * static_cast<int>(c);
+    cv::line(img, {w - right + 12, ly - 4}, {w - right + 36, ly - 4}, col, 2, cv::LINE_AA);
+    cv::putText(img, curves[c].label, {w - right + 42, ly}, cv::FONT_HERSHEY_SIMPLEX, 0.45, ink,
+                1, cv::LINE_AA);
+  }
+  return img;
+}
+
+void AddPredictionCurve(CLI::App& app) {
+  CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
+  auto* cmd = ev->add_subcommand(
+      "prediction-curve",
+      "Learning curves of predictor trainings: validation MSE against samples seen, log-log PNG");
+  auto runs = std::make_shared<std::vector<std::string>>();
+  auto out = std::make_shared<std::string>();
+  auto title = std::make_shared<std::string>("predictor: validation MSE vs samples seen");
+  cmd->add_option("--run", *runs, "training folder (train_log.csv, model.json); repeatable")
+      ->required();
+  cmd->add_option("--out", *out, "PNG to write")->required();
+  cmd->add_option("--title", *title, "title line");
+  cmd->callback([=] {
+    std::vector<Curve> curves;
+    for (const auto& r : *runs) curves.push_back(ReadCurve(r));
+    EnsureParentDirectory(*out);
+    WritePng(*out, PlotCurves(curves, *title));
+    std::printf("wrote %s (%zu curves)\n", out->c_str(), curves.size());
+  });
+}
+
 void AddBenchPredict(CLI::App& app) {
   CLI::App* bench = Group(app, "bench", "Measure speed on this machine");
   auto* cmd = bench->add_subcommand("predict", "Speed of the shape-transition predictor");
@@ -217,14 +370,14 @@ void AddBenchPredict(CLI::App& app) {
   auto model = std::make_shared<std::string>();
   cmd->add_flag("--json", *json, "print JSON");
   cmd->add_option("--model", *model, "also time this (trained) model folder");
-  cmd->add_option("--preset", *preset, "compact, paper or both")
-      ->check(CLI::IsMember({"compact", "paper", "both"}));
+  cmd->add_option("--preset", *preset, "compact, paper, both (compact and paper) or vertex")
+      ->check(CLI::IsMember({"compact", "paper", "both", "vertex"}));
   cmd->add_option("--reps", *reps, "timed repetitions per case")->check(CLI::PositiveNumber);
   cmd->callback([=] {
     auto plan = nn::ApplyThreadingPolicy();
     std::vector<predict::BenchResult> all;
-    for (std::string p : {"compact", "paper"}) {
-      if (*preset != "both" && *preset != p) continue;
+    for (std::string p : {"compact", "paper", "vertex"}) {
+      if (!(*preset == p || (*preset == "both" && p != "vertex"))) continue;
       auto r = predict::BenchPredictor(predict::PredictorConfig::Preset(p), *reps);
       all.insert(all.end(), r.begin(), r.end());
     }
@@ -250,6 +403,7 @@ void AddBenchPredict(CLI::App& app) {
 CommandRegistrar reg_predict(40, AddPredict);
 CommandRegistrar reg_eval(70, AddEvalPrediction);
 CommandRegistrar reg_bench(90, AddBenchPredict);
+CommandRegistrar reg_curve(71, AddPredictionCurve);
 
 }  // namespace
 }  // namespace refold::cli

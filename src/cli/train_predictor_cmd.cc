@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/command.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "nn/threading.h"
 #include "predict/config.h"
@@ -23,11 +24,15 @@ void AddTrainPredictor(CLI::App& app) {
     int max_sequences = 0, val_sequences = 0;
     predict::TrainOptions o;
     double max_hours = 0;
-    bool residual = false, cumulative = false, canonical = false;
+    bool residual = false, cumulative = false, canonical = false, no_skip = false;
+    int profile_steps = 0, vertex_hidden = 0, vertex_layers = 0, map_size = 0, map_channels = 0;
+    int lstm_layers = 0, latent = 0;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("--preset", a->preset, "net size: compact (trains here) or paper (§V-B)")
-      ->check(CLI::IsMember({"compact", "paper", "tiny"}));
+  cmd->add_option("--preset", a->preset,
+                  "net: compact (trains here), paper (§V-B) or vertex (compact's encoder and "
+                  "LSTM, per-vertex decoder; our addition)")
+      ->check(CLI::IsMember({"compact", "paper", "vertex", "tiny"}));
   cmd->add_option("--dataset", a->dataset, "dataset directory (meta.json + part-*.h5)")
       ->required();
   cmd->add_option("--out", a->out, "model folder to write (model.pt, model.json, train_log.csv, "
@@ -51,6 +56,20 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--reconstruction-weight", a->o.reconstruction_weight,
                   "weight of an auxiliary loss: the autoencoder's reconstruction of the input "
                   "shape (0: off, the paper; our addition, direct decoding only)");
+  cmd->add_option("--bucket", a->o.bucket,
+                  "bucket windows by length: pools of N batches sorted by window length before "
+                  "they are cut into batches (0: off)");
+  cmd->add_option("--profile-steps", a->profile_steps,
+                  "time N training steps by part (batch, encoder, LSTM, decoder, backward, "
+                  "update, padding), write OUT/profile.json and stop (no training)");
+  cmd->add_option("--vertex-hidden", a->vertex_hidden, "vertex decoder: per-vertex width");
+  cmd->add_option("--vertex-layers", a->vertex_layers, "vertex decoder: per-vertex hidden layers");
+  cmd->add_option("--map-size", a->map_size, "vertex decoder: side of the latent's coarse map");
+  cmd->add_option("--map-channels", a->map_channels, "vertex decoder: channels of that map");
+  cmd->add_flag("--no-skip", a->no_skip,
+                "vertex decoder: without the encoder's feature maps at every vertex");
+  cmd->add_option("--lstm-layers", a->lstm_layers, "LSTM layers (0: the preset's)");
+  cmd->add_option("--latent", a->latent, "latent size = LSTM units (0: the preset's)");
   cmd->add_option("--max-frames", a->o.max_frames,
                   "cap on the frames after the start frame (0: to the manipulation's end)");
   cmd->add_option("--steps-per-epoch", a->o.steps_per_epoch,
@@ -67,15 +86,51 @@ void AddTrainPredictor(CLI::App& app) {
     if (a->residual) config.residual = true;
     if (a->cumulative) config.cumulative_input = true;
     if (a->canonical) config.canonical_heading = true;
+    if (a->no_skip) config.skip = false;
+    if (a->vertex_hidden > 0) config.vertex_hidden = a->vertex_hidden;
+    if (a->vertex_layers > 0) config.vertex_layers = a->vertex_layers;
+    if (a->map_size > 0) config.map_size = a->map_size;
+    if (a->map_channels > 0) config.map_channels = a->map_channels;
+    if (a->lstm_layers > 0) config.lstm_layers = a->lstm_layers;
+    if (a->latent > 0) config.latent = a->latent;
+    try {
+      config.Validate();
+    } catch (const std::invalid_argument& e) {
+      throw InputError(e.what());
+    }
     a->o.max_seconds = a->max_hours * 3600.0;
     a->o.Validate();
+    if (a->profile_steps < 0) throw InputError("--profile-steps must be >= 1");
     // bad input first, before any output
     predict::CheckTrainSetup(config, a->o);
-    predict::CheckTrainOutput(a->out, a->resume);
+    if (a->profile_steps == 0) predict::CheckTrainOutput(a->out, a->resume);
     std::string dataset_id = predict::DatasetId(a->dataset);
     auto plan = nn::ApplyThreadingPolicy();
     std::fprintf(stderr, "threads: %s\n", plan.ToString().c_str());
     auto train = predict::LoadExamples(a->dataset, "train", a->max_sequences);
+    if (a->profile_steps > 0) {
+      auto prof = predict::ProfileTraining(config, train, a->o, a->profile_steps);
+      auto j = prof.ToJson();
+      j["preset"] = a->preset;
+      j["config"] = config.ToJson();
+      j["batch"] = a->o.batch;
+      j["loss_frames"] = a->o.loss_frames;
+      j["bucket"] = a->o.bucket;
+      j["train_manipulations"] = train.size();
+      j["threads"] = plan.ToString();
+      EnsureDirectory(a->out);
+      WriteJsonFile(a->out + "/profile.json", j);
+      const double n = prof.steps;
+      std::printf("%d steps (batch %d, loss frames %d, bucket %d), seconds per step: batch %.4f, "
+                  "encoder %.4f, LSTM %.4f, decoder %.4f, backward %.4f, update %.4f, total "
+                  "%.4f; LSTM steps on padding %.1f %%, mean window %.1f frames; wrote "
+                  "%s/profile.json\n",
+                  prof.steps, a->o.batch, a->o.loss_frames, a->o.bucket, prof.batch / n,
+                  prof.encoder / n, prof.lstm / n, prof.decoder / n, prof.backward / n,
+                  prof.update / n, prof.total() / n, 100 * prof.padded_fraction, prof.mean_window,
+                  a->out.c_str());
+      return;
+    }
     auto val = predict::LoadExamples(a->dataset, "val", a->val_sequences);
     std::fprintf(stderr, "training %s predictor on %zu manipulations, validating on %zu\n",
                  a->preset.c_str(), train.size(), val.size());

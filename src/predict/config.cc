@@ -19,6 +19,15 @@ PredictorConfig PredictorConfig::Compact() {
   return c;
 }
 
+PredictorConfig PredictorConfig::Vertex() {
+  PredictorConfig c = Compact();
+  c.preset = "vertex";
+  c.cumulative_input = true;
+  c.canonical_heading = true;
+  c.decoder = "vertex";
+  return c;
+}
+
 PredictorConfig PredictorConfig::Tiny() {
   PredictorConfig c;
   c.preset = "tiny";
@@ -31,8 +40,9 @@ PredictorConfig PredictorConfig::Tiny() {
 PredictorConfig PredictorConfig::Preset(const std::string& name) {
   if (name == "paper") return Paper();
   if (name == "compact") return Compact();
+  if (name == "vertex") return Vertex();
   if (name == "tiny") return Tiny();
-  throw std::invalid_argument("preset must be paper or compact, got '" + name + "'");
+  throw std::invalid_argument("preset must be paper, compact or vertex, got '" + name + "'");
 }
 
 std::vector<int> PredictorConfig::EncoderSizes() const {
@@ -67,6 +77,16 @@ void PredictorConfig::Validate() const {
   if (latent < 1) fail("latent must be >= 1");
   if (lstm_layers < 1) fail("lstm_layers must be >= 1");
   if (!(motion_scale > 0) || !std::isfinite(motion_scale)) fail("motion_scale must be > 0");
+  if (decoder != "transposed" && decoder != "vertex") {
+    fail("decoder must be transposed or vertex, got '" + decoder + "'");
+  }
+  if (vertex_decoder()) {
+    if (residual) fail("residual: the vertex decoder always outputs s_i + a change");
+    if (map_channels < 1) fail("map_channels must be >= 1");
+    if (map_size < 1 || map_size > kGrid) fail("map_size must be in [1, 32]");
+    if (vertex_hidden < 1) fail("vertex_hidden must be >= 1");
+    if (vertex_layers < 1) fail("vertex_layers must be >= 1");
+  }
 }
 
 std::string ToString(InitState s) {
@@ -86,14 +106,23 @@ InitState InitStateFromString(const std::string& s) {
 }
 
 nlohmann::json PredictorConfig::ToJson() const {
-  return {{"preset", preset},       {"channels", channels},
+  nlohmann::json j = {{"preset", preset},       {"channels", channels},
           {"kernels", kernels},     {"strides", strides},
           {"latent", latent},       {"lstm_layers", lstm_layers},
           {"init_state", ToString(init_state)}, {"motion_scale", motion_scale},
           {"residual", residual},
           {"cumulative_input", cumulative_input},
           {"canonical_heading", canonical_heading},
+          {"decoder", decoder},
           {"input", "xyz (normalized, per-manipulation frame) + q_r + q_l per vertex"}};
+  if (vertex_decoder()) {
+    j["map_channels"] = map_channels;
+    j["map_size"] = map_size;
+    j["vertex_hidden"] = vertex_hidden;
+    j["vertex_layers"] = vertex_layers;
+    j["skip"] = skip;
+  }
+  return j;
 }
 
 PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
@@ -110,6 +139,12 @@ PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
     c.residual = j.value("residual", false);  // absent in models written before the field
     c.cumulative_input = j.value("cumulative_input", false);
     c.canonical_heading = j.value("canonical_heading", false);
+    c.decoder = j.value("decoder", "transposed");  // absent in models written before the field
+    c.map_channels = j.value("map_channels", c.map_channels);
+    c.map_size = j.value("map_size", c.map_size);
+    c.vertex_hidden = j.value("vertex_hidden", c.vertex_hidden);
+    c.vertex_layers = j.value("vertex_layers", c.vertex_layers);
+    c.skip = j.value("skip", c.skip);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("predictor config: missing or malformed field (") + e.what() +
                      ")");

@@ -42,21 +42,38 @@ struct PredictorConfig {
   /// along +x, and turn the prediction back (our addition, `--canonical`): the net need not
   /// learn that a fold towards any direction is the same fold rotated (docs/predictor.md).
   bool canonical_heading = false;
+  /// Decoder: "transposed" (the paper's: dense + transposed convolutions decode the shape from
+  /// the latent) or "vertex" (our addition, preset `vertex`, docs/predictor.md): the latent
+  /// drives a coarse map (dense -> map_size^2 x map_channels, one 3x3 convolution, bilinear
+  /// upsampling to 32x32), and per-vertex layers combine it with the start shape, the grasp
+  /// flags, the grid (u, v), the encoder's feature maps (skip connections), and for each hand
+  /// the offset hand(t) - s_i,v and the grid distance to the grasped vertex; the output is
+  /// s_i + the per-vertex change.
+  std::string decoder = "transposed";
+  int map_channels = 32;   ///< vertex decoder: channels of the latent's coarse map
+  int map_size = 8;        ///< vertex decoder: side of the coarse map (upsampled to 32)
+  int vertex_hidden = 64;  ///< vertex decoder: width of the per-vertex layers
+  int vertex_layers = 2;   ///< vertex decoder: per-vertex hidden layers (>= 1)
+  bool skip = true;        ///< vertex decoder: the encoder's feature maps feed every vertex
 
   /// The paper's net: convs 64/128/256, kernels 3/3/5, strides 2/3/1 (32 -> 15 -> 5 -> 1),
   /// dense 256, LSTM 10 x 256.
   static PredictorConfig Paper();
   /// A net that trains on a 2-core CPU: convs 32/64/128, dense 128, LSTM 2 x 128.
   static PredictorConfig Compact();
+  /// Compact's encoder and LSTM (cumulative input, canonical heading) with the per-vertex
+  /// decoder (decoder "vertex"; our addition, docs/predictor.md).
+  static PredictorConfig Vertex();
   /// Tiny sizes for tests.
   static PredictorConfig Tiny();
-  /// Paper() or Compact() by name; std::invalid_argument otherwise.
+  /// Paper(), Compact(), Vertex() or Tiny() by name; std::invalid_argument otherwise.
   static PredictorConfig Preset(const std::string& name);
 
   /// Throws std::invalid_argument naming the field and the rule.
   void Validate() const;
   /// Spatial sizes along the encoder: {32, 15, 5, 1} for the paper preset.
   std::vector<int> EncoderSizes() const;
+  bool vertex_decoder() const { return decoder == "vertex"; }
 
   nlohmann::json ToJson() const;
   /// Throws InputError on missing or malformed fields (a model.json that is not ours).

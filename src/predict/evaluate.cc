@@ -39,6 +39,16 @@ void Stats(std::vector<double> v, double* mean, double* sd, double* median) {
 
 }  // namespace
 
+torch::Tensor KinematicPrediction(const ManipulationExample& ex, int64_t i, int64_t horizon) {
+  auto p = ex.positions[i].clone();
+  auto moved = ex.motions.slice(0, i, i + horizon).sum(0).reshape({2, 3});
+  for (int h = 0; h < 2; ++h) {
+    int64_t v = ex.grasped[i][h].item<int64_t>();
+    if (v >= 0) p[v] += moved[h];
+  }
+  return p;
+}
+
 HorizonStats EvaluateHorizon(const Predictor& predictor,
                              const std::vector<ManipulationExample>& examples, int horizon,
                              uint64_t seed, double rotate_angle) {
@@ -46,7 +56,7 @@ HorizonStats EvaluateHorizon(const Predictor& predictor,
   HorizonStats st;
   st.horizon = horizon;
   Rng rng(seed, static_cast<uint64_t>(horizon));
-  std::vector<double> errors, times, still;
+  std::vector<double> errors, times, still, kinematic;
   for (const auto& ex : examples) {
     const int64_t n = ex.steps();  // frames 0..n
     int64_t i = 0, h = horizon;
@@ -70,11 +80,13 @@ HorizonStats EvaluateHorizon(const Predictor& predictor,
     if (rotate_angle != 0.0) p = RotateZ(p, -rotate_angle);
     errors.push_back(MeanDistanceSide(p, truth));
     still.push_back(MeanDistanceSide(ex.positions[i], truth));
+    kinematic.push_back(MeanDistanceSide(KinematicPrediction(ex, i, h), truth));
   }
   st.count = static_cast<int>(errors.size());
   Stats(errors, &st.mean, &st.stddev, &st.median);
   double sd_unused, median_unused;
   Stats(still, &st.still_mean, &sd_unused, &median_unused);
+  Stats(kinematic, &st.kinematic_mean, &sd_unused, &median_unused);
   Stats(times, &st.time_ms, &sd_unused, &st.time_median_ms);
   return st;
 }

@@ -20,6 +20,9 @@ struct HorizonStats {
   /// The "nothing moves" baseline on the same starts: s_i taken as the prediction of
   /// s_{i+horizon}; what a net must beat to have learned anything about the hands.
   double still_mean = 0;
+  /// The "kinematic" baseline on the same starts: each held vertex moved by its hand's summed
+  /// motions over the window, every other vertex where it was at s_i.
+  double kinematic_mean = 0;
   double time_ms = 0;                       ///< mean time per prediction
   double time_median_ms = 0;
 };
@@ -30,6 +33,9 @@ struct HorizonStats {
 HorizonStats EvaluateHorizon(const Predictor& predictor,
                              const std::vector<ManipulationExample>& examples, int horizon,
                              uint64_t seed, double rotate_angle = 0.0);
+
+/// The kinematic baseline's shape [1024, 3] for the window of `horizon` motions from frame i.
+torch::Tensor KinematicPrediction(const ManipulationExample& example, int64_t i, int64_t horizon);
 
 /// Error of every frame along one example (frames 1..n from s_0): cloth-side units, and the
 /// predicted normalized shapes [n, 1024, 3].

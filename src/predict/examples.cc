@@ -152,13 +152,30 @@ torch::Tensor RotateZ(const torch::Tensor& xyz, double angle) {
 Batch MakeBatch(const std::vector<const ManipulationExample*>& examples, Rng* rng, bool rotate,
                 int max_frames, int fixed_start) {
   const int64_t b = static_cast<int64_t>(examples.size());
-  std::vector<int64_t> start(b), len(b);
-  int64_t t = 0;
+  std::vector<int64_t> start(b);
   for (int64_t k = 0; k < b; ++k) {
     const int64_t n = examples[k]->steps();
     if (n < 1) throw InputError("a manipulation example has no motion frames");
     start[k] = fixed_start >= 0 ? std::min<int64_t>(fixed_start, n - 1)
                                 : static_cast<int64_t>(rng->Below(n));
+  }
+  return MakeBatchAt(examples, start, rng, rotate, max_frames);
+}
+
+Batch MakeBatchAt(const std::vector<const ManipulationExample*>& examples,
+                  const std::vector<int64_t>& start, Rng* rng, bool rotate, int max_frames) {
+  const int64_t b = static_cast<int64_t>(examples.size());
+  if (static_cast<int64_t>(start.size()) != b) {
+    throw std::invalid_argument("MakeBatchAt: one start per example");
+  }
+  std::vector<int64_t> len(b);
+  int64_t t = 0;
+  for (int64_t k = 0; k < b; ++k) {
+    const int64_t n = examples[k]->steps();
+    if (n < 1) throw InputError("a manipulation example has no motion frames");
+    if (start[k] < 0 || start[k] >= n) {
+      throw std::invalid_argument("MakeBatchAt: start outside the example");
+    }
     len[k] = n - start[k];
     if (max_frames > 0) len[k] = std::min<int64_t>(len[k], max_frames);
     t = std::max(t, len[k]);

@@ -56,6 +56,11 @@ struct Batch {
 Batch MakeBatch(const std::vector<const ManipulationExample*>& examples, Rng* rng, bool rotate,
                 int max_frames, int fixed_start = -1);
 
+/// The same with each example's start frame given (`starts[k]` in [0, n_k)); draws only the
+/// rotation angles from `rng`.
+Batch MakeBatchAt(const std::vector<const ManipulationExample*>& examples,
+                  const std::vector<int64_t>& starts, Rng* rng, bool rotate, int max_frames);
+
 /// Turns [..., 3]-last tensors (positions or per-hand motion triples) about z by `angle`.
 torch::Tensor RotateZ(const torch::Tensor& xyz, double angle);
 

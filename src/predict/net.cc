@@ -23,6 +23,43 @@ ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
                                                      config_.latent)
                                   .num_layers(config_.lstm_layers)
                                   .batch_first(true)));
+  if (config_.vertex_decoder()) {
+    const int h = config_.vertex_hidden, cm = config_.map_channels, ms = config_.map_size;
+    map_dense_ = register_module("map_dense", torch::nn::Linear(config_.latent, cm * ms * ms));
+    map_conv_ = register_module(
+        "map_conv", torch::nn::Conv2d(torch::nn::Conv2dOptions(cm, cm, 3).padding(1)));
+    map_proj_ = register_module(
+        "map_proj", torch::nn::Conv2d(torch::nn::Conv2dOptions(cm, h, 1).bias(false)));
+    // per vertex: xyz, q_r, q_l, u, v, and per hand (grid distance to its vertex, holds one)
+    int statics = 3 + 2 + 2 + 4;
+    if (config_.skip) {
+      for (size_t l = 0; l < n; ++l) {
+        if (sizes_[l + 1] > 1) statics += config_.channels[l];
+      }
+    }
+    vertex_static_ = register_module("vertex_static", torch::nn::Linear(statics, h));
+    // per hand and frame: hand(t) - s_i,v (3) and its length
+    vertex_dynamic_ = register_module(
+        "vertex_dynamic", torch::nn::Linear(torch::nn::LinearOptions(8, h).bias(false)));
+    vertex_hidden_ = register_module("vertex_hidden", torch::nn::ModuleList());
+    for (int k = 1; k < config_.vertex_layers; ++k) {
+      vertex_hidden_->push_back(torch::nn::Linear(h, h));
+    }
+    vertex_out_ = register_module("vertex_out", torch::nn::Linear(h, 3));
+    {
+      // start near "nothing moves": small output layer, zero bias
+      torch::NoGradGuard no_grad;
+      vertex_out_->weight.mul_(0.1);
+      vertex_out_->bias.zero_();
+    }
+    auto uv = torch::zeros({kVertices, 2});
+    for (int v = 0; v < kVertices; ++v) {
+      uv[v][0] = GeodesicCoord(VertexRow(v));
+      uv[v][1] = GeodesicCoord(VertexCol(v));
+    }
+    uv_ = register_buffer("uv", uv);
+    return;
+  }
   dec_dense_ = register_module("dec_dense", torch::nn::Linear(config_.latent, flat));
   dec_convs_ = register_module("dec_convs", torch::nn::ModuleList());
   for (size_t k = 0; k < n; ++k) {
@@ -53,6 +90,18 @@ torch::Tensor ShapeNetImpl::Encode(const torch::Tensor& shape) {
   return torch::tanh(enc_dense_->forward(x.reshape({b, -1})));
 }
 
+ShapeNetImpl::Encoding ShapeNetImpl::EncodeMaps(const torch::Tensor& shape) {
+  const int64_t b = shape.size(0);
+  Encoding e;
+  auto x = shape.reshape({b, kGrid, kGrid, kShapeChannels}).permute({0, 3, 1, 2});
+  for (const auto& m : *enc_convs_) {
+    x = torch::tanh(m->as<torch::nn::Conv2d>()->forward(x));
+    if (x.size(2) > 1) e.maps.push_back(x);
+  }
+  e.latent = torch::tanh(enc_dense_->forward(x.reshape({b, -1})));
+  return e;
+}
+
 torch::Tensor ShapeNetImpl::Latents(const torch::Tensor& latent0, const torch::Tensor& motions) {
   const int64_t b = latent0.size(0);
   auto rep = latent0.unsqueeze(0).expand({config_.lstm_layers, b, config_.latent}).contiguous();
@@ -66,6 +115,9 @@ torch::Tensor ShapeNetImpl::Latents(const torch::Tensor& latent0, const torch::T
 }
 
 torch::Tensor ShapeNetImpl::Decode(const torch::Tensor& latents) {
+  if (config_.vertex_decoder()) {
+    throw std::logic_error("ShapeNet::Decode: the vertex decoder decodes through DecodeAt");
+  }
   const int64_t n = latents.size(0);
   const int s = sizes_.back();
   auto x = torch::tanh(dec_dense_->forward(latents)).reshape({n, config_.channels.back(), s, s});
@@ -129,6 +181,15 @@ torch::Tensor ShapeNetImpl::FromCanonical(const torch::Tensor& shapes,
 torch::Tensor ShapeNetImpl::forward(const torch::Tensor& shape, const torch::Tensor& motions,
                                     const std::vector<int64_t>& frames) {
   Canonical in = ToCanonical(shape, motions);
+  if (config_.vertex_decoder()) {
+    Encoding enc = EncodeMaps(in.shape);
+    auto latents = Latents(enc.latent, in.motions);  // [B, T, L]
+    const int64_t b = latents.size(0), t = latents.size(1);
+    torch::Tensor idx = frames.empty() ? torch::arange(t, torch::kLong)
+                                       : torch::tensor(frames, torch::kLong);
+    idx = idx.unsqueeze(0).expand({b, idx.size(0)});
+    return FromCanonical(DecodeAt(in.shape, enc, in.motions, latents, idx), in.heading);
+  }
   auto latents = Latents(Encode(in.shape), in.motions);  // [B, T, L]
   if (!frames.empty()) {
     auto idx = torch::tensor(frames, torch::kLong);
@@ -142,6 +203,66 @@ torch::Tensor ShapeNetImpl::DecodeFrames(const torch::Tensor& shape, const torch
   auto shapes = Decode(latents.reshape({b * f, config_.latent})).reshape({b, f, kVertices, 3});
   if (config_.residual) shapes = shapes + shape.slice(2, 0, 3).unsqueeze(1);
   return shapes;
+}
+
+torch::Tensor ShapeNetImpl::DecodeAt(const torch::Tensor& shape, const Encoding& enc,
+                                     const torch::Tensor& motions, const torch::Tensor& latents,
+                                     const torch::Tensor& idx) {
+  const int64_t b = latents.size(0), f = idx.size(1), l = latents.size(2);
+  auto chosen = latents.gather(1, idx.unsqueeze(2).expand({b, f, l}));  // [B, F, L]
+  if (!config_.vertex_decoder()) return DecodeFrames(shape, chosen);
+  // the hands' displacement after motion f: inclusive cumulative sum
+  auto cumulative = motions.cumsum(1).gather(1, idx.unsqueeze(2).expand({b, f, kMotionInputs}));
+  return DecodeVertex(shape, enc, chosen, cumulative);
+}
+
+torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encoding& enc,
+                                         const torch::Tensor& latents,
+                                         const torch::Tensor& cumulative) {
+  const int64_t b = latents.size(0), f = latents.size(1);
+  const int h = config_.vertex_hidden, cm = config_.map_channels, ms = config_.map_size;
+  auto xyz = shape.slice(2, 0, 3);                           // [B, 1024, 3]
+  auto flags = shape.slice(2, 3, 5);                         // [B, 1024, 2]
+  auto uv = uv_.to(shape.scalar_type()).unsqueeze(0).expand({b, kVertices, 2});
+  auto holds = flags.sum(1).clamp(0.0, 1.0);                 // [B, 2]
+  // each hand's grasped vertex: its start position and grid coordinates (zero: none)
+  auto grasp_xyz = torch::einsum("bvh,bvk->bhk", {flags, xyz});    // [B, 2, 3]
+  auto grasp_uv = torch::einsum("bvh,bvk->bhk", {flags, uv});      // [B, 2, 2]
+  auto duv = uv.unsqueeze(2) - grasp_uv.unsqueeze(1);              // [B, 1024, 2, 2]
+  auto grid_dist = duv.pow(2).sum(-1).clamp_min(1e-12).sqrt() * holds.unsqueeze(1);  // [B,1024,2]
+  std::vector<torch::Tensor> statics{xyz, flags, uv, grid_dist,
+                                     holds.unsqueeze(1).expand({b, kVertices, 2})};
+  if (config_.skip) {
+    for (const auto& m : enc.maps) {
+      auto up = torch::nn::functional::interpolate(
+          m, torch::nn::functional::InterpolateFuncOptions()
+                 .size(std::vector<int64_t>{kGrid, kGrid})
+                 .mode(torch::kBilinear)
+                 .align_corners(true));
+      statics.push_back(up.permute({0, 2, 3, 1}).reshape({b, kVertices, m.size(1)}));
+    }
+  }
+  auto pre_static = vertex_static_->forward(torch::cat(statics, 2));   // [B, 1024, H]
+  // per frame and hand: hand(t) - s_i,v and its length (zero for a hand that holds nothing)
+  auto hand = grasp_xyz.unsqueeze(1) + cumulative.reshape({b, f, 2, 3});   // [B, F, 2, 3]
+  auto offset = (hand.unsqueeze(2) - xyz.unsqueeze(1).unsqueeze(3)) *
+                holds.view({b, 1, 1, 2, 1});                                // [B, F, 1024, 2, 3]
+  auto length = (offset.pow(2).sum(-1, true) + 1e-6).sqrt();               // [B, F, 1024, 2, 1]
+  auto dynamic = torch::cat({offset, length}, -1).reshape({b, f, kVertices, 8});
+  auto pre_dynamic = vertex_dynamic_->forward(dynamic);                     // [B, F, 1024, H]
+  // the latent's coarse map, upsampled to the grid
+  auto z = latents.reshape({b * f, config_.latent});
+  auto map = torch::tanh(map_dense_->forward(z)).reshape({b * f, cm, ms, ms});
+  map = map_proj_->forward(torch::tanh(map_conv_->forward(map)));         // [BF, H, ms, ms]
+  map = torch::nn::functional::interpolate(
+      map, torch::nn::functional::InterpolateFuncOptions()
+               .size(std::vector<int64_t>{kGrid, kGrid})
+               .mode(torch::kBilinear)
+               .align_corners(true));
+  auto pre_map = map.permute({0, 2, 3, 1}).reshape({b, f, kVertices, h});
+  auto x = torch::tanh(pre_static.unsqueeze(1) + pre_dynamic + pre_map);
+  for (const auto& m : *vertex_hidden_) x = torch::tanh(m->as<torch::nn::Linear>()->forward(x));
+  return xyz.unsqueeze(1) + vertex_out_->forward(x);
 }
 
 int64_t ShapeNetImpl::ParameterCount() const {

@@ -31,11 +31,26 @@ class ShapeNetImpl : public torch::nn::Module {
 
   /// [B, 1024, 5] -> latent [B, L].
   torch::Tensor Encode(const torch::Tensor& shape);
+  /// The latent and the encoder's convolution outputs whose side is > 1 ([B, C_l, n_l, n_l],
+  /// the vertex decoder's skip connections).
+  struct Encoding {
+    torch::Tensor latent;
+    std::vector<torch::Tensor> maps;
+  };
+  Encoding EncodeMaps(const torch::Tensor& shape);
   /// Latent sequence [B, T, L] (last LSTM layer's hidden state after each motion) from the
   /// initial latent [B, L] and motions [B, T, 6].
   torch::Tensor Latents(const torch::Tensor& latent0, const torch::Tensor& motions);
-  /// [N, L] -> shapes [N, 1024, 3].
+  /// [N, L] -> shapes [N, 1024, 3] (transposed decoder only: the vertex decoder needs the
+  /// start shape and the hands, DecodeAt).
   torch::Tensor Decode(const torch::Tensor& latents);
+  /// Decodes the frames `idx` [B, F] (int64, per example) of a rollout: `shape` [B, 1024, 5]
+  /// and `motions` [B, T, 6] as the net saw them (canonical frame when the config says so),
+  /// `enc` of that shape, `latents` [B, T, L] from Latents. Returns [B, F, 1024, 3] in the same
+  /// frame. Works for both decoders.
+  torch::Tensor DecodeAt(const torch::Tensor& shape, const Encoding& enc,
+                         const torch::Tensor& motions, const torch::Tensor& latents,
+                         const torch::Tensor& idx);
   /// Latents [B, F, L] -> shapes [B, F, 1024, 3]; adds the input xyz of `shape` [B, 1024, 5]
   /// when the config is residual.
   torch::Tensor DecodeFrames(const torch::Tensor& shape, const torch::Tensor& latents);
@@ -63,6 +78,14 @@ class ShapeNetImpl : public torch::nn::Module {
   torch::nn::ModuleList enc_convs_{nullptr}, dec_convs_{nullptr};
   torch::nn::Linear enc_dense_{nullptr}, dec_dense_{nullptr};
   torch::nn::LSTM lstm_{nullptr};
+  // vertex decoder
+  torch::nn::Linear map_dense_{nullptr}, vertex_static_{nullptr}, vertex_dynamic_{nullptr},
+      vertex_out_{nullptr};
+  torch::nn::Conv2d map_conv_{nullptr}, map_proj_{nullptr};
+  torch::nn::ModuleList vertex_hidden_{nullptr};
+  torch::Tensor uv_;  // [1024, 2] grid coordinates (u, v) in [-1, 1], a buffer
+  torch::Tensor DecodeVertex(const torch::Tensor& shape, const Encoding& enc,
+                             const torch::Tensor& latents, const torch::Tensor& cumulative);
 };
 TORCH_MODULE(ShapeNet);
 

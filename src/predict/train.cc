@@ -1,5 +1,6 @@
 #include "predict/train.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -27,6 +28,7 @@ void TrainOptions::Validate() const {
   if (max_frames < 0) fail("max_frames must be >= 0");
   if (loss_frames < 0) fail("loss_frames must be >= 0");
   if (steps_per_epoch < 0) fail("steps_per_epoch must be >= 0");
+  if (bucket < 0) fail("bucket must be >= 0");
   if (val_starts < 1) fail("val_starts must be >= 1");
   if (!(max_seconds >= 0)) fail("max_seconds must be >= 0");
   if (!(reconstruction_weight >= 0)) fail("reconstruction_weight must be >= 0");
@@ -59,10 +61,24 @@ double ValidationLoss(Predictor& predictor, const std::vector<ManipulationExampl
   return weight > 0 ? sum / weight : 0.0;
 }
 
-torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng) {
+namespace {
+double Since(std::chrono::steady_clock::time_point* t) {
+  auto now = std::chrono::steady_clock::now();
+  double d = std::chrono::duration<double>(now - *t).count();
+  *t = now;
+  return d;
+}
+}  // namespace
+
+torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng,
+                               PhaseTimes* times) {
+  auto clock = std::chrono::steady_clock::now();
   ShapeNetImpl::Canonical in = net->ToCanonical(batch.shape, batch.motions);
-  auto latents = net->Latents(net->Encode(in.shape), in.motions);  // [B, T, L]
-  const int64_t b = latents.size(0), l = latents.size(2);
+  ShapeNetImpl::Encoding enc = net->EncodeMaps(in.shape);
+  if (times) times->encoder += Since(&clock);
+  auto latents = net->Latents(enc.latent, in.motions);  // [B, T, L]
+  if (times) times->lstm += Since(&clock);
+  const int64_t b = latents.size(0);
   auto lengths = batch.mask.sum(1).to(torch::kLong);
   std::vector<int64_t> index(b * frames);
   for (int64_t k = 0; k < b; ++k) {
@@ -71,10 +87,12 @@ torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rn
     for (int j = 1; j < frames; ++j) index[k * frames + j] = static_cast<int64_t>(rng->Below(len));
   }
   auto idx = torch::tensor(index, torch::kLong).view({b, frames});
-  auto chosen = latents.gather(1, idx.unsqueeze(2).expand({b, frames, l}));
-  auto shapes = net->FromCanonical(net->DecodeFrames(in.shape, chosen), in.heading);
+  auto shapes = net->FromCanonical(net->DecodeAt(in.shape, enc, in.motions, latents, idx),
+                                   in.heading);
   auto target = batch.target.gather(1, idx.view({b, frames, 1, 1}).expand({b, frames, kVertices, 3}));
-  return (shapes - target).pow(2).mean();
+  auto loss = (shapes - target).pow(2).mean();
+  if (times) times->decoder += Since(&clock);
+  return loss;
 }
 
 torch::Tensor ReconstructionMse(ShapeNet& net, const Batch& batch) {
@@ -88,6 +106,167 @@ void CheckTrainSetup(const PredictorConfig& config, const TrainOptions& options)
     throw InputError("--reconstruction-weight needs direct decoding: a residual net (--residual) "
                      "decodes the change since s_i, not s_i");
   }
+  if (config.vertex_decoder() && options.reconstruction_weight > 0) {
+    throw InputError("--reconstruction-weight needs direct decoding: the vertex decoder "
+                     "outputs s_i plus a change");
+  }
+  if (config.vertex_decoder() && config.residual) {
+    throw InputError("--residual: the vertex decoder always outputs s_i plus a change");
+  }
+}
+
+namespace {
+
+// One epoch's batches: example indices and start frames per step. Without bucketing the starts
+// are left to MakeBatch (-1), which draws them as the batch is built.
+struct EpochPlan {
+  std::vector<std::vector<const ManipulationExample*>> groups;
+  std::vector<std::vector<int64_t>> starts;  // empty per step without bucketing
+};
+
+EpochPlan PlanEpoch(const std::vector<ManipulationExample>& train, const TrainOptions& options,
+                    int steps, Rng* rng) {
+  std::vector<size_t> order(train.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  for (size_t k = order.size(); k > 1; --k) std::swap(order[k - 1], order[rng->Below(k)]);
+  EpochPlan plan;
+  size_t cursor = 0;
+  if (options.bucket <= 0) {
+    for (int s = 0; s < steps; ++s) {
+      std::vector<const ManipulationExample*> group;
+      for (int k = 0; k < options.batch; ++k) {
+        group.push_back(&train[order[cursor++ % order.size()]]);
+      }
+      plan.groups.push_back(group);
+      plan.starts.emplace_back();
+    }
+    return plan;
+  }
+  for (int s0 = 0; s0 < steps; s0 += options.bucket) {
+    const int batches = std::min(options.bucket, steps - s0);
+    struct Item {
+      int64_t length, start;
+      const ManipulationExample* ex;
+    };
+    std::vector<Item> items;
+    for (int k = 0; k < batches * options.batch; ++k) {
+      const auto* ex = &train[order[cursor++ % order.size()]];
+      const int64_t n = ex->steps();
+      if (n < 1) throw InputError("a manipulation example has no motion frames");
+      int64_t start = static_cast<int64_t>(rng->Below(static_cast<uint64_t>(n)));
+      int64_t len = n - start;
+      if (options.max_frames > 0) len = std::min<int64_t>(len, options.max_frames);
+      items.push_back({len, start, ex});
+    }
+    std::stable_sort(items.begin(), items.end(),
+                     [](const Item& a, const Item& b) { return a.length < b.length; });
+    std::vector<int> perm(batches);
+    for (int k = 0; k < batches; ++k) perm[k] = k;
+    for (int k = batches; k > 1; --k) std::swap(perm[k - 1], perm[rng->Below(k)]);
+    for (int k : perm) {
+      std::vector<const ManipulationExample*> group;
+      std::vector<int64_t> starts;
+      for (int j = 0; j < options.batch; ++j) {
+        group.push_back(items[k * options.batch + j].ex);
+        starts.push_back(items[k * options.batch + j].start);
+      }
+      plan.groups.push_back(group);
+      plan.starts.push_back(starts);
+    }
+  }
+  return plan;
+}
+
+Batch PlannedBatch(const EpochPlan& plan, int s, Rng* rng, const TrainOptions& options) {
+  return plan.starts[s].empty()
+             ? MakeBatch(plan.groups[s], rng, options.rotate, options.max_frames)
+             : MakeBatchAt(plan.groups[s], plan.starts[s], rng, options.rotate,
+                           options.max_frames);
+}
+
+}  // namespace
+
+nlohmann::json TrainingProfile::ToJson() const {
+  auto per = [&](double x) { return steps ? x / steps : 0.0; };
+  return {{"steps", steps},
+          {"seconds_per_step",
+           {{"batch", per(batch)}, {"encoder", per(encoder)}, {"lstm", per(lstm)},
+            {"decoder", per(decoder)}, {"backward", per(backward)}, {"update", per(update)},
+            {"total", per(total())}}},
+          {"lstm_padded_fraction", padded_fraction},
+          {"mean_window_frames", mean_window}};
+}
+
+TrainingProfile ProfileTraining(const PredictorConfig& config,
+                                const std::vector<ManipulationExample>& train,
+                                const TrainOptions& options, int steps) {
+  config.Validate();
+  options.Validate();
+  CheckTrainSetup(config, options);
+  if (train.empty()) throw InputError("training set is empty");
+  if (steps < 1) throw InputError("--profile-steps must be >= 1");
+  torch::manual_seed(options.seed);
+  ShapeNet net(config);
+  net->train();
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(options.learning_rate));
+  TrainingProfile prof;
+  double real = 0, padded = 0, windows = 0;
+  int done = 0;
+  for (int epoch = 0; done < steps; ++epoch) {
+    Rng rng(options.seed, 1000 + static_cast<uint64_t>(epoch));
+    const int per_epoch =
+        options.steps_per_epoch > 0
+            ? options.steps_per_epoch
+            : static_cast<int>((train.size() + options.batch - 1) / options.batch);
+    EpochPlan plan = PlanEpoch(train, options, per_epoch, &rng);
+    for (int s = 0; s < per_epoch && done < steps; ++s, ++done) {
+      auto clock = std::chrono::steady_clock::now();
+      Batch bt = PlannedBatch(plan, s, &rng, options);
+      prof.batch += Since(&clock);
+      const double lengths = bt.mask.sum().item<double>();
+      real += lengths;
+      padded += static_cast<double>(bt.mask.numel());
+      windows += static_cast<double>(bt.mask.size(0));
+      adam.zero_grad();
+      PhaseTimes t;
+      torch::Tensor loss;
+      if (options.loss_frames > 0) {
+        loss = SampledFramesMse(net, bt, options.loss_frames, &rng, &t);
+      } else {
+        // every frame: the forward by parts
+        auto c = std::chrono::steady_clock::now();
+        ShapeNetImpl::Canonical in = net->ToCanonical(bt.shape, bt.motions);
+        ShapeNetImpl::Encoding enc = net->EncodeMaps(in.shape);
+        t.encoder += Since(&c);
+        auto latents = net->Latents(enc.latent, in.motions);
+        t.lstm += Since(&c);
+        const int64_t b = latents.size(0), f = latents.size(1);
+        auto idx = torch::arange(f, torch::kLong).unsqueeze(0).expand({b, f});
+        loss = MaskedMse(net->FromCanonical(net->DecodeAt(in.shape, enc, in.motions, latents, idx),
+                                            in.heading),
+                         bt);
+        t.decoder += Since(&c);
+      }
+      if (options.reconstruction_weight > 0) {
+        loss = loss + options.reconstruction_weight * ReconstructionMse(net, bt);
+      }
+      prof.encoder += t.encoder;
+      prof.lstm += t.lstm;
+      clock = std::chrono::steady_clock::now();
+      prof.decoder += t.decoder;
+      loss.backward();
+      prof.backward += Since(&clock);
+      if (options.grad_clip > 0) {
+        torch::nn::utils::clip_grad_norm_(net->parameters(), options.grad_clip);
+      }
+      adam.step();
+      prof.update += Since(&clock);
+    }
+  }
+  prof.steps = done;
+  prof.padded_fraction = padded > 0 ? 1.0 - real / padded : 0.0;
+  prof.mean_window = windows > 0 ? real / windows : 0.0;
+  return prof;
 }
 
 void CheckTrainOutput(const std::string& out_dir, bool resume) {
@@ -147,19 +326,13 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   while (state.epoch < options.epochs && !state.stopping.ShouldStop()) {
     const int epoch = state.epoch;  // 0-based epoch being run
     Rng rng(options.seed, 1000 + static_cast<uint64_t>(epoch));
-    // shuffled order of the training examples for this epoch
-    std::vector<size_t> order(train.size());
-    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
-    for (size_t k = order.size(); k > 1; --k) std::swap(order[k - 1], order[rng.Below(k)]);
+    // shuffled order of the training examples for this epoch, cut into batches (bucketed by
+    // window length with options.bucket)
+    EpochPlan plan = PlanEpoch(train, options, steps, &rng);
     Progress bar("epoch " + std::to_string(epoch + 1), steps, "steps");
     double loss_sum = 0;
-    size_t cursor = 0;
     for (int s = 0; s < steps; ++s) {
-      std::vector<const ManipulationExample*> group;
-      for (int k = 0; k < options.batch; ++k) {
-        group.push_back(&train[order[cursor++ % order.size()]]);
-      }
-      Batch bt = MakeBatch(group, &rng, options.rotate, options.max_frames);
+      Batch bt = PlannedBatch(plan, s, &rng, options);
       adam.zero_grad();
       auto loss = options.loss_frames > 0
                       ? SampledFramesMse(net, bt, options.loss_frames, &rng)
@@ -219,6 +392,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
                        {"max_frames", options.max_frames},
                        {"loss_frames", options.loss_frames},
                        {"reconstruction_weight", options.reconstruction_weight},
+                       {"bucket", options.bucket},
                        {"seed", options.seed}};
       predictor.Save(out_dir, info);
     }

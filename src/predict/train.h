@@ -28,6 +28,10 @@ struct TrainOptions {
   double reconstruction_weight = 0;  ///< weight of an auxiliary loss: the decoder's shape from
                                      ///< the encoder's latent of s_i against s_i (0: off, paper)
   int steps_per_epoch = 0;     ///< optimizer steps per epoch (0: one pass, ceil(train / batch))
+  int bucket = 0;              ///< windows bucketed by length: per pool of `bucket` batches the
+                               ///< starts are drawn, the windows sorted by length and cut into
+                               ///< batches, whose order is shuffled (0: off, batches padded to
+                               ///< their longest random window)
   int val_starts = 3;          ///< fixed start frames per validation example (0, n/3, 2n/3)
   uint64_t seed = 1;           ///< batches, starts, angles and initial weights
   double max_seconds = 0;      ///< stop (after a whole epoch, with a checkpoint) past this (0: off)
@@ -39,7 +43,12 @@ struct TrainOptions {
 /// The training MSE over `frames` decoded frames per example instead of all T: the example's
 /// last target frame plus frames - 1 drawn uniformly (with replacement) from its window. The
 /// decoder dominates a step's cost, so this is ~T/frames times cheaper; validation stays exact.
-torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng);
+/// Forward seconds of one loss evaluation by part (ProfileTraining).
+struct PhaseTimes {
+  double encoder = 0, lstm = 0, decoder = 0;
+};
+torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng,
+                               PhaseTimes* times = nullptr);
 
 /// MSE of the autoencoder alone: Decode(Encode(s_i)) against s_i's xyz (the batch's input
 /// shapes), in the caller's frame. Direct decoding only (a residual net decodes a change).
@@ -73,6 +82,26 @@ void CheckTrainOutput(const std::string& out_dir, bool resume);
 /// Throws InputError when `options` ask for what `config` cannot train: a reconstruction loss
 /// on a residual net (checked by TrainPredictor too; commands call it before loading data).
 void CheckTrainSetup(const PredictorConfig& config, const TrainOptions& options);
+
+/// Seconds per part over `steps` training steps of a fresh `config` net (the schedule of
+/// TrainPredictor's first epoch: batches, starts, angles, `options.loss_frames`, bucketing),
+/// with Adam updates, so the numbers are those of a real run.
+struct TrainingProfile {
+  int steps = 0;
+  double batch = 0;     ///< drawing the windows and building the padded batch tensors
+  double encoder = 0;   ///< forward, encoder
+  double lstm = 0;      ///< forward, LSTM over the padded window
+  double decoder = 0;   ///< forward, decoding the loss frames and the loss
+  double backward = 0;  ///< the whole backward pass
+  double update = 0;    ///< gradient clipping and the Adam step
+  double padded_fraction = 0;  ///< LSTM steps spent on padding / all LSTM steps
+  double mean_window = 0;      ///< mean window length (frames)
+  double total() const { return batch + encoder + lstm + decoder + backward + update; }
+  nlohmann::json ToJson() const;
+};
+TrainingProfile ProfileTraining(const PredictorConfig& config,
+                                const std::vector<ManipulationExample>& train,
+                                const TrainOptions& options, int steps);
 
 /// Validation loss: masked MSE over fixed start frames, no rotation.
 double ValidationLoss(class Predictor& predictor, const std::vector<ManipulationExample>& val,

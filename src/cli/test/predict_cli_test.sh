@@ -30,6 +30,31 @@ grep -q "epoch 1" "$tmp/train.err" && pass "train progress" || fail "train progr
   && grep -q '"reconstruction_weight": 0.5' "$tmp/model_recon/model.json" \
   && pass "train --reconstruction-weight records it" \
   || fail "train --reconstruction-weight ($(cat "$tmp/recon.err"))"
+"$refold" train predictor --preset vertex --dataset "$tmp/ds" --out "$tmp/model_vertex" --epochs 1 \
+  --batch 2 --max-frames 20 --bucket 2 --loss-frames 2 --latent 8 --vertex-hidden 8 \
+  --map-channels 4 --map-size 4 >/dev/null 2>"$tmp/vertex.err" \
+  && grep -q '"decoder": "vertex"' "$tmp/model_vertex/model.json" \
+  && grep -q '"bucket": 2' "$tmp/model_vertex/model.json" \
+  && pass "train --preset vertex --bucket records them" \
+  || fail "train --preset vertex ($(cat "$tmp/vertex.err"))"
+"$refold" train predictor --preset vertex --dataset "$tmp/ds" --out "$tmp/profile" \
+  --batch 2 --max-frames 20 --loss-frames 2 --latent 8 --vertex-hidden 8 --profile-steps 3 \
+  >"$tmp/profile.out" 2>"$tmp/profile.err" && python3 - "$tmp/profile/profile.json" <<'PY' \
+  && [ ! -e "$tmp/profile/checkpoint" ] && pass "train --profile-steps" \
+  || fail "train --profile-steps ($(cat "$tmp/profile.err"))"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["steps"] == 3, j
+t = j["seconds_per_step"]
+for k in ("batch", "encoder", "lstm", "decoder", "backward", "update", "total"):
+    assert t[k] >= 0, (k, t)
+assert 0 <= j["lstm_padded_fraction"] < 1, j
+PY
+expect_error "reconstruction loss on a vertex net" "needs direct decoding" \
+  "$refold" train predictor --preset vertex --dataset "$tmp/ds" --out "$tmp/m4" \
+  --reconstruction-weight 1
+expect_error "a bad vertex-decoder size" "map_size" \
+  "$refold" train predictor --preset vertex --dataset "$tmp/ds" --out "$tmp/m4" --map-size 40
 expect_error "train into a used folder without --resume" "pass --resume" \
   "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model" --epochs 1
 expect_error "reconstruction loss on a residual net" "needs direct decoding" \
@@ -71,6 +96,10 @@ PY
   && [ -s "$tmp/pred_flags/final.ply" ] \
   && pass "predict with a canonical + cumulative + residual model" \
   || fail "predict with the flags model ($(cat "$tmp/pred_flags.out"))"
+"$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/motions.json" \
+  --model "$tmp/model_vertex" --out "$tmp/pred_vertex" >"$tmp/pred_vertex.out" 2>&1 \
+  && [ -s "$tmp/pred_vertex/final.ply" ] && pass "predict with a vertex model" \
+  || fail "predict with a vertex model ($(cat "$tmp/pred_vertex.out"))"
 
 expect_error "motions of the wrong width" "expected 6" \
   "$refold" predict --mesh "$tmp/flat.ply" --grasp "-1 -1 -1 1" --motions "$tmp/narrow.json" \
@@ -107,8 +136,15 @@ for h in ("50", "100", "200"):
     r = j["table3"][h]
     assert r["test"] > 0 and r["train"] > 0 and r["time_ms"] > 0, r
     assert r["test_nothing_moves"] > 0, r
+    assert r["test_kinematic"] > 0, r
 assert j["rotation"]["rotated"] > 0
 PY
+
+"$refold" eval prediction-curve --run "$tmp/model" --run "$tmp/model_vertex" --out "$tmp/curve.png" \
+  >"$tmp/curve.out" 2>&1 && [ -s "$tmp/curve.png" ] && grep -q "2 curves" "$tmp/curve.out" \
+  && pass "eval prediction-curve" || fail "eval prediction-curve ($(cat "$tmp/curve.out"))"
+expect_error "learning curve of a folder without a log" "no train_log.csv" \
+  "$refold" eval prediction-curve --run "$tmp/none" --out "$tmp/c2.png"
 
 "$refold" bench predict --help | grep -q -- "--json" && pass "bench predict --help" \
   || fail "bench predict --help"

@@ -90,14 +90,35 @@ TEST(ShapeNet, ResidualOutputIsTheInputShapePlusTheDecodersChange) {
   EXPECT_TRUE(PredictorConfig::FromJson(c.ToJson()).residual);
 }
 
-// (cumulative input, canonical heading)
-class GradientCheck : public ::testing::TestWithParam<std::tuple<bool, bool>> {};
+// Rotates xyz triples (channels k, k+1 are x, y) of the last dimension by angle a about z.
+torch::Tensor Turn(const torch::Tensor& t, double a, std::vector<int64_t> xs) {
+  auto r = t.clone();
+  for (int64_t k : xs) {
+    auto x = t.select(-1, k), y = t.select(-1, k + 1);
+    r.select(-1, k).copy_(std::cos(a) * x - std::sin(a) * y);
+    r.select(-1, k + 1).copy_(std::sin(a) * x + std::cos(a) * y);
+  }
+  return r;
+}
+
+// The vertex decoder at test sizes (skip connections on).
+PredictorConfig TinyVertex() {
+  PredictorConfig c = PredictorConfig::Tiny();
+  c.decoder = "vertex";
+  c.vertex_hidden = 8;
+  c.map_channels = 4;
+  c.map_size = 4;
+  return c;
+}
+
+// (cumulative input, canonical heading, vertex decoder)
+class GradientCheck : public ::testing::TestWithParam<std::tuple<bool, bool, bool>> {};
 
 // plain, with the cumulative-displacement input (its gradient runs through cumsum) and with the
 // canonical heading (through the heading's dependence on the motions)
 TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   torch::manual_seed(5);
-  PredictorConfig config = PredictorConfig::Tiny();
+  PredictorConfig config = std::get<2>(GetParam()) ? TinyVertex() : PredictorConfig::Tiny();
   config.cumulative_input = std::get<0>(GetParam());
   config.canonical_heading = std::get<1>(GetParam());
   EXPECT_EQ(PredictorConfig::FromJson(config.ToJson()).cumulative_input, config.cumulative_input);
@@ -106,6 +127,7 @@ TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   Predictor p(config);
   p.To(torch::kFloat64);
   auto shape = RandomShape(1, torch::kFloat64);
+  shape[0][700][4] = 1.0;  // hand 1 holds a vertex too
   auto m = torch::randn({2, 6, 6}, torch::kFloat64) * 0.02;
   auto goal = torch::randn({1, 1024, 3}, torch::kFloat64) * 0.3;
   OutcomeLoss loss = [&](const torch::Tensor& o, const torch::Tensor& mo) {
@@ -140,19 +162,128 @@ TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   EXPECT_TRUE(torch::allclose(g0.grad[0], g.grad[0], 1e-10, 1e-12));
 }
 INSTANTIATE_TEST_SUITE_P(Predictor, GradientCheck,
-                         ::testing::Values(std::make_tuple(false, false),
-                                           std::make_tuple(true, false),
-                                           std::make_tuple(false, true)));
+                         ::testing::Values(std::make_tuple(false, false, false),
+                                           std::make_tuple(true, false, false),
+                                           std::make_tuple(false, true, false),
+                                           std::make_tuple(false, false, true),
+                                           std::make_tuple(true, true, true)));
 
-// Rotates xyz triples (channels k, k+1 are x, y) of the last dimension by angle a about z.
-torch::Tensor Turn(const torch::Tensor& t, double a, std::vector<int64_t> xs) {
-  auto r = t.clone();
-  for (int64_t k : xs) {
-    auto x = t.select(-1, k), y = t.select(-1, k + 1);
-    r.select(-1, k).copy_(std::cos(a) * x - std::sin(a) * y);
-    r.select(-1, k + 1).copy_(std::sin(a) * x + std::cos(a) * y);
+TEST(VertexDecoder, ShapesFramesAndConfigRoundTrip) {
+  auto c = PredictorConfig::Vertex();
+  EXPECT_EQ(c.decoder, "vertex");
+  EXPECT_TRUE(c.cumulative_input && c.canonical_heading && c.skip);
+  auto back = PredictorConfig::FromJson(c.ToJson());
+  EXPECT_EQ(back.decoder, "vertex");
+  EXPECT_EQ(back.vertex_hidden, c.vertex_hidden);
+  EXPECT_EQ(back.map_size, c.map_size);
+  EXPECT_EQ(back.vertex_layers, c.vertex_layers);
+  // models written without the field are transposed-decoder models
+  auto old = PredictorConfig::Compact().ToJson();
+  old.erase("decoder");
+  EXPECT_EQ(PredictorConfig::FromJson(old).decoder, "transposed");
+  PredictorConfig bad = c;
+  bad.decoder = "mlp";
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  bad = c;
+  bad.residual = true;
+  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  auto j = c.ToJson();
+  j["map_size"] = 0;
+  EXPECT_THROW(PredictorConfig::FromJson(j), InputError);
+  torch::manual_seed(3);
+  ShapeNet net(c);
+  EXPECT_LT(net->ParameterCount() * 2, 3'000'000);  // <= 3 MB even as float16... and float32:
+  EXPECT_LT(net->ParameterCount() * 4, 3'000'000);
+  torch::NoGradGuard ng;
+  auto shape = RandomShape(2);
+  auto m = torch::randn({2, 5, 6}) * 0.01;
+  auto all = net->forward(shape, m);
+  EXPECT_EQ(all.sizes(), (std::vector<int64_t>{2, 5, 1024, 3}));
+  auto some = net->forward(shape, m, {4, 1});
+  EXPECT_TRUE(torch::allclose(some.select(1, 0), all.select(1, 4), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(some.select(1, 1), all.select(1, 1), 1e-5, 1e-6));
+  EXPECT_THROW(net->Decode(torch::randn({1, c.latent})), std::logic_error);
+}
+
+TEST(VertexDecoder, OutputIsTheStartShapePlusAPerVertexChange) {
+  torch::manual_seed(4);
+  ShapeNet net(TinyVertex());
+  auto shape = RandomShape(2);
+  auto m = torch::randn({2, 4, 6}) * 0.05;
+  torch::NoGradGuard ng;
+  auto with_change = net->forward(shape, m);
+  auto input = shape.slice(2, 0, 3).unsqueeze(1).expand_as(with_change);
+  // the output layer starts small: near "nothing moves", not at it
+  EXPECT_GT((with_change - input).abs().max().item<double>(), 1e-5);
+  EXPECT_LT((with_change - input).abs().max().item<double>(), 0.5);
+  for (auto& p : net->named_parameters()) {
+    if (p.key().rfind("vertex_out.", 0) == 0) p.value().zero_();
   }
-  return r;
+  EXPECT_LT((net->forward(shape, m) - input).abs().max().item<double>(), 1e-6);
+}
+
+// The hand offsets hand(t) - s_i,v give the motions a path to the output that does not pass
+// through the LSTM: with the latent's map cut off, the gradient w.r.t. the motions is still
+// there, and it vanishes only when the offsets' weights are cut too.
+TEST(VertexDecoder, HandOffsetsGiveTheMotionsADirectPath) {
+  torch::manual_seed(6);
+  auto c = TinyVertex();
+  Predictor p(c);  // no canonical heading: the motions reach the output only through the net
+  p.To(torch::kFloat64);
+  auto shape = RandomShape(1, torch::kFloat64);  // hand 0 holds vertex 0
+  auto m = torch::randn({1, 4, 6}, torch::kFloat64) * 0.03;
+  m.slice(2, 3, 6).zero_();  // hand 1 holds nothing
+  OutcomeLoss loss = [&](const torch::Tensor& o, const torch::Tensor&) {
+    return o.pow(2).mean({1, 2});
+  };
+  auto cut = [&](const std::string& prefix) {
+    torch::NoGradGuard ng;
+    for (auto& q : p.net()->named_parameters()) {
+      if (q.key().rfind(prefix, 0) == 0) q.value().zero_();
+    }
+  };
+  EXPECT_GT(p.FinalGradient(shape, m, loss).grad.abs().sum().item<double>(), 0);
+  cut("map_proj.");
+  auto direct = p.FinalGradient(shape, m, loss).grad;
+  EXPECT_GT(direct.slice(2, 0, 3).abs().sum().item<double>(), 1e-6);  // hand 0's motions
+  EXPECT_EQ(direct.slice(2, 3, 6).abs().sum().item<double>(), 0.0);   // hand 1 holds nothing
+  cut("vertex_dynamic.");
+  EXPECT_EQ(p.FinalGradient(shape, m, loss).grad.abs().sum().item<double>(), 0.0);
+}
+
+TEST(VertexDecoder, BatchRotationAndSaveLoad) {
+  torch::manual_seed(7);
+  auto c = TinyVertex();
+  c.canonical_heading = true;
+  c.cumulative_input = true;
+  Predictor p(c);
+  auto shape = RandomShape(1);
+  auto m = torch::randn({3, 6, 6}) * 0.02;
+  auto batched = p.Rollout(shape, m);
+  for (int b = 0; b < 3; ++b) {
+    EXPECT_TRUE(torch::allclose(batched.slice(0, b, b + 1), p.Rollout(shape, m.slice(0, b, b + 1)),
+                                1e-5, 1e-5)) << b;
+  }
+  // equivariance: the hand offsets are turned with the inputs
+  p.To(torch::kFloat64);
+  auto s64 = RandomShape(2, torch::kFloat64);
+  auto m64 = torch::randn({2, 5, 6}, torch::kFloat64) * 0.02;
+  auto base = p.Rollout(s64, m64);
+  for (double a : {0.7, -2.9}) {
+    auto turned = p.Rollout(Turn(s64, a, {0}), Turn(m64, a, {0, 3}));
+    EXPECT_LT((turned - Turn(base, a, {0})).abs().max().item<double>(), 1e-10) << a;
+  }
+  auto dir = TempDir("vertex_model");
+  p.To(torch::kFloat32);
+  p.Save(dir, {});
+  Predictor q = Predictor::Load(dir);
+  EXPECT_EQ(q.config().decoder, "vertex");
+  EXPECT_TRUE(torch::equal(p.Final(shape, m), q.Final(shape, m)));
+  auto j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
+  j["config"]["vertex_hidden"] = 9;
+  AtomicWriteString(dir + "/model.json", j.dump());
+  EXPECT_THROW(Predictor::Load(dir), InputError);
+  fs::remove_all(dir);
 }
 
 // With the canonical heading the prediction of a rotated scene is the rotated prediction,
@@ -444,6 +575,83 @@ TEST(Training, TrainsSavesAndResumes) {
   for (std::string l; std::getline(log, l);) ++lines;
   EXPECT_EQ(lines, 4);  // header + 3 epochs
   fs::remove_all(dir);
+}
+
+TEST(Training, VertexNetTrainsWithBucketsAndResumesExactly) {
+  auto train = SyntheticExamples(8, 14, 3, 51), val = SyntheticExamples(2, 14, 3, 52);
+  TrainOptions o;
+  o.epochs = 2;
+  o.batch = 2;
+  o.bucket = 2;
+  o.loss_frames = 3;
+  o.progress = false;
+  auto once = TempDir("vertex_once"), twice = TempDir("vertex_twice");
+  TrainSummary a = TrainPredictor(TinyVertex(), train, val, o, once, false);
+  EXPECT_EQ(a.steps, 8);
+  o.epochs = 1;
+  TrainPredictor(TinyVertex(), train, val, o, twice, false);
+  o.epochs = 2;
+  TrainSummary b = TrainPredictor(TinyVertex(), train, val, o, twice, true);
+  EXPECT_EQ(b.steps, 8);
+  EXPECT_DOUBLE_EQ(a.best_val_loss, b.best_val_loss);
+  auto shape = RandomShape(1);
+  auto m = torch::randn({1, 5, 6}) * 0.01;
+  Predictor pa = Predictor::Load(once), pb = Predictor::Load(twice);
+  EXPECT_TRUE(torch::equal(pa.Final(shape, m), pb.Final(shape, m)));
+  // the reconstruction loss is refused: the decoder outputs s_i plus a change
+  o.reconstruction_weight = 1;
+  EXPECT_THROW(TrainPredictor(TinyVertex(), train, val, o, TempDir("vertex_recon"), false),
+               InputError);
+  fs::remove_all(once);
+  fs::remove_all(twice);
+}
+
+TEST(Training, BucketingCutsPaddingAndProfileCountsTheParts) {
+  auto train = SyntheticExamples(32, 40, 4, 61);
+  TrainOptions o;
+  o.batch = 4;
+  o.loss_frames = 2;
+  o.steps_per_epoch = 8;
+  TrainingProfile plain = ProfileTraining(TinyVertex(), train, o, 8);
+  o.bucket = 8;
+  TrainingProfile bucketed = ProfileTraining(TinyVertex(), train, o, 8);
+  EXPECT_EQ(plain.steps, 8);
+  EXPECT_GT(plain.padded_fraction, 0.2);                // random starts: windows of 1..39
+  EXPECT_LT(bucketed.padded_fraction, 0.5 * plain.padded_fraction);
+  // windows from the same distribution (uniform starts): means of 32 windows of 1..39 frames
+  EXPECT_NEAR(bucketed.mean_window, plain.mean_window, 0.3 * plain.mean_window);
+  for (double t : {plain.encoder, plain.lstm, plain.decoder, plain.backward, plain.update}) {
+    EXPECT_GT(t, 0);
+  }
+  EXPECT_NEAR(plain.total(), plain.batch + plain.encoder + plain.lstm + plain.decoder +
+                                 plain.backward + plain.update, 1e-12);
+  EXPECT_EQ(plain.ToJson()["steps"], 8);
+  EXPECT_THROW(ProfileTraining(TinyVertex(), train, o, 0), InputError);
+}
+
+TEST(Evaluate, KinematicBaselineMovesOnlyTheHeldVertices) {
+  auto ex = SyntheticExamples(1, 12, 2, 71)[0];
+  auto k = KinematicPrediction(ex, 2, 5);
+  auto moved = ex.motions.slice(0, 2, 7).sum(0).reshape({2, 3});
+  const int64_t v0 = ex.grasped[2][0].item<int64_t>();
+  ASSERT_GE(v0, 0);
+  EXPECT_TRUE(torch::allclose(k[v0], ex.positions[2][v0] + moved[0], 1e-6, 1e-6));
+  auto rest = torch::ones({kVertices}, torch::kBool);
+  rest[v0] = false;
+  const int64_t v1 = ex.grasped[2][1].item<int64_t>();
+  if (v1 >= 0) rest[v1] = false;
+  EXPECT_TRUE(torch::equal(k.index({rest}), ex.positions[2].index({rest})));
+  torch::manual_seed(10);
+  Predictor p(PredictorConfig::Tiny());
+  auto all = SyntheticExamples(3, 12, 2, 13);
+  HorizonStats s = EvaluateHorizon(p, all, 50, 1);  // whole examples from frame 0
+  double by_hand = 0;
+  for (const auto& e : all) {
+    auto d = KinematicPrediction(e, 0, e.steps()) - e.positions[e.steps()];
+    by_hand += d.pow(2).sum(-1).sqrt().mean().item<double>() / 1.4 / 3;
+  }
+  EXPECT_NEAR(s.kinematic_mean, by_hand, 1e-6);
+  EXPECT_LT(s.kinematic_mean, s.still_mean);  // the corners follow the hands
 }
 
 TEST(Evaluate, HorizonProtocolAndShortExamples) {
