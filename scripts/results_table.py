@@ -81,6 +81,8 @@ def rows():
         if not c:
             out.append(("IV", "outcome error (%s pipeline)" % pipeline, "", "not measured yet", "", report))
             continue
+        if c["manipulations"] != 50:
+            pipeline += ", %d per scenario" % c["manipulations"]
         for key, name in SCENARIOS:
             w, wo = c["table4"][key]["with_correction"], c["table4"][key]["without_correction"]
             pw, pwo = paper_t4[key]

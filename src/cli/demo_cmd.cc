@@ -34,6 +34,12 @@ std::string Fixed(double x, int p) {
   return s.str();
 }
 
+std::string Number(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
 // One fold of the demo: its label in the report, its options and what it gave.
 struct DemoRun {
   std::string label;
@@ -201,28 +207,12 @@ void AddDemo(CLI::App& app) {
     }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::ostringstream md;
-    md << "# refold demo\n\n"
-       << "Manipulation `" << m.ToString() << "` on the flat cloth; scenario **" << a->scenario
-       << "** (push: the table moves 3 cm along the fold direction from frame 10 to half the "
-       << "motion). The goal is the same fold simulated without disturbance; models `"
-       << a->models << "`.\n\n"
-       << "- **with / without correction**: estimate **" << estimate << "** ("
-       << EstimateWords(o.estimate) << "); planner: " << PlannerWords(o) << "; trigger MSE > "
-       << threshold << (threshold != 0.003 ? " (the paper's: 0.003)" : "") << ".\n";
-    if (runs.size() > 2) {
-      md << "- **paper's pipeline**: estimate rgbd (" << EstimateWords(correct::EstimateKind::kRgbd)
-         << "); planner: " << PlannerWords(runs[2].options)
-         << "; trigger MSE > 0.003. Our compact nets are far less accurate than the paper's "
-            "(docs/results/README.md), which is why this path is not the demo's default.\n";
-    }
-    md << "\n| |";
-    for (const auto& r : runs) md << " " << r.label << " |";
-    md << "\n| --- |";
-    for (size_t k = 0; k < runs.size(); ++k) md << " --- |";
+    // the numbers, one row per quantity and one column per run, for both reports
+    std::vector<std::pair<std::string, std::vector<std::string>>> rows;
     auto row = [&](const std::string& name, auto cell) {
-      md << "\n| " << name << " |";
-      for (size_t k = 0; k < runs.size(); ++k) md << " " << cell(k) << " |";
+      std::vector<std::string> cells;
+      for (size_t k = 0; k < runs.size(); ++k) cells.push_back(cell(k));
+      rows.emplace_back(name, cells);
     };
     row("outcome error (cloth lengths)", [&](size_t k) { return Fixed(runs[k].log["outcome_error"], 4); });
     row("IoU with the goal (XY projection)", [&](size_t k) { return Fixed(runs[k].log["iou"], 3); });
@@ -234,28 +224,66 @@ void AddDemo(CLI::App& app) {
     row("mean estimation error at the checks (cloth lengths)", [&](size_t k) {
       return stats[k].est >= 0 ? Fixed(stats[k].est, 4) : std::string("n/a");
     });
+    const std::string scene =
+        "the table moves 3 cm along the fold direction from frame 10 to half the motion";
+    const std::string ours = "estimate " + estimate + " (" + EstimateWords(o.estimate) +
+                             "); planner: " + PlannerWords(o) + "; trigger MSE > " +
+                             Number(threshold);
+    const std::string papers =
+        runs.size() > 2 ? "estimate rgbd (" + EstimateWords(correct::EstimateKind::kRgbd) +
+                              "); planner: " + PlannerWords(runs[2].options) +
+                              "; trigger MSE > " + Number(runs[2].options.controller.threshold) +
+                              ". The compact nets are far less accurate than the paper's "
+                              "(docs/results/README.md)."
+                        : std::string();
+    const std::string fig7 =
+        "Predicted error to the goal at each check, with and without correction (paper Fig. 7)";
+    std::ostringstream md;
+    md << "# refold demo\n\n"
+       << "Manipulation `" << m.ToString() << "` on the flat cloth; scenario **" << a->scenario
+       << "**" << (a->scenario == "push" ? " (" + scene + ")" : std::string())
+       << ". The goal is the same fold simulated without disturbance; models `" << a->models
+       << "`.\n\n- **with / without correction**: " << ours << ".\n";
+    if (runs.size() > 2) md << "- **paper's pipeline**: " << papers << "\n";
+    md << "\n| |";
+    for (const auto& r : runs) md << " " << r.label << " |";
+    md << "\n| --- |";
+    for (size_t k = 0; k < runs.size(); ++k) md << " --- |";
+    for (const auto& [name, cells] : rows) {
+      md << "\n| " << name << " |";
+      for (const auto& c : cells) md << " " << c << " |";
+    }
     md << "\n\nTotal time " << Fixed(wall, 1) << " s.\n\n"
-       << "![outcomes](outcomes.png)\n\n"
-       << "Predicted error to the goal at each check, with and without correction (paper Fig. 7):\n\n![errors](errors.png)\n\n"
-       << "![with](filmstrip_with.png)\n\n![without](filmstrip_without.png)\n";
+       << "Outcomes (top-down and side views, one frame for all):\n\n![outcomes](outcomes.png)\n\n"
+       << fig7 << ":\n\n![errors](errors.png)\n\n"
+       << "The fold with correction:\n\n![with](filmstrip_with.png)\n\n"
+       << "The fold without correction:\n\n![without](filmstrip_without.png)\n";
     AtomicWriteString((out / "report.md").string(), md.str());
     std::ostringstream html;
-    html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>refold demo</title></head>"
-         << "<body style=\"font-family:sans-serif;max-width:1300px\"><h1>refold demo</h1>"
-         << "<p>Manipulation <code>" << m.ToString() << "</code>, scenario <b>" << a->scenario
-         << "</b>; estimate <b>" << estimate << "</b> (" << EstimateWords(o.estimate)
-         << "); planner: " << PlannerWords(o) << "; trigger MSE &gt; " << threshold << ".</p>"
-         << "<table border=1 cellpadding=4><tr><th></th>";
+    html << "<!doctype html><html><head><meta charset=\"utf-8\"><title>refold demo</title>"
+         << "<style>body{font-family:sans-serif;max-width:1300px;margin:1em auto;padding:0 1em}"
+         << "img{max-width:100%;height:auto;display:block}table{border-collapse:collapse}"
+         << "td,th{border:1px solid #999;padding:4px 8px}td{text-align:right}"
+         << "td:first-child{text-align:left}</style></head><body><h1>refold demo</h1>"
+         << "<p>Manipulation <code>" << m.ToString() << "</code> on the flat cloth; scenario <b>"
+         << a->scenario << "</b>" << (a->scenario == "push" ? " (" + scene + ")" : std::string())
+         << ". The goal is the same fold simulated without disturbance.</p><ul>"
+         << "<li><b>with / without correction</b>: " << ours << ".</li>";
+    if (runs.size() > 2) html << "<li><b>paper's pipeline</b>: " << papers << "</li>";
+    html << "</ul><table><tr><th></th>";
     for (const auto& r : runs) html << "<th>" << r.label << "</th>";
-    html << "</tr><tr><td>outcome error (cloth lengths)</td>";
-    for (const auto& r : runs) html << "<td>" << Fixed(r.log["outcome_error"], 4) << "</td>";
-    html << "</tr><tr><td>IoU</td>";
-    for (const auto& r : runs) html << "<td>" << Fixed(r.log["iou"], 3) << "</td>";
-    html << "</tr><tr><td>corrections</td>";
-    for (const auto& r : runs) html << "<td>" << r.result.corrections() << "</td>";
-    html << "</tr></table><p>Total " << Fixed(wall, 1) << " s.</p>"
-         << "<img src=\"outcomes.png\"><br><img src=\"errors.png\"><br>"
-         << "<img src=\"filmstrip_with.png\"><br><img src=\"filmstrip_without.png\"></body></html>\n";
+    html << "</tr>";
+    for (const auto& [name, cells] : rows) {
+      html << "<tr><td>" << name << "</td>";
+      for (const auto& c : cells) html << "<td>" << c << "</td>";
+      html << "</tr>";
+    }
+    html << "</table><p>Total time " << Fixed(wall, 1) << " s.</p>"
+         << "<h2>Outcomes</h2><img src=\"outcomes.png\" alt=\"outcomes\">"
+         << "<h2>" << fig7 << "</h2><img src=\"errors.png\" alt=\"errors\">"
+         << "<h2>The fold with correction</h2><img src=\"filmstrip_with.png\" alt=\"with\">"
+         << "<h2>The fold without correction</h2><img src=\"filmstrip_without.png\" alt=\"without\">"
+         << "</body></html>\n";
     AtomicWriteString((out / "report.html").string(), html.str());
     std::cout << "demo: outcome error " << Fixed(runs[0].log["outcome_error"], 4)
               << " with correction, " << Fixed(runs[1].log["outcome_error"], 4) << " without";
