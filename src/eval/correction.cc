@@ -67,7 +67,7 @@ void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold
     if (g.contains("speed") && g["speed"].is_number()) {
       fold->controller.arc.speed = g["speed"].get<double>();
     }
-    // datasets made before the arc could be flattened used the paper's circle
+    // a dataset without arc_height was made on the paper's circle
     fold->controller.arc.height_scale =
         g.contains("arc_height") && g["arc_height"].is_number() ? g["arc_height"].get<double>()
                                                                 : 1.0;
