@@ -21,6 +21,7 @@
 #include "core/rng.h"
 #include "data/store.h"
 #include "estimate/estimator.h"
+#include "estimate/heading_sweep.h"
 #include "estimate/train.h"
 #include "nn/checkpoint.h"
 #include "nn/threading.h"
@@ -56,8 +57,9 @@ nlohmann::json ToJson(const Stat& s) {
   return {{"mean", s.mean}, {"std", s.std}, {"median", s.median}, {"n", s.n}};
 }
 
-// The occupied voxel centres of a grid, in the world frame.
-Points VoxelCentresWorld(const VoxelGrid& g, const NormFrame& frame) {
+// The occupied voxel centres of a grid (turned by `heading`), in the world frame.
+Points VoxelCentresWorld(const VoxelGrid& g, const NormFrame& frame,
+                         const CanonicalHeading& heading = {}) {
   std::vector<Eigen::Vector3f> pts;
   for (int x = 0; x < kVoxels; ++x)
     for (int y = 0; y < kVoxels; ++y)
@@ -69,7 +71,7 @@ Points VoxelCentresWorld(const VoxelGrid& g, const NormFrame& frame) {
       }
   Points p(static_cast<int>(pts.size()), 3);
   for (size_t i = 0; i < pts.size(); ++i) p.row(i) = pts[i].transpose();
-  return frame.ToWorld(p);
+  return frame.ToWorld(heading.Undo(p));
 }
 
 // ---------------------------------------------------------------- refold estimate
@@ -115,6 +117,9 @@ void AddEstimate(CLI::App& app) {
       if (p.rows() == 0) throw InputError(a->points + ": the point cloud is empty");
       e = est.FromPoints(p);
     } else if (!a->voxels.empty()) {
+      if (est.model().config().canonical_heading)
+        throw InputError(a->model + " reads voxel grids turned into its canonical heading: give "
+                                    "--points or --color/--depth/--camera");
       VoxelGrid g = ReadVoxelsNpy(a->voxels);
       NormFrame f;
       if (!a->centre.empty()) {
@@ -165,37 +170,87 @@ void AddEstimate(CLI::App& app) {
 
 void AddTrainVtm(CLI::App& app) {
   CLI::App* train = Group(app, "train", "Train a net");
-  auto* cmd = train->add_subcommand("vtm", "Train the Voxel-to-Mesh net on a dataset (SignSGD, "
-                                           "min-over-labelings NLL)");
+  auto* cmd = train->add_subcommand("vtm", "Train the Voxel-to-Mesh net on a dataset "
+                                           "(min-over-labelings NLL; docs/estimation.md)");
   struct Args {
-    std::string preset = "compact", dataset, out;
-    bool resume = false, quiet = false;
+    std::string preset = "compact", dataset, out, optimizer = "adam", schedule = "cosine";
+    bool resume = false, quiet = false, canonical = true, paper_recipe = false;
     int max_sequences = -1;
     VtmTrainOptions o;
   };
   auto a = std::make_shared<Args>();
+  // the defaults are the measured best recipe (docs/estimation.md, "Training")
+  a->o.epochs = 40;
+  a->o.lr = 1e-3;
+  a->o.lr_min = 1e-5;
+  a->o.warmup_steps = 200;
+  a->o.beta_nll = 0.5;
+  a->o.input.keep_footprint = true;
   cmd->add_option("--preset", a->preset, "net size: compact (trains here, <= 40 MB), paper (4 x 4096), tiny (tests)")
-      ->check(CLI::IsMember({"compact", "paper", "tiny"}));
+      ->check(CLI::IsMember({"compact", "paper", "tiny"}))->capture_default_str();
   cmd->add_option("--dataset", a->dataset, "dataset directory (meta.json + part-*.h5)")->required();
   cmd->add_option("--out", a->out, "model folder (model.pt, model.json, log.csv, checkpoint/)")
       ->required();
-  cmd->add_option("--epochs", a->o.epochs, "epochs (a resumed run continues up to this many)");
+  cmd->add_option("--epochs", a->o.epochs, "epochs (a resumed run continues up to this many)")
+      ->capture_default_str();
   cmd->add_flag("--resume", a->resume, "continue from OUT/checkpoint");
-  cmd->add_option("--samples-per-epoch", a->o.samples_per_epoch, "random train frames per epoch");
-  cmd->add_option("--val-samples", a->o.val_samples, "fixed validation frames");
-  cmd->add_option("--batch", a->o.batch_size, "samples per SignSGD step");
-  cmd->add_option("--lr", a->o.lr, "SignSGD step of the first epoch");
-  cmd->add_option("--lr-decay", a->o.lr_decay, "per-epoch factor of the step");
-  cmd->add_option("--workers", a->o.workers, "input-synthesis threads beside training (0: none)");
-  cmd->add_option("--seed", a->o.seed, "seed of frame draws, inputs and init");
+  cmd->add_option("--stop-after", a->o.stop_after_epochs,
+                  "epochs this run trains before it stops (0: all; --resume continues)")
+      ->capture_default_str();
+  cmd->add_option("--samples-per-epoch", a->o.samples_per_epoch, "random train frames per epoch")
+      ->capture_default_str();
+  cmd->add_option("--val-samples", a->o.val_samples, "fixed validation frames")->capture_default_str();
+  cmd->add_option("--batch", a->o.batch_size, "samples per step")->capture_default_str();
+  cmd->add_option("--optimizer", a->optimizer, "adam or signsgd (the paper's)")
+      ->check(CLI::IsMember({"adam", "signsgd"}))->capture_default_str();
+  cmd->add_option("--lr", a->o.lr, "peak learning rate (Adam) / step (SignSGD)")->capture_default_str();
+  cmd->add_option("--schedule", a->schedule,
+                  "cosine (warm-up, then cosine to --lr-min at the last step) or exponential "
+                  "(lr * lr-decay^epoch, floored at --lr-min)")
+      ->check(CLI::IsMember({"cosine", "exponential"}))->capture_default_str();
+  cmd->add_option("--lr-min", a->o.lr_min, "final (cosine) / floor (exponential) learning rate")
+      ->capture_default_str();
+  cmd->add_option("--lr-decay", a->o.lr_decay, "per-epoch factor (exponential)")->capture_default_str();
+  cmd->add_option("--warmup-steps", a->o.warmup_steps, "steps of linear warm-up (cosine)")
+      ->capture_default_str();
+  cmd->add_option("--beta-nll", a->o.beta_nll, "beta of the beta-NLL, in [0, 1] (0: the paper's NLL)")
+      ->capture_default_str();
+  cmd->add_option("--canonical-heading", a->canonical,
+                  "voxelize in the cloud's canonical heading (true/false)")->capture_default_str();
+  cmd->add_option("--heading-jitter-deg", a->o.input.heading_jitter_deg,
+                  "augmentation: turn the canonical input by U(-j, j) degrees")->capture_default_str();
+  cmd->add_option("--keep-footprint", a->o.input.keep_footprint,
+                  "augmentation: tilt about the cloud's centroid and keep points under the table "
+                  "(true/false)")->capture_default_str();
+  cmd->add_flag("--paper-recipe", a->paper_recipe,
+                "the paper's recipe: SignSGD, lr 2e-4 x 0.9^epoch (floor 1e-5), plain NLL, no "
+                "canonical heading, tilt about the origin, 30 epochs; options given beside it win");
+  cmd->add_option("--workers", a->o.workers, "input-synthesis threads beside training (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->o.seed, "seed of frame draws, inputs and init")->capture_default_str();
   cmd->add_option("--max-sequences", a->max_sequences, "use only the first N train sequences");
   cmd->add_option("--rotation-max-deg", a->o.input.rotation_max_deg,
-                  "augmentation: rotate each input about z by U(-r, r) degrees (the paper gives no "
-                  "range; default 180)");
+                  "augmentation: rotate each input about z by U(-r, r) degrees")->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "no progress line");
-  cmd->callback([a] {
+  cmd->callback([a, cmd] {
     nn::ApplyThreadingPolicy();
+    if (a->paper_recipe) {
+      auto unset = [cmd](const char* flag) { return cmd->count(flag) == 0; };
+      if (unset("--optimizer")) a->optimizer = "signsgd";
+      if (unset("--schedule")) a->schedule = "exponential";
+      if (unset("--lr")) a->o.lr = 2e-4;
+      if (unset("--lr-min")) a->o.lr_min = 1e-5;
+      if (unset("--beta-nll")) a->o.beta_nll = 0;
+      if (unset("--canonical-heading")) a->canonical = false;
+      if (unset("--keep-footprint")) a->o.input.keep_footprint = false;
+      if (unset("--epochs")) a->o.epochs = 30;
+      if (unset("--warmup-steps")) a->o.warmup_steps = 0;
+    }
     a->o.net = VtmConfig::FromPreset(a->preset);
+    a->o.optimizer = a->optimizer == "adam" ? VtmOptimizer::kAdam : VtmOptimizer::kSignSgd;
+    a->o.schedule = a->schedule == "cosine" ? LrSchedule::kCosine : LrSchedule::kExponential;
+    a->o.net.canonical_heading = a->canonical;
+    a->o.input.canonical_heading = a->canonical;
     a->o.progress = !a->quiet;
     a->o.Validate();
     auto ds = std::make_shared<const Dataset>(a->dataset);
@@ -221,7 +276,20 @@ void AddTrainVtm(CLI::App& app) {
 
 struct SetResult {
   std::vector<double> mu, refined, est_ms, ref_ms;
+  std::vector<double> flat, mean_shape;  ///< the baselines' errors
 };
+
+// The training set's mean shape, normalized (each frame centred on its XY box, the dataset's
+// own labeling), from `count` frames spread over the split.
+Points MeanShape(const DatasetFrames& frames, long count) {
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(kVertices, 3);
+  const long n = std::min(count, frames.size());
+  for (long k = 0; k < n; ++k) {
+    const Points m = frames.Get(k * frames.size() / n).mesh;
+    sum += VtmFrame(m).ToNormalized(m).cast<double>();
+  }
+  return (sum / std::max<long>(n, 1)).cast<float>();
+}
 
 struct Example {
   Points truth, voxels, mu, refined;
@@ -229,14 +297,19 @@ struct Example {
 };
 
 // Runs the tracker through the frames (in sequence order) and collects errors and times.
+// The baselines: "the flat cloth" (the flat cloth centred on the input's frame) and "the mean
+// shape" (`mean_shape`, normalized, in the input's frame); each scored like the net's mu.
 void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name,
-            SetResult* all, SetResult* first, std::vector<Example>* examples, int want_examples) {
+            const Points& mean_shape, SetResult* all, SetResult* first,
+            std::vector<Example>* examples, int want_examples) {
   TrainingInputOptions in;
   in.camera_offset.setZero();
   in.mirror_probability = 0;
   in.rotation_max_deg = 0;
   in.tilt_max_deg = 0;
   in.z_shift_max = 0;
+  in.canonical_heading = est.model().config().canonical_heading;
+  in.heading_jitter_deg = 0;
   Progress progress("eval estimation: " + name, frames.size(), "frames");
   int prev_seq = -1;
   const long n = frames.size();
@@ -247,19 +320,24 @@ void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name
     const uint64_t seed = SplitMix64((static_cast<uint64_t>(t.sequence) << 32) ^ t.frame);
     TrainingInput input = SynthesizeTrainingInput(t.mesh, t.grippers, seed, in);
     if (input.voxels.Occupied() == 0) continue;
-    Estimate e = est.FromVoxels(input.voxels, input.frame);
+    Estimate e = est.FromVoxels(input.voxels, input.frame, {}, input.heading);
     const double mu_err = MinSymmetryVertexError(t.mesh, e.MuWorld());
     const double r_err = MinSymmetryVertexError(t.mesh, e.mesh);
+    const double flat_err =
+        MinSymmetryVertexError(t.mesh, input.frame.ToWorld(FlatCloth() * static_cast<float>(kNormScale)));
+    const double mean_err = MinSymmetryVertexError(t.mesh, input.frame.ToWorld(mean_shape));
     for (SetResult* s : {all, t.first_step ? first : nullptr}) {
       if (!s) continue;
       s->mu.push_back(mu_err);
+      s->flat.push_back(flat_err);
+      s->mean_shape.push_back(mean_err);
       s->refined.push_back(r_err);
       s->est_ms.push_back(e.estimation_ms);
       s->ref_ms.push_back(e.refinement_ms);
     }
     if (examples && want_examples > 0 && static_cast<int>(examples->size()) < want_examples &&
         i == (2 * static_cast<long>(examples->size()) + 1) * n / (2 * want_examples)) {
-      examples->push_back({t.mesh, VoxelCentresWorld(input.voxels, input.frame), e.MuWorld(),
+      examples->push_back({t.mesh, VoxelCentresWorld(input.voxels, input.frame, input.heading), e.MuWorld(),
                            e.mesh,
                            "sequence " + std::to_string(t.sequence) + ", frame " +
                                std::to_string(t.frame)});
@@ -308,11 +386,17 @@ void AddEvalEstimation(CLI::App& app) {
     auto ds = std::make_shared<const Dataset>(a->dataset);
     std::map<std::string, SetResult> r;  // "<set>.<split>"
     std::vector<Example> examples;
+    const Points mean_shape = MeanShape(DatasetFrames(ds, "train"), 2000);
+    Points folded_example;  // the end of the first test sequence's first manipulation
     for (const std::string split : {"test", "train"}) {
       DatasetFrames frames(ds, split, false, a->every, a->sequences);
       if (frames.size() == 0) throw InputError(a->dataset + ": the " + split + " split has no frames");
-      RunSet(est, frames, split, &r["main." + split], &r["first_step." + split],
+      RunSet(est, frames, split, mean_shape, &r["main." + split], &r["first_step." + split],
              split == "test" ? &examples : nullptr, a->examples);
+      if (split == "test") {
+        DatasetFrames first(ds, "test", true, 1, 1);
+        folded_example = first.Get(first.size() - 1).mesh;
+      }
     }
     std::vector<std::string> material_names;
     for (const std::string& dir : a->materials) {
@@ -320,7 +404,7 @@ void AddEvalEstimation(CLI::App& app) {
       std::string name = m->meta().value("material", fs::path(dir).filename().string());
       DatasetFrames frames(m, "test", false, a->every, a->sequences);
       if (frames.size() == 0) throw InputError(dir + ": the test split has no frames");
-      RunSet(est, frames, name, &r[name + ".test"], nullptr, nullptr, 0);
+      RunSet(est, frames, name, mean_shape, &r[name + ".test"], nullptr, nullptr, 0);
       material_names.push_back(name);
     }
     nlohmann::json j;
@@ -341,6 +425,33 @@ void AddEvalEstimation(CLI::App& app) {
           j["table1"][set][kind][split] = ToJson(Summarize(kind == "mu" ? it->second.mu : it->second.refined));
         }
       }
+    }
+    for (const std::string& set : sets) {
+      for (const std::string split : {"test", "train"}) {
+        auto it = r.find(set + "." + split);
+        if (it == r.end()) continue;
+        j["table1"][set]["flat_cloth"][split] = ToJson(Summarize(it->second.flat));
+        j["table1"][set]["mean_shape"][split] = ToJson(Summarize(it->second.mean_shape));
+      }
+    }
+    // the seam sweep: the flat cloth and a fold turned through a quarter turn
+    std::string sweep_md;
+    for (const auto& [label, shape] : {std::pair<std::string, Points>{"flat", FlatCloth()},
+                                       std::pair<std::string, Points>{"folded", folded_example}}) {
+      auto sweep = HeadingSweep(est, shape, 5);
+      nlohmann::json rows = nlohmann::json::array();
+      sweep_md += "| " + label + " |";
+      for (const auto& p : sweep) {
+        rows.push_back({{"turn_deg", p.turn_deg}, {"mu_error", p.mu_error},
+                        {"mu_radius", p.mu_radius}, {"truth_radius", p.truth_radius}});
+        char cell[32];
+        std::snprintf(cell, sizeof cell, " %.3f |", p.mu_error);
+        sweep_md += cell;
+      }
+      char worst[32];
+      std::snprintf(worst, sizeof worst, " %.2f |\n", WorstOverMedian(sweep));
+      sweep_md += worst;
+      j["heading_sweep"][label] = {{"turns", rows}, {"worst_over_median", WorstOverMedian(sweep)}};
     }
     for (const std::string set : {"main", "first_step"}) {
       const SetResult& s = r["main" == set ? "main.test" : "first_step.test"];
@@ -396,6 +507,28 @@ void AddEvalEstimation(CLI::App& app) {
     row("first_step", "First step");
     for (const auto& s : sets)
       if (s != "main" && s != "first_step") row(s, s);
+    md += "\nBaselines (no net): *flat* answers the flat cloth centred on the input, *mean* the "
+          "training set's mean shape (2000 frames); a net that does not beat them by far has "
+          "not learned.\n\n| Set | Baseline | Test mean (st.dev.) / median | Train mean "
+          "(st.dev.) / median |\n|---|---|---|---|\n";
+    for (const auto& set : sets) {
+      for (const std::string kind : {"flat", "mean"}) {
+        auto get = [&](const std::string& split) {
+          auto it = r.find(set + "." + split);
+          if (it == r.end()) return Stat{};
+          return Summarize(kind == "flat" ? it->second.flat : it->second.mean_shape);
+        };
+        if (r.find(set + ".test") == r.end()) continue;
+        md += "| " + set + " | " + kind + " | " + Cell(get("test")) + " | " + Cell(get("train")) + " |\n";
+      }
+    }
+    md += "\n## Seam sweep\n\nThe shape turned about its centroid by 0, 5, ..., 85 degrees, each "
+          "estimated on its own (mu, cloth lengths); last column: the worst turn over the "
+          "median (a net without a labeling seam stays under 2).\n\n| shape |";
+    for (int deg = 0; deg < 90; deg += 5) md += " " + std::to_string(deg) + "° |";
+    md += " worst / median |\n|---|";
+    for (int deg = 0; deg <= 90; deg += 5) md += "---|";
+    md += "\n" + sweep_md;
     md += "\n## Table II: estimation and refinement time\n\nmean (st.dev.) / median, ms, this "
           "machine, batch 1, one thread. Estimation = voxels to mu, sigma (VtM forward); "
           "refinement = alignment + sign descent.\n\n| Time cost | Main set | First step |\n|---|---|---|\n";

@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "estimate/estimator.h"
 #include "estimate/tracker.h"
 #include "perception/camera.h"
 #include "perception/rgbd_render.h"
@@ -80,8 +81,8 @@ Points RgbdPipeline::Estimate(const Points& cloth,
     if (!s.tracker.previous()) throw ComputeError("rgbd estimate: no cloth points in view");
     return *s.tracker.previous();
   }
-  VoxelInput in = MakeVoxelInput(points);
-  estimate::GaussianMesh g = s.vtm->Predict(in.grid);
+  VoxelInput in = MakeVoxelInput(points, s.vtm->config().canonical_heading);
+  estimate::GaussianMesh g = estimate::FromCanonical(s.vtm->Predict(in.grid), in.heading);
   return s.tracker.Update(g, in.frame, hints).mesh_world;
 }
 

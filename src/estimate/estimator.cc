@@ -39,15 +39,21 @@ void Estimator::Reset(const std::optional<Points>& reference) {
   mask_ = cv::Mat();
 }
 
+GaussianMesh FromCanonical(const GaussianMesh& canonical, const CanonicalHeading& heading) {
+  if (heading.IsIdentity()) return canonical;
+  return {heading.Undo(canonical.mu), heading.UndoVariances(canonical.sigma)};
+}
+
 Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
-                               const std::vector<GripperHint>& grippers) {
+                               const std::vector<GripperHint>& grippers,
+                               const CanonicalHeading& heading) {
   if (voxels.data.size() != static_cast<size_t>(kVtmInputs))
     throw InputError("voxel grid: expected 32x32x32 voxels");
   Estimate e;
   e.occupied_voxels = voxels.Occupied();
   if (e.occupied_voxels == 0) throw InputError("voxel grid: no occupied voxel (nothing to estimate)");
   auto t0 = std::chrono::steady_clock::now();
-  e.net = model_.Predict(voxels);
+  e.net = FromCanonical(model_.Predict(voxels), heading);
   e.estimation_ms = MsSince(t0);
   t0 = std::chrono::steady_clock::now();
   e.track = tracker_.Update(e.net, frame, grippers);
@@ -59,14 +65,15 @@ Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
 Estimate Estimator::FromPoints(const Points& world_points, const std::vector<GripperHint>& grippers) {
   if (world_points.rows() == 0) throw InputError("point cloud: no points");
   auto t0 = std::chrono::steady_clock::now();
-  VoxelInput in = MakeVoxelInput(world_points);  // InputError on NaN / infinity
+  // InputError on NaN / infinity
+  VoxelInput in = MakeVoxelInput(world_points, model_.config().canonical_heading);
   const double voxel_ms = MsSince(t0);
   if (in.grid.Occupied() == 0) {
     throw InputError("point cloud: none of its " + std::to_string(world_points.rows()) +
                      " points lies in the voxel workspace (above the table, within 0.17 m of "
                      "its centre)");
   }
-  Estimate e = FromVoxels(in.grid, in.frame, grippers);
+  Estimate e = FromVoxels(in.grid, in.frame, grippers, in.heading);
   e.estimation_ms += voxel_ms;
   e.input_points = static_cast<int>(world_points.rows());
   e.dropped_points = in.grid.dropped;

@@ -38,6 +38,9 @@ struct Estimate {
   Points SigmaWorld() const;
 };
 
+/// The net's output in the grid's canonical frame turned back into the normalized frame.
+GaussianMesh FromCanonical(const GaussianMesh& canonical, const CanonicalHeading& heading);
+
 class Estimator {
  public:
   Estimator(VtmModel model, const EstimatorOptions& options = {});
@@ -52,9 +55,12 @@ class Estimator {
   /// labeling) and their world positions. InputError on an empty or non-finite cloud, or one
   /// with no point inside the workspace.
   Estimate FromPoints(const Points& world_points, const std::vector<GripperHint>& grippers = {});
-  /// One frame from a voxel grid already in the normalized frame `frame`.
+  /// One frame from a voxel grid in the normalized frame `frame` turned by `heading` (the grid's
+  /// CanonicalHeading, as MakeVoxelInput or SynthesizeTrainingInput return it; the identity for
+  /// models without canonical_heading).
   Estimate FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
-                      const std::vector<GripperHint>& grippers = {});
+                      const std::vector<GripperHint>& grippers = {},
+                      const CanonicalHeading& heading = {});
   /// One registered RGBD frame: segmentation (tracked from the previous mask), back-projection,
   /// then FromPoints. `gripper_positions` (world) are excluded from the cloth with their arms.
   Estimate FromRgbd(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,

@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
+#include "core/stopwatch.h"
 #include "core/symmetry.h"
 #include "data/store.h"
 #include "nn/checkpoint.h"
@@ -61,24 +62,33 @@ void VtmTrainOptions::Validate() const {
   net.Validate();
   auto fail = [](const std::string& m) { throw std::invalid_argument("VtmTrainOptions." + m); };
   if (epochs < 1) fail("epochs must be >= 1");
+  if (stop_after_epochs < 0) fail("stop_after_epochs must be >= 0");
   if (samples_per_epoch < 1) fail("samples_per_epoch must be >= 1");
   if (val_samples < 1) fail("val_samples must be >= 1");
   if (batch_size < 1) fail("batch_size must be >= 1");
   if (!(lr > 0) || !std::isfinite(lr)) fail("lr must be finite and > 0");
   if (!(lr_decay > 0 && lr_decay <= 1)) fail("lr_decay must be in (0, 1]");
   if (!(lr_min >= 0) || !std::isfinite(lr_min)) fail("lr_min must be finite and >= 0");
+  if (warmup_steps < 0) fail("warmup_steps must be >= 0");
+  if (!(beta_nll >= 0 && beta_nll <= 1)) fail("beta_nll must be in [0, 1]");
+  if (input.canonical_heading != net.canonical_heading)
+    fail("input.canonical_heading must equal net.canonical_heading");
   if (workers < 0 || workers > 16) fail("workers must be in [0, 16]");
   input.Validate();
 }
 
 nlohmann::json VtmTrainOptions::ToJson() const {
-  return {{"net", net.ToJson()},
+  nlohmann::json j = {{"net", net.ToJson()},
           {"samples_per_epoch", samples_per_epoch},
           {"val_samples", val_samples},
           {"batch_size", batch_size},
           {"lr", lr},
           {"lr_decay", lr_decay},
           {"lr_min", lr_min},
+          {"optimizer", optimizer == VtmOptimizer::kAdam ? "adam" : "signsgd"},
+          {"schedule", schedule == LrSchedule::kCosine ? "cosine" : "exponential"},
+          {"warmup_steps", warmup_steps},
+          {"beta_nll", beta_nll},
           {"seed", seed},
           {"input",
            {{"occlusion", input.occlusion},
@@ -87,7 +97,13 @@ nlohmann::json VtmTrainOptions::ToJson() const {
             {"mirror_probability", input.mirror_probability},
             {"rotation_max_deg", input.rotation_max_deg},
             {"tilt_max_deg", input.tilt_max_deg},
-            {"z_shift_max", input.z_shift_max}}}};
+            {"z_shift_max", input.z_shift_max},
+            {"keep_footprint", input.keep_footprint},
+            {"canonical_heading", input.canonical_heading},
+            {"heading_jitter_deg", input.heading_jitter_deg}}}};
+  // the cosine's length is the whole run: a resume must keep it
+  if (schedule == LrSchedule::kCosine) j["epochs"] = epochs;
+  return j;
 }
 
 VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
@@ -127,9 +143,21 @@ torch::Tensor FirstLayerWeightGradient(const SparseVoxels& v, const torch::Tenso
   return occupancy.mm(grad_out);
 }
 
-double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr) {
+VtmAdamStateImpl::VtmAdamStateImpl(VtmNet& net) {
+  int k = 0;
+  for (const auto& p : net->parameters()) {
+    m.push_back(register_buffer("m" + std::to_string(k), torch::zeros_like(p)));
+    v.push_back(register_buffer("v" + std::to_string(k), torch::zeros_like(p)));
+    ++k;
+  }
+  step = register_buffer("step", torch::zeros({}, torch::kInt64));
+}
+
+double VtmLossAndGradients(VtmNet& net, const VtmBatch& batch, double beta, torch::Tensor* rows,
+                           torch::Tensor* row_grad, StepTimes* times) {
   // The first layer's weight gradient is formed by hand from the gradient of its output (LibTorch
   // 1.13's sparse embedding_bag backward costs ~0.5 s a batch), touching only the occupied rows.
+  Stopwatch forward;
   net->train();
   net->zero_grad();
   const SparseVoxels& v = batch.voxels;
@@ -140,20 +168,67 @@ double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr) {
   }
   a.requires_grad_(true);
   VtmOutput out = net->ForwardFromFirstLayer(a);
-  torch::Tensor loss = MinLabelingNll(out, batch.target).mean();
+  torch::Tensor loss = MinLabelingNll(out, batch.target, nullptr, beta).mean();
+  if (times) times->forward += forward.Seconds();
+  Stopwatch backward;
   loss.backward();
   torch::NoGradGuard no_grad;
   const torch::Tensor ga = a.grad();  // [B, H]
-  torch::Tensor rows;
-  torch::Tensor g = FirstLayerWeightGradient(v, ga, &rows);
-  if (rows.numel() > 0) net->input_weight.index_add_(0, rows, g.sign_().mul_(-lr));
-  net->input_bias.add_(ga.sum(0).sign(), -lr);
-  for (auto& p : net->parameters()) {
-    torch::Tensor g = p.grad();
-    if (!g.defined()) continue;
-    p.add_(g.sign(), -lr);
-  }
+  *row_grad = FirstLayerWeightGradient(v, ga, rows);
+  net->input_bias.mutable_grad() = ga.sum(0);
+  if (times) times->backward += backward.Seconds();
   return loss.item<double>();
+}
+
+double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr, double beta, StepTimes* times) {
+  torch::Tensor rows, g;
+  const double loss = VtmLossAndGradients(net, batch, beta, &rows, &g, times);
+  Stopwatch update;
+  torch::NoGradGuard no_grad;
+  if (rows.numel() > 0) net->input_weight.index_add_(0, rows, g.sign_().mul_(-lr));
+  for (auto& p : net->parameters()) {
+    torch::Tensor pg = p.grad();
+    if (!pg.defined() || p.is_same(net->input_weight)) continue;
+    p.add_(pg.sign(), -lr);
+  }
+  if (times) times->update += update.Seconds();
+  return loss;
+}
+
+double AdamStep(VtmNet& net, VtmAdamState& state, const VtmBatch& batch, double lr, double beta,
+                StepTimes* times) {
+  constexpr double b1 = 0.9, b2 = 0.999, eps = 1e-8;
+  torch::Tensor rows, g;
+  const double loss = VtmLossAndGradients(net, batch, beta, &rows, &g, times);
+  Stopwatch update;
+  torch::NoGradGuard no_grad;
+  state->step.add_(1);
+  const double t = static_cast<double>(state->step.item<int64_t>());
+  // torch's form: lr / bc1 * m / (sqrt(v / bc2) + eps)
+  const double step_size = lr / (1 - std::pow(b1, t));
+  const double bc2_sqrt = std::sqrt(1 - std::pow(b2, t));
+  auto params = net->parameters();
+  for (size_t k = 0; k < params.size(); ++k) {
+    torch::Tensor& p = params[k];
+    torch::Tensor& m = state->m[k];
+    torch::Tensor& v = state->v[k];
+    if (p.is_same(net->input_weight)) {
+      if (rows.numel() == 0) continue;
+      torch::Tensor mr = m.index_select(0, rows).mul_(b1).add_(g, 1 - b1);
+      torch::Tensor vr = v.index_select(0, rows).mul_(b2).addcmul_(g, g, 1 - b2);
+      m.index_copy_(0, rows, mr);
+      v.index_copy_(0, rows, vr);
+      p.index_add_(0, rows, mr.div_(vr.sqrt_().div_(bc2_sqrt).add_(eps)).mul_(-step_size));
+      continue;
+    }
+    const torch::Tensor pg = p.grad();
+    if (!pg.defined()) continue;
+    m.mul_(b1).add_(pg, 1 - b1);
+    v.mul_(b2).addcmul_(pg, pg, 1 - b2);
+    p.addcdiv_(m, v.sqrt().div_(bc2_sqrt).add_(eps), -step_size);
+  }
+  if (times) times->update += update.Seconds();
+  return loss;
 }
 
 std::pair<double, double> EvaluateBatch(VtmNet& net, const VtmBatch& batch) {
@@ -176,11 +251,15 @@ uint64_t SampleSeed(uint64_t seed, uint64_t stream, uint64_t i) {
   return SplitMix64(SplitMix64(seed ^ (stream * 0x9E3779B97F4A7C15ull)) + i);
 }
 
-double EpochLr(const VtmTrainOptions& o, int epoch) {
-  return std::max(o.lr_min, o.lr * std::pow(o.lr_decay, epoch));
-}
-
 }  // namespace
+
+double ScheduledLr(const VtmTrainOptions& o, int epoch, long step, long total_steps) {
+  if (o.schedule == LrSchedule::kExponential) return std::max(o.lr_min, o.lr * std::pow(o.lr_decay, epoch));
+  if (step < o.warmup_steps) return o.lr * static_cast<double>(step + 1) / o.warmup_steps;
+  const double span = std::max<long>(1, total_steps - 1 - o.warmup_steps);
+  const double x = std::min(1.0, static_cast<double>(step - o.warmup_steps) / span);
+  return o.lr_min + 0.5 * (o.lr - o.lr_min) * (1 + std::cos(M_PI * x));
+}
 
 VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::string& out,
                          const VtmTrainOptions& options, bool resume,
@@ -198,6 +277,9 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
   // SignSGD is stateless and done by hand (SignSgdStep); the SGD object only carries the
   // (empty) optimizer state that nn checkpoints expect.
   torch::optim::SGD placeholder(net->parameters(), torch::optim::SGDOptions(options.lr));
+  VtmAdamState adam(net);  // archived beside the checkpoint (adam.pt) when training with Adam
+  const bool use_adam = options.optimizer == VtmOptimizer::kAdam;
+  const std::string adam_path = (fs::path(ckpt) / "adam.pt").string();
   nn::TrainState state;
   state.stopping.patience = INT_MAX;
   state.stopping.min_delta = 0.0;
@@ -209,18 +291,27 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
                              "or choose another output folder");
     }
     state = nn::LoadCheckpoint(ckpt, *net, placeholder);
+    if (use_adam) {
+      nn::LoadModuleArchive(adam_path, *adam);
+      if (adam->step.item<int64_t>() != state.step)
+        throw InputError(ckpt + ": adam.pt is from another step than the checkpoint (" +
+                         std::to_string(adam->step.item<int64_t>()) + " against " +
+                         std::to_string(state.step) + ")");
+    }
     if (state.extra.value("options", nlohmann::json()) != opts) {
       throw InputError(ckpt + ": the checkpoint was trained with other options (" +
                        state.extra.value("options", nlohmann::json()).dump() + ")");
     }
     summary.resumed = true;
     summary.best_val_mu_error = state.extra.value("best_val_mu_error", 0.0);
+    summary.best_val_loss = state.extra.value("best_val_loss", 0.0);
   } else if (std::error_code ec; fs::exists(log_path, ec)) {
     fs::remove(log_path, ec);  // a fresh run starts a fresh log
   }
   state.stopping.patience = INT_MAX;
-  nn::CsvLog log(log_path, {"epoch", "step", "lr", "train_loss", "val_loss", "val_mu_error",
-                            "epoch_seconds"});
+  nn::CsvLog log(log_path, {"epoch", "step", "samples", "lr", "train_loss", "val_loss",
+                            "val_mu_error", "epoch_seconds", "synthesis_s", "forward_s",
+                            "backward_s", "update_s"});
 
   // the fixed validation inputs
   std::vector<VtmBatch> val_batches;
@@ -241,9 +332,14 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
 
   const long batches = std::max<long>(1, options.samples_per_epoch / options.batch_size);
   double seconds = 0;
-  for (int epoch = state.epoch; epoch < options.epochs; ++epoch) {
+  const int last_epoch = options.stop_after_epochs > 0
+                            ? std::min(options.epochs, state.epoch + options.stop_after_epochs)
+                            : options.epochs;
+  for (int epoch = state.epoch; epoch < last_epoch; ++epoch) {
     const auto t0 = std::chrono::steady_clock::now();
-    const double lr = EpochLr(options, epoch);
+    const long total_steps = batches * options.epochs;
+    StepTimes times;
+    double lr = 0;
     Rng rng(options.seed, 1000 + epoch);
     std::vector<std::vector<long>> ids(batches);
     std::vector<std::vector<uint64_t>> seeds(batches);
@@ -267,6 +363,7 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
     double train_loss = 0;
     for (long b = 0; b < batches; ++b) {
       VtmBatch batch;
+      Stopwatch wait;
       if (options.workers > 0) {
         refill();
         batch = queue.front().get();
@@ -275,7 +372,10 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
       } else {
         batch = make(next++);
       }
-      const double loss = SignSgdStep(net, batch, lr);
+      times.synthesis += wait.Seconds();
+      lr = ScheduledLr(options, epoch, state.step, total_steps);
+      const double loss = use_adam ? AdamStep(net, adam, batch, lr, options.beta_nll, &times)
+                                   : SignSgdStep(net, batch, lr, options.beta_nll, &times);
       if (!std::isfinite(loss)) throw ComputeError("VtM training diverged (loss " + std::to_string(loss) + ")");
       train_loss += loss;
       ++state.step;
@@ -305,11 +405,14 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
                     train_loss, val_loss, val_err, dt);
       progress.Finish(extra);
     }
-    log.Row({static_cast<double>(epoch + 1), static_cast<double>(state.step), lr, train_loss,
-             val_loss, val_err, dt});
+    log.Row({static_cast<double>(epoch + 1), static_cast<double>(state.step),
+              static_cast<double>(state.step) * options.batch_size, lr, train_loss, val_loss,
+              val_err, dt, times.synthesis, times.forward, times.backward, times.update});
     summary.last_train_loss = train_loss;
-    if (state.stopping.Update(val_loss, epoch + 1)) {
+    // the saved model is the epoch of the lowest mu error (Table I's measure), whatever the loss
+    if (state.stopping.Update(val_err, epoch + 1)) {
       summary.best_val_mu_error = val_err;
+      summary.best_val_loss = val_loss;
       nlohmann::json training = {{"epochs", epoch + 1},
                                  {"steps", state.step},
                                  {"val_loss", val_loss},
@@ -323,12 +426,16 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
     state.epoch = epoch + 1;
     state.extra["options"] = opts;
     state.extra["best_val_mu_error"] = summary.best_val_mu_error;
+    state.extra["best_val_loss"] = summary.best_val_loss;
+    if (use_adam) {  // before state.json, which commits the checkpoint
+      EnsureDirectory(ckpt);
+      nn::SaveModuleArchive(adam_path, *adam);
+    }
     nn::SaveCheckpoint(ckpt, *net, placeholder, state);
     ++summary.epochs_this_run;
   }
   summary.epochs_done = state.epoch;
   summary.steps = state.step;
-  summary.best_val_loss = state.stopping.best;
   summary.best_epoch = state.stopping.best_epoch;
   summary.seconds_per_epoch = summary.epochs_this_run ? seconds / summary.epochs_this_run : 0;
   return summary;

@@ -1,6 +1,8 @@
 #pragma once
 // VtM training (paper §IV-A-4): loss = min over the 8 labelings of the ground truth of the
-// Gaussian NLL (eq. 2), SignSGD updates (p -= lr * sign(grad)), inputs synthesized per sample by
+// Gaussian NLL (eq. 2) or its beta-NLL form, SignSGD updates (p -= lr * sign(grad), the paper's)
+// or Adam (lazy in the sparse first layer: only the rows of occupied voxels), a per-epoch or a
+// warm-up + cosine learning-rate schedule, inputs synthesized per sample by
 // perception's SynthesizeTrainingInput (self- and hand occlusion from a randomly offset camera,
 // duplicated noisy points, mirroring, rotation, tilt and z-shift). Random frames of the train
 // split each epoch; a fixed, seeded validation set every epoch; resumable checkpoints; a CSV log.
@@ -70,15 +72,25 @@ class MemoryFrames : public FrameSet {
   std::vector<TruthFrame> frames_;
 };
 
+enum class VtmOptimizer { kSignSgd, kAdam };
+enum class LrSchedule { kExponential, kCosine };
+
 struct VtmTrainOptions {
   VtmConfig net = VtmConfig::Compact();  ///< architecture (preset)
   int epochs = 30;                  ///< epochs to train (a resumed run continues to this many)
+  int stop_after_epochs = 0;        ///< stop this run after so many epochs (0: run to `epochs`)
   long samples_per_epoch = 16384;   ///< random train frames per epoch
   long val_samples = 512;           ///< fixed validation frames (every epoch the same inputs)
   int batch_size = 32;
-  double lr = 2e-4;                 ///< SignSGD step of epoch 0
-  double lr_decay = 0.9;            ///< lr of epoch e = lr * lr_decay^e
-  double lr_min = 1e-5;             ///< floor of the decayed lr
+  VtmOptimizer optimizer = VtmOptimizer::kSignSgd;  ///< the paper's SignSGD, or Adam
+  double lr = 2e-4;                 ///< SignSGD step / Adam learning rate of epoch 0 (the peak)
+  /// kExponential: lr of epoch e = max(lr_min, lr * lr_decay^e). kCosine: linear warm-up over
+  /// warmup_steps, then a cosine from lr down to lr_min at the last step of `epochs`.
+  LrSchedule schedule = LrSchedule::kExponential;
+  double lr_decay = 0.9;            ///< per-epoch factor (kExponential)
+  double lr_min = 1e-5;             ///< floor (kExponential) / final lr (kCosine)
+  long warmup_steps = 0;            ///< steps of linear warm-up (kCosine)
+  double beta_nll = 0;              ///< beta of the beta-NLL (0: the paper's NLL), in [0, 1]
   uint64_t seed = 1;                ///< frame draws, inputs, init
   int workers = 1;                  ///< input-synthesis threads beside the training thread
   TrainingInputOptions input;       ///< occlusion, noise, augmentation (perception defaults)
@@ -116,10 +128,41 @@ VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
 torch::Tensor FirstLayerWeightGradient(const SparseVoxels& voxels, const torch::Tensor& grad_out,
                                        torch::Tensor* rows);
 
+/// Wall seconds of the phases of training steps, summed.
+struct StepTimes {
+  double synthesis = 0, forward = 0, backward = 0, update = 0;
+};
+
+/// Adam's moments for every parameter of a VtmNet, as buffers (so a checkpoint archives them).
+/// The first layer's rows move only when their voxel is occupied (lazy Adam): their moments
+/// decay only then, as torch's SparseAdam does.
+class VtmAdamStateImpl : public torch::nn::Module {
+ public:
+  explicit VtmAdamStateImpl(VtmNet& net);
+  std::vector<torch::Tensor> m, v;  ///< in the order of net->parameters()
+  torch::Tensor step;               ///< int64 scalar: Adam steps taken
+};
+TORCH_MODULE(VtmAdamState);
+
+/// The batch's forward (sparse path), loss (mean min-labeling NLL, beta-NLL with beta > 0) and
+/// backward; fills the parameters' gradients except the first layer's weight, whose occupied
+/// rows and their gradient come back in `rows` and `row_grad`. Returns the batch loss.
+double VtmLossAndGradients(VtmNet& net, const VtmBatch& batch, double beta, torch::Tensor* rows,
+                           torch::Tensor* row_grad, StepTimes* times = nullptr);
+
 /// One SignSGD step on a batch: forward (sparse path), mean min-labeling NLL, backward,
 /// p -= lr * sign(grad) for every parameter (the sparse first-layer gradient touches only the
 /// rows of occupied voxels). Returns the batch loss before the step.
-double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr);
+double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr, double beta = 0,
+                   StepTimes* times = nullptr);
+
+/// One Adam step (beta1 0.9, beta2 0.999, eps 1e-8, bias-corrected) on a batch; the first
+/// layer's weight rows of unoccupied voxels are left alone. Returns the batch loss before it.
+double AdamStep(VtmNet& net, VtmAdamState& state, const VtmBatch& batch, double lr,
+                double beta = 0, StepTimes* times = nullptr);
+
+/// The learning rate of optimizer step `step` (0-based) of a run of `total_steps`.
+double ScheduledLr(const VtmTrainOptions& options, int epoch, long step, long total_steps);
 
 /// Mean per-sample loss and mean mu vertex error (cloth lengths, min over labelings) of `net`
 /// on a batch, no gradient.

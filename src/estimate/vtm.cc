@@ -54,6 +54,7 @@ nlohmann::json VtmConfig::ToJson() const {
           {"hidden", hidden},
           {"storage", storage},
           {"init_fan_in", init_fan_in},
+          {"canonical_heading", canonical_heading},
           {"inputs", kVtmInputs},
           {"outputs", kVtmOutputs}};
 }
@@ -65,6 +66,7 @@ VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
     c.hidden = j.at("hidden").get<std::vector<int>>();
     c.storage = j.value("storage", "float32");
     c.init_fan_in = j.value("init_fan_in", 256.0);
+    c.canonical_heading = j.value("canonical_heading", false);
     if (j.value("inputs", kVtmInputs) != kVtmInputs || j.value("outputs", kVtmOutputs) != kVtmOutputs)
       throw InputError("VtM config: inputs/outputs must be 32768/6144");
   } catch (const nlohmann::json::exception& e) {
@@ -167,18 +169,25 @@ torch::Tensor SymmetryTable() {
   return table;
 }
 
-torch::Tensor LabelingNll(const VtmOutput& out, const torch::Tensor& target) {
+torch::Tensor LabelingNll(const VtmOutput& out, const torch::Tensor& target, double beta) {
   const int64_t b = target.size(0);
   // target_k[v] = target[perm_k[v]] (ApplySymmetry), all 8 at once: [B, 8, 1024, 3]
   torch::Tensor t = target.index_select(1, SymmetryTable().view({-1})).view({b, kSymmetries, kVertices, 3});
   torch::Tensor inv = 1.0 / out.sigma;                                    // [B, 1024, 3]
+  torch::Tensor log_sigma = out.sigma.log();
+  if (beta > 0) {
+    const torch::Tensor w = out.sigma.detach().pow(beta);
+    inv = inv * w;
+    log_sigma = log_sigma * w;
+  }
   torch::Tensor quad = ((t - out.mu.unsqueeze(1)).pow(2) * inv.unsqueeze(1)).sum({2, 3});  // [B, 8]
-  torch::Tensor logs = out.sigma.log().sum({1, 2}).unsqueeze(1);          // [B, 1]
+  torch::Tensor logs = log_sigma.sum({1, 2}).unsqueeze(1);                // [B, 1]
   return 0.5 * (quad + logs);
 }
 
-torch::Tensor MinLabelingNll(const VtmOutput& out, const torch::Tensor& target, torch::Tensor* best) {
-  auto [values, indices] = LabelingNll(out, target).min(1);
+torch::Tensor MinLabelingNll(const VtmOutput& out, const torch::Tensor& target, torch::Tensor* best,
+                             double beta) {
+  auto [values, indices] = LabelingNll(out, target, beta).min(1);
   if (best) *best = indices;
   return values;
 }

@@ -30,6 +30,9 @@ struct VtmConfig {
   /// Init range of the first layer: U(-b, b), b = 1 / sqrt(init_fan_in); the effective fan-in of
   /// a sparse binary input is its typical occupied count, not 32768.
   double init_fan_in = 256.0;
+  /// The input grid is voxelized in the canonical heading frame (perception CanonicalHeading):
+  /// the estimator turns the cloud before voxelizing and turns mu, sigma back.
+  bool canonical_heading = false;
 
   void Validate() const;
   /// Paper §IV-A-1: four hidden layers of 4096 (~210M parameters, ~840 MB in fp32).
@@ -94,13 +97,15 @@ TORCH_MODULE(VtmNet);
 torch::Tensor SymmetryTable();
 
 /// Per-sample NLL sum 1/2 [(t - mu)^2 / sigma + ln sigma] over the 1024 x 3 coordinates for each
-/// of the 8 labelings of the target: [B, 8]. `target` is [B, 1024, 3].
-torch::Tensor LabelingNll(const VtmOutput& out, const torch::Tensor& target);
+/// of the 8 labelings of the target: [B, 8]. `target` is [B, 1024, 3]. With beta > 0, the
+/// beta-NLL (Seitzer et al., ICLR 2022): each coordinate's term weighted by sigma^beta, held
+/// constant in the gradient, so vertices the net is unsure of keep their share of the gradient.
+torch::Tensor LabelingNll(const VtmOutput& out, const torch::Tensor& target, double beta = 0);
 
 /// The paper's eq. 2 per sample: min over labelings of LabelingNll, [B]; `best` (when given)
 /// receives the minimizing labeling [B] (int64).
 torch::Tensor MinLabelingNll(const VtmOutput& out, const torch::Tensor& target,
-                             torch::Tensor* best = nullptr);
+                             torch::Tensor* best = nullptr, double beta = 0);
 
 /// A loaded model for inference (eval mode, no grad, float32).
 class VtmModel {

@@ -30,6 +30,7 @@ void TrainingInputOptions::Validate() const {
   if (!(rotation_max_deg >= 0 && rotation_max_deg <= 180)) fail("rotation_max_deg must be in [0, 180]");
   if (!(tilt_max_deg >= 0 && tilt_max_deg <= 45)) fail("tilt_max_deg must be in [0, 45]");
   if (!(z_shift_max >= 0)) fail("z_shift_max must be >= 0");
+  if (!(heading_jitter_deg >= 0 && heading_jitter_deg <= 45)) fail("heading_jitter_deg must be in [0, 45]");
   visibility.Validate();
 }
 
@@ -155,6 +156,7 @@ TrainingInput SynthesizeTrainingInput(const Points& mesh,
   const double tilt_x = rng.Uniform(-1.0, 1.0) * options.tilt_max_deg;
   const double tilt_y = rng.Uniform(-1.0, 1.0) * options.tilt_max_deg;
   const double z_shift = rng.Uniform() * options.z_shift_max;
+  const double jitter = rng.Uniform(-1.0, 1.0) * options.heading_jitter_deg;
   out.camera_centre = options.camera_position + offset;
   out.mirrored = u_mirror < options.mirror_probability;
   out.rotation_deg = rotation;
@@ -212,16 +214,24 @@ TrainingInput SynthesizeTrainingInput(const Points& mesh,
       }
     }
   }
-  // tilt about X then Y through the origin, then z-shift (input only)
+  // tilt about X then Y through the origin (or the XY centroid), then z-shift (input only)
   if (tilt_x != 0 || tilt_y != 0) {
     const double ax = tilt_x * M_PI / 180.0, ay = tilt_y * M_PI / 180.0;
     Eigen::Matrix3f r = (Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
                          Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()))
                             .toRotationMatrix()
                             .cast<float>();
-    pts = (pts * r.transpose()).eval();
+    Eigen::RowVector3f pivot = Eigen::RowVector3f::Zero();
+    if (options.keep_footprint) pivot.head<2>() = pts.leftCols(2).colwise().mean();
+    pts = (((pts.rowwise() - pivot) * r.transpose()).rowwise() + pivot).eval();
+    if (options.keep_footprint) pts.col(2) = pts.col(2).cwiseMax(0.0f);
   }
   pts.col(2).array() += static_cast<float>(z_shift);
+  if (options.canonical_heading) {
+    out.heading = CanonicalHeading::Of(pts, jitter * M_PI / 180.0);
+    pts = out.heading.Apply(pts);
+    out.target = out.heading.Apply(out.target);
+  }
   out.voxels = Voxelize(pts);
   out.input_points = std::move(pts);
   return out;

@@ -14,6 +14,7 @@
 #include "core/normalize.h"
 #include "core/voxel.h"
 #include "perception/scene.h"
+#include "perception/voxel_input.h"
 
 namespace refold {
 
@@ -52,6 +53,14 @@ struct TrainingInputOptions {
   double rotation_max_deg = 180;    ///< rotation about Z drawn from U(-r, r) degrees
   double tilt_max_deg = 5;          ///< input tilt about X and about Y, U(-t, t) degrees
   double z_shift_max = 0.02;        ///< input z-shift U(0, s), normalized units
+  /// Tilt about the cloud's XY centroid (at z = 0) instead of the origin, and lift the points
+  /// the tilt puts under the table onto it (z = 0) instead of losing them: the real input keeps
+  /// its whole footprint.
+  bool keep_footprint = false;
+  /// Voxelize in the canonical heading frame (CanonicalHeading::Of of the final points, input
+  /// and target alike), turned further by U(-j, j) degrees.
+  bool canonical_heading = false;
+  double heading_jitter_deg = 10;
   void Validate() const;
 };
 
@@ -67,10 +76,14 @@ struct TrainingInput {
   Eigen::Vector3d camera_centre = Eigen::Vector3d::Zero();  ///< after the offset, world m
   bool mirrored = false;
   double rotation_deg = 0, tilt_x_deg = 0, tilt_y_deg = 0, z_shift = 0;
+  /// The turn into the grid's frame (identity unless canonical_heading): voxels and target are
+  /// in heading.Apply of the frame above (after mirroring, rotation and re-centring).
+  CanonicalHeading heading;
 };
 
 /// One training sample. Random draws come in a fixed order whatever the options (camera offset,
-/// mirror, rotation, tilt X, tilt Y, z-shift from stream 0 of `seed`; point noise from stream 1),
+/// mirror, rotation, tilt X, tilt Y, z-shift, heading jitter from stream 0 of `seed`; point noise
+/// from stream 1),
 /// so switching one augmentation off leaves the others' values unchanged. Centring happens after
 /// mirroring and rotation, on the clean visible vertices, so tilt, z-shift and noise leave the
 /// target untouched. With no visible vertex the voxel grid is empty and the target is centred on

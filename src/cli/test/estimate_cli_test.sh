@@ -31,7 +31,7 @@ expect_error "estimate foreign model" "not a refold model" "$refold" estimate --
 # a tiny dataset and a tiny model (seconds)
 if "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 5 --out "$tmp/ds" >"$tmp/gen.log" 2>&1; then
   pass "generate a tiny dataset"
-  if "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 1 \
+  if "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --stop-after 1 \
       --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet >"$tmp/train.log" 2>&1; then
     pass "train vtm tiny"
   else
@@ -39,10 +39,16 @@ if "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 5 --ou
   fi
   [ -s "$tmp/tiny/model.pt" ] && [ -s "$tmp/tiny/log.csv" ] && pass "model folder and log written" || fail "model folder and log written"
   expect_error "train vtm rotation out of range" "rotation_max_deg must be in" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/rot" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --rotation-max-deg 200
-  expect_error "train without --resume over a checkpoint" "resume" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet
+  expect_error "train without --resume over a checkpoint" "resume" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet
+  expect_error "a cosine run resumed to another length" "other options" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 3 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --resume
   "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 \
       --val-samples 8 --batch 8 --quiet --resume >/dev/null 2>&1 && [ "$(wc -l <"$tmp/tiny/log.csv")" -eq 3 ] \
-      && pass "train vtm --resume adds an epoch" || fail "train vtm --resume adds an epoch"
+      && pass "train vtm --resume runs the rest" || fail "train vtm --resume runs the rest"
+  "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/paper-recipe" --paper-recipe --epochs 1 \
+      --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet >/dev/null 2>&1 \
+      && grep -q '"optimizer": "signsgd"' "$tmp/paper-recipe/model.json" \
+      && grep -q '"canonical_heading": false' "$tmp/paper-recipe/model.json" \
+      && pass "train vtm --paper-recipe" || fail "train vtm --paper-recipe"
 
   "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/tiny" --out "$tmp/est.ply" --mu "$tmp/mu.ply" \
       --sigma "$tmp/sigma.npy" --png "$tmp/est.png" --json >"$tmp/est.json" && [ -s "$tmp/est.ply" ] \

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "nn/checkpoint.h"
 #include "estimate/test/test_shapes.h"
 
 namespace refold::estimate {
@@ -117,6 +118,122 @@ TEST(VtmTraining, TrainsEndToEndAndResumes) {
   while (std::getline(log, line)) ++lines;
   EXPECT_EQ(lines, 4);  // header + 3 epochs
   fs::remove_all(dir);
+}
+
+// Adam's first step from zero moments moves every parameter by -lr * g / (|g| + eps): the lazy
+// first layer must equal torch's dense Adam on the dense formulation, whose unoccupied rows have
+// a zero gradient and so do not move either.
+TEST(VtmTraining, TheFirstAdamStepsEqualTorchAdamOnTheDenseNet) {
+  torch::manual_seed(5);
+  VtmNet lazy(Tiny());
+  VtmNet dense(Tiny());
+  {
+    torch::NoGradGuard no_grad;
+    auto src = lazy->named_parameters();
+    for (auto& p : dense->named_parameters()) p.value().copy_(src[p.key()]);
+  }
+  MemoryFrames frames = SyntheticFrames();
+  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3, 4}, {31, 32, 33, 34, 35}, TrainingInputOptions{});
+  // the dense input of the same batch
+  torch::Tensor x = torch::zeros({batch.voxels.batch(), kVtmInputs});
+  {
+    auto off = batch.voxels.offsets.accessor<int64_t, 1>();
+    auto idx = batch.voxels.indices.accessor<int64_t, 1>();
+    const int64_t b = batch.voxels.batch();
+    for (int64_t s = 0; s < b; ++s) {
+      const int64_t end = s + 1 < b ? off[s + 1] : batch.voxels.indices.size(0);
+      for (int64_t j = off[s]; j < end; ++j) x[s][idx[j]] = 1.0;
+    }
+  }
+  VtmAdamState state(lazy);
+  torch::optim::Adam adam(dense->parameters(), torch::optim::AdamOptions(1e-3).eps(1e-8));
+  for (int step = 0; step < 3; ++step) {  // the same batch: the same rows are occupied each step
+    AdamStep(lazy, state, batch, 1e-3, 0.5);
+    adam.zero_grad();
+    torch::Tensor loss = MinLabelingNll(dense->ForwardDense(x), batch.target, nullptr, 0.5).mean();
+    loss.backward();
+    adam.step();
+  }
+  auto a = lazy->named_parameters();
+  for (auto& p : dense->named_parameters()) {
+    EXPECT_LT((a[p.key()] - p.value()).abs().max().item<double>(), 2e-6) << p.key();
+  }
+  EXPECT_EQ(state->step.item<int64_t>(), 3);
+}
+
+TEST(VtmTraining, BetaNllWeightsEachTermBySigmaHeldConstant) {
+  torch::manual_seed(2);
+  VtmOutput out;
+  out.mu = torch::randn({2, kVertices, 3}, torch::kFloat64).requires_grad_(true);
+  out.sigma = (torch::rand({2, kVertices, 3}, torch::kFloat64) + 0.1).requires_grad_(true);
+  torch::Tensor target = torch::randn({2, kVertices, 3}, torch::kFloat64);
+  // by hand, labeling 0 (the identity): 1/2 sum sigma^b [(t - mu)^2 / sigma + ln sigma]
+  const double beta = 0.5;
+  torch::Tensor w = out.sigma.detach().pow(beta);
+  torch::Tensor expect =
+      0.5 * (w * ((target - out.mu).pow(2) / out.sigma + out.sigma.log())).sum({1, 2});
+  torch::Tensor got = LabelingNll(out, target, beta).select(1, 0);
+  EXPECT_LT((got - expect).abs().max().item<double>(), 1e-9);
+  // the gradient with respect to mu is sigma^beta times the plain NLL's
+  got.sum().backward();
+  torch::Tensor g_beta = out.mu.grad().clone();
+  out.mu.grad().zero_();
+  LabelingNll(out, target, 0).select(1, 0).sum().backward();
+  EXPECT_LT((g_beta - w * out.mu.grad()).abs().max().item<double>(), 1e-9);
+}
+
+TEST(VtmTraining, CosineScheduleWarmsUpThenFallsToTheFloor) {
+  VtmTrainOptions o;
+  o.schedule = LrSchedule::kCosine;
+  o.lr = 1e-3;
+  o.lr_min = 1e-5;
+  o.warmup_steps = 10;
+  EXPECT_NEAR(ScheduledLr(o, 0, 0, 110), 1e-4, 1e-12);
+  EXPECT_NEAR(ScheduledLr(o, 0, 9, 110), 1e-3, 1e-12);
+  EXPECT_NEAR(ScheduledLr(o, 0, 10, 110), 1e-3, 1e-12);
+  EXPECT_NEAR(ScheduledLr(o, 0, 59, 110), 0.5 * (1e-3 + 1e-5), 1e-5);
+  EXPECT_NEAR(ScheduledLr(o, 0, 109, 110), 1e-5, 1e-12);
+  o.schedule = LrSchedule::kExponential;
+  EXPECT_NEAR(ScheduledLr(o, 2, 0, 110), 1e-3 * 0.81, 1e-12);
+}
+
+TEST(VtmTraining, AdamRunResumesExactly) {
+  MemoryFrames frames = SyntheticFrames();
+  VtmTrainOptions o;
+  o.net = Tiny();
+  o.net.canonical_heading = true;
+  o.input.canonical_heading = true;
+  o.input.keep_footprint = true;
+  o.optimizer = VtmOptimizer::kAdam;
+  o.schedule = LrSchedule::kCosine;
+  o.lr = 1e-3;
+  o.warmup_steps = 2;
+  o.beta_nll = 0.5;
+  o.epochs = 3;
+  o.samples_per_epoch = 16;
+  o.val_samples = 5;
+  o.batch_size = 8;
+  o.progress = false;
+  const std::string straight = TempDir("adam_straight"), resumed = TempDir("adam_resumed");
+  TrainVtm(frames, frames, straight, o, false);
+  VtmTrainOptions part = o;
+  part.stop_after_epochs = 2;  // as if the run had been stopped after epoch 2
+  EXPECT_EQ(TrainVtm(frames, frames, resumed, part, false).epochs_done, 2);
+  // the cosine's length is fixed by the epochs: a resume to another count is refused
+  VtmTrainOptions longer = o;
+  longer.epochs = 4;
+  EXPECT_THROW(TrainVtm(frames, frames, resumed, longer, true), InputError);
+  VtmTrainSummary r = TrainVtm(frames, frames, resumed, o, true);
+  EXPECT_EQ(r.epochs_this_run, 1);
+  VtmNet a(o.net), b(o.net);
+  nn::LoadModuleArchive(straight + "/checkpoint/model.pt", *a);
+  nn::LoadModuleArchive(resumed + "/checkpoint/model.pt", *b);
+  auto pb = b->named_parameters();
+  for (auto& p : a->named_parameters()) {
+    EXPECT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
+  }
+  fs::remove_all(resumed);
+  fs::remove_all(straight);
 }
 
 TEST(VtmTraining, OptionsAreValidated) {

@@ -132,6 +132,100 @@ TEST(TrainingInput, PlainInputIsTheCentredVisibleVertices) {
   EXPECT_NEAR(hi.x() - lo.x(), 0.7 - 1.4 / 31 / 2, 0.03);
 }
 
+// The flat cloth, normalized (side 1.4) and turned by `deg` about its centre.
+Points TurnedFlatCloth(double deg) {
+  Points flat = FlatCloth() * static_cast<float>(kNormScale);
+  Eigen::RowVector3f c = flat.colwise().mean();
+  c.z() = 0;
+  return RotateZ(flat.rowwise() - c, deg * M_PI / 180.0);
+}
+
+TEST(CanonicalHeading, PutsASquareClothAxisAlignedAtEveryTurn) {
+  for (int deg = 0; deg <= 90; deg += 5) {
+    const Points turned = TurnedFlatCloth(deg + 0.3 * (deg % 3));
+    const CanonicalHeading h = CanonicalHeading::Of(turned);
+    EXPECT_GT(h.angle, -M_PI / 4 - 1e-9);
+    EXPECT_LE(h.angle, M_PI / 4 + 1e-9);
+    const Points c = h.Apply(turned);
+    // axis-aligned: the box's half side is the cloth's (0.7), not a diamond's (0.99)
+    EXPECT_NEAR(c.col(0).cwiseAbs().maxCoeff(), 0.7, 2e-3) << deg;
+    EXPECT_NEAR(c.col(1).cwiseAbs().maxCoeff(), 0.7, 2e-3) << deg;
+  }
+}
+
+TEST(CanonicalHeading, UndoInvertsApplyAndTurnsVariancesBack) {
+  auto s = HalfFoldedScene();
+  Points p = s.mesh * static_cast<float>(kNormScale);
+  p.col(0).array() -= p.col(0).mean();
+  p.col(1).array() -= p.col(1).mean();
+  const CanonicalHeading h = CanonicalHeading::Of(p, 0.2);
+  EXPECT_FALSE(h.IsIdentity());
+  EXPECT_LT((h.Undo(h.Apply(p)) - p).cwiseAbs().maxCoeff(), 1e-5);
+  // canonical frame: its XY box is centred
+  const Points c = h.Apply(p);
+  EXPECT_LT((c.leftCols<2>().colwise().minCoeff() + c.leftCols<2>().colwise().maxCoeff()).norm(), 1e-5);
+  // variances (1, 0) along the canonical x turn into (cos^2, sin^2)
+  Points v(1, 3);
+  v << 1, 0, 2;
+  const Points w = h.UndoVariances(v);
+  EXPECT_NEAR(w(0, 0), std::pow(std::cos(h.angle), 2), 1e-6);
+  EXPECT_NEAR(w(0, 1), std::pow(std::sin(h.angle), 2), 1e-6);
+  EXPECT_NEAR(w(0, 2), 2, 1e-6);
+  // a point or none: the identity
+  EXPECT_TRUE(CanonicalHeading::Of(Points(0, 3)).IsIdentity());
+}
+
+TEST(TrainingInput, CanonicalHeadingTurnsInputAndTargetAlike) {
+  auto s = HalfFoldedScene();
+  TrainingInputOptions o = Plain();
+  o.canonical_heading = true;
+  o.heading_jitter_deg = 10;
+  TrainingInput t = SynthesizeTrainingInput(s.mesh, {}, 3, o);
+  EXPECT_FALSE(t.heading.IsIdentity());
+  EXPECT_LT((t.heading.Undo(t.target) - t.frame.ToNormalized(s.mesh)).cwiseAbs().maxCoeff(), 1e-5);
+  int r = 0;
+  for (int v = 0; v < kVertices; ++v) {
+    if (!t.visible[v]) continue;
+    EXPECT_LT((t.input_points.row(r) - t.target.row(v)).norm(), 1e-5);
+    ++r;
+  }
+  // the voxels are those of the turned points
+  EXPECT_EQ(t.voxels.data, Voxelize(t.input_points).data);
+  // without jitter the heading is the cloud's own: the same cloth turned gives the same
+  // canonical points, up to the quarter turns that the labelings absorb
+  o.heading_jitter_deg = 0;
+  Points turned = s.mesh;
+  const Eigen::RowVector3f c = turned.colwise().mean();
+  turned = RotateZ(turned.rowwise() - c, 0.5);
+  turned.rowwise() += c;
+  TrainingInputOptions no_occlusion = o;
+  no_occlusion.occlusion = false;
+  TrainingInput b = SynthesizeTrainingInput(s.mesh, {}, 3, no_occlusion);
+  TrainingInput d = SynthesizeTrainingInput(turned, {}, 3, no_occlusion);
+  double best = 1e9;
+  for (int k = 0; k < 4; ++k)
+    best = std::min<double>(best, (RotateZ(d.input_points, k * M_PI / 2) - b.input_points)
+                                      .cwiseAbs().maxCoeff());
+  EXPECT_LT(best, 1e-4);
+}
+
+TEST(TrainingInput, KeepFootprintKeepsTheTiltedPointsOnTheTable) {
+  auto s = FlatScene();
+  TrainingInputOptions o = Plain();
+  o.tilt_max_deg = 5;
+  int lost = 0, kept = 0;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    o.keep_footprint = false;
+    lost += SynthesizeTrainingInput(s.mesh, {}, seed, o).voxels.dropped;
+    o.keep_footprint = true;
+    TrainingInput t = SynthesizeTrainingInput(s.mesh, {}, seed, o);
+    kept += t.voxels.dropped;
+    EXPECT_GE(t.input_points.col(2).minCoeff(), 0.0f);
+  }
+  EXPECT_GT(lost, 100);  // through the origin, a tilted flat cloth loses points under the table
+  EXPECT_EQ(kept, 0);
+}
+
 TEST(TrainingInput, MirroringTwiceIsIdentity) {
   auto s = LiftedCornerScene();
   Points t = FlatCloth() * 3.0f;

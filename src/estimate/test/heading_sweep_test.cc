@@ -1,0 +1,45 @@
+#include "estimate/heading_sweep.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "estimate/test/test_shapes.h"
+
+namespace refold::estimate {
+namespace {
+
+TEST(HeadingSweep, TurnsThroughAQuarterTurn) {
+  VtmConfig c = VtmConfig::FromPreset("tiny");
+  torch::manual_seed(1);
+  Estimator est{VtmModel(VtmNet(c))};
+  auto sweep = HeadingSweep(est, FlatCloth(), 15);
+  ASSERT_EQ(sweep.size(), 6u);
+  for (size_t k = 0; k < sweep.size(); ++k) {
+    EXPECT_DOUBLE_EQ(sweep[k].turn_deg, 15.0 * k);
+    // the RMS radius of n x n evenly spaced points over a unit square: sqrt((n + 1) / (6 (n - 1)))
+    EXPECT_NEAR(sweep[k].truth_radius, std::sqrt(33.0 / 186.0), 1e-4);
+    EXPECT_GT(sweep[k].mu_error, 0.0);
+  }
+  EXPECT_THROW(HeadingSweep(est, FlatCloth(), 0), std::invalid_argument);
+}
+
+// The committed VtM sees the flat cloth and a half fold alike at every turn: no labeling seam.
+TEST(HeadingSweep, TheCommittedNetHasNoLabelingSeam) {
+  const char* root = std::getenv("REFOLD_SOURCE_DIR");
+  ASSERT_NE(root, nullptr);
+  Estimator est = Estimator::Load(std::string(root) + "/models/vtm");
+  for (const Points& shape : {FlatCloth(), testing::FoldedCloth(0.0, 0.01)}) {
+    auto sweep = HeadingSweep(est, shape, 5);
+    ASSERT_EQ(sweep.size(), 18u);
+    EXPECT_LE(WorstOverMedian(sweep), 2.0);
+    for (const auto& p : sweep) {
+      EXPECT_LT(p.mu_error, 0.1) << p.turn_deg << " degrees";
+      EXPECT_NEAR(p.mu_radius, p.truth_radius, 0.05) << p.turn_deg << " degrees";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace refold::estimate
