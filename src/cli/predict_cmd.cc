@@ -52,6 +52,7 @@ void AddPredict(CLI::App& app) {
   cmd->add_option("--settle", a->settle, "zero-motion frames appended after the motions");
   cmd->callback([a] {
     nn::ApplyThreadingPolicy();
+    predict::ReuseFreedMemory();
     const std::array<int, 2> grasped = ParseGrasp(a->grasp, "--grasp");
     if (a->settle < 0) throw InputError("--settle must be >= 0");
     Points mesh = ReadGridMeshPly(a->mesh);
@@ -117,6 +118,7 @@ void AddEvalPrediction(CLI::App& app) {
   cmd->callback([a] {
     EnsureParentDirectory(a->out);
     nn::ApplyThreadingPolicy();
+    predict::ReuseFreedMemory();
     auto predictor = predict::Predictor::Load(a->model);
     auto test = predict::LoadExamples(a->dataset, "test", 0);
     if (a->max_test > 0 && static_cast<int>(test.size()) > a->max_test) test.resize(a->max_test);
@@ -375,6 +377,7 @@ void AddBenchPredict(CLI::App& app) {
   cmd->add_option("--reps", *reps, "timed repetitions per case")->check(CLI::PositiveNumber);
   cmd->callback([=] {
     auto plan = nn::ApplyThreadingPolicy();
+    predict::ReuseFreedMemory();
     std::vector<predict::BenchResult> all;
     for (std::string p : {"compact", "paper", "vertex"}) {
       if (!(*preset == p || (*preset == "both" && p != "vertex"))) continue;

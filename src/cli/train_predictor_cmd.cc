@@ -106,6 +106,7 @@ void AddTrainPredictor(CLI::App& app) {
     if (a->profile_steps == 0) predict::CheckTrainOutput(a->out, a->resume);
     std::string dataset_id = predict::DatasetId(a->dataset);
     auto plan = nn::ApplyThreadingPolicy();
+    predict::ReuseFreedMemory();
     std::fprintf(stderr, "threads: %s\n", plan.ToString().c_str());
     auto train = predict::LoadExamples(a->dataset, "train", a->max_sequences);
     if (a->profile_steps > 0) {

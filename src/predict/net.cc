@@ -1,8 +1,55 @@
 #include "predict/net.h"
 
+#include <malloc.h>
+
+#include <algorithm>
+#include <cmath>
+
 #include "core/grid.h"
 
 namespace refold::predict {
+
+void ReuseFreedMemory() {
+  mallopt(M_MMAP_MAX, 0);  // no fresh mapping per large tensor: every block from the heap
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, 64 * 1024 * 1024);
+}
+
+namespace {
+
+// [32, n]: row o holds the bilinear weights (align corners) of output o on the n inputs
+torch::Tensor UpsampleMatrix(int n) {
+  auto a = torch::zeros({kGrid, n}, torch::kFloat64);
+  for (int o = 0; o < kGrid; ++o) {
+    if (n == 1) {
+      a[o][0] = 1.0;
+      continue;
+    }
+    double x = static_cast<double>(o) * (n - 1) / (kGrid - 1);
+    int i = std::min(static_cast<int>(std::floor(x)), n - 2);
+    double f = x - i;
+    a[o][i] = 1.0 - f;
+    a[o][i + 1] = f;
+  }
+  return a;
+}
+
+}  // namespace
+
+torch::Tensor UpsampleToGrid(const torch::Tensor& maps) {
+  static const std::vector<torch::Tensor> matrices = [] {
+    std::vector<torch::Tensor> m(kGrid + 1);
+    for (int k = 1; k <= kGrid; ++k) m[k] = UpsampleMatrix(k);
+    return m;
+  }();
+  const int64_t n = maps.size(-1);
+  if (maps.dim() < 2 || maps.size(-2) != n || n < 1 || n > kGrid) {
+    throw std::invalid_argument("UpsampleToGrid: expected [..., n, n] with 1 <= n <= 32");
+  }
+  // separable: A x A^T per channel, A = [32, n] (5x cheaper than torch's bilinear kernel here)
+  auto a = matrices[n].to(maps.scalar_type());
+  return torch::matmul(torch::matmul(a, maps), a.t());
+}
 
 ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
   config_.Validate();
@@ -234,11 +281,7 @@ torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encod
                                      holds.unsqueeze(1).expand({b, kVertices, 2})};
   if (config_.skip) {
     for (const auto& m : enc.maps) {
-      auto up = torch::nn::functional::interpolate(
-          m, torch::nn::functional::InterpolateFuncOptions()
-                 .size(std::vector<int64_t>{kGrid, kGrid})
-                 .mode(torch::kBilinear)
-                 .align_corners(true));
+      auto up = UpsampleToGrid(m);
       statics.push_back(up.permute({0, 2, 3, 1}).reshape({b, kVertices, m.size(1)}));
     }
   }
@@ -254,11 +297,7 @@ torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encod
   auto z = latents.reshape({b * f, config_.latent});
   auto map = torch::tanh(map_dense_->forward(z)).reshape({b * f, cm, ms, ms});
   map = map_proj_->forward(torch::tanh(map_conv_->forward(map)));         // [BF, H, ms, ms]
-  map = torch::nn::functional::interpolate(
-      map, torch::nn::functional::InterpolateFuncOptions()
-               .size(std::vector<int64_t>{kGrid, kGrid})
-               .mode(torch::kBilinear)
-               .align_corners(true));
+  map = UpsampleToGrid(map);
   auto pre_map = map.permute({0, 2, 3, 1}).reshape({b, f, kVertices, h});
   auto x = torch::tanh(pre_static.unsqueeze(1) + pre_dynamic + pre_map);
   for (const auto& m : *vertex_hidden_) x = torch::tanh(m->as<torch::nn::Linear>()->forward(x));

@@ -19,6 +19,18 @@
 
 namespace refold::predict {
 
+/// Lets glibc's malloc keep freed blocks of up to 32 MiB for reuse instead of returning them to
+/// the system (mallopt: mmap threshold 32 MiB, trim threshold 1 GiB, top pad 64 MiB). On this
+/// VM a fresh mapping's page faults made each elementwise op on a 32 MiB tensor ~20x slower
+/// (tanh of 8.4 M floats: 182 ms against 31 ms; docs/predictor.md). Called by the predictor's
+/// commands before any tensor is made; harmless to call twice.
+void ReuseFreedMemory();
+
+/// Bilinear upsampling (corners aligned) of [..., n, n] maps to [..., 32, 32], as two small
+/// matrix products (the same numbers as torch's bilinear interpolate, several times faster on
+/// this CPU for the vertex decoder's maps).
+torch::Tensor UpsampleToGrid(const torch::Tensor& maps);
+
 constexpr int kShapeChannels = 5;   ///< x, y, z, q_r, q_l
 constexpr int kMotionInputs = 6;    ///< hand 0 xyz, hand 1 xyz
 

@@ -168,6 +168,20 @@ INSTANTIATE_TEST_SUITE_P(Predictor, GradientCheck,
                                            std::make_tuple(false, false, true),
                                            std::make_tuple(true, true, true)));
 
+TEST(VertexDecoder, UpsamplingIsTorchsBilinearWithAlignedCorners) {
+  torch::manual_seed(2);
+  for (int n : {1, 5, 8, 15}) {
+    auto maps = torch::randn({3, 4, n, n}, torch::kFloat64);
+    auto want = torch::nn::functional::interpolate(
+        maps, torch::nn::functional::InterpolateFuncOptions()
+                  .size(std::vector<int64_t>{32, 32})
+                  .mode(torch::kBilinear)
+                  .align_corners(true));
+    EXPECT_LT((UpsampleToGrid(maps) - want).abs().max().item<double>(), 1e-12) << n;
+  }
+  EXPECT_THROW(UpsampleToGrid(torch::zeros({2, 3, 4, 5})), std::invalid_argument);
+}
+
 TEST(VertexDecoder, ShapesFramesAndConfigRoundTrip) {
   auto c = PredictorConfig::Vertex();
   EXPECT_EQ(c.decoder, "vertex");
