@@ -30,7 +30,7 @@ done
 
 # models (models/README.md); --resume continues an interrupted run
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
-$R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 20 --workers 0 \
+$R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 30 --workers 0 \
     $(resume "$M/vtm")
 if ! grep -q '^30,' "$M/predictor/train_log.csv" 2>/dev/null; then
   P=(--preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --cumulative --canonical

@@ -1,6 +1,7 @@
 #include "nn/threading.h"
 
 #include <dlfcn.h>
+#include <malloc.h>
 
 #include <ATen/Parallel.h>
 #include <cstdlib>
@@ -53,6 +54,17 @@ int EnvCount(const char* name, int fallback) {
 
 }  // namespace
 
+bool ApplyAllocationPolicy() {
+  static bool applied = [] {
+    if (std::getenv("MALLOC_MMAP_THRESHOLD_") || std::getenv("MALLOC_TRIM_THRESHOLD_")) return false;
+    // Tensors up to 32 MiB (glibc's ceiling for this threshold on 64-bit) come from the heap and
+    // freed memory stays mapped, instead of an mmap, fresh page faults and munmap per temporary.
+    return mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 256 << 20) == 1 &&
+           mallopt(M_TOP_PAD, 64 << 20) == 1;
+  }();
+  return applied;
+}
+
 std::string ThreadingPlan::ToString() const {
   std::ostringstream s;
   s << "torch " << torch_threads << " thread(s), interop " << interop_threads << ", OpenBLAS "
@@ -66,6 +78,7 @@ int SetThreads(int torch_threads, int blas_threads) {
 }
 
 ThreadingPlan ApplyThreadingPolicy() {
+  ApplyAllocationPolicy();
   ThreadingPlan plan;
   plan.torch_threads = EnvCount("REFOLD_TORCH_THREADS", 1);
   plan.blas_threads = EnvCount("REFOLD_BLAS_THREADS", 1);

@@ -22,6 +22,13 @@ struct ThreadingPlan {
 /// Every torch-using command calls this first; calling it again is harmless.
 ThreadingPlan ApplyThreadingPolicy();
 
+/// glibc's allocator keeps tensors of up to 32 MiB on the heap and does not hand freed memory
+/// back at once (M_MMAP_THRESHOLD 32 MiB, M_TRIM_THRESHOLD 256 MiB, M_TOP_PAD 64 MiB): by
+/// default every temporary over 128 kB is a fresh mmap whose pages fault in again, which made
+/// VtM training 2.4x slower (docs/threading.md). Left alone when MALLOC_MMAP_THRESHOLD_ or
+/// MALLOC_TRIM_THRESHOLD_ is set. Called by ApplyThreadingPolicy; returns whether it was set.
+bool ApplyAllocationPolicy();
+
 /// Sets explicit counts (benchmarks, docs/threading.md measurements). `blas_threads` <= 0
 /// leaves OpenBLAS alone. Returns the number of OpenBLAS copies set.
 int SetThreads(int torch_threads, int blas_threads);
