@@ -82,6 +82,15 @@ void CheckGridMesh(const Points& mesh, const std::string& what) {
     throw InputError(s.str());
   }
   CheckFinite(mesh, what);
+  for (int v = 0; v < kVertices; ++v) {
+    const float r = mesh.row(v).cwiseAbs().maxCoeff();
+    if (r > kMaxMeshCoordinate) {
+      std::ostringstream s;
+      s << what << ": vertex " << v << " has a coordinate of " << r << " m (a cloth on the table lies within "
+        << kMaxMeshCoordinate << " m of the origin)";
+      throw InputError(s.str());
+    }
+  }
 }
 
 }  // namespace refold

@@ -44,7 +44,13 @@ Points FlatCloth(double side = kClothSide);
 /// Two triangles per grid cell, counter-clockwise seen from +z on the flat cloth.
 const std::vector<std::array<int, 3>>& GridFaces();
 
-/// Throws InputError naming `what` unless `mesh` has kVertices rows and only finite values.
+/// Bound on a grid mesh's coordinates (meters, world frame; normalized frames are smaller): a
+/// vertex beyond it is a unit or file error, and would make the simulator's spatial hash and the
+/// renderers size their grids by it.
+constexpr float kMaxMeshCoordinate = 10.0f;
+
+/// Throws InputError naming `what` unless `mesh` has kVertices rows, only finite values, and
+/// every coordinate within kMaxMeshCoordinate of 0.
 void CheckGridMesh(const Points& mesh, const std::string& what);
 
 /// Throws InputError naming `what` if any value is NaN or infinite.

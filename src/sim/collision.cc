@@ -20,7 +20,9 @@ void FindCollisionPairs(const Model& model, const float* x, const float* y, cons
   int dim[3];
   float scale[3];
   for (int k = 0; k < 3; ++k) {
-    dim[k] = std::min(64, 1 + static_cast<int>((hi[k] - lo[k]) * inv));
+    // in double, so a spread too wide for an int (or not finite) gives 64 cells, not UB
+    const double cells_k = (static_cast<double>(hi[k]) - lo[k]) * inv;
+    dim[k] = cells_k >= 63.0 || !std::isfinite(cells_k) ? 64 : 1 + static_cast<int>(cells_k);
     scale[k] = dim[k] / std::max(hi[k] - lo[k], 1e-9f) * (1.0f - 1e-6f);
     scale[k] = std::min(scale[k], inv);
   }
@@ -28,7 +30,8 @@ void FindCollisionPairs(const Model& model, const float* x, const float* y, cons
   auto cell_of = [&](int i, int c[3]) {
     const float p[3] = {x[i], y[i], z[i]};
     for (int k = 0; k < 3; ++k) {
-      c[k] = std::min(dim[k] - 1, static_cast<int>((p[k] - lo[k]) * scale[k]));
+      const double ck = (static_cast<double>(p[k]) - lo[k]) * scale[k];
+      c[k] = ck >= dim[k] - 1 || !(ck >= 0) ? (ck > 0 ? dim[k] - 1 : 0) : static_cast<int>(ck);
     }
   };
   // counting sort of the vertices by cell (x fastest); stable, so the order is deterministic

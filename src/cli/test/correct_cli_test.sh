@@ -13,6 +13,7 @@ write_test_meshes "$tmp"
 fold=("$refold" fold --manipulation "1 1 nan nan -0.3 0" --out "$tmp/o")
 expect_error "fold goal not 32x32" "small.ply" "${fold[@]}" --goal "$tmp/small.ply" --models "$tmp/none"
 expect_error "fold goal NaN" "nan.ply" "${fold[@]}" --goal "$tmp/nan.ply" --models "$tmp/none"
+expect_error "fold start mesh at 1e30 m" "far.ply: vertex 17" "${fold[@]}" --goal "$tmp/flat.ply" --from "$tmp/far.ply" --models "$tmp/none"
 expect_error "fold goal missing" "missing.ply" "${fold[@]}" --goal "$tmp/missing.ply" --models "$tmp/none"
 expect_error "fold unknown scenario" "unknown scenario 'wind'" "${fold[@]}" --goal "$tmp/flat.ply" --scenario wind --models "$tmp/none"
 expect_error "fold unknown estimate" "unknown estimate path" "${fold[@]}" --goal "$tmp/flat.ply" --estimate lidar --models "$tmp/none"

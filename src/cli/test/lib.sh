@@ -21,7 +21,8 @@ expect_error() {
   else fail "$name (rc=$rc, stderr: $(cat "$tmp/err"))"; fi
 }
 # write_test_meshes DIR: DIR/flat.ply (the flat 32x32 cloth, ASCII PLY), DIR/small.ply (its first
-# 100 vertices: not a grid) and DIR/nan.ply (vertex 17 NaN), for the bad-input tests
+# 100 vertices: not a grid), DIR/nan.ply (vertex 17 NaN) and DIR/far.ply (vertex 17 at 1e30 m),
+# for the bad-input tests
 write_test_meshes() {
   python3 - "$1" <<'PY'
 import sys
@@ -36,5 +37,7 @@ ply(d + "/flat.ply", flat)
 ply(d + "/small.ply", flat[:100])
 bad = list(flat); bad[17] = ("nan", 0.0, 0.0)
 ply(d + "/nan.ply", bad)
+far = list(flat); far[17] = (1e30, 0.0, 0.0)
+ply(d + "/far.ply", far)
 PY
 }

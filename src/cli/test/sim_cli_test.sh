@@ -53,6 +53,9 @@ assert j['material']['name']=='tshirt' and abs(j['material']['table_friction']-0
 assert j['push']==[0.02,0,5,15]" && pass "chained run with friction and push" ||
   fail "chained run with friction and push"
 
+write_test_meshes "$tmp"
+expect_error "start mesh with a vertex at 1e30 m" "far.ply: vertex 17" "$refold" sim --from "$tmp/far.ply" --manipulation "$short" --out "$tmp/far"
+[ ! -e "$tmp/far" ] && pass "nothing written for a bad start mesh" || fail "nothing written for a bad start mesh"
 expect_error "unknown material" "unknown material 'silk'" "$refold" sim --manipulation "$short" --material silk --out "$tmp/x"
 expect_error "negative friction" "friction" "$refold" sim --manipulation "$short" --friction -0.2 --out "$tmp/x"
 expect_error "push wrong count" "--push" "$refold" sim --manipulation "$short" --push "1 2 3" --out "$tmp/x"

@@ -72,4 +72,17 @@ TEST(Grid, CheckGridMeshNamesTheProblem) {
   EXPECT_THROW(CheckGridMesh(flat, "m"), InputError);
 }
 
+TEST(Grid, CheckGridMeshRejectsAbsurdCoordinates) {
+  Points far = FlatCloth();
+  far(17, 0) = 1e30f;
+  try {
+    CheckGridMesh(far, "big.ply");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("big.ply: vertex 17"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(CheckGridMesh(FlatCloth() * 1e5f, "m"), InputError);  // centimetres as metres, and worse
+  EXPECT_NO_THROW(CheckGridMesh(FlatCloth() * 30.0f, "m"));         // 7.2 m: large, still a cloth
+}
+
 }  // namespace refold
