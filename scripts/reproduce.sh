@@ -32,11 +32,11 @@ done
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 $R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 30 --workers 0 \
     $(resume "$M/vtm")
-if ! grep -q '^30,' "$M/predictor/train_log.csv" 2>/dev/null; then
-  P=(--preset compact --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --cumulative --canonical
-     --reconstruction-weight 1)
-  $R train predictor "${P[@]}" --epochs 13 $(resume "$M/predictor")
-  $R train predictor "${P[@]}" --epochs 30 --lr 3e-4 --resume
+if ! grep -q '^17,' "$M/predictor/train_log.csv" 2>/dev/null; then
+  P=(--preset vertex --no-skip --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --bucket 8
+     --patience 100)
+  $R train predictor "${P[@]}" --epochs 12 $(resume "$M/predictor")
+  $R train predictor "${P[@]}" --epochs 17 --lr 3e-4 --resume
 fi
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
