@@ -156,7 +156,8 @@ TEST(VtmTraining, TheFirstAdamStepsEqualTorchAdamOnTheDenseNet) {
   }
   auto a = lazy->named_parameters();
   for (auto& p : dense->named_parameters()) {
-    EXPECT_LT((a[p.key()] - p.value()).abs().max().item<double>(), 2e-6) << p.key();
+    // 1 % of one step: float sums in another order move parameters with gradients near eps
+    EXPECT_LT((a[p.key()] - p.value()).abs().max().item<double>(), 1e-5) << p.key();
   }
   EXPECT_EQ(state->step.item<int64_t>(), 3);
 }
