@@ -302,14 +302,7 @@ struct Example {
 void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name,
             const Points& mean_shape, SetResult* all, SetResult* first,
             std::vector<Example>* examples, int want_examples) {
-  TrainingInputOptions in;
-  in.camera_offset.setZero();
-  in.mirror_probability = 0;
-  in.rotation_max_deg = 0;
-  in.tilt_max_deg = 0;
-  in.z_shift_max = 0;
-  in.canonical_heading = est.model().config().canonical_heading;
-  in.heading_jitter_deg = 0;
+  const TrainingInputOptions in = EvaluationInputOptions(est);
   Progress progress("eval estimation: " + name, frames.size(), "frames");
   int prev_seq = -1;
   const long n = frames.size();

@@ -5,7 +5,6 @@
 #include <stdexcept>
 
 #include "core/metrics.h"
-#include "perception/training_input.h"
 
 namespace refold::estimate {
 namespace {
@@ -17,11 +16,8 @@ double RmsRadius(const Points& p) {
 
 }  // namespace
 
-std::vector<HeadingSweepPoint> HeadingSweep(Estimator& estimator, const Points& mesh,
-                                            double step_deg) {
-  CheckGridMesh(mesh, "mesh");
-  if (!(step_deg > 0 && step_deg <= 90)) throw std::invalid_argument("HeadingSweep: step_deg must be in (0, 90]");
-  TrainingInputOptions in;  // the evaluation's view: nominal camera, no augmentation
+TrainingInputOptions EvaluationInputOptions(const Estimator& estimator) {
+  TrainingInputOptions in;
   in.camera_offset.setZero();
   in.mirror_probability = 0;
   in.rotation_max_deg = 0;
@@ -29,6 +25,14 @@ std::vector<HeadingSweepPoint> HeadingSweep(Estimator& estimator, const Points& 
   in.z_shift_max = 0;
   in.canonical_heading = estimator.model().config().canonical_heading;
   in.heading_jitter_deg = 0;
+  return in;
+}
+
+std::vector<HeadingSweepPoint> HeadingSweep(Estimator& estimator, const Points& mesh,
+                                            double step_deg) {
+  CheckGridMesh(mesh, "mesh");
+  if (!(step_deg > 0 && step_deg <= 90)) throw std::invalid_argument("HeadingSweep: step_deg must be in (0, 90]");
+  const TrainingInputOptions in = EvaluationInputOptions(estimator);
   Eigen::RowVector3f centre = mesh.colwise().mean();
   centre.z() = 0;
   std::vector<HeadingSweepPoint> out;

@@ -8,6 +8,7 @@
 
 #include "core/grid.h"
 #include "estimate/estimator.h"
+#include "perception/training_input.h"
 
 namespace refold::estimate {
 
@@ -17,6 +18,10 @@ struct HeadingSweepPoint {
   double mu_radius = 0;   ///< RMS XY distance of mu's vertices from their centroid, cloth lengths
   double truth_radius = 0;  ///< the same of the turned truth
 };
+
+/// The evaluation's synthetic view of a frame for `estimator`'s model (Tables I-II and the
+/// sweep): the nominal camera, occlusion and noise, no augmentation, the model's heading frame.
+TrainingInputOptions EvaluationInputOptions(const Estimator& estimator);
 
 /// Turns `mesh` (world meters) by 0, step, ... < 90 degrees about its centroid and estimates
 /// each from its synthetic view with `estimator` (reset before each; mu, no refinement).
