@@ -6,8 +6,16 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace refold {
+namespace {
+
+// The largest .npy file read (docs/reliability.md); a voxel grid is 32 KiB. The payload must be
+// exactly the shape's product times the item size, so the shape can never ask for more.
+constexpr uint64_t kMaxNpyBytes = 256ull << 20;
+
+}  // namespace
 
 size_t NpyArray::Count() const {
   size_t n = 1;
@@ -18,7 +26,7 @@ size_t NpyArray::Count() const {
 static size_t DtypeSize(const std::string& d) { return d == "<f4" ? 4 : 1; }
 
 NpyArray ReadNpy(const std::string& path) {
-  const std::string b = ReadFileBytes(path);
+  const std::string b = ReadInputFile(path, kMaxNpyBytes, ".npy file");
   if (b.size() < 10 || b.compare(0, 6, "\x93NUMPY") != 0) {
     throw InputError(path + ": not a .npy file (bad magic)");
   }
@@ -55,17 +63,29 @@ NpyArray ReadNpy(const std::string& path) {
   if (!std::regex_search(h, m, std::regex("'shape'\\s*:\\s*\\(([^)]*)\\)"))) {
     throw InputError(path + ": .npy header lacks 'shape'");
   }
-  std::string dims = m[1];
+  const std::string dims = m[1];
+  if (!std::regex_match(dims, std::regex("\\s*([0-9]+\\s*,\\s*)*([0-9]+\\s*,?\\s*)?"))) {
+    throw InputError(path + ": .npy shape (" + dims + ") must be whole numbers >= 0");
+  }
+  const size_t data_at = offset + header_len;
+  const size_t payload = b.size() - data_at;
+  // the product is kept at most the payload, so it can neither overflow nor allocate
+  size_t want = DtypeSize(a.dtype);
   std::regex num("[0-9]+");
   for (auto it = std::sregex_iterator(dims.begin(), dims.end(), num); it != std::sregex_iterator();
        ++it) {
-    a.shape.push_back(std::stoul(it->str()));
+    const std::string d = it->str();
+    if (d.size() > 12) {
+      throw InputError(path + ": .npy shape (" + dims + ") has a dimension over 10^12");
+    }
+    const size_t n = std::stoull(d);
+    a.shape.push_back(n);
+    if (n != 0 && want > payload / n) want = payload + 1;
+    else want *= n;
   }
-  size_t want = a.Count() * DtypeSize(a.dtype);
-  size_t data_at = offset + header_len;
-  if (b.size() - data_at < want) {
-    throw InputError(path + ": .npy data is truncated (" + std::to_string(b.size() - data_at) +
-                     " of " + std::to_string(want) + " bytes)");
+  if (want != payload) {
+    throw InputError(path + ": .npy shape (" + dims + ") does not match its " +
+                     std::to_string(payload) + " bytes of data (truncated or corrupt)");
   }
   a.bytes.assign(b.begin() + data_at, b.begin() + data_at + want);
   return a;

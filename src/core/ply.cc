@@ -1,14 +1,21 @@
 #include "core/ply.h"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace refold {
 namespace {
+
+// The largest PLY file read (docs/reliability.md): a 640x480 cloud is under 4 MiB in binary.
+// Element and list counts are then checked against the bytes the file has left, so nothing is
+// allocated that the file cannot fill.
+constexpr uint64_t kMaxPlyBytes = 64ull << 20;
 
 enum class Type { kChar, kUChar, kShort, kUShort, kInt, kUInt, kFloat, kDouble };
 
@@ -53,6 +60,23 @@ class BodyReader {
   BodyReader(const std::string& bytes, size_t pos, bool ascii, const std::string& path)
       : bytes_(bytes), pos_(pos), ascii_(ascii), path_(path) {}
 
+  /// Bytes of the body not read yet.
+  size_t Remaining() const { return pos_ < bytes_.size() ? bytes_.size() - pos_ : 0; }
+  /// The fewest bytes one value of type `t` can take: its size in binary, one character (and
+  /// a separator, not counted) in ASCII.
+  size_t MinBytes(Type t) const { return ascii_ ? 1 : static_cast<size_t>(TypeSize(t)); }
+
+  /// A list count: a whole number in [0, what the rest of the body can hold].
+  long ReadCount(Type count_type, Type item_type) {
+    const double n = Read(count_type);
+    if (!(n >= 0) || n != std::floor(n) ||
+        n > static_cast<double>(Remaining() / MinBytes(item_type))) {
+      throw InputError(path_ + ": PLY list count " + std::to_string(n) +
+                       " is negative, not whole or more than the file holds (truncated?)");
+    }
+    return static_cast<long>(n);
+  }
+
   double Read(Type t) {
     if (ascii_) return ReadAscii();
     int n = TypeSize(t);
@@ -93,10 +117,18 @@ class BodyReader {
   const std::string& path_;
 };
 
+// A face's vertex index; a value no int can hold is out of range whatever the vertex count.
+int ToIndex(double v, const std::string& path) {
+  if (!(v >= -1e9 && v <= 1e9)) {
+    throw InputError(path + ": PLY face index " + std::to_string(v) + " out of range");
+  }
+  return static_cast<int>(v);
+}
+
 }  // namespace
 
 PlyData ReadPly(const std::string& path) {
-  const std::string bytes = ReadFileBytes(path);
+  const std::string bytes = ReadInputFile(path, kMaxPlyBytes, "PLY file");
   std::istringstream header(bytes);
   std::string line;
   if (!std::getline(header, line) || line.substr(0, 3) != "ply") {
@@ -143,10 +175,25 @@ PlyData ReadPly(const std::string& path) {
     }
   }
   if (!have_format || !have_end) throw InputError(path + ": PLY header is incomplete");
-  size_t body = static_cast<size_t>(header.tellg());
+  // a header that ends the file leaves tellg at -1: the body is empty
+  const std::streamoff at = header.tellg();
+  const size_t body = at < 0 ? bytes.size() : static_cast<size_t>(at);
 
   PlyData out;
   BodyReader reader(bytes, body, ascii, path);
+  // every element's rows must fit in the body before anything is allocated for them
+  size_t need = 0;
+  for (const Element& e : elements) {
+    size_t row = 0;
+    for (const Property& p : e.props) row += reader.MinBytes(p.is_list ? p.count_type : p.type);
+    const size_t cap = reader.Remaining() / std::max<size_t>(row, 1);
+    if (static_cast<unsigned long>(e.count) > cap || need > reader.Remaining() - e.count * row) {
+      throw InputError(path + ": PLY data is truncated: element " + e.name + " claims " +
+                       std::to_string(e.count) + " rows, more than the file's " +
+                       std::to_string(reader.Remaining()) + " bytes of data hold");
+    }
+    need += e.count * row;
+  }
   bool have_vertices = false;
   for (const Element& e : elements) {
     if (e.name == "vertex") {
@@ -157,13 +204,16 @@ PlyData ReadPly(const std::string& path) {
         if (e.props[k].name == "z") iz = static_cast<int>(k);
       }
       if (ix < 0 || iy < 0 || iz < 0) throw InputError(path + ": PLY vertices lack x, y or z");
+      if (e.props[ix].is_list || e.props[iy].is_list || e.props[iz].is_list) {
+        throw InputError(path + ": PLY vertex x, y and z must not be lists");
+      }
       out.vertices.resize(e.count, 3);
       have_vertices = true;
       for (long r = 0; r < e.count; ++r) {
         for (size_t k = 0; k < e.props.size(); ++k) {
           const Property& p = e.props[k];
           if (p.is_list) {
-            long n = static_cast<long>(reader.Read(p.count_type));
+            long n = reader.ReadCount(p.count_type, p.type);
             for (long q = 0; q < n; ++q) reader.Read(p.type);
             continue;
           }
@@ -180,9 +230,9 @@ PlyData ReadPly(const std::string& path) {
             reader.Read(p.type);
             continue;
           }
-          long n = static_cast<long>(reader.Read(p.count_type));
+          long n = reader.ReadCount(p.count_type, p.type);
           std::vector<int> idx(n);
-          for (long q = 0; q < n; ++q) idx[q] = static_cast<int>(reader.Read(p.type));
+          for (long q = 0; q < n; ++q) idx[q] = ToIndex(reader.Read(p.type), path);
           if (e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index")) {
             for (long q = 1; q + 1 < n; ++q) out.faces.push_back({idx[0], idx[q], idx[q + 1]});
           }

@@ -56,6 +56,49 @@ TEST(Npy, ReadsAFileWrittenByNumpy) {
   fs::remove(p);
 }
 
+// A version 1.0 .npy file with header dictionary `dict` followed by `payload`.
+static std::string NpyBytes(const std::string& dict, const std::string& payload) {
+  std::string header = dict;
+  header.append((64 - (10 + header.size() + 1) % 64) % 64, ' ');
+  header += '\n';
+  std::string b = std::string("\x93NUMPY\x01\x00", 8);
+  b.push_back(static_cast<char>(header.size() & 0xff));
+  b.push_back(static_cast<char>(header.size() >> 8));
+  return b + header + payload;
+}
+
+static std::string NpyErrorOf(const std::string& bytes) {
+  std::string p = TmpPath("bad.npy");
+  std::ofstream(p, std::ios::binary) << bytes;
+  std::string message;
+  try {
+    ReadNpy(p);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  fs::remove(p);
+  return message;
+}
+
+TEST(Npy, ShapesThePayloadDoesNotMatchAreRefused) {
+  const std::string grid(32768, '\0');
+  auto dict = [](const std::string& shape) {
+    return "{'descr': '|u1', 'fortran_order': False, 'shape': " + shape + ", }";
+  };
+  EXPECT_EQ(NpyErrorOf(NpyBytes(dict("(32, 32, 32)"), grid)), "");
+  EXPECT_NE(NpyErrorOf(NpyBytes(dict("(100000000000000000000000,)"), grid)).find("over 10^12"),
+            std::string::npos);
+  EXPECT_NE(NpyErrorOf(NpyBytes(dict("(-32, 32, 32)"), grid)).find("whole numbers"),
+            std::string::npos);
+  // a product over 2^64, which wraps around to 0
+  EXPECT_NE(NpyErrorOf(NpyBytes(dict("(4294967296, 4294967296, 32768)"), grid))
+                .find("does not match"),
+            std::string::npos);
+  // more bytes than the shape holds is as wrong as fewer
+  EXPECT_NE(NpyErrorOf(NpyBytes(dict("(32, 32, 31)"), grid)).find("does not match"),
+            std::string::npos);
+}
+
 TEST(Npy, WrongShapeForVoxelsIsAnError) {
   std::string p = TmpPath("w.npy");
   WriteNpy(p, NpyArray{"|u1", {4, 4}, std::vector<uint8_t>(16, 0)});

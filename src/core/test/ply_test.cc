@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <sys/stat.h>
+
 #include "core/atomic_file.h"
 #include "core/error.h"
 
@@ -75,6 +77,53 @@ TEST_F(PlyTest, TruncatedAndMalformedFilesAreClearErrors) {
                    "property float z\nend_header\nfoo 0 0\n");
   EXPECT_THROW(ReadPly(Path("nan.ply")), InputError);
   EXPECT_THROW(ReadPly(Path("missing.ply")), InputError);
+}
+
+// The message of the InputError ReadPly throws for `name`, or "" when it reads the file.
+static std::string PlyErrorOf(const std::string& path) {
+  try {
+    ReadPly(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST_F(PlyTest, CountsTheFileCannotHoldAreRefusedBeforeAllocating) {
+  const std::string xyz = "property float x\nproperty float y\nproperty float z\n";
+  // 4e9 vertices would be 48 GB; the file holds 12 bytes of data
+  Write("huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\n" + xyz +
+                        "end_header\n" + std::string(12, '\0'));
+  EXPECT_NE(PlyErrorOf(Path("huge.ply")).find("element vertex claims 4000000000 rows"),
+            std::string::npos);
+  Write("huge_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 4000000000\n" + xyz +
+                              "end_header\n0 0 0\n");
+  EXPECT_NE(PlyErrorOf(Path("huge_ascii.ply")).find("huge_ascii.ply"), std::string::npos);
+  // a face list claiming 2^31 indices, and a negative one
+  const std::string faces = "ply\nformat ascii 1.0\nelement vertex 3\n" + xyz +
+                            "element face 1\nproperty list int int vertex_indices\nend_header\n"
+                            "0 0 0\n1 0 0\n0 1 0\n";
+  Write("list.ply", faces + "2147483647 0 1 2\n");
+  EXPECT_NE(PlyErrorOf(Path("list.ply")).find("list count"), std::string::npos);
+  Write("negative.ply", faces + "-5 0 1 2\n");
+  EXPECT_NE(PlyErrorOf(Path("negative.ply")).find("list count"), std::string::npos);
+  Write("index.ply", faces + "3 0 1 1e300\n");
+  EXPECT_NE(PlyErrorOf(Path("index.ply")).find("out of range"), std::string::npos);
+  Write("ok.ply", faces + "3 0 1 2\n");
+  EXPECT_EQ(PlyErrorOf(Path("ok.ply")), "");
+}
+
+TEST_F(PlyTest, AHeaderThatEndsTheFileIsAnEmptyBody) {
+  Write("end.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+                   "property float y\nproperty float z\nend_header");
+  EXPECT_NE(PlyErrorOf(Path("end.ply")).find("truncated"), std::string::npos);
+}
+
+TEST_F(PlyTest, ADirectoryOrAFifoIsOneLine) {
+  fs::create_directories(Path("dir.ply"));
+  EXPECT_NE(PlyErrorOf(Path("dir.ply")).find("is a directory"), std::string::npos);
+  ASSERT_EQ(mkfifo(Path("fifo.ply").c_str(), 0600), 0);
+  EXPECT_NE(PlyErrorOf(Path("fifo.ply")).find("not a regular file"), std::string::npos);
 }
 
 TEST_F(PlyTest, NonGridMeshIsRejectedWhereAGridIsNeeded) {
