@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace refold::h5 {
 namespace {
@@ -18,6 +20,23 @@ Handle NoTimesDcpl() {
   Handle p(H5Pcreate(H5P_DATASET_CREATE));
   H5Pset_obj_track_times(p.id(), false);
   return p;
+}
+
+// Runs before main, before any HDF5 call (H5dont_atexit must precede the library's start).
+const bool kNoExitHandler = (H5dont_atexit(), true);
+
+// H5*close for the type of `id`; negative when HDF5 fails.
+herr_t CloseId(hid_t id) {
+  switch (H5Iget_type(id)) {
+    case H5I_FILE: return H5Fclose(id);
+    case H5I_GROUP: return H5Gclose(id);
+    case H5I_DATASET: return H5Dclose(id);
+    case H5I_DATASPACE: return H5Sclose(id);
+    case H5I_ATTR: return H5Aclose(id);
+    case H5I_DATATYPE: return H5Tclose(id);
+    case H5I_GENPROP_LST: return H5Pclose(id);
+    default: return 0;
+  }
 }
 
 }  // namespace
@@ -41,21 +60,23 @@ Handle& Handle::operator=(Handle&& o) noexcept {
 
 void Handle::Close() {
   if (id_ < 0) return;
-  switch (H5Iget_type(id_)) {
-    case H5I_FILE: H5Fclose(id_); break;
-    case H5I_GROUP: H5Gclose(id_); break;
-    case H5I_DATASET: H5Dclose(id_); break;
-    case H5I_DATASPACE: H5Sclose(id_); break;
-    case H5I_ATTR: H5Aclose(id_); break;
-    case H5I_DATATYPE: H5Tclose(id_); break;
-    case H5I_GENPROP_LST: H5Pclose(id_); break;
-    default: break;
-  }
+  // a failed close is not retried: HDF5 may already have freed part of the object
+  CloseId(id_);
   id_ = -1;
+}
+
+void Handle::CloseOrThrow(const std::string& what) {
+  if (id_ < 0) return;
+  Quiet();
+  const herr_t r = CloseId(id_);
+  id_ = -1;
+  if (r < 0) throw InputError(what + ": cannot write (disk full?)");
 }
 
 Handle OpenFile(const std::string& path) {
   Quiet();
+  // before HDF5 opens it: a FIFO would block, a directory give HDF5's own error
+  CheckRegularFile(path, std::numeric_limits<uint64_t>::max(), "HDF5 file");
   htri_t is = H5Fis_hdf5(path.c_str());
   if (is <= 0) {
     Fail(path, is == 0 ? "not an HDF5 file (corrupt or truncated?)"

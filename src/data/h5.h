@@ -9,6 +9,10 @@
 
 namespace refold::h5 {
 
+/// HDF5's own exit handler is switched off when this library loads: after a close that failed
+/// (a full disk) the library keeps a half-freed file that its exit handler would close again
+/// and crash on; the operating system frees everything at exit anyway.
+///
 /// Switches off HDF5's automatic error printing for the calling thread (error stacks are
 /// per-thread in thread-safe builds). Called by every function here.
 void Quiet();
@@ -25,7 +29,11 @@ class Handle {
   ~Handle() { Close(); }
   hid_t id() const { return id_; }
   bool valid() const { return id_ >= 0; }
+  /// Closes the object; a failure is ignored (destructors, error paths).
   void Close();
+  /// Closes the object and throws InputError "`what`: cannot write (disk full?)" when HDF5
+  /// cannot (a file whose last data does not reach the disk).
+  void CloseOrThrow(const std::string& what);
 
  private:
   hid_t id_ = -1;

@@ -254,12 +254,19 @@ std::vector<std::string> ValidateSequence(const Sequence& s, int settle_frames) 
 
 void WriteSequenceFile(const std::string& path, const Sequence& seq, const nlohmann::json& attrs) {
   AtomicWrite(path, [&](const std::string& tmp) {
-    h5::Handle f = h5::CreateFile(tmp);
-    h5::WriteStringAttr(f.id(), "format", "refold-sequences");
-    h5::WriteIntAttr(f.id(), "format_version", kSequenceFormatVersion);
-    h5::WriteStringAttr(f.id(), "meta", attrs.is_null() ? "{}" : attrs.dump());
-    WriteSequence(f.id(), 0, seq);
-    if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) throw InputError("cannot write " + path);
+    try {
+      h5::Handle f = h5::CreateFile(tmp);
+      h5::WriteStringAttr(f.id(), "format", "refold-sequences");
+      h5::WriteIntAttr(f.id(), "format_version", kSequenceFormatVersion);
+      h5::WriteStringAttr(f.id(), "meta", attrs.is_null() ? "{}" : attrs.dump());
+      WriteSequence(f.id(), 0, seq);
+      if (H5Fflush(f.id(), H5F_SCOPE_GLOBAL) < 0) throw InputError("cannot write " + path);
+      f.CloseOrThrow(path);
+    } catch (const InputError& e) {
+      // HDF5's messages name the dataset; the user needs the file
+      const std::string m = e.what();
+      throw InputError(m.rfind(path, 0) == 0 ? m : path + ": " + m);
+    }
   });
 }
 

@@ -155,7 +155,8 @@ void PartWriter::Finish() {
   h5::WriteStringAttr(f, "config", config_.dump());
   h5::WriteStringAttr(f, "stats", stats_.ToJson().dump());
   if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) throw InputError("cannot write " + path_);
-  file_.reset();  // closes
+  file_->CloseOrThrow(path_);
+  file_.reset();
   std::error_code ec;
   fs::rename(tmp_, path_, ec);
   if (ec) throw InputError("cannot rename " + tmp_ + " to " + path_ + ": " + ec.message());

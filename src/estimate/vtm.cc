@@ -1,9 +1,11 @@
 #include "estimate/vtm.h"
 
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/json_int.h"
 #include "core/normalize.h"
 #include "core/symmetry.h"
 #include "nn/checkpoint.h"
@@ -63,7 +65,8 @@ VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
   VtmConfig c;
   try {
     c.preset = j.value("preset", "custom");
-    c.hidden = j.at("hidden").get<std::vector<int>>();
+    // range-checked as read: get<int>() would narrow a width of 10^12 to a small int
+    c.hidden = JsonInts(j.at("hidden"), 1, 65536, 16, "VtM config: hidden");
     c.storage = j.value("storage", "float32");
     c.init_fan_in = j.value("init_fan_in", 256.0);
     c.canonical_heading = j.value("canonical_heading", false);
@@ -205,7 +208,23 @@ GaussianMesh ToGaussianMesh(const VtmOutput& out, int64_t b) {
 
 VtmModel VtmModel::Load(const std::string& dir) {
   nn::ModelInfo info = nn::ReadModelInfo(dir, "vtm");
-  VtmConfig config = VtmConfig::FromJson(info.config);
+  VtmConfig config;
+  try {
+    config = VtmConfig::FromJson(info.config);
+  } catch (const InputError& e) {
+    throw InputError(dir + "/model.json: " + e.what());
+  }
+  // a config whose weights model.pt cannot hold is refused before the net is allocated
+  const std::string pt = dir + "/model.pt";
+  std::error_code ec;
+  const double bytes = static_cast<double>(std::filesystem::file_size(pt, ec));
+  const double need = static_cast<double>(config.ParameterCount()) *
+                      (config.storage == "float16" ? 2 : 4);
+  if (ec || need > bytes) {
+    throw InputError("model " + dir + ": model.json's config needs " +
+                     std::to_string(config.ParameterCount()) + " parameters, more than model.pt's " +
+                     std::to_string(static_cast<long long>(bytes)) + " bytes hold");
+  }
   VtmNet net(config);
   nn::LoadWeights(dir, *net);
   return VtmModel(net);

@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace refold::nn {
 namespace fs = std::filesystem;
@@ -120,6 +121,10 @@ void SaveModel(const std::string& dir, const torch::nn::Module& module, const Mo
   AtomicWriteString((fs::path(dir) / "model.json").string(), j.dump(2) + "\n");
 }
 
+// Bounds of a model folder (docs/reliability.md): the paper's VtM is 420 MB in float16.
+constexpr uint64_t kMaxModelJsonBytes = 16ull << 20;
+constexpr uint64_t kMaxModelPtBytes = 1ull << 30;
+
 ModelInfo ReadModelInfo(const std::string& dir, const std::string& kind) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw InputError("model " + dir + ": no such directory");
@@ -129,7 +134,7 @@ ModelInfo ReadModelInfo(const std::string& dir, const std::string& kind) {
   if (!fs::is_regular_file(pt, ec)) throw InputError("model " + dir + ": model.pt is missing");
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ReadFileBytes(jpath));
+    j = nlohmann::json::parse(ReadInputFile(jpath, kMaxModelJsonBytes, "model.json"));
   } catch (const nlohmann::json::exception& e) {
     throw InputError(jpath + ": not valid JSON (" + std::string(e.what()) + ")");
   }
@@ -152,10 +157,11 @@ ModelInfo ReadModelInfo(const std::string& dir, const std::string& kind) {
     info.normalization = j.value("normalization", nlohmann::json::object());
     info.dataset_id = j.value("dataset_id", "");
     info.training = j.value("training", nlohmann::json::object());
-    auto bytes = ReadFileBytes(pt);
-    if (bytes.size() != j.at("weights_bytes").get<size_t>()) {
+    auto bytes = ReadInputFile(pt, kMaxModelPtBytes, "model.pt");
+    // compared as double: get<size_t>() of a negative or huge field is no size
+    if (static_cast<double>(bytes.size()) != j.at("weights_bytes").get<double>()) {
       throw InputError(pt + ": " + std::to_string(bytes.size()) + " bytes, model.json records " +
-                       std::to_string(j.at("weights_bytes").get<size_t>()) +
+                       j.at("weights_bytes").dump() +
                        " (truncated or replaced)");
     }
     if (Fnv1a64Hex(bytes) != j.at("weights_fnv1a64").get<std::string>()) {

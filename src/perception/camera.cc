@@ -7,20 +7,30 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace refold {
 
 void Camera::Validate() const {
+  // The bounds are those of docs/reliability.md: beyond them a camera is a typo or a hostile
+  // file, and the rays it gives are no use (fx = 1e308 makes every back-projection 0).
   auto fail = [](const std::string& m) { throw std::invalid_argument("camera: " + m); };
   if (width <= 0 || width > 16384) fail("width must be in [1, 16384]");
   if (height <= 0 || height > 16384) fail("height must be in [1, 16384]");
-  if (!(fx > 0) || !std::isfinite(fx)) fail("fx must be positive");
-  if (!(fy > 0) || !std::isfinite(fy)) fail("fy must be positive");
-  if (!std::isfinite(cx)) fail("cx must be finite");
-  if (!std::isfinite(cy)) fail("cy must be finite");
-  if (!(depth_unit > 0) || !std::isfinite(depth_unit)) fail("depth_unit must be positive");
+  if (!(fx > 0 && fx <= 1e6)) fail("fx must be in (0, 1e6] pixels");
+  if (!(fy > 0 && fy <= 1e6)) fail("fy must be in (0, 1e6] pixels");
+  if (!(std::abs(cx) <= 1e6)) fail("cx must be in [-1e6, 1e6] pixels");
+  if (!(std::abs(cy) <= 1e6)) fail("cy must be in [-1e6, 1e6] pixels");
+  if (!(depth_unit >= 1e-6 && depth_unit <= 1)) fail("depth_unit must be in [1e-6, 1] meters");
+  const Eigen::Matrix4d& m = camera_to_world.matrix();
+  if (!m.allFinite()) fail("camera_to_world must be finite");
+  if (m.row(3) != Eigen::RowVector4d(0, 0, 0, 1)) {
+    fail("camera_to_world's bottom row must be [0, 0, 0, 1]");
+  }
+  if (!(m.col(3).head<3>().cwiseAbs().maxCoeff() <= 100)) {
+    fail("camera_to_world's translation must be within 100 m of the world origin");
+  }
   const Eigen::Matrix3d r = camera_to_world.linear();
-  if (!camera_to_world.matrix().allFinite()) fail("camera_to_world must be finite");
   if ((r * r.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-4 || r.determinant() < 0) {
     fail("camera_to_world rotation must be orthonormal and right-handed");
   }
@@ -89,7 +99,8 @@ double Number(const nlohmann::json& j, const std::string& name, const std::strin
 }  // namespace
 
 Camera ReadCameraJson(const std::string& path) {
-  std::string text = ReadFileBytes(path);
+  // a camera is a few hundred bytes; 1 MiB leaves room for comments and extra fields
+  std::string text = ReadInputFile(path, 1ull << 20, "camera JSON file");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/json_int.h"
 #include "core/grid.h"
 
 namespace refold::predict {
@@ -129,21 +130,27 @@ PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
   PredictorConfig c;
   try {
     c.preset = j.value("preset", "custom");
-    c.channels = j.at("channels").get<std::vector<int>>();
-    c.kernels = j.at("kernels").get<std::vector<int>>();
-    c.strides = j.at("strides").get<std::vector<int>>();
-    c.latent = j.at("latent").get<int>();
-    c.lstm_layers = j.at("lstm_layers").get<int>();
+    // whole numbers are range-checked as read: get<int>() would narrow 10^12 to a small int
+    const int kMax = 65536;
+    const std::string w = "predictor config: ";
+    c.channels = JsonInts(j.at("channels"), 1, kMax, 16, w + "channels");
+    c.kernels = JsonInts(j.at("kernels"), 1, kGrid, 16, w + "kernels");
+    c.strides = JsonInts(j.at("strides"), 1, kGrid, 16, w + "strides");
+    c.latent = JsonInt(j.at("latent"), 1, kMax, w + "latent");
+    c.lstm_layers = JsonInt(j.at("lstm_layers"), 1, 64, w + "lstm_layers");
     c.init_state = InitStateFromString(j.at("init_state").get<std::string>());
     c.motion_scale = j.at("motion_scale").get<double>();
     c.residual = j.value("residual", false);  // absent in models written before the field
     c.cumulative_input = j.value("cumulative_input", false);
     c.canonical_heading = j.value("canonical_heading", false);
     c.decoder = j.value("decoder", "transposed");  // absent in models written before the field
-    c.map_channels = j.value("map_channels", c.map_channels);
-    c.map_size = j.value("map_size", c.map_size);
-    c.vertex_hidden = j.value("vertex_hidden", c.vertex_hidden);
-    c.vertex_layers = j.value("vertex_layers", c.vertex_layers);
+    c.map_channels = JsonInt(j.value("map_channels", nlohmann::json(c.map_channels)), 1, kMax,
+                             w + "map_channels");
+    c.map_size = JsonInt(j.value("map_size", nlohmann::json(c.map_size)), 1, kGrid, w + "map_size");
+    c.vertex_hidden = JsonInt(j.value("vertex_hidden", nlohmann::json(c.vertex_hidden)), 1, kMax,
+                              w + "vertex_hidden");
+    c.vertex_layers = JsonInt(j.value("vertex_layers", nlohmann::json(c.vertex_layers)), 1, 64,
+                              w + "vertex_layers");
     c.skip = j.value("skip", c.skip);
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("predictor config: missing or malformed field (") + e.what() +

@@ -6,13 +6,24 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace refold::predict {
+namespace {
+
+// Bounds of a motions file (docs/reliability.md). 10,000 frames is 400 s, 60 times the longest
+// random manipulation; 0.5 m per 0.04 s frame is 200 times the gripper's speed. Beyond them a
+// file asks the simulator and the predictor for gigabytes of frames or for a runaway hand.
+constexpr size_t kMaxMotionFrames = 10000;
+constexpr double kMaxMotionPerFrame = 0.5;
+constexpr uint64_t kMaxMotionsBytes = 16ull << 20;
+
+}  // namespace
 
 MotionsFile ReadMotionsJson(const std::string& path) {
   nlohmann::json j;
   try {
-    j = nlohmann::json::parse(ReadFileBytes(path));
+    j = nlohmann::json::parse(ReadInputFile(path, kMaxMotionsBytes, "motions JSON file"));
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": not valid JSON");
   }
@@ -23,6 +34,10 @@ MotionsFile ReadMotionsJson(const std::string& path) {
     rows = &j["motions"];
   }
   if (!rows->is_array() || rows->empty()) throw InputError(path + ": motions must be a non-empty array");
+  if (rows->size() > kMaxMotionFrames) {
+    throw InputError(path + ": " + std::to_string(rows->size()) + " frames of motions, more than " +
+                     std::to_string(kMaxMotionFrames));
+  }
   for (size_t f = 0; f < rows->size(); ++f) {
     const auto& r = (*rows)[f];
     std::vector<double> v;
@@ -48,6 +63,11 @@ MotionsFile ReadMotionsJson(const std::string& path) {
     for (size_t k = 0; k < 6; ++k) {
       if (!std::isfinite(v[k])) {
         throw InputError(path + ": frame " + std::to_string(f) + " has a non-finite motion");
+      }
+      if (std::abs(v[k]) > kMaxMotionPerFrame) {
+        throw InputError(path + ": frame " + std::to_string(f) + " moves a hand " +
+                         std::to_string(std::abs(v[k])) + " m in one frame, more than " +
+                         std::to_string(kMaxMotionPerFrame) + " m");
       }
     }
     out.motions.push_back({Eigen::Vector3d(v[0], v[1], v[2]), Eigen::Vector3d(v[3], v[4], v[5])});

@@ -2,11 +2,34 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 
 #include "core/error.h"
+#include "manip/manipulation.h"
 
 namespace refold::predict {
+namespace {
+
+// The fewest parameters a net of `c` has (its LSTM's hidden-to-hidden weights, its encoder's
+// and decoder's dense layers and convolutions): with 2 bytes a parameter at least, a config
+// that needs more than model.pt holds is refused before the net is built.
+double MinParameterCount(const PredictorConfig& c) {
+  const double latent = c.latent;
+  double n = 4.0 * latent * latent * c.lstm_layers;
+  const int side = c.EncoderSizes().back();
+  n += static_cast<double>(c.channels.back()) * side * side * latent;  // encoder dense
+  for (size_t l = 1; l < c.channels.size(); ++l) {
+    n += static_cast<double>(c.channels[l - 1]) * c.channels[l] * c.kernels[l] * c.kernels[l];
+  }
+  if (c.vertex_decoder()) {
+    n += latent * c.map_channels * c.map_size * c.map_size;
+    n += static_cast<double>(c.vertex_hidden) * c.vertex_hidden * c.vertex_layers;
+  }
+  return n;
+}
+
+}  // namespace
 
 torch::Tensor ShapeInput(const Points& normalized_mesh, const std::array<int, 2>& grasped,
                          torch::Dtype dtype) {
@@ -29,6 +52,11 @@ torch::Tensor ShapeInput(const Points& normalized_mesh, const std::array<int, 2>
 torch::Tensor MotionInput(const HandMotions& motions, int settle_frames, torch::Dtype dtype) {
   if (settle_frames < 0) throw std::invalid_argument("settle_frames must be >= 0");
   const int64_t t = static_cast<int64_t>(motions.size()) + settle_frames;
+  if (t > kMaxMotionFrames) {
+    throw InputError("motions: " + std::to_string(motions.size()) + " frames and " +
+                     std::to_string(settle_frames) + " settle frames are more than the " +
+                     std::to_string(kMaxMotionFrames) + " a prediction may have");
+  }
   auto m = torch::zeros({1, t, kMotionInputs}, torch::kFloat64);
   auto a = m.accessor<double, 3>();
   for (size_t f = 0; f < motions.size(); ++f) {
@@ -74,7 +102,22 @@ Predictor::Predictor(const PredictorConfig& config) : net_(config) {
 
 Predictor Predictor::Load(const std::string& dir) {
   nn::ModelInfo info = nn::ReadModelInfo(dir, "predictor");
-  PredictorConfig config = PredictorConfig::FromJson(info.config);
+  PredictorConfig config;
+  try {
+    config = PredictorConfig::FromJson(info.config);
+  } catch (const InputError& e) {
+    throw InputError(dir + "/model.json: " + e.what());
+  }
+  const std::string pt = dir + "/model.pt";
+  std::error_code ec;
+  const double bytes = static_cast<double>(std::filesystem::file_size(pt, ec));
+  if (ec || MinParameterCount(config) * 2 > bytes) {
+    throw InputError("model " + dir + ": model.json's config needs at least " +
+                     std::to_string(static_cast<long long>(MinParameterCount(config))) +
+                     " parameters, more than model.pt's " +
+                     std::to_string(static_cast<long long>(bytes)) +
+                     " bytes hold");
+  }
   Predictor p(config);
   nn::LoadWeights(dir, *p.net_);
   p.net_->eval();

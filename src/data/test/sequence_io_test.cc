@@ -1,7 +1,12 @@
 #include "data/sequence_io.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
 
 #include <cstring>
 #include <filesystem>
@@ -107,6 +112,43 @@ TEST(SequenceFile, TruncatedFileIsAnInputError) {
 
 TEST(SequenceFile, UnwritablePathIsAnInputError) {
   EXPECT_THROW(WriteSequenceFile("/nonexistent_dir_refold/frames.h5", Sequence{}, {}), InputError);
+}
+
+// Writes `path` under a 100 KiB file-size limit and exits: 0 when the write failed with an
+// InputError and left no file, 3 otherwise. Exiting runs HDF5's exit handler, if it has one.
+[[noreturn]] void WriteUnderAFileSizeLimitAndExit(const std::string& path) {
+  signal(SIGXFSZ, SIG_IGN);  // a write past the limit then fails with EFBIG
+  rlimit limit;
+  limit.rlim_cur = limit.rlim_max = 100 << 10;
+  setrlimit(RLIMIT_FSIZE, &limit);
+  bool failed = false;
+  try {
+    WriteSequenceFile(path, testing::SyntheticSequence(6, 3), {});
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    failed = true;
+  }
+  std::exit(failed && !fs::exists(path) ? 0 : 3);
+}
+
+// A write that fails for lack of space (a file-size limit fails it as a full disk does) is an
+// InputError naming the file, and the process exits cleanly after it, although HDF5 still
+// holds the file it could not close (its exit handler would crash on it).
+TEST(SequenceFileDeathTest, AFailedWriteExitsCleanly) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  const fs::path dir = TempDir("full");
+  const std::string path = (dir / "frames.h5").string();
+  EXPECT_EXIT(WriteUnderAFileSizeLimitAndExit(path), ::testing::ExitedWithCode(0),
+              "frames.h5: cannot write");
+  fs::remove_all(dir);
+}
+
+TEST(SequenceFile, AFifoOrADirectoryIsAnInputError) {
+  const fs::path dir = TempDir("fifo");
+  ASSERT_EQ(mkfifo((dir / "frames.h5").c_str(), 0600), 0);
+  EXPECT_THROW(ReadSequenceFile((dir / "frames.h5").string()), InputError);  // must not block
+  EXPECT_THROW(ReadSequenceFile(dir.string()), InputError);
+  fs::remove_all(dir);
 }
 
 TEST(SequenceFile, InconsistentSequenceIsRefused) {

@@ -74,6 +74,32 @@ TEST(Camera, BadRotationIsRejected) {
   EXPECT_THROW(ReadCameraJson(path), InputError);
 }
 
+// The message ReadCameraJson gives for a camera file of `json`, or "" when it reads it.
+std::string CameraErrorOf(const std::string& json) {
+  const std::string path = TempFile("cam_bounds.json");
+  std::ofstream(path) << json;
+  try {
+    ReadCameraJson(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Camera, AbsurdIntrinsicsAndABadBottomRowAreRejected) {
+  auto camera = [](const std::string& fx, const std::string& bottom) {
+    return R"({"width": 640, "height": 576, "fx": )" + fx +
+           R"(, "fy": 452, "cx": 319.5, "cy": 287.5,
+              "camera_to_world": [[1,0,0,0],[0,1,0,0],[0,0,1,0],)" + bottom + "]}";
+  };
+  EXPECT_EQ(CameraErrorOf(camera("417", "[0,0,0,1]")), "");
+  EXPECT_NE(CameraErrorOf(camera("1e308", "[0,0,0,1]")).find("fx must be in (0, 1e6]"),
+            std::string::npos);
+  EXPECT_NE(CameraErrorOf(camera("417", "[1,2,3,4]")).find("bottom row"), std::string::npos);
+  EXPECT_NE(CameraErrorOf(camera("417", "[0,0,0,1.5]")).find("cam_bounds.json"),
+            std::string::npos);
+}
+
 TEST(Camera, ScaledKeepsRays) {
   Camera c = DefaultCamera();
   Camera h = c.Scaled(0.5);

@@ -47,12 +47,26 @@ TEST(MotionsJson, RoundTripsRowsAndSettleFrames) {
 }
 
 TEST(MotionsJson, ReadsBareRowsAndPerHandRowsWithoutSettleFrames) {
-  const MotionsFile bare = ReadMotionsJson(WriteTemp("bare", "[[1, 2, 3, 4, 5, 6]]"));
+  const MotionsFile bare = ReadMotionsJson(WriteTemp("bare", "[[0.125, 0.25, 0.375, 0.0625, 0.5, 0]]"));
   EXPECT_EQ(bare.settle_frames, -1);
   ASSERT_EQ(bare.motions.size(), 1u);
-  EXPECT_EQ(bare.motions[0][1], Eigen::Vector3d(4, 5, 6));
-  const MotionsFile hands = ReadMotionsJson(WriteTemp("hands", "[[[1, 2, 3], [4, 5, 6]]]"));
-  EXPECT_EQ(hands.motions[0][0], Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(bare.motions[0][1], Eigen::Vector3d(0.0625, 0.5, 0));
+  const MotionsFile hands = ReadMotionsJson(WriteTemp("hands", "[[[0.125, 0.25, 0.375], [0, 0, 0]]]"));
+  EXPECT_EQ(hands.motions[0][0], Eigen::Vector3d(0.125, 0.25, 0.375));
+}
+
+TEST(MotionsJson, RefusesTooManyFramesAndRunawayHands) {
+  std::string rows = "[";
+  for (int f = 0; f < 10001; ++f) rows += std::string(f ? "," : "") + "[0,0,0,0,0,0]";
+  EXPECT_NE(ErrorOf([&] { ReadMotionsJson(WriteTemp("long", rows + "]")); })
+                .find("10001 frames of motions, more than 10000"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { ReadMotionsJson(WriteTemp("far", "[[0, 0, 0, 1e6, 0, 0]]")); })
+                .find("more than 0.5"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] { ReadMotionsJson(fs::temp_directory_path().string()); })
+                .find("is a directory"),
+            std::string::npos);
 }
 
 TEST(MotionsJson, NamesWhatIsWrong) {
