@@ -12,6 +12,14 @@ set(REFOLD_MARCH "x86-64-v3" CACHE STRING "value for -march")
 set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -march=${REFOLD_MARCH})
 
+# libFuzzer harnesses (fuzz/, scripts/fuzz.sh): clang only; every target is then built with
+# ASan and UBSan and instrumented for coverage. Off in the normal build and in CI.
+option(REFOLD_FUZZ "build the fuzz/ harnesses (clang)" OFF)
+if(REFOLD_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
@@ -57,4 +65,7 @@ add_subdirectory(src/eval)
 add_subdirectory(src/cli)
 if(benchmark_FOUND)
   add_subdirectory(bench)
+endif()
+if(REFOLD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

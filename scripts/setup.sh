@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs every Debian package refold needs to build, test and run. Idempotent, non-interactive.
+#   scripts/setup.sh --fuzz   also clang and libFuzzer for scripts/fuzz.sh (not needed by CI)
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config ccache git python3
@@ -7,6 +8,9 @@ packages=(
   libeigen3-dev libopencv-dev libhdf5-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
+if [ "${1:-}" = "--fuzz" ]; then
+  packages+=(clang-14 libclang-rt-14-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
