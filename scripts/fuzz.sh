@@ -93,6 +93,7 @@ for name in sorted(os.listdir(models)):
     put("model_fuzz", name + ".json", json.dumps(j, indent=2).encode())
 PY
 
+export LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0
 share=$(( seconds / ${#harnesses[@]} ))
 [ "$share" -ge 1 ] || share=1
 status=0

@@ -7,6 +7,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 
 #include <cstring>
 #include <filesystem>
@@ -141,6 +142,21 @@ TEST(SequenceFileDeathTest, AFailedWriteExitsCleanly) {
   EXPECT_EXIT(WriteUnderAFileSizeLimitAndExit(path), ::testing::ExitedWithCode(0),
               "frames.h5: cannot write");
   fs::remove_all(dir);
+}
+
+// Found by h5_fuzz (docs/reliability.md): a frames.h5 whose root group header is corrupt. HDF5's
+// H5Fopen fails on it (and leaks 168 bytes inside HDF5, suppressed in fuzz/lsan.supp); refold
+// must answer with an InputError naming the file.
+TEST(SequenceFile, ACorruptRootGroupIsAnInputError) {
+  const char* root = std::getenv("REFOLD_SOURCE_DIR");
+  ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
+  const std::string path = std::string(root) + "/src/data/test/fuzz/corrupt-root-group.h5";
+  try {
+    ReadSequenceFile(path);
+    FAIL() << "read a corrupt file";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt-root-group.h5"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SequenceFile, AFifoOrADirectoryIsAnInputError) {
