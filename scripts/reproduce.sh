@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 5 hours on a 2-core x86-64 CPU, estimated from its parts (data 15 min,
-# training 1.2 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and about 2 h
-# for the paper's: 50 s of CPU per manipulation with and without correction, the demo 1 min).
+# demo. About 3.5 hours on a 2-core x86-64 CPU, estimated from its parts (data 15 min,
+# training 1.2 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
+# the paper's, two manipulations at once: 1.5 h of runs, the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -46,5 +46,5 @@ $R eval prediction --model "$M/predictor" --dataset "$D/main" --out "$RES/predic
 # Table IV: the default pipeline, and the paper's (docs/results/README.md)
 T=(--models "$M" --dataset "$D/test-main" --count 50 --scenarios none,slip,push)
 $R eval correction "${T[@]}" --out "$RES/correction"
-$R eval correction "${T[@]}" --pipeline paper --out "$RES/correction-paper"
+$R eval correction "${T[@]}" --pipeline paper --jobs 2 --out "$RES/correction-paper"
 $R demo --models "$M" --out "$RES/demo"

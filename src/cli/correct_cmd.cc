@@ -276,7 +276,7 @@ void AddEvalCorrection(CLI::App& app) {
   struct Args : CommonArgs {
     std::string dataset, out, scenarios = "none,slip,push", runs = "both", logs;
     std::vector<int> sequences;
-    int count = 50;
+    int count = 50, jobs = 1;
     uint64_t perturb_seed = 1;
     correct::Perturbation perturbation;
   };
@@ -307,6 +307,11 @@ void AddEvalCorrection(CLI::App& app) {
   cmd->add_option("--logs", a->logs,
                   "folder: also write each run's check log to "
                   "LOGS/<scenario>-<sequence>-<with|without>.json; default: none");
+  cmd->add_option("--jobs", a->jobs,
+                  "runs at once, one thread each (the report does not depend on it; its "
+                  "timings do, where the threads share cores)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   AddCommon(cmd, a.get());
   cmd->callback([a, cmd]() {
     Resolve(*cmd, a.get());
@@ -314,6 +319,7 @@ void AddEvalCorrection(CLI::App& app) {
     o.logs_dir = a->logs;
     o.fold = MakeFoldOptions(*a);
     o.count = a->count;
+    o.jobs = a->jobs;
     o.sequences = a->sequences;
     o.seed = a->perturb_seed;
     o.perturbation = a->perturbation;

@@ -1,13 +1,18 @@
 #include "eval/correction.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -78,6 +83,9 @@ void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold
 
 void CorrectionEvalOptions::Validate() const {
   if (count < 1) throw std::invalid_argument("CorrectionEvalOptions.count must be >= 1");
+  if (jobs < 1 || jobs > 256) {
+    throw std::invalid_argument("CorrectionEvalOptions.jobs must be in [1, 256]");
+  }
   for (size_t i = 0; i < sequences.size(); ++i) {
     if (std::count(sequences.begin(), sequences.end(), sequences[i]) > 1) {
       throw std::invalid_argument("CorrectionEvalOptions.sequences: " +
@@ -89,6 +97,62 @@ void CorrectionEvalOptions::Validate() const {
   perturbation.Validate();
   fold.Validate();
 }
+
+namespace {
+
+// One manipulation of the test set: its plan, perturbed start and recorded outcome (the goal).
+struct TestManipulation {
+  int id = 0;
+  Manipulation m;
+  Points start, goal;
+};
+
+// One fold and its scores in both goal frames (indexed by GoalFrame).
+struct RunOutcome {
+  correct::FoldResult result;
+  double error[2] = {0, 0}, iou[2] = {0, 0};
+  nlohmann::json by_frame;
+};
+
+RunOutcome RunOne(const correct::Models& models, const TestManipulation& t,
+                  const correct::FoldOptions& fo) {
+  RunOutcome o;
+  o.result = correct::Fold(models, t.start, t.m, t.goal, fo);
+  for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
+    const correct::OutcomeScore s = correct::ScoreOutcome(o.result.outcome, t.goal, f);
+    o.error[static_cast<int>(f)] = s.error;
+    o.iou[static_cast<int>(f)] = s.iou;
+    o.by_frame[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
+  }
+  return o;
+}
+
+// Calls run(i) for every i in [0, n) on `jobs` threads; the first exception is rethrown once
+// all threads have stopped.
+void ParallelFor(int n, int jobs, const std::function<void(int)>& run) {
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mu;
+  auto worker = [&] {
+    for (int i = next++; i < n && !failed; i = next++) {
+      try {
+        run(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mu);
+        if (!error) error = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int k = 1; k < std::min(jobs, n); ++k) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace
 
 nlohmann::json RunCorrectionEval(const correct::Models& models, const std::string& dataset_dir,
                                  const CorrectionEvalOptions& options) {
@@ -109,6 +173,21 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   }
   correct::FoldOptions base = options.fold;
   ApplyDatasetSettings(ds.meta(), &base);
+  // read here, on one thread: the runs below may run in parallel
+  std::vector<TestManipulation> tests;
+  for (int id : ids) {
+    auto header = ds.Header(id);
+    if (header->spans.empty()) continue;
+    const int first = header->spans[0][0], last = header->spans[0][1];
+    const auto& row = header->manipulations[0];
+    TestManipulation t;
+    t.id = id;
+    t.m = Manipulation::FromArray({row[0], row[1], row[2], row[3], row[4], row[5]});
+    t.start = correct::PerturbStart(ds.Frame(id, first), options.perturbation, options.seed,
+                                    static_cast<uint64_t>(id));
+    t.goal = ds.Frame(id, last);
+    tests.push_back(std::move(t));
+  }
 
   nlohmann::json report;
   report["dataset"] = dataset_dir;
@@ -174,85 +253,89 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
     std::vector<double> corrected_err[2], uncorrected_err;
     int corrections = 0, audited = 0, helped = 0;
     double audit_gain = 0;  // sum over audited corrections of (old - new) true error
-    for (int id : ids) {
-      auto header = ds.Header(id);
-      if (header->spans.empty()) continue;
-      const int first = header->spans[0][0], last = header->spans[0][1];
-      const auto& row = header->manipulations[0];
-      Manipulation m = Manipulation::FromArray(
-          {row[0], row[1], row[2], row[3], row[4], row[5]});
-      const Points start = correct::PerturbStart(ds.Frame(id, first), options.perturbation,
-                                                 options.seed, static_cast<uint64_t>(id));
-      const Points goal = ds.Frame(id, last);
+    // every run of this scenario, on options.jobs threads, then tallied in order: the report
+    // is the same for any number of jobs
+    std::vector<std::pair<int, int>> todo;  // (index in tests, with)
+    for (int i = 0; i < static_cast<int>(tests.size()); ++i) {
       for (int with = 0; with < 2; ++with) {
-        if (!options.runs[with]) continue;
-        correct::FoldOptions fo = base;
-        fo.scenario = sc;
-        fo.controller.correct = with == 1;
-        correct::FoldResult r = correct::Fold(models, start, m, goal, fo);
-        if (!options.logs_dir.empty()) {
-          AtomicWriteString(options.logs_dir + "/" + name + "-" + std::to_string(id) + "-" +
-                                (with ? "with" : "without") + ".json",
-                            correct::FoldLog(r, goal, fo).dump(1) + "\n");
+        if (options.runs[with]) todo.push_back({i, with});
+      }
+    }
+    std::vector<RunOutcome> outcomes(todo.size());
+    std::mutex log_mu;
+    ParallelFor(static_cast<int>(todo.size()), options.jobs, [&](int k) {
+      const auto [i, with] = todo[k];
+      correct::FoldOptions fo = base;
+      fo.scenario = sc;
+      fo.controller.correct = with == 1;
+      outcomes[k] = RunOne(models, tests[i], fo);
+      const correct::FoldResult& r = outcomes[k].result;
+      if (!options.logs_dir.empty()) {
+        AtomicWriteString(options.logs_dir + "/" + name + "-" + std::to_string(tests[i].id) +
+                              "-" + (with ? "with" : "without") + ".json",
+                          correct::FoldLog(r, tests[i].goal, fo).dump(1) + "\n");
+      }
+      if (options.progress) {
+        std::lock_guard<std::mutex> lock(log_mu);
+        std::cerr << "eval correction: " << name << " seq " << tests[i].id
+                  << (with ? " with" : " without") << " correction: error "
+                  << outcomes[k].error[chosen] << ", iou " << outcomes[k].iou[chosen] << ", "
+                  << r.corrections() << " corrections (" << r.skipped() << " skipped), "
+                  << r.wall_s << " s\n";
+      }
+    });
+    for (size_t k = 0; k < todo.size(); ++k) {
+      const int id = tests[todo[k].first].id, with = todo[k].second;
+      const correct::FoldResult& r = outcomes[k].result;
+      const nlohmann::json& by_frame = outcomes[k].by_frame;
+      for (int f = 0; f < 2; ++f) {
+        frame_err[f][with].push_back(outcomes[k].error[f]);
+        frame_iou[f][with].push_back(outcomes[k].iou[f]);
+      }
+      const double e = err[with].back(), u = iou[with].back();
+      auto ct = r.correction_times();
+      auto cc = r.correction_cpu_times();
+      std::vector<int> rollouts, frames;  // of each correction, as ct and cc
+      for (const auto& c : r.checks) {
+        if (c.corrected) rollouts.push_back(c.correction_rollouts), frames.push_back(c.frame);
+        if (with == 1) check_times.push_back(c.estimate_s + c.predict_s);
+        const int predicted = r.total_frames - c.frame;
+        if (c.predict_s > 0 && predicted > 0) frame_times.push_back(c.predict_s / predicted);
+      }
+      if (with == 1) {
+        times.insert(times.end(), ct.begin(), ct.end());
+        all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
+        corrections += r.corrections();
+        if (r.corrections() > 0) {
+          if (options.runs[0]) {  // the split needs the run without correction
+            corrected_err[0].push_back(err[0].back());
+            corrected_err[1].push_back(e);
+          }
+        } else {
+          uncorrected_err.push_back(e);
         }
-        nlohmann::json by_frame;
-        for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
-          const correct::OutcomeScore s = correct::ScoreOutcome(r.outcome, goal, f);
-          frame_err[static_cast<int>(f)][with].push_back(s.error);
-          frame_iou[static_cast<int>(f)][with].push_back(s.iou);
-          by_frame[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
-        }
-        const double e = err[with].back(), u = iou[with].back();
-        auto ct = r.correction_times();
-        auto cc = r.correction_cpu_times();
-        std::vector<int> rollouts, frames;  // of each correction, as ct and cc
         for (const auto& c : r.checks) {
-          if (c.corrected) rollouts.push_back(c.correction_rollouts), frames.push_back(c.frame);
-          if (with == 1) check_times.push_back(c.estimate_s + c.predict_s);
-          const int predicted = r.total_frames - c.frame;
-          if (c.predict_s > 0 && predicted > 0) frame_times.push_back(c.predict_s / predicted);
-        }
-        if (with == 1) {
-          times.insert(times.end(), ct.begin(), ct.end());
-          all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
-          corrections += r.corrections();
-          if (r.corrections() > 0) {
-            if (options.runs[0]) {  // the split needs the run without correction
-              corrected_err[0].push_back(err[0].back());
-              corrected_err[1].push_back(e);
-            }
-          } else {
-            uncorrected_err.push_back(e);
-          }
-          for (const auto& c : r.checks) {
-            if (c.audit_error_old < 0) continue;
-            ++audited;
-            helped += c.audit_error_new < c.audit_error_old;
-            audit_gain += c.audit_error_old - c.audit_error_new;
-          }
-        }
-        runs.push_back({{"scenario", name},
-                        {"sequence", id},
-                        {"correct", with == 1},
-                        {"outcome_error", e},
-                        {"iou", u},
-                        {"world", by_frame["world"]},
-                        {"cloth", by_frame["cloth"]},
-                        {"corrections", r.corrections()},
-                        {"corrections_skipped", r.skipped()},
-                        {"correction_s", ct},
-                        {"correction_cpu_s", cc},
-                        {"correction_rollouts", rollouts},
-                        {"correction_frames", frames},
-                        {"motion_frames", r.motion_frames},
-                        {"wall_s", r.wall_s}});
-        if (options.progress) {
-          std::cerr << "eval correction: " << name << " seq " << id
-                    << (with ? " with" : " without") << " correction: error " << e << ", iou "
-                    << u << ", " << r.corrections() << " corrections (" << r.skipped()
-                    << " skipped), " << r.wall_s << " s\n";
+          if (c.audit_error_old < 0) continue;
+          ++audited;
+          helped += c.audit_error_new < c.audit_error_old;
+          audit_gain += c.audit_error_old - c.audit_error_new;
         }
       }
+      runs.push_back({{"scenario", name},
+                      {"sequence", id},
+                      {"correct", with == 1},
+                      {"outcome_error", e},
+                      {"iou", u},
+                      {"world", by_frame["world"]},
+                      {"cloth", by_frame["cloth"]},
+                      {"corrections", r.corrections()},
+                      {"corrections_skipped", r.skipped()},
+                      {"correction_s", ct},
+                      {"correction_cpu_s", cc},
+                      {"correction_rollouts", rollouts},
+                      {"correction_frames", frames},
+                      {"motion_frames", r.motion_frames},
+                      {"wall_s", r.wall_s}});
     }
     all_times.insert(all_times.end(), times.begin(), times.end());
     report["table4"][name] = {{"with_correction", Num(Mean(err[1]))},

@@ -27,6 +27,8 @@ struct CorrectionEvalOptions {
   std::array<bool, 2> runs = {true, true};
   correct::FoldOptions fold;          ///< controller / optimizer / scenario settings (not the scenario)
   bool progress = true;               ///< one line per run on stderr
+  /// Runs at once, one thread each (the report is the same for any number).
+  int jobs = 1;
   /// When set, each run's check log (refold fold's log.json) is written to
   /// LOGS_DIR/<scenario>-<sequence>-<with|without>.json, to see why a run went as it did.
   std::string logs_dir;

@@ -175,6 +175,19 @@ assert r["check_time_s"]["count"] >= 1 and r["check_time_s"]["median"] > 0, r["c
 p = r["prediction_s_per_frame"]
 assert p["count"] >= r["check_time_s"]["count"] and 0 < p["median"] < r["check_time_s"]["max"], p
 PY
+    # two runs at once: the same report but for its timings
+    if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
+         --planner sim --jobs 2 --out "$tmp/t4j2" >"$tmp/out" 2>"$tmp/err"; then
+      python3 - "$tmp/new/dir/t4.json" "$tmp/t4j2.json" <<'PY' && pass "eval correction --jobs 2 gives the report of --jobs 1" || fail "eval correction --jobs 2"
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:])
+assert a["table4"] == b["table4"] and a["iou"] == b["iou"] and a["triggered"] == b["triggered"], (a["table4"], b["table4"])
+key = lambda r: (r["sequence"], r["correct"], r["outcome_error"], r["corrections"], r["correction_frames"])
+assert [key(r) for r in a["runs"]] == [key(r) for r in b["runs"]], (a["runs"], b["runs"])
+PY
+    else
+      fail "eval correction --jobs 2 (stderr: $(cat "$tmp/err"))"
+    fi
     if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
          --planner sim --goal-frame world --correct off --perturb-translation 0.01 \
          --out "$tmp/t4off" >"$tmp/out" 2>"$tmp/err"; then
