@@ -79,7 +79,8 @@ void AddCorrect(CLI::App& app) {
   cmd->add_option("--start", a->start,
                   "the cloth at the manipulation's first frame (PLY); default: --mesh");
   cmd->add_option("--settle", a->settle,
-                  "zero-motion frames to append after the file's settle frames")
+                  "zero-motion frames to append after the file's settle frames, in [0, 1000]")
+      ->check(CLI::Range(0, 1000))
       ->capture_default_str();
   cmd->add_option("--models", a->models, "folder with predictor/")->capture_default_str();
   AddPipelineOptions(cmd, &a->pipe, PipelineScope::kCheck);
@@ -106,7 +107,6 @@ void AddCorrect(CLI::App& app) {
       throw InputError("--optimizer is the learned predictor's (--planner net); the simulator "
                        "planner uses Gauss-Newton");
     }
-    if (a->settle < 0) throw InputError("--settle must be >= 0");
     correct::ShapeEstimate now;  // ReadGridMeshPly rejects what is not a finite 32x32 grid
     now.mesh = ReadGridMeshPly(a->mesh);
     const Points start = a->start.empty() ? now.mesh : ReadGridMeshPly(a->start);

@@ -314,13 +314,30 @@ std::vector<std::string> CheckDataset(const std::string& dir) {
         }
         part_stats.frames += s.frames();
         part_stats.manipulations += s.manipulation_count();
-      } catch (const InputError& e) {
+        const nlohmann::json m = ds.SequenceMeta(id);
+        if (!m.is_object()) {
+          problems.push_back("sequence " + std::to_string(id) + ": meta is not a JSON object");
+        }
+      } catch (const std::exception& e) {
         problems.push_back("sequence " + std::to_string(id) + ": " + e.what());
       }
     }
     DatasetStats recorded = DatasetStats::FromJson(info["stats"]);
     if (recorded.frames != part_stats.frames || recorded.manipulations != part_stats.manipulations) {
       problems.push_back(path + ": stats attribute disagrees with the sequences it holds");
+    }
+  }
+  // files that look like parts but are not the dataset's: a merge or a copy went wrong
+  const int parts = PartCount(n, per);
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    int p = -1;
+    char tail = 0;
+    if (std::sscanf(name.c_str(), "part-%d.h%c", &p, &tail) == 2 &&
+        (p < 0 || p >= parts || name != fs::path(PartPath(dir, p)).filename().string())) {
+      problems.push_back(entry.path().string() + ": not a part of this dataset (it has " +
+                         std::to_string(parts) + " parts, part-00000.h5 to " +
+                         fs::path(PartPath(dir, parts - 1)).filename().string() + ")");
     }
   }
   if (all && meta.value("complete", false) && meta.contains("stats") &&

@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/npy.h"
+#include "core/output_set.h"
 #include "core/ply.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -108,6 +109,10 @@ void AddEstimate(CLI::App& app) {
     if (inputs != 1) throw InputError("give exactly one input: --points, --voxels or --color/--depth/--camera");
     if (!a->color.empty() && (a->depth.empty() || a->camera.empty()))
       throw InputError("--color needs --depth and --camera");
+    // the outputs are checked before the work: a bad path fails fast, and none is half-written
+    for (const std::string* path : {&a->out, &a->mu, &a->sigma, &a->png}) {
+      if (!path->empty()) OutputSet().Stage(*path);
+    }
     EstimatorOptions o;
     o.tracker.refine_enabled = !a->no_refine;
     Estimator est = Estimator::Load(a->model, o);
@@ -131,8 +136,9 @@ void AddEstimate(CLI::App& app) {
       Camera cam = ReadCameraJson(a->camera);
       e = est.FromRgbd(ReadColorPng(a->color), ReadDepthPng(a->depth), cam);
     }
-    WriteGridMeshPly(a->out, e.mesh);
-    if (!a->mu.empty()) WriteGridMeshPly(a->mu, e.MuWorld());
+    OutputSet out;  // all files or none
+    WriteGridMeshPly(out.Stage(a->out), e.mesh);
+    if (!a->mu.empty()) WriteGridMeshPly(out.Stage(a->mu), e.MuWorld());
     if (!a->sigma.empty()) {
       NpyArray arr;
       arr.dtype = "<f4";
@@ -140,13 +146,14 @@ void AddEstimate(CLI::App& app) {
       Points s = e.SigmaWorld();
       arr.bytes.resize(kVertices * 3 * sizeof(float));
       std::memcpy(arr.bytes.data(), s.data(), arr.bytes.size());
-      WriteNpy(a->sigma, arr);
+      WriteNpy(out.Stage(a->sigma), arr);
     }
     if (!a->png.empty()) {
       RenderOptions ro;
       ro.title = "refined estimate";
-      WritePng(a->png, RenderMeshPanels(e.mesh, ro));
+      WritePng(out.Stage(a->png), RenderMeshPanels(e.mesh, ro));
     }
+    out.Commit();
     if (a->json) {
       nlohmann::json j = {{"out", a->out},
                           {"input_points", e.input_points},
@@ -356,6 +363,8 @@ void AddEvalEstimation(CLI::App& app) {
     std::string model, dataset, out;
     std::vector<std::string> materials;
     int every = 1, sequences = 100, examples = 3;
+    RefineOptions refine;
+    double restart_distance = TrackerOptions().restart_distance;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--model", a->model, "VtM model folder")->required();
@@ -367,6 +376,25 @@ void AddEvalEstimation(CLI::App& app) {
   cmd->add_option("--examples", a->examples, "Fig. 6 example rows");
   cmd->add_option("--out", a->out, "report path prefix: writes OUT.md, OUT.json, OUT-fig6.png")
       ->required();
+  const std::string tuning = "Refinement (paper defaults)";
+  cmd->add_option("--spring-weight", a->refine.spring_weight,
+                  "weight of the spring energy, >= 0")
+      ->check(CLI::NonNegativeNumber)
+      ->group(tuning)->capture_default_str();
+  cmd->add_option("--up-weight", a->refine.up_weight, "weight of the upward bias, >= 0")
+      ->check(CLI::NonNegativeNumber)
+      ->group(tuning)->capture_default_str();
+  cmd->add_option("--refine-step", a->refine.step, "sign-descent step, normalized units, > 0")
+      ->check(CLI::PositiveNumber)
+      ->group(tuning)->capture_default_str();
+  cmd->add_option("--refine-iterations", a->refine.max_iterations, "at most this many steps, >= 0")
+      ->check(CLI::Range(0, 100000))
+      ->group(tuning)->capture_default_str();
+  cmd->add_option("--restart-distance", a->restart_distance,
+                  "warm start from the previous frame's result only below this mean distance "
+                  "to mu, cloth lengths (0: never)")
+      ->check(CLI::NonNegativeNumber)
+      ->group(tuning)->capture_default_str();
   cmd->callback([a] {
     if (a->every < 1) throw InputError("--every must be >= 1");
     if (a->sequences < 1) throw InputError("--sequences must be >= 1");
@@ -375,7 +403,11 @@ void AddEvalEstimation(CLI::App& app) {
       if (prefix.size() > 5 && fs::path(prefix).extension() == ext) prefix = fs::path(prefix).replace_extension("").string();
     EnsureParentDirectory(prefix);
     const auto t0 = std::chrono::steady_clock::now();
-    Estimator est = Estimator::Load(a->model);
+    EstimatorOptions eo;
+    eo.tracker.refine = a->refine;
+    eo.tracker.restart_distance = a->restart_distance;
+    eo.tracker.Validate();
+    Estimator est = Estimator::Load(a->model, eo);
     auto ds = std::make_shared<const Dataset>(a->dataset);
     std::map<std::string, SetResult> r;  // "<set>.<split>"
     std::vector<Example> examples;

@@ -1,11 +1,18 @@
-// The `refold` program: one subcommand per job. Exit codes: 0 success, 2 bad input (one line on
-// stderr naming the problem), 1 any other failure.
+// The `refold` program: one subcommand per job. Exit codes: 0 success; 2 bad input or an unusable
+// environment (a missing, corrupt or absurd file or value, a full disk, an unwritable path): one
+// line on stderr naming it; 1 an internal fault (a bug): one line with the word "internal".
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <map>
+#include <new>
+#include <regex>
 #include <sstream>
+
+#include <c10/util/Exception.h>
+#include <opencv2/core.hpp>
 
 #include "cli/command.h"
 #include "core/atomic_file.h"
@@ -85,6 +92,82 @@ void AddArcHeightOption(CLI::App* cmd, double* value) {
       });
 }
 
+/// The first line of a library's message: LibTorch and OpenCV append traces and source lines.
+std::string FirstLine(const std::string& text) {
+  std::string line = text.substr(0, text.find('\n'));
+  while (!line.empty() && (line.back() == ' ' || line.back() == '\r')) line.pop_back();
+  return line;
+}
+
+/// Every floating-point option refuses NaN and infinities, and every unsigned one a minus sign
+/// (CLI11 would wrap -1 to 2^64 - 1), whatever its own checks say; in every subcommand.
+void RefuseNonFiniteNumbers(CLI::App* app) {
+  for (CLI::Option* opt : app->get_options()) {
+    const std::string type = opt->get_type_name();
+    if (type == "FLOAT") {
+      opt->check(CLI::Validator(
+          [](std::string& text) {
+            char* end = nullptr;
+            const double x = std::strtod(text.c_str(), &end);
+            return end != text.c_str() && !std::isfinite(x) ? std::string("must be a finite number")
+                                                            : std::string();
+          },
+          "", "finite"));
+    } else if (type == "UINT") {
+      opt->check(CLI::Validator(
+          [](std::string& text) {
+            return text.find('-') != std::string::npos ? std::string("must be >= 0")
+                                                       : std::string();
+          },
+          "", "unsigned"));
+    }
+  }
+  for (CLI::App* sub : app->get_subcommands([](CLI::App*) { return true; })) {
+    RefuseNonFiniteNumbers(sub);
+  }
+}
+
+/// The deepest subcommand that was parsed (the one whose callback ran).
+const CLI::App* RunningCommand(const CLI::App& app) {
+  for (const CLI::App* sub : app.get_subcommands()) return RunningCommand(*sub);
+  return &app;
+}
+
+/// The running command's flag for an options field ("max_displacement"): the flag of that name
+/// (--max-displacement), else the longest flag its name begins with (batch_size: --batch), else
+/// the flag of its initials (learning_rate: --lr); empty when none.
+std::string FlagForField(const CLI::App& command, std::string field) {
+  std::replace(field.begin(), field.end(), '_', '-');
+  std::string initials(1, field[0]), best;
+  for (size_t i = 1; i < field.size(); ++i) {
+    if (field[i - 1] == '-') initials += field[i];
+  }
+  for (const CLI::Option* opt : command.get_options()) {
+    for (const std::string& name : opt->get_lnames()) {
+      if (name == field) return "--" + name;
+      if (field.rfind(name + "-", 0) == 0 && name.size() > best.size()) best = name;
+    }
+  }
+  if (!best.empty()) return "--" + best;
+  if (initials.size() >= 2 && command.get_option_no_throw("--" + initials)) return "--" + initials;
+  return "";
+}
+
+/// An options struct's Validate() names its fields ("GenerateOptions.max_displacement"); the
+/// user reads the flag they typed instead, where the running command has one.
+std::string WithFlagNames(std::string message, const CLI::App& app) {
+  static const std::regex field(R"(\b[A-Z][A-Za-z]*Options\.([a-z_]+))");
+  const CLI::App* command = RunningCommand(app);
+  std::smatch m;
+  std::string out;
+  while (std::regex_search(message, m, field)) {
+    const std::string flag = FlagForField(*command, m[1].str());
+    out += m.prefix().str() + (flag.empty() ? m[0].str() : flag);
+    message = m.suffix().str();
+  }
+  return out + message;
+}
+
 }  // namespace refold::cli
 
 int main(int argc, char** argv) {
@@ -95,6 +178,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("refold ") + REFOLD_VERSION);
   for (auto& [order, fn] : cli::Registry()) fn(app);
+  cli::RefuseNonFiniteNumbers(&app);
   std::string command = argc > 1 ? argv[1] : "";
   if (!command.empty() && command[0] != '-') {
     bool known = false;
@@ -118,13 +202,33 @@ int main(int argc, char** argv) {
     std::cerr << "refold " << command << ": error: " << e.what() << "\n";
     return 2;
   } catch (const InputError& e) {
-    std::cerr << "refold " << command << ": error: " << e.what() << "\n";
+    std::cerr << "refold " << command << ": error: " << cli::FirstLine(e.what()) << "\n";
     return 2;
   } catch (const std::invalid_argument& e) {
-    std::cerr << "refold " << command << ": error: " << e.what() << "\n";
+    std::cerr << "refold " << command << ": error: "
+              << cli::WithFlagNames(cli::FirstLine(e.what()), app) << "\n";
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // a path the user named cannot be created, renamed or read (exists, permissions, full disk)
+    const std::string path = e.path1().empty() ? std::string("a path") : e.path1().string();
+    std::cerr << "refold " << command << ": error: " << path << ": " << e.code().message()
+              << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "refold " << command
+              << ": error: out of memory (an input or option asks for more than this machine "
+                 "has)\n";
+    return 2;
+  } catch (const c10::Error& e) {
+    std::cerr << "refold " << command << ": internal error in LibTorch: "
+              << cli::FirstLine(e.what_without_backtrace()) << "\n";
+    return 1;
+  } catch (const cv::Exception& e) {
+    std::cerr << "refold " << command << ": internal error in OpenCV: " << cli::FirstLine(e.err)
+              << " (" << e.func << ")\n";
+    return 1;
   } catch (const std::exception& e) {
-    std::cerr << "refold " << command << ": failed: " << e.what() << "\n";
+    std::cerr << "refold " << command << ": internal error: " << cli::FirstLine(e.what()) << "\n";
     return 1;
   }
   return 0;

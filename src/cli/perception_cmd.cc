@@ -12,6 +12,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/npy.h"
+#include "core/output_set.h"
 #include "core/ply.h"
 #include "perception/calibrate.h"
 #include "perception/camera.h"
@@ -96,11 +97,12 @@ void AddRenderRgbd(CLI::App& app) {
     o.noise = !*no_noise;
     if (*checker) o.table_texture = TableTexture::kChecker;
     RgbdFrame f = RenderRgbd(m, ParseGrippers(*grippers), cam, o);
-    EnsureDirectory(*out);
-    WriteImagePng(*out + "/color.png", f.color);
-    WriteImagePng(*out + "/depth.png", f.depth);
-    WriteImagePng(*out + "/mask.png", f.cloth_mask);
-    WriteCameraJson(*out + "/camera.json", cam);
+    OutputSet files;  // all four or none
+    WriteImagePng(files.Stage(*out + "/color.png"), f.color);
+    WriteImagePng(files.Stage(*out + "/depth.png"), f.depth);
+    WriteImagePng(files.Stage(*out + "/mask.png"), f.cloth_mask);
+    WriteCameraJson(files.Stage(*out + "/camera.json"), cam);
+    files.Commit();
     std::printf("wrote %s/{color,depth,mask}.png and camera.json: %dx%d, %d visible cloth pixels\n",
                 out->c_str(), cam.width, cam.height, cv::countNonZero(f.cloth_mask));
   });
@@ -144,7 +146,8 @@ void AddPerceive(CLI::App& app) {
     std::vector<Eigen::Vector3d> g = ParseGrippers(*grippers);
     SegmentInfo info;
     cv::Mat mask = SegmentCloth(c, d, cam, so, prev, g, &info);
-    if (!mask_out->empty()) WriteImagePng(*mask_out, mask);
+    OutputSet files;  // all or none
+    if (!mask_out->empty()) WriteImagePng(files.Stage(*mask_out), mask);
     if (cv::countNonZero(mask) == 0) {
       throw InputError(*color + ": no cloth found (the segmentation mask is empty)");
     }
@@ -152,13 +155,17 @@ void AddPerceive(CLI::App& app) {
     if (pts.rows() == 0) {
       throw InputError(*depth + ": no valid depth inside the cloth mask (empty point cloud)");
     }
-    WritePly(*out, PlyData{pts, {}});
+    WritePly(files.Stage(*out), PlyData{pts, {}});
+    VoxelInput v;
+    if (!voxels->empty()) {
+      v = MakeVoxelInput(pts);
+      WriteVoxelsNpy(files.Stage(*voxels), v.grid);
+    }
+    files.Commit();
     std::printf("mask %d px (roi %dx%d at %d,%d, %d contour(s)), %d points -> %s\n",
                 cv::countNonZero(mask), info.roi.width, info.roi.height, info.roi.x, info.roi.y,
                 info.components, static_cast<int>(pts.rows()), out->c_str());
     if (!voxels->empty()) {
-      VoxelInput v = MakeVoxelInput(pts);
-      WriteVoxelsNpy(*voxels, v.grid);
       std::printf("voxels: %d occupied, %d points dropped, centre (%.4f, %.4f) m -> %s\n",
                   v.grid.Occupied(), v.grid.dropped, v.frame.centre.x(), v.frame.centre.y(),
                   voxels->c_str());
@@ -178,8 +185,10 @@ void AddVoxelize(CLI::App& app) {
     Points p = ReadPointCloudPly(*points);
     if (p.rows() == 0) throw InputError(*points + ": point cloud has no points");
     VoxelInput v = MakeVoxelInput(p);
-    WriteVoxelsNpy(*out, v.grid);
-    if (!png->empty()) WriteImagePng(*png, VoxelPicture(v.grid));
+    OutputSet files;  // both or none
+    WriteVoxelsNpy(files.Stage(*out), v.grid);
+    if (!png->empty()) WriteImagePng(files.Stage(*png), VoxelPicture(v.grid));
+    files.Commit();
     std::printf("%d points: %d voxels occupied, %d points dropped; centre (%.4f, %.4f) m -> %s\n",
                 static_cast<int>(p.rows()), v.grid.Occupied(), v.grid.dropped, v.frame.centre.x(),
                 v.frame.centre.y(), out->c_str());

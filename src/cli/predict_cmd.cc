@@ -49,12 +49,13 @@ void AddPredict(CLI::App& app) {
   cmd->add_option("--model", a->model, "predictor model folder")->required();
   cmd->add_option("--out", a->out, "output directory")->required();
   cmd->add_flag("--all-frames", a->all_frames, "also write every predicted frame");
-  cmd->add_option("--settle", a->settle, "zero-motion frames appended after the motions");
+  cmd->add_option("--settle", a->settle,
+                  "zero-motion frames appended after the motions, in [0, 1000]")
+      ->check(CLI::Range(0, 1000));
   cmd->callback([a] {
     nn::ApplyThreadingPolicy();
     predict::ReuseFreedMemory();
     const std::array<int, 2> grasped = ParseGrasp(a->grasp, "--grasp");
-    if (a->settle < 0) throw InputError("--settle must be >= 0");
     Points mesh = ReadGridMeshPly(a->mesh);
     auto motions = predict::ReadMotionsJson(a->motions).motions;
     auto predictor = predict::Predictor::Load(a->model);

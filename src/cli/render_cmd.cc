@@ -20,8 +20,12 @@ void AddRenderCommand(CLI::App& app) {
   cmd->add_option("--out", *out, "PNG to write")->required();
   cmd->add_option("--grasp", *grasp, "geodesic grasp points \"U1 V1 [U2 V2]\" to mark on the mesh");
   cmd->add_option("--title", *title, "caption drawn above the panels");
-  cmd->add_option("--size", *size, "pixels per panel side");
-  cmd->add_option("--extent", *extent, "meters shown across a panel");
+  cmd->add_option("--size", *size, "pixels per panel side, in [16, 4096]")
+      ->check(CLI::Range(16, 4096))
+      ->capture_default_str();
+  cmd->add_option("--extent", *extent, "meters shown across a panel, in (0, 100]")
+      ->check(CLI::Range(1e-6, 100.0))
+      ->capture_default_str();
   cmd->callback([=] {
     PlyData d = ReadPly(*mesh);
     RenderOptions o;

@@ -8,6 +8,7 @@
 #include "cli/command.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/output_set.h"
 #include "core/ply.h"
 #include "data/sequence_io.h"
 #include "render/render.h"
@@ -89,7 +90,7 @@ void AddSimCommand(CLI::App& app) {
     }
     Points start = a->from.empty() ? FlatCloth(options.cloth_side) : ReadGridMeshPly(a->from);
     Model model = BuildModel(material, options);
-    EnsureDirectory(a->out);
+    CheckOutputDirectory(a->out, "--out");
 
     State state = StateFromMesh(model, start);
     Sequence seq;
@@ -112,17 +113,19 @@ void AddSimCommand(CLI::App& app) {
         {"push", {run.push.x(), run.push.y(), run.push_from, run.push_to}},
         {"from", a->from.empty() ? "flat" : a->from},
         {"message", r.message}};
-    WriteGridMeshPly(a->out + "/final.ply", final_mesh);
+    OutputSet out;  // all files or none
+    WriteGridMeshPly(out.Stage(a->out + "/final.ply"), final_mesh);
     RenderOptions ro;
     ro.title = "refold sim " + m.ToString();
-    WritePng(a->out + "/final.png", RenderMeshPanels(final_mesh, ro));
-    WriteSequenceFile(a->out + "/frames.h5", seq, summary);
-    WriteJsonFile(a->out + "/summary.json", summary);
+    WritePng(out.Stage(a->out + "/final.png"), RenderMeshPanels(final_mesh, ro));
+    WriteSequenceFile(out.Stage(a->out + "/frames.h5"), seq, summary);
+    WriteJsonFile(out.Stage(a->out + "/summary.json"), summary);
     for (int f = 0; a->all_frames && f < seq.frames(); ++f) {
       char name[32];
       std::snprintf(name, sizeof name, "/frame_%04d.ply", f);
-      WriteGridMeshPly(a->out + name, seq.Frame(f));
+      WriteGridMeshPly(out.Stage(a->out + name), seq.Frame(f));
     }
+    out.Commit();
     std::printf("%s\n%d frames (%.2f s simulated) in %.2f s wall; wrote %s/{final.ply,final.png,"
                 "frames.h5,summary.json}%s\n",
                 r.message.c_str(), seq.frames(), (seq.frames() - 1) * options.frame_time,

@@ -29,6 +29,9 @@ void AtomicWrite(const std::string& path, const std::function<void(const std::st
   if (!fs::is_directory(dir, ec)) {
     throw InputError("cannot write " + path + ": directory " + dir.string() + " does not exist");
   }
+  if (fs::is_directory(path, ec)) {
+    throw InputError("cannot write " + path + ": it is an existing folder");
+  }
   if (access(dir.c_str(), W_OK) != 0) {
     throw InputError("cannot write " + path + ": directory " + dir.string() + " is not writable");
   }

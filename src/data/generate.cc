@@ -114,11 +114,13 @@ void PrepareDirectory(const std::string& dir, const nlohmann::json& meta) {
 
 void GenerateOptions::Validate() const {
   auto fail = [](const std::string& s) { throw std::invalid_argument("GenerateOptions." + s); };
-  if (sequences < 1) fail("sequences must be >= 1");
+  // 1,000 sequences are 5.6 GB: a million is past any disk, and the part scan grows with it
+  if (sequences < 1 || sequences > 1000000) fail("sequences must be in [1, 1000000]");
   if (manipulations_per_sequence < 1) fail("manipulations_per_sequence must be >= 1");
   if (!(min_displacement >= 0) || !(max_displacement >= min_displacement) ||
-      !std::isfinite(max_displacement)) {
-    fail("displacement lengths need 0 <= min_displacement <= max_displacement (finite)");
+      !(max_displacement <= kMaxDisplacement)) {
+    fail("max_displacement must be <= " + std::to_string(static_cast<int>(kMaxDisplacement)) +
+         " and >= GenerateOptions.min_displacement >= 0");
   }
   if (!std::isnan(friction) && !(friction >= 0 && std::isfinite(friction))) {
     fail("friction must be >= 0 (or NaN for the material's)");

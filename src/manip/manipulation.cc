@@ -38,6 +38,12 @@ Manipulation Manipulation::FromArray(const std::array<double, 6>& v) {
   if (!std::isfinite(m.d.x()) || !std::isfinite(m.d.y())) {
     throw InputError("manipulation: displacement (DX DY) must be finite");
   }
+  if (m.d.norm() > kMaxDisplacement) {
+    std::ostringstream s;
+    s << "manipulation: displacement (" << m.d.x() << ", " << m.d.y() << ") is longer than "
+      << kMaxDisplacement << " normalized units (about 1.4 m)";
+    throw InputError(s.str());
+  }
   return m;
 }
 

@@ -12,6 +12,15 @@
 
 namespace refold {
 
+/// The longest displacement a manipulation may have, normalized units (about 1.4 m, beyond the
+/// reach of a table-top arm): longer ones are refused, since their motions grow without bound.
+inline constexpr double kMaxDisplacement = 8.0;
+/// The most frames of hand motion a prediction takes (10,000 frames are 400 s, 60 times the
+/// longest random manipulation), and the most settle frames appended after them: the bounds
+/// that keep a prediction's allocation finite.
+inline constexpr int kMaxMotionFrames = 10000;
+inline constexpr int kMaxSettleFrames = 1000;
+
 struct Manipulation {
   Eigen::Vector2d g1 = Eigen::Vector2d::Zero();  ///< geodesic grasp point of hand 0
   Eigen::Vector2d g2 = Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -21,7 +30,8 @@ struct Manipulation {
   int hands() const { return dual() ? 2 : 1; }
 
   /// Parses "U1 V1 U2 V2 DX DY" (U2 V2 may be "nan nan"). Throws InputError naming the problem:
-  /// wrong count, a non-number, a grasp outside [-1, 1], NaN displacement.
+  /// wrong count, a non-number, a grasp outside [-1, 1], a NaN displacement or one
+  /// longer than kMaxDisplacement.
   static Manipulation Parse(const std::string& text);
   /// From 6 values (the dataset's [K,6] rows); same checks as Parse.
   static Manipulation FromArray(const std::array<double, 6>& v);

@@ -36,7 +36,7 @@ expect_error "correct zero threshold" "--threshold must be a finite number > 0" 
   --threshold 0 --out "$tmp/o"
 expect_error "correct unknown pipeline" "expected best or paper" "${c[@]}" --goal "$tmp/flat.ply" --pipeline fast --out "$tmp/o"
 expect_error "correct unknown goal frame" "world or cloth" "${c[@]}" --goal "$tmp/flat.ply" --goal-frame table --out "$tmp/o"
-expect_error "correct negative --settle" "--settle must be >= 0" "${c[@]}" --goal "$tmp/flat.ply" --settle -1 --out "$tmp/o"
+expect_error "correct negative --settle" "--settle: Value -1 not in range 0 to 1000" "${c[@]}" --goal "$tmp/flat.ply" --settle -1 --out "$tmp/o"
 expect_error "correct missing models names the command" "refold train predictor" "${c[@]}" --goal "$tmp/flat.ply" \
   --pipeline paper --models "$tmp/none" --out "$tmp/o"
 [ ! -e "$tmp/o/motions.json" ] && pass "bad input writes no motions" || fail "bad input wrote motions.json"

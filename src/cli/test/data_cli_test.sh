@@ -120,5 +120,19 @@ else
   echo "skip h5py reads a part (python3-h5py not installed)"
 fi
 
+# a file named like a part that the dataset does not have
+cp -r "$tmp/a" "$tmp/stray" && cp "$tmp/stray/part-00000.h5" "$tmp/stray/part-00007.h5"
+"$refold" dataset check "$tmp/stray" >"$tmp/stray.out" 2>/dev/null; rc=$?
+[ $rc -eq 2 ] && grep -q "part-00007.h5: not a part of this dataset" "$tmp/stray.out" \
+  && pass "check names a stray part file" || fail "check names a stray part file (rc=$rc, $(cat "$tmp/stray.out"))"
+# absurd sizes are refused before any work, and nothing is created
+expect_error "generate 2e9 sequences" "--sequences must be in .1, 1000000." \
+  "$refold" generate --sequences 2000000000 --out "$tmp/huge" "${tiny[@]}"
+expect_error "generate a 1e6 displacement" "--max-displacement must be <= 8" \
+  "$refold" generate --sequences 3 --max-displacement 1e6 --out "$tmp/huge" "${tiny[@]}"
+expect_error "generate a negative seed" "--seed: must be >= 0" \
+  "$refold" generate --sequences 3 --out "$tmp/huge" --seed -1 "${fast[@]}"
+[ ! -e "$tmp/huge" ] && pass "refused generate runs created nothing" || fail "refused generate runs created nothing"
+
 [ $fails -eq 0 ] && echo "all data CLI tests passed" || echo "$fails data CLI test(s) failed"
 exit $((fails > 0))
