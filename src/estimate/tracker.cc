@@ -108,6 +108,16 @@ TrackResult Tracker::Update(const GaussianMesh& estimate, const NormFrame& frame
   if (options_.refine_enabled) {
     r.mesh = r.warm_started ? *prev : r.estimate.mu;
     r.refine = refiner_.Refine(r.estimate, &r.mesh);
+    if (r.warm_started && options_.cold_start_too) {
+      Points cold = r.estimate.mu;
+      RefineSummary c = refiner_.Refine(r.estimate, &cold);
+      if (c.final_loss < r.refine.final_loss) {
+        c.time_ms += r.refine.time_ms;
+        r.mesh = std::move(cold), r.refine = c, r.cold_start_chosen = true;
+      } else {
+        r.refine.time_ms += c.time_ms;
+      }
+    }
   } else {
     r.mesh = r.estimate.mu;
     r.refine.message = "refinement disabled";

@@ -27,6 +27,9 @@ struct TrackerOptions {
   /// against the stiff springs (docs/estimation.md), so without this a turning or sliding cloth
   /// freezes in its old pose until the restart threshold is crossed.
   bool rigid_warm_start = true;
+  /// When warm-started, also refine from mu and keep the result of lower loss: sign descent
+  /// from a stale previous result stops in that result's basin (docs/estimation.md).
+  bool cold_start_too = true;
   double gripper_weight = 1.0;     ///< weight of the gripper term in the labeling cost
   void Validate() const;
 };
@@ -44,6 +47,8 @@ struct TrackResult {
   NormFrame frame;          ///< the estimate's VtM frame
   int symmetry = 0;         ///< labeling k applied: estimate = ApplySymmetry(net output, k)
   bool warm_started = false;      ///< refinement started from the previous result
+  /// warm-started, but the refinement from mu reached the lower loss and is the result
+  bool cold_start_chosen = false;
   /// mean vertex distance, cloth lengths, between the previous result (rigidly fitted when
   /// rigid_warm_start) and the aligned mu; -1 without a previous result
   double previous_distance = -1;

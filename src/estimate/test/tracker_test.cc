@@ -89,6 +89,34 @@ TEST(Tracker, WarmStartsOnlyBelowTheRestartDistance) {
   EXPECT_GT(r2.previous_distance, 0.1);
 }
 
+// The second frame's refinement loss: a flat cloth, then the lifted corner (near enough to
+// warm-start from the flat result).
+double SecondFrameLoss(const TrackerOptions& options, bool* warm, bool* cold_chosen) {
+  Tracker tracker(options);
+  NormFrame frame;
+  tracker.Update(FakeNet(FlatCloth(), &frame, 0, 1), frame);
+  TrackResult r = tracker.Update(FakeNet(testing::LiftedCorner(), &frame, 0, 2), frame);
+  *warm = r.warm_started;
+  *cold_chosen = r.cold_start_chosen;
+  return r.refine.final_loss;
+}
+
+TEST(Tracker, AWarmStartKeepsTheLowerLossOfItsRefinementAndOneFromMu) {
+  TrackerOptions warm_only, cold_only, both;
+  warm_only.cold_start_too = false;
+  cold_only.restart_distance = 0;
+  bool warm = false, chosen = false;
+  const double w = SecondFrameLoss(warm_only, &warm, &chosen);
+  ASSERT_TRUE(warm);
+  EXPECT_FALSE(chosen);
+  const double c = SecondFrameLoss(cold_only, &warm, &chosen);
+  ASSERT_FALSE(warm);
+  const double b = SecondFrameLoss(both, &warm, &chosen);
+  EXPECT_TRUE(warm);
+  EXPECT_DOUBLE_EQ(b, std::min(w, c));
+  EXPECT_EQ(chosen, c < w);
+}
+
 TEST(Tracker, GripperHintsPickTheLabeling) {
   // the flat cloth is fully symmetric: only the gripper at vertex 0 tells the labelings apart
   const Points flat = FlatCloth();
