@@ -1,12 +1,15 @@
 #include "data/generate.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <condition_variable>
 #include <exception>
 #include <filesystem>
@@ -80,6 +83,40 @@ void RemoveStaleTemporaries(const std::string& dir) {
     }
   }
 }
+
+// Holds an exclusive lock on DIR/.generate-I-of-N.lock for its lifetime, so a second run of the
+// same shard into the same folder is refused instead of doing all the work twice (other shards
+// may share the folder). The kernel drops the lock when the process ends, killed or not; the
+// file is removed when the run ends (a run that opens it just after finds the parts complete).
+class ShardLock {
+ public:
+  ShardLock(const std::string& dir, int shard, int shards) {
+    const std::string path = (fs::path(dir) / (".generate-" + std::to_string(shard) + "-of-" +
+                                               std::to_string(shards) + ".lock"))
+                                 .string();
+    path_ = path;
+    fd_ = open(path.c_str(), O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw InputError("cannot create " + path + ": " + std::strerror(errno));
+    if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      close(fd_);
+      throw InputError(dir + ": another refold generate is writing" +
+                       (shards > 1 ? " shard " + std::to_string(shard) + "/" +
+                                         std::to_string(shards) + " of"
+                                   : std::string()) +
+                       " this dataset");
+    }
+  }
+  ~ShardLock() {
+    unlink(path_.c_str());
+    close(fd_);
+  }
+  ShardLock(const ShardLock&) = delete;
+  ShardLock& operator=(const ShardLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
 
 // Creates `dir` with meta.json, or checks that it holds the same configuration.
 void PrepareDirectory(const std::string& dir, const nlohmann::json& meta) {
@@ -314,6 +351,7 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
   control.Validate();
   nlohmann::json meta = options.Meta();
   PrepareDirectory(dir, meta);
+  const ShardLock lock(dir, control.shard_index, control.shard_count);
   RemoveStaleTemporaries(dir);
   Model model = GenerationModel(options);
   const nlohmann::json config = ConfigOf(meta);

@@ -38,7 +38,7 @@ if "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 5 --ou
     fail "train vtm tiny ($(tail -2 "$tmp/train.log"))"
   fi
   [ -s "$tmp/tiny/model.pt" ] && [ -s "$tmp/tiny/log.csv" ] && pass "model folder and log written" || fail "model folder and log written"
-  expect_error "train vtm rotation out of range" "rotation_max_deg must be in" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/rot" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --rotation-max-deg 200
+  expect_error "train vtm rotation out of range" "--rotation-max-deg must be in" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/rot" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --rotation-max-deg 200
   expect_error "train without --resume over a checkpoint" "resume" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet
   expect_error "a cosine run resumed to another length" "other options" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 3 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --resume
   "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 \
@@ -67,7 +67,7 @@ assert j['sigma_mean_m2']>0" && pass "estimate json" || fail "estimate json"
   cp -r "$tmp/tiny" "$tmp/mismatch"
   python3 -c "
 import json; p='$tmp/mismatch/model.json'; j=json.load(open(p)); j['config']['hidden']=[32,16]; json.dump(j,open(p,'w'))"
-  expect_error "estimate config not matching weights" "does not match the weights" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/mismatch" --out "$tmp/m.ply"
+  expect_error "estimate config not matching weights" "more than model.pt.s [0-9]* bytes hold" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/mismatch" --out "$tmp/m.ply"
   rm -f "$tmp/mismatch/model.pt"
   expect_error "estimate model.pt missing" "model.pt is missing" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/mismatch" --out "$tmp/m.ply"
 

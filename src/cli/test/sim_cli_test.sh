@@ -61,7 +61,7 @@ expect_error "negative friction" "friction" "$refold" sim --manipulation "$short
 expect_error "push wrong count" "--push" "$refold" sim --manipulation "$short" --push "1 2 3" --out "$tmp/x"
 expect_error "push not a number" "not a number" "$refold" sim --manipulation "$short" --push "0.1 0 a 5" --out "$tmp/x"
 expect_error "push backwards" "FROM < TO" "$refold" sim --manipulation "$short" --push "0.1 0 9 3" --out "$tmp/x"
-expect_error "push past the end" "push_to" "$refold" sim --manipulation "$short" --push "0.1 0 0 100000" --out "$tmp/x"
+expect_error "push past the end" "exceeds the manipulation" "$refold" sim --manipulation "$short" --push "0.1 0 0 100000" --out "$tmp/x"
 printf 'ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 1 1\n' >"$tmp/two.ply"
 expect_error "from not a grid" "32x32" "$refold" sim --manipulation "$short" --from "$tmp/two.ply" --out "$tmp/x"
 expect_error "bad manipulation" "expected 6 numbers" "$refold" sim --manipulation "1 2" --out "$tmp/x"
