@@ -98,6 +98,9 @@ TEST(Camera, AbsurdIntrinsicsAndABadBottomRowAreRejected) {
   EXPECT_NE(CameraErrorOf(camera("417", "[1,2,3,4]")).find("bottom row"), std::string::npos);
   EXPECT_NE(CameraErrorOf(camera("417", "[0,0,0,1.5]")).find("cam_bounds.json"),
             std::string::npos);
+  // found by rgbd_fuzz: a number beyond double is nlohmann's out_of_range, not a parse_error
+  EXPECT_NE(CameraErrorOf(camera("-0.70e71068", "[0,0,0,1]")).find("not valid JSON"),
+            std::string::npos);
 }
 
 TEST(Camera, ScaledKeepsRays) {
