@@ -181,6 +181,7 @@ void AddTrainVtm(CLI::App& app) {
                                            "(min-over-labelings NLL; docs/estimation.md)");
   struct Args {
     std::string preset = "compact", dataset, out, optimizer = "adam", schedule = "cosine";
+    std::vector<int> hidden;
     bool resume = false, quiet = false, canonical = true, paper_recipe = false;
     int max_sequences = -1;
     VtmTrainOptions o;
@@ -193,6 +194,11 @@ void AddTrainVtm(CLI::App& app) {
   a->o.warmup_steps = 200;
   a->o.beta_nll = 0.5;
   a->o.input.keep_footprint = true;
+  cmd->add_option("--hidden", a->hidden,
+                  "hidden widths instead of the preset's, comma-separated, the first the sparse "
+                  "layer's (each in [1, 8192]; the preset then names the recipe only)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 8192));
   cmd->add_option("--preset", a->preset, "net size: compact (trains here, <= 40 MB), paper (4 x 4096), tiny (tests)")
       ->check(CLI::IsMember({"compact", "paper", "tiny"}))->capture_default_str();
   cmd->add_option("--dataset", a->dataset, "dataset directory (meta.json + part-*.h5)")->required();
@@ -254,6 +260,11 @@ void AddTrainVtm(CLI::App& app) {
       if (unset("--warmup-steps")) a->o.warmup_steps = 0;
     }
     a->o.net = VtmConfig::FromPreset(a->preset);
+    if (!a->hidden.empty()) {
+      if (a->hidden.size() > 8) throw InputError("--hidden: at most 8 layers");
+      a->o.net.hidden = a->hidden;
+      a->o.net.preset = "custom";
+    }
     a->o.optimizer = a->optimizer == "adam" ? VtmOptimizer::kAdam : VtmOptimizer::kSignSgd;
     a->o.schedule = a->schedule == "cosine" ? LrSchedule::kCosine : LrSchedule::kExponential;
     a->o.net.canonical_heading = a->canonical;

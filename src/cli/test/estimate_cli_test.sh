@@ -44,6 +44,13 @@ if "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 5 --ou
   "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 \
       --val-samples 8 --batch 8 --quiet --resume >/dev/null 2>&1 && [ "$(wc -l <"$tmp/tiny/log.csv")" -eq 3 ] \
       && pass "train vtm --resume runs the rest" || fail "train vtm --resume runs the rest"
+  "$refold" train vtm --preset tiny --hidden 12,8 --dataset "$tmp/ds" --out "$tmp/custom" --epochs 1 \
+      --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet >/dev/null 2>&1 \
+      && python3 -c "
+import json, sys; c = json.load(open('$tmp/custom/model.json'))['config']
+sys.exit(0 if c['hidden'] == [12, 8] and c['preset'] == 'custom' else 1)" \
+      && pass "train vtm --hidden sets the widths" || fail "train vtm --hidden sets the widths"
+  expect_error "train vtm --hidden 0" "--hidden" "$refold" train vtm --hidden 0,8 --dataset "$tmp/ds" --out "$tmp/custom0"
   # SIGKILL at a random moment after the first checkpoint, then --resume: the weights of a run
   # that was never interrupted
   k=(--preset tiny --dataset "$tmp/ds" --epochs 3 --samples-per-epoch 512 --val-samples 8 --batch 8
