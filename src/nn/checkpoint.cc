@@ -1,7 +1,10 @@
 #include "nn/checkpoint.h"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -79,11 +82,16 @@ void SaveModuleArchive(const std::string& path, const torch::nn::Module& module)
   AtomicWrite(path, [&](const std::string& tmp) {
     torch::serialize::OutputArchive ar;
     SaveInto(module, ar);
+    // through a stream: a file name would name the archive's records after the temporary
+    // file, so the same weights would give different bytes on every save
+    std::ofstream out(tmp, std::ios::binary);
     try {
-      ar.save_to(tmp);
+      ar.save_to(out);
     } catch (const c10::Error& e) {
       throw InputError("cannot write " + path + ": " + e.what_without_backtrace());
     }
+    out.close();
+    if (!out) throw InputError("cannot write " + path + ": " + std::strerror(errno));
   });
 }
 

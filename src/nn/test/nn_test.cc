@@ -59,6 +59,20 @@ TEST(Checkpoint, SaveLoadRoundTripGivesSameOutputs) {
   fs::remove_all(dir);
 }
 
+TEST(Checkpoint, TheSameWeightsSavedTwiceGiveTheSameBytes) {
+  torch::manual_seed(1);
+  Tiny a;
+  auto dir = TempDir("bytes");
+  SaveModuleArchive(dir + "/one.pt", *a);
+  SaveModuleArchive(dir + "/two.pt", *a);
+  EXPECT_EQ(ReadFileBytes(dir + "/one.pt"), ReadFileBytes(dir + "/two.pt"));
+  Tiny b;
+  LoadModuleArchive(dir + "/two.pt", *b);
+  auto x = torch::randn({3, 4});
+  EXPECT_TRUE(torch::equal(a->forward(x), b->forward(x)));
+  fs::remove_all(dir);
+}
+
 TEST(Checkpoint, MissingTruncatedForeignAndMismatchedModelsAreInputErrors) {
   Tiny a;
   auto dir = TempDir("bad");
