@@ -25,6 +25,9 @@ void AddBenchSoak(CLI::App& app) {
   cmd->add_option("--manipulations", a->soak.manipulations,
                   "manipulations in all, spread over materials x scenarios")
       ->check(CLI::Range(1, 100000000));
+  cmd->add_option("--cpu-seconds", a->soak.cpu_seconds,
+                  "stop drawing manipulations after this much CPU time (0: run all N)")
+      ->check(CLI::Range(0.0, 1e7));
   cmd->add_option("--seed", a->soak.seed, "random seed (block b draws from Rng(seed, b))");
   cmd->add_option("--per-cloth", a->soak.manipulations_per_cloth,
                   "manipulations from one flat cloth, as in a dataset sequence")
@@ -53,10 +56,11 @@ void AddBenchSoak(CLI::App& app) {
       std::cout << j.dump(2) << "\n";
     } else {
       const eval::SoakCase& s = r.Slowest();
-      std::printf("soak: %d manipulations, %d frames in %.0f s (%.2f manipulations/s): %d NaN, "
-                  "%d explosions; slowest frame %.1f ms (%s, %s, %s)\n",
-                  r.Manipulations(), r.Frames(), r.wall_s,
-                  r.wall_s > 0 ? r.Manipulations() / r.wall_s : 0.0, r.Nan(), r.Explosions(),
+      std::printf("soak: %d manipulations, %d frames in %.0f s of CPU, %.0f s wall (%.2f "
+                  "manipulations per CPU second): %d NaN, %d explosions; slowest frame %.1f ms "
+                  "(%s, %s, %s)\n",
+                  r.Manipulations(), r.Frames(), r.cpu_s, r.wall_s,
+                  r.cpu_s > 0 ? r.Manipulations() / r.cpu_s : 0.0, r.Nan(), r.Explosions(),
                   1e3 * s.slowest_frame_s, s.material.c_str(), s.scenario.c_str(),
                   s.slowest_manipulation.c_str());
     }

@@ -1,6 +1,9 @@
 #include "eval/soak.h"
 
+#include <time.h>
+
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <sstream>
@@ -21,6 +24,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// CPU seconds of the calling thread: the soak's own work, whatever else the machine runs.
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
 constexpr int kMaxDraws = 50;  // draws per manipulation before a block gives up (as generate)
 constexpr size_t kMaxFailureLines = 20;
 
@@ -40,7 +50,7 @@ Outcome RunOne(const Model& model, correct::Scenario scenario, const Manipulatio
     if (f == t.motion_frames) {
       for (int h = 0; h < 2; ++h) Release(state, h);
     }
-    const auto start = Clock::now();
+    const double start = ThreadCpuSeconds();
     try {
       StepFrame(model, state, t.motions[f], d.TableMotion(f));
     } catch (const ComputeError& e) {
@@ -49,7 +59,7 @@ Outcome RunOne(const Model& model, correct::Scenario scenario, const Manipulatio
       }
       return Outcome::kNan;
     }
-    const double s = std::chrono::duration<double>(Clock::now() - start).count();
+    const double s = ThreadCpuSeconds() - start;
     ++c->frames;
     if (s > c->slowest_frame_s) {
       c->slowest_frame_s = s;
@@ -76,6 +86,7 @@ Outcome RunOne(const Model& model, correct::Scenario scenario, const Manipulatio
 void SoakOptions::Validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("--" + m); };
   if (manipulations < 1) fail("manipulations must be >= 1");
+  if (!(cpu_seconds >= 0) || !std::isfinite(cpu_seconds)) fail("cpu-seconds must be >= 0");
   if (manipulations_per_cloth < 1) fail("per-cloth must be >= 1");
   if (!(explosion_strain > 0) || !std::isfinite(explosion_strain)) {
     fail("explosion-strain must be > 0");
@@ -114,13 +125,15 @@ nlohmann::json SoakReport::ToJson() const {
   j["options"] = {{"manipulations", options.manipulations},
                   {"seed", options.seed},
                   {"manipulations_per_cloth", options.manipulations_per_cloth},
-                  {"explosion_strain", options.explosion_strain}};
+                  {"explosion_strain", options.explosion_strain},
+                  {"cpu_seconds", options.cpu_seconds}};
   j["manipulations"] = Manipulations();
   j["frames"] = Frames();
   j["nan"] = Nan();
   j["explosions"] = Explosions();
   j["wall_s"] = wall_s;
-  j["manipulations_per_second"] = wall_s > 0 ? Manipulations() / wall_s : 0.0;
+  j["cpu_s"] = cpu_s;
+  j["manipulations_per_cpu_second"] = cpu_s > 0 ? Manipulations() / cpu_s : 0.0;
   const SoakCase& s = Slowest();
   j["slowest_frame"] = {{"seconds", s.slowest_frame_s},
                         {"material", s.material},
@@ -149,10 +162,11 @@ std::string SoakReport::ToMarkdown() const {
   char line[512];
   s << "# Simulator soak\n\n";
   std::snprintf(line, sizeof line,
-                "%d random manipulations (seed %llu, %d per cloth), %d frames in %.0f s: "
-                "%d NaN, %d explosions (stretch strain over %.2f); slowest frame %.1f ms.\n\n",
+                "%d random manipulations (seed %llu, %d per cloth), %d frames in %.0f s of CPU "
+                "(%.0f s wall): %d NaN, %d explosions (stretch strain over %.2f); slowest frame "
+                "%.1f ms.\n\n",
                 Manipulations(), static_cast<unsigned long long>(options.seed),
-                options.manipulations_per_cloth, Frames(), wall_s, Nan(), Explosions(),
+                options.manipulations_per_cloth, Frames(), cpu_s, wall_s, Nan(), Explosions(),
                 options.explosion_strain, 1e3 * Slowest().slowest_frame_s);
   s << line;
   s << "| material | scenario | manipulations | frames | NaN | explosions | overstretched | "
@@ -194,9 +208,13 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
   arc.speed = draw.speed;
   arc.height_scale = draw.arc_height;
   const auto start = Clock::now();
+  const double cpu_start = ThreadCpuSeconds();
+  auto out_of_time = [&] {
+    return options.cpu_seconds > 0 && ThreadCpuSeconds() - cpu_start >= options.cpu_seconds;
+  };
   int done = 0;
   // Block b: manipulations_per_cloth manipulations from a flat cloth in case b % cases.
-  for (int b = 0; done < options.manipulations; ++b) {
+  for (int b = 0; done < options.manipulations && !out_of_time(); ++b) {
     const int k = b % cases;
     const Model& model = models[k];
     const correct::Scenario scenario = scenarios[k % scenarios.size()];
@@ -235,6 +253,7 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
     }
   }
   report.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  report.cpu_s = ThreadCpuSeconds() - cpu_start;
   return report;
 }
 

@@ -13,6 +13,9 @@ namespace refold::eval {
 
 struct SoakOptions {
   int manipulations = 100;       ///< N in all, spread evenly over materials x scenarios
+  /// Stop drawing manipulations after this much CPU time of the soak's thread (0: no limit), so
+  /// a soak on a shared machine can be sized by the work it gets rather than by the clock.
+  double cpu_seconds = 0;
   uint64_t seed = 1;             ///< manipulation block b draws from Rng(seed, b)
   int manipulations_per_cloth = 3;  ///< a fresh flat cloth after this many (a dataset sequence)
   /// A frame whose largest stretch strain (sim MaxStretchStrain) is over this is an explosion:
@@ -36,7 +39,7 @@ struct SoakCase {
   /// are simulated here all the same)
   int overstretched = 0;
   double max_strain = 0;   ///< largest MaxStretchStrain of any frame
-  double slowest_frame_s = 0;
+  double slowest_frame_s = 0;        ///< CPU time of the thread (a loaded machine's waits aside)
   std::string slowest_manipulation;  ///< "U1 V1 U2 V2 DX DY" of the slowest frame
   std::vector<std::string> failures; ///< one line per NaN or explosion (the first 20)
 };
@@ -45,6 +48,7 @@ struct SoakReport {
   SoakOptions options;
   std::vector<SoakCase> cases;
   double wall_s = 0;
+  double cpu_s = 0;          ///< CPU time of the soak's thread
   int Manipulations() const;
   int Frames() const;
   int Nan() const;

@@ -38,6 +38,16 @@ TEST(Soak, AStrainOverTheBoundIsAnExplosion) {
   EXPECT_NE(r.ToMarkdown().find("stretch strain"), std::string::npos);
 }
 
+TEST(Soak, StopsAfterItsCpuTime) {
+  SoakOptions o;
+  o.manipulations = 10000;
+  o.cpu_seconds = 0.2;  // a manipulation takes about 0.3 s of CPU
+  const SoakReport r = RunSoak(o);
+  EXPECT_GE(r.Manipulations(), 1);
+  EXPECT_LT(r.Manipulations(), 100);
+  EXPECT_GE(r.cpu_s, 0.2);
+}
+
 TEST(Soak, OptionsAreChecked) {
   SoakOptions o;
   o.manipulations = 0;
