@@ -19,9 +19,7 @@ struct SoakOptions {
   uint64_t seed = 1;             ///< manipulation block b draws from Rng(seed, b)
   int manipulations_per_cloth = 3;  ///< a fresh flat cloth after this many (a dataset sequence)
   /// A frame whose largest stretch strain (sim MaxStretchStrain) is over this is an explosion:
-  /// an edge three times its rest length. XPBD with few iterations lets single edges near a
-  /// gripper stretch by tens of percent (docs/simulator.md; up to 1.2 on the swimsuit when the
-  /// table is pushed against the held cloth); a blow-up goes far past 2 within a few frames.
+  /// an edge three times its rest length (docs/reliability.md gives the strains measured).
   double explosion_strain = 2.0;
   /// Throws std::invalid_argument naming the field.
   void Validate() const;
