@@ -135,10 +135,11 @@ const CLI::App* RunningCommand(const CLI::App& app) {
 
 /// The running command's flag for an options field ("max_displacement"): the flag of that name
 /// (--max-displacement), else the longest flag its name begins with (batch_size: --batch), else
-/// the flag of its initials (learning_rate: --lr); empty when none.
+/// the shortest flag that ends with it (translation: --perturb-translation), else the flag of
+/// its initials (learning_rate: --lr); empty when none.
 std::string FlagForField(const CLI::App& command, std::string field) {
   std::replace(field.begin(), field.end(), '_', '-');
-  std::string initials(1, field[0]), best;
+  std::string initials(1, field[0]), best, ending;
   for (size_t i = 1; i < field.size(); ++i) {
     if (field[i - 1] == '-') initials += field[i];
   }
@@ -146,22 +147,28 @@ std::string FlagForField(const CLI::App& command, std::string field) {
     for (const std::string& name : opt->get_lnames()) {
       if (name == field) return "--" + name;
       if (field.rfind(name + "-", 0) == 0 && name.size() > best.size()) best = name;
+      const std::string tail = "-" + field;
+      if (name.size() > tail.size() && name.compare(name.size() - tail.size(), tail.size(), tail) == 0 &&
+          (ending.empty() || name.size() < ending.size())) {
+        ending = name;
+      }
     }
   }
   if (!best.empty()) return "--" + best;
+  if (!ending.empty()) return "--" + ending;
   if (initials.size() >= 2 && command.get_option_no_throw("--" + initials)) return "--" + initials;
   return "";
 }
 
-/// An options struct's Validate() names its fields ("GenerateOptions.max_displacement"); the
-/// user reads the flag they typed instead, where the running command has one.
+/// An options or config struct's Validate() names its fields ("GenerateOptions.max_displacement");
+/// the user reads the flag they typed instead, where the running command has one.
 std::string WithFlagNames(std::string message, const CLI::App& app) {
-  static const std::regex field(R"(\b[A-Z][A-Za-z]*Options\.([a-z_]+))");
+  static const std::regex field(R"(\b[A-Z][A-Za-z]*(?:Options|Config|Perturbation)\.([a-z_]+)|\bPerturbation\.([a-z_]+))");
   const CLI::App* command = RunningCommand(app);
   std::smatch m;
   std::string out;
   while (std::regex_search(message, m, field)) {
-    const std::string flag = FlagForField(*command, m[1].str());
+    const std::string flag = FlagForField(*command, m[1].matched ? m[1].str() : m[2].str());
     out += m.prefix().str() + (flag.empty() ? m[0].str() : flag);
     message = m.suffix().str();
   }
@@ -202,7 +209,8 @@ int main(int argc, char** argv) {
     std::cerr << "refold " << command << ": error: " << e.what() << "\n";
     return 2;
   } catch (const InputError& e) {
-    std::cerr << "refold " << command << ": error: " << cli::FirstLine(e.what()) << "\n";
+    std::cerr << "refold " << command << ": error: "
+              << cli::WithFlagNames(cli::FirstLine(e.what()), app) << "\n";
     return 2;
   } catch (const std::invalid_argument& e) {
     std::cerr << "refold " << command << ": error: "

@@ -45,7 +45,7 @@ expect_error "demo unknown planner" "unknown planner 'best'" "$refold" demo --pl
 expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
 expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"
 expect_error "eval bad --correct" "expected both, off or on" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --correct maybe --out "$tmp/r"
-expect_error "eval negative perturbation" "Perturbation.translation" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --perturb-translation -1 --out "$tmp/r"
+expect_error "eval negative perturbation" "--perturb-translation must be" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --perturb-translation -1 --out "$tmp/r"
 
 if [ -f "$src/models/predictor/model.json" ]; then
   "$refold" manip --manipulation "1 1 nan nan -0.3 0" >/dev/null 2>&1

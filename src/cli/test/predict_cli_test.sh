@@ -77,7 +77,7 @@ PY
 expect_error "reconstruction loss on a vertex net" "needs direct decoding" \
   "$refold" train predictor --preset vertex --dataset "$tmp/ds" --out "$tmp/m4" \
   --reconstruction-weight 1
-expect_error "a bad vertex-decoder size" "map_size" \
+expect_error "a bad vertex-decoder size" "--map-size must be in" \
   "$refold" train predictor --preset vertex --dataset "$tmp/ds" --out "$tmp/m4" --map-size 40
 expect_error "train into a used folder without --resume" "pass --resume" \
   "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model" --epochs 1
