@@ -120,15 +120,13 @@ else
   echo "skip h5py reads a part (python3-h5py not installed)"
 fi
 
-# a second run of the same dataset while the first is writing it is refused
-"$refold" generate --sequences 3 --out "$tmp/locked" --seed 5 --manipulations-per-sequence 1 \
-  --sequences-per-part 1 >/dev/null 2>&1 &
-pid=$!
-for _ in $(seq 1 600); do ls "$tmp/locked"/.generate-0-of-1.lock >/dev/null 2>&1 && break; sleep 0.05; done
+# a run of a dataset whose lock another process holds is refused (here the test holds it, with
+# util-linux's flock, as a running generate would); a finished run leaves no lock behind
+"$refold" generate --sequences 3 --out "$tmp/locked" "${tiny[@]}" >/dev/null 2>&1
+[ -d "$tmp/locked" ] && [ ! -e "$tmp/locked/.generate-0-of-1.lock" ] \
+  && pass "a finished run removes its lock" || fail "a finished run removes its lock"
 expect_error "a second generate into the same folder" "another refold generate is writing this dataset" \
-  "$refold" generate --sequences 3 --out "$tmp/locked" --seed 5 --manipulations-per-sequence 1 --sequences-per-part 1
-wait $pid && [ ! -e "$tmp/locked/.generate-0-of-1.lock" ] && pass "the first run completes and removes its lock" \
-  || fail "the first run completes and removes its lock"
+  flock "$tmp/locked/.generate-0-of-1.lock" "$refold" generate --sequences 3 --out "$tmp/locked" "${tiny[@]}"
 
 # a file named like a part that the dataset does not have
 cp -r "$tmp/a" "$tmp/stray" && cp "$tmp/stray/part-00000.h5" "$tmp/stray/part-00007.h5"
