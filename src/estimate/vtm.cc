@@ -1,7 +1,6 @@
 #include "estimate/vtm.h"
 
 #include <cmath>
-#include <filesystem>
 #include <stdexcept>
 
 #include "core/error.h"
@@ -215,16 +214,8 @@ VtmModel VtmModel::Load(const std::string& dir) {
     throw InputError(dir + "/model.json: " + e.what());
   }
   // a config whose weights model.pt cannot hold is refused before the net is allocated
-  const std::string pt = dir + "/model.pt";
-  std::error_code ec;
-  const double bytes = static_cast<double>(std::filesystem::file_size(pt, ec));
-  const double need = static_cast<double>(config.ParameterCount()) *
-                      (config.storage == "float16" ? 2 : 4);
-  if (ec || need > bytes) {
-    throw InputError("model " + dir + ": model.json's config needs " +
-                     std::to_string(config.ParameterCount()) + " parameters, more than model.pt's " +
-                     std::to_string(static_cast<long long>(bytes)) + " bytes hold");
-  }
+  nn::CheckWeightsFit(dir, static_cast<double>(config.ParameterCount()),
+                      config.storage == "float16" ? 2 : 4, false);
   VtmNet net(config);
   nn::LoadWeights(dir, *net);
   return VtmModel(net);

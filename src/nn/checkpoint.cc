@@ -78,6 +78,19 @@ std::string Fnv1a64Hex(const std::string& bytes) {
   return buf;
 }
 
+void CheckWeightsFit(const std::string& dir, double parameters, int bytes_per_parameter,
+                     bool at_least) {
+  std::error_code ec;
+  const double bytes = static_cast<double>(fs::file_size(dir + "/model.pt", ec));
+  if (ec || parameters * bytes_per_parameter > bytes) {
+    throw InputError("model " + dir + ": model.json's config needs " +
+                     (at_least ? "at least " : "") +
+                     std::to_string(static_cast<long long>(parameters)) +
+                     " parameters, more than model.pt's " +
+                     std::to_string(static_cast<long long>(bytes)) + " bytes hold");
+  }
+}
+
 void SaveModuleArchive(const std::string& path, const torch::nn::Module& module) {
   AtomicWrite(path, [&](const std::string& tmp) {
     torch::serialize::OutputArchive ar;

@@ -32,6 +32,12 @@ void SaveModel(const std::string& dir, const torch::nn::Module& module, const Mo
 /// naming the file and the problem.
 ModelInfo ReadModelInfo(const std::string& dir, const std::string& kind = "");
 
+/// Refuses, before a net is built, a model.json whose config asks for more weights than
+/// DIR/model.pt can hold: `parameters` (at least that many when `at_least`) of
+/// `bytes_per_parameter` each. InputError naming the folder otherwise.
+void CheckWeightsFit(const std::string& dir, double parameters, int bytes_per_parameter,
+                     bool at_least);
+
 /// Loads `dir`/model.pt into `module`, whose parameters and buffers must match the archive's
 /// names and shapes exactly (a config that does not fit the weights is an InputError naming
 /// the first mismatching tensor). Values are converted to the module's dtype.

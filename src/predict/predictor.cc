@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <sstream>
 
 #include "core/error.h"
@@ -108,16 +107,8 @@ Predictor Predictor::Load(const std::string& dir) {
   } catch (const InputError& e) {
     throw InputError(dir + "/model.json: " + e.what());
   }
-  const std::string pt = dir + "/model.pt";
-  std::error_code ec;
-  const double bytes = static_cast<double>(std::filesystem::file_size(pt, ec));
-  if (ec || MinParameterCount(config) * 2 > bytes) {
-    throw InputError("model " + dir + ": model.json's config needs at least " +
-                     std::to_string(static_cast<long long>(MinParameterCount(config))) +
-                     " parameters, more than model.pt's " +
-                     std::to_string(static_cast<long long>(bytes)) +
-                     " bytes hold");
-  }
+  // float16 is the smallest storage: a config that asks for more is refused before it is built
+  nn::CheckWeightsFit(dir, MinParameterCount(config), 2, true);
   Predictor p(config);
   nn::LoadWeights(dir, *p.net_);
   p.net_->eval();
