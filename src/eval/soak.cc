@@ -81,6 +81,13 @@ Outcome RunOne(const Model& model, correct::Scenario scenario, const Manipulatio
   return outcome;
 }
 
+// One count summed over every case.
+int Total(const std::vector<SoakCase>& cases, int SoakCase::*count) {
+  int n = 0;
+  for (const auto& c : cases) n += c.*count;
+  return n;
+}
+
 }  // namespace
 
 void SoakOptions::Validate() const {
@@ -93,26 +100,10 @@ void SoakOptions::Validate() const {
   }
 }
 
-int SoakReport::Manipulations() const {
-  int n = 0;
-  for (const auto& c : cases) n += c.manipulations;
-  return n;
-}
-int SoakReport::Frames() const {
-  int n = 0;
-  for (const auto& c : cases) n += c.frames;
-  return n;
-}
-int SoakReport::Nan() const {
-  int n = 0;
-  for (const auto& c : cases) n += c.nan;
-  return n;
-}
-int SoakReport::Explosions() const {
-  int n = 0;
-  for (const auto& c : cases) n += c.explosions;
-  return n;
-}
+int SoakReport::Manipulations() const { return Total(cases, &SoakCase::manipulations); }
+int SoakReport::Frames() const { return Total(cases, &SoakCase::frames); }
+int SoakReport::Nan() const { return Total(cases, &SoakCase::nan); }
+int SoakReport::Explosions() const { return Total(cases, &SoakCase::explosions); }
 const SoakCase& SoakReport::Slowest() const {
   return *std::max_element(cases.begin(), cases.end(), [](const SoakCase& a, const SoakCase& b) {
     return a.slowest_frame_s < b.slowest_frame_s;
