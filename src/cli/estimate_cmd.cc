@@ -111,7 +111,7 @@ void AddEstimate(CLI::App& app) {
       throw InputError("--color needs --depth and --camera");
     // the outputs are checked before the work: a bad path fails fast, and none is half-written
     for (const std::string* path : {&a->out, &a->mu, &a->sigma, &a->png}) {
-      if (!path->empty()) OutputSet().Stage(*path);
+      if (!path->empty()) OutputSet::CheckTarget(*path);
     }
     EstimatorOptions o;
     o.tracker.refine_enabled = !a->no_refine;

@@ -46,13 +46,19 @@ void CheckOutputDirectory(const std::string& dir, const std::string& what) {
   }
 }
 
-std::string OutputSet::Stage(const std::string& target) {
+void OutputSet::CheckTarget(const std::string& target) {
   std::error_code ec;
   if (fs::is_directory(target, ec)) {
     throw InputError("cannot write " + target + ": it is an existing folder");
   }
   const fs::path parent = fs::path(target).parent_path();
   CheckOutputDirectory(parent.empty() ? "." : parent.string(), "cannot write " + target + ":");
+}
+
+std::string OutputSet::Stage(const std::string& target) {
+  CheckTarget(target);
+  std::error_code ec;
+  const fs::path parent = fs::path(target).parent_path();
   // one staging folder per existing folder the targets lie under: the renames stay within a
   // filesystem
   const std::string anchor = ExistingAncestor(parent.empty() ? fs::path(".") : parent).string();

@@ -24,9 +24,12 @@ class OutputSet {
   OutputSet& operator=(const OutputSet&) = delete;
   ~OutputSet();
 
-  /// The path to write `target` to now. InputError when `target` is an existing directory, or
-  /// when no existing folder above it is writable.
+  /// The path to write `target` to now. InputError as CheckTarget.
   std::string Stage(const std::string& target);
+
+  /// Checks, without creating anything, that `target` can be staged: InputError when it is an
+  /// existing folder, or when no existing folder above it is writable.
+  static void CheckTarget(const std::string& target);
 
   /// Creates the targets' missing folders and moves every staged file into place (fsync
   /// first). InputError naming the file when one cannot be moved.
