@@ -51,31 +51,11 @@ import json, sys; c = json.load(open('$tmp/custom/model.json'))['config']
 sys.exit(0 if c['hidden'] == [12, 8] and c['preset'] == 'custom' else 1)" \
       && pass "train vtm --hidden sets the widths" || fail "train vtm --hidden sets the widths"
   expect_error "train vtm --hidden 0" "--hidden" "$refold" train vtm --hidden 0,8 --dataset "$tmp/ds" --out "$tmp/custom0"
-  # SIGKILL at a random moment after the first checkpoint, then --resume: the weights of a run
-  # that was never interrupted
-  k=(--preset tiny --dataset "$tmp/ds" --epochs 3 --samples-per-epoch 512 --val-samples 8 --batch 8
-     --workers 0 --quiet)
-  "$refold" train vtm "${k[@]}" --out "$tmp/whole" >/dev/null 2>&1
-  "$refold" train vtm "${k[@]}" --out "$tmp/killed" >/dev/null 2>&1 &
-  pid=$!
-  for _ in $(seq 1 1200); do [ -f "$tmp/killed/checkpoint/state.json" ] && break; sleep 0.05; done
-  sleep "0.$((RANDOM % 10))"
-  kill -9 $pid 2>/dev/null && killed=yes || killed=no  # no: it had finished
-  wait $pid 2>/dev/null
-  [ $killed = no ] || "$refold" train vtm "${k[@]}" --out "$tmp/killed" --resume >/dev/null 2>&1
-  # the same tensors (a torch archive names its records after the temporary file it was written
-  # to) and the log's numbers (epoch .. val_mu_error), not its timings
-  same_weights() {
-    python3 - "$1" "$2" <<'PY'
-import sys, zipfile
-def records(path):
-    z = zipfile.ZipFile(path)
-    return {n.split("/", 1)[1]: z.read(n) for n in z.namelist() if "/" in n}
-a, b = records(sys.argv[1]), records(sys.argv[2])
-sys.exit(0 if a and a == b else 1)
-PY
-  }
-  same_weights "$tmp/whole/model.pt" "$tmp/killed/model.pt" \
+  # SIGKILL at a random moment after the first checkpoint, then --resume: the weights (bytes)
+  # and the log's numbers (epoch .. val_mu_error, not its timings) of an uninterrupted run
+  kill_and_resume "$tmp/whole" "$tmp/killed" "$refold" train vtm --preset tiny --dataset "$tmp/ds" \
+    --epochs 3 --samples-per-epoch 512 --val-samples 8 --batch 8 --workers 0 --quiet
+  cmp -s "$tmp/whole/model.pt" "$tmp/killed/model.pt" \
     && [ "$(cut -d, -f1-7 "$tmp/whole/log.csv")" = "$(cut -d, -f1-7 "$tmp/killed/log.csv")" ] \
     && pass "train vtm killed (${killed}) and resumed equals an uninterrupted run" \
     || fail "train vtm killed (${killed}) and resumed equals an uninterrupted run"

@@ -41,3 +41,17 @@ far = list(flat); far[17] = (1e30, 0.0, 0.0)
 ply(d + "/far.ply", far)
 PY
 }
+# kill_and_resume WHOLE KILLED CMD...: a training command run twice, to --out WHOLE without a
+# break and to --out KILLED with a SIGKILL at a random moment after its first checkpoint, then
+# --resume; sets killed=yes, or no when the run had finished before the signal
+kill_and_resume() {
+  local whole=$1 dir=$2; shift 2
+  "$@" --out "$whole" >/dev/null 2>&1
+  "$@" --out "$dir" >/dev/null 2>&1 &
+  local pid=$!
+  for _ in $(seq 1 1200); do [ -f "$dir/checkpoint/state.json" ] && break; sleep 0.05; done
+  sleep "0.$((RANDOM % 10))"
+  kill -9 $pid 2>/dev/null && killed=yes || killed=no
+  wait $pid 2>/dev/null
+  [ $killed = no ] || "$@" --out "$dir" --resume >/dev/null 2>&1
+}

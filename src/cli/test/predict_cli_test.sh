@@ -18,30 +18,15 @@ grep -q "epoch 1" "$tmp/train.err" && pass "train progress" || fail "train progr
   --batch 2 --max-frames 20 --resume >"$tmp/resume.out" 2>&1 \
   && grep -q "after 2 epochs" "$tmp/resume.out" && [ "$(wc -l <"$tmp/model/train_log.csv")" -eq 3 ] \
   && pass "train --resume" || fail "train --resume ($(cat "$tmp/resume.out"))"
-# SIGKILL at a random moment after the first checkpoint, then --resume: the tensors and the log's
-# losses of a run that was never interrupted (a torch archive names its records after the
-# temporary file it was written to, so the files' bytes differ)
-k=(--preset tiny --dataset "$tmp/ds" --epochs 4 --batch 2 --max-frames 20 --patience 100 --steps-per-epoch 150)
-"$refold" train predictor "${k[@]}" --out "$tmp/whole" >/dev/null 2>&1
-"$refold" train predictor "${k[@]}" --out "$tmp/killed" >/dev/null 2>&1 &
-pid=$!
-for _ in $(seq 1 1200); do [ -f "$tmp/killed/checkpoint/state.json" ] && break; sleep 0.05; done
-sleep "0.$((RANDOM % 10))"
-kill -9 $pid 2>/dev/null && killed=yes || killed=no  # no: it had finished
-wait $pid 2>/dev/null
-[ $killed = no ] || "$refold" train predictor "${k[@]}" --out "$tmp/killed" --resume >/dev/null 2>&1
-python3 - "$tmp/whole" "$tmp/killed" <<'PY' && pass "train predictor killed ($killed) and resumed equals an uninterrupted run" \
+# SIGKILL at a random moment after the first checkpoint, then --resume: the weights (bytes) and
+# the logged losses (epoch .. best_val_loss, not the timings) of an uninterrupted run
+kill_and_resume "$tmp/whole" "$tmp/killed" "$refold" train predictor --preset tiny --dataset "$tmp/ds" \
+  --epochs 4 --batch 2 --max-frames 20 --patience 100 --steps-per-epoch 150
+cmp -s "$tmp/whole/model.pt" "$tmp/killed/model.pt" \
+  && [ "$(wc -l <"$tmp/whole/train_log.csv")" -eq 5 ] \
+  && [ "$(cut -d, -f1-5 "$tmp/whole/train_log.csv")" = "$(cut -d, -f1-5 "$tmp/killed/train_log.csv")" ] \
+  && pass "train predictor killed ($killed) and resumed equals an uninterrupted run" \
   || fail "train predictor killed ($killed) and resumed equals an uninterrupted run"
-import csv, sys, zipfile
-def records(path):
-    z = zipfile.ZipFile(path + "/model.pt")
-    return {n.split("/", 1)[1]: z.read(n) for n in z.namelist() if "/" in n}
-def losses(path):
-    return [(r["epoch"], r["train_loss"], r["val_loss"]) for r in csv.DictReader(open(path + "/train_log.csv"))]
-a, b = sys.argv[1:]
-assert records(a) and records(a) == records(b)
-assert len(losses(a)) == 4 and losses(a) == losses(b), (losses(a), losses(b))
-PY
 "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model_flags" --epochs 1 \
   --batch 2 --max-frames 20 --canonical --cumulative --residual >/dev/null 2>"$tmp/flags.err" \
   && grep -q '"canonical_heading": true' "$tmp/model_flags/model.json" \
