@@ -14,7 +14,7 @@
 #include "core/grid.h"
 #include "core/metrics.h"
 #include "core/ply.h"
-#include "core/stopwatch.h"
+#include "core/clock.h"
 #include "correct/controller.h"
 #include "correct/fold.h"
 #include "correct/scenario.h"

@@ -1,7 +1,6 @@
 // `refold generate` and `refold dataset info|show|check|merge`: the simulated dataset of
 // random manipulation sequences (paper §VII-B; layout in docs/data-format.md).
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "cli/command.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "data/generate.h"
@@ -91,9 +91,9 @@ void AddGenerate(CLI::App& app) {
       }
     }
     Progress progress("generate", todo, "sequences");
-    auto start = std::chrono::steady_clock::now();
+    Stopwatch start;
     auto frames_per_s = [start](long frames) {
-      double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      double s = start.Seconds();
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.1f frames/s", s > 0 ? frames / s : 0.0);
       return std::string(buf);

@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <chrono>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -17,6 +16,7 @@
 #include "cli/command.h"
 #include "cli/pipeline.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/ply.h"
@@ -118,7 +118,7 @@ void AddDemo(CLI::App& app) {
       ->excludes("--calibrate")
       ->group("Diagnostics and experiments");
   cmd->callback([a, cmd]() {
-    const auto t0 = std::chrono::steady_clock::now();
+    Stopwatch t0;
     ResolvePipeline(*cmd, &a->pipe);
     correct::FoldOptions o;
     ApplyPipeline(a->pipe.chosen, &o);
@@ -206,7 +206,7 @@ void AddDemo(CLI::App& app) {
       stats.push_back(st);
     }
     const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        t0.Seconds();
     // the numbers, one row per quantity and one column per run, for both reports
     std::vector<std::pair<std::string, std::vector<std::string>>> rows;
     auto row = [&](const std::string& name, auto cell) {

@@ -2,7 +2,6 @@
 // shape estimation (paper §IV, §VII-D; docs/estimation.md).
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <cstdio>
@@ -13,6 +12,7 @@
 
 #include "cli/command.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/npy.h"
@@ -241,6 +241,9 @@ void AddTrainVtm(CLI::App& app) {
   cmd->add_option("--workers", a->o.workers, "input-synthesis threads beside training (0: none)")
       ->capture_default_str();
   cmd->add_option("--seed", a->o.seed, "seed of frame draws, inputs and init")->capture_default_str();
+  cmd->add_option("--init", a->o.init_from,
+                  "start from this model folder's weights (same net; fine-tuning with a fresh "
+                  "optimizer and schedule)");
   cmd->add_option("--max-sequences", a->max_sequences, "use only the first N train sequences");
   cmd->add_option("--rotation-max-deg", a->o.input.rotation_max_deg,
                   "augmentation: rotate each input about z by U(-r, r) degrees")->capture_default_str();
@@ -413,7 +416,7 @@ void AddEvalEstimation(CLI::App& app) {
     for (const char* ext : {".md", ".json"})
       if (prefix.size() > 5 && fs::path(prefix).extension() == ext) prefix = fs::path(prefix).replace_extension("").string();
     EnsureParentDirectory(prefix);
-    const auto t0 = std::chrono::steady_clock::now();
+    Stopwatch t0;
     EstimatorOptions eo;
     eo.tracker.refine = a->refine;
     eo.tracker.restart_distance = a->restart_distance;
@@ -516,7 +519,7 @@ void AddEvalEstimation(CLI::App& app) {
       WritePng(fig, Tile(rows, true));
       j["figure"] = fig;
     }
-    j["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    j["wall_s"] = t0.Seconds();
     WriteJsonFile(prefix + ".json", j);
     // Markdown in the paper's layout
     std::string md = "# Mesh estimation (paper Tables I and II)\n\nModel `" + a->model +
@@ -588,9 +591,9 @@ Stat TimeIt(int reps, const std::function<void()>& fn) {
   std::vector<double> ms;
   fn();  // warm-up
   for (int i = 0; i < reps; ++i) {
-    auto t0 = std::chrono::steady_clock::now();
+    Stopwatch t0;
     fn();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    ms.push_back(t0.Milliseconds());
   }
   return Summarize(ms);
 }

@@ -2,13 +2,13 @@
 // `refold calibrate`, `refold bench perception` (docs/perception.md).
 
 #include <algorithm>
-#include <chrono>
 #include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <opencv2/imgproc.hpp>
 
 #include "cli/command.h"
+#include "core/clock.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/npy.h"
@@ -241,9 +241,7 @@ void AddCalibrate(CLI::App& app) {
   });
 }
 
-double Ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
+double Ms(double a, double b) { return 1000 * (b - a); }  // WallClock() readings, s
 
 // process CPU time, ms (all threads): on a shared, loaded machine wall time overstates cost
 double CpuMs() { return 1000.0 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
@@ -261,7 +259,6 @@ void AddBench(CLI::App& app) {
   cmd->add_option("--grabcut-scale", *scale, "GrabCut image scale");
   cmd->callback([=] {
     if (*reps < 1) throw std::invalid_argument("--reps must be >= 1");
-    using clk = std::chrono::steady_clock;
     Camera cam = DefaultCamera();
     // a flat cloth and a lifted corner with its gripper
     Points flat = FlatCloth();
@@ -293,16 +290,16 @@ void AddBench(CLI::App& app) {
       VoxelInput vi;
       for (int k = 0; k < *reps; ++k) {
         const double c0 = CpuMs();
-        auto t0 = clk::now();
+        const double t0 = WallClock().Now();
         cv::Mat m0 = SegmentCloth(f.color, f.depth, cam, so, cv::Mat(), c.g);
-        auto t1 = clk::now();
+        const double t1 = WallClock().Now();
         const double c1 = CpuMs();
         mask = SegmentCloth(f.color, f.depth, cam, so, cold, c.g);
-        auto t2 = clk::now();
+        const double t2 = WallClock().Now();
         pts = BackProjectMask(f.depth, mask, cam, BackProjectOptions{}, c.g);
-        auto t3 = clk::now();
+        const double t3 = WallClock().Now();
         vi = MakeVoxelInput(pts);
-        auto t4 = clk::now();
+        const double t4 = WallClock().Now();
         cpu_cold += c1 - c0;
         cpu_frame += CpuMs() - c1;
         t_cold += Ms(t0, t1);
@@ -325,14 +322,14 @@ void AddBench(CLI::App& app) {
       TrainingInputOptions to;
       const int samples = std::max(200, 50 * *reps);
       const double c0 = CpuMs();
-      auto t0 = clk::now();
+      const double t0 = WallClock().Now();
       size_t occ = 0;
       for (int k = 0; k < samples; ++k) {
         TrainingInput ti = SynthesizeTrainingInput(k % 2 ? lifted : flat,
                                                    k % 2 ? cases[1].g : cases[0].g, k, to);
         occ += ti.voxels.Occupied();
       }
-      auto t1 = clk::now();
+      const double t1 = WallClock().Now();
       const double cpu = CpuMs() - c0;
       j["training_input"] = {{"samples", samples},
                              {"cpu_ms_per_sample", cpu / samples},

@@ -1,7 +1,6 @@
 // `refold predict`, `refold eval prediction`, `refold bench predict`: the shape-transition
 // predictor's single prediction, Table III evaluation and speed (docs/predictor.md).
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +12,7 @@
 
 #include "cli/command.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/grid.h"
 #include "core/normalize.h"
@@ -60,10 +60,10 @@ void AddPredict(CLI::App& app) {
     auto motions = predict::ReadMotionsJson(a->motions).motions;
     auto predictor = predict::Predictor::Load(a->model);
     EnsureDirectory(a->out);
-    auto t0 = std::chrono::steady_clock::now();
+    Stopwatch t0;
     auto frames = predictor.PredictWorld(mesh, grasped, motions, a->settle, a->all_frames);
     double ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        t0.Milliseconds();
     const Points& final_mesh = frames.back();
     WriteGridMeshPly((fs::path(a->out) / "final.ply").string(), final_mesh);
     if (a->all_frames) {

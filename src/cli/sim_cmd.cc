@@ -1,12 +1,12 @@
 // `refold sim`: one manipulation in the cloth simulator, and `refold bench sim`.
 
-#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <iostream>
 
 #include "cli/command.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/output_set.h"
 #include "core/ply.h"
@@ -156,12 +156,12 @@ void AddSimBench(CLI::App& app) {
     for (int k = 0; k < *repeats; ++k) {
       State s = StateFromMesh(model, FlatCloth());
       Sequence seq;
-      auto t0 = std::chrono::steady_clock::now();
+      Stopwatch t0;
       double c0 = cpu_now();
       RunManipulation(model, m, RunOptions{}, &s, &seq);
       best = std::min(best, cpu_now() - c0);
       best_wall = std::min(
-          best_wall, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+          best_wall, t0.Seconds());
       frames = seq.frames() - 1;
     }
     double fps = frames / best;

@@ -19,7 +19,7 @@ void AddTrainPredictor(CLI::App& app) {
   auto* cmd = train->add_subcommand(
       "predictor", "Train the shape-transition net (encoder-LSTM-decoder) on a dataset");
   struct Args {
-    std::string preset = "compact", dataset, out;
+    std::string preset = "compact", dataset, out, schedule = "constant";
     bool resume = false;
     int max_sequences = 0, val_sequences = 0;
     predict::TrainOptions o;
@@ -41,7 +41,15 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--epochs", a->o.epochs, "maximum epochs (early stopping ends sooner)");
   cmd->add_flag("--resume", a->resume, "continue from OUT/checkpoint");
   cmd->add_option("--batch", a->o.batch, "examples per Adam step");
-  cmd->add_option("--lr", a->o.learning_rate, "Adam learning rate");
+  cmd->add_option("--lr", a->o.learning_rate, "Adam learning rate (cosine: the first step's)");
+  cmd->add_option("--schedule", a->schedule,
+                  "constant, or cosine: the rate falls from --lr to --lr-min at the last step "
+                  "of --epochs")
+      ->check(CLI::IsMember({"constant", "cosine"}))->capture_default_str();
+  cmd->add_option("--lr-min", a->o.lr_min, "the cosine's last learning rate")->capture_default_str();
+  cmd->add_option("--init", a->o.init_from,
+                  "start from this model folder's weights (same config; fine-tuning with a "
+                  "fresh Adam state and schedule)");
   cmd->add_option("--patience", a->o.patience, "epochs without validation improvement to stop");
   cmd->add_flag("--residual", a->residual,
                 "decode the change since the input shape instead of the shape (our addition)");
@@ -99,6 +107,7 @@ void AddTrainPredictor(CLI::App& app) {
       throw InputError(e.what());
     }
     a->o.max_seconds = a->max_hours * 3600.0;
+    a->o.cosine = a->schedule == "cosine";
     a->o.Validate();
     if (a->profile_steps < 0) throw InputError("--profile-steps must be >= 1");
     // bad input first, before any output

@@ -11,22 +11,19 @@ Progress::Progress(std::string label, long total, std::string unit, double log_e
       unit_(std::move(unit)),
       total_(total),
       log_every_s_(log_every_s),
-      tty_(isatty(STDERR_FILENO)),
-      start_(std::chrono::steady_clock::now()),
-      last_(start_ - std::chrono::hours(1)) {}
+      tty_(isatty(STDERR_FILENO)) {}
 
 void Progress::Update(long done, double rate_count, const std::string& extra) {
-  auto now = std::chrono::steady_clock::now();
-  double since = std::chrono::duration<double>(now - last_).count();
-  if (since < (tty_ ? 0.2 : log_every_s_)) return;
-  last_ = now;
+  const double now = started_.Seconds();
+  if (now - last_print_s_ < (tty_ ? 0.2 : log_every_s_)) return;
+  last_print_s_ = now;
   Print(done, rate_count, extra, false);
 }
 
 void Progress::Finish(const std::string& extra) { Print(total_, -1, extra, true); }
 
 void Progress::Print(long done, double rate_count, const std::string& extra, bool final) {
-  double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  double elapsed = started_.Seconds();
   double count = rate_count >= 0 ? rate_count : static_cast<double>(done);
   double rate = elapsed > 0 ? count / elapsed : 0;
   char eta[32] = "?";

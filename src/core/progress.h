@@ -2,8 +2,9 @@
 // A progress line for long jobs on stderr: done/total, rate, ETA. Redraws in place on a
 // terminal; prints a line every `log_every_s` seconds otherwise (logs stay readable).
 
-#include <chrono>
 #include <string>
+
+#include "core/clock.h"
 
 namespace refold {
 
@@ -22,7 +23,8 @@ class Progress {
   long total_;
   double log_every_s_;
   bool tty_;
-  std::chrono::steady_clock::time_point start_, last_;
+  Stopwatch started_;
+  double last_print_s_ = -3600;  ///< started_'s reading at the last line printed
 };
 
 }  // namespace refold

@@ -8,13 +8,12 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
-#include "core/stopwatch.h"
+#include "core/clock.h"
 #include "sim/run.h"
 #include "sim/step.h"
 
 namespace refold::correct {
 namespace {
-
 
 Points TensorToPoints(const torch::Tensor& t) {  // [1024, 3]
   auto c = t.to(torch::kFloat32).contiguous();
@@ -165,11 +164,12 @@ CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const P
 
 FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
                    const Points& goal, const Disturbance& disturbance,
-                   const ControllerOptions& options, Estimator* estimator, Planner* planner) {
+                   const ControllerOptions& options, Estimator* estimator, Planner* planner,
+                   const Clock& clock) {
   options.Validate();
   CheckGridMesh(start, "start mesh");
   CheckGridMesh(goal, "goal mesh");
-  const Stopwatch wall;
+  const Stopwatch wall(clock);
   Trajectory t = PlanTrajectory(m, start, options.arc);
   const int mf = t.motion_frames, total = t.TotalFrames();
   HandMotions motions = t.motions;
@@ -225,14 +225,14 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
     if (check) {
       CheckRecord c;
       c.frame = f;
-      const Stopwatch te;
+      const Stopwatch te(clock);
       estimator->Executed(r.executed);
       ShapeEstimate est = estimator->Estimate(model, s);
       c.sensor_s = est.sensor_s;
       c.estimate_s = te.Seconds() - est.sensor_s;
       c.estimate_error = est.truth_error;
       HandMotions remaining(motions.begin() + f, motions.end());
-      const Stopwatch tp;
+      const Stopwatch tp(clock);
       planner->Observe(est, r.executed);
       const CheckPrediction p =
           PredictCheck(*planner, est, remaining, goal, options.threshold, options.goal_frame);
@@ -242,7 +242,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
       c.triggered = p.triggered;
       HandMotions fresh;  // the corrected motions, when c.corrected
       if (c.triggered && options.correct) {
-        const Stopwatch tc;
+        const Stopwatch tc(clock);
         CheckCorrection cc = CorrectCheck(*planner, est, goal, remaining, mf - f, active);
         c.correction_s = tc.Seconds();
         const CorrectionSummary& cs = cc.summary;
@@ -278,7 +278,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
         pending_motions = std::move(fresh);
       }
       if (options.realtime && options.correct && f == 0 && !c.corrected) {
-        const Stopwatch tr;
+        const Stopwatch tr(clock);
         planner->Prepare(est, goal, mf - f, remaining);
         c.prepare_s = tr.Seconds();
       }

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/clock.h"
 #include "core/grid.h"
 #include "correct/optimize.h"
 #include "correct/scenario.h"
@@ -204,10 +205,13 @@ CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const P
 
 /// Runs manipulation `m` from `start` (world mesh, at rest) on `model` with the disturbance and
 /// the online cycle. `estimator` and `planner` are used for the checks (planner may be null
-/// only when checks are not wanted: then the run is open-loop).
+/// only when checks are not wanted: then the run is open-loop). The checks' times (and with
+/// `realtime`, how many frames the world runs on meanwhile) are read on `clock`: the wall
+/// clock on a robot and in the experiments, a SimulatedClock in tests.
 FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
                    const Points& goal, const Disturbance& disturbance,
-                   const ControllerOptions& options, Estimator* estimator, Planner* planner);
+                   const ControllerOptions& options, Estimator* estimator, Planner* planner,
+                   const Clock& clock = WallClock());
 
 /// `manip_frame` per disturbance for the trajectory: the disturbance of `scenario` (push frames
 /// from the plan's motion frame count). Convenience for callers that hold a scenario name.

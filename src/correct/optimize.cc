@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
-#include "core/stopwatch.h"
+#include "core/clock.h"
 
 namespace refold::correct {
 namespace {

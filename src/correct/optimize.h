@@ -22,7 +22,7 @@
 #include <string>
 
 #include "core/metrics.h"
-#include "core/stopwatch.h"
+#include "core/clock.h"
 #include "predict/predictor.h"
 
 namespace refold::correct {

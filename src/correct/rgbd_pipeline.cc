@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
-#include "core/stopwatch.h"
+#include "core/clock.h"
 #include "estimate/estimator.h"
 #include "estimate/tracker.h"
 #include "perception/camera.h"

@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
-#include "core/stopwatch.h"
+#include "core/clock.h"
 #include "sim/run.h"
 #include "sim/step.h"
 

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <condition_variable>
@@ -20,6 +19,7 @@
 #include <thread>
 
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/normalize.h"
 #include "sim/run.h"
@@ -346,7 +346,7 @@ void GenerateControl::Validate() const {
 
 GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
                          const GenerateControl& control) {
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   options.Validate();
   control.Validate();
   nlohmann::json meta = options.Meta();
@@ -403,9 +403,9 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
         idx = next_claim++;
       }
       try {
-        auto s0 = std::chrono::steady_clock::now();
+        Stopwatch s0;
         GeneratedSequence g = GenerateSequence(model, options, ids[idx]);
-        double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+        double s = s0.Seconds();
         std::lock_guard<std::mutex> lock(mu);
         sim_seconds[idx] = s;
         ready.emplace(idx, std::move(g));
@@ -478,7 +478,7 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
   writer.reset();  // an unfinished part's temporary file is removed
   if (error) std::rethrow_exception(error);
   summary.complete = FinalizeDataset(dir);
-  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  summary.wall_s = t0.Seconds();
   return summary;
 }
 

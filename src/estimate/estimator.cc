@@ -1,16 +1,14 @@
 #include "estimate/estimator.h"
 
-#include <chrono>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "nn/threading.h"
 
 namespace refold::estimate {
 namespace {
 
-double MsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
+double MsSince(const Stopwatch& t0) { return t0.Milliseconds(); }
 
 }  // namespace
 
@@ -52,10 +50,10 @@ Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
   Estimate e;
   e.occupied_voxels = voxels.Occupied();
   if (e.occupied_voxels == 0) throw InputError("voxel grid: no occupied voxel (nothing to estimate)");
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   e.net = FromCanonical(model_.Predict(voxels), heading);
   e.estimation_ms = MsSince(t0);
-  t0 = std::chrono::steady_clock::now();
+  t0 = Stopwatch();
   e.track = tracker_.Update(e.net, frame, grippers);
   e.refinement_ms = MsSince(t0);
   e.mesh = e.track.mesh_world;
@@ -64,7 +62,7 @@ Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
 
 Estimate Estimator::FromPoints(const Points& world_points, const std::vector<GripperHint>& grippers) {
   if (world_points.rows() == 0) throw InputError("point cloud: no points");
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   // InputError on NaN / infinity
   VoxelInput in = MakeVoxelInput(world_points, model_.config().canonical_heading);
   const double voxel_ms = MsSince(t0);
@@ -84,7 +82,7 @@ Estimate Estimator::FromRgbd(const cv::Mat& color, const cv::Mat& depth, const C
                              const std::vector<GripperHint>& grippers,
                              const std::vector<Eigen::Vector3d>& gripper_positions) {
   CheckRgbd(color, depth, camera);
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   cv::Mat mask = SegmentCloth(color, depth, camera, options_.segment, mask_, gripper_positions);
   Points points = BackProjectMask(depth, mask, camera, options_.back_project, gripper_positions);
   const double seg_ms = MsSince(t0);

@@ -1,13 +1,13 @@
 #include "estimate/point_fit.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <stdexcept>
 #include <utility>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/springs.h"
 #include "estimate/point_grid.h"
@@ -192,7 +192,7 @@ void CheckInput(const Points& prior, const Points& observed, const std::vector<P
 
 PointFitResult FitToPoints(const Points& prior, const Points& observed, const std::vector<Pin>& pins,
                            const SyntheticView& synthetic, const PointFitOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   options.Validate();
   CheckInput(prior, observed, pins);
   if (!synthetic) throw std::invalid_argument("FitToPoints: no synthetic view");
@@ -255,7 +255,7 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
   r.distance_after =
       Anchors(best, cloud, cloud_grid, InView(best, all, max_d), max_d2).mean_distance;
   r.mesh = std::move(best);
-  r.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  r.time_ms = t0.Milliseconds();
   return r;
 }
 

@@ -1,13 +1,13 @@
 #include "estimate/refine.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
 #include <stdexcept>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/normalize.h"
 #include "core/springs.h"
@@ -192,7 +192,7 @@ RefineLoss Refiner::ReferenceLoss(const GaussianMesh& e, const Eigen::MatrixXd& 
 }
 
 RefineSummary Refiner::Refine(const GaussianMesh& estimate, Points* mesh) const {
-  const auto start = std::chrono::steady_clock::now();
+  Stopwatch start;
   if (mesh == nullptr) throw std::invalid_argument("Refine: mesh must not be null");
   estimate.Check("refinement estimate");
   CheckGridMesh(*mesh, "refinement initial mesh");
@@ -239,7 +239,7 @@ RefineSummary Refiner::Refine(const GaussianMesh& estimate, Points* mesh) const 
   summary.final_loss = best_loss.total;
   summary.final_terms = best_loss;
   summary.time_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      start.Milliseconds();
   char buf[200];
   std::snprintf(buf, sizeof buf, "%s after %d iterations: loss %.4g -> %.4g (%.2f ms)",
                 summary.converged ? "stabilized" : "stopped at the iteration limit",

@@ -1,6 +1,5 @@
 #include "estimate/train.h"
 
-#include <chrono>
 #include <climits>
 #include <cmath>
 #include <deque>
@@ -14,7 +13,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
-#include "core/stopwatch.h"
+#include "core/clock.h"
 #include "core/symmetry.h"
 #include "data/store.h"
 #include "nn/checkpoint.h"
@@ -101,6 +100,7 @@ nlohmann::json VtmTrainOptions::ToJson() const {
             {"keep_footprint", input.keep_footprint},
             {"canonical_heading", input.canonical_heading},
             {"heading_jitter_deg", input.heading_jitter_deg}}}};
+  if (!init_from.empty()) j["init_from"] = init_from;
   // the cosine's length is the whole run: a resume must keep it
   if (schedule == LrSchedule::kCosine) j["epochs"] = epochs;
   return j;
@@ -251,6 +251,18 @@ uint64_t SampleSeed(uint64_t seed, uint64_t stream, uint64_t i) {
   return SplitMix64(SplitMix64(seed ^ (stream * 0x9E3779B97F4A7C15ull)) + i);
 }
 
+/// Loads the weights of model folder `dir` into `net` (--init): the same architecture only.
+void InitFromModel(const std::string& dir, const VtmConfig& config, VtmNet& net) {
+  const nn::ModelInfo info = nn::ReadModelInfo(dir, "vtm");
+  const VtmConfig from = VtmConfig::FromJson(info.config);
+  // the storage dtype and the preset's name do not change the net; everything else does
+  if (from.hidden != config.hidden || from.canonical_heading != config.canonical_heading) {
+    throw InputError("--init " + dir + ": its net " + from.ToJson().dump() +
+                     " is not the one being trained " + config.ToJson().dump());
+  }
+  nn::LoadWeights(dir, *net);
+}
+
 }  // namespace
 
 double ScheduledLr(const VtmTrainOptions& o, int epoch, long step, long total_steps) {
@@ -268,12 +280,16 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
   if (train.size() == 0) throw InputError("training set: no frames");
   if (val.size() == 0) throw InputError("validation set: no frames");
   nn::ApplyThreadingPolicy();
-  EnsureDirectory(out);
   const std::string ckpt = (fs::path(out) / "checkpoint").string();
   const std::string log_path = (fs::path(out) / "log.csv").string();
 
   torch::manual_seed(options.seed);
   VtmNet net(options.net);
+  // before anything is written: a resumed run's weights come from its checkpoint
+  if (!options.init_from.empty() && !nn::HasCheckpoint(ckpt)) {
+    InitFromModel(options.init_from, options.net, net);
+  }
+  EnsureDirectory(out);
   // SignSGD is stateless and done by hand (SignSgdStep); the SGD object only carries the
   // (empty) optimizer state that nn checkpoints expect.
   torch::optim::SGD placeholder(net->parameters(), torch::optim::SGDOptions(options.lr));
@@ -336,7 +352,7 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
                             ? std::min(options.epochs, state.epoch + options.stop_after_epochs)
                             : options.epochs;
   for (int epoch = state.epoch; epoch < last_epoch; ++epoch) {
-    const auto t0 = std::chrono::steady_clock::now();
+    Stopwatch t0;
     const long total_steps = batches * options.epochs;
     StepTimes times;
     double lr = 0;
@@ -397,7 +413,7 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
     val_loss /= nval;
     val_err /= nval;
     const double dt =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        t0.Seconds();
     seconds += dt;
     if (options.progress) {
       char extra[128];

@@ -92,6 +92,9 @@ struct VtmTrainOptions {
   long warmup_steps = 0;            ///< steps of linear warm-up (kCosine)
   double beta_nll = 0;              ///< beta of the beta-NLL (0: the paper's NLL), in [0, 1]
   uint64_t seed = 1;                ///< frame draws, inputs, init
+  /// A model folder whose weights the net starts from (same architecture) instead of a random
+  /// init: fine-tuning, with a fresh optimizer and schedule. Empty: random init.
+  std::string init_from;
   int workers = 1;                  ///< input-synthesis threads beside the training thread
   TrainingInputOptions input;       ///< occlusion, noise, augmentation (perception defaults)
   bool progress = true;             ///< progress line on stderr

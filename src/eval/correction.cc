@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <exception>
 #include <functional>
@@ -15,6 +14,7 @@
 #include <thread>
 
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/metrics.h"
 #include "data/store.h"
@@ -238,7 +238,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   // machine is, which realtime results depend on
   std::vector<double> frame_times;
   nlohmann::json runs = nlohmann::json::array();
-  const auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
   const int chosen = static_cast<int>(base.goal_frame());  // the frame of table4 and iou
   for (correct::Scenario sc : options.scenarios) {
     const std::string name = correct::ToString(sc);
@@ -376,7 +376,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
                             {"count", check_times.size()}};
   report["prediction_s_per_frame"] = {{"median", Num(Median(frame_times))},
                                       {"count", frame_times.size()}};
-  report["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  report["wall_s"] = t0.Seconds();
   report["runs"] = runs;
   return report;
 }

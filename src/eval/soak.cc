@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <chrono>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "correct/scenario.h"
@@ -22,7 +22,6 @@
 namespace refold::eval {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 
 // CPU seconds of the calling thread: the soak's own work, whatever else the machine runs.
 double ThreadCpuSeconds() {
@@ -198,7 +197,7 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
   ArcOptions arc;
   arc.speed = draw.speed;
   arc.height_scale = draw.arc_height;
-  const auto start = Clock::now();
+  const Stopwatch start;
   const double cpu_start = ThreadCpuSeconds();
   auto out_of_time = [&] {
     return options.cpu_seconds > 0 && ThreadCpuSeconds() - cpu_start >= options.cpu_seconds;
@@ -243,7 +242,7 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
       }
     }
   }
-  report.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  report.wall_s = start.Seconds();
   report.cpu_s = ThreadCpuSeconds() - cpu_start;
   return report;
 }

@@ -1,9 +1,9 @@
 #include "predict/bench.h"
 
 #include <algorithm>
-#include <chrono>
 #include <functional>
 
+#include "core/clock.h"
 #include "predict/predictor.h"
 
 namespace refold::predict {
@@ -14,10 +14,10 @@ BenchResult Time(const std::string& preset, const std::string& name, int frames,
   f();  // warm-up
   std::vector<double> ms;
   for (int r = 0; r < reps; ++r) {
-    auto t0 = std::chrono::steady_clock::now();
+    Stopwatch t0;
     f();
     ms.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        t0.Milliseconds());
   }
   std::sort(ms.begin(), ms.end());
   BenchResult r;

@@ -1,9 +1,9 @@
 #include "predict/evaluate.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
+#include "core/clock.h"
 #include "core/error.h"
 
 namespace refold::predict {
@@ -72,10 +72,10 @@ HorizonStats EvaluateHorizon(const Predictor& predictor,
       shape.slice(2, 0, 3).copy_(RotateZ(shape.slice(2, 0, 3), rotate_angle));
       motions = RotateZ(motions.reshape({1, h, 2, 3}), rotate_angle).reshape({1, h, 6});
     }
-    auto t0 = std::chrono::steady_clock::now();
+    Stopwatch t0;
     auto pred = predictor.Final(shape, motions);  // [1, 1024, 3]
     times.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        t0.Milliseconds());
     auto p = pred[0].to(torch::kFloat32);
     if (rotate_angle != 0.0) p = RotateZ(p, -rotate_angle);
     errors.push_back(MeanDistanceSide(p, truth));

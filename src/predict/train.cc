@@ -1,13 +1,13 @@
 #include "predict/train.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -31,6 +31,7 @@ void TrainOptions::Validate() const {
   if (bucket < 0) fail("bucket must be >= 0");
   if (val_starts < 1) fail("val_starts must be >= 1");
   if (!(max_seconds >= 0)) fail("max_seconds must be >= 0");
+  if (!(lr_min >= 0) || !(lr_min <= learning_rate)) fail("lr_min must be in [0, learning_rate]");
   if (!(reconstruction_weight >= 0)) fail("reconstruction_weight must be >= 0");
 }
 
@@ -62,17 +63,16 @@ double ValidationLoss(Predictor& predictor, const std::vector<ManipulationExampl
 }
 
 namespace {
-double Since(std::chrono::steady_clock::time_point* t) {
-  auto now = std::chrono::steady_clock::now();
-  double d = std::chrono::duration<double>(now - *t).count();
-  *t = now;
+double Since(Stopwatch* t) {
+  const double d = t->Seconds();
+  *t = Stopwatch();
   return d;
 }
 }  // namespace
 
 torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng,
                                PhaseTimes* times) {
-  auto clock = std::chrono::steady_clock::now();
+  Stopwatch clock;
   ShapeNetImpl::Canonical in = net->ToCanonical(batch.shape, batch.motions);
   ShapeNetImpl::Encoding enc = net->EncodeMaps(in.shape);
   if (times) times->encoder += Since(&clock);
@@ -112,6 +112,14 @@ void CheckTrainSetup(const PredictorConfig& config, const TrainOptions& options)
   }
   if (config.vertex_decoder() && config.residual) {
     throw InputError("--residual: the vertex decoder always outputs s_i plus a change");
+  }
+  if (!options.init_from.empty()) {
+    const nn::ModelInfo info = nn::ReadModelInfo(options.init_from, "predictor");
+    const PredictorConfig from = PredictorConfig::FromJson(info.config);
+    if (from.ToJson() != config.ToJson()) {
+      throw InputError("--init " + options.init_from + ": its net " + from.ToJson().dump() +
+                       " is not the one being trained " + config.ToJson().dump());
+    }
   }
 }
 
@@ -220,7 +228,7 @@ TrainingProfile ProfileTraining(const PredictorConfig& config,
             : static_cast<int>((train.size() + options.batch - 1) / options.batch);
     EpochPlan plan = PlanEpoch(train, options, per_epoch, &rng);
     for (int s = 0; s < per_epoch && done < steps; ++s, ++done) {
-      auto clock = std::chrono::steady_clock::now();
+      Stopwatch clock;
       Batch bt = PlannedBatch(plan, s, &rng, options);
       prof.batch += Since(&clock);
       const double lengths = bt.mask.sum().item<double>();
@@ -234,7 +242,7 @@ TrainingProfile ProfileTraining(const PredictorConfig& config,
         loss = SampledFramesMse(net, bt, options.loss_frames, &rng, &t);
       } else {
         // every frame: the forward by parts
-        auto c = std::chrono::steady_clock::now();
+        Stopwatch c;
         ShapeNetImpl::Canonical in = net->ToCanonical(bt.shape, bt.motions);
         ShapeNetImpl::Encoding enc = net->EncodeMaps(in.shape);
         t.encoder += Since(&c);
@@ -252,7 +260,7 @@ TrainingProfile ProfileTraining(const PredictorConfig& config,
       }
       prof.encoder += t.encoder;
       prof.lstm += t.lstm;
-      clock = std::chrono::steady_clock::now();
+      clock = Stopwatch();
       prof.decoder += t.decoder;
       loss.backward();
       prof.backward += Since(&clock);
@@ -268,6 +276,33 @@ TrainingProfile ProfileTraining(const PredictorConfig& config,
   prof.mean_window = windows > 0 ? real / windows : 0.0;
   return prof;
 }
+
+namespace {
+
+/// Loads model folder `dir`'s weights into `predictor` (--init; CheckTrainSetup has checked
+/// that its config is the one being trained).
+void InitFromModel(const std::string& dir, Predictor& predictor) {
+  Predictor from = Predictor::Load(dir);
+  torch::NoGradGuard no_grad;
+  auto src = from.net()->named_parameters();
+  for (auto& p : predictor.net()->named_parameters()) p.value().copy_(src[p.key()]);
+  auto src_buffers = from.net()->named_buffers();
+  for (auto& b : predictor.net()->named_buffers()) b.value().copy_(src_buffers[b.key()]);
+}
+
+double CosineLr(const TrainOptions& o, long step, int steps_per_epoch) {
+  const double x = std::min(1.0, static_cast<double>(step) /
+                                     std::max<long>(1, static_cast<long>(o.epochs) * steps_per_epoch - 1));
+  return o.lr_min + 0.5 * (o.learning_rate - o.lr_min) * (1 + std::cos(M_PI * x));
+}
+
+void SetLearningRate(torch::optim::Adam* adam, double lr) {
+  for (auto& group : adam->param_groups()) {
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+  }
+}
+
+}  // namespace
 
 void CheckTrainOutput(const std::string& out_dir, bool resume) {
   const std::string ckpt = (fs::path(out_dir) / "checkpoint").string();
@@ -290,12 +325,15 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   if (train.empty()) throw InputError("training set is empty");
   if (val.empty()) throw InputError("validation set is empty");
   CheckTrainSetup(config, options);
-  EnsureDirectory(out_dir);
   const std::string ckpt = (fs::path(out_dir) / "checkpoint").string();
-  auto t0 = std::chrono::steady_clock::now();
+  Stopwatch t0;
 
   torch::manual_seed(options.seed);
   Predictor predictor(config);
+  CheckTrainOutput(out_dir, resume);
+  // before anything is written: a resumed run's weights come from its checkpoint
+  if (!resume && !options.init_from.empty()) InitFromModel(options.init_from, predictor);
+  EnsureDirectory(out_dir);
   auto& net = predictor.net();
   net->train();
   torch::optim::Adam adam(net->parameters(),
@@ -303,19 +341,16 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   nn::TrainState state;
   state.stopping.patience = options.patience;
   state.stopping.min_delta = options.min_delta;
-  CheckTrainOutput(out_dir, resume);
   if (resume) {
     state = nn::LoadCheckpoint(ckpt, *net, adam);
     state.stopping.patience = options.patience;  // options may change on resume
     state.stopping.min_delta = options.min_delta;
     // and so may the step size (a lower --lr on resume is a fine-tuning phase); the
     // optimizer archive carries the old one
-    for (auto& group : adam.param_groups()) {
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(options.learning_rate);
-    }
+    SetLearningRate(&adam, options.learning_rate);
   }
   nn::CsvLog log((fs::path(out_dir) / "train_log.csv").string(),
-                 {"epoch", "step", "train_loss", "val_loss", "best_val_loss", "seconds"});
+                 {"epoch", "step", "train_loss", "val_loss", "best_val_loss", "seconds", "lr"});
 
   const int steps = options.steps_per_epoch > 0
                         ? options.steps_per_epoch
@@ -333,6 +368,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
     double loss_sum = 0;
     for (int s = 0; s < steps; ++s) {
       Batch bt = PlannedBatch(plan, s, &rng, options);
+      if (options.cosine) SetLearningRate(&adam, CosineLr(options, state.step, steps));
       adam.zero_grad();
       auto loss = options.loss_frames > 0
                       ? SampledFramesMse(net, bt, options.loss_frames, &rng)
@@ -364,7 +400,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
                                      options.batch);
     state.epoch = epoch + 1;
     bool best = state.stopping.Update(val_loss, state.epoch);
-    double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double secs = t0.Seconds();
     if (options.progress) {
       char extra[128];
       std::snprintf(extra, sizeof extra, "train %.5f val %.5f%s", last_train, val_loss,
@@ -372,7 +408,8 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
       bar.Finish(extra);
     }
     log.Row({static_cast<double>(state.epoch), static_cast<double>(state.step), last_train,
-             val_loss, state.stopping.best, secs});
+             val_loss, state.stopping.best, secs,
+             static_cast<torch::optim::AdamOptions&>(adam.param_groups()[0].options()).lr()});
     if (best) {
       nn::ModelInfo info;
       info.dataset_id = dataset_id;
@@ -388,6 +425,9 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
                        {"val_examples", val.size()},
                        {"batch", options.batch},
                        {"learning_rate", options.learning_rate},
+                       {"schedule", options.cosine ? "cosine" : "constant"},
+                       {"lr_min", options.lr_min},
+                       {"init_from", options.init_from},
                        {"rotate", options.rotate},
                        {"max_frames", options.max_frames},
                        {"loss_frames", options.loss_frames},
@@ -413,7 +453,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   summary.best_val_loss = state.stopping.best;
   summary.best_epoch = state.stopping.best_epoch;
   summary.final_train_loss = last_train;
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  summary.seconds = t0.Seconds();
   summary.seconds_per_epoch = epochs_this_run ? summary.seconds / epochs_this_run : 0;
   return summary;
 }

@@ -17,7 +17,14 @@ namespace refold::predict {
 struct TrainOptions {
   int epochs = 200;            ///< upper bound on epochs (early stopping usually ends sooner)
   int batch = 16;              ///< examples per Adam step
-  double learning_rate = 1e-3; ///< Adam step size
+  double learning_rate = 1e-3; ///< Adam step size (with `cosine`: at the first step)
+  /// The step size falls along a cosine from learning_rate at step 0 to lr_min at the last step
+  /// of `epochs` (a resumed run keeps the curve). false: constant.
+  bool cosine = false;
+  double lr_min = 1e-5;        ///< the cosine's last step size
+  /// A model folder whose weights the net starts from (the same config) instead of a random
+  /// init: fine-tuning, with a fresh Adam state, step count and schedule. Empty: random init.
+  std::string init_from;
   double grad_clip = 1.0;      ///< max gradient norm (0: off); keeps the LSTM stable
   int patience = 8;            ///< validation evaluations without improvement before stopping
   double min_delta = 1e-3;     ///< relative validation improvement that resets patience
@@ -80,7 +87,8 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
 void CheckTrainOutput(const std::string& out_dir, bool resume);
 
 /// Throws InputError when `options` ask for what `config` cannot train: a reconstruction loss
-/// on a residual net (checked by TrainPredictor too; commands call it before loading data).
+/// on a residual net, an `init_from` model of another config (checked by TrainPredictor too;
+/// commands call it before loading data).
 void CheckTrainSetup(const PredictorConfig& config, const TrainOptions& options);
 
 /// Seconds per part over `steps` training steps of a fresh `config` net (the schedule of

@@ -1,10 +1,10 @@
 #include "sim/run.h"
 
-#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "sim/step.h"
 
@@ -54,7 +54,7 @@ void RunOptions::Validate() const {
 RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOptions& options,
                           State* state, Sequence* seq) {
   options.Validate();
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch start;
   if (state->holding(0) || state->holding(1)) {
     throw std::invalid_argument("RunManipulation: the start state must not hold any vertex");
   }
@@ -100,7 +100,7 @@ RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOp
     for (int h = 0; h < 2; ++h) Release(state, h);
   }
   r.overstretched = r.max_strain > options.max_strain;
-  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.wall_s = start.Seconds();
   std::ostringstream msg;
   msg << m.ToString() << ": " << t.motion_frames << " motion + " << t.settle_frames
       << " settle frames, max gripper strain " << r.max_strain;

@@ -59,6 +59,26 @@ sys.exit(0 if c['hidden'] == [12, 8] and c['preset'] == 'custom' else 1)" \
     && [ "$(cut -d, -f1-7 "$tmp/whole/log.csv")" = "$(cut -d, -f1-7 "$tmp/killed/log.csv")" ] \
     && pass "train vtm killed (${killed}) and resumed equals an uninterrupted run" \
     || fail "train vtm killed (${killed}) and resumed equals an uninterrupted run"
+  # --init: with a step too small to move them, the weights of $tmp/whole validate as they did
+  # there (to the float16 storage), unlike the same run from a random init
+  for init in init random; do
+    "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/$init" --epochs 1 --lr 1e-12 \
+        --lr-min 0 --samples-per-epoch 8 --val-samples 8 --batch 8 --workers 0 --quiet \
+        $([ $init = init ] && echo --init "$tmp/whole") >/dev/null 2>&1
+  done
+  python3 -c "
+import csv, sys
+rows = lambda p: list(csv.DictReader(open(p)))
+trained = min(float(r['val_mu_error']) for r in rows('$tmp/whole/log.csv'))  # the saved epoch's
+init = float(rows('$tmp/init/log.csv')[-1]['val_mu_error'])
+random = float(rows('$tmp/random/log.csv')[-1]['val_mu_error'])
+sys.exit(0 if abs(init - trained) < 0.01 * trained and abs(random - trained) > 0.05 * trained else 1)" \
+      && grep -q '"init_from"' "$tmp/init/model.json" \
+      && pass "train vtm --init starts from the model's weights" \
+      || fail "train vtm --init starts from the model's weights"
+  expect_error "train vtm --init of another net" "is not the one being trained" "$refold" train vtm \
+      --preset tiny --dataset "$tmp/ds" --out "$tmp/init-other" --init "$tmp/custom" --epochs 1 --quiet
+  [ ! -e "$tmp/init-other" ] && pass "a refused --init writes nothing" || fail "a refused --init writes nothing"
   "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/paper-recipe" --paper-recipe --epochs 1 \
       --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet >/dev/null 2>&1 \
       && grep -q '"optimizer": "signsgd"' "$tmp/paper-recipe/model.json" \

@@ -27,6 +27,33 @@ cmp -s "$tmp/whole/model.pt" "$tmp/killed/model.pt" \
   && [ "$(cut -d, -f1-5 "$tmp/whole/train_log.csv")" = "$(cut -d, -f1-5 "$tmp/killed/train_log.csv")" ] \
   && pass "train predictor killed ($killed) and resumed equals an uninterrupted run" \
   || fail "train predictor killed ($killed) and resumed equals an uninterrupted run"
+# --init: with a step too small to move them, the weights of $tmp/whole validate as they did there
+"$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/init" --init "$tmp/whole" \
+  --epochs 1 --batch 2 --max-frames 20 --steps-per-epoch 1 --lr 1e-12 --lr-min 0 >/dev/null 2>&1
+python3 -c "
+import csv, sys
+best = float(list(csv.DictReader(open('$tmp/whole/train_log.csv')))[-1]['best_val_loss'])
+init = float(list(csv.DictReader(open('$tmp/init/train_log.csv')))[-1]['val_loss'])
+sys.exit(0 if abs(init - best) < 1e-6 * best else 1)" \
+  && pass "train predictor --init starts from the model's weights" \
+  || fail "train predictor --init starts from the model's weights"
+# --schedule cosine: the logged rate (each epoch's last step's) follows
+# lr_min + (lr - lr_min) (1 + cos(pi step / (steps - 1))) / 2 over the 6 steps of --epochs 2
+"$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/cosine" --epochs 2 --batch 2 \
+  --max-frames 20 --steps-per-epoch 3 --patience 100 --schedule cosine --lr 1e-3 --lr-min 1e-5 \
+  >/dev/null 2>&1
+python3 -c "
+import csv, math, sys
+lrs = [float(r['lr']) for r in csv.DictReader(open('$tmp/cosine/train_log.csv'))]
+want = [1e-5 + (1e-3 - 1e-5) * (1 + math.cos(math.pi * s / 5)) / 2 for s in (2, 5)]
+sys.exit(0 if len(lrs) == 2 and all(abs(a - b) < 1e-9 for a, b in zip(lrs, want)) else 1)" \
+  && pass "train predictor --schedule cosine" || fail "train predictor --schedule cosine"
+expect_error "train predictor --init of another config" "is not the one being trained" \
+  "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/init-other" \
+  --init "$tmp/whole" --residual --epochs 1
+[ ! -e "$tmp/init-other" ] && pass "a refused --init writes nothing" || fail "a refused --init writes nothing"
+expect_error "train predictor --lr-min above --lr" "--lr-min must be in" \
+  "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/lrmin" --lr 1e-4 --lr-min 1e-3
 "$refold" train predictor --preset tiny --dataset "$tmp/ds" --out "$tmp/model_flags" --epochs 1 \
   --batch 2 --max-frames 20 --canonical --cumulative --residual >/dev/null 2>"$tmp/flags.err" \
   && grep -q '"canonical_heading": true' "$tmp/model_flags/model.json" \

@@ -3,10 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
-#include <thread>
 
 #include "core/metrics.h"
 #include "sim/run.h"
@@ -16,23 +14,23 @@ namespace {
 
 // Predicts goal + offset with a scripted NormalizedMse per check; Correct records its calls and
 // adds `shift` (world m per frame, hand 0, y) to every row it is given (settle rows included,
-// which the controller must zero again).
+// which the controller must zero again). Its work takes time only on its simulated clock
+// (durations in powers of two of a second, so that sums of them are exact).
 class FakePlanner : public Planner {
  public:
   std::vector<double> errors;
   std::vector<int> corrected_at, free_frames;
   double shift = 0.0005;
-  double sleep_s = 0;          // how long a correction takes
-  double predict_sleep_s = 0;  // how long a prediction takes
+  SimulatedClock clock;  // the clock RunFold reads (pass it)
+  double correct_s = 0;  // how long a correction takes
+  double predict_s = 0;  // how long a prediction takes
   bool skip = false;  // decline every correction (CorrectionSummary::skipped)
   Points goal;
 
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override {
     const double e = calls_ < static_cast<int>(errors.size()) ? errors[calls_] : 0.0;
     ++calls_;
-    if (predict_sleep_s > 0) {
-      std::this_thread::sleep_for(std::chrono::duration<double>(predict_sleep_s));
-    }
+    clock.Advance(predict_s);
     Points p = goal;
     p.array() += static_cast<float>(std::sqrt(e) / kNormScale);
     return p;
@@ -41,7 +39,7 @@ class FakePlanner : public Planner {
                             HandMotions* motions) override {
     corrected_at.push_back(frame_of_call_.empty() ? -1 : 0);
     free_frames.push_back(free);
-    if (sleep_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(sleep_s));
+    clock.Advance(correct_s);
     // a skipping fake still scribbles, to show the controller ignores its motions
     for (auto& row : *motions) row[0].y() += shift;
     CorrectionSummary s;
@@ -76,7 +74,7 @@ TEST(Controller, TriggerFiresExactlyWhenThePredictedErrorExceedsTheThreshold) {
   SimEstimator est;
   ControllerOptions o;
   o.goal_frame = GoalFrame::kWorld;  // the fake's offsets count whole only there
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
   ASSERT_GE(r.checks.size(), 2u);
   std::vector<int> want_free;
   for (size_t k = 0; k < r.checks.size(); ++k) {
@@ -105,7 +103,7 @@ TEST(Controller, InTheClothFrameOnlyTheShapeTriggers) {
   SimEstimator est;
   ControllerOptions o;
   o.goal_frame = GoalFrame::kCloth;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
   ASSERT_GE(r.checks.size(), 2u);
   EXPECT_NEAR(r.checks[0].predicted_mse, 0.002, 1e-6);
   EXPECT_FALSE(r.checks[0].triggered);  // 0.006 in the world frame would have fired
@@ -121,7 +119,7 @@ TEST(Controller, WithoutCorrectionItOnlyWatches) {
   SimEstimator est;
   ControllerOptions o;
   o.correct = false;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
   EXPECT_TRUE(r.checks[0].triggered);
   EXPECT_FALSE(r.checks[0].corrected);
   EXPECT_TRUE(planner.free_frames.empty());
@@ -150,7 +148,7 @@ TEST(Controller, AuditSimulatesTheOldAndTheNewRest) {
   SimEstimator est;
   ControllerOptions o;
   o.audit = true;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
   FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
   ASSERT_GE(r.checks.size(), 2u);
   EXPECT_LT(r.checks[0].audit_error_old, 0);  // no correction, no audit
@@ -170,7 +168,7 @@ TEST(Controller, CorrectedMotionsRunAndSettleFramesStayZero) {
   planner.errors = {0.01};  // one correction at frame 0
   SimEstimator est;
   ControllerOptions o;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
   FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
   ASSERT_EQ(r.executed.size(), open.executed.size());
   for (int f = 0; f < r.total_frames; ++f) {
@@ -189,12 +187,12 @@ TEST(Controller, ASkippedCorrectionLeavesThePlanAndCountsAsNone) {
   FakePlanner planner;
   planner.goal = s.goal;
   planner.skip = true;
-  planner.sleep_s = 0.05;  // would delay a realtime correction by 2 frames
+  planner.correct_s = 0.0625;  // would delay a realtime correction by 2 frames of 0.04 s
   planner.errors = {0.01, 0.01};
   SimEstimator est;
   ControllerOptions o;
   o.realtime = true;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
   FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
   ASSERT_GE(r.checks.size(), 2u);
   for (int k = 0; k < 2; ++k) {
@@ -217,20 +215,20 @@ FoldResult RealtimeCorrectionAtTen(const Scene& s, FakePlanner* planner, Estimat
   planner->errors = {0.0, 0.01};
   ControllerOptions o;
   o.realtime = true;
-  return RunFold(s.model, s.start, kShort, s.goal, {}, o, est, planner);
+  return RunFold(s.model, s.start, kShort, s.goal, {}, o, est, planner, planner->clock);
 }
 
 TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewReleasePoint) {
   Scene s;
   FakePlanner planner;
-  planner.sleep_s = 0.1;  // 2.5 frames of 0.04 s -> 3 late frames
+  planner.correct_s = 0.125;  // 3.125 frames of 0.04 s -> 4 late frames
   SimEstimator est;
   FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
   FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, {}, nullptr, nullptr);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
   const int late = r.checks[1].late_frames;
-  EXPECT_GE(late, 3);
+  EXPECT_EQ(late, 4);
   for (int f = 0; f < 10 + late; ++f) EXPECT_EQ(r.executed[f][0], open.executed[f][0]) << f;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum_open = Eigen::Vector3d::Zero();
   for (int f = 0; f < r.motion_frames; ++f) {
@@ -254,8 +252,8 @@ TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
   FakePlanner corrects;
   corrects.goal = s.goal;
   corrects.errors = {0.01};
-  corrects.sleep_s = 0.1;  // would be 3 late frames later on
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &corrects);
+  corrects.correct_s = 0.125;  // would be 4 late frames later on
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &corrects, corrects.clock);
   ASSERT_TRUE(r.checks[0].corrected);
   EXPECT_EQ(r.checks[0].late_frames, 0);
   EXPECT_TRUE(corrects.prepared_free_frames.empty());
@@ -263,14 +261,14 @@ TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
   FakePlanner calm;
   calm.goal = s.goal;
   calm.errors = {0.0};
-  r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &calm);
+  r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &calm, calm.clock);
   ASSERT_FALSE(r.checks[0].triggered);
   EXPECT_EQ(calm.prepared_free_frames, std::vector<int>{r.motion_frames});
 
   FakePlanner waits;
   waits.goal = s.goal;
   o.realtime = false;
-  RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &waits);
+  RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &waits, waits.clock);
   EXPECT_TRUE(waits.prepared_free_frames.empty());
 }
 
@@ -279,14 +277,14 @@ TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
 TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   Scene s;
   FakePlanner planner;
-  planner.predict_sleep_s = 0.1;  // 2.5 frames of 0.04 s; the correction itself is instant
+  planner.predict_s = 0.125;  // 3.125 frames of 0.04 s; the correction itself is instant
   SimEstimator est;
   FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
-  EXPECT_GE(r.checks[1].predict_s, 0.1);
-  EXPECT_LT(r.checks[1].correction_s, 0.04);
-  EXPECT_GE(r.checks[1].late_frames, 3);
+  EXPECT_EQ(r.checks[1].predict_s, 0.125);
+  EXPECT_EQ(r.checks[1].correction_s, 0.0);
+  EXPECT_EQ(r.checks[1].late_frames, 4);
 }
 
 const Manipulation kLongerDrag = Manipulation::Parse("1 1 nan nan -0.5 0");
@@ -296,9 +294,9 @@ const Manipulation kLongerDrag = Manipulation::Parse("1 1 nan nan -0.5 0");
 FoldResult HalfSecondChecks(const Scene& s, const ControllerOptions& o) {
   FakePlanner planner;
   planner.goal = s.goal;
-  planner.predict_sleep_s = 0.5;
+  planner.predict_s = 0.5;
   SimEstimator est;
-  return RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &planner);
+  return RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &planner, planner.clock);
 }
 
 // A realtime check takes the robot's computer for its whole wall time, whether it corrects or
@@ -312,7 +310,7 @@ TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
   EXPECT_EQ(r.checks[0].busy_frames, 0);  // the robot waits for the first one
   EXPECT_EQ(r.checks[1].frame, 10);
   for (size_t k = 1; k + 1 < r.checks.size(); ++k) {
-    EXPECT_GE(r.checks[k].busy_frames, 13) << k;
+    EXPECT_EQ(r.checks[k].busy_frames, 13) << k;
     EXPECT_EQ(r.checks[k + 1].frame - r.checks[k].frame, r.checks[k].busy_frames) << k;
   }
   // the world waiting: every check_interval frames
@@ -320,7 +318,7 @@ TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
   waits.goal = s.goal;
   SimEstimator est;
   o.realtime = false;
-  r = RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &waits);
+  r = RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &waits, waits.clock);
   for (size_t k = 0; k < r.checks.size(); ++k) {
     EXPECT_EQ(r.checks[k].frame, 10 * static_cast<int>(k));
     EXPECT_EQ(r.checks[k].busy_frames, 0);
@@ -338,9 +336,8 @@ TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
   ASSERT_GE(r.checks.size(), 3u);
   for (size_t k = 1; k + 1 < r.checks.size(); ++k) {
     const CheckRecord& c = r.checks[k];
-    const double t = c.estimate_s + c.predict_s + c.correction_s;
-    EXPECT_GE(t, 0.5) << k;
-    EXPECT_EQ(c.busy_frames, static_cast<int>(std::ceil(t / 2 / o.arc.frame_time))) << k;
+    EXPECT_EQ(c.estimate_s + c.predict_s + c.correction_s, 0.5) << k;
+    EXPECT_EQ(c.busy_frames, 7) << k;  // ceil(0.25 s / 0.04 s)
     EXPECT_EQ(r.checks[k + 1].frame - c.frame, std::max(10, c.busy_frames)) << k;
   }
   o.realtime_speedup = 0;
@@ -352,22 +349,26 @@ TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
 TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
   class SlowCamera : public SimEstimator {
    public:
+    explicit SlowCamera(SimulatedClock* clock) : clock_(clock) {}
     ShapeEstimate Estimate(const Model& model, const State& state) override {
-      std::this_thread::sleep_for(std::chrono::duration<double>(0.2));  // "rendering"
+      clock_->Advance(0.25);  // "rendering"
       ShapeEstimate e = SimEstimator::Estimate(model, state);
-      e.sensor_s = 0.2;
+      e.sensor_s = 0.25;
       return e;
     }
+
+   private:
+    SimulatedClock* clock_;
   };
   Scene s;
   FakePlanner planner;
-  SlowCamera est;
+  SlowCamera est(&planner.clock);
   FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
-  EXPECT_EQ(r.checks[1].sensor_s, 0.2);
-  EXPECT_LT(r.checks[1].estimate_s, 0.1);
-  EXPECT_LE(r.checks[1].late_frames, 2);  // 0.2 s would be 5 frames
+  EXPECT_EQ(r.checks[1].sensor_s, 0.25);
+  EXPECT_EQ(r.checks[1].estimate_s, 0.0);
+  EXPECT_EQ(r.checks[1].late_frames, 0);  // 0.25 s would be 7 frames
 }
 
 TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {

@@ -3,11 +3,11 @@
 // openblas_set_num_threads choices. Usage: nn_threading_probe [reps]
 #include <torch/torch.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 
+#include "core/clock.h"
 #include "nn/threading.h"
 
 namespace {
@@ -16,10 +16,9 @@ double TimeMs(const std::function<void()>& f, int reps) {
   f();  // warm-up
   double best = 1e30;
   for (int r = 0; r < reps; ++r) {
-    auto t0 = std::chrono::steady_clock::now();
+    const refold::Stopwatch t0;
     f();
-    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                    .count();
+    double ms = t0.Milliseconds();
     best = std::min(best, ms);
   }
   return best;
