@@ -11,7 +11,8 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/ply.h"
-#include "correct/fold.h"
+#include "eval/fold.h"
+#include "eval/fold_pictures.h"
 #include "eval/correction.h"
 #include "nn/threading.h"
 #include "render/render.h"
@@ -24,13 +25,13 @@ struct CommonArgs {
   PipelineArgs pipe;
   std::string scenario = "none", material = "default";
   std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
-  std::string models = correct::DefaultModelsDir();
+  std::string models = eval::DefaultModelsDir();
   bool realtime = false, calibrate = false, reference = false, audit = false;
   bool mid_course = false, oracle = false, skip_stalled = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
-  double fit_accept_ratio = correct::FoldOptions{}.fit_accept_ratio;
+  double fit_accept_ratio = eval::FoldOptions{}.fit_accept_ratio;
   double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
   int rollout_threads = correct::OptimizerOptions{}.rollout_threads;
@@ -122,8 +123,8 @@ void Resolve(const CLI::App& cmd, CommonArgs* a) {
   if (a->oracle && !Given(cmd, "--identify-friction")) a->pipe.chosen.identify_friction = false;
 }
 
-correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
-  correct::FoldOptions o;
+eval::FoldOptions MakeFoldOptions(const CommonArgs& a) {
+  eval::FoldOptions o;
   ApplyPipeline(a.pipe.chosen, &o);
   o.scenario = correct::ParseScenario(a.scenario);
   o.material = Material::Named(a.material);
@@ -133,7 +134,7 @@ correct::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.controller.realtime_speedup = a.realtime_speedup;
   o.controller.audit = a.audit;
   o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
-  o.calibration = correct::CalibrationFromFlags(a.calibrate, a.reference);
+  o.calibration = eval::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.cem_sigma_mid = a.cem_mid_sigma;
@@ -205,38 +206,38 @@ void AddFold(CLI::App& app) {
     if (a->correct != "on" && a->correct != "off") {
       throw InputError("--correct must be on or off, got '" + a->correct + "'");
     }
-    correct::FoldOptions o = MakeFoldOptions(*a);
+    eval::FoldOptions o = MakeFoldOptions(*a);
     const Points goal = ReadGridMeshPly(a->goal);
     const Manipulation m = Manipulation::Parse(a->manipulation);
     Points start = a->from.empty() ? FlatCloth() : ReadGridMeshPly(a->from);
     CheckGridMesh(start, a->from.empty() ? "flat cloth" : a->from);
     EnsureDirectory(a->out);
     nn::ApplyThreadingPolicy();
-    correct::Models models =
-        correct::Models::Load(a->models, o.estimate == correct::EstimateKind::kRgbd);
+    eval::Models models =
+        eval::Models::Load(a->models, o.estimate == eval::EstimateKind::kRgbd);
     const bool on = a->correct == "on";
-    correct::FoldOptions main = o, other = o;
+    eval::FoldOptions main = o, other = o;
     main.controller.correct = on;
     other.controller.correct = !on;
-    correct::FoldResult r = correct::Fold(models, start, m, goal, main);
-    correct::FoldResult cmp = correct::Fold(models, start, m, goal, other);
+    correct::FoldResult r = eval::Fold(models, start, m, goal, main);
+    correct::FoldResult cmp = eval::Fold(models, start, m, goal, other);
     WriteGridMeshPly((fs::path(a->out) / "outcome.ply").string(), r.outcome);
-    nlohmann::json log = correct::FoldLog(r, goal, main);
+    nlohmann::json log = eval::FoldLog(r, goal, main);
     log["pipeline"] = a->pipe.pipeline;
     log["goal"] = a->goal;
     log["manipulation"] = m.ToString();
-    nlohmann::json c = correct::FoldLog(cmp, goal, other);
+    nlohmann::json c = eval::FoldLog(cmp, goal, other);
     log["comparison"] = c;
     WriteJsonFile((fs::path(a->out) / "log.json").string(), log);
     const correct::FoldResult& with = on ? r : cmp;
     const correct::FoldResult& without = on ? cmp : r;
-    cv::Mat plot = correct::PlotErrors(
-        {correct::SeriesOf(with, "with correction", cv::Scalar(200, 80, 0), false),
-         correct::SeriesOf(without, "without correction", cv::Scalar(0, 0, 200), true)},
+    cv::Mat plot = eval::PlotErrors(
+        {eval::SeriesOf(with, "with correction", cv::Scalar(200, 80, 0), false),
+         eval::SeriesOf(without, "without correction", cv::Scalar(0, 0, 200), true)},
         o.controller.threshold, "scenario " + a->scenario + ", estimate " + a->pipe.chosen.estimate);
     WritePng((fs::path(a->out) / "errors.png").string(), plot);
     WritePng((fs::path(a->out) / "filmstrip.png").string(),
-             correct::Filmstrip(r, goal, 6,
+             eval::Filmstrip(r, goal, 6,
                                 std::string("correction ") + a->correct + ": outcome error " +
                                     std::to_string(log["outcome_error"].get<double>()) +
                                     " cloth lengths, IoU " +
@@ -341,8 +342,8 @@ void AddEvalCorrection(CLI::App& app) {
     EnsureParentDirectory(a->out);
     if (!a->logs.empty()) EnsureDirectory(a->logs);
     nn::ApplyThreadingPolicy();
-    correct::Models models =
-        correct::Models::Load(a->models, o.fold.estimate == correct::EstimateKind::kRgbd);
+    eval::Models models =
+        eval::Models::Load(a->models, o.fold.estimate == eval::EstimateKind::kRgbd);
     nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
     std::string command = "refold eval correction --models " + a->models + " --dataset " +
                           a->dataset + " --out " + a->out + SelectionOptions(a->count, a->sequences) +

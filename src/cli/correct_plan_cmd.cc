@@ -16,7 +16,7 @@
 #include "core/ply.h"
 #include "core/clock.h"
 #include "correct/controller.h"
-#include "correct/fold.h"
+#include "eval/fold.h"
 #include "correct/scenario.h"
 #include "correct/sim_planner.h"
 #include "nn/threading.h"
@@ -52,7 +52,7 @@ void AddCorrect(CLI::App& app) {
       "outcome of the remaining motions, compare it with the goal, write corrected motions when "
       "the trigger fires");
   struct Args {
-    std::string mesh, start, grasp, motions, goal, out, models = correct::DefaultModelsDir();
+    std::string mesh, start, grasp, motions, goal, out, models = eval::DefaultModelsDir();
     PipelineArgs pipe;
     std::string material = "default";
     std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
@@ -95,12 +95,12 @@ void AddCorrect(CLI::App& app) {
   cmd->callback([a, cmd] {
     // inputs first, models last: bad input fails fast
     ResolvePipeline(*cmd, &a->pipe);
-    correct::FoldOptions o;
+    eval::FoldOptions o;
     ApplyPipeline(a->pipe.chosen, &o);
     o.material = Material::Named(a->material);
     o.SetGoalFrame(ParseGoalFrame(a->goal_frame));
     o.Validate();
-    const bool sim = o.planner == correct::PlannerKind::kSim;
+    const bool sim = o.planner == eval::PlannerKind::kSim;
     if (a->pipe.chosen.one_step && !sim) throw InputError("--one-step needs --planner sim");
     if (cmd->count("--material") > 0 && !sim) throw InputError("--material needs --planner sim");
     if (cmd->count("--optimizer") > 0 && sim) {
@@ -135,13 +135,13 @@ void AddCorrect(CLI::App& app) {
     EnsureDirectory(a->out);
     nn::ApplyThreadingPolicy();
 
-    correct::Models models;
+    eval::Models models;
     std::unique_ptr<correct::Planner> planner;
     if (sim) {
       planner = std::make_unique<correct::SimPlanner>(
           correct::ScenarioModel(correct::Scenario::kNone, o.material), o.optimizer, settle);
     } else {
-      models = correct::Models::Load(a->models, false);
+      models = eval::Models::Load(a->models, false);
       planner = std::make_unique<correct::NetPlanner>(models.predictor.get(), o.optimizer);
     }
     planner->Begin(start, goal);
@@ -152,7 +152,7 @@ void AddCorrect(CLI::App& app) {
     nlohmann::json d;
     d["pipeline"] = a->pipe.pipeline;
     d["planner"] = a->pipe.chosen.planner;
-    if (o.planner == correct::PlannerKind::kNet) d["optimizer"] = a->pipe.chosen.optimizer;
+    if (o.planner == eval::PlannerKind::kNet) d["optimizer"] = a->pipe.chosen.optimizer;
     d["one_step"] = o.optimizer.one_step;
     d["goal_frame"] = a->goal_frame;
     d["threshold"] = o.controller.threshold;

@@ -20,7 +20,8 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/ply.h"
-#include "correct/fold.h"
+#include "eval/fold.h"
+#include "eval/fold_pictures.h"
 #include "nn/threading.h"
 #include "render/render.h"
 
@@ -43,28 +44,28 @@ std::string Number(double x) {
 // One fold of the demo: its label in the report, its options and what it gave.
 struct DemoRun {
   std::string label;
-  correct::FoldOptions options;
+  eval::FoldOptions options;
   correct::FoldResult result;
   nlohmann::json log;
   cv::Scalar color;  ///< its curve in the Fig. 7 plot (the first two runs)
   bool dashed = false;
 };
 
-std::string EstimateWords(correct::EstimateKind k) {
+std::string EstimateWords(eval::EstimateKind k) {
   switch (k) {
-    case correct::EstimateKind::kRgbd:
+    case eval::EstimateKind::kRgbd:
       return "rendered RGBD -> GrabCut segmentation -> points -> voxels -> VtM + refinement with "
              "the tracker";
-    case correct::EstimateKind::kRgbdModel:
+    case eval::EstimateKind::kRgbdModel:
       return "rendered RGBD -> GrabCut segmentation -> points; the robot's simulator replays its "
              "motions and is fitted to the points";
-    case correct::EstimateKind::kSim: return "the simulator's mesh";
+    case eval::EstimateKind::kSim: return "the simulator's mesh";
   }
   return "";
 }
 
-std::string PlannerWords(const correct::FoldOptions& o) {
-  if (o.planner == correct::PlannerKind::kSim) {
+std::string PlannerWords(const eval::FoldOptions& o) {
+  if (o.planner == eval::PlannerKind::kSim) {
     return "the robot's simulator, friction identified online, one Gauss-Newton step per "
            "correction";
   }
@@ -96,7 +97,7 @@ void AddDemo(CLI::App& app) {
               "trajectory correction, and once through the paper's pipeline; writes a report");
   struct Args {
     PipelineArgs pipe;
-    std::string models = correct::DefaultModelsDir(), out = "demo";
+    std::string models = eval::DefaultModelsDir(), out = "demo";
     std::string manipulation = "1 1 nan nan -1.6 -0.4", scenario = "push";
     bool calibrate = false, reference = false, skip_paper = false;
   };
@@ -120,10 +121,10 @@ void AddDemo(CLI::App& app) {
   cmd->callback([a, cmd]() {
     Stopwatch t0;
     ResolvePipeline(*cmd, &a->pipe);
-    correct::FoldOptions o;
+    eval::FoldOptions o;
     ApplyPipeline(a->pipe.chosen, &o);
     o.scenario = correct::ParseScenario(a->scenario);
-    o.calibration = correct::CalibrationFromFlags(a->calibrate, a->reference);
+    o.calibration = eval::CalibrationFromFlags(a->calibrate, a->reference);
     o.Validate();
     const double threshold = o.controller.threshold;
     const std::string estimate = a->pipe.chosen.estimate;
@@ -134,16 +135,16 @@ void AddDemo(CLI::App& app) {
     runs[0].options.controller.correct = true;
     runs[1].options.controller.correct = false;
     if (!a->skip_paper) {
-      correct::FoldOptions paper;
+      eval::FoldOptions paper;
       ApplyPipeline(PipelineNamed("paper"), &paper);
       paper.scenario = o.scenario;
       runs.push_back({"paper's pipeline, with correction", paper, {}, {}, {}, false});
     }
     bool need_vtm = false;
-    for (const auto& r : runs) need_vtm |= r.options.estimate == correct::EstimateKind::kRgbd;
+    for (const auto& r : runs) need_vtm |= r.options.estimate == eval::EstimateKind::kRgbd;
     EnsureDirectory(a->out);
     nn::ApplyThreadingPolicy();
-    correct::Models models = correct::Models::Load(a->models, need_vtm);
+    eval::Models models = eval::Models::Load(a->models, need_vtm);
     const Points start = FlatCloth();
     // the goal: the same fold, undisturbed, open loop
     Model plain = BuildModel(o.material);
@@ -152,8 +153,8 @@ void AddDemo(CLI::App& app) {
     std::cerr << "demo: goal simulated\n";
     for (auto& r : runs) {
       std::cerr << "demo: folding, " << r.label << "...\n";
-      r.result = correct::Fold(models, start, m, goal, r.options);
-      r.log = correct::FoldLog(r.result, goal, r.options);
+      r.result = eval::Fold(models, start, m, goal, r.options);
+      r.log = eval::FoldLog(r.result, goal, r.options);
     }
     const fs::path out(a->out);
     WriteGridMeshPly((out / "goal.ply").string(), goal);
@@ -167,17 +168,17 @@ void AddDemo(CLI::App& app) {
     WriteJsonFile((out / "log.json").string(), log);
     // Fig. 7 compares the two runs of one configuration (the paper's row has its own trigger
     // and a scale of its own)
-    std::vector<correct::ErrorSeries> series;
+    std::vector<eval::ErrorSeries> series;
     for (size_t k = 0; k < 2; ++k) {
-      series.push_back(correct::SeriesOf(runs[k].result, runs[k].label, runs[k].color, runs[k].dashed));
+      series.push_back(eval::SeriesOf(runs[k].result, runs[k].label, runs[k].color, runs[k].dashed));
     }
     WritePng((out / "errors.png").string(),
-             correct::PlotErrors(series, o.controller.threshold,
+             eval::PlotErrors(series, o.controller.threshold,
                                  "scenario " + a->scenario + ", estimate " + estimate));
     WritePng((out / "filmstrip_with.png").string(),
-             correct::Filmstrip(runs[0].result, goal, 5, "with correction"));
+             eval::Filmstrip(runs[0].result, goal, 5, "with correction"));
     WritePng((out / "filmstrip_without.png").string(),
-             correct::Filmstrip(runs[1].result, goal, 5, "without correction"));
+             eval::Filmstrip(runs[1].result, goal, 5, "without correction"));
     std::vector<Points> shown = {goal};
     for (const auto& r : runs) shown.push_back(r.result.outcome);
     RenderOptions rop = FrameAll(shown);
@@ -230,7 +231,7 @@ void AddDemo(CLI::App& app) {
                              "); planner: " + PlannerWords(o) + "; trigger MSE > " +
                              Number(threshold);
     const std::string papers =
-        runs.size() > 2 ? "estimate rgbd (" + EstimateWords(correct::EstimateKind::kRgbd) +
+        runs.size() > 2 ? "estimate rgbd (" + EstimateWords(eval::EstimateKind::kRgbd) +
                               "); planner: " + PlannerWords(runs[2].options) +
                               "; trigger MSE > " + Number(runs[2].options.controller.threshold) +
                               ". The compact nets are far less accurate than the paper's "

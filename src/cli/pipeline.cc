@@ -66,9 +66,9 @@ void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a) {
   if (!Given(cmd, "--threshold")) c.threshold = p.threshold;
 }
 
-void ApplyPipeline(const Pipeline& p, correct::FoldOptions* o) {
-  if (!p.estimate.empty()) o->estimate = correct::ParseEstimateKind(p.estimate);
-  o->planner = correct::ParsePlannerKind(p.planner);
+void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o) {
+  if (!p.estimate.empty()) o->estimate = eval::ParseEstimateKind(p.estimate);
+  o->planner = eval::ParsePlannerKind(p.planner);
   o->optimizer.method = correct::ParseMethod(p.optimizer);
   o->identify_friction = p.identify_friction;
   o->optimizer.one_step = p.one_step;

@@ -7,7 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "correct/fold.h"
+#include "eval/fold.h"
 
 namespace refold::cli {
 
@@ -42,7 +42,7 @@ void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope);
 void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a);
 
 /// Sets the estimate, planner, optimizer, friction identification, one-step and trigger of `o`.
-void ApplyPipeline(const Pipeline& p, correct::FoldOptions* o);
+void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o);
 
 /// The command-line text that selects `a`: " --pipeline paper" for the paper's, then each
 /// choice that differs from the pipeline's.

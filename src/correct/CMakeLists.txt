@@ -1,9 +1,9 @@
 # module correct: trajectory optimization through the predictor, the online
 # estimation-prediction-correction controller, the disturbance scenarios (docs/correction.md)
 add_library(refold_correct scenario.cc optimize.cc controller.cc rgbd_estimator.cc tracking_estimator.cc
-            rgbd_pipeline.cc fold.cc calibration.cc sim_planner.cc paths.cc)
+            rgbd_pipeline.cc calibration.cc sim_planner.cc)
 target_link_libraries(refold_correct PUBLIC refold_predict refold_estimate refold_sim
-                      refold_perception refold_render refold_manip refold_core)
+                      refold_perception refold_manip refold_core)
 refold_use_torch_pch(refold_correct)
 
 refold_add_test(correct_test
@@ -11,6 +11,3 @@ refold_add_test(correct_test
           test/sim_planner_test.cc test/tracking_estimator_test.cc
   LIBS refold_correct)
 refold_use_torch_pch(correct_test)
-# paths.cc knows where the source tree (and its committed models/) is; it includes no torch
-set_source_files_properties(paths.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON
-  COMPILE_DEFINITIONS "REFOLD_SOURCE_ROOT=\"${PROJECT_SOURCE_DIR}\"")

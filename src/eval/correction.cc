@@ -60,7 +60,7 @@ std::string CalibrationNote(const nlohmann::json& settings) {
 }
 
 // Simulator settings of the dataset, so the undisturbed scenario matches its physics.
-void ApplyDatasetSettings(const nlohmann::json& meta, correct::FoldOptions* fold) {
+void ApplyDatasetSettings(const nlohmann::json& meta, FoldOptions* fold) {
   if (meta.contains("material") && meta["material"].is_string()) {
     fold->material = Material::Named(meta["material"].get<std::string>());
   }
@@ -114,12 +114,12 @@ struct RunOutcome {
   nlohmann::json by_frame;
 };
 
-RunOutcome RunOne(const correct::Models& models, const TestManipulation& t,
-                  const correct::FoldOptions& fo) {
+RunOutcome RunOne(const Models& models, const TestManipulation& t,
+                  const FoldOptions& fo) {
   RunOutcome o;
-  o.result = correct::Fold(models, t.start, t.m, t.goal, fo);
+  o.result = Fold(models, t.start, t.m, t.goal, fo);
   for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
-    const correct::OutcomeScore s = correct::ScoreOutcome(o.result.outcome, t.goal, f);
+    const OutcomeScore s = ScoreOutcome(o.result.outcome, t.goal, f);
     o.error[static_cast<int>(f)] = s.error;
     o.iou[static_cast<int>(f)] = s.iou;
     o.by_frame[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
@@ -154,7 +154,7 @@ void ParallelFor(int n, int jobs, const std::function<void(int)>& run) {
 
 }  // namespace
 
-nlohmann::json RunCorrectionEval(const correct::Models& models, const std::string& dataset_dir,
+nlohmann::json RunCorrectionEval(const Models& models, const std::string& dataset_dir,
                                  const CorrectionEvalOptions& options) {
   options.Validate();
   Dataset ds(dataset_dir);
@@ -171,7 +171,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
   } else if (static_cast<int>(ids.size()) > options.count) {
     ids.resize(options.count);
   }
-  correct::FoldOptions base = options.fold;
+  FoldOptions base = options.fold;
   ApplyDatasetSettings(ds.meta(), &base);
   // read here, on one thread: the runs below may run in parallel
   std::vector<TestManipulation> tests;
@@ -209,8 +209,8 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       {"realtime_speedup", base.controller.realtime_speedup},
       {"optimizer", correct::ToString(base.optimizer.method)},
       {"calibration", correct::ToString(base.calibration)},
-      {"planner", correct::ToString(base.planner)},
-      {"estimate", correct::ToString(base.estimate)},
+      {"planner", ToString(base.planner)},
+      {"estimate", ToString(base.estimate)},
       {"identify_friction", base.identify_friction},
       {"mid_course", base.mid_course},
       {"oracle", base.oracle},
@@ -265,7 +265,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
     std::mutex log_mu;
     ParallelFor(static_cast<int>(todo.size()), options.jobs, [&](int k) {
       const auto [i, with] = todo[k];
-      correct::FoldOptions fo = base;
+      FoldOptions fo = base;
       fo.scenario = sc;
       fo.controller.correct = with == 1;
       outcomes[k] = RunOne(models, tests[i], fo);
@@ -273,7 +273,7 @@ nlohmann::json RunCorrectionEval(const correct::Models& models, const std::strin
       if (!options.logs_dir.empty()) {
         AtomicWriteString(options.logs_dir + "/" + name + "-" + std::to_string(tests[i].id) +
                               "-" + (with ? "with" : "without") + ".json",
-                          correct::FoldLog(r, tests[i].goal, fo).dump(1) + "\n");
+                          FoldLog(r, tests[i].goal, fo).dump(1) + "\n");
       }
       if (options.progress) {
         std::lock_guard<std::mutex> lock(log_mu);

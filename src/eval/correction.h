@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "correct/fold.h"
+#include "eval/fold.h"
 #include "correct/scenario.h"
 
 namespace refold::eval {
@@ -25,7 +25,7 @@ struct CorrectionEvalOptions {
   correct::Perturbation perturbation;
   /// which runs per manipulation: [0] without correction, [1] with (`--correct off|on|both`)
   std::array<bool, 2> runs = {true, true};
-  correct::FoldOptions fold;          ///< controller / optimizer / scenario settings (not the scenario)
+  FoldOptions fold;                   ///< controller / optimizer / scenario settings (not the scenario)
   bool progress = true;               ///< one line per run on stderr
   /// Runs at once, one thread each (the report is the same for any number).
   int jobs = 1;
@@ -40,7 +40,7 @@ struct CorrectionEvalOptions {
 /// the fold options' goal frame, by_goal_frame.<world|cloth>.<scenario> (the same runs scored in
 /// each frame), correction_time_s.{median,max,count} over every correction of the
 /// with-correction runs, the settings and every run.
-nlohmann::json RunCorrectionEval(const correct::Models& models, const std::string& dataset_dir,
+nlohmann::json RunCorrectionEval(const Models& models, const std::string& dataset_dir,
                                  const CorrectionEvalOptions& options);
 
 /// Writes PREFIX.json and PREFIX.md (the table, the targets, the settings, `command`).

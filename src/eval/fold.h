@@ -1,11 +1,11 @@
 #pragma once
 // One fold end to end, as `refold fold`, `refold eval correction` and `refold demo` run it:
-// models from a MODELS_DIR, the scenario's simulator model and disturbance, the estimator of
-// choice, the controller, and the outputs (log JSON, the Fig. 7 plot, a filmstrip).
+// models from a MODELS_DIR, the scenario's simulator model and disturbance (the world), the
+// estimator and planner of choice, the controller of correct/, and the run's log JSON
+// (its pictures: fold_pictures.h).
 
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
 #include <string>
 
 #include "correct/calibration.h"
@@ -15,7 +15,7 @@
 #include "estimate/vtm.h"
 #include "predict/predictor.h"
 
-namespace refold::correct {
+namespace refold::eval {
 
 /// MODELS_DIR/predictor and (when `need_vtm`) MODELS_DIR/vtm. Throws InputError naming the
 /// missing folder and the command that makes it.
@@ -29,31 +29,31 @@ struct Models {
 std::string DefaultModelsDir();
 
 /// kSim: the simulator's own mesh; kRgbd: perception + VtM + tracker (the paper's path);
-/// kRgbdModel: perception + the robot's simulator fitted to the points (tracking_estimator.h).
+/// kRgbdModel: perception + the robot's simulator fitted to the points (correct/tracking_estimator.h).
 enum class EstimateKind { kSim, kRgbd, kRgbdModel };
 /// The predictor and optimizer of the checks: the learned predictor (NetPlanner, the paper) or
-/// the robot's own simulator (SimPlanner, a baseline; sim_planner.h).
+/// the robot's own simulator (SimPlanner, a baseline; correct/sim_planner.h).
 enum class PlannerKind { kNet, kSim };
 /// "net" or "sim"; InputError otherwise.
 PlannerKind ParsePlannerKind(const std::string& name);
 std::string ToString(PlannerKind k);
 /// The calibration the CLI flags `--calibrate` and `--reference` ask for (at most one is set).
-Calibration CalibrationFromFlags(bool calibrate, bool reference);
+correct::Calibration CalibrationFromFlags(bool calibrate, bool reference);
 /// "sim", "rgbd" or "rgbd-model"; InputError otherwise.
 EstimateKind ParseEstimateKind(const std::string& name);
 std::string ToString(EstimateKind k);
 
 struct FoldOptions {
-  Scenario scenario = Scenario::kNone;
-  ScenarioOptions scenario_options;
+  correct::Scenario scenario = correct::Scenario::kNone;
+  correct::ScenarioOptions scenario_options;
   EstimateKind estimate = EstimateKind::kSim;
   PlannerKind planner = PlannerKind::kNet;
-  ControllerOptions controller;
-  OptimizerOptions optimizer;
-  Calibration calibration = Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
-  /// SimPlanner identifies the cloth-table friction online (sim_planner.h); needs kSim.
+  correct::ControllerOptions controller;
+  correct::OptimizerOptions optimizer;
+  correct::Calibration calibration = correct::Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
+  /// SimPlanner identifies the cloth-table friction online (correct/sim_planner.h); needs kSim.
   bool identify_friction = false;
-  /// SimPlanner's corrections also shape the path mid-course (sim_planner.h); needs kSim.
+  /// SimPlanner's corrections also shape the path mid-course (correct/sim_planner.h); needs kSim.
   bool mid_course = false;
   /// SimPlanner's model is the world's: the scenario's friction and table motion, known in
   /// advance (a diagnostic upper bound, no robot's knowledge); needs kSim, excludes
@@ -88,7 +88,7 @@ struct FoldOptions {
 };
 
 /// Runs manipulation `m` from `start` towards `goal`.
-FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
+correct::FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& options);
 
 /// The outcome error (cloth lengths, labels kept) and XY-projection IoU of `outcome` against
@@ -100,21 +100,6 @@ OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame f
 
 /// The log of one run: outcome_error and iou in the options' goal frame (and both frames under
 /// `world` and `cloth`), the checks, correction times.
-nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& options);
+nlohmann::json FoldLog(const correct::FoldResult& r, const Points& goal, const FoldOptions& options);
 
-/// One curve of the Fig. 7 plot: NormalizedMse(prediction, goal) at each check.
-struct ErrorSeries {
-  std::string label;
-  cv::Scalar color;
-  bool dashed = false;
-  std::vector<std::pair<int, double>> points;  ///< (frame, predicted MSE)
-};
-ErrorSeries SeriesOf(const FoldResult& r, const std::string& label, const cv::Scalar& color,
-                     bool dashed);
-/// Line plot (OpenCV) of the series against the manipulation frame, with the trigger threshold.
-cv::Mat PlotErrors(const std::vector<ErrorSeries>& series, double threshold,
-                   const std::string& title);
-/// Top-down/lateral panels of up to `count` snapshots of `r` and the goal, tiled in a row.
-cv::Mat Filmstrip(const FoldResult& r, const Points& goal, int count, const std::string& title);
-
-}  // namespace refold::correct
+}  // namespace refold::eval
