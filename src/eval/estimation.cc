@@ -1,0 +1,307 @@
+#include "eval/estimation.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "core/atomic_file.h"
+#include "core/clock.h"
+#include "core/error.h"
+#include "core/metrics.h"
+#include "core/progress.h"
+#include "core/rng.h"
+#include "core/stats.h"
+#include "data/store.h"
+#include "estimate/heading_sweep.h"
+#include "estimate/train.h"
+#include "nn/checkpoint.h"
+#include "perception/image_io.h"
+#include "perception/training_input.h"
+#include "render/render.h"
+
+namespace refold::eval {
+namespace fs = std::filesystem;
+using estimate::DatasetFrames;
+using estimate::Estimate;
+using estimate::Estimator;
+using estimate::TruthFrame;
+
+namespace {
+
+// The occupied voxel centres of a grid (turned by `heading`), in the world frame.
+Points VoxelCentresWorld(const VoxelGrid& g, const NormFrame& frame,
+                         const CanonicalHeading& heading = {}) {
+  std::vector<Eigen::Vector3f> pts;
+  for (int x = 0; x < kVoxels; ++x)
+    for (int y = 0; y < kVoxels; ++y)
+      for (int z = 0; z < kVoxels; ++z) {
+        if (!g.at(x, y, z)) continue;
+        const float zb = (z + 0.5f) / kVoxels;
+        pts.emplace_back(-1.0f + (x + 0.5f) * 2.0f / kVoxels, -1.0f + (y + 0.5f) * 2.0f / kVoxels,
+                         std::atanh(zb) / 3.0f);
+      }
+  Points p(static_cast<int>(pts.size()), 3);
+  for (size_t i = 0; i < pts.size(); ++i) p.row(i) = pts[i].transpose();
+  return frame.ToWorld(heading.Undo(p));
+}
+
+struct SetResult {
+  std::vector<double> mu, refined, est_ms, ref_ms;
+  std::vector<double> flat, mean_shape;  ///< the baselines' errors
+};
+
+// The training set's mean shape, normalized (each frame centred on its XY box, the dataset's
+// own labeling), from `count` frames spread over the split.
+Points MeanShape(const DatasetFrames& frames, long count) {
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(kVertices, 3);
+  const long n = std::min(count, frames.size());
+  for (long k = 0; k < n; ++k) {
+    const Points m = frames.Get(k * frames.size() / n).mesh;
+    sum += VtmFrame(m).ToNormalized(m).cast<double>();
+  }
+  return (sum / std::max<long>(n, 1)).cast<float>();
+}
+
+struct Example {
+  Points truth, voxels, mu, refined;
+  std::string label;
+};
+
+// Runs the tracker through the frames (in sequence order) and collects errors and times.
+// The baselines: "the flat cloth" (the flat cloth centred on the input's frame) and "the mean
+// shape" (`mean_shape`, normalized, in the input's frame); each scored like the net's mu.
+void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name,
+            const Points& mean_shape, SetResult* all, SetResult* first,
+            std::vector<Example>* examples, int want_examples) {
+  const TrainingInputOptions in = EvaluationInputOptions(est);
+  Progress progress("eval estimation: " + name, frames.size(), "frames");
+  int prev_seq = -1;
+  const long n = frames.size();
+  for (long i = 0; i < n; ++i) {
+    TruthFrame t = frames.Get(i);
+    if (t.sequence != prev_seq) est.Reset();
+    prev_seq = t.sequence;
+    const uint64_t seed = SplitMix64((static_cast<uint64_t>(t.sequence) << 32) ^ t.frame);
+    TrainingInput input = SynthesizeTrainingInput(t.mesh, t.grippers, seed, in);
+    if (input.voxels.Occupied() == 0) continue;
+    Estimate e = est.FromVoxels(input.voxels, input.frame, {}, input.heading);
+    const double mu_err = MinSymmetryVertexError(t.mesh, e.MuWorld());
+    const double r_err = MinSymmetryVertexError(t.mesh, e.mesh);
+    const double flat_err =
+        MinSymmetryVertexError(t.mesh, input.frame.ToWorld(FlatCloth() * static_cast<float>(kNormScale)));
+    const double mean_err = MinSymmetryVertexError(t.mesh, input.frame.ToWorld(mean_shape));
+    for (SetResult* s : {all, t.first_step ? first : nullptr}) {
+      if (!s) continue;
+      s->mu.push_back(mu_err);
+      s->flat.push_back(flat_err);
+      s->mean_shape.push_back(mean_err);
+      s->refined.push_back(r_err);
+      s->est_ms.push_back(e.estimation_ms);
+      s->ref_ms.push_back(e.refinement_ms);
+    }
+    if (examples && want_examples > 0 && static_cast<int>(examples->size()) < want_examples &&
+        i == (2 * static_cast<long>(examples->size()) + 1) * n / (2 * want_examples)) {
+      examples->push_back({t.mesh, VoxelCentresWorld(input.voxels, input.frame, input.heading), e.MuWorld(),
+                           e.mesh,
+                           "sequence " + std::to_string(t.sequence) + ", frame " +
+                               std::to_string(t.frame)});
+    }
+    if (i % 20 == 0 || i + 1 == n) progress.Update(i + 1, i + 1);
+  }
+  progress.Finish();
+}
+
+std::string Cell(const Summary& s, int digits = 4) {
+  if (s.n == 0) return "n/a";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.*f(%.*f)/%.*f", digits, s.mean, digits, s.std, digits, s.median);
+  return buf;
+}
+
+}  // namespace
+
+void EstimationEvalOptions::Validate() const {
+  if (every < 1) throw InputError("--every must be >= 1");
+  if (sequences < 1) throw InputError("--sequences must be >= 1");
+  if (examples < 0) throw InputError("--examples must be >= 0");
+  estimator.tracker.Validate();
+}
+
+EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
+  o.Validate();
+  const Stopwatch t0;
+  Estimator est = Estimator::Load(o.model, o.estimator);
+  auto ds = std::make_shared<const Dataset>(o.dataset);
+  std::map<std::string, SetResult> r;  // "<set>.<split>"
+  std::vector<Example> examples;
+  const Points mean_shape = MeanShape(DatasetFrames(ds, "train"), 2000);
+  Points folded_example;  // the end of the first test sequence's first manipulation
+  for (const std::string split : {"test", "train"}) {
+    DatasetFrames frames(ds, split, false, o.every, o.sequences);
+    if (frames.size() == 0) throw InputError(o.dataset + ": the " + split + " split has no frames");
+    RunSet(est, frames, split, mean_shape, &r["main." + split], &r["first_step." + split],
+           split == "test" ? &examples : nullptr, o.examples);
+    if (split == "test") {
+      DatasetFrames first(ds, "test", true, 1, 1);
+      folded_example = first.Get(first.size() - 1).mesh;
+    }
+  }
+  std::vector<std::string> material_names;
+  for (const std::string& dir : o.materials) {
+    auto m = std::make_shared<const Dataset>(dir);
+    std::string name = m->meta().value("material", fs::path(dir).filename().string());
+    DatasetFrames frames(m, "test", false, o.every, o.sequences);
+    if (frames.size() == 0) throw InputError(dir + ": the test split has no frames");
+    RunSet(est, frames, name, mean_shape, &r[name + ".test"], nullptr, nullptr, 0);
+    material_names.push_back(name);
+  }
+  EstimationReport report;
+  nlohmann::json& j = report.json;
+  j["model"] = o.model;
+  j["dataset"] = o.dataset;
+  j["every"] = o.every;
+  j["sequences_per_split"] = o.sequences;
+  j["model_info"] = nn::ReadModelInfo(o.model, "vtm").config;
+  j["units"] = {{"error", "cloth side lengths (min over the 8 labelings)"}, {"time", "ms"}};
+  std::vector<std::string> sets = {"main", "first_step", "tshirt", "sweater", "swimsuit"};
+  for (const auto& m : material_names)
+    if (std::find(sets.begin(), sets.end(), m) == sets.end()) sets.push_back(m);
+  for (const std::string& set : sets) {
+    for (const std::string kind : {"mu", "refined"}) {
+      for (const std::string split : {"test", "train"}) {
+        auto it = r.find(set + "." + split);
+        if (it == r.end()) continue;
+        j["table1"][set][kind][split] = ToJson(Summarize(kind == "mu" ? it->second.mu : it->second.refined));
+      }
+    }
+  }
+  for (const std::string& set : sets) {
+    for (const std::string split : {"test", "train"}) {
+      auto it = r.find(set + "." + split);
+      if (it == r.end()) continue;
+      j["table1"][set]["flat_cloth"][split] = ToJson(Summarize(it->second.flat));
+      j["table1"][set]["mean_shape"][split] = ToJson(Summarize(it->second.mean_shape));
+    }
+  }
+  // the seam sweep: the flat cloth and a fold turned through a quarter turn
+  std::string sweep_md;
+  for (const auto& [label, shape] : {std::pair<std::string, Points>{"flat", FlatCloth()},
+                                     std::pair<std::string, Points>{"folded", folded_example}}) {
+    auto sweep = HeadingSweep(est, shape, 5);
+    nlohmann::json rows = nlohmann::json::array();
+    sweep_md += "| " + label + " |";
+    for (const auto& p : sweep) {
+      rows.push_back({{"turn_deg", p.turn_deg}, {"mu_error", p.mu_error},
+                      {"mu_radius", p.mu_radius}, {"truth_radius", p.truth_radius}});
+      char cell[32];
+      std::snprintf(cell, sizeof cell, " %.3f |", p.mu_error);
+      sweep_md += cell;
+    }
+    char worst[32];
+    std::snprintf(worst, sizeof worst, " %.2f |\n", WorstOverMedian(sweep));
+    sweep_md += worst;
+    j["heading_sweep"][label] = {{"turns", rows}, {"worst_over_median", WorstOverMedian(sweep)}};
+  }
+  for (const std::string set : {"main", "first_step"}) {
+    const SetResult& s = r["main" == set ? "main.test" : "first_step.test"];
+    j["table2"][set]["estimation_ms"] = ToJson(Summarize(s.est_ms));
+    j["table2"][set]["refinement_ms"] = ToJson(Summarize(s.ref_ms));
+  }
+  j["frames"] = {{"test", r["main.test"].mu.size()}, {"train", r["main.train"].mu.size()},
+                 {"first_step_test", r["first_step.test"].mu.size()}};
+  // Fig. 6
+  if (!examples.empty()) {
+    std::vector<cv::Mat> rows;
+    for (const Example& ex : examples) {
+      RenderOptions ro;
+      ro.panel_size = 200;
+      ro.fixed_centre = true;
+      ro.centre = ex.truth.leftCols<2>().colwise().mean().cast<double>().transpose();
+      auto panel = [&](const cv::Mat& m, const std::string& c) { return Caption(m, c); };
+      rows.push_back(Caption(Tile({panel(RenderMeshPanels(ex.truth, ro), "ground truth"),
+                                   panel(RenderPointPanels(ex.voxels, ro), "voxel input"),
+                                   panel(RenderMeshPanels(ex.mu, ro), "estimate (mu)"),
+                                   panel(RenderMeshPanels(ex.refined, ro), "refined")}),
+                             ex.label));
+    }
+    report.figure = Tile(rows, true);
+  }
+  j["wall_s"] = t0.Seconds();
+  // Markdown in the paper's layout
+  std::string& md = report.markdown;
+  md = "# Mesh estimation (paper Tables I and II)\n\nModel `" + o.model +
+                   "`, dataset `" + o.dataset + "`, " + std::to_string(o.sequences) +
+                   " sequences per split, every " + std::to_string(o.every) +
+                   (o.every == 1 ? "st" : "th") + " frame (" +
+                   std::to_string(r["main.test"].mu.size()) + " test / " +
+                   std::to_string(r["main.train"].mu.size()) + " train frames).\n\n";
+  md += "## Table I: mesh estimation accuracy\n\nError unit: length of the side of the cloth "
+        "(min over the 8 labelings). mu: mu-component of the net's estimate. R: refined.\n\n";
+  md += "| Set | Type | Test mean (st.dev.) / median | Train mean (st.dev.) / median |\n|---|---|---|---|\n";
+  auto row = [&](const std::string& set, const std::string& label) {
+    for (const std::string kind : {"mu", "refined"}) {
+      auto get = [&](const std::string& split) {
+        auto it = r.find(set + "." + split);
+        if (it == r.end()) return Summary{};
+        return Summarize(kind == "mu" ? it->second.mu : it->second.refined);
+      };
+      md += "| " + (kind == "mu" ? label : std::string("")) + " | " + (kind == "mu" ? "mu" : "R") +
+            " | " + Cell(get("test")) + " | " + Cell(get("train")) + " |\n";
+    }
+  };
+  row("main", "Main set");
+  row("first_step", "First step");
+  for (const auto& s : sets)
+    if (s != "main" && s != "first_step") row(s, s);
+  md += "\nBaselines (no net): *flat* answers the flat cloth centred on the input, *mean* the "
+        "training set's mean shape (2000 frames); a net that does not beat them by far has "
+        "not learned.\n\n| Set | Baseline | Test mean (st.dev.) / median | Train mean "
+        "(st.dev.) / median |\n|---|---|---|---|\n";
+  for (const auto& set : sets) {
+    for (const std::string kind : {"flat", "mean"}) {
+      auto get = [&](const std::string& split) {
+        auto it = r.find(set + "." + split);
+        if (it == r.end()) return Summary{};
+        return Summarize(kind == "flat" ? it->second.flat : it->second.mean_shape);
+      };
+      if (r.find(set + ".test") == r.end()) continue;
+      md += "| " + set + " | " + kind + " | " + Cell(get("test")) + " | " + Cell(get("train")) + " |\n";
+    }
+  }
+  md += "\n## Seam sweep\n\nThe shape turned about its centroid by 0, 5, ..., 85 degrees, each "
+        "estimated on its own (mu, cloth lengths); last column: the worst turn over the "
+        "median (a net without a labeling seam stays under 2).\n\n| shape |";
+  for (int deg = 0; deg < 90; deg += 5) md += " " + std::to_string(deg) + "° |";
+  md += " worst / median |\n|---|";
+  for (int deg = 0; deg <= 90; deg += 5) md += "---|";
+  md += "\n" + sweep_md;
+  md += "\n## Table II: estimation and refinement time\n\nmean (st.dev.) / median, ms, this "
+        "machine, batch 1, one thread. Estimation = voxels to mu, sigma (VtM forward); "
+        "refinement = alignment + sign descent.\n\n| Time cost | Main set | First step |\n|---|---|---|\n";
+  for (const std::string kind : {"estimation_ms", "refinement_ms"}) {
+    auto st = [&](const std::string& set) {
+      const SetResult& s = r[set];
+      return Summarize(kind == "estimation_ms" ? s.est_ms : s.ref_ms);
+    };
+    md += std::string("| ") + (kind == "estimation_ms" ? "Estimation" : "Refinement") + " | " +
+          Cell(st("main.test"), 2) + " | " + Cell(st("first_step.test"), 2) + " |\n";
+  }
+  return report;
+}
+
+void WriteEstimationReport(EstimationReport* report, const std::string& prefix) {
+  EnsureParentDirectory(prefix);
+  if (!report->figure.empty()) {
+    const std::string fig = prefix + "-fig6.png";
+    WritePng(fig, report->figure);
+    report->json["figure"] = fig;
+    report->markdown += "\n## Fig. 6 style examples\n\n![examples](" +
+                        fs::path(fig).filename().string() + ")\n";
+  }
+  AtomicWriteString(prefix + ".json", report->json.dump(2) + "\n");
+  AtomicWriteString(prefix + ".md", report->markdown);
+}
+
+}  // namespace refold::eval
