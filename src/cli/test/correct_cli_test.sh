@@ -1,259 +1,167 @@
 #!/usr/bin/env bash
-# CLI tests of `refold fold`, `refold eval correction` and `refold demo`: bad input exits 2 with
-# one clear line; with the committed models (models/predictor) a short fold writes its outputs.
+# CLI tests of `refold correct` (one check of the online cycle on a given shape, for a robot's
+# own loop): bad input exits 2 with one clear line; with the simulator planner, a goal the plan
+# reaches is left alone and a goal it misses gets motions that reach it; no flags is the best
+# pipeline, --pipeline paper the paper's.
 source "$(dirname "$0")/lib.sh"
 
-for sub in fold demo; do
-  "$refold" $sub --help >/dev/null && pass "$sub --help" || fail "$sub --help"
-done
-"$refold" eval correction --help >/dev/null && pass "eval correction --help" || fail "eval correction --help"
+"$refold" correct --help >/dev/null && pass "correct --help" || fail "correct --help"
 
 write_test_meshes "$tmp"
+printf '{"motions": [[0, 0, 0, 0, 0, 0]]}' >"$tmp/settle_only.json"
+printf '[[0.001, 0, 0, 0, 0.001, 0], [0, 0, 0, 0, 0, 0]]' >"$tmp/hand1.json"
+"$refold" manip --manipulation "1 1 nan nan -1.0 0" --json >"$tmp/plan.json" || fail "manip --json"
 
-fold=("$refold" fold --manipulation "1 1 nan nan -0.3 0" --out "$tmp/o")
-expect_error "fold goal not 32x32" "small.ply" "${fold[@]}" --goal "$tmp/small.ply" --models "$tmp/none"
-expect_error "fold goal NaN" "nan.ply" "${fold[@]}" --goal "$tmp/nan.ply" --models "$tmp/none"
-expect_error "fold start mesh at 1e30 m" "far.ply: vertex 17" "${fold[@]}" --goal "$tmp/flat.ply" --from "$tmp/far.ply" --models "$tmp/none"
-expect_error "fold goal missing" "missing.ply" "${fold[@]}" --goal "$tmp/missing.ply" --models "$tmp/none"
-expect_error "fold unknown scenario" "unknown scenario 'wind'" "${fold[@]}" --goal "$tmp/flat.ply" --scenario wind --models "$tmp/none"
-expect_error "fold unknown estimate" "unknown estimate path" "${fold[@]}" --goal "$tmp/flat.ply" --estimate lidar --models "$tmp/none"
-expect_error "fold identify friction without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --planner net --identify-friction --models "$tmp/none"
-expect_error "fold mid-course without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline paper --mid-course --models "$tmp/none"
-expect_error "fold oracle without sim planner" "--planner sim" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline paper --oracle --models "$tmp/none"
-expect_error "fold oracle with identify friction" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --planner sim --oracle --identify-friction --models "$tmp/none"
-expect_error "fold unknown pipeline" "expected best or paper" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline fast --models "$tmp/none"
-expect_error "fold bad --correct" "--correct must be on or off" "${fold[@]}" --goal "$tmp/flat.ply" --correct maybe --models "$tmp/none"
-expect_error "fold bad manipulation" "manipulation" "$refold" fold --manipulation "1 2" --goal "$tmp/flat.ply" --models "$tmp/none" --out "$tmp/o"
-expect_error "fold missing models names the command" "refold train predictor" "${fold[@]}" --goal "$tmp/flat.ply" --models "$tmp/none"
-expect_error "fold rgbd missing vtm names the command" "refold train" "${fold[@]}" --goal "$tmp/flat.ply" --estimate rgbd --models "$tmp/none"
-expect_error "fold negative total trust region" "max_total_release_shift" "${fold[@]}" --goal "$tmp/flat.ply" --max-total-shift -1 --models "$tmp/none"
-expect_error "fold --reference with --calibrate" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --reference --calibrate --models "$tmp/none"
-expect_error "fold negative --cem-mid-sigma" "cem_sigma_mid" "${fold[@]}" --goal "$tmp/flat.ply" --cem-mid-sigma -0.1 --models "$tmp/none"
-expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --goal "$tmp/flat.ply" --planner oracle --models "$tmp/none"
-expect_error "fold zero threshold" "--threshold must be a finite number > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
-expect_error "fold negative time limit" "--time-limit must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
-expect_error "fold zero rollout threads" "--rollout-threads must be in" "${fold[@]}" --goal "$tmp/flat.ply" --rollout-threads 0 --models "$tmp/none"
-expect_error "fold --realtime-speedup without --realtime" "needs --realtime" "${fold[@]}" --goal "$tmp/flat.ply" --realtime-speedup 2 --models "$tmp/none"
-expect_error "fold zero --realtime-speedup" "--realtime-speedup must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --realtime --realtime-speedup 0 --models "$tmp/none"
-expect_error "fold negative iterations" "--max-iterations must be >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --max-iterations -1 --models "$tmp/none"
-expect_error "fold zero --fit-accept-ratio" "--fit-accept-ratio must be in (0, 1]" "${fold[@]}" --goal "$tmp/flat.ply" --fit-accept-ratio 0 --models "$tmp/none"
-expect_error "fold unknown goal frame" "world or cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
-expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
-expect_error "fold unknown estimate" "known: sim, rgbd, rgbd-model" "${fold[@]}" --goal "$tmp/flat.ply" --estimate camera --models "$tmp/none"
-expect_error "demo zero threshold" "threshold must be a finite number > 0" "$refold" demo --threshold 0 --out "$tmp/d"
-expect_error "demo unknown planner" "unknown planner 'best'" "$refold" demo --planner best --out "$tmp/d"
-expect_error "eval missing dataset" "meta.json" "$refold" eval correction --models "$tmp/none" --dataset "$tmp/nodata" --out "$tmp/r"
-expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"
-expect_error "eval bad --correct" "expected both, off or on" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --correct maybe --out "$tmp/r"
-expect_error "eval negative perturbation" "--perturb-translation must be" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --perturb-translation -1 --out "$tmp/r"
+c=("$refold" correct --mesh "$tmp/flat.ply" --grasp "1 1 nan nan" --motions "$tmp/plan.json")
+expect_error "correct goal not 32x32" "small.ply" "${c[@]}" --goal "$tmp/small.ply" --out "$tmp/o"
+expect_error "correct mesh NaN" "nan.ply" "$refold" correct --mesh "$tmp/nan.ply" --grasp "1 1 nan nan" \
+  --motions "$tmp/plan.json" --goal "$tmp/flat.ply" --out "$tmp/o"
+expect_error "correct motions missing" "missing.json" "$refold" correct --mesh "$tmp/flat.ply" \
+  --grasp "1 1 nan nan" --motions "$tmp/missing.json" --goal "$tmp/flat.ply" --out "$tmp/o"
+expect_error "correct nothing left to correct" "no motion frames left" "$refold" correct --mesh "$tmp/flat.ply" \
+  --grasp "1 1 nan nan" --motions "$tmp/settle_only.json" --goal "$tmp/flat.ply" --out "$tmp/o"
+expect_error "correct moves a hand that holds nothing" "moves hand 1, which --grasp says holds nothing" \
+  "$refold" correct --mesh "$tmp/flat.ply" --grasp "1 1 nan nan" --motions "$tmp/hand1.json" \
+  --goal "$tmp/flat.ply" --out "$tmp/o"
+expect_error "correct grasp outside the cloth" "outside the cloth" "$refold" correct --mesh "$tmp/flat.ply" \
+  --grasp "1.5 1 nan nan" --motions "$tmp/plan.json" --goal "$tmp/flat.ply" --out "$tmp/o"
+expect_error "correct unknown planner" "unknown planner 'best'" "${c[@]}" --goal "$tmp/flat.ply" --planner best --out "$tmp/o"
+expect_error "correct --one-step without the sim planner" "--one-step needs --planner sim" "${c[@]}" \
+  --goal "$tmp/flat.ply" --planner net --one-step --out "$tmp/o"
+expect_error "correct --optimizer with the sim planner" "--optimizer is the learned predictor's" "${c[@]}" \
+  --goal "$tmp/flat.ply" --planner sim --optimizer cem --out "$tmp/o"
+expect_error "correct --material with the learned predictor" "--material needs --planner sim" "${c[@]}" \
+  --goal "$tmp/flat.ply" --pipeline paper --material tshirt --out "$tmp/o"
+expect_error "correct zero threshold" "--threshold must be a finite number > 0" "${c[@]}" --goal "$tmp/flat.ply" \
+  --threshold 0 --out "$tmp/o"
+expect_error "correct unknown pipeline" "expected best or paper" "${c[@]}" --goal "$tmp/flat.ply" --pipeline fast --out "$tmp/o"
+expect_error "correct unknown goal frame" "world or cloth" "${c[@]}" --goal "$tmp/flat.ply" --goal-frame table --out "$tmp/o"
+expect_error "correct negative --settle" "--settle: Value -1 not in range 0 to 1000" "${c[@]}" --goal "$tmp/flat.ply" --settle -1 --out "$tmp/o"
+expect_error "correct missing models names the command" "refold train predictor" "${c[@]}" --goal "$tmp/flat.ply" \
+  --pipeline paper --models "$tmp/none" --out "$tmp/o"
+[ ! -e "$tmp/o/motions.json" ] && pass "bad input writes no motions" || fail "bad input wrote motions.json"
 
-if [ -f "$src/models/predictor/model.json" ]; then
-  "$refold" manip --manipulation "1 1 nan nan -0.3 0" >/dev/null 2>&1
-  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
-       --models "$src/models" --out "$tmp/f" >"$tmp/out" 2>"$tmp/err"; then
-    python3 - "$tmp/f" <<'PY' && pass "fold writes outcome, log, plot, filmstrip" || fail "fold outputs"
+# the plan's own outcome, and the outcome of a longer fold, as goals
+"$refold" sim --manipulation "1 1 nan nan -1.0 0" --out "$tmp/own" --all-frames >/dev/null 2>&1 || fail "sim own"
+"$refold" sim --manipulation "1 1 nan nan -1.3 -0.2" --out "$tmp/far" >/dev/null 2>&1 || fail "sim far"
+
+if "${c[@]}" --goal "$tmp/own/final.ply" --planner sim --out "$tmp/keep" >"$tmp/out" 2>"$tmp/err"; then
+  python3 - "$tmp/keep" "$tmp/plan.json" <<'PY' && pass "correct leaves a plan that reaches its goal alone" || fail "correct on a reached goal"
 import json, os, sys
-d = sys.argv[1]
-for f in ["outcome.ply", "log.json", "errors.png", "filmstrip.png"]:
+d, plan = sys.argv[1], json.load(open(sys.argv[2]))
+j = json.load(open(os.path.join(d, "decision.json")))
+# the robot's simulator from the flat cloth at rest is `refold sim`: it predicts its outcome
+assert j["predicted_error"] < 1e-4 and not j["triggered"] and not j["corrected"], j
+assert "correction" not in j and j["predicted_mse_after"] == j["predicted_mse"], j
+assert j["free_frames"] == plan["motion_frames"] and j["settle_frames"] == plan["settle_frames"], j
+m = json.load(open(os.path.join(d, "motions.json")))
+assert m["motions"] == plan["motions"] and m["settle_frames"] == plan["settle_frames"]
+for f in ["predicted.ply", "corrected.ply", "decision.png"]:
     assert os.path.getsize(os.path.join(d, f)) > 0, f
-j = json.load(open(os.path.join(d, "log.json")))
-assert 0 <= j["iou"] <= 1 and j["outcome_error"] >= 0
-assert j["checks"] and all("predicted_error" in c and "corrected" in c and "correction_s" in c and "correction_rollouts" in c for c in j["checks"])
-assert j["comparison"]["correct"] is False and j["comparison"]["corrections"] == 0
 PY
-  else
-    fail "fold with the committed models (stderr: $(cat "$tmp/err"))"
-  fi
-  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
-       --pipeline paper --estimate sim --reference --audit --optimizer cem --models "$src/models" --out "$tmp/g" >"$tmp/out" 2>"$tmp/err"; then
-    python3 - "$tmp/g/log.json" <<'PY' && pass "fold --reference --audit logs its calibration and audits every correction" || fail "fold --reference --audit log"
-import json, sys
-j = json.load(open(sys.argv[1]))
-assert j["calibration"] == "reference" and j["comparison"]["calibration"] == "reference"
-assert j["pipeline"] == "paper" and j["planner"] == "net" and j["estimate"] == "sim", j
-for c in j["checks"]:
-    assert ("audit_error_old" in c) == c["corrected"], c
-    if c["corrected"]:
-        assert c["audit_error_old"] >= 0 and c["audit_error_new"] >= 0
-PY
-  else
-    fail "fold --reference --audit (stderr: $(cat "$tmp/err"))"
-  fi
-  # no flags (above) is the best pipeline: the same run as its five flags spelled out
-  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
-       --estimate rgbd-model --planner sim --identify-friction --one-step --threshold 0.001 \
-       --models "$src/models" --out "$tmp/rm" >"$tmp/out" 2>"$tmp/err"; then
-    python3 - "$tmp/rm" "$tmp/f" <<'PY' && pass "fold with no flags is the five-flag best pipeline, tracking the cloth from its RGBD points" || fail "fold default pipeline"
-import json, os, sys
-spelled, default = (json.load(open(os.path.join(d, "log.json"))) for d in sys.argv[1:])
-for j in (spelled, default):
-    assert j["pipeline"] == "best" and j["estimate"] == "rgbd-model" and j["planner"] == "sim", j
-    assert j["identify_friction"] and j["one_step"] and j["threshold"] == 0.001, j
-errors = [c["estimate_error"] for c in spelled["checks"]]
-# a few millimetres on the 24 cm cloth; the VtM path is off by 0.15-0.46 here
-assert errors and max(errors) < 0.03, errors
-def outcome(j):
-    return [(c["frame"], c["predicted_error"], c["corrected"], c["estimate_error"]) for c in j["checks"]]
-assert outcome(spelled) == outcome(default) and spelled["outcome_error"] == default["outcome_error"]
-assert spelled["comparison"]["outcome_error"] == default["comparison"]["outcome_error"]
-meshes = [open(os.path.join(d, "outcome.ply"), "rb").read() for d in sys.argv[1:]]
-assert meshes[0] == meshes[1]
-PY
-  else
-    fail "fold five-flag best pipeline (stderr: $(cat "$tmp/err"))"
-  fi
-  # --pipeline paper: rendered RGBD through VtM, the learned predictor, Adam, trigger 0.003
-  if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
-       --pipeline paper --models "$src/models" --out "$tmp/paper" >"$tmp/out" 2>"$tmp/err"; then
-    python3 - "$tmp/paper/log.json" <<'PY' && pass "fold --pipeline paper runs the paper's configuration" || fail "fold --pipeline paper"
-import json, sys
-j = json.load(open(sys.argv[1]))
-assert j["pipeline"] == "paper" and j["estimate"] == "rgbd" and j["planner"] == "net", j
-assert j["optimizer"] == "adam" and j["threshold"] == 0.003, j
-assert not j["identify_friction"] and not j["one_step"] and j["calibration"] == "off", j
-PY
-  else
-    fail "fold --pipeline paper (stderr: $(cat "$tmp/err"))"
-  fi
-  # realtime: the frame-0 check prepares the planner's Jacobian through the CLI, so the first
-  # later correction is one rollout; one check at a time
-  if "$refold" sim --manipulation "1 1 nan nan -0.6 0" --out "$tmp/own" >/dev/null 2>&1 &&
-     "$refold" fold --goal "$tmp/own/final.ply" --manipulation "1 1 nan nan -0.6 0" --scenario push \
-       --estimate sim --no-identify-friction --threshold 0.0005 --realtime --models "$src/models" \
-       --out "$tmp/rt" >"$tmp/out" 2>"$tmp/err"; then
-    python3 - "$tmp/rt/log.json" <<'PY' && pass "fold --realtime prepares at frame 0 and checks one at a time" || fail "fold --realtime log"
-import json, sys
-checks = json.load(open(sys.argv[1]))["checks"]
-first = checks[0]
-# its own outcome as the goal: nothing to correct at frame 0, where the robot waits
-assert first["frame"] == 0 and not first["corrected"] and first["busy_frames"] == 0, first
-assert first["prepare_s"] > 0.05, first  # simulated the plan once per Jacobian column
-later = [c for c in checks if c["corrected"]]
-assert later and later[0]["correction_rollouts"] == 1, later  # the push triggers; one step
-for a, b in zip(checks, checks[1:]):
-    assert b["frame"] - a["frame"] == max(10, a["busy_frames"]), (a, b)
-PY
-  else
-    fail "fold --realtime (stderr: $(cat "$tmp/err"))"
-  fi
-  # a report prefix in a folder that does not exist yet: created before the runs, not after
-  if "$refold" generate --sequences 1 --manipulations-per-sequence 1 --test-only --seed 3 \
-       --out "$tmp/ds1" >/dev/null 2>&1 &&
-     "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
-       --planner sim --logs "$tmp/logs" --out "$tmp/new/dir/t4" >"$tmp/out" 2>"$tmp/err" &&
-     [ -s "$tmp/new/dir/t4.md" ] && [ -s "$tmp/new/dir/t4.json" ]; then
-    pass "eval correction creates the folder of its report"
-    python3 - "$tmp/new/dir/t4.json" "$tmp/logs" <<'PY' && pass "eval correction --logs writes each run's check log, as the report scored it" || fail "eval correction --logs"
-import json, os, sys
-r = json.load(open(sys.argv[1]))
-names = sorted(os.listdir(sys.argv[2]))
-assert len(names) == len(r["runs"]) == 2, names
-for run in r["runs"]:
-    log = json.load(open(os.path.join(sys.argv[2], "none-%d-%s.json" % (
-        run["sequence"], "with" if run["correct"] else "without"))))
-    assert log["outcome_error"] == run["outcome_error"] and log["corrections"] == run["corrections"]
-    assert log["checks"] and log["checks"][0]["frame"] == 0, log["checks"][:1]
-PY
-    python3 - "$tmp/new/dir/t4.json" <<'PY' && pass "eval correction splits its error into corrected and never-triggered runs" || fail "eval correction triggered split"
-import json, sys
-r = json.load(open(sys.argv[1]))
-t = r["triggered"]["none"]
-n = t["count"] + t["untriggered_count"]
-assert n == r["manipulations"], (n, r["manipulations"])
-parts = [(t["count"], t["with_correction"]), (t["untriggered_count"], t["untriggered_error"])]
-mean = sum(c * e for c, e in parts if c) / n
-assert abs(mean - r["table4"]["none"]["with_correction"]) < 1e-12, (mean, r["table4"])
-# the table is the default (cloth) frame's column of the both-frames comparison
-assert r["settings"]["goal_frame"] == "cloth"
-assert r["by_goal_frame"]["cloth"]["none"]["outcome_error"] == r["table4"]["none"]
-# per correction: its rollouts and frame, as its times; every check's own time
-for run in r["runs"]:
-    assert len(run["correction_rollouts"]) == len(run["correction_frames"]) == run["corrections"], run
-    assert all(n >= 1 for n in run["correction_rollouts"]), run
-assert r["check_time_s"]["count"] >= 1 and r["check_time_s"]["median"] > 0, r["check_time_s"]
-# the machine's speed: every check's prediction time over the frames it predicted
-p = r["prediction_s_per_frame"]
-assert p["count"] >= r["check_time_s"]["count"] and 0 < p["median"] < r["check_time_s"]["max"], p
-PY
-    # two runs at once: the same report but for its timings
-    if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
-         --planner sim --jobs 2 --out "$tmp/t4j2" >"$tmp/out" 2>"$tmp/err"; then
-      python3 - "$tmp/new/dir/t4.json" "$tmp/t4j2.json" <<'PY' && pass "eval correction --jobs 2 gives the report of --jobs 1" || fail "eval correction --jobs 2"
-import json, sys
-a, b = (json.load(open(p)) for p in sys.argv[1:])
-assert a["table4"] == b["table4"] and a["iou"] == b["iou"] and a["triggered"] == b["triggered"], (a["table4"], b["table4"])
-key = lambda r: (r["sequence"], r["correct"], r["outcome_error"], r["corrections"], r["correction_frames"])
-assert [key(r) for r in a["runs"]] == [key(r) for r in b["runs"]], (a["runs"], b["runs"])
-PY
-    else
-      fail "eval correction --jobs 2 (stderr: $(cat "$tmp/err"))"
-    fi
-    if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
-         --planner sim --goal-frame world --correct off --perturb-translation 0.01 \
-         --out "$tmp/t4off" >"$tmp/out" 2>"$tmp/err"; then
-      python3 - "$tmp/t4off.json" "$tmp/new/dir/t4.json" "$tmp/t4off.md" <<'PY' && pass "eval correction --correct off --goal-frame world runs and scores only what it was asked" || fail "eval correction --correct off --goal-frame world"
-import json, sys
-r, both = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-assert [x["correct"] for x in r["runs"]] == [False], r["runs"]
-assert r["table4"]["none"]["with_correction"] is None
-assert r["settings"]["goal_frame"] == "world" and r["settings"]["perturbation"]["translation_m"] == 0.01
-run = r["runs"][0]
-assert run["outcome_error"] == run["world"]["outcome_error"] != run["cloth"]["outcome_error"]
-# a larger shift of the start: a larger error where the cloth lies
-b = [x for x in both["runs"] if not x["correct"]][0]
-assert run["world"]["outcome_error"] > b["world"]["outcome_error"], (run, b)
-md = open(sys.argv[3]).read()
-assert "--goal-frame world" in md and "--correct off" in md and "goal frame **world**" in md
-PY
-    else
-      fail "eval correction --correct off --goal-frame world (stderr: $(tail -2 "$tmp/err"))"
-    fi
-    # the report names its pipeline: nothing for the best (the default), one word for the paper's
-    if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --count 1 --scenarios none \
-         --pipeline paper --correct off --out "$tmp/t4paper" >"$tmp/out" 2>"$tmp/err"; then
-      python3 - "$tmp/t4paper" "$tmp/new/dir/t4" <<'PY' && pass "eval correction --pipeline paper records the paper's configuration" || fail "eval correction --pipeline paper"
-import json, sys
-paper, best = (json.load(open(p + ".json"))["settings"] for p in sys.argv[1:])
-assert (paper["estimate"], paper["planner"], paper["optimizer"], paper["threshold"]) == ("rgbd", "net", "adam", 0.003), paper
-assert not paper["identify_friction"] and not paper["one_step"], paper
-assert (best["estimate"], best["planner"], best["threshold"]) == ("rgbd-model", "sim", 0.001), best
-assert best["identify_friction"] and best["one_step"] and best["fit_accept_ratio"] == 0.6, best
-commands = [open(p + ".md").read().split("`")[1] for p in sys.argv[1:]]
-assert "--pipeline paper" in commands[0] and "--estimate" not in commands[0], commands[0]
-assert "--pipeline" not in commands[1] and "--planner" not in commands[1], commands[1]
-PY
-    else
-      fail "eval correction --pipeline paper (stderr: $(tail -2 "$tmp/err"))"
-    fi
-    # one run of the table redone alone: the same sequence, perturbation and outcome
-    seq=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["runs"][0]["sequence"])' "$tmp/new/dir/t4.json")
-    if "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences "$seq" \
-         --scenarios none --planner sim --correct off --out "$tmp/t4one" >"$tmp/out" 2>"$tmp/err"; then
-      python3 - "$tmp/t4one.json" "$tmp/new/dir/t4.json" "$tmp/t4one.md" <<'PY' && pass "eval correction --sequences redoes one run of a table" || fail "eval correction --sequences"
-import json, sys
-one, both = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-b = [x for x in both["runs"] if not x["correct"]][0]
-assert [x["sequence"] for x in one["runs"]] == [b["sequence"]], one["runs"]
-assert one["runs"][0]["outcome_error"] == b["outcome_error"], (one["runs"][0], b)
-assert "--sequences %d" % b["sequence"] in open(sys.argv[3]).read()
-PY
-    else
-      fail "eval correction --sequences (stderr: $(tail -2 "$tmp/err"))"
-    fi
-    expect_error "eval --sequences outside the test split" "sequence 999 is not in the test split" \
-      "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences 999 \
-      --scenarios none --planner sim --out "$tmp/t4bad"
-    expect_error "eval --sequences with --count" "excludes" \
-      "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences "$seq" --count 1 \
-      --scenarios none --planner sim --out "$tmp/t4bad"
-    expect_error "eval --sequences listed twice" "listed twice" \
-      "$refold" eval correction --models "$src/models" --dataset "$tmp/ds1" --sequences "$seq,$seq" \
-      --scenarios none --planner sim --out "$tmp/t4bad"
-  else
-    fail "eval correction into a new folder (stderr: $(tail -2 "$tmp/err"))"
-  fi
 else
-  echo "skip fold with models: $src/models/predictor is not there yet"
+  fail "correct on a reached goal (stderr: $(cat "$tmp/err"))"
 fi
 
-[ $fails -eq 0 ] && echo "all correct CLI tests passed" || { echo "$fails failed"; exit 1; }
+if "${c[@]}" --goal "$tmp/far/final.ply" --planner sim --no-one-step --out "$tmp/fix" --json >"$tmp/out" 2>"$tmp/err"; then
+  python3 - "$tmp/fix" "$tmp/plan.json" "$tmp/out" <<'PY' && pass "correct moves the release point towards a goal the plan misses" || fail "correct on a missed goal"
+import json, os, sys
+d, plan = sys.argv[1], json.load(open(sys.argv[2]))
+j = json.load(open(os.path.join(d, "decision.json")))
+assert json.load(open(sys.argv[3])) == j  # --json prints the decision
+assert j["triggered"] and j["corrected"] and j["correction"]["rollouts"] >= 3, j
+assert not j["one_step"] and j["threshold"] == 0.001, j
+assert j["predicted_mse_after"] < 0.5 * j["predicted_mse"], j
+# the goal's fold reaches 0.3 x 0.12 m further along -x (its y shift is small, and in the cloth
+# frame the shape decides it, not where the cloth lies)
+sx, sy, sz = j["release_shift_m"][0]
+assert sx < -0.01 and j["release_shift_m"][1] == [0, 0, 0], j["release_shift_m"]
+m = json.load(open(os.path.join(d, "motions.json")))
+rows, free = m["motions"], j["free_frames"]
+assert len(rows) == len(plan["motions"]) and m["settle_frames"] == plan["settle_frames"]
+assert all(r == [0] * 6 for r in rows[free:]), "settle rows moved"
+assert all(r[3:] == [0, 0, 0] for r in rows), "the idle hand moved"
+total = [sum(r[k] for r in rows) - sum(r[k] for r in plan["motions"]) for k in range(3)]
+assert all(abs(a - b) < 1e-9 for a, b in zip(total, j["release_shift_m"][0])), (total, j)
+PY
+else
+  fail "correct on a missed goal (stderr: $(cat "$tmp/err"))"
+fi
+
+# mid-fold, as a robot checks: the cloth at frame 40 and the rows still to run; the simulator
+# started there at rest predicts the run's own outcome to within a millimetre
+python3 - "$tmp/plan.json" "$tmp/rest40.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+p["motions"] = p["motions"][40:]
+p["motion_frames"] -= 40
+json.dump(p, open(sys.argv[2], "w"))
+PY
+if "$refold" correct --mesh "$tmp/own/frame_0040.ply" --start "$tmp/flat.ply" --grasp "1 1 nan nan" \
+     --motions "$tmp/rest40.json" --goal "$tmp/own/final.ply" --planner sim --out "$tmp/mid" >"$tmp/out" 2>"$tmp/err"; then
+  python3 - "$tmp/mid/decision.json" "$tmp/plan.json" <<'PY' && pass "correct mid-fold predicts the rest of the run" || fail "correct mid-fold"
+import json, sys
+j, plan = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert j["free_frames"] == plan["motion_frames"] - 40 and not j["triggered"], j
+assert j["predicted_error"] < 1e-3 / 0.24, j
+PY
+else
+  fail "correct mid-fold (stderr: $(cat "$tmp/err"))"
+fi
+
+# the motions without their settle rows, and --settle putting them back: the same prediction
+python3 - "$tmp/plan.json" "$tmp/bare.json" <<'PY'
+import json, sys
+p = json.load(open(sys.argv[1]))
+json.dump(p["motions"][:p["motion_frames"]], open(sys.argv[2], "w"))
+PY
+if "$refold" correct --mesh "$tmp/flat.ply" --grasp "1 1 nan nan" --motions "$tmp/bare.json" --settle 40 \
+     --goal "$tmp/far/final.ply" --planner sim --force --out "$tmp/bare" >"$tmp/out" 2>"$tmp/err"; then
+  python3 - "$tmp/bare/decision.json" "$tmp/fix/decision.json" <<'PY' && pass "correct --settle appends the settle frames a bare file lacks" || fail "correct --settle"
+import json, sys
+a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert a["settle_frames"] == 40 and a["free_frames"] == b["free_frames"], (a, b)
+assert a["predicted_mse"] == b["predicted_mse"], (a["predicted_mse"], b["predicted_mse"])
+PY
+else
+  fail "correct --settle (stderr: $(cat "$tmp/err"))"
+fi
+
+# no flags: the best pipeline, the same decision as its three flags spelled out
+if "${c[@]}" --goal "$tmp/far/final.ply" --out "$tmp/best" >"$tmp/out" 2>"$tmp/err" &&
+   "${c[@]}" --goal "$tmp/far/final.ply" --planner sim --one-step --threshold 0.001 \
+     --out "$tmp/spelled" >"$tmp/out" 2>"$tmp/err"; then
+  python3 - "$tmp/best" "$tmp/spelled" <<'PY' && pass "correct with no flags is --planner sim --one-step --threshold 0.001" || fail "correct default pipeline"
+import json, os, sys
+a, b = (json.load(open(os.path.join(d, "decision.json"))) for d in sys.argv[1:])
+assert a["pipeline"] == "best" and a["planner"] == "sim" and a["one_step"] and a["threshold"] == 0.001, a
+assert a["corrected"], a
+for j in (a, b):
+    j.pop("predict_s"); j["correction"].pop("time_s"); j["correction"].pop("cpu_s")
+assert a == b, (a, b)
+m = [open(os.path.join(d, "motions.json")).read() for d in sys.argv[1:]]
+assert m[0] == m[1]
+PY
+else
+  fail "correct default pipeline (stderr: $(cat "$tmp/err"))"
+fi
+
+if [ -f "$src/models/predictor/model.json" ]; then
+  if "${c[@]}" --goal "$tmp/far/final.ply" --models "$src/models" --pipeline paper --optimizer cem --force \
+       --out "$tmp/net" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/net/decision.json" <<'PY' && pass "correct with the learned predictor and CEM" || fail "correct --planner net"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["pipeline"] == "paper" and j["threshold"] == 0.003 and not j["one_step"], j
+assert j["planner"] == "net" and j["optimizer"] == "cem" and j["correction"]["method"] == "cem", j
+# CEM keeps the incumbent: never worse than the plan it was given
+assert j["corrected"] and j["predicted_mse_after"] <= j["predicted_mse"] + 1e-9, j
+PY
+  else
+    fail "correct --planner net (stderr: $(cat "$tmp/err"))"
+  fi
+else
+  echo "skip correct with the learned predictor: $src/models/predictor is not there yet"
+fi
+
+[ $fails -eq 0 ] && echo "all correct-plan CLI tests passed" || { echo "$fails failed"; exit 1; }

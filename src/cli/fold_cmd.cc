@@ -1,0 +1,364 @@
+// `refold fold` and `refold eval correction`: the online estimation-prediction-correction cycle
+// on one manipulation, and Table IV (paper §VII-F; docs/correction.md).
+
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "cli/command.h"
+#include "cli/pipeline.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/ply.h"
+#include "eval/fold.h"
+#include "eval/fold_pictures.h"
+#include "eval/correction.h"
+#include "nn/threading.h"
+#include "render/render.h"
+
+namespace refold::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct CommonArgs {
+  PipelineArgs pipe;
+  std::string scenario = "none", material = "default";
+  std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
+  std::string models = eval::DefaultModelsDir();
+  bool realtime = false, calibrate = false, reference = false, audit = false;
+  bool mid_course = false, oracle = false, skip_stalled = false;
+  double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
+  double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
+  double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
+  double fit_accept_ratio = eval::FoldOptions{}.fit_accept_ratio;
+  double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
+  double time_limit = correct::OptimizerOptions{}.time_limit_s;
+  int rollout_threads = correct::OptimizerOptions{}.rollout_threads;
+  int max_iterations = correct::OptimizerOptions{}.max_iterations;
+  uint64_t seed = 0;
+  correct::ScenarioOptions scenario_options;
+};
+
+constexpr const char* kDiagnostics = "Diagnostics and experiments";
+
+void AddCommon(CLI::App* cmd, CommonArgs* a) {
+  AddPipelineOptions(cmd, &a->pipe, PipelineScope::kFold);
+  cmd->add_option("--scenario", a->scenario, "none | slip | push (paper §VII-C)")
+      ->capture_default_str();
+  cmd->add_option("--material", a->material, "default | tshirt | sweater | swimsuit")
+      ->capture_default_str();
+  cmd->add_option("--models", a->models, "folder with predictor/ and vtm/")->capture_default_str();
+  cmd->add_flag("--realtime", a->realtime,
+                "the old trajectory runs while a check estimates, predicts and corrects; "
+                "default: off (the world waits)");
+  cmd->add_option("--fit-accept-ratio", a->fit_accept_ratio,
+                  "with --estimate rgbd-model: take a fit to the points only when it lowers "
+                  "their residual to under this fraction of the model's, in (0, 1]")
+      ->capture_default_str();
+  cmd->add_option("--goal-frame", a->goal_frame,
+                  "where outcome and goal are compared: world | cloth (XY centres together)")
+      ->capture_default_str();
+  cmd->add_option("--max-release-shift", a->max_release_shift,
+                  "trust region of one correction: release-point move, normalized units (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--max-total-shift", a->max_total_shift,
+                  "trust region of all corrections together: release-point move from the plan, "
+                  "normalized units (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--max-iterations", a->max_iterations,
+                  "cap on one correction's iterations (adam steps; sim planner: at most 5 used)")
+      ->capture_default_str();
+  cmd->add_option("--time-limit", a->time_limit, "cap on one correction's wall time, s (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--rollout-threads", a->rollout_threads,
+                  "with --planner sim: threads for one correction's rollouts")
+      ->capture_default_str();
+  cmd->add_option("--slip-friction", a->scenario_options.slip_friction,
+                  "cloth-table friction of the slip scenario")
+      ->capture_default_str();
+  cmd->add_option("--push-distance", a->scenario_options.push_distance,
+                  "table travel of the push scenario, m")
+      ->capture_default_str();
+  cmd->add_option("--realtime-speedup", a->realtime_speedup,
+                  "with --realtime: each check's time counts divided by this")
+      ->capture_default_str()
+      ->group(kDiagnostics);
+  cmd->add_flag("--oracle", a->oracle,
+                "with --planner sim: the planner knows the scenario's friction and table motion; "
+                "default: off")
+      ->excludes("--identify-friction")
+      ->group(kDiagnostics);
+  cmd->add_flag("--audit", a->audit,
+                "after each correction, simulate the rest with the old and the new motions and "
+                "log both outcome errors; default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--skip-stalled", a->skip_stalled,
+                "with --planner sim: do not repeat a correction that gained under 10 % until the "
+                "prediction moves or half its horizon has run; default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--mid-course", a->mid_course,
+                "with --planner sim: corrections also move each held hand's path mid-course; "
+                "default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--calibrate", a->calibrate,
+                "take the predictor's error on the initial plan as its bias; default: off")
+      ->group(kDiagnostics);
+  cmd->add_flag("--reference", a->reference,
+                "at every check, take the predictor's error on the robot's simulated rollout as "
+                "its bias; default: off")
+      ->excludes("--calibrate")
+      ->group(kDiagnostics);
+  cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
+                  "with --optimizer cem: initial spread of the mid-course offset, normalized "
+                  "units (0: release points only)")
+      ->capture_default_str()
+      ->group(kDiagnostics);
+}
+
+// After parsing: the pipeline's choices for what the command line did not give; the oracle
+// replaces friction identification unless both are asked for.
+void Resolve(const CLI::App& cmd, CommonArgs* a) {
+  ResolvePipeline(cmd, &a->pipe);
+  if (a->oracle && !Given(cmd, "--identify-friction")) a->pipe.chosen.identify_friction = false;
+}
+
+eval::FoldOptions MakeFoldOptions(const CommonArgs& a) {
+  eval::FoldOptions o;
+  ApplyPipeline(a.pipe.chosen, &o);
+  o.scenario = correct::ParseScenario(a.scenario);
+  o.material = Material::Named(a.material);
+  o.mid_course = a.mid_course;
+  o.oracle = a.oracle;
+  o.controller.realtime = a.realtime;
+  o.controller.realtime_speedup = a.realtime_speedup;
+  o.controller.audit = a.audit;
+  o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
+  o.calibration = eval::CalibrationFromFlags(a.calibrate, a.reference);
+  o.optimizer.max_release_shift = a.max_release_shift;
+  o.optimizer.max_total_release_shift = a.max_total_shift;
+  o.optimizer.cem_sigma_mid = a.cem_mid_sigma;
+  o.optimizer.time_limit_s = a.time_limit;
+  o.optimizer.rollout_threads = a.rollout_threads;
+  o.optimizer.skip_stalled = a.skip_stalled;
+  o.optimizer.max_iterations = a.max_iterations;
+  o.rgbd_seed = a.seed;
+  o.fit_accept_ratio = a.fit_accept_ratio;
+  o.scenario_options = a.scenario_options;
+  o.Validate();
+  return o;
+}
+
+// The options that differ from their defaults, as command-line text, so a report's command
+// reproduces it.
+std::string NonDefaultOptions(const CommonArgs& a) {
+  const CommonArgs d;
+  std::ostringstream s;
+  s << std::setprecision(6);
+  s << PipelineCommandText(a.pipe);
+  if (a.material != d.material) s << " --material " << a.material;
+  if (a.realtime) s << " --realtime";
+  if (a.calibrate) s << " --calibrate";
+  if (a.reference) s << " --reference";
+  if (a.mid_course) s << " --mid-course";
+  if (a.oracle) s << " --oracle";
+  if (a.audit) s << " --audit";
+  if (a.realtime_speedup != d.realtime_speedup) s << " --realtime-speedup " << a.realtime_speedup;
+  if (a.goal_frame != d.goal_frame) s << " --goal-frame " << a.goal_frame;
+  if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
+  if (a.skip_stalled) s << " --skip-stalled";
+  if (a.rollout_threads != d.rollout_threads) s << " --rollout-threads " << a.rollout_threads;
+  if (a.max_iterations != d.max_iterations) s << " --max-iterations " << a.max_iterations;
+  if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
+  if (a.fit_accept_ratio != d.fit_accept_ratio) s << " --fit-accept-ratio " << a.fit_accept_ratio;
+  if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
+  if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;
+  if (a.scenario_options.slip_friction != d.scenario_options.slip_friction) {
+    s << " --slip-friction " << a.scenario_options.slip_friction;
+  }
+  if (a.scenario_options.push_distance != d.scenario_options.push_distance) {
+    s << " --push-distance " << a.scenario_options.push_distance;
+  }
+  return s.str();
+}
+
+void AddFold(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "fold", "Fold towards a goal mesh in simulation with online estimation, prediction and "
+              "trajectory correction");
+  struct Args : CommonArgs {
+    std::string goal, manipulation, from, correct = "on", out;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--goal", a->goal, "goal mesh (32x32 grid PLY, world frame, meters)")->required();
+  cmd->add_option("--manipulation", a->manipulation, "initial manipulation \"U1 V1 U2 V2 DX DY\"")
+      ->required();
+  cmd->add_option("--from", a->from, "start mesh (32x32 grid PLY, world frame, meters); default: "
+                  "the flat cloth");
+  cmd->add_option("--correct", a->correct, "on | off: the run whose outcome.ply is written "
+                  "(the other is logged as its comparison)")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "sensor-noise seed of the rgbd paths")->capture_default_str();
+  cmd->add_option("--out", a->out, "output folder")->required();
+  AddCommon(cmd, a.get());
+  cmd->callback([a, cmd]() {
+    Resolve(*cmd, a.get());
+    // inputs first, models last: bad input fails fast
+    if (a->correct != "on" && a->correct != "off") {
+      throw InputError("--correct must be on or off, got '" + a->correct + "'");
+    }
+    eval::FoldOptions o = MakeFoldOptions(*a);
+    const Points goal = ReadGridMeshPly(a->goal);
+    const Manipulation m = Manipulation::Parse(a->manipulation);
+    Points start = a->from.empty() ? FlatCloth() : ReadGridMeshPly(a->from);
+    CheckGridMesh(start, a->from.empty() ? "flat cloth" : a->from);
+    EnsureDirectory(a->out);
+    nn::ApplyThreadingPolicy();
+    eval::Models models =
+        eval::Models::Load(a->models, o.estimate == eval::EstimateKind::kRgbd);
+    const bool on = a->correct == "on";
+    eval::FoldOptions main = o, other = o;
+    main.controller.correct = on;
+    other.controller.correct = !on;
+    correct::FoldResult r = eval::Fold(models, start, m, goal, main);
+    correct::FoldResult cmp = eval::Fold(models, start, m, goal, other);
+    WriteGridMeshPly((fs::path(a->out) / "outcome.ply").string(), r.outcome);
+    nlohmann::json log = eval::FoldLog(r, goal, main);
+    log["pipeline"] = a->pipe.pipeline;
+    log["goal"] = a->goal;
+    log["manipulation"] = m.ToString();
+    nlohmann::json c = eval::FoldLog(cmp, goal, other);
+    log["comparison"] = c;
+    WriteJsonFile((fs::path(a->out) / "log.json").string(), log);
+    const correct::FoldResult& with = on ? r : cmp;
+    const correct::FoldResult& without = on ? cmp : r;
+    cv::Mat plot = eval::PlotErrors(
+        {eval::SeriesOf(with, "with correction", cv::Scalar(200, 80, 0), false),
+         eval::SeriesOf(without, "without correction", cv::Scalar(0, 0, 200), true)},
+        o.controller.threshold, "scenario " + a->scenario + ", estimate " + a->pipe.chosen.estimate);
+    WritePng((fs::path(a->out) / "errors.png").string(), plot);
+    WritePng((fs::path(a->out) / "filmstrip.png").string(),
+             eval::Filmstrip(r, goal, 6,
+                                std::string("correction ") + a->correct + ": outcome error " +
+                                    std::to_string(log["outcome_error"].get<double>()) +
+                                    " cloth lengths, IoU " +
+                                    std::to_string(log["iou"].get<double>())));
+    std::cout << "fold: outcome error " << log["outcome_error"].get<double>() << " (correction "
+              << a->correct << ", " << r.corrections() << " corrections), "
+              << (on ? "without" : "with") << " correction "
+              << c["outcome_error"].get<double>() << "; iou " << log["iou"].get<double>()
+              << "; wrote " << a->out << "/{outcome.ply,log.json,errors.png,filmstrip.png}\n";
+  });
+}
+
+// The perturbation options that differ from their defaults, as command-line text.
+std::string PerturbationOptions(const correct::Perturbation& p) {
+  const correct::Perturbation d;
+  std::ostringstream s;
+  s << std::setprecision(6);
+  if (p.translation != d.translation) s << " --perturb-translation " << p.translation;
+  if (p.rotation_deg != d.rotation_deg) s << " --perturb-rotation " << p.rotation_deg;
+  return s.str();
+}
+
+// --count N, or --sequences A,B,... when chosen
+std::string SelectionOptions(int count, const std::vector<int>& sequences) {
+  if (sequences.empty()) return " --count " + std::to_string(count);
+  std::string out = " --sequences ";
+  for (size_t i = 0; i < sequences.size(); ++i) {
+    out += (i ? "," : "") + std::to_string(sequences[i]);
+  }
+  return out;
+}
+
+void AddEvalCorrection(CLI::App& app) {
+  CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
+  auto* cmd = ev->add_subcommand(
+      "correction", "Table IV: outcome error with and without trajectory correction per scenario");
+  struct Args : CommonArgs {
+    std::string dataset, out, scenarios = "none,slip,push", runs = "both", logs;
+    std::vector<int> sequences;
+    int count = 50, jobs = 1;
+    uint64_t perturb_seed = 1;
+    correct::Perturbation perturbation;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--dataset", a->dataset, "dataset directory (its test split)")->required();
+  cmd->add_option("--out", a->out, "report path prefix: writes OUT.md and OUT.json")->required();
+  auto* count = cmd->add_option("--count", a->count,
+                                 "first-in-sequence test manipulations per scenario")
+                   ->capture_default_str();
+  cmd->add_option("--sequences", a->sequences,
+                  "only these test sequences, comma-separated, each with its own start "
+                  "perturbation (instead of --count)")
+      ->delimiter(',')
+      ->excludes(count);
+  cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations")
+      ->capture_default_str();
+  cmd->add_option("--perturb-translation", a->perturbation.translation,
+                  "start perturbation: standard deviation of the shift per axis, m")
+      ->capture_default_str();
+  cmd->add_option("--perturb-rotation", a->perturbation.rotation_deg,
+                  "start perturbation: standard deviation of the turn about z, degrees")
+      ->capture_default_str();
+  cmd->add_option("--correct", a->runs,
+                  "which runs: both | off (without correction only) | on (with correction only)")
+      ->capture_default_str();
+  cmd->add_option("--logs", a->logs,
+                  "folder: also write each run's check log to "
+                  "LOGS/<scenario>-<sequence>-<with|without>.json; default: none");
+  cmd->add_option("--jobs", a->jobs,
+                  "runs at once, one thread each (the report does not depend on it; its "
+                  "timings do, where the threads share cores)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  AddCommon(cmd, a.get());
+  cmd->callback([a, cmd]() {
+    Resolve(*cmd, a.get());
+    eval::CorrectionEvalOptions o;
+    o.logs_dir = a->logs;
+    o.fold = MakeFoldOptions(*a);
+    o.count = a->count;
+    o.jobs = a->jobs;
+    o.sequences = a->sequences;
+    o.seed = a->perturb_seed;
+    o.perturbation = a->perturbation;
+    if (a->runs == "both") {
+      o.runs = {true, true};
+    } else if (a->runs == "off" || a->runs == "on") {
+      o.runs = {a->runs == "off", a->runs == "on"};
+    } else {
+      throw InputError("--correct: expected both, off or on, got '" + a->runs + "'");
+    }
+    o.scenarios.clear();
+    std::stringstream ss(a->scenarios);
+    for (std::string tok; std::getline(ss, tok, ',');) o.scenarios.push_back(correct::ParseScenario(tok));
+    o.Validate();
+    if (!fs::exists(fs::path(a->dataset) / "meta.json")) {
+      throw InputError("--dataset " + a->dataset + ": no meta.json (make one with `refold "
+                       "generate`)");
+    }
+    EnsureParentDirectory(a->out);
+    if (!a->logs.empty()) EnsureDirectory(a->logs);
+    nn::ApplyThreadingPolicy();
+    eval::Models models =
+        eval::Models::Load(a->models, o.fold.estimate == eval::EstimateKind::kRgbd);
+    nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
+    std::string command = "refold eval correction --models " + a->models + " --dataset " +
+                          a->dataset + " --out " + a->out + SelectionOptions(a->count, a->sequences) +
+                          " --scenarios " + a->scenarios + NonDefaultOptions(*a) +
+                          (a->perturb_seed != 1 ? " --seed " + std::to_string(a->perturb_seed)
+                                                : std::string()) +
+                          PerturbationOptions(a->perturbation) +
+                          (a->runs != "both" ? " --correct " + a->runs : std::string());
+    eval::WriteCorrectionReport(r, a->out, command);
+    std::cout << "eval correction: wrote " << a->out << ".md and " << a->out << ".json\n";
+  });
+}
+
+CommandRegistrar fold_registrar(60, AddFold);
+CommandRegistrar eval_registrar(61, AddEvalCorrection);
+
+}  // namespace
+}  // namespace refold::cli
