@@ -9,7 +9,7 @@
 #include <memory>
 
 #include "correct/controller.h"
-#include "correct/rgbd_pipeline.h"
+#include "estimate/rgbd_pipeline.h"
 
 namespace refold::correct {
 
@@ -21,7 +21,7 @@ class RgbdEstimator : public Estimator {
   ShapeEstimate Estimate(const Model& model, const State& state) override;
 
  private:
-  RgbdPipeline pipeline_;
+  estimate::RgbdPipeline pipeline_;
 };
 
 }  // namespace refold::correct

@@ -14,7 +14,7 @@
 #include <optional>
 
 #include "correct/controller.h"
-#include "correct/rgbd_pipeline.h"
+#include "estimate/rgbd_pipeline.h"
 #include "estimate/point_fit.h"
 #include "sim/model.h"
 #include "sim/state.h"
@@ -31,7 +31,7 @@ class ModelTrackingEstimator : public Estimator {
 
  private:
   Model model_;
-  RgbdPipeline pipeline_;
+  estimate::RgbdPipeline pipeline_;
   estimate::PointFitOptions fit_;
   Points start_;
   std::optional<State> twin_;  ///< at the last estimate, with the twin's velocities

@@ -1,8 +1,11 @@
 #pragma once
-// The perception half of the `rgbd` estimate path, behind a small interface that names no
-// perception or simulator type: perception's `refold::Material` (scene.h, an enum of pixel
-// classes) and the simulator's `refold::Material` (sim/model.h, a cloth material) cannot be seen
-// by one translation unit, so this file's .cc includes perception and never sim.
+// The simulated camera and the perception half of the `rgbd` and `rgbd-model` estimate paths
+// (correct/rgbd_estimator.h, correct/tracking_estimator.h): a noisy synthetic RGBD frame of a
+// mesh, its segmentation, back-projection and, for `rgbd`, the VtM net and the tracker. Its
+// interface names no perception or simulator type: perception's `refold::Material` (scene.h,
+// an enum of pixel classes) and the simulator's `refold::Material` (sim/model.h, a cloth
+// material) cannot be seen by one translation unit, so the simulator's users include this
+// header and its .cc includes perception.
 
 #include <Eigen/Dense>
 #include <cstdint>
@@ -13,12 +16,12 @@
 #include "core/grid.h"
 #include "estimate/vtm.h"
 
-namespace refold::correct {
+namespace refold::estimate {
 
 class RgbdPipeline {
  public:
   /// `vtm` may be null when only Observe and SyntheticView are used.
-  RgbdPipeline(const estimate::VtmModel* vtm, uint64_t seed);
+  RgbdPipeline(const VtmModel* vtm, uint64_t seed);
   ~RgbdPipeline();
   /// A new manipulation: the tracker's labeling is aligned to `start_mesh` (world).
   void Reset(const Points& start_mesh);
@@ -45,4 +48,4 @@ class RgbdPipeline {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace refold::correct
+}  // namespace refold::estimate

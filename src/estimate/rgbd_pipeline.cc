@@ -1,4 +1,4 @@
-#include "correct/rgbd_pipeline.h"
+#include "estimate/rgbd_pipeline.h"
 
 #include <opencv2/core.hpp>
 #include <stdexcept>
@@ -12,22 +12,22 @@
 #include "perception/segment.h"
 #include "perception/voxel_input.h"
 
-namespace refold::correct {
+namespace refold::estimate {
 
 struct RgbdPipeline::Impl {
-  const estimate::VtmModel* vtm;
+  const VtmModel* vtm;
   uint64_t seed;
   Camera camera = DefaultCamera();
   RgbdOptions rgbd;
   SegmentOptions segment;
   BackProjectOptions back_project;
-  estimate::Tracker tracker;
+  Tracker tracker;
   cv::Mat previous_mask;
   uint64_t frames = 0;
   double render_s = 0;  // the last noisy frame's
 };
 
-RgbdPipeline::RgbdPipeline(const estimate::VtmModel* vtm, uint64_t seed)
+RgbdPipeline::RgbdPipeline(const VtmModel* vtm, uint64_t seed)
     : impl_(std::make_unique<Impl>()) {
   impl_->vtm = vtm;
   impl_->seed = seed;
@@ -71,7 +71,7 @@ Points RgbdPipeline::Estimate(const Points& cloth,
   Impl& s = *impl_;
   if (s.vtm == nullptr) throw std::invalid_argument("RgbdPipeline::Estimate: no VtM model");
   std::vector<Eigen::Vector3d> grippers;
-  std::vector<estimate::GripperHint> hints;
+  std::vector<GripperHint> hints;
   for (const auto& [v, p] : held) {
     grippers.push_back(p);
     hints.push_back({v, p});
@@ -82,8 +82,8 @@ Points RgbdPipeline::Estimate(const Points& cloth,
     return *s.tracker.previous();
   }
   VoxelInput in = MakeVoxelInput(points, s.vtm->config().canonical_heading);
-  estimate::GaussianMesh g = estimate::FromCanonical(s.vtm->Predict(in.grid), in.heading);
+  GaussianMesh g = FromCanonical(s.vtm->Predict(in.grid), in.heading);
   return s.tracker.Update(g, in.frame, hints).mesh_world;
 }
 
-}  // namespace refold::correct
+}  // namespace refold::estimate
