@@ -11,9 +11,9 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/ply.h"
+#include "eval/correction.h"
 #include "eval/fold.h"
 #include "eval/fold_pictures.h"
-#include "eval/correction.h"
 #include "nn/threading.h"
 #include "render/render.h"
 

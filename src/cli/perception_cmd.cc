@@ -8,8 +8,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cli/command.h"
-#include "core/clock.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/npy.h"
 #include "core/output_set.h"

@@ -9,5 +9,5 @@ target_link_libraries(refold_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_j
 refold_add_test(core_test
   SOURCES test/grid_test.cc test/symmetry_test.cc test/springs_test.cc test/normalize_test.cc
           test/voxel_test.cc test/metrics_test.cc test/ply_test.cc test/npy_test.cc
-          test/rng_test.cc test/stats_test.cc test/clock_test.cc test/atomic_file_test.cc test/output_set_test.cc test/input_file_test.cc
+          test/rng_test.cc test/enum_names_test.cc test/stats_test.cc test/clock_test.cc test/atomic_file_test.cc test/output_set_test.cc test/input_file_test.cc
   LIBS refold_core)

@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "core/normalize.h"
 #include "core/symmetry.h"
@@ -83,13 +84,16 @@ double NormalizedMse(const Points& a, const Points& b) {
   return sum / (3.0 * a.rows());
 }
 
+namespace {
+constexpr EnumNames<GoalFrame, 2> kGoalFrameNames = {
+    {{GoalFrame::kWorld, "world"}, {GoalFrame::kCloth, "cloth"}}};
+}  // namespace
+
 GoalFrame ParseGoalFrame(const std::string& name) {
-  if (name == "world") return GoalFrame::kWorld;
-  if (name == "cloth") return GoalFrame::kCloth;
-  throw InputError("unknown goal frame '" + name + "' (expected world or cloth)");
+  return ParseEnum(kGoalFrameNames, name, "goal frame");
 }
 
-std::string ToString(GoalFrame frame) { return frame == GoalFrame::kWorld ? "world" : "cloth"; }
+std::string ToString(GoalFrame frame) { return EnumName(kGoalFrameNames, frame); }
 
 Points InGoalFrame(const Points& shape, const Points& goal, GoalFrame frame) {
   if (frame == GoalFrame::kWorld) return shape;

@@ -2,15 +2,15 @@
 
 #include <stdexcept>
 
+#include "core/enum_names.h"
+
 namespace refold::correct {
 
 std::string ToString(Calibration c) {
-  switch (c) {
-    case Calibration::kOff: return "off";
-    case Calibration::kStart: return "start";
-    case Calibration::kReference: return "reference";
-  }
-  return "?";
+  static constexpr EnumNames<Calibration, 3> kNames = {
+      {{Calibration::kOff, "off"}, {Calibration::kStart, "start"},
+       {Calibration::kReference, "reference"}}};
+  return EnumName(kNames, c);
 }
 
 Reference SimulateReference(const Model& model, const Points& start, const Manipulation& m,

@@ -5,10 +5,10 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
-#include "core/clock.h"
 #include "sim/run.h"
 #include "sim/step.h"
 

@@ -6,8 +6,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "core/error.h"
 #include "core/clock.h"
+#include "core/enum_names.h"
+#include "core/error.h"
 
 namespace refold::correct {
 namespace {
@@ -34,15 +35,13 @@ int Hands(const TrajectoryProblem& p) {
   return std::max(1, static_cast<int>(p.hand_active[0]) + static_cast<int>(p.hand_active[1]));
 }
 
+constexpr EnumNames<Method, 2> kMethodNames = {{{Method::kAdam, "adam"}, {Method::kCem, "cem"}}};
+
 }  // namespace
 
-Method ParseMethod(const std::string& name) {
-  if (name == "adam") return Method::kAdam;
-  if (name == "cem") return Method::kCem;
-  throw InputError("unknown optimizer '" + name + "' (known: adam, cem)");
-}
+Method ParseMethod(const std::string& name) { return ParseEnum(kMethodNames, name, "optimizer"); }
 
-std::string ToString(Method m) { return m == Method::kAdam ? "adam" : "cem"; }
+std::string ToString(Method m) { return EnumName(kMethodNames, m); }
 
 void OptimizerOptions::Validate() const {
   auto positive = [](double v, const char* name) {

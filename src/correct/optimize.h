@@ -21,8 +21,8 @@
 #include <array>
 #include <string>
 
-#include "core/metrics.h"
 #include "core/clock.h"
+#include "core/metrics.h"
 #include "predict/predictor.h"
 
 namespace refold::correct {

@@ -3,27 +3,23 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "core/normalize.h"
 #include "core/rng.h"
 
 namespace refold::correct {
 
+namespace {
+constexpr EnumNames<Scenario, 3> kScenarioNames = {
+    {{Scenario::kNone, "none"}, {Scenario::kSlip, "slip"}, {Scenario::kPush, "push"}}};
+}  // namespace
+
 Scenario ParseScenario(const std::string& name) {
-  if (name == "none") return Scenario::kNone;
-  if (name == "slip") return Scenario::kSlip;
-  if (name == "push") return Scenario::kPush;
-  throw InputError("unknown scenario '" + name + "' (known: none, slip, push)");
+  return ParseEnum(kScenarioNames, name, "scenario");
 }
 
-std::string ToString(Scenario s) {
-  switch (s) {
-    case Scenario::kNone: return "none";
-    case Scenario::kSlip: return "slip";
-    case Scenario::kPush: return "push";
-  }
-  return "?";
-}
+std::string ToString(Scenario s) { return EnumName(kScenarioNames, s); }
 
 std::vector<Scenario> AllScenarios() { return {Scenario::kNone, Scenario::kSlip, Scenario::kPush}; }
 

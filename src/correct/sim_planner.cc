@@ -8,10 +8,10 @@
 #include <stdexcept>
 #include <thread>
 
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/metrics.h"
 #include "core/normalize.h"
-#include "core/clock.h"
 #include "sim/run.h"
 #include "sim/step.h"
 

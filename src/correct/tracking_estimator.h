@@ -14,8 +14,8 @@
 #include <optional>
 
 #include "correct/controller.h"
-#include "estimate/rgbd_pipeline.h"
 #include "estimate/point_fit.h"
+#include "estimate/rgbd_pipeline.h"
 #include "sim/model.h"
 #include "sim/state.h"
 

@@ -3,8 +3,8 @@
 #include <opencv2/core.hpp>
 #include <stdexcept>
 
-#include "core/error.h"
 #include "core/clock.h"
+#include "core/error.h"
 #include "estimate/estimator.h"
 #include "estimate/tracker.h"
 #include "perception/camera.h"

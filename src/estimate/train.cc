@@ -10,10 +10,10 @@
 #include <stdexcept>
 
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
-#include "core/clock.h"
 #include "core/symmetry.h"
 #include "data/store.h"
 #include "nn/checkpoint.h"

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "eval/fold.h"
 #include "correct/scenario.h"
+#include "eval/fold.h"
 
 namespace refold::eval {
 

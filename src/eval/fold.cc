@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "core/enum_names.h"
 #include "core/error.h"
 #include "core/metrics.h"
 #include "correct/sim_planner.h"
@@ -44,29 +45,25 @@ Models Models::Load(const std::string& dir, bool need_vtm) {
   return m;
 }
 
+namespace {
+constexpr EnumNames<EstimateKind, 3> kEstimateNames = {{{EstimateKind::kSim, "sim"},
+                                                        {EstimateKind::kRgbd, "rgbd"},
+                                                        {EstimateKind::kRgbdModel, "rgbd-model"}}};
+constexpr EnumNames<PlannerKind, 2> kPlannerNames = {
+    {{PlannerKind::kNet, "net"}, {PlannerKind::kSim, "sim"}}};
+}  // namespace
+
 EstimateKind ParseEstimateKind(const std::string& name) {
-  if (name == "sim") return EstimateKind::kSim;
-  if (name == "rgbd") return EstimateKind::kRgbd;
-  if (name == "rgbd-model") return EstimateKind::kRgbdModel;
-  throw InputError("unknown estimate path '" + name + "' (known: sim, rgbd, rgbd-model)");
+  return ParseEnum(kEstimateNames, name, "estimate path");
 }
 
-std::string ToString(EstimateKind k) {
-  switch (k) {
-    case EstimateKind::kSim: return "sim";
-    case EstimateKind::kRgbd: return "rgbd";
-    case EstimateKind::kRgbdModel: return "rgbd-model";
-  }
-  return "?";
-}
+std::string ToString(EstimateKind k) { return EnumName(kEstimateNames, k); }
 
 PlannerKind ParsePlannerKind(const std::string& name) {
-  if (name == "net") return PlannerKind::kNet;
-  if (name == "sim") return PlannerKind::kSim;
-  throw InputError("unknown planner '" + name + "' (known: net, sim)");
+  return ParseEnum(kPlannerNames, name, "planner");
 }
 
-std::string ToString(PlannerKind k) { return k == PlannerKind::kNet ? "net" : "sim"; }
+std::string ToString(PlannerKind k) { return EnumName(kPlannerNames, k); }
 
 Calibration CalibrationFromFlags(bool calibrate, bool reference) {
   return reference ? Calibration::kReference : calibrate ? Calibration::kStart : Calibration::kOff;

@@ -3,9 +3,10 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/enum_names.h"
 #include "core/error.h"
-#include "core/json_int.h"
 #include "core/grid.h"
+#include "core/json_int.h"
 
 namespace refold::predict {
 
@@ -91,12 +92,9 @@ void PredictorConfig::Validate() const {
 }
 
 std::string ToString(InitState s) {
-  switch (s) {
-    case InitState::kHidden: return "hidden";
-    case InitState::kCell: return "cell";
-    case InitState::kBoth: return "both";
-  }
-  return "?";
+  static constexpr EnumNames<InitState, 3> kNames = {
+      {{InitState::kHidden, "hidden"}, {InitState::kCell, "cell"}, {InitState::kBoth, "both"}}};
+  return EnumName(kNames, s);
 }
 
 InitState InitStateFromString(const std::string& s) {

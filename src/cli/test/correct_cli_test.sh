@@ -35,7 +35,7 @@ expect_error "correct --material with the learned predictor" "--material needs -
 expect_error "correct zero threshold" "--threshold must be a finite number > 0" "${c[@]}" --goal "$tmp/flat.ply" \
   --threshold 0 --out "$tmp/o"
 expect_error "correct unknown pipeline" "expected best or paper" "${c[@]}" --goal "$tmp/flat.ply" --pipeline fast --out "$tmp/o"
-expect_error "correct unknown goal frame" "world or cloth" "${c[@]}" --goal "$tmp/flat.ply" --goal-frame table --out "$tmp/o"
+expect_error "correct unknown goal frame" "known: world, cloth" "${c[@]}" --goal "$tmp/flat.ply" --goal-frame table --out "$tmp/o"
 expect_error "correct negative --settle" "--settle: Value -1 not in range 0 to 1000" "${c[@]}" --goal "$tmp/flat.ply" --settle -1 --out "$tmp/o"
 expect_error "correct missing models names the command" "refold train predictor" "${c[@]}" --goal "$tmp/flat.ply" \
   --pipeline paper --models "$tmp/none" --out "$tmp/o"

@@ -37,7 +37,7 @@ expect_error "fold --realtime-speedup without --realtime" "needs --realtime" "${
 expect_error "fold zero --realtime-speedup" "--realtime-speedup must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --realtime --realtime-speedup 0 --models "$tmp/none"
 expect_error "fold negative iterations" "--max-iterations must be >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --max-iterations -1 --models "$tmp/none"
 expect_error "fold zero --fit-accept-ratio" "--fit-accept-ratio must be in (0, 1]" "${fold[@]}" --goal "$tmp/flat.ply" --fit-accept-ratio 0 --models "$tmp/none"
-expect_error "fold unknown goal frame" "world or cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
+expect_error "fold unknown goal frame" "known: world, cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
 expect_error "demo missing models" "refold train" "$refold" demo --models "$tmp/none" --out "$tmp/d"
 expect_error "fold unknown estimate" "known: sim, rgbd, rgbd-model" "${fold[@]}" --goal "$tmp/flat.ply" --estimate camera --models "$tmp/none"
 expect_error "demo zero threshold" "threshold must be a finite number > 0" "$refold" demo --threshold 0 --out "$tmp/d"

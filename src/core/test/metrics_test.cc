@@ -56,7 +56,7 @@ TEST(Metrics, ParseGoalFrameNamesTheChoices) {
     ParseGoalFrame("table");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("world or cloth"), std::string::npos);
+    EXPECT_STREQ(e.what(), "unknown goal frame 'table' (known: world, cloth)");
   }
 }
 
