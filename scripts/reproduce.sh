@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 3.5 hours on a 2-core x86-64 CPU, estimated from its parts (data 15 min,
-# training 1.2 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
+# demo. About 5 hours on a 2-core x86-64 CPU, estimated from its parts (data 15 min,
+# training 3 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
 # the paper's, two manipulations at once: 1.5 h of runs, the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
@@ -28,16 +28,24 @@ for m in tshirt sweater swimsuit; do
       --seed 101 --jobs 2 --out "$D/test-$m"
 done
 
-# models (models/README.md); --resume continues an interrupted run
+# models (models/README.md): each net from scratch into runs/, then a run started from those
+# weights (--init) into models/; --resume continues an interrupted run
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
-$R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --epochs 30 --workers 0 \
-    $(resume "$M/vtm")
-if ! grep -q '^17,' "$M/predictor/train_log.csv" 2>/dev/null; then
-  P=(--preset vertex --no-skip --dataset "$D/main" --out "$M/predictor" --loss-frames 8 --bucket 8
-     --patience 100)
-  $R train predictor "${P[@]}" --epochs 12 $(resume "$M/predictor")
-  $R train predictor "${P[@]}" --epochs 17 --lr 3e-4 --resume
+mkdir -p "$OUT/runs"
+$R train vtm --preset compact --dataset "$D/main" --out "$OUT/runs/vtm-scratch" --epochs 30 \
+    --workers 0 $(resume "$OUT/runs/vtm-scratch")
+$R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --init "$OUT/runs/vtm-scratch" \
+    --epochs 60 --stop-after 47 --lr 3e-4 --workers 0 $(resume "$M/vtm")
+cp "$OUT/runs/vtm-scratch/log.csv" "$M/vtm/log_from_scratch.csv"
+P=(--preset vertex --no-skip --dataset "$D/main" --loss-frames 8 --bucket 8 --patience 100)
+if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
+  $R train predictor "${P[@]}" --out "$OUT/runs/predictor-scratch" --epochs 12 \
+      $(resume "$OUT/runs/predictor-scratch")
+  $R train predictor "${P[@]}" --out "$OUT/runs/predictor-scratch" --epochs 17 --lr 3e-4 --resume
 fi
+$R train predictor "${P[@]}" --out "$M/predictor" --init "$OUT/runs/predictor-scratch" \
+    --epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5 $(resume "$M/predictor")
+cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor/train_log_from_scratch.csv"
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
