@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "core/test/expect_throws_message.h"
+
 namespace refold {
 namespace {
 
@@ -24,16 +26,8 @@ TEST(SimulatedClock, MovesOnlyWhenAdvanced) {
 
 TEST(SimulatedClock, RefusesNegativeAndNonFiniteSteps) {
   SimulatedClock clock;
-  EXPECT_THROW(
-      {
-        try {
-          clock.Advance(-1);
-        } catch (const std::invalid_argument& e) {
-          EXPECT_STREQ(e.what(), "SimulatedClock::Advance: seconds must be finite and >= 0");
-          throw;
-        }
-      },
-      std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(clock.Advance(-1), std::invalid_argument,
+                        "SimulatedClock::Advance: seconds must be finite and >= 0");
   EXPECT_THROW(clock.Advance(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
   EXPECT_EQ(clock.Now(), 0.0);
 }

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "core/metrics.h"
+#include "core/test/expect_throws_message.h"
 #include "sim/run.h"
 
 namespace refold::correct {
@@ -341,7 +342,8 @@ TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
     EXPECT_EQ(r.checks[k + 1].frame - c.frame, std::max(10, c.busy_frames)) << k;
   }
   o.realtime_speedup = 0;
-  EXPECT_THROW(HalfSecondChecks(s, o), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(HalfSecondChecks(s, o), std::invalid_argument,
+                        "ControllerOptions.realtime_speedup must be finite and > 0");
 }
 
 // The simulated camera's rendering is the world's work, not the robot's: it is logged apart

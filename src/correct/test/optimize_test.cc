@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/test/expect_throws_message.h"
 #include "predict/config.h"
 
 namespace refold::correct {
@@ -217,10 +218,12 @@ TEST(OptimizeTrajectory, TrustRegionBoundsTheReleaseShift) {
   }
   OptimizerOptions bad;
   bad.max_release_shift = -1;
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "OptimizerOptions.max_release_shift must be finite and >= 0");
   OptimizerOptions no_threads;
   no_threads.rollout_threads = 0;
-  EXPECT_THROW(no_threads.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(no_threads.Validate(), std::invalid_argument,
+                        "OptimizerOptions.rollout_threads must be in [1, 64]");
 }
 
 // The whole-manipulation bound counts what earlier corrections moved: with 0.003 already used
@@ -252,7 +255,8 @@ TEST(OptimizeTrajectory, TotalTrustRegionCountsEarlierCorrections) {
   }
   OptimizerOptions bad;
   bad.max_total_release_shift = NAN;
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "OptimizerOptions.max_total_release_shift must be finite and >= 0");
 }
 
 TEST(OptimizeTrajectory, RejectsMalformedProblems) {
@@ -269,7 +273,8 @@ TEST(OptimizeTrajectory, RejectsMalformedProblems) {
   OptimizerOptions bad;
   bad.learning_rate = -1;
   pr = Problem(p, Motions(-0.01, 0.0));
-  EXPECT_THROW(OptimizeTrajectory(p, &pr, bad), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(OptimizeTrajectory(p, &pr, bad), std::invalid_argument,
+                        "OptimizerOptions.learning_rate must be finite and > 0");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/metrics.h"
+#include "core/test/expect_throws_message.h"
 
 namespace refold::correct {
 namespace {
@@ -12,7 +13,8 @@ TEST(Scenario, ParsesKnownNamesAndRejectsOthers) {
   EXPECT_EQ(ParseScenario("none"), Scenario::kNone);
   EXPECT_EQ(ParseScenario("slip"), Scenario::kSlip);
   EXPECT_EQ(ParseScenario("push"), Scenario::kPush);
-  EXPECT_THROW(ParseScenario("wind"), InputError);
+  EXPECT_THROWS_MESSAGE(ParseScenario("wind"), InputError,
+                        "unknown scenario 'wind' (known: none, slip, push)");
   for (Scenario s : AllScenarios()) EXPECT_EQ(ParseScenario(ToString(s)), s);
 }
 
