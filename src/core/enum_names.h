@@ -21,11 +21,11 @@ using EnumNames = std::array<std::pair<E, const char*>, N>;
 /// The value named `name`; InputError "unknown WHAT 'NAME' (known: a, b, c)" otherwise.
 template <typename E, std::size_t N>
 E ParseEnum(const EnumNames<E, N>& names, const std::string& name, const std::string& what) {
-  std::string known;
   for (const auto& [value, n] : names) {
     if (name == n) return value;
-    known += (known.empty() ? "" : ", ") + std::string(n);
   }
+  std::string known;
+  for (const auto& entry : names) known += (known.empty() ? "" : ", ") + std::string(entry.second);
   throw InputError("unknown " + what + " '" + name + "' (known: " + known + ")");
 }
 

@@ -1,16 +1,10 @@
 #include "estimate/estimator.h"
 
-
 #include "core/clock.h"
 #include "core/error.h"
 #include "nn/threading.h"
 
 namespace refold::estimate {
-namespace {
-
-double MsSince(const Stopwatch& t0) { return t0.Milliseconds(); }
-
-}  // namespace
 
 void EstimatorOptions::Validate() const {
   tracker.Validate();
@@ -52,10 +46,10 @@ Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
   if (e.occupied_voxels == 0) throw InputError("voxel grid: no occupied voxel (nothing to estimate)");
   Stopwatch t0;
   e.net = FromCanonical(model_.Predict(voxels), heading);
-  e.estimation_ms = MsSince(t0);
+  e.estimation_ms = t0.Milliseconds();
   t0 = Stopwatch();
   e.track = tracker_.Update(e.net, frame, grippers);
-  e.refinement_ms = MsSince(t0);
+  e.refinement_ms = t0.Milliseconds();
   e.mesh = e.track.mesh_world;
   return e;
 }
@@ -65,7 +59,7 @@ Estimate Estimator::FromPoints(const Points& world_points, const std::vector<Gri
   Stopwatch t0;
   // InputError on NaN / infinity
   VoxelInput in = MakeVoxelInput(world_points, model_.config().canonical_heading);
-  const double voxel_ms = MsSince(t0);
+  const double voxel_ms = t0.Milliseconds();
   if (in.grid.Occupied() == 0) {
     throw InputError("point cloud: none of its " + std::to_string(world_points.rows()) +
                      " points lies in the voxel workspace (above the table, within 0.17 m of "
@@ -85,7 +79,7 @@ Estimate Estimator::FromRgbd(const cv::Mat& color, const cv::Mat& depth, const C
   Stopwatch t0;
   cv::Mat mask = SegmentCloth(color, depth, camera, options_.segment, mask_, gripper_positions);
   Points points = BackProjectMask(depth, mask, camera, options_.back_project, gripper_positions);
-  const double seg_ms = MsSince(t0);
+  const double seg_ms = t0.Milliseconds();
   if (points.rows() == 0) throw InputError("RGBD frame: no cloth found (empty segmentation)");
   mask_ = mask;
   Estimate e = FromPoints(points, grippers);

@@ -269,8 +269,7 @@ double ScheduledLr(const VtmTrainOptions& o, int epoch, long step, long total_st
   if (o.schedule == LrSchedule::kExponential) return std::max(o.lr_min, o.lr * std::pow(o.lr_decay, epoch));
   if (step < o.warmup_steps) return o.lr * static_cast<double>(step + 1) / o.warmup_steps;
   const double span = std::max<long>(1, total_steps - 1 - o.warmup_steps);
-  const double x = std::min(1.0, static_cast<double>(step - o.warmup_steps) / span);
-  return o.lr_min + 0.5 * (o.lr - o.lr_min) * (1 + std::cos(M_PI * x));
+  return nn::CosineRate(o.lr, o.lr_min, static_cast<double>(step - o.warmup_steps) / span);
 }
 
 VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::string& out,
@@ -352,7 +351,7 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
                             ? std::min(options.epochs, state.epoch + options.stop_after_epochs)
                             : options.epochs;
   for (int epoch = state.epoch; epoch < last_epoch; ++epoch) {
-    Stopwatch t0;
+    const Stopwatch t0;
     const long total_steps = batches * options.epochs;
     StepTimes times;
     double lr = 0;
@@ -412,8 +411,7 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
     for (const VtmBatch& vb : val_batches) nval += vb.target.size(0);
     val_loss /= nval;
     val_err /= nval;
-    const double dt =
-        t0.Seconds();
+    const double dt = t0.Seconds();
     seconds += dt;
     if (options.progress) {
       char extra[128];

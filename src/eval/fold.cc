@@ -13,9 +13,9 @@
 namespace refold::eval {
 
 using correct::CalibratedPlanner;
+using correct::Calibration;
 using correct::Disturbance;
 using correct::Estimator;
-using correct::Calibration;
 using correct::FoldResult;
 using correct::ModelTrackingEstimator;
 using correct::NetPlanner;

@@ -4,6 +4,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -67,5 +68,12 @@ bool HasCheckpoint(const std::string& dir);
 /// incomplete, corrupt or does not fit the module.
 TrainState LoadCheckpoint(const std::string& dir, torch::nn::Module& module,
                           torch::optim::Optimizer& optimizer);
+
+/// The step size a fraction `progress` (clamped to [0, 1]) along a cosine from `peak` down to
+/// `end`: the cosine schedules of both trainers.
+inline double CosineRate(double peak, double end, double progress) {
+  const double x = std::min(1.0, std::max(0.0, progress));
+  return end + 0.5 * (peak - end) * (1 + std::cos(M_PI * x));
+}
 
 }  // namespace refold::nn

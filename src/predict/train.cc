@@ -279,21 +279,9 @@ TrainingProfile ProfileTraining(const PredictorConfig& config,
 
 namespace {
 
-/// Loads model folder `dir`'s weights into `predictor` (--init; CheckTrainSetup has checked
-/// that its config is the one being trained).
-void InitFromModel(const std::string& dir, Predictor& predictor) {
-  Predictor from = Predictor::Load(dir);
-  torch::NoGradGuard no_grad;
-  auto src = from.net()->named_parameters();
-  for (auto& p : predictor.net()->named_parameters()) p.value().copy_(src[p.key()]);
-  auto src_buffers = from.net()->named_buffers();
-  for (auto& b : predictor.net()->named_buffers()) b.value().copy_(src_buffers[b.key()]);
-}
-
 double CosineLr(const TrainOptions& o, long step, int steps_per_epoch) {
-  const double x = std::min(1.0, static_cast<double>(step) /
-                                     std::max<long>(1, static_cast<long>(o.epochs) * steps_per_epoch - 1));
-  return o.lr_min + 0.5 * (o.learning_rate - o.lr_min) * (1 + std::cos(M_PI * x));
+  const long last = std::max<long>(1, static_cast<long>(o.epochs) * steps_per_epoch - 1);
+  return nn::CosineRate(o.learning_rate, o.lr_min, static_cast<double>(step) / last);
 }
 
 void SetLearningRate(torch::optim::Adam* adam, double lr) {
@@ -332,7 +320,8 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   Predictor predictor(config);
   CheckTrainOutput(out_dir, resume);
   // before anything is written: a resumed run's weights come from its checkpoint
-  if (!resume && !options.init_from.empty()) InitFromModel(options.init_from, predictor);
+  // (--init; CheckTrainSetup above has read its model.json and checked the config)
+  if (!resume && !options.init_from.empty()) nn::LoadWeights(options.init_from, *predictor.net());
   EnsureDirectory(out_dir);
   auto& net = predictor.net();
   net->train();
