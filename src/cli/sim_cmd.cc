@@ -24,7 +24,7 @@ nlohmann::json MaterialJson(const Model& m) {
           {"density", mat.density},
           {"stretch_compliance", mat.stretch_compliance},
           {"shear_compliance", mat.shear_compliance},
-          {"bend_compliance", mat.bend_compliance},
+          {"bending_stiffness", mat.bending_stiffness},
           {"damping", mat.damping},
           {"table_friction", m.table_mu_k},
           {"cloth_friction", m.cloth_mu_k}};
@@ -35,7 +35,8 @@ nlohmann::json OptionsJson(const SimOptions& o) {
           {"frame_time", o.frame_time},
           {"gravity", o.gravity},     {"cloth_side", o.cloth_side},
           {"thickness", o.thickness}, {"self_collision", o.self_collision},
-          {"tether_slack", o.tether_slack}};
+          {"tether_slack", o.tether_slack},
+          {"bending", BendingModelName(o.bending)}, {"bend_iterations", o.bend_iterations}};
 }
 
 void AddSimCommand(CLI::App& app) {
@@ -45,6 +46,8 @@ void AddSimCommand(CLI::App& app) {
     std::string manipulation, from, material = "default", push, out = ".";
     double friction = std::nan("");
     int substeps = SimOptions{}.substeps;
+    std::string bending = BendingModelName(SimOptions{}.bending);
+    int bend_iterations = SimOptions{}.bend_iterations;
     double arc_height = ArcOptions{}.height_scale;
     bool all_frames = false;
   };
@@ -61,6 +64,9 @@ void AddSimCommand(CLI::App& app) {
                   "\"DX DY FROM TO\": the table moves DX DY meters in total, evenly over frames "
                   "[FROM, TO) of the manipulation (external interference)");
   cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame");
+  cmd->add_option("--bending", a->bending, "bending model: isometric or springs");
+  cmd->add_option("--bend-iterations", a->bend_iterations,
+                  "sweeps over the isometric bending constraints per substep");
   AddArcHeightOption(cmd, &a->arc_height);
   cmd->add_option("--out", a->out, "output directory (created if missing)");
   cmd->add_flag("--all-frames", a->all_frames,
@@ -71,6 +77,8 @@ void AddSimCommand(CLI::App& app) {
     Material material = Material::Named(a->material);
     SimOptions options;
     options.substeps = a->substeps;
+    options.bending = ParseBendingModel(a->bending);
+    options.bend_iterations = a->bend_iterations;
     if (!std::isnan(a->friction)) {
       if (!(a->friction >= 0) || !std::isfinite(a->friction)) {
         throw std::invalid_argument("--friction must be a finite number >= 0");
@@ -139,10 +147,19 @@ void AddSimBench(CLI::App& app) {
       "sim", "Frames per second of the dual-handed half fold -1 -1 -1 1 1.4 0 on one thread");
   auto json = std::make_shared<bool>(false);
   auto repeats = std::make_shared<int>(3);
+  auto bending = std::make_shared<std::string>(BendingModelName(SimOptions{}.bending));
+  auto bend_iterations = std::make_shared<int>(SimOptions{}.bend_iterations);
   cmd->add_flag("--json", *json, "print JSON");
+  cmd->add_option("--bending", *bending, "bending model: isometric or springs");
+  cmd->add_option("--bend-iterations", *bend_iterations,
+                  "sweeps over the isometric bending constraints per substep")
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--repeats", *repeats, "runs; the fastest counts")->check(CLI::PositiveNumber);
-  cmd->callback([json, repeats] {
-    Model model = BuildModel();
+  cmd->callback([json, repeats, bending, bend_iterations] {
+    SimOptions options;
+    options.bending = ParseBendingModel(*bending);
+    options.bend_iterations = *bend_iterations;
+    Model model = BuildModel(Material{}, options);
     Manipulation m = Manipulation::Parse("-1 -1 -1 1 1.4 0");
     // The machine is shared: thread CPU time measures this thread's work whatever else runs;
     // wall time is reported beside it.
@@ -170,6 +187,8 @@ void AddSimBench(CLI::App& app) {
                           {"manipulation", "-1 -1 -1 1 1.4 0"},
                           {"frames", frames},
                           {"substeps", model.options.substeps},
+                          {"bending", *bending},
+                          {"bend_iterations", model.options.bend_iterations},
                           {"self_collision", model.options.self_collision},
                           {"cpu_s", best},
                           {"wall_s", best_wall},

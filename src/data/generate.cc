@@ -205,12 +205,14 @@ nlohmann::json GenerateOptions::Meta() const {
               {"cloth_friction", model.cloth_mu_k},
               {"static_friction_factor", sim.static_friction_factor},
               {"tether_slack", sim.tether_slack},
+              {"bending", BendingModelName(sim.bending)},
+              {"bend_iterations", sim.bend_iterations},
               {"max_speed", sim.max_speed}};
   const Material& mat = model.material;
   g["material_parameters"] = {{"density", mat.density},
                               {"stretch_compliance", mat.stretch_compliance},
                               {"shear_compliance", mat.shear_compliance},
-                              {"bend_compliance", mat.bend_compliance},
+                              {"bending_stiffness", mat.bending_stiffness},
                               {"damping", mat.damping}};
   nlohmann::json m;
   m["format"] = "refold-dataset";

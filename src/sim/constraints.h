@@ -27,6 +27,43 @@ inline void ProjectDistance(float& ax, float& ay, float& az, float& bx, float& b
   bz -= wb * s * dz;
 }
 
+/// XPBD isometric bending constraint of one stencil (sim/model.h, BendStencilSet): C = the sum
+/// of the neighbours' positions minus (points - 1) times the centre's, a 3-vector that is zero
+/// on any flat (or rigidly moved) patch. Linear in the positions with gradient coefficient c_k
+/// (1 per neighbour, -(points - 1) for the centre), so an iteration is
+/// dlambda = -(C + alpha~ lambda) / (sum w_k c_k^2 + alpha~), p_k += w_k c_k dlambda, with the
+/// stencil's multiplier `lambda` (3 floats, zero at the start of a substep) carried over the
+/// iterations of the substep.
+template <int kPoints>
+inline void ProjectBendStencil(float* x, float* y, float* z, const int* v, const float* w,
+                               float alpha_tilde, float* lambda) {
+  constexpr float kCentre = -(kPoints - 1);
+  float cx = kCentre * x[v[0]], cy = kCentre * y[v[0]], cz = kCentre * z[v[0]];
+  float wsum = kCentre * kCentre * w[v[0]] + alpha_tilde;
+  for (int k = 1; k < kPoints; ++k) {
+    cx += x[v[k]];
+    cy += y[v[k]];
+    cz += z[v[k]];
+    wsum += w[v[k]];
+  }
+  const float sx = -(cx + alpha_tilde * lambda[0]) / wsum;
+  const float sy = -(cy + alpha_tilde * lambda[1]) / wsum;
+  const float sz = -(cz + alpha_tilde * lambda[2]) / wsum;
+  lambda[0] += sx;
+  lambda[1] += sy;
+  lambda[2] += sz;
+  const float wc = kCentre * w[v[0]];
+  x[v[0]] += wc * sx;
+  y[v[0]] += wc * sy;
+  z[v[0]] += wc * sz;
+  for (int k = 1; k < kPoints; ++k) {
+    const float wk = w[v[k]];
+    x[v[k]] += wk * sx;
+    y[v[k]] += wk * sy;
+    z[v[k]] += wk * sz;
+  }
+}
+
 /// Long-range attachment (tether; Kim, Chentanez, Mueller-Fischer 2012): a free vertex may be
 /// no farther from a held vertex at (hx, hy, hz) than `max_len`, their rest (geodesic) distance
 /// on the flat cloth. Unilateral and one-sided (the held vertex is kinematic). It keeps the

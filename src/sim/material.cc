@@ -2,9 +2,8 @@
 //  - stretch: a grid spring of spacing h standing for a strip of width h has stiffness equal to
 //    the cloth's 2D Young's modulus E (N/m), so stretch_compliance = 1 / E;
 //  - shear: 1/10 of the stretch stiffness (woven and knit cloth shear far more easily);
-//  - bend: a distance spring across two cells shortens by k^2 L^3 / 24 when bent to curvature k,
-//    so its energy matches the plate energy B k^2 / 2 of its h^2 patch at one reference
-//    curvature; BendCompliance() below.
+//  - bend: the bending stiffness B itself; BuildModel (sim/model.cc) turns it into the
+//    compliance of the chosen bending model.
 
 #include <sstream>
 
@@ -14,27 +13,13 @@
 namespace refold {
 namespace {
 
-// Spring spacing of the default 32x32, 0.24 m cloth.
-constexpr double kSpacing = kClothSide / (kGrid - 1);
-// Curvature at which bend-spring and plate energies agree: a 2 cm fold radius, typical of the
-// soft folds of a small cloth under its own weight.
-constexpr double kRefCurvature = 1.0 / 0.02;
-
-// Compliance (m/N) of a two-cell bend spring standing for bending stiffness B (N m).
-// Spring energy k/2 (k^2 L^3/24)^2 with L = 2h equals B k^2 h^2 / 2 at k = kRefCurvature:
-// stiffness = 9 B / (k^2 h^4).
-double BendCompliance(double bending_stiffness) {
-  double h2 = kSpacing * kSpacing;
-  return kRefCurvature * kRefCurvature * h2 * h2 / (9.0 * bending_stiffness);
-}
-
 Material Make(const std::string& name, double density, double young, double bending) {
   Material m;
   m.name = name;
   m.density = density;
   m.stretch_compliance = 1.0 / young;
   m.shear_compliance = 10.0 / young;
-  m.bend_compliance = BendCompliance(bending);
+  m.bending_stiffness = bending;
   return m;
 }
 
@@ -69,7 +54,7 @@ void Material::Validate() const {
   positive(density, "density");
   non_negative(stretch_compliance, "stretch_compliance");
   non_negative(shear_compliance, "shear_compliance");
-  non_negative(bend_compliance, "bend_compliance");
+  positive(bending_stiffness, "bending_stiffness");
   non_negative(damping, "damping");
   non_negative(table_friction, "table_friction");
   non_negative(cloth_friction, "cloth_friction");

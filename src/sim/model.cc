@@ -3,8 +3,56 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/enum_names.h"
+
 namespace refold {
 namespace {
+
+constexpr EnumNames<BendingModel, 2> kBendingModelNames = {
+    {{BendingModel::kIsometric, "isometric"}, {BendingModel::kSprings, "springs"}}};
+
+// Curvature at which bend-spring and plate energies agree: a 2 cm fold radius, typical of the
+// soft folds of a small cloth under its own weight.
+constexpr double kSpringRefCurvature = 1.0 / 0.02;
+
+// Compliance (m/N) of a two-cell bend spring standing for bending stiffness B (N m) on spacing
+// h: a distance spring of length L = 2h shortens by k^2 L^3 / 24 when bent to curvature k, and
+// its energy stiffness/2 (k^2 L^3/24)^2 equals the plate energy B k^2 h^2 / 2 of its h^2 patch
+// at k = kSpringRefCurvature when stiffness = 9 B / (k^2 h^4).
+double BendSpringCompliance(double bending_stiffness, double h) {
+  const double h2 = h * h;
+  return kSpringRefCurvature * kSpringRefCurvature * h2 * h2 / (9.0 * bending_stiffness);
+}
+
+// Isometric bending on the flat grid, whose cotangent Laplacian (right triangles: weight 1 on
+// the axis edges, 0 on the diagonals) is the 5-point stencil. Energy B/2 |Lx|^2 / A per vertex
+// of area A, so the constraint C = Lx has compliance A / B. Interior vertices (area h^2) take
+// the 5-point stencil; edge vertices (area h^2/2) the 3-point stencil along their edge, which
+// bends the free edge and leaves the curvature across it to the row inside (a free edge
+// carries no bending moment across it); corners none.
+std::vector<BendStencilSet> IsometricStencils(double bending_stiffness, double h) {
+  BendStencilSet interior, edge;
+  interior.points = 5;
+  interior.compliance = static_cast<float>(h * h / bending_stiffness);
+  edge.points = 3;
+  edge.compliance = static_cast<float>(h * h / 2 / bending_stiffness);
+  const int last = kGrid - 1;
+  for (int i = 0; i <= last; ++i) {
+    for (int j = 0; j <= last; ++j) {
+      const bool row_edge = i == 0 || i == last, col_edge = j == 0 || j == last;
+      if (!row_edge && !col_edge) {
+        interior.v.insert(interior.v.end(),
+                          {VertexIndex(i, j), VertexIndex(i - 1, j), VertexIndex(i + 1, j),
+                           VertexIndex(i, j - 1), VertexIndex(i, j + 1)});
+      } else if (row_edge && !col_edge) {
+        edge.v.insert(edge.v.end(), {VertexIndex(i, j), VertexIndex(i, j - 1), VertexIndex(i, j + 1)});
+      } else if (col_edge && !row_edge) {
+        edge.v.insert(edge.v.end(), {VertexIndex(i, j), VertexIndex(i - 1, j), VertexIndex(i + 1, j)});
+      }
+    }
+  }
+  return {interior, edge};
+}
 
 void Require(bool ok, const char* field, const char* rule) {
   if (!ok) throw std::invalid_argument(std::string("SimOptions.") + field + " must be " + rule);
@@ -44,10 +92,19 @@ ConstraintSet Coloured(const std::vector<Spring>& springs, SpringType type, doub
 
 }  // namespace
 
+BendingModel ParseBendingModel(const std::string& name) {
+  return ParseEnum(kBendingModelNames, name, "bending model");
+}
+
+std::string BendingModelName(BendingModel model) { return EnumName(kBendingModelNames, model); }
+
 void SimOptions::Validate() const {
   Require(substeps >= 1 && substeps <= 1000, "substeps", "in [1, 1000]");
   Require(stretch_iterations >= 1 && stretch_iterations <= 100, "stretch_iterations",
           "in [1, 100]");
+  Require(bending == BendingModel::kIsometric || bending == BendingModel::kSprings, "bending",
+          "isometric or springs");
+  Require(bend_iterations >= 1 && bend_iterations <= 100, "bend_iterations", "in [1, 100]");
   Require(frame_time > 0 && std::isfinite(frame_time), "frame_time", "finite and > 0 (s)");
   Require(gravity >= 0 && std::isfinite(gravity), "gravity", "finite and >= 0 (m/s^2)");
   Require(cloth_side > 0 && std::isfinite(cloth_side), "cloth_side", "finite and > 0 (m)");
@@ -97,8 +154,14 @@ Model BuildModel(const Material& material, const SimOptions& options) {
       Coloured(springs, SpringType::kStretch, material.stretch_compliance, model.n));
   model.constraints.push_back(
       Coloured(springs, SpringType::kShear, material.shear_compliance, model.n));
-  model.constraints.push_back(
-      Coloured(springs, SpringType::kBend, material.bend_compliance, model.n));
+  if (options.bending == BendingModel::kSprings) {
+    model.constraints.push_back(Coloured(springs, SpringType::kBend,
+                                         BendSpringCompliance(material.bending_stiffness,
+                                                              model.spacing),
+                                         model.n));
+  } else {
+    model.bend_stencils = IsometricStencils(material.bending_stiffness, model.spacing);
+  }
 
   model.table_mu_k =
       std::isnan(options.table_friction) ? material.table_friction : options.table_friction;

@@ -15,15 +15,17 @@
 
 namespace refold {
 
-/// A cloth material. Compliances are XPBD compliances (inverse stiffness) of the grid springs of
-/// core/springs.h, in m/N: a spring with compliance a pulls with (length - rest) / a newtons.
+/// A cloth material. Stretch and shear are XPBD compliances (inverse stiffness) of the grid
+/// springs of core/springs.h, in m/N: a spring with compliance a pulls with (length - rest) / a
+/// newtons. Bending is the physical plate stiffness; BuildModel turns it into the compliance of
+/// the bending model that SimOptions::bending picks.
 struct Material {
   std::string name = "default";
   // In-class defaults are the `default` preset (cotton hand towel; docs/materials.md).
   double density = 0.30;               ///< areal density, kg/m^2
   double stretch_compliance = 1e-3;    ///< orthogonal neighbours, m/N (1 / 2D Young's modulus)
   double shear_compliance = 1e-2;      ///< diagonal neighbours, m/N
-  double bend_compliance = 0.0333;     ///< two steps along an axis, m/N
+  double bending_stiffness = 30e-6;    ///< plate bending stiffness B, N m (moment per curvature per width)
   double damping = 0.5;                ///< linear drag on velocity, 1/s (air and internal)
   double table_friction = 0.3;         ///< cloth-table Coulomb coefficient (ARCSim default)
   double cloth_friction = 0.6;         ///< cloth-cloth Coulomb coefficient (ARCSim default)
@@ -37,6 +39,20 @@ struct Material {
   void Validate() const;
 };
 
+/// How the simulator resists bending (docs/simulator.md, "Bending").
+enum class BendingModel {
+  /// Isometric bending (Bergou et al. 2006; Wardetzky et al. 2007): one XPBD constraint per
+  /// vertex on its cotangent Laplacian, energy B/2 (mean curvature x 2)^2 per area, quadratic in
+  /// the positions; carries B into the shape (the cantilever test of sim/textile.h).
+  kIsometric,
+  /// Distance springs across two cells: energy grows like curvature^4, matched to B at a 2 cm
+  /// fold radius only.
+  kSprings,
+};
+/// "isometric", "springs".
+BendingModel ParseBendingModel(const std::string& name);
+std::string BendingModelName(BendingModel model);
+
 /// Numerical and scene options. Defaults pass the physics tests of src/sim/test at the speed
 /// target (docs/simulator.md).
 struct SimOptions {
@@ -44,6 +60,14 @@ struct SimOptions {
   /// Sweeps over the stretch and shear constraints per substep (bend gets one). Two halve the
   /// strain of a cloth hanging from its corners (10 % -> 5 %) for ~25 % more time.
   int stretch_iterations = 2;
+  /// Bending constraints. Springs stay the default, on which the datasets and committed nets
+  /// were made: isometric bending carries B into the cantilever test, but its stiffer presets
+  /// spring open after a fold (docs/simulator.md, "Bending").
+  BendingModel bending = BendingModel::kSprings;
+  /// Sweeps over the isometric bending constraints per substep (their multipliers accumulate):
+  /// 1 / 2 / 4 carry 0.54-0.65 / 0.64-0.74 / 0.74-0.82 of the presets' bending lengths into the
+  /// cantilever test at 10 substeps (docs/materials.md); each sweep adds ~15 % to a frame.
+  int bend_iterations = 4;
   double frame_time = kFrameTime; ///< seconds per frame
   double gravity = 9.81;          ///< m/s^2, along -z
   double cloth_side = kClothSide; ///< side of the square cloth at rest, m
@@ -81,6 +105,18 @@ struct ConstraintSet {
   int size() const { return static_cast<int>(a.size()); }
 };
 
+/// Isometric bending constraints of one stencil shape: C = sum of the neighbours - (points - 1)
+/// times the centre (the cotangent Laplacian of the flat grid), a 3-vector with rest value 0
+/// (sim/constraints.h, ProjectBendStencil).
+struct BendStencilSet {
+  /// Vertices per stencil: 5 (interior: centre, (i-1, j), (i+1, j), (i, j-1), (i, j+1)) or 3
+  /// (along an edge: the centre and its two neighbours on the edge).
+  int points = 0;
+  std::vector<int> v;             ///< size() * points vertex indices, the centre first
+  float compliance = 0;           ///< vertex area / B, m/N
+  int size() const { return points == 0 ? 0 : static_cast<int>(v.size()) / points; }
+};
+
 /// Everything that does not change while simulating. Build with BuildModel; treat as immutable.
 struct Model {
   Material material;
@@ -90,10 +126,14 @@ struct Model {
   double dt = 0;                  ///< substep length, s
   Points rest;                    ///< rest (flat) positions, n x 3, m
   std::vector<float> mass;        ///< per vertex, kg (lumped from triangle areas)
-  std::vector<float> inv_mass;    ///< 1 / mass
-  /// Stretch, shear and bend constraints, each ordered in colour batches (no two constraints
-  /// of a batch share a vertex), projected in this order every substep.
+  /// 1 / mass; 0 pins a vertex in place (the textile tests' clamps, sim/textile.h).
+  std::vector<float> inv_mass;
+  /// Stretch, shear and (with BendingModel::kSprings) bend springs, each ordered in colour
+  /// batches (no two constraints of a batch share a vertex), projected in this order every
+  /// substep.
   std::vector<ConstraintSet> constraints;
+  /// With BendingModel::kIsometric: the interior (5-point) and edge (3-point) stencils.
+  std::vector<BendStencilSet> bend_stencils;
   double table_mu_k = 0, table_mu_s = 0;  ///< resolved cloth-table coefficients
   double cloth_mu_k = 0, cloth_mu_s = 0;  ///< resolved cloth-cloth coefficients
   /// Collision pairs closer than this at rest are skipped (their stretch/shear constraint
@@ -103,6 +143,12 @@ struct Model {
   /// The rest distance between two vertices (geodesic on the flat cloth), m.
   double RestDistance(int i, int j) const { return (rest.row(i) - rest.row(j)).norm(); }
   double TotalMass() const;
+  /// Isometric bending stencils over all sets (0 with BendingModel::kSprings).
+  int BendStencilCount() const {
+    int n = 0;
+    for (const auto& set : bend_stencils) n += set.size();
+    return n;
+  }
 };
 
 /// Builds the 32x32 cloth model. Validates both arguments (std::invalid_argument).

@@ -21,6 +21,7 @@ struct Workspace {
   std::vector<float> px, py, pz;   // positions at the start of the substep
   std::vector<float> bx, by, bz;   // positions when the collision list was built
   std::vector<float> w;            // inverse masses, zero for held vertices
+  std::vector<float> bend_lambda;  // isometric bending multipliers, 3 per stencil
   std::array<std::vector<float>, 2> tether;  // max distance of each vertex from held vertex h
   CollisionPairs pairs;
   std::vector<int> touching;       // pairs in contact in this substep
@@ -65,6 +66,35 @@ void ProjectConstraints(const Model& model, State* s, const std::vector<float>& 
     for (int c = 0, m = set.size(); c < m; ++c) {
       int i = a[c], j = b[c];
       sim::ProjectDistance(x[i], y[i], z[i], x[j], y[j], z[j], w[i], w[j], rest[c], alpha_tilde);
+    }
+  }
+}
+
+// Isometric bending: options.bend_iterations sweeps over each stencil set, the multipliers
+// (3 per stencil, zero at the start of the substep) accumulated over the sweeps
+// (sim/constraints.h, ProjectBendStencil).
+template <int kPoints>
+void ProjectStencils(const BendStencilSet& set, float* x, float* y, float* z, const float* w,
+                     float alpha_tilde, float* lambda) {
+  const int* v = set.v.data();
+  for (int c = 0, m = set.size(); c < m; ++c) {
+    sim::ProjectBendStencil<kPoints>(x, y, z, v + kPoints * c, w, alpha_tilde, lambda + 3 * c);
+  }
+}
+
+void ProjectBending(const Model& model, State* s, Workspace* ws, float dt2) {
+  std::fill(ws->bend_lambda.begin(), ws->bend_lambda.end(), 0.0f);
+  for (int it = 0; it < model.options.bend_iterations; ++it) {
+    float* lambda = ws->bend_lambda.data();
+    for (const BendStencilSet& set : model.bend_stencils) {
+      const float alpha_tilde = set.compliance / dt2;
+      const float* w = ws->w.data();
+      if (set.points == 5) {
+        ProjectStencils<5>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, lambda);
+      } else {
+        ProjectStencils<3>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, lambda);
+      }
+      lambda += 3 * set.size();
     }
   }
 }
@@ -167,6 +197,7 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     hand_step[h] = hand_motion[h] / substeps;
     if (s.holding(h)) ws.w[s.grasped[h]] = 0.0f;
   }
+  ws.bend_lambda.resize(3 * model.BendStencilCount());
   if (collide) BuildPairs(model, s, radius, &ws);
   if (model.options.tether_slack >= 0) TetherLengths(model, s, &ws);
 
@@ -174,11 +205,12 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
   float* y = s.y.data();
   float* z = s.z.data();
   for (int step = 0; step < substeps; ++step) {
-    // predict: gravity and drag on free vertices
+    // predict: gravity and drag on free vertices (pinned ones, inverse mass 0, stay)
     for (int i = 0; i < n; ++i) {
       ws.px[i] = x[i];
       ws.py[i] = y[i];
       ws.pz[i] = z[i];
+      if (model.inv_mass[i] == 0.0f) continue;
       float vx = s.vx[i] * drag, vy = s.vy[i] * drag, vz = (s.vz[i] - g_dt) * drag;
       x[i] += vx * dt;
       y[i] += vy * dt;
@@ -198,6 +230,7 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     s.table.y() += table_motion.y() / substeps;
 
     ProjectConstraints(model, &s, ws.w, dt2);
+    if (!model.bend_stencils.empty()) ProjectBending(model, &s, &ws, dt2);
     for (int it = 1; it < model.options.stretch_iterations; ++it) ProjectStretch(model, &s, ws.w, dt2);
     ProjectTethers(model, &s, ws);
     if (collide) {

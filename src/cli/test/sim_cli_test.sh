@@ -71,4 +71,43 @@ expect_error "bad manipulation" "expected 6 numbers" "$refold" sim --manipulatio
 import json,sys; j=json.load(sys.stdin); assert j['frames_per_second'] > 0 and j['frames'] > 150" &&
   pass "bench sim --json" || fail "bench sim --json"
 
+# the bending models: under isometric bending the presets' diagonal folds differ, with springs
+# barely (docs/materials.md)
+for b in springs isometric; do
+  for m in default swimsuit; do
+    "$refold" sim --manipulation "-1 -1 nan nan 1.4 1.4" --material $m --bending $b --out "$tmp/bend-$b-$m" >/dev/null 2>&1
+  done
+done
+python3 - "$tmp" <<'PY' && pass "sim --bending isometric: the swimsuit's fold differs from the towel's" || fail "sim --bending"
+import json, struct, sys
+def mesh(path):
+    data = open(path, "rb").read()
+    body = data[data.index(b"end_header\n") + len(b"end_header\n"):]
+    return [struct.unpack_from("<3f", body, 12 * i) for i in range(1024)]
+def gap(b):
+    a, c = mesh(f"{sys.argv[1]}/bend-{b}-default/final.ply"), mesh(f"{sys.argv[1]}/bend-{b}-swimsuit/final.ply")
+    return sum(sum((p - q) ** 2 for p, q in zip(u, v)) ** 0.5 for u, v in zip(a, c)) / 1024 / 0.24
+assert gap("isometric") > 0.01 and gap("isometric") > 3 * gap("springs"), (gap("isometric"), gap("springs"))
+assert json.load(open(f"{sys.argv[1]}/bend-isometric-default/summary.json"))["sim_options"]["bending"] == "isometric"
+PY
+expect_error "unknown bending model" "unknown bending model 'plate' (known: isometric, springs)" \
+  "$refold" sim --manipulation "$short" --bending plate --out "$tmp/x"
+
+# the textile tests: JSON with the measured and expected numbers; bad input named
+"$refold" bench cantilever --material default --bending isometric --json | python3 -c "
+import json,sys; j=json.load(sys.stdin); r=j['materials'][0]
+assert j['benchmark'] == 'cantilever' and j['bending'] == 'isometric' and r['material'] == 'default'
+assert abs(r['expected_bending_length_m'] - (30e-6 / (0.30 * 9.81)) ** (1 / 3)) < 1e-9
+assert 0.6 < r['ratio'] < 1.1 and len(r['droop_deg']) == len(r['overhang_m'])" &&
+  pass "bench cantilever --json" || fail "bench cantilever --json"
+"$refold" bench drape --material swimsuit --json | python3 -c "
+import json,sys; r=json.load(sys.stdin)['materials'][0]; assert 0 < r['drape_coefficient'] < 1" &&
+  pass "bench drape --json" || fail "bench drape --json"
+"$refold" bench stretch --material tshirt --load 0.5 --json | python3 -c "
+import json,sys; j=json.load(sys.stdin); r=j['materials'][0]
+assert j['load_n'] == 0.5 and r['strain'] > 0 and abs(r['expected_strain'] - (0.5 + 0.187 * 0.24 ** 2 * 9.81 / 2) / (414 * 0.24)) < 1e-6" &&
+  pass "bench stretch --json" || fail "bench stretch --json"
+expect_error "bench cantilever unknown material" "unknown material 'silk'" "$refold" bench cantilever --material silk
+expect_error "bench stretch absurd load" "load" "$refold" bench stretch --load 1e9
+
 [ $fails -eq 0 ]

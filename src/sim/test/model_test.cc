@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/test/expect_throws_message.h"
 #include "sim/model.h"
 #include "sim/state.h"
 
@@ -16,7 +17,7 @@ TEST(Material, NamedPresetsHaveArcsimDensities) {
   // relative stiffness from ARCSim: the swimsuit stretches most and bends least easily
   Material t = Material::Named("tshirt"), w = Material::Named("swimsuit");
   EXPECT_GT(w.stretch_compliance, t.stretch_compliance);
-  EXPECT_LT(w.bend_compliance, t.bend_compliance);
+  EXPECT_GT(w.bending_stiffness, t.bending_stiffness);
   EXPECT_DOUBLE_EQ(t.table_friction, 0.3);
   EXPECT_DOUBLE_EQ(t.cloth_friction, 0.6);
 }
@@ -26,7 +27,7 @@ TEST(Material, InClassDefaultsAreTheDefaultPreset) {
   EXPECT_NEAR(m.density, d.density, 1e-12);
   EXPECT_NEAR(m.stretch_compliance, d.stretch_compliance, 0.01 * d.stretch_compliance);
   EXPECT_NEAR(m.shear_compliance, d.shear_compliance, 0.01 * d.shear_compliance);
-  EXPECT_NEAR(m.bend_compliance, d.bend_compliance, 0.01 * d.bend_compliance);
+  EXPECT_DOUBLE_EQ(m.bending_stiffness, d.bending_stiffness);
 }
 
 TEST(Material, UnknownNameListsKnownNames) {
@@ -66,6 +67,28 @@ TEST(Model, MassAndConstraintCounts) {
   double cell = (0.24 / 31) * (0.24 / 31);
   EXPECT_NEAR(m.mass[VertexIndex(10, 10)], 0.30 * cell, 1e-9);
   EXPECT_NEAR(m.dt, 0.04 / m.options.substeps, 1e-15);
+}
+
+TEST(Model, IsometricBendingReplacesTheBendSprings) {
+  SimOptions o;
+  o.bending = BendingModel::kIsometric;
+  Model m = BuildModel(Material{}, o);
+  ASSERT_EQ(m.constraints.size(), 2u);  // stretch and shear only
+  ASSERT_EQ(m.bend_stencils.size(), 2u);
+  EXPECT_EQ(m.bend_stencils[0].size(), 30 * 30);  // interior vertices
+  EXPECT_EQ(m.bend_stencils[1].size(), 4 * 30);   // edge vertices but the corners
+  // compliance = vertex area / B: h^2 / B inside, half of it on an edge
+  const double h2 = (0.24 / 31) * (0.24 / 31);
+  EXPECT_NEAR(m.bend_stencils[0].compliance, h2 / 30e-6, 1e-6 * h2 / 30e-6);
+  EXPECT_NEAR(m.bend_stencils[1].compliance, h2 / 2 / 30e-6, 1e-6 * h2 / 30e-6);
+  // each stencil is a vertex and its grid neighbours
+  const BendStencilSet& in = m.bend_stencils[0];
+  const int c = VertexRow(in.v[0]), d = VertexCol(in.v[0]);
+  EXPECT_EQ(in.v[1], VertexIndex(c - 1, d));
+  EXPECT_EQ(in.v[4], VertexIndex(c, d + 1));
+  EXPECT_EQ(BendingModelName(ParseBendingModel("isometric")), "isometric");
+  EXPECT_THROWS_MESSAGE(ParseBendingModel("plate"), InputError,
+                        "unknown bending model 'plate' (known: isometric, springs)");
 }
 
 TEST(Model, FrictionOverridesTheMaterial) {

@@ -1,5 +1,6 @@
-// Physics of the default material, with numbers. Expected values come from the
-// physics (rest lengths, geometry of the fold, the table's motion), never from the simulator.
+// Physics of the default material, with numbers, under each bending model (SimOptions::bending).
+// Expected values come from the physics (rest lengths, geometry of the fold, the table's
+// motion), never from the simulator.
 
 #include <gtest/gtest.h>
 
@@ -14,6 +15,17 @@ namespace refold {
 namespace {
 
 const std::array<Eigen::Vector3d, 2> kStill = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+
+SimOptions WithBending(BendingModel bending) {
+  SimOptions o;
+  o.bending = bending;
+  return o;
+}
+
+class Physics : public ::testing::TestWithParam<BendingModel> {
+ protected:
+  Model DefaultModel() const { return BuildModel(Material{}, WithBending(GetParam())); }
+};
 
 double MinZ(const State& s) { return *std::min_element(s.z.begin(), s.z.end()); }
 double MaxZ(const State& s) { return *std::max_element(s.z.begin(), s.z.end()); }
@@ -30,8 +42,8 @@ double Energy(const Model& m, const State& s) {
   return e;
 }
 
-TEST(Physics, FlatClothAtRestStaysWithinATenthOfAMillimetre) {
-  Model m = BuildModel();
+TEST_P(Physics, FlatClothAtRestStaysWithinATenthOfAMillimetre) {
+  Model m = DefaultModel();
   Points flat = FlatCloth();
   State s = StateFromMesh(m, flat);
   for (int f = 0; f < 100; ++f) StepFrame(m, &s, kStill);
@@ -39,8 +51,8 @@ TEST(Physics, FlatClothAtRestStaysWithinATenthOfAMillimetre) {
   EXPECT_LT(worst, 1e-4);
 }
 
-TEST(Physics, DroppedClothSettlesFlatAboveTheTable) {
-  Model m = BuildModel();
+TEST_P(Physics, DroppedClothSettlesFlatAboveTheTable) {
+  Model m = DefaultModel();
   Points start = FlatCloth();
   start.col(2).array() += 0.05f;
   State s = StateFromMesh(m, start);
@@ -58,8 +70,7 @@ TEST(Physics, DroppedClothSettlesFlatAboveTheTable) {
 
 // Lifts the cloth by two adjacent corners, held at their rest distance, 0.3 m above the table
 // (above its side) in 30 frames, lets it settle for 150; returns the largest stretch strain.
-double HangingStrain() {
-  Model m = BuildModel();
+double HangingStrain(const Model& m) {
   State s = StateFromMesh(m, FlatCloth());
   Grasp(m, &s, 0, VertexIndex(0, 0));
   Grasp(m, &s, 1, VertexIndex(0, 31));
@@ -71,13 +82,13 @@ double HangingStrain() {
   return MaxStretchStrain(m, s);
 }
 
-TEST(Physics, ClothHangingFromTwoCornersStretchesUnderThreePercent) {
-  EXPECT_LT(HangingStrain(), 0.03);
+TEST_P(Physics, ClothHangingFromTwoCornersStretchesUnderThreePercent) {
+  EXPECT_LT(HangingStrain(DefaultModel()), 0.03);
 }
 
 // The table moves 8 cm along x at 5 cm/s; returns the cloth's mean x displacement.
-double ClothShiftOnMovingTable(double friction) {
-  SimOptions o;
+double ClothShiftOnMovingTable(double friction, BendingModel bending) {
+  SimOptions o = WithBending(bending);
   o.table_friction = friction;
   Model m = BuildModel(Material::Named("default"), o);
   State s = StateFromMesh(m, FlatCloth());
@@ -88,19 +99,19 @@ double ClothShiftOnMovingTable(double friction) {
   return mean / m.n - 0.0;
 }
 
-TEST(Physics, TableDragsTheClothWithHighFriction) {
-  EXPECT_NEAR(ClothShiftOnMovingTable(1.0), 0.08, 0.005);
+TEST_P(Physics, TableDragsTheClothWithHighFriction) {
+  EXPECT_NEAR(ClothShiftOnMovingTable(1.0, GetParam()), 0.08, 0.005);
 }
 
-TEST(Physics, ClothStaysPutOnAFrictionlessMovingTable) {
-  EXPECT_NEAR(ClothShiftOnMovingTable(0.0), 0.0, 0.005);
+TEST_P(Physics, ClothStaysPutOnAFrictionlessMovingTable) {
+  EXPECT_NEAR(ClothShiftOnMovingTable(0.0, GetParam()), 0.0, 0.005);
 }
 
 // The half fold -1 -1 -1 1 1.4 0 from the flat cloth: the grasped corners (0, 0) and (0, 31) are
 // folded onto (31, 0) and (31, 31). Checks the corner distance and the folded size against the
 // given tolerances, and that the layers stay apart.
-void CheckHalfFold(double corner_tolerance, double size_tolerance, const RunOptions& options) {
-  Model m = BuildModel();
+void CheckHalfFold(const Model& m, double corner_tolerance, double size_tolerance,
+                   const RunOptions& options) {
   State s = StateFromMesh(m, FlatCloth());
   const Manipulation fold = Manipulation::Parse("-1 -1 -1 1 1.4 0");
   RunResult r = RunManipulation(m, fold, options, &s, nullptr);
@@ -126,19 +137,19 @@ void CheckHalfFold(double corner_tolerance, double size_tolerance, const RunOpti
 }
 
 // The fold's accuracy targets on the default arc (docs/conventions.md: 0.8 of the paper's height).
-TEST(Physics, HalfFoldLaysTheCornersOnTheOppositeCorners) { CheckHalfFold(0.02, 0.01, {}); }
+TEST_P(Physics, HalfFoldLaysTheCornersOnTheOppositeCorners) { CheckHalfFold(DefaultModel(), 0.02, 0.01, {}); }
 
 // The paper's own arc is longer than the 12 cm flap: it lifts the crease and carries it forward,
 // and the corners land 4.2 cm off (docs/simulator.md, "Half fold and the arc"). A regression
 // bound at 4.5 cm, not a target.
-TEST(Physics, HalfFoldOnThePapersArcLandsTheCornersWithinFourAndAHalfCentimetres) {
+TEST_P(Physics, HalfFoldOnThePapersArcLandsTheCornersWithinFourAndAHalfCentimetres) {
   RunOptions paper;
   paper.arc.height_scale = 1.0;
-  CheckHalfFold(0.045, 0.02, paper);
+  CheckHalfFold(DefaultModel(), 0.045, 0.02, paper);
 }
 
-TEST(Physics, EnergyNeverGrowsDuringAFreeSettle) {
-  Model m = BuildModel();
+TEST_P(Physics, EnergyNeverGrowsDuringAFreeSettle) {
+  Model m = DefaultModel();
   // a simulated start: one corner lifted 0.1 m and carried 5 cm sideways, then let go
   State s = StateFromMesh(m, FlatCloth());
   Grasp(m, &s, 0, VertexIndex(0, 0));
@@ -158,8 +169,8 @@ TEST(Physics, EnergyNeverGrowsDuringAFreeSettle) {
   EXPECT_LT(previous, 0.5 * first);
 }
 
-TEST(Physics, DivergenceIsAComputeError) {
-  Model m = BuildModel();
+TEST_P(Physics, DivergenceIsAComputeError) {
+  Model m = DefaultModel();
   State s = StateFromMesh(m, FlatCloth());
   s.vz[100] = 1e6f;  // an exploded state
   EXPECT_THROW(StepFrame(m, &s, kStill), ComputeError);
@@ -167,6 +178,10 @@ TEST(Physics, DivergenceIsAComputeError) {
   t.x[3] = std::nanf("");
   EXPECT_FALSE(DivergenceReason(m, t).empty());
 }
+
+INSTANTIATE_TEST_SUITE_P(Bending, Physics,
+                         ::testing::Values(BendingModel::kSprings, BendingModel::kIsometric),
+                         [](const auto& info) { return BendingModelName(info.param); });
 
 }  // namespace
 }  // namespace refold

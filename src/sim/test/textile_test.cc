@@ -1,0 +1,99 @@
+// The textile tests of sim/textile.h: what they measure on clothes whose answer is known from
+// physics (a clamp holds, a stiff plate stays flat, a limp one hangs), and what the bending
+// models carry of a material's bending stiffness B (docs/materials.md, "Textile tests").
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/state.h"
+#include "sim/step.h"
+#include "sim/textile.h"
+
+namespace refold::sim {
+namespace {
+
+SimOptions Isometric(int substeps = SimOptions{}.substeps) {
+  SimOptions o;
+  o.bending = BendingModel::kIsometric;
+  o.substeps = substeps;
+  return o;
+}
+
+TEST(Textile, PinnedVerticesDoNotMove) {
+  Model m = BuildModel();
+  for (int j = 0; j < kGrid; ++j) m.inv_mass[VertexIndex(0, j)] = 0.0f;
+  Points start = FlatCloth();
+  start.col(2).setConstant(0.5f);
+  State s = StateFromMesh(m, start);
+  const std::array<Eigen::Vector3d, 2> still = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  for (int f = 0; f < 50; ++f) StepFrame(m, &s, still);
+  for (int j = 0; j < kGrid; ++j) {
+    EXPECT_EQ(s.Position(VertexIndex(0, j)), start.row(VertexIndex(0, j)).cast<double>().transpose());
+  }
+  EXPECT_LT(s.z[VertexIndex(31, 0)], 0.5f - 0.1f);  // the rest hangs down
+}
+
+TEST(Textile, FlatClothStaysFlatUnderIsometricBending) {
+  // the Laplacian of a flat (and of a rigidly moved) patch is zero: no force at rest
+  Model m = BuildModel(Material{}, Isometric());
+  Points flat = FlatCloth();
+  State s = StateFromMesh(m, flat);
+  const std::array<Eigen::Vector3d, 2> still = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  for (int f = 0; f < 50; ++f) StepFrame(m, &s, still);
+  EXPECT_LT((s.Positions() - flat).rowwise().norm().maxCoeff(), 1e-4);
+}
+
+TEST(Textile, DrapeIsNearOneForAStiffPlateAndSmallForALimpCloth) {
+  Material stiff, limp;
+  stiff.bending_stiffness = 1e-2;  // bending length 22 cm: sticks out flat
+  limp.bending_stiffness = 1e-8;   // 1.5 mm: hangs straight down
+  // 40 substeps: at 10 one sweep per substep cannot hold a plate this stiff (0.40)
+  DrapeResult a = Drape(stiff, Isometric(40)), b = Drape(limp, Isometric(40));
+  EXPECT_GT(a.drape_coefficient, 0.9);
+  EXPECT_LT(b.drape_coefficient, 0.35);
+  EXPECT_LT(a.max_speed, 1e-3);
+}
+
+TEST(Textile, StretchGrowsWithTheLoad) {
+  Material m;
+  StretchResult none = HangingStrip(m, SimOptions{}, 0.0), loaded = HangingStrip(m, SimOptions{}, 0.1);
+  EXPECT_GT(none.strain, 0.0);
+  EXPECT_GT(loaded.strain, none.strain);
+  EXPECT_GT(loaded.expected_strain, none.expected_strain);
+  EXPECT_THROW(HangingStrip(m, SimOptions{}, std::nan("")), std::invalid_argument);
+}
+
+// The model carries B: with a solver closer to convergence (40 substeps) the cantilever's
+// bending length is within 15 % of (B / (density g))^(1/3) for every preset (ASTM D1388).
+TEST(Textile, IsometricBendingMeetsTheCantileverWithin15PercentAt40Substeps) {
+  for (const std::string& name : Material::Names()) {
+    CantileverResult r = Cantilever(Material::Named(name), Isometric(40));
+    EXPECT_NEAR(r.bending_length_m / r.expected_bending_length_m, 1.0, 0.15) << name;
+    EXPECT_LT(r.max_speed, 1e-3) << name;
+  }
+}
+
+// At the default 10 substeps the solver is softer: the bending lengths come out 18-26 % short,
+// but in the order of the presets' (B / W)^(1/3).
+TEST(Textile, IsometricCantileverLengthsFollowThePresetsOrder) {
+  double previous_measured = 0, previous_expected = 0;
+  for (const char* name : {"default", "tshirt", "sweater", "swimsuit"}) {
+    CantileverResult r = Cantilever(Material::Named(name), Isometric());
+    ASSERT_GT(r.expected_bending_length_m, previous_expected) << name;
+    EXPECT_GT(r.bending_length_m, previous_measured) << name;
+    EXPECT_GT(r.bending_length_m / r.expected_bending_length_m, 0.7) << name;
+    EXPECT_LT(r.bending_length_m / r.expected_bending_length_m, 1.0) << name;
+    previous_measured = r.bending_length_m;
+    previous_expected = r.expected_bending_length_m;
+  }
+}
+
+TEST(Textile, SettleOptionsAreValidated) {
+  SettleOptions bad;
+  bad.frames = 0;
+  EXPECT_THROW(Cantilever(Material{}, SimOptions{}, bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace refold::sim
