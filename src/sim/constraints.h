@@ -27,28 +27,65 @@ inline void ProjectDistance(float& ax, float& ay, float& az, float& bx, float& b
   bz -= wb * s * dz;
 }
 
-/// XPBD isometric bending constraint of one stencil (sim/model.h, BendStencilSet): C = the sum
-/// of the neighbours' positions minus (points - 1) times the centre's, a 3-vector that is zero
-/// on any flat (or rigidly moved) patch. Linear in the positions with gradient coefficient c_k
-/// (1 per neighbour, -(points - 1) for the centre), so an iteration is
-/// dlambda = -(C + alpha~ lambda) / (sum w_k c_k^2 + alpha~), p_k += w_k c_k dlambda, with the
-/// stencil's multiplier `lambda` (3 floats, zero at the start of a substep) carried over the
-/// iterations of the substep.
+/// The unit normal of an interior (5-point) bending stencil: (v2 - v1) x (v4 - v3), the cross
+/// product of its two chords. False where they are parallel.
+inline bool StencilNormal(const float* x, const float* y, const float* z, const int* v, float* n) {
+  const float ax = x[v[2]] - x[v[1]], ay = y[v[2]] - y[v[1]], az = z[v[2]] - z[v[1]];
+  const float bx = x[v[4]] - x[v[3]], by = y[v[4]] - y[v[3]], bz = z[v[4]] - z[v[3]];
+  n[0] = ay * bz - az * by;
+  n[1] = az * bx - ax * bz;
+  n[2] = ax * by - ay * bx;
+  const float len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+  if (len2 < 1e-20f) return false;
+  const float inv = 1.0f / std::sqrt(len2);
+  n[0] *= inv;
+  n[1] *= inv;
+  n[2] *= inv;
+  return true;
+}
+
+/// The stencil's Laplacian L = the sum of the neighbours' positions minus (points - 1) times
+/// the centre's: zero on any flat (or rigidly moved) patch, along the normal when it bends.
+template <int kPoints>
+inline void StencilLaplacian(const float* x, const float* y, const float* z, const int* v,
+                             float* l) {
+  constexpr float kCentre = -(kPoints - 1);
+  l[0] = kCentre * x[v[0]];
+  l[1] = kCentre * y[v[0]];
+  l[2] = kCentre * z[v[0]];
+  for (int k = 1; k < kPoints; ++k) {
+    l[0] += x[v[k]];
+    l[1] += y[v[k]];
+    l[2] += z[v[k]];
+  }
+}
+
+/// XPBD isometric bending constraint of one stencil (sim/model.h, BendStencilSet):
+/// C = L - rest n, a 3-vector, where `rest` is the stencil's plastic rest value of n . L (0 for
+/// a cloth that was never creased: then C = L and n is not needed). Gradient coefficient c_k
+/// (1 per neighbour, -(points - 1) for the centre; n held fixed over the projection), so an
+/// iteration is dlambda = -(C + alpha~ lambda) / (sum w_k c_k^2 + alpha~), p_k += w_k c_k dlambda,
+/// with the stencil's multiplier `lambda` (3 floats, zero at the start of a substep) carried
+/// over the iterations of the substep.
 template <int kPoints>
 inline void ProjectBendStencil(float* x, float* y, float* z, const int* v, const float* w,
-                               float alpha_tilde, float* lambda) {
+                               float alpha_tilde, float rest, float* lambda) {
   constexpr float kCentre = -(kPoints - 1);
-  float cx = kCentre * x[v[0]], cy = kCentre * y[v[0]], cz = kCentre * z[v[0]];
-  float wsum = kCentre * kCentre * w[v[0]] + alpha_tilde;
-  for (int k = 1; k < kPoints; ++k) {
-    cx += x[v[k]];
-    cy += y[v[k]];
-    cz += z[v[k]];
-    wsum += w[v[k]];
+  float c[3];
+  StencilLaplacian<kPoints>(x, y, z, v, c);
+  if (rest != 0.0f) {
+    float n[3];
+    if (StencilNormal(x, y, z, v, n)) {
+      c[0] -= rest * n[0];
+      c[1] -= rest * n[1];
+      c[2] -= rest * n[2];
+    }
   }
-  const float sx = -(cx + alpha_tilde * lambda[0]) / wsum;
-  const float sy = -(cy + alpha_tilde * lambda[1]) / wsum;
-  const float sz = -(cz + alpha_tilde * lambda[2]) / wsum;
+  float wsum = kCentre * kCentre * w[v[0]] + alpha_tilde;
+  for (int k = 1; k < kPoints; ++k) wsum += w[v[k]];
+  const float sx = -(c[0] + alpha_tilde * lambda[0]) / wsum;
+  const float sy = -(c[1] + alpha_tilde * lambda[1]) / wsum;
+  const float sz = -(c[2] + alpha_tilde * lambda[2]) / wsum;
   lambda[0] += sx;
   lambda[1] += sy;
   lambda[2] += sz;
@@ -62,6 +99,20 @@ inline void ProjectBendStencil(float* x, float* y, float* z, const int* v, const
     y[v[k]] += wk * sy;
     z[v[k]] += wk * sz;
   }
+}
+
+/// Plastic flow of an interior stencil's rest value `rest` (of n . L): when the elastic part
+/// n . L - rest exceeds `yield` (the yield curvature times h^2), the rest value follows it to
+/// within `yield`, so a crease bent beyond the yield stays partly bent (a perfectly plastic
+/// bend; ARCSim's plastic rest curvature works the same way).
+inline void PlasticBend(const float* x, const float* y, const float* z, const int* v, float yield,
+                        float& rest) {
+  float n[3], l[3];
+  if (!StencilNormal(x, y, z, v, n)) return;
+  StencilLaplacian<5>(x, y, z, v, l);
+  const float elastic = n[0] * l[0] + n[1] * l[1] + n[2] * l[2] - rest;
+  if (elastic > yield) rest += elastic - yield;
+  if (elastic < -yield) rest += elastic + yield;
 }
 
 /// Long-range attachment (tether; Kim, Chentanez, Mueller-Fischer 2012): a free vertex may be

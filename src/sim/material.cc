@@ -55,6 +55,9 @@ void Material::Validate() const {
   non_negative(stretch_compliance, "stretch_compliance");
   non_negative(shear_compliance, "shear_compliance");
   positive(bending_stiffness, "bending_stiffness");
+  if (!(bending_yield_curvature > 0)) {  // infinity allowed: elastic
+    throw std::invalid_argument("Material.bending_yield_curvature must be > 0 (infinity: elastic)");
+  }
   non_negative(damping, "damping");
   non_negative(table_friction, "table_friction");
   non_negative(cloth_friction, "cloth_friction");

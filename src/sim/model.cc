@@ -30,10 +30,12 @@ double BendSpringCompliance(double bending_stiffness, double h) {
 // the 5-point stencil; edge vertices (area h^2/2) the 3-point stencil along their edge, which
 // bends the free edge and leaves the curvature across it to the row inside (a free edge
 // carries no bending moment across it); corners none.
-std::vector<BendStencilSet> IsometricStencils(double bending_stiffness, double h) {
+std::vector<BendStencilSet> IsometricStencils(double bending_stiffness, double yield_curvature,
+                                              double h) {
   BendStencilSet interior, edge;
   interior.points = 5;
   interior.compliance = static_cast<float>(h * h / bending_stiffness);
+  if (std::isfinite(yield_curvature)) interior.yield = static_cast<float>(yield_curvature * h * h);
   edge.points = 3;
   edge.compliance = static_cast<float>(h * h / 2 / bending_stiffness);
   const int last = kGrid - 1;
@@ -160,7 +162,8 @@ Model BuildModel(const Material& material, const SimOptions& options) {
                                                               model.spacing),
                                          model.n));
   } else {
-    model.bend_stencils = IsometricStencils(material.bending_stiffness, model.spacing);
+    model.bend_stencils = IsometricStencils(material.bending_stiffness,
+                                            material.bending_yield_curvature, model.spacing);
   }
 
   model.table_mu_k =

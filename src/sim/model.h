@@ -26,6 +26,9 @@ struct Material {
   double stretch_compliance = 1e-3;    ///< orthogonal neighbours, m/N (1 / 2D Young's modulus)
   double shear_compliance = 1e-2;      ///< diagonal neighbours, m/N
   double bending_stiffness = 30e-6;    ///< plate bending stiffness B, N m (moment per curvature per width)
+  /// Curvature (1/m) beyond which isometric bending turns plastic: the crease keeps what is bent
+  /// past it (docs/simulator.md, "Bending"). Infinity: elastic. Springs ignore it.
+  double bending_yield_curvature = 100.0;
   double damping = 0.5;                ///< linear drag on velocity, 1/s (air and internal)
   double table_friction = 0.3;         ///< cloth-table Coulomb coefficient (ARCSim default)
   double cloth_friction = 0.6;         ///< cloth-cloth Coulomb coefficient (ARCSim default)
@@ -61,8 +64,8 @@ struct SimOptions {
   /// strain of a cloth hanging from its corners (10 % -> 5 %) for ~25 % more time.
   int stretch_iterations = 2;
   /// Bending constraints. Springs stay the default, on which the datasets and committed nets
-  /// were made: isometric bending carries B into the cantilever test, but its stiffer presets
-  /// spring open after a fold (docs/simulator.md, "Bending").
+  /// were made: isometric bending carries B into the cantilever test, but at 10 substeps 18-26 %
+  /// short and at 61 % of the speed (docs/simulator.md, "Bending").
   BendingModel bending = BendingModel::kSprings;
   /// Sweeps over the isometric bending constraints per substep (their multipliers accumulate):
   /// 1 / 2 / 4 carry 0.54-0.65 / 0.64-0.74 / 0.74-0.82 of the presets' bending lengths into the
@@ -114,6 +117,9 @@ struct BendStencilSet {
   int points = 0;
   std::vector<int> v;             ///< size() * points vertex indices, the centre first
   float compliance = 0;           ///< vertex area / B, m/N
+  /// Plastic yield of n . L: Material::bending_yield_curvature times h^2 for the interior
+  /// stencils, infinity (elastic) for the edge ones, whose normal the stencil does not give.
+  float yield = std::numeric_limits<float>::infinity();
   int size() const { return points == 0 ? 0 : static_cast<int>(v.size()) / points; }
 };
 

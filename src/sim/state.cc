@@ -3,6 +3,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "sim/step.h"
+
 namespace refold {
 
 Points State::Positions() const {
@@ -25,6 +27,7 @@ State StateFromMesh(const Model& model, const Points& mesh) {
   s.vx.assign(model.n, 0.0f);
   s.vy.assign(model.n, 0.0f);
   s.vz.assign(model.n, 0.0f);
+  sim::PlasticFlow(model, &s);
   return s;
 }
 

@@ -24,6 +24,9 @@ struct State {
       Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()),
       Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())};
   int frame = 0;  ///< frames stepped since StateFromMesh
+  /// Plastic rest values of the isometric bending's interior stencils (n . L, m; Model::
+  /// bend_stencils[0] order), empty: all zero, a cloth never creased.
+  std::vector<float> bend_rest;
 
   /// Positions as an n x 3 mesh.
   Points Positions() const;
@@ -31,8 +34,9 @@ struct State {
   bool holding(int hand) const { return grasped[hand] >= 0; }
 };
 
-/// A state at rest at the given mesh (world frame, m). Throws InputError unless `mesh` is a
-/// finite 32x32 grid mesh.
+/// A state at rest at the given mesh (world frame, m). Under plastic isometric bending the
+/// mesh's creases are taken as set: each stencil's rest value is what is bent past the yield,
+/// so a folded mesh stays folded. Throws InputError unless `mesh` is a finite 32x32 grid mesh.
 State StateFromMesh(const Model& model, const Points& mesh);
 
 /// Hand `hand` (0 or 1) takes vertex `vertex`: from now on the vertex moves with the gripper,

@@ -72,27 +72,30 @@ void ProjectConstraints(const Model& model, State* s, const std::vector<float>& 
 
 // Isometric bending: options.bend_iterations sweeps over each stencil set, the multipliers
 // (3 per stencil, zero at the start of the substep) accumulated over the sweeps
-// (sim/constraints.h, ProjectBendStencil).
+// (sim/constraints.h, ProjectBendStencil); the interior stencils bend towards their plastic
+// rest values (State::bend_rest, empty: flat).
 template <int kPoints>
 void ProjectStencils(const BendStencilSet& set, float* x, float* y, float* z, const float* w,
-                     float alpha_tilde, float* lambda) {
+                     float alpha_tilde, const float* rest, float* lambda) {
   const int* v = set.v.data();
   for (int c = 0, m = set.size(); c < m; ++c) {
-    sim::ProjectBendStencil<kPoints>(x, y, z, v + kPoints * c, w, alpha_tilde, lambda + 3 * c);
+    sim::ProjectBendStencil<kPoints>(x, y, z, v + kPoints * c, w, alpha_tilde,
+                                     rest ? rest[c] : 0.0f, lambda + 3 * c);
   }
 }
 
 void ProjectBending(const Model& model, State* s, Workspace* ws, float dt2) {
   std::fill(ws->bend_lambda.begin(), ws->bend_lambda.end(), 0.0f);
+  const float* w = ws->w.data();
   for (int it = 0; it < model.options.bend_iterations; ++it) {
     float* lambda = ws->bend_lambda.data();
     for (const BendStencilSet& set : model.bend_stencils) {
       const float alpha_tilde = set.compliance / dt2;
-      const float* w = ws->w.data();
       if (set.points == 5) {
-        ProjectStencils<5>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, lambda);
+        const float* rest = s->bend_rest.empty() ? nullptr : s->bend_rest.data();
+        ProjectStencils<5>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, rest, lambda);
       } else {
-        ProjectStencils<3>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, lambda);
+        ProjectStencils<3>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, nullptr, lambda);
       }
       lambda += 3 * set.size();
     }
@@ -248,9 +251,22 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     }
     if (collide) InelasticPairs(&s, ws);
   }
+  if (!model.bend_stencils.empty()) sim::PlasticFlow(model, &s);
   ++s.frame;
   CheckDivergence(model, s);
 }
+
+namespace sim {
+void PlasticFlow(const Model& model, State* s) {
+  if (model.bend_stencils.empty() || !std::isfinite(model.bend_stencils[0].yield)) return;
+  const BendStencilSet& interior = model.bend_stencils[0];
+  if (s->bend_rest.empty()) s->bend_rest.assign(interior.size(), 0.0f);
+  for (int c = 0, m = interior.size(); c < m; ++c) {
+    PlasticBend(s->x.data(), s->y.data(), s->z.data(), interior.v.data() + 5 * c, interior.yield,
+                s->bend_rest[c]);
+  }
+}
+}  // namespace sim
 
 double GripperStrain(const Model& model, const State& state) {
   if (!state.holding(0) || !state.holding(1)) return 0.0;

@@ -19,6 +19,13 @@ namespace refold {
 void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3d, 2>& hand_motion,
                const Eigen::Vector2d& table_motion = Eigen::Vector2d::Zero());
 
+namespace sim {
+/// Plastic flow of the isometric bending (Material::bending_yield_curvature): the interior
+/// stencils bent beyond the yield move their rest values (State::bend_rest) to within it. Run
+/// at the end of every frame; a no-op for an elastic material.
+void PlasticFlow(const Model& model, State* state);
+}  // namespace sim
+
 /// Strain between the grippers: their distance over the rest (geodesic) distance of the held
 /// vertices, minus one. 0 unless both hands hold a vertex; positive when the cloth between them
 /// is pulled longer than its rest length.

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/grid.h"
+#include "sim/constraints.h"
 #include "sim/run.h"
 #include "sim/step.h"
 
@@ -30,14 +31,33 @@ class Physics : public ::testing::TestWithParam<BendingModel> {
 double MinZ(const State& s) { return *std::min_element(s.z.begin(), s.z.end()); }
 double MaxZ(const State& s) { return *std::max_element(s.z.begin(), s.z.end()); }
 
-// Kinetic + gravitational energy, from first principles. The springs' term is left out: the
-// cloth is nearly inextensible, and what is left of C after one sweep per substep is solver
+// Kinetic + gravitational energy, from first principles, plus the isometric bending's elastic
+// energy |L - rest n|^2 / (2 compliance) per stencil (sim/model.h): with a compliance that
+// matters, a bent cloth that straightens turns it into motion. The springs' term is left out:
+// the cloth is nearly inextensible, and what is left of C after one sweep per substep is solver
 // residual, not stored elastic energy (0.3 N/m pulls the stiff springs by 0.03 %).
 double Energy(const Model& m, const State& s) {
   double e = 0;
   for (int i = 0; i < m.n; ++i) {
     double v2 = double(s.vx[i]) * s.vx[i] + double(s.vy[i]) * s.vy[i] + double(s.vz[i]) * s.vz[i];
     e += m.mass[i] * (0.5 * v2 + 9.81 * s.z[i]);
+  }
+  for (size_t k = 0; k < m.bend_stencils.size(); ++k) {
+    const BendStencilSet& set = m.bend_stencils[k];
+    for (int c = 0; c < set.size(); ++c) {
+      const int* v = set.v.data() + set.points * c;
+      float l[3], n[3];
+      if (set.points == 5) {
+        sim::StencilLaplacian<5>(s.x.data(), s.y.data(), s.z.data(), v, l);
+        const float rest = (k == 0 && !s.bend_rest.empty()) ? s.bend_rest[c] : 0.0f;
+        if (rest != 0.0f && sim::StencilNormal(s.x.data(), s.y.data(), s.z.data(), v, n)) {
+          for (int d = 0; d < 3; ++d) l[d] -= rest * n[d];
+        }
+      } else {
+        sim::StencilLaplacian<3>(s.x.data(), s.y.data(), s.z.data(), v, l);
+      }
+      e += (double(l[0]) * l[0] + double(l[1]) * l[1] + double(l[2]) * l[2]) / (2 * set.compliance);
+    }
   }
   return e;
 }
@@ -161,9 +181,12 @@ TEST_P(Physics, EnergyNeverGrowsDuringAFreeSettle) {
     StepFrame(m, &s, kStill);
     double e = Energy(m, s);
     // once landed, a standing wrinkle (kinetic energy ~1e-7 J) jitters as contacts and bending
-    // settle it: up to 1.8e-6 J (0.14 % of the start) in some frames. Allow 0.3 % of the start
-    // energy per frame (docs/simulator.md, weak points)
-    EXPECT_LE(e, previous + 3e-3 * first) << "frame " << f;
+    // settle it: up to 0.23 % of the start in some frames. Allow 0.3 % of the start energy per
+    // frame (docs/simulator.md, weak points); under isometric bending 0.6 %: it grows by up to
+    // 0.43 % as the cloth lands, the plastic rest's push along a normal held fixed over a
+    // projection not being exactly the gradient of its energy
+    const double allowed = GetParam() == BendingModel::kIsometric ? 6e-3 : 3e-3;
+    EXPECT_LE(e, previous + allowed * first) << "frame " << f;
     previous = e;
   }
   EXPECT_LT(previous, 0.5 * first);
