@@ -35,7 +35,7 @@ mkdir -p "$OUT/runs"
 $R train vtm --preset compact --dataset "$D/main" --out "$OUT/runs/vtm-scratch" --epochs 30 \
     --workers 0 $(resume "$OUT/runs/vtm-scratch")
 $R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --init "$OUT/runs/vtm-scratch" \
-    --epochs 60 --stop-after 47 --lr 3e-4 --workers 0 $(resume "$M/vtm")
+    --epochs 60 --lr 3e-4 --workers 0 $(resume "$M/vtm")
 cp "$OUT/runs/vtm-scratch/log.csv" "$M/vtm/log_from_scratch.csv"
 P=(--preset vertex --no-skip --dataset "$D/main" --loss-frames 8 --bucket 8 --patience 100)
 if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
