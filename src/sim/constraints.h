@@ -64,12 +64,12 @@ inline void StencilLaplacian(const float* x, const float* y, const float* z, con
 /// C = L - rest n, a 3-vector, where `rest` is the stencil's plastic rest value of n . L (0 for
 /// a cloth that was never creased: then C = L and n is not needed). Gradient coefficient c_k
 /// (1 per neighbour, -(points - 1) for the centre; n held fixed over the projection), so an
-/// iteration is dlambda = -(C + alpha~ lambda) / (sum w_k c_k^2 + alpha~), p_k += w_k c_k dlambda,
-/// with the stencil's multiplier `lambda` (3 floats, zero at the start of a substep) carried
-/// over the iterations of the substep.
+/// iteration is dlambda = -omega (C + alpha~ lambda) / (sum w_k c_k^2 + alpha~),
+/// p_k += w_k c_k dlambda (omega > 1: successive over-relaxation), with the stencil's multiplier
+/// `lambda` (3 floats, zero at the start of a substep) carried over the iterations.
 template <int kPoints>
 inline void ProjectBendStencil(float* x, float* y, float* z, const int* v, const float* w,
-                               float alpha_tilde, float rest, float* lambda) {
+                               float alpha_tilde, float rest, float omega, float* lambda) {
   constexpr float kCentre = -(kPoints - 1);
   float c[3];
   StencilLaplacian<kPoints>(x, y, z, v, c);
@@ -83,9 +83,9 @@ inline void ProjectBendStencil(float* x, float* y, float* z, const int* v, const
   }
   float wsum = kCentre * kCentre * w[v[0]] + alpha_tilde;
   for (int k = 1; k < kPoints; ++k) wsum += w[v[k]];
-  const float sx = -(c[0] + alpha_tilde * lambda[0]) / wsum;
-  const float sy = -(c[1] + alpha_tilde * lambda[1]) / wsum;
-  const float sz = -(c[2] + alpha_tilde * lambda[2]) / wsum;
+  const float sx = -omega * (c[0] + alpha_tilde * lambda[0]) / wsum;
+  const float sy = -omega * (c[1] + alpha_tilde * lambda[1]) / wsum;
+  const float sz = -omega * (c[2] + alpha_tilde * lambda[2]) / wsum;
   lambda[0] += sx;
   lambda[1] += sy;
   lambda[2] += sz;

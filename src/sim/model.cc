@@ -107,6 +107,8 @@ void SimOptions::Validate() const {
   Require(bending == BendingModel::kIsometric || bending == BendingModel::kSprings, "bending",
           "isometric or springs");
   Require(bend_iterations >= 1 && bend_iterations <= 100, "bend_iterations", "in [1, 100]");
+  Require(bend_over_relaxation >= 1 && bend_over_relaxation < 2, "bend_over_relaxation",
+          "in [1, 2)");
   Require(frame_time > 0 && std::isfinite(frame_time), "frame_time", "finite and > 0 (s)");
   Require(gravity >= 0 && std::isfinite(gravity), "gravity", "finite and >= 0 (m/s^2)");
   Require(cloth_side > 0 && std::isfinite(cloth_side), "cloth_side", "finite and > 0 (m)");

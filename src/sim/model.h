@@ -64,13 +64,17 @@ struct SimOptions {
   /// strain of a cloth hanging from its corners (10 % -> 5 %) for ~25 % more time.
   int stretch_iterations = 2;
   /// Bending constraints. Springs stay the default, on which the datasets and committed nets
-  /// were made: isometric bending carries B into the cantilever test, but at 10 substeps 18-26 %
-  /// short and at 61 % of the speed (docs/simulator.md, "Bending").
+  /// were made: isometric bending carries B into the cantilever test, at 60 % of the speed
+  /// (docs/simulator.md, "Bending").
   BendingModel bending = BendingModel::kSprings;
-  /// Sweeps over the isometric bending constraints per substep (their multipliers accumulate):
-  /// 1 / 2 / 4 carry 0.54-0.65 / 0.64-0.74 / 0.74-0.82 of the presets' bending lengths into the
-  /// cantilever test at 10 substeps (docs/materials.md); each sweep adds ~15 % to a frame.
+  /// Sweeps over the isometric bending constraints per substep (their multipliers accumulate);
+  /// each adds ~15 % to a frame.
   int bend_iterations = 4;
+  /// Over-relaxation of the isometric bending sweeps, in [1, 2): at 10 substeps and 4 sweeps
+  /// 1 / 1.3 / 1.5 / 1.6 carry 0.74-0.82 / 0.82-0.86 / 0.87-0.89 / 0.89-0.90 of the presets'
+  /// bending lengths into the cantilever test (docs/materials.md); above 1.5 a plate 300 times
+  /// stiffer than the towel no longer comes to rest.
+  double bend_over_relaxation = 1.5;
   double frame_time = kFrameTime; ///< seconds per frame
   double gravity = 9.81;          ///< m/s^2, along -z
   double cloth_side = kClothSide; ///< side of the square cloth at rest, m

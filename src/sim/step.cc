@@ -72,30 +72,34 @@ void ProjectConstraints(const Model& model, State* s, const std::vector<float>& 
 
 // Isometric bending: options.bend_iterations sweeps over each stencil set, the multipliers
 // (3 per stencil, zero at the start of the substep) accumulated over the sweeps
-// (sim/constraints.h, ProjectBendStencil); the interior stencils bend towards their plastic
-// rest values (State::bend_rest, empty: flat).
+// (sim/constraints.h, ProjectBendStencil), each step over-relaxed by
+// options.bend_over_relaxation; the interior stencils bend towards their plastic rest values
+// (State::bend_rest, empty: flat).
 template <int kPoints>
 void ProjectStencils(const BendStencilSet& set, float* x, float* y, float* z, const float* w,
-                     float alpha_tilde, const float* rest, float* lambda) {
+                     float alpha_tilde, const float* rest, float omega, float* lambda) {
   const int* v = set.v.data();
   for (int c = 0, m = set.size(); c < m; ++c) {
     sim::ProjectBendStencil<kPoints>(x, y, z, v + kPoints * c, w, alpha_tilde,
-                                     rest ? rest[c] : 0.0f, lambda + 3 * c);
+                                     rest ? rest[c] : 0.0f, omega, lambda + 3 * c);
   }
 }
 
 void ProjectBending(const Model& model, State* s, Workspace* ws, float dt2) {
   std::fill(ws->bend_lambda.begin(), ws->bend_lambda.end(), 0.0f);
   const float* w = ws->w.data();
+  const float omega = static_cast<float>(model.options.bend_over_relaxation);
   for (int it = 0; it < model.options.bend_iterations; ++it) {
     float* lambda = ws->bend_lambda.data();
     for (const BendStencilSet& set : model.bend_stencils) {
       const float alpha_tilde = set.compliance / dt2;
       if (set.points == 5) {
         const float* rest = s->bend_rest.empty() ? nullptr : s->bend_rest.data();
-        ProjectStencils<5>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, rest, lambda);
+        ProjectStencils<5>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, rest, omega,
+                           lambda);
       } else {
-        ProjectStencils<3>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, nullptr, lambda);
+        ProjectStencils<3>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, nullptr,
+                           omega, lambda);
       }
       lambda += 3 * set.size();
     }

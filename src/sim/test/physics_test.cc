@@ -181,12 +181,9 @@ TEST_P(Physics, EnergyNeverGrowsDuringAFreeSettle) {
     StepFrame(m, &s, kStill);
     double e = Energy(m, s);
     // once landed, a standing wrinkle (kinetic energy ~1e-7 J) jitters as contacts and bending
-    // settle it: up to 0.23 % of the start in some frames. Allow 0.3 % of the start energy per
-    // frame (docs/simulator.md, weak points); under isometric bending 0.6 %: it grows by up to
-    // 0.43 % as the cloth lands, the plastic rest's push along a normal held fixed over a
-    // projection not being exactly the gradient of its energy
-    const double allowed = GetParam() == BendingModel::kIsometric ? 6e-3 : 3e-3;
-    EXPECT_LE(e, previous + allowed * first) << "frame " << f;
+    // settle it: up to 0.23 % (springs) and 0.25 % (isometric) of the start in some frames.
+    // Allow 0.3 % of the start energy per frame (docs/simulator.md, weak points)
+    EXPECT_LE(e, previous + 3e-3 * first) << "frame " << f;
     previous = e;
   }
   EXPECT_LT(previous, 0.5 * first);

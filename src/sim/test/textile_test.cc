@@ -52,8 +52,11 @@ TEST(Textile, DrapeIsNearOneForAStiffPlateAndSmallForALimpCloth) {
   Material stiff, limp;
   stiff.bending_stiffness = 1e-2;  // bending length 22 cm: sticks out flat
   limp.bending_stiffness = 1e-8;   // 1.5 mm: hangs straight down
-  // 40 substeps: at 10 one sweep per substep cannot hold a plate this stiff (0.40)
-  DrapeResult a = Drape(stiff, Isometric(40)), b = Drape(limp, Isometric(40));
+  // 40 substeps without over-relaxation: at 10 the sweeps cannot hold a plate this stiff
+  // (0.40), and over-relaxed it keeps swaying
+  SimOptions o = Isometric(40);
+  o.bend_over_relaxation = 1.0;
+  DrapeResult a = Drape(stiff, o), b = Drape(limp, o);
   EXPECT_GT(a.drape_coefficient, 0.9);
   EXPECT_LT(b.drape_coefficient, 0.35);
   EXPECT_LT(a.max_speed, 1e-3);
@@ -68,27 +71,17 @@ TEST(Textile, StretchGrowsWithTheLoad) {
   EXPECT_THROW(HangingStrip(m, SimOptions{}, std::nan("")), std::invalid_argument);
 }
 
-// The model carries B: with a solver closer to convergence (40 substeps) the cantilever's
-// bending length is within 15 % of (B / (density g))^(1/3) (ASTM D1388; all four presets:
-// docs/materials.md).
-TEST(Textile, IsometricBendingMeetsTheCantileverWithin15PercentAt40Substeps) {
-  for (const char* name : {"default", "swimsuit"}) {  // the least and the most bend-stiff
-    CantileverResult r = Cantilever(Material::Named(name), Isometric(40));
-    EXPECT_NEAR(r.bending_length_m / r.expected_bending_length_m, 1.0, 0.15) << name;
-    EXPECT_LT(r.max_speed, 1e-3) << name;
-  }
-}
-
-// At the default 10 substeps the solver is softer: the bending lengths come out 18-26 % short,
-// but in the order of the presets' (B / W)^(1/3).
-TEST(Textile, IsometricCantileverLengthsFollowThePresetsOrder) {
+// Isometric bending carries B at the default solver settings (10 substeps, 4 over-relaxed
+// sweeps): the cantilever's bending length is within 15 % of (B / (density g))^(1/3) for every
+// preset (ASTM D1388), in the presets' order.
+TEST(Textile, IsometricBendingMeetsTheCantileverWithin15Percent) {
   double previous_measured = 0, previous_expected = 0;
   for (const char* name : {"default", "tshirt", "sweater", "swimsuit"}) {
     CantileverResult r = Cantilever(Material::Named(name), Isometric());
+    EXPECT_NEAR(r.bending_length_m / r.expected_bending_length_m, 1.0, 0.15) << name;
+    EXPECT_LT(r.max_speed, 1e-3) << name;
     ASSERT_GT(r.expected_bending_length_m, previous_expected) << name;
     EXPECT_GT(r.bending_length_m, previous_measured) << name;
-    EXPECT_GT(r.bending_length_m / r.expected_bending_length_m, 0.7) << name;
-    EXPECT_LT(r.bending_length_m / r.expected_bending_length_m, 1.0) << name;
     previous_measured = r.bending_length_m;
     previous_expected = r.expected_bending_length_m;
   }
