@@ -63,10 +63,11 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_option("--push", a->push,
                   "\"DX DY FROM TO\": the table moves DX DY meters in total, evenly over frames "
                   "[FROM, TO) of the manipulation (external interference)");
-  cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame");
+  cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame")->check(CLI::Range(1, 1000));
   cmd->add_option("--bending", a->bending, "bending model: isometric or springs");
   cmd->add_option("--bend-iterations", a->bend_iterations,
-                  "sweeps over the isometric bending constraints per substep");
+                  "sweeps over the isometric bending constraints per substep")
+      ->check(CLI::Range(1, 100));
   AddArcHeightOption(cmd, &a->arc_height);
   cmd->add_option("--out", a->out, "output directory (created if missing)");
   cmd->add_flag("--all-frames", a->all_frames,

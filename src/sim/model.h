@@ -72,8 +72,8 @@ struct SimOptions {
   int bend_iterations = 4;
   /// Over-relaxation of the isometric bending sweeps, in [1, 2): at 10 substeps and 4 sweeps
   /// 1 / 1.3 / 1.5 / 1.6 carry 0.74-0.82 / 0.82-0.86 / 0.87-0.89 / 0.89-0.90 of the presets'
-  /// bending lengths into the cantilever test (docs/materials.md); above 1.5 a plate 300 times
-  /// stiffer than the towel no longer comes to rest.
+  /// bending lengths into the cantilever test (docs/materials.md); a plate 300 times stiffer
+  /// than the towel still sways at 4 mm/s after 8 s at 1.5, at 5 cm/s at 1.6.
   double bend_over_relaxation = 1.5;
   double frame_time = kFrameTime; ///< seconds per frame
   double gravity = 9.81;          ///< m/s^2, along -z

@@ -90,6 +90,10 @@ def gap(b):
 assert gap("isometric") > 0.01 and gap("isometric") > 3 * gap("springs"), (gap("isometric"), gap("springs"))
 assert json.load(open(f"{sys.argv[1]}/bend-isometric-default/summary.json"))["sim_options"]["bending"] == "isometric"
 PY
+expect_error "substeps out of range names the flag" "--substeps" \
+  "$refold" sim --manipulation "$short" --substeps 0 --out "$tmp/x"
+expect_error "bend iterations out of range names the flag" "--bend-iterations" \
+  "$refold" sim --manipulation "$short" --bend-iterations 1000 --out "$tmp/x"
 expect_error "unknown bending model" "unknown bending model 'plate' (known: isometric, springs)" \
   "$refold" sim --manipulation "$short" --bending plate --out "$tmp/x"
 
