@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sim/model.h"
+
 namespace refold::cli {
 
 using RegisterFn = std::function<void(CLI::App&)>;
@@ -38,5 +40,16 @@ std::array<int, 2> ParseGrasp(const std::string& text, const std::string& what);
 /// `--arc-height` (ArcOptions::height_scale) on `cmd`, stored in `*value`; values outside
 /// (0, 1] are rejected naming the option.
 void AddArcHeightOption(CLI::App* cmd, double* value);
+
+/// The simulator's bending flags as typed: `--bending` and `--bend-iterations`.
+struct BendingFlags {
+  std::string model = BendingModelName(SimOptions{}.bending);
+  int iterations = SimOptions{}.bend_iterations;
+  /// Sets options->bending (InputError for an unknown name) and options->bend_iterations.
+  void ApplyTo(SimOptions* options) const;
+};
+
+/// Adds `--bending` and `--bend-iterations` to `cmd`, stored in `*flags`.
+void AddBendingOptions(CLI::App* cmd, BendingFlags* flags);
 
 }  // namespace refold::cli

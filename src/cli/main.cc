@@ -92,6 +92,20 @@ void AddArcHeightOption(CLI::App* cmd, double* value) {
       });
 }
 
+void BendingFlags::ApplyTo(SimOptions* options) const {
+  options->bending = ParseBendingModel(model);
+  options->bend_iterations = iterations;
+}
+
+void AddBendingOptions(CLI::App* cmd, BendingFlags* flags) {
+  cmd->add_option("--bending", flags->model, "bending model: springs or isometric (docs/simulator.md)")
+      ->capture_default_str();
+  cmd->add_option("--bend-iterations", flags->iterations,
+                  "sweeps over the isometric bending constraints per substep")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+}
+
 /// The first line of a library's message: LibTorch and OpenCV append traces and source lines.
 std::string FirstLine(const std::string& text) {
   std::string line = text.substr(0, text.find('\n'));

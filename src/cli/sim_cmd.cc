@@ -46,8 +46,7 @@ void AddSimCommand(CLI::App& app) {
     std::string manipulation, from, material = "default", push, out = ".";
     double friction = std::nan("");
     int substeps = SimOptions{}.substeps;
-    std::string bending = BendingModelName(SimOptions{}.bending);
-    int bend_iterations = SimOptions{}.bend_iterations;
+    BendingFlags bending;
     double arc_height = ArcOptions{}.height_scale;
     bool all_frames = false;
   };
@@ -64,10 +63,7 @@ void AddSimCommand(CLI::App& app) {
                   "\"DX DY FROM TO\": the table moves DX DY meters in total, evenly over frames "
                   "[FROM, TO) of the manipulation (external interference)");
   cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame")->check(CLI::Range(1, 1000));
-  cmd->add_option("--bending", a->bending, "bending model: isometric or springs");
-  cmd->add_option("--bend-iterations", a->bend_iterations,
-                  "sweeps over the isometric bending constraints per substep")
-      ->check(CLI::Range(1, 100));
+  AddBendingOptions(cmd, &a->bending);
   AddArcHeightOption(cmd, &a->arc_height);
   cmd->add_option("--out", a->out, "output directory (created if missing)");
   cmd->add_flag("--all-frames", a->all_frames,
@@ -78,8 +74,7 @@ void AddSimCommand(CLI::App& app) {
     Material material = Material::Named(a->material);
     SimOptions options;
     options.substeps = a->substeps;
-    options.bending = ParseBendingModel(a->bending);
-    options.bend_iterations = a->bend_iterations;
+    a->bending.ApplyTo(&options);
     if (!std::isnan(a->friction)) {
       if (!(a->friction >= 0) || !std::isfinite(a->friction)) {
         throw std::invalid_argument("--friction must be a finite number >= 0");
@@ -148,18 +143,13 @@ void AddSimBench(CLI::App& app) {
       "sim", "Frames per second of the dual-handed half fold -1 -1 -1 1 1.4 0 on one thread");
   auto json = std::make_shared<bool>(false);
   auto repeats = std::make_shared<int>(3);
-  auto bending = std::make_shared<std::string>(BendingModelName(SimOptions{}.bending));
-  auto bend_iterations = std::make_shared<int>(SimOptions{}.bend_iterations);
+  auto bending = std::make_shared<BendingFlags>();
   cmd->add_flag("--json", *json, "print JSON");
-  cmd->add_option("--bending", *bending, "bending model: isometric or springs");
-  cmd->add_option("--bend-iterations", *bend_iterations,
-                  "sweeps over the isometric bending constraints per substep")
-      ->check(CLI::Range(1, 100));
+  AddBendingOptions(cmd, bending.get());
   cmd->add_option("--repeats", *repeats, "runs; the fastest counts")->check(CLI::PositiveNumber);
-  cmd->callback([json, repeats, bending, bend_iterations] {
+  cmd->callback([json, repeats, bending] {
     SimOptions options;
-    options.bending = ParseBendingModel(*bending);
-    options.bend_iterations = *bend_iterations;
+    bending->ApplyTo(&options);
     Model model = BuildModel(Material{}, options);
     Manipulation m = Manipulation::Parse("-1 -1 -1 1 1.4 0");
     // The machine is shared: thread CPU time measures this thread's work whatever else runs;
@@ -188,7 +178,7 @@ void AddSimBench(CLI::App& app) {
                           {"manipulation", "-1 -1 -1 1 1.4 0"},
                           {"frames", frames},
                           {"substeps", model.options.substeps},
-                          {"bending", *bending},
+                          {"bending", BendingModelName(model.options.bending)},
                           {"bend_iterations", model.options.bend_iterations},
                           {"self_collision", model.options.self_collision},
                           {"cpu_s", best},

@@ -2,6 +2,7 @@
 // (sim/textile.h, docs/materials.md "Textile tests").
 
 #include <cmath>
+#include <functional>
 #include <iostream>
 
 #include "cli/command.h"
@@ -13,9 +14,8 @@ namespace {
 
 struct TextileArgs {
   std::vector<std::string> materials;  // empty: every preset
-  std::string bending = BendingModelName(SimOptions{}.bending);
+  BendingFlags bending;
   int substeps = SimOptions{}.substeps;
-  int bend_iterations = SimOptions{}.bend_iterations;
   int frames = sim::SettleOptions{}.frames;
   bool json = false;
 };
@@ -25,43 +25,53 @@ std::shared_ptr<TextileArgs> AddTextileFlags(CLI::App* cmd) {
   auto a = std::make_shared<TextileArgs>();
   cmd->add_option("--material", a->materials,
                   "preset(s) to test: default, tshirt, sweater, swimsuit (default: all four)");
-  cmd->add_option("--bending", a->bending, "bending model: isometric or springs");
+  AddBendingOptions(cmd, &a->bending);
   cmd->add_option("--substeps", a->substeps, "XPBD substeps per frame")->check(CLI::Range(1, 1000));
-  cmd->add_option("--bend-iterations", a->bend_iterations, "sweeps over the bending constraints per substep")
-      ->check(CLI::Range(1, 100));
   cmd->add_option("--frames", a->frames, "frames settled before measuring (0.04 s each)")
       ->check(CLI::Range(1, 100000));
   cmd->add_flag("--json", a->json, "print JSON");
   return a;
 }
 
-SimOptions OptionsFrom(const TextileArgs& a) {
+// Runs `test` (material, options, settle) -> {its JSON row, its line of text} on each material
+// the flags name, and prints the rows as JSON (with `extra` in the header) or the lines.
+using TextileTest = std::function<std::pair<nlohmann::json, std::string>(
+    const Material&, const SimOptions&, const sim::SettleOptions&)>;
+void RunPerMaterial(const char* name, const TextileArgs& a, const TextileTest& test,
+                    const nlohmann::json& extra = nlohmann::json::object()) {
   SimOptions o;
-  o.bending = ParseBendingModel(a.bending);
+  a.bending.ApplyTo(&o);
   o.substeps = a.substeps;
-  o.bend_iterations = a.bend_iterations;
-  return o;
-}
-
-std::vector<Material> MaterialsFrom(const TextileArgs& a) {
-  std::vector<Material> out;
-  for (const std::string& name : a.materials.empty() ? Material::Names() : a.materials) {
-    out.push_back(Material::Named(name));
+  sim::SettleOptions settle;
+  settle.frames = a.frames;
+  std::vector<Material> materials;  // all parsed before any test runs
+  for (const std::string& m : a.materials.empty() ? Material::Names() : a.materials) {
+    materials.push_back(Material::Named(m));
   }
-  return out;
+  nlohmann::json j = {{"benchmark", name},
+                      {"bending", BendingModelName(o.bending)},
+                      {"substeps", o.substeps},
+                      {"bend_iterations", o.bend_iterations},
+                      {"settle_frames", settle.frames}};
+  j.update(extra);
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Material& m : materials) {
+    auto [row, line] = test(m, o, settle);
+    row["material"] = m.name;
+    rows.push_back(row);
+    if (!a.json) std::printf("%-9s %s\n", m.name.c_str(), line.c_str());
+  }
+  j["materials"] = rows;
+  if (a.json) std::cout << j.dump(2) << "\n";
 }
 
-sim::SettleOptions SettleFrom(const TextileArgs& a) {
-  sim::SettleOptions s;
-  s.frames = a.frames;
-  return s;
-}
+// JSON null for NaN (a cantilever that never reached 41.5 degrees).
+nlohmann::json NumberOrNull(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
 
-nlohmann::json Header(const char* name, const TextileArgs& a) {
-  return {{"benchmark", name}, {"bending", a.bending}, {"substeps", a.substeps},
-          {"bend_iterations", a.bend_iterations},
-
-          {"settle_frames", a.frames}};
+std::string Format(const char* format, double a, double b = 0, double c = 0) {
+  char text[160];
+  std::snprintf(text, sizeof text, format, a, b, c);
+  return text;
 }
 
 void AddCantilever(CLI::App* bench) {
@@ -70,26 +80,20 @@ void AddCantilever(CLI::App* bench) {
       "Cantilever bending length (ASTM D1388) of each material against (B / (density g))^(1/3)");
   auto a = AddTextileFlags(cmd);
   cmd->callback([a] {
-    SimOptions o = OptionsFrom(*a);
-    nlohmann::json j = Header("cantilever", *a), rows = nlohmann::json::array();
-    for (const Material& m : MaterialsFrom(*a)) {
-      sim::CantileverResult r = sim::Cantilever(m, o, SettleFrom(*a));
-      double ratio = r.bending_length_m / r.expected_bending_length_m;
-      rows.push_back({{"material", m.name},
-                      {"bending_length_m", std::isnan(r.bending_length_m) ? nlohmann::json()
-                                                                           : nlohmann::json(r.bending_length_m)},
-                      {"expected_bending_length_m", r.expected_bending_length_m},
-                      {"ratio", std::isnan(ratio) ? nlohmann::json() : nlohmann::json(ratio)},
-                      {"overhang_m", r.overhang_m},
-                      {"droop_deg", r.droop_deg},
-                      {"max_speed", r.max_speed}});
-      if (!a->json) {
-        std::printf("%-9s bending length %.2f cm, expected %.2f cm (ratio %.2f)\n", m.name.c_str(),
-                    100 * r.bending_length_m, 100 * r.expected_bending_length_m, ratio);
-      }
-    }
-    j["materials"] = rows;
-    if (a->json) std::cout << j.dump(2) << "\n";
+    RunPerMaterial("cantilever", *a, [](const Material& m, const SimOptions& o,
+                                        const sim::SettleOptions& settle) {
+      sim::CantileverResult r = sim::Cantilever(m, o, settle);
+      const double ratio = r.bending_length_m / r.expected_bending_length_m;
+      nlohmann::json row = {{"bending_length_m", NumberOrNull(r.bending_length_m)},
+                            {"expected_bending_length_m", r.expected_bending_length_m},
+                            {"ratio", NumberOrNull(ratio)},
+                            {"overhang_m", r.overhang_m},
+                            {"droop_deg", r.droop_deg},
+                            {"max_speed", r.max_speed}};
+      return std::make_pair(row, Format("bending length %.2f cm, expected %.2f cm (ratio %.2f)",
+                                        100 * r.bending_length_m,
+                                        100 * r.expected_bending_length_m, ratio));
+    });
   });
 }
 
@@ -98,24 +102,18 @@ void AddDrape(CLI::App* bench) {
       "drape", "Drape coefficient (Cusick, ISO 9073-9) of each material on a disc 0.6 x its side");
   auto a = AddTextileFlags(cmd);
   cmd->callback([a] {
-    SimOptions o = OptionsFrom(*a);
-    nlohmann::json j = Header("drape", *a), rows = nlohmann::json::array();
-    for (const Material& m : MaterialsFrom(*a)) {
-      sim::DrapeResult r = sim::Drape(m, o, SettleFrom(*a));
-      double c = std::cbrt(m.bending_stiffness / (m.density * o.gravity));
-      rows.push_back({{"material", m.name},
-                      {"drape_coefficient", r.drape_coefficient},
-                      {"projected_area_m2", r.projected_area_m2},
-                      {"disc_radius_m", r.disc_radius_m},
-                      {"bending_length_m", c},
-                      {"max_speed", r.max_speed}});
-      if (!a->json) {
-        std::printf("%-9s drape coefficient %.3f (bending length %.2f cm)\n", m.name.c_str(),
-                    r.drape_coefficient, 100 * c);
-      }
-    }
-    j["materials"] = rows;
-    if (a->json) std::cout << j.dump(2) << "\n";
+    RunPerMaterial("drape", *a, [](const Material& m, const SimOptions& o,
+                                   const sim::SettleOptions& settle) {
+      sim::DrapeResult r = sim::Drape(m, o, settle);
+      const double c = sim::BendingLength(m, o.gravity);
+      nlohmann::json row = {{"drape_coefficient", r.drape_coefficient},
+                            {"projected_area_m2", r.projected_area_m2},
+                            {"disc_radius_m", r.disc_radius_m},
+                            {"bending_length_m", c},
+                            {"max_speed", r.max_speed}};
+      return std::make_pair(row, Format("drape coefficient %.3f (bending length %.2f cm)",
+                                        r.drape_coefficient, 100 * c));
+    });
   });
 }
 
@@ -127,23 +125,18 @@ void AddStretch(CLI::App* bench) {
   cmd->add_option("--load", *load, "load on the bottom edge, N (default 1)")
       ->check(CLI::Range(0.0, 100.0));
   cmd->callback([a, load] {
-    SimOptions o = OptionsFrom(*a);
-    nlohmann::json j = Header("stretch", *a), rows = nlohmann::json::array();
-    j["load_n"] = *load;
-    for (const Material& m : MaterialsFrom(*a)) {
-      sim::StretchResult r = sim::HangingStrip(m, o, *load, SettleFrom(*a));
-      rows.push_back({{"material", m.name},
-                      {"strain", r.strain},
-                      {"expected_strain", r.expected_strain},
-                      {"ratio", r.strain / r.expected_strain},
-                      {"max_speed", r.max_speed}});
-      if (!a->json) {
-        std::printf("%-9s strain %.3f %%, expected %.3f %% (ratio %.1f)\n", m.name.c_str(),
-                    100 * r.strain, 100 * r.expected_strain, r.strain / r.expected_strain);
-      }
-    }
-    j["materials"] = rows;
-    if (a->json) std::cout << j.dump(2) << "\n";
+    const double newtons = *load;
+    RunPerMaterial("stretch", *a, [newtons](const Material& m, const SimOptions& o,
+                                            const sim::SettleOptions& settle) {
+      sim::StretchResult r = sim::HangingStrip(m, o, newtons, settle);
+      const double ratio = r.strain / r.expected_strain;
+      nlohmann::json row = {{"strain", r.strain},
+                            {"expected_strain", r.expected_strain},
+                            {"ratio", ratio},
+                            {"max_speed", r.max_speed}};
+      return std::make_pair(row, Format("strain %.3f %%, expected %.3f %% (ratio %.1f)",
+                                        100 * r.strain, 100 * r.expected_strain, ratio));
+    }, {{"load_n", newtons}});
   });
 }
 

@@ -60,6 +60,21 @@ inline void StencilLaplacian(const float* x, const float* y, const float* z, con
   }
 }
 
+/// The isometric bending constraint's value C = L - rest n of a stencil (below), into c[3];
+/// only interior (5-point) stencils have a normal, and so a rest value.
+template <int kPoints>
+inline void BendResidual(const float* x, const float* y, const float* z, const int* v, float rest,
+                         float* c) {
+  StencilLaplacian<kPoints>(x, y, z, v, c);
+  if constexpr (kPoints != 5) return;
+  float n[3];
+  if (rest != 0.0f && StencilNormal(x, y, z, v, n)) {
+    c[0] -= rest * n[0];
+    c[1] -= rest * n[1];
+    c[2] -= rest * n[2];
+  }
+}
+
 /// XPBD isometric bending constraint of one stencil (sim/model.h, BendStencilSet):
 /// C = L - rest n, a 3-vector, where `rest` is the stencil's plastic rest value of n . L (0 for
 /// a cloth that was never creased: then C = L and n is not needed). Gradient coefficient c_k
@@ -72,15 +87,7 @@ inline void ProjectBendStencil(float* x, float* y, float* z, const int* v, const
                                float alpha_tilde, float rest, float omega, float* lambda) {
   constexpr float kCentre = -(kPoints - 1);
   float c[3];
-  StencilLaplacian<kPoints>(x, y, z, v, c);
-  if (rest != 0.0f) {
-    float n[3];
-    if (StencilNormal(x, y, z, v, n)) {
-      c[0] -= rest * n[0];
-      c[1] -= rest * n[1];
-      c[2] -= rest * n[2];
-    }
-  }
+  BendResidual<kPoints>(x, y, z, v, rest, c);
   float wsum = kCentre * kCentre * w[v[0]] + alpha_tilde;
   for (int k = 1; k < kPoints; ++k) wsum += w[v[k]];
   const float sx = -omega * (c[0] + alpha_tilde * lambda[0]) / wsum;

@@ -73,6 +73,10 @@ double ProjectedArea(const Points& mesh, double cell) {
 
 }  // namespace
 
+double BendingLength(const Material& material, double gravity) {
+  return std::cbrt(material.bending_stiffness / (material.density * gravity));
+}
+
 void SettleOptions::Validate() const {
   if (frames < 1 || frames > 100000) {
     throw std::invalid_argument("SettleOptions.frames must be in [1, 100000]");
@@ -85,8 +89,7 @@ void SettleOptions::Validate() const {
 CantileverResult Cantilever(const Material& material, const SimOptions& options,
                             const SettleOptions& settle) {
   CantileverResult r;
-  const double weight = material.density * options.gravity;  // W, N/m^2
-  r.expected_bending_length_m = std::cbrt(material.bending_stiffness / weight);
+  r.expected_bending_length_m = BendingLength(material, options.gravity);
   const double h = options.cloth_side / (kGrid - 1);
   Points start = FlatCloth(options.cloth_side);
   start.col(2).setConstant(kSceneHeight);

@@ -11,6 +11,9 @@
 
 namespace refold::sim {
 
+/// The bending length plate theory gives a material: (B / W)^(1/3), W = density * gravity, m.
+double BendingLength(const Material& material, double gravity);
+
 /// Settling of a static test: the equilibrium does not depend on damping, so the tests settle
 /// with a heavier drag than the material's to get there in fewer frames.
 struct SettleOptions {

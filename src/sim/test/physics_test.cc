@@ -46,15 +46,12 @@ double Energy(const Model& m, const State& s) {
     const BendStencilSet& set = m.bend_stencils[k];
     for (int c = 0; c < set.size(); ++c) {
       const int* v = set.v.data() + set.points * c;
-      float l[3], n[3];
+      float l[3];
       if (set.points == 5) {
-        sim::StencilLaplacian<5>(s.x.data(), s.y.data(), s.z.data(), v, l);
         const float rest = (k == 0 && !s.bend_rest.empty()) ? s.bend_rest[c] : 0.0f;
-        if (rest != 0.0f && sim::StencilNormal(s.x.data(), s.y.data(), s.z.data(), v, n)) {
-          for (int d = 0; d < 3; ++d) l[d] -= rest * n[d];
-        }
+        sim::BendResidual<5>(s.x.data(), s.y.data(), s.z.data(), v, rest, l);
       } else {
-        sim::StencilLaplacian<3>(s.x.data(), s.y.data(), s.z.data(), v, l);
+        sim::BendResidual<3>(s.x.data(), s.y.data(), s.z.data(), v, 0.0f, l);
       }
       e += (double(l[0]) * l[0] + double(l[1]) * l[1] + double(l[2]) * l[2]) / (2 * set.compliance);
     }
