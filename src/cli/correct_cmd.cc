@@ -153,7 +153,7 @@ void AddCorrect(CLI::App& app) {
     d["pipeline"] = a->pipe.pipeline;
     d["planner"] = a->pipe.chosen.planner;
     if (o.planner == eval::PlannerKind::kNet) d["optimizer"] = a->pipe.chosen.optimizer;
-    d["one_step"] = o.optimizer.one_step;
+    d["one_step"] = o.optimizer.gauss_newton.one_step;
     d["goal_frame"] = a->goal_frame;
     d["threshold"] = o.controller.threshold;
     d["free_frames"] = free_frames;

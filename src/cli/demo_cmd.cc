@@ -149,7 +149,8 @@ void AddDemo(CLI::App& app) {
     // the goal: the same fold, undisturbed, open loop
     Model plain = BuildModel(o.material);
     const Points goal =
-        correct::RunFold(plain, start, m, start, {}, o.controller, nullptr, nullptr).outcome;
+        correct::RunFold(plain, start, m, start, {}, o.controller, nullptr, nullptr,
+                         nullptr).outcome;
     std::cerr << "demo: goal simulated\n";
     for (auto& r : runs) {
       std::cerr << "demo: folding, " << r.label << "...\n";

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "cli/command.h"
@@ -30,12 +31,12 @@ struct CommonArgs {
   bool mid_course = false, oracle = false, skip_stalled = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
-  double cem_mid_sigma = correct::OptimizerOptions{}.cem_sigma_mid;
+  double cem_sigma_mid = correct::CemOptions{}.sigma_mid;
   double fit_accept_ratio = eval::FoldOptions{}.fit_accept_ratio;
   double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
-  int rollout_threads = correct::OptimizerOptions{}.rollout_threads;
-  int max_iterations = correct::OptimizerOptions{}.max_iterations;
+  int rollout_threads = correct::GaussNewtonOptions{}.rollout_threads;
+  std::optional<int> max_iterations;  ///< the chosen solver's cap; unset: its default
   uint64_t seed = 0;
   correct::ScenarioOptions scenario_options;
 };
@@ -67,8 +68,8 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
                   "normalized units (0: none)")
       ->capture_default_str();
   cmd->add_option("--max-iterations", a->max_iterations,
-                  "cap on one correction's iterations (adam steps; sim planner: at most 5 used)")
-      ->capture_default_str();
+                  "cap on one correction's iterations, of the solver in use; default: adam 40 "
+                  "steps, cem 6 generations, sim planner 5 Gauss-Newton steps");
   cmd->add_option("--time-limit", a->time_limit, "cap on one correction's wall time, s (0: none)")
       ->capture_default_str();
   cmd->add_option("--rollout-threads", a->rollout_threads,
@@ -109,7 +110,7 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
                 "its bias; default: off")
       ->excludes("--calibrate")
       ->group(kDiagnostics);
-  cmd->add_option("--cem-mid-sigma", a->cem_mid_sigma,
+  cmd->add_option("--cem-sigma-mid", a->cem_sigma_mid,
                   "with --optimizer cem: initial spread of the mid-course offset, normalized "
                   "units (0: release points only)")
       ->capture_default_str()
@@ -137,11 +138,19 @@ eval::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.calibration = eval::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
   o.optimizer.max_total_release_shift = a.max_total_shift;
-  o.optimizer.cem_sigma_mid = a.cem_mid_sigma;
+  o.optimizer.cem.sigma_mid = a.cem_sigma_mid;
   o.optimizer.time_limit_s = a.time_limit;
-  o.optimizer.rollout_threads = a.rollout_threads;
-  o.optimizer.skip_stalled = a.skip_stalled;
-  o.optimizer.max_iterations = a.max_iterations;
+  o.optimizer.gauss_newton.rollout_threads = a.rollout_threads;
+  o.optimizer.gauss_newton.skip_stalled = a.skip_stalled;
+  if (a.max_iterations) {
+    if (o.planner == eval::PlannerKind::kSim) {
+      o.optimizer.gauss_newton.max_iterations = *a.max_iterations;
+    } else if (o.optimizer.method == correct::Method::kCem) {
+      o.optimizer.cem.iterations = *a.max_iterations;
+    } else {
+      o.optimizer.adam.max_iterations = *a.max_iterations;
+    }
+  }
   o.rgbd_seed = a.seed;
   o.fit_accept_ratio = a.fit_accept_ratio;
   o.scenario_options = a.scenario_options;
@@ -168,8 +177,8 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
   if (a.skip_stalled) s << " --skip-stalled";
   if (a.rollout_threads != d.rollout_threads) s << " --rollout-threads " << a.rollout_threads;
-  if (a.max_iterations != d.max_iterations) s << " --max-iterations " << a.max_iterations;
-  if (a.cem_mid_sigma != d.cem_mid_sigma) s << " --cem-mid-sigma " << a.cem_mid_sigma;
+  if (a.max_iterations) s << " --max-iterations " << *a.max_iterations;
+  if (a.cem_sigma_mid != d.cem_sigma_mid) s << " --cem-sigma-mid " << a.cem_sigma_mid;
   if (a.fit_accept_ratio != d.fit_accept_ratio) s << " --fit-accept-ratio " << a.fit_accept_ratio;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
   if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;

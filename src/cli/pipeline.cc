@@ -71,7 +71,7 @@ void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o) {
   o->planner = eval::ParsePlannerKind(p.planner);
   o->optimizer.method = correct::ParseMethod(p.optimizer);
   o->identify_friction = p.identify_friction;
-  o->optimizer.one_step = p.one_step;
+  o->optimizer.gauss_newton.one_step = p.one_step;
   if (!(p.threshold > 0 && std::isfinite(p.threshold))) {
     throw InputError("--threshold must be a finite number > 0");
   }

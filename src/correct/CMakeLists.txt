@@ -1,6 +1,6 @@
 # module correct: trajectory optimization through the predictor, the online
 # estimation-prediction-correction controller, the disturbance scenarios (docs/correction.md)
-add_library(refold_correct scenario.cc optimize.cc controller.cc rgbd_estimator.cc tracking_estimator.cc
+add_library(refold_correct scenario.cc sensor.cc optimize.cc controller.cc rgbd_estimator.cc tracking_estimator.cc
             calibration.cc sim_planner.cc)
 target_link_libraries(refold_correct PUBLIC refold_predict refold_estimate refold_sim
                       refold_perception refold_manip refold_core)

@@ -18,7 +18,7 @@ Reference SimulateReference(const Model& model, const Points& start, const Manip
   ControllerOptions plain = controller;
   plain.keep_every = controller.check_interval;
   plain.audit = false;
-  FoldResult run = RunFold(model, start, m, start, {}, plain, nullptr, nullptr);
+  FoldResult run = RunFold(model, start, m, start, {}, plain, nullptr, nullptr, nullptr);
   Reference r;
   for (auto& [frame, mesh] : run.snapshots) r.states[frame] = std::move(mesh);
   r.grasped = run.grasp_vertex;

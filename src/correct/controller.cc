@@ -77,10 +77,14 @@ std::vector<double> FoldResult::correction_cpu_times() const {
   return t;
 }
 
-ShapeEstimate SimEstimator::Estimate(const Model& model, const State& state) {
+ShapeEstimate SimEstimator::Estimate(const Observation& seen) {
+  if (seen.mesh.rows() == 0) {
+    throw std::invalid_argument(
+        "SimEstimator: the observation has no mesh (it needs a MeshSensor)");
+  }
   ShapeEstimate e;
-  e.mesh = state.Positions();
-  e.grasped = state.grasped;
+  e.mesh = seen.mesh;
+  for (int h = 0; h < 2; ++h) e.grasped[h] = seen.hands[h].grasped;
   return e;
 }
 
@@ -162,10 +166,113 @@ CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const P
   return c;
 }
 
+namespace {
+
+// The stages a check runs, and what they need of the run.
+struct Cycle {
+  Sensor* sensor;
+  Estimator* estimator;
+  Planner* planner;
+  const ControllerOptions& options;
+  const Points& goal;
+  const Clock& clock;
+};
+
+// One check at frame `f` of `motion_frames`: the sensor observes the world `s`, the estimator
+// estimates, the planner predicts and, when that triggers, corrects the remaining `motions`
+// (the corrected ones go to *fresh). `open_loop_error` scores a plan for the audit.
+template <class OpenLoopError>
+CheckRecord RunCheck(const Cycle& cycle, const Model& model, const State& s, int f,
+                     int motion_frames, const HandMotions& motions, const HandMotions& executed,
+                     const std::array<bool, 2>& active, const OpenLoopError& open_loop_error,
+                     HandMotions* fresh) {
+  const ControllerOptions& options = cycle.options;
+  CheckRecord c;
+  c.frame = f;
+  const Stopwatch ts(cycle.clock);
+  const Observation seen = cycle.sensor->Observe(model, s);
+  c.sensor_s = ts.Seconds();
+  const Stopwatch te(cycle.clock);
+  cycle.estimator->Executed(executed);
+  const ShapeEstimate est = cycle.estimator->Estimate(seen);
+  c.estimate_s = te.Seconds();
+  c.estimate_error = MeanVertexError(s.Positions(), est.mesh);
+  HandMotions remaining(motions.begin() + f, motions.end());
+  const Stopwatch tp(cycle.clock);
+  cycle.planner->Observe(est, executed);
+  const CheckPrediction p = PredictCheck(*cycle.planner, est, remaining, cycle.goal,
+                                         options.threshold, options.goal_frame);
+  c.predict_s = tp.Seconds();
+  c.predicted_mse = p.mse;
+  c.predicted_mse_after = c.predicted_mse;
+  c.triggered = p.triggered;
+  if (c.triggered && options.correct) {
+    const Stopwatch tc(cycle.clock);
+    CheckCorrection cc =
+        CorrectCheck(*cycle.planner, est, cycle.goal, remaining, motion_frames - f, active);
+    c.correction_s = tc.Seconds();
+    const CorrectionSummary& cs = cc.summary;
+    if (cs.skipped) {
+      c.skipped = true;  // the plan stands; nothing was searched
+    } else {
+      c.corrected = true;
+      c.correction_iterations = cs.iterations;
+      c.correction_rollouts = cs.rollouts;
+      c.correction_cpu_s = cs.cpu_s;
+      c.predicted_mse_after = cs.final_mse;
+      *fresh = std::move(cc.motions);
+      if (options.audit) {
+        c.audit_error_old = open_loop_error(remaining);
+        c.audit_error_new = open_loop_error(*fresh);
+      }
+    }
+  }
+  // realtime: the world ran on through the whole check (estimate, prediction and
+  // correction); before the first frame the robot waits for its plan, as any robot does
+  if (options.realtime && f > 0) {
+    const double busy_s = (c.estimate_s + c.predict_s + c.correction_s) / options.realtime_speedup;
+    c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
+  }
+  if (options.realtime && options.correct && f == 0 && !c.corrected) {
+    const Stopwatch tr(cycle.clock);
+    cycle.planner->Prepare(est, cycle.goal, motion_frames - f, remaining);
+    c.prepare_s = tr.Seconds();
+  }
+  return c;
+}
+
+// Realtime: a correction computed at frame `from` that takes over at frame `apply_at`.
+struct PendingCorrection {
+  bool waiting = false;
+  int from = 0, apply_at = 0;
+  HandMotions motions;  ///< the corrected motions from frame `from` on
+};
+
+// Frames [from, apply_at) ran the old motions; the new ones take over from apply_at and keep
+// the new release point by spreading the difference over the motion frames left.
+void Splice(const PendingCorrection& p, int motion_frames, const std::array<bool, 2>& active,
+            HandMotions* motions) {
+  const int left = motion_frames - p.apply_at;
+  if (left <= 0) return;
+  std::array<Eigen::Vector3d, 2> deficit = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  for (int k = p.from; k < p.apply_at; ++k) {
+    for (int h = 0; h < 2; ++h) deficit[h] += p.motions[k - p.from][h] - (*motions)[k][h];
+  }
+  for (int k = p.apply_at; k < motion_frames; ++k) {
+    for (int h = 0; h < 2; ++h) {
+      (*motions)[k][h] = active[h]
+                             ? Eigen::Vector3d(p.motions[k - p.from][h] + deficit[h] / left)
+                             : Eigen::Vector3d::Zero();
+    }
+  }
+}
+
+}  // namespace
+
 FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
                    const Points& goal, const Disturbance& disturbance,
-                   const ControllerOptions& options, Estimator* estimator, Planner* planner,
-                   const Clock& clock) {
+                   const ControllerOptions& options, Sensor* sensor, Estimator* estimator,
+                   Planner* planner, const Clock& clock) {
   options.Validate();
   CheckGridMesh(start, "start mesh");
   CheckGridMesh(goal, "goal mesh");
@@ -180,107 +287,43 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   r.grasp_vertex = t.grasp_vertex;
   State s = StateFromMesh(model, start);
   for (int h = 0; h < t.hands; ++h) Grasp(model, &s, h, t.grasp_vertex[h]);
-  const bool checking = planner != nullptr && estimator != nullptr;
+  const bool checking = sensor != nullptr && estimator != nullptr && planner != nullptr;
+  if (!checking && (sensor != nullptr || estimator != nullptr || planner != nullptr)) {
+    throw std::invalid_argument("RunFold: a sensor, an estimator and a planner, or none of them");
+  }
   if (checking) {
+    sensor->Begin();
     estimator->Begin(start);
     planner->Begin(start, goal);
   }
-  std::array<bool, 2> active = {t.hands >= 1, t.hands >= 2};
-  // audit: the outcome error of running `rest` (motions from frame `from`) open loop from `now`
-  auto open_loop_error = [&](State now, const HandMotions& rest, int from) {
-    RunMotions(model, &now, rest, mf - from, [&](int k) { return disturbance.TableMotion(from + k); });
-    return MeanVertexError(InGoalFrame(now.Positions(), goal, options.goal_frame), goal);
-  };
-  // realtime: a correction computed at `pending_from` that takes over at `apply_at`
-  bool pending = false;
-  int pending_from = 0, apply_at = 0;
+  const Cycle cycle{sensor, estimator, planner, options, goal, clock};
+  const std::array<bool, 2> active = {t.hands >= 1, t.hands >= 2};
+  PendingCorrection pending;
   int next_check = 0;  // check_interval after the last check or, realtime, once it is done
-  HandMotions pending_motions;
-  auto splice = [&]() {
-    // frames [pending_from, apply_at) ran the old motions; keep the new release point by
-    // spreading the difference over the motion frames left
-    const int left = mf - apply_at;
-    if (left <= 0) return;
-    std::array<Eigen::Vector3d, 2> deficit = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-    for (int k = pending_from; k < apply_at; ++k) {
-      for (int h = 0; h < 2; ++h) deficit[h] += pending_motions[k - pending_from][h] - motions[k][h];
-    }
-    for (int k = apply_at; k < mf; ++k) {
-      for (int h = 0; h < 2; ++h) {
-        motions[k][h] = active[h] ? Eigen::Vector3d(pending_motions[k - pending_from][h] +
-                                                    deficit[h] / left)
-                                  : Eigen::Vector3d::Zero();
-      }
-    }
-  };
   for (int f = 0; f < total; ++f) {
     if (f == mf) {
       for (int h = 0; h < 2; ++h) Release(&s, h);
     }
-    if (pending && f == apply_at) {
-      splice();
-      pending = false;
+    if (pending.waiting && f == pending.apply_at) {
+      Splice(pending, mf, active, &motions);
+      pending.waiting = false;
     }
-    const bool check = checking && f < mf && f == next_check;
-    if (check) {
-      CheckRecord c;
-      c.frame = f;
-      const Stopwatch te(clock);
-      estimator->Executed(r.executed);
-      ShapeEstimate est = estimator->Estimate(model, s);
-      c.sensor_s = est.sensor_s;
-      c.estimate_s = te.Seconds() - est.sensor_s;
-      c.estimate_error = est.truth_error;
-      HandMotions remaining(motions.begin() + f, motions.end());
-      const Stopwatch tp(clock);
-      planner->Observe(est, r.executed);
-      const CheckPrediction p =
-          PredictCheck(*planner, est, remaining, goal, options.threshold, options.goal_frame);
-      c.predict_s = tp.Seconds();
-      c.predicted_mse = p.mse;
-      c.predicted_mse_after = c.predicted_mse;
-      c.triggered = p.triggered;
-      HandMotions fresh;  // the corrected motions, when c.corrected
-      if (c.triggered && options.correct) {
-        const Stopwatch tc(clock);
-        CheckCorrection cc = CorrectCheck(*planner, est, goal, remaining, mf - f, active);
-        c.correction_s = tc.Seconds();
-        const CorrectionSummary& cs = cc.summary;
-        if (cs.skipped) {
-          c.skipped = true;  // the plan stands; nothing was searched
-        } else {
-          c.corrected = true;
-          c.correction_iterations = cs.iterations;
-          c.correction_rollouts = cs.rollouts;
-          c.correction_cpu_s = cs.cpu_s;
-          c.predicted_mse_after = cs.final_mse;
-          fresh = std::move(cc.motions);
-          if (options.audit) {
-            c.audit_error_old = open_loop_error(s, remaining, f);
-            c.audit_error_new = open_loop_error(s, fresh, f);
-          }
-        }
-      }
-      // realtime: the world ran on through the whole check (estimate, prediction and
-      // correction); before the first frame the robot waits for its plan, as any robot does
-      if (options.realtime && f > 0) {
-        const double busy_s =
-            (c.estimate_s + c.predict_s + c.correction_s) / options.realtime_speedup;
-        c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
-      }
+    if (checking && f < mf && f == next_check) {
+      // audit: the outcome error of running `rest` (the motions from f) open loop from now
+      auto open_loop_error = [&](const HandMotions& rest) {
+        State now = s;
+        RunMotions(model, &now, rest, mf - f,
+                   [&](int k) { return disturbance.TableMotion(f + k); });
+        return MeanVertexError(InGoalFrame(now.Positions(), goal, options.goal_frame), goal);
+      };
+      HandMotions fresh;
+      CheckRecord c = RunCheck(cycle, model, s, f, mf, motions, r.executed, active,
+                               open_loop_error, &fresh);
       if (c.corrected && c.busy_frames == 0) {
         std::copy(fresh.begin(), fresh.end(), motions.begin() + f);
       } else if (c.corrected) {  // the new motions take over when the check is done
-        pending = true;
-        pending_from = f;
-        apply_at = std::min(f + c.busy_frames, mf);
-        c.late_frames = apply_at - f;
-        pending_motions = std::move(fresh);
-      }
-      if (options.realtime && options.correct && f == 0 && !c.corrected) {
-        const Stopwatch tr(clock);
-        planner->Prepare(est, goal, mf - f, remaining);
-        c.prepare_s = tr.Seconds();
+        pending = {true, f, std::min(f + c.busy_frames, mf), std::move(fresh)};
+        c.late_frames = pending.apply_at - f;
       }
       next_check = f + std::max(options.check_interval, c.busy_frames);
       r.checks.push_back(c);

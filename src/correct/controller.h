@@ -19,6 +19,7 @@
 #include "core/grid.h"
 #include "correct/optimize.h"
 #include "correct/scenario.h"
+#include "correct/sensor.h"
 #include "manip/manipulation.h"
 #include "predict/predictor.h"
 #include "sim/model.h"
@@ -33,11 +34,6 @@ using predict::HandMotions;
 struct ShapeEstimate {
   Points mesh;
   std::array<int, 2> grasped = {-1, -1};
-  /// Mean vertex distance to the simulator's mesh, cloth lengths (-1: not measured).
-  double truth_error = -1;
-  /// Of the time the estimate took, the simulated sensor's (rendering the camera frame, s): a
-  /// real camera's frame costs the robot nothing, so the controller does not count it.
-  double sensor_s = 0;
 };
 
 /// Function (a) of Fig. 1.
@@ -50,8 +46,8 @@ class Estimator {
   /// manipulation began (one row per frame): estimators that track the cloth with a model of
   /// the robot's own motions (ModelTrackingEstimator) look here.
   virtual void Executed(const HandMotions& executed) {}
-  /// The shape of the simulated scene now (the estimator may only look, not touch).
-  virtual ShapeEstimate Estimate(const Model& model, const State& state) = 0;
+  /// The shape the sensor's observation shows.
+  virtual ShapeEstimate Estimate(const Observation& seen) = 0;
 };
 
 /// Functions (b) and (d) of Fig. 1, in world units: the caller passes world meshes and world
@@ -79,11 +75,11 @@ class Planner {
                        const HandMotions& motions) {}
 };
 
-/// The `sim` estimate path: the simulator's own mesh and grasp state (the paper's isolated
-/// trajectory-correction experiment).
+/// The `sim` estimate path: the mesh of a MeshSensor as it is, and the hands' grasps (the
+/// paper's isolated trajectory-correction experiment).
 class SimEstimator : public Estimator {
  public:
-  ShapeEstimate Estimate(const Model& model, const State& state) override;
+  ShapeEstimate Estimate(const Observation& seen) override;
 };
 
 /// The predictor and optimizer of predict/ and optimize.h, in the manipulation's normalized
@@ -155,10 +151,12 @@ struct CheckRecord {
   /// robot waits); the next check waits for them
   int busy_frames = 0;
   double prepare_s = 0;          ///< realtime, frame 0: wall time of Planner::Prepare
-  /// wall times, s: the estimate (without its simulated sensor's rendering, sensor_s) and the
-  /// prediction (with the planner's Observe)
+  /// wall times, s: the estimate and the prediction (with the planner's Observe); and the
+  /// simulated sensor's (rendering the camera frame), which a real camera does for free, so
+  /// realtime does not count it
   double estimate_s = 0, predict_s = 0, sensor_s = 0;
-  double estimate_error = -1;    ///< ShapeEstimate::truth_error of the check's estimate
+  /// mean vertex distance of the estimate to the world's mesh, cloth lengths
+  double estimate_error = 0;
   /// audit: MeanVertexError (cloth lengths) to the goal of the rest of the manipulation run
   /// open loop with the old and with the corrected motions (-1: not audited).
   double audit_error_old = -1, audit_error_new = -1;
@@ -204,14 +202,15 @@ CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const P
                              const std::array<bool, 2>& active);
 
 /// Runs manipulation `m` from `start` (world mesh, at rest) on `model` with the disturbance and
-/// the online cycle. `estimator` and `planner` are used for the checks (planner may be null
-/// only when checks are not wanted: then the run is open-loop). The checks' times (and with
+/// the online cycle: at each check the sensor observes the world, the estimator estimates the
+/// shape from that observation and the planner predicts and corrects. The three are used
+/// together or not at all (all null: the run is open-loop). The checks' times (and with
 /// `realtime`, how many frames the world runs on meanwhile) are read on `clock`: the wall
 /// clock on a robot and in the experiments, a SimulatedClock in tests.
 FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
                    const Points& goal, const Disturbance& disturbance,
-                   const ControllerOptions& options, Estimator* estimator, Planner* planner,
-                   const Clock& clock = WallClock());
+                   const ControllerOptions& options, Sensor* sensor, Estimator* estimator,
+                   Planner* planner, const Clock& clock = WallClock());
 
 /// `manip_frame` per disturbance for the trajectory: the disturbance of `scenario` (push frames
 /// from the plan's motion frame count). Convenience for callers that hold a scenario name.

@@ -43,47 +43,52 @@ Method ParseMethod(const std::string& name) { return ParseEnum(kMethodNames, nam
 
 std::string ToString(Method m) { return EnumName(kMethodNames, m); }
 
+namespace {
+
+// std::invalid_argument "STRUCT.FIELD must be ..." unless `ok`.
+void Require(bool ok, const char* owner, const char* field, const char* must) {
+  if (!ok) throw std::invalid_argument(std::string(owner) + "." + field + " must be " + must);
+}
+
+bool Positive(double v) { return v > 0 && std::isfinite(v); }
+bool NonNegative(double v) { return v >= 0 && std::isfinite(v); }
+
+}  // namespace
+
+void AdamOptions::Validate() const {
+  Require(max_iterations >= 0, "AdamOptions", "max_iterations", ">= 0");
+  Require(Positive(learning_rate), "AdamOptions", "learning_rate", "finite and > 0");
+  Require(beta1 >= 0 && beta1 < 1, "AdamOptions", "beta1", "in [0, 1)");
+  Require(beta2 >= 0 && beta2 < 1, "AdamOptions", "beta2", "in [0, 1)");
+  Require(Positive(epsilon), "AdamOptions", "epsilon", "finite and > 0");
+}
+
+void CemOptions::Validate() const {
+  Require(population >= 2, "CemOptions", "population", ">= 2");
+  Require(elites >= 1 && elites <= population, "CemOptions", "elites", "in [1, population]");
+  Require(iterations >= 0, "CemOptions", "iterations", ">= 0");
+  Require(Positive(sigma_end), "CemOptions", "sigma_end", "finite and > 0");
+  Require(NonNegative(sigma_mid), "CemOptions", "sigma_mid", "finite and >= 0");
+  Require(smoothing >= 0 && smoothing < 1, "CemOptions", "smoothing", "in [0, 1)");
+}
+
+void GaussNewtonOptions::Validate() const {
+  Require(max_iterations >= 0, "GaussNewtonOptions", "max_iterations", ">= 0");
+  Require(rollout_threads >= 1 && rollout_threads <= 64, "GaussNewtonOptions", "rollout_threads",
+          "in [1, 64]");
+}
+
 void OptimizerOptions::Validate() const {
-  auto positive = [](double v, const char* name) {
-    if (!(v > 0) || !std::isfinite(v)) {
-      throw std::invalid_argument(std::string("OptimizerOptions.") + name +
-                                  " must be finite and > 0");
-    }
-  };
-  if (!(length_weight >= 0) || !std::isfinite(length_weight)) {
-    throw std::invalid_argument("OptimizerOptions.length_weight must be finite and >= 0");
-  }
-  positive(loss_threshold, "loss_threshold");
-  positive(learning_rate, "learning_rate");
-  positive(epsilon, "epsilon");
-  if (max_iterations < 0) throw std::invalid_argument("OptimizerOptions.max_iterations must be >= 0");
-  if (!(beta1 >= 0 && beta1 < 1)) throw std::invalid_argument("OptimizerOptions.beta1 must be in [0, 1)");
-  if (!(beta2 >= 0 && beta2 < 1)) throw std::invalid_argument("OptimizerOptions.beta2 must be in [0, 1)");
-  if (population < 2) throw std::invalid_argument("OptimizerOptions.population must be >= 2");
-  if (elites < 1 || elites > population) {
-    throw std::invalid_argument("OptimizerOptions.elites must be in [1, population]");
-  }
-  if (cem_iterations < 0) throw std::invalid_argument("OptimizerOptions.cem_iterations must be >= 0");
-  positive(cem_sigma_end, "cem_sigma_end");
-  if (!(cem_sigma_mid >= 0) || !std::isfinite(cem_sigma_mid)) {
-    throw std::invalid_argument("OptimizerOptions.cem_sigma_mid must be finite and >= 0");
-  }
-  if (!(cem_smoothing >= 0 && cem_smoothing < 1)) {
-    throw std::invalid_argument("OptimizerOptions.cem_smoothing must be in [0, 1)");
-  }
-  if (!(max_release_shift >= 0) || !std::isfinite(max_release_shift)) {
-    throw std::invalid_argument("OptimizerOptions.max_release_shift must be finite and >= 0");
-  }
-  if (!(max_total_release_shift >= 0) || !std::isfinite(max_total_release_shift)) {
-    throw std::invalid_argument(
-        "OptimizerOptions.max_total_release_shift must be finite and >= 0");
-  }
-  if (!(time_limit_s >= 0) || !std::isfinite(time_limit_s)) {
-    throw std::invalid_argument("OptimizerOptions.time_limit_s must be finite and >= 0");
-  }
-  if (rollout_threads < 1 || rollout_threads > 64) {
-    throw std::invalid_argument("OptimizerOptions.rollout_threads must be in [1, 64]");
-  }
+  Require(NonNegative(length_weight), "OptimizerOptions", "length_weight", "finite and >= 0");
+  Require(Positive(loss_threshold), "OptimizerOptions", "loss_threshold", "finite and > 0");
+  Require(NonNegative(max_release_shift), "OptimizerOptions", "max_release_shift",
+          "finite and >= 0");
+  Require(NonNegative(max_total_release_shift), "OptimizerOptions", "max_total_release_shift",
+          "finite and >= 0");
+  Require(NonNegative(time_limit_s), "OptimizerOptions", "time_limit_s", "finite and >= 0");
+  adam.Validate();
+  cem.Validate();
+  gauss_newton.Validate();
 }
 
 torch::Tensor OutcomeInGoalFrame(const torch::Tensor& outcome, const torch::Tensor& goal,
@@ -197,15 +202,15 @@ CorrectionSummary RunAdam(const predict::Predictor& predictor, TrajectoryProblem
       best = (x + fixed).detach().clone();
       s.final_mse = GoalMse(g.outcome, goal, o.goal_frame)[0].item<double>();
     }
-    if (loss < o.loss_threshold || it >= o.max_iterations ||
+    if (loss < o.loss_threshold || it >= o.adam.max_iterations ||
         o.OutOfTime(start)) {
       break;
     }
     auto grad = g.grad * mask;
-    m1 = o.beta1 * m1 + (1 - o.beta1) * grad;
-    m2 = o.beta2 * m2 + (1 - o.beta2) * grad * grad;
-    const double c1 = 1 - std::pow(o.beta1, it + 1), c2 = 1 - std::pow(o.beta2, it + 1);
-    x = (x - o.learning_rate * (m1 / c1) / ((m2 / c2).sqrt() + o.epsilon)) * mask;
+    m1 = o.adam.beta1 * m1 + (1 - o.adam.beta1) * grad;
+    m2 = o.adam.beta2 * m2 + (1 - o.adam.beta2) * grad * grad;
+    const double c1 = 1 - std::pow(o.adam.beta1, it + 1), c2 = 1 - std::pow(o.adam.beta2, it + 1);
+    x = (x - o.adam.learning_rate * (m1 / c1) / ((m2 / c2).sqrt() + o.adam.epsilon)) * mask;
     x = LimitReleaseShift(x, x0, *p, o);
     ++s.iterations;
   }
@@ -235,13 +240,13 @@ CemBasis MakeBasis(const TrajectoryProblem& p, const OptimizerOptions& o, torch:
   std::vector<torch::Tensor> rows;
   for (int h = 0; h < 2; ++h) {
     if (!p.hand_active[h]) continue;
-    const int kinds = o.cem_sigma_mid > 0 ? 2 : 1;  // sigma 0: release shifts only
+    const int kinds = o.cem.sigma_mid > 0 ? 2 : 1;  // sigma 0: release shifts only
     for (int kind = 0; kind < kinds; ++kind) {
       for (int a = 0; a < 3; ++a) {
         b.hand.push_back(h);
         b.axis.push_back(a);
         b.kind.push_back(kind);
-        b.sigma0.push_back(kind == 0 ? o.cem_sigma_end : o.cem_sigma_mid);
+        b.sigma0.push_back(kind == 0 ? o.cem.sigma_end : o.cem.sigma_mid);
         rows.push_back(kind == 0 ? ramp : bump);
       }
     }
@@ -310,10 +315,10 @@ CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem*
   auto mean = torch::zeros({np}, dtype);
   auto sigma = torch::tensor(basis.sigma0, torch::kFloat64).to(dtype);
   torch::manual_seed(12345);  // candidates are seeded: the same problem gives the same answer
-  for (int it = 0; np > 0 && best_loss >= o.loss_threshold && it < o.cem_iterations; ++it) {
+  for (int it = 0; np > 0 && best_loss >= o.loss_threshold && it < o.cem.iterations; ++it) {
     if (o.OutOfTime(start)) break;
     auto params = LimitShiftParams(
-        mean.unsqueeze(0) + torch::randn({o.population, np}, dtype) * sigma, basis, *p, o);
+        mean.unsqueeze(0) + torch::randn({o.cem.population, np}, dtype) * sigma, basis, *p, o);
     params[0] = best;  // the incumbent competes again, so the result never gets worse
     torch::Tensor mse;
     auto loss = eval(params, &mse);
@@ -325,9 +330,9 @@ CorrectionSummary RunCem(const predict::Predictor& predictor, TrajectoryProblem*
       best = params[top].clone();
       s.final_mse = mse[top].item<double>();
     }
-    auto elite = params.index_select(0, order.slice(0, 0, o.elites));
-    mean = o.cem_smoothing * mean + (1 - o.cem_smoothing) * elite.mean(0);
-    sigma = o.cem_smoothing * sigma + (1 - o.cem_smoothing) * ((elite - elite.mean(0)).pow(2).mean(0).sqrt() + 1e-4);
+    auto elite = params.index_select(0, order.slice(0, 0, o.cem.elites));
+    mean = o.cem.smoothing * mean + (1 - o.cem.smoothing) * elite.mean(0);
+    sigma = o.cem.smoothing * sigma + (1 - o.cem.smoothing) * ((elite - elite.mean(0)).pow(2).mean(0).sqrt() + 1e-4);
     ++s.iterations;
   }
   s.final_loss = best_loss;

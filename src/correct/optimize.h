@@ -32,8 +32,90 @@ enum class Method { kAdam, kCem };
 Method ParseMethod(const std::string& name);
 std::string ToString(Method m);
 
+/// Adam on every free motion value (the paper's optimizer).
+struct AdamOptions {
+  /// Iteration cap: one rollout + backward per iteration, batch 1.
+  int max_iterations = 40;
+  /// Step size, normalized units per frame (a frame moves a hand about 0.008 units, so one
+  /// step changes a 100-frame path end by at most 0.05 units ~ 9 mm).
+  double learning_rate = 5e-4;
+  double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-8;
+  /// Throws std::invalid_argument naming the field ("AdamOptions.learning_rate ...").
+  void Validate() const;
+  /// Calls v(name, field, one-line doc) for each field: the one description that the logs
+  /// and the report settings are written from.
+  template <class V>
+  void Describe(V&& v) {
+    v("max_iterations", max_iterations, "iteration cap");
+    v("learning_rate", learning_rate, "step size, normalized units per frame");
+    v("beta1", beta1, "first-moment decay");
+    v("beta2", beta2, "second-moment decay");
+    v("epsilon", epsilon, "denominator floor");
+  }
+};
+
+/// The cross-entropy method over a low-dimensional correction (see the file comment).
+struct CemOptions {
+  int population = 48;  ///< candidates per batched rollout
+  int elites = 8;       ///< candidates kept to refit the distribution
+  int iterations = 6;   ///< generations
+  /// Initial standard deviations of the release-point shift and of the mid-course offset
+  /// (normalized units; sigma_mid 0: no mid-course offset, only the release points move).
+  double sigma_end = 0.10;
+  double sigma_mid = 0.05;
+  double smoothing = 0.2;  ///< weight of the old distribution in each update
+  /// Throws std::invalid_argument naming the field ("CemOptions.sigma_mid ...").
+  void Validate() const;
+  template <class V>
+  void Describe(V&& v) {
+    v("population", population, "candidates per rollout");
+    v("elites", elites, "candidates kept");
+    v("iterations", iterations, "generations");
+    v("sigma_end", sigma_end, "initial std of the release-point shift, normalized units");
+    v("sigma_mid", sigma_mid, "initial std of the mid-course offset (0: none)");
+    v("smoothing", smoothing, "weight of the old distribution per update");
+  }
+};
+
+/// Gauss-Newton on the release points through the robot's simulator (SimPlanner,
+/// correct/sim_planner.h).
+struct GaussNewtonOptions {
+  /// Step cap per correction (each step: a Jacobian by forward differences, or the carried
+  /// one, and one or two rollouts to check it).
+  int max_iterations = 5;
+  /// Rollouts that do not depend on each other (the Jacobian's columns, the full and the half
+  /// step, the friction candidates' replays at each check) run side by side on this many
+  /// threads (`--rollout-threads`). The results are the same for any count; with 2 or more the
+  /// half step is simulated alongside the full one even when the full one is taken. 1: one
+  /// after another.
+  int rollout_threads = 1;
+  /// `--skip-stalled`: a correction that lowered the loss by less than 10 % is not searched
+  /// again until the loss grows 10 %, the horizon halves, or the model or the held hands change
+  /// (sim_planner.h). Off by default: on the Table IV runs it halved the corrections but raised
+  /// every scenario's error (docs/correction.md).
+  bool skip_stalled = false;
+  /// `--one-step` (our addition): a correction takes one Gauss-Newton step and checks it with
+  /// one rollout, a real-time iteration in the sense of nonlinear MPC (Diehl et al. 2005): the
+  /// next check continues where it stopped. A step that fails is not retried at half length
+  /// (unless its Jacobian is fresh); the next correction's step is damped more instead. A
+  /// correction then costs one rollout with a carried Jacobian, and one or two more than the
+  /// parameters with a fresh one.
+  bool one_step = false;
+  /// Throws std::invalid_argument naming the field ("GaussNewtonOptions.rollout_threads ...").
+  void Validate() const;
+  template <class V>
+  void Describe(V&& v) {
+    v("max_iterations", max_iterations, "step cap per correction");
+    v("rollout_threads", rollout_threads, "threads for independent rollouts");
+    v("skip_stalled", skip_stalled, "do not search again after a stalled correction");
+    v("one_step", one_step, "one checked step per correction");
+  }
+};
+
+/// The options every trajectory optimizer shares, and each solver's own: NetPlanner's
+/// OptimizeTrajectory reads `adam` or `cem` (by `method`), SimPlanner reads `gauss_newton`.
 struct OptimizerOptions {
-  Method method = Method::kAdam;
+  Method method = Method::kAdam;  ///< NetPlanner's solver
   /// w of eq. 4, per normalized unit of trajectory length. A whole fold's trajectory is 1-3
   /// normalized units, so w len ~ 1e-4: it breaks ties toward short paths without pulling the
   /// outcome away from the goal (the trigger threshold is 3e-3).
@@ -43,20 +125,6 @@ struct OptimizerOptions {
   double loss_threshold = 0.0015;
   /// where the predicted outcome is compared with the goal in the loss (core/metrics.h)
   GoalFrame goal_frame = GoalFrame::kCloth;
-  /// Adam: iteration cap and step size (normalized units per frame; a frame moves a hand about
-  /// 0.008 units, so one step changes a 100-frame path end by at most 0.05 units ~ 9 mm).
-  int max_iterations = 40;
-  double learning_rate = 5e-4;
-  double beta1 = 0.9, beta2 = 0.999, epsilon = 1e-8;
-  /// CEM: candidates per rollout, elites kept, iterations, initial standard deviations of the
-  /// release-point shift and of the mid-course offset (normalized units; 0: no mid-course
-  /// offset, only the release points move), smoothing of the distribution update.
-  int population = 48;
-  int elites = 8;
-  int cem_iterations = 6;
-  double cem_sigma_end = 0.10;
-  double cem_sigma_mid = 0.05;
-  double cem_smoothing = 0.2;
   /// Trust region (our addition): one correction may move each hand's release point by at most
   /// this much (normalized units; 0.2 ~ 3.4 cm, about the push scenario's 3 cm), however far
   /// the predictor says the goal is. Without it an inaccurate predictor's gradient rewrote
@@ -69,30 +137,26 @@ struct OptimizerOptions {
   /// Wall-clock cap for one correction, seconds (0: none; `--time-limit`). Checked between
   /// iterations, so one iteration may run past it.
   double time_limit_s = 0;
-  /// SimPlanner: rollouts that do not depend on each other (the Jacobian's columns, the full
-  /// and the half step, the friction candidates' replays at each check) run side by side on
-  /// this many threads (`--rollout-threads`). The
-  /// results are the same for any count; with 2 or more the half step is simulated alongside
-  /// the full one even when the full one is taken. 1: one after another.
-  int rollout_threads = 1;
-  /// SimPlanner (`--skip-stalled`): a correction that lowered the loss by less than 10 % is not
-  /// searched again until the loss grows 10 %, the horizon halves, or the model or the held
-  /// hands change (sim_planner.h). Off by default: on the Table IV runs it halved the
-  /// corrections but raised every scenario's error (docs/correction.md).
-  bool skip_stalled = false;
-  /// SimPlanner (`--one-step`, our addition): a correction takes one Gauss-Newton step and
-  /// checks it with one rollout, a real-time iteration in the sense of nonlinear MPC (Diehl et
-  /// al. 2005): the next check continues where it stopped. A step that fails is not retried at
-  /// half length (unless its Jacobian is fresh); the next correction's step is damped more
-  /// instead. A correction then costs one rollout with a carried Jacobian, and one or two
-  /// more than the parameters with a fresh one.
-  bool one_step = false;
+  AdamOptions adam;
+  CemOptions cem;
+  GaussNewtonOptions gauss_newton;
   /// Whether a correction started at `started` has used up time_limit_s.
   bool OutOfTime(const Stopwatch& started) const {
     return time_limit_s > 0 && started.Seconds() > time_limit_s;
   }
-  /// Throws std::invalid_argument naming the field.
+  /// Throws std::invalid_argument naming the field ("OptimizerOptions.length_weight ...", or
+  /// the solver's own struct).
   void Validate() const;
+  /// The shared fields (the solvers' own through their Describe).
+  template <class V>
+  void Describe(V&& v) {
+    v("length_weight", length_weight, "w of eq. 4, per normalized unit of path length");
+    v("loss_threshold", loss_threshold, "stop below this loss");
+    v("max_release_shift", max_release_shift, "trust region per correction, normalized units");
+    v("max_total_release_shift", max_total_release_shift,
+      "trust region per manipulation, normalized units (0: none)");
+    v("time_limit_s", time_limit_s, "wall-clock cap per correction, s (0: none)");
+  }
 };
 
 /// One correction problem (see the file comment).

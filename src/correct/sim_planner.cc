@@ -174,7 +174,7 @@ void SimPlanner::OnThreads(size_t count, const std::function<void(size_t)>& job)
   auto run = [&](size_t first, size_t stride) {
     for (size_t k = first; k < count; k += stride) job(k);
   };
-  const size_t threads = std::min<size_t>(options_.rollout_threads, count);
+  const size_t threads = std::min<size_t>(options_.gauss_newton.rollout_threads, count);
   std::vector<std::thread> pool;
   for (size_t t = 1; t < threads; ++t) pool.emplace_back(run, t, threads);
   run(0, std::max<size_t>(threads, 1));
@@ -317,9 +317,9 @@ bool SimPlanner::Step(const ShapeEstimate& now, const Search& search, const Eige
   // the full step, else half of it (one_step: the full step only, unless the Jacobian is
   // fresh); with threads to spare both are simulated at once
   std::vector<Eigen::VectorXd> cands = {search.Bounded(at->theta + delta)};
-  if (!options_.one_step || fresh) cands.push_back(search.Bounded(at->theta + 0.5 * delta));
+  if (!options_.gauss_newton.one_step || fresh) cands.push_back(search.Bounded(at->theta + 0.5 * delta));
   std::vector<std::optional<Points>> tried;
-  if (options_.rollout_threads > 1 && cands.size() > 1) tried = Outcomes(now, search, cands, summary);
+  if (options_.gauss_newton.rollout_threads > 1 && cands.size() > 1) tried = Outcomes(now, search, cands, summary);
   for (size_t k = 0; k < cands.size(); ++k) {
     const Eigen::VectorXd& cand = cands[k];
     const std::optional<Points> o =
@@ -328,7 +328,7 @@ bool SimPlanner::Step(const ShapeEstimate& now, const Search& search, const Eige
     const double l = search.Loss(*o);
     const bool taken = l < at->loss;
     // one_step learns from a failed step too, having no second try
-    if (!taken && !options_.one_step) continue;
+    if (!taken && !options_.gauss_newton.one_step) continue;
     // Broyden: make the Jacobian exact along the step just simulated
     const Eigen::VectorXd step = cand - at->theta, r_new = search.Residual(*o);
     if (step.squaredNorm() > 0) {
@@ -408,7 +408,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
   const int np = search.size();
   Iterate at = Unchanged(now, search, *motions, &s);
   s.initial_loss = s.initial_mse = at.loss;
-  if (options_.skip_stalled && stall_ && stall_->model == active_ &&
+  if (options_.gauss_newton.skip_stalled && stall_ && stall_->model == active_ &&
       stall_->params == search.params() && at.loss <= (1 + kMinGain) * stall_->loss &&
       2 * free_frames > stall_->free_frames) {
     s.skipped = true;  // the same search would stall again
@@ -418,7 +418,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     jacobian_ = prepared_[active_];
     prepared_.clear();
   }
-  const int steps = std::min(options_.max_iterations, kMaxSteps);  // one_step stops after one
+  const int steps = options_.gauss_newton.max_iterations;  // one_step stops after one
   bool out_of_time = false;
   bool fresh = false;  // the Jacobian was computed at this correction and not yet stepped on
   for (int it = 0; np > 0 && it < steps && at.loss >= options_.loss_threshold; ++it) {
@@ -440,7 +440,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     const double before = at.loss;
     if ((search.Bounded(at.theta + delta) - at.theta).norm() < 1e-9) break;  // the trust region is reached
     const bool improved = Step(now, search, delta, fresh, &at, &s);
-    if (options_.one_step) {
+    if (options_.gauss_newton.one_step) {
       // shorter steps after a failure; after two in a row the Jacobian is recomputed
       damping_ = improved ? kDamping : damping_ * 4;
       if (damping_ > kRecomputeDamping) {
@@ -459,7 +459,7 @@ CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& go
     }
   }
   // a search that ran its course without a real gain is not repeated from the same loss
-  if (options_.skip_stalled && np > 0 && !out_of_time && at.loss > (1 - kMinGain) * s.initial_loss) {
+  if (options_.gauss_newton.skip_stalled && np > 0 && !out_of_time && at.loss > (1 - kMinGain) * s.initial_loss) {
     stall_ = Stall{active_, search.params(), at.loss, free_frames};
   } else {
     stall_.reset();

@@ -14,9 +14,9 @@
 // differences recompute it only when a step fails or the held hands change (and, realtime,
 // Prepare computes the first one at frame 0, before the robot moves, on every friction
 // candidate; the first correction starts from the identified model's). With
-// OptimizerOptions::skip_stalled, a correction that cannot lower the loss by kMinGain is not
+// GaussNewtonOptions::skip_stalled, a correction that cannot lower the loss by kMinGain is not
 // searched again until the predicted loss grows by kMinGain, the horizon halves, or the model or
-// the held hands change. With OptimizerOptions::one_step a correction is a single step checked
+// the held hands change. With GaussNewtonOptions::one_step a correction is a single step checked
 // by a single rollout (a real-time iteration), whose damping adapts between corrections.
 //
 // It answers the question the learned predictor cannot: with a model whose predictions are
@@ -42,9 +42,9 @@ namespace refold::correct {
 
 class SimPlanner : public Planner {
  public:
-  /// `model`: the robot's simulator. `options`: loss_threshold, max_iterations (Gauss-Newton
-  /// steps, at most kMaxSteps are used), time_limit_s (checked before each step),
-  /// max_release_shift and max_total_release_shift (normalized units, as for NetPlanner).
+  /// `model`: the robot's simulator. `options`: the shared fields (loss_threshold,
+  /// time_limit_s checked before each step, max_release_shift and max_total_release_shift in
+  /// normalized units, as for NetPlanner) and `gauss_newton`; `adam` and `cem` are not read.
   /// `settle_frames`: the zero rows at the end of every `motions`.
   /// `friction_candidates` (empty: no identification): cloth-table friction coefficients to
   /// choose from; the nominal model's own coefficient is always one of them.
@@ -61,9 +61,6 @@ class SimPlanner : public Planner {
   void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                const HandMotions& motions) override;
 
-  /// Cap on the Gauss-Newton steps of one correction (each costs one or two rollouts; the
-  /// forward differences cost one per parameter, only when the Jacobian is recomputed).
-  static constexpr int kMaxSteps = 5;
   /// A correction stops after a step that lowers its loss by less than this fraction.
   static constexpr double kMinGain = 0.1;
   /// Levenberg-Marquardt damping, relative to the diagonal of JᵀJ. With one_step it grows * 4
@@ -109,11 +106,11 @@ class SimPlanner : public Planner {
   }
   /// The same on model `c`.
   Points Rollout(int c, const ShapeEstimate& now, const HandMotions& motions) const;
-  /// Rollout of each of `plans`, on up to options_.rollout_threads threads; nothing for a plan
+  /// Rollout of each of `plans`, on up to options_.gauss_newton.rollout_threads threads; nothing for a plan
   /// whose rollout diverged.
   std::vector<std::optional<Points>> Rollouts(const ShapeEstimate& now,
                                               const std::vector<HandMotions>& plans) const;
-  /// Runs job(0), ..., job(count - 1) on up to options_.rollout_threads threads (jobs must
+  /// Runs job(0), ..., job(count - 1) on up to options_.gauss_newton.rollout_threads threads (jobs must
   /// not touch each other's data).
   void OnThreads(size_t count, const std::function<void(size_t)>& job) const;
   /// The table's motion over manipulation frame `frame` in the predictions and replays (the
@@ -179,7 +176,7 @@ class SimPlanner : public Planner {
   };
   std::optional<Prediction> last_prediction_;
   /// The last correction, when it stalled (lowered the loss by less than kMinGain): its model,
-  /// parameters, final loss and free frames (OptimizerOptions::skip_stalled reads it).
+  /// parameters, final loss and free frames (GaussNewtonOptions::skip_stalled reads it).
   struct Stall {
     int model = -1;
     std::vector<std::pair<int, int>> params;

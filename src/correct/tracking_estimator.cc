@@ -5,9 +5,8 @@
 
 namespace refold::correct {
 
-ModelTrackingEstimator::ModelTrackingEstimator(Model model, uint64_t seed,
-                                               const estimate::PointFitOptions& fit)
-    : model_(std::move(model)), pipeline_(nullptr, seed), fit_(fit) {
+ModelTrackingEstimator::ModelTrackingEstimator(Model model, const estimate::PointFitOptions& fit)
+    : model_(std::move(model)), pipeline_(nullptr), fit_(fit) {
   fit_.Validate();
 }
 
@@ -19,32 +18,29 @@ void ModelTrackingEstimator::Begin(const Points& start_mesh) {
   stepped_ = 0;
 }
 
-ShapeEstimate ModelTrackingEstimator::Estimate(const Model& /*world*/, const State& state) {
+ShapeEstimate ModelTrackingEstimator::Estimate(const Observation& seen) {
+  const estimate::CameraFrame& frame = CameraFrameOf(seen, "ModelTrackingEstimator");
   if (!twin_) twin_ = StateFromMesh(model_, start_);
   State& twin = *twin_;
   // the robot knows where its grippers are: a hand that closed since the last check holds the
   // twin's vertex nearest to it
   for (int h = 0; h < 2; ++h) {
-    if (state.holding(h) && !twin.holding(h)) {
+    if (seen.hands[h].holding() && !twin.holding(h)) {
       Grasp(model_, &twin, h,
-            NearestMeshVertex(twin.Positions(), state.hands[h], twin.grasped[1 - h]));
+            NearestMeshVertex(twin.Positions(), seen.hands[h].gripper, twin.grasped[1 - h]));
     }
   }
   for (; stepped_ < executed_.size(); ++stepped_) {
     StepFrame(model_, &twin, executed_[stepped_], Eigen::Vector2d::Zero());
   }
   const Points prior = twin.Positions();
-  std::vector<Eigen::Vector3d> grippers;
+  const std::vector<Eigen::Vector3d> grippers = seen.HeldGrippers();
   std::vector<estimate::Pin> pins;
   for (int h = 0; h < 2; ++h) {
-    if (!state.holding(h)) continue;
-    grippers.push_back(state.hands[h]);
-    pins.push_back({twin.grasped[h], state.hands[h]});
+    if (seen.hands[h].holding()) pins.push_back({twin.grasped[h], seen.hands[h].gripper});
   }
-  const Points truth = state.Positions();
-  const Points observed = pipeline_.Observe(truth, grippers);
+  const Points observed = pipeline_.Perceive(frame, grippers);
   ShapeEstimate e;
-  e.sensor_s = pipeline_.last_render_s();
   if (observed.rows() < 20) {
     e.mesh = prior;  // nothing in view: the model alone
   } else {
@@ -59,7 +55,6 @@ ShapeEstimate ModelTrackingEstimator::Estimate(const Model& /*world*/, const Sta
     twin.z[v] = e.mesh(v, 2);
   }
   e.grasped = twin.grasped;
-  e.truth_error = MeanVertexError(truth, e.mesh);
   return e;
 }
 

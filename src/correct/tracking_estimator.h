@@ -5,8 +5,8 @@
 // made on its estimates are worse than none. This estimator instead keeps a twin of the cloth
 // on the robot's own simulator (nominal material and friction, the table still): at each check
 // the twin replays the motions executed since the previous check from the previous estimate,
-// and estimate/point_fit.h moves the result onto the points of the check's RGBD frame (rendered
-// with sensor noise, segmented, back-projected: the same perception as the rgbd path). So the
+// and estimate/point_fit.h moves the result onto the points of the check's RGBD frame
+// (segmented and back-projected: the same perception as the rgbd path). So the
 // model carries what the camera cannot see (the underside, the base under the flap) and the
 // camera corrects what the model got wrong (a pushed table, a slip). The held vertices are the
 // twin's, which starts from the known start mesh: labels stay the simulator's and the goal's.
@@ -23,11 +23,12 @@ namespace refold::correct {
 
 class ModelTrackingEstimator : public Estimator {
  public:
-  /// `model`: the robot's simulator. `seed`: sensor noise of the first frame.
-  ModelTrackingEstimator(Model model, uint64_t seed, const estimate::PointFitOptions& fit = {});
+  /// `model`: the robot's simulator.
+  explicit ModelTrackingEstimator(Model model, const estimate::PointFitOptions& fit = {});
   void Begin(const Points& start_mesh) override;
   void Executed(const HandMotions& executed) override { executed_ = executed; }
-  ShapeEstimate Estimate(const Model& model, const State& state) override;
+  /// `seen` must hold a camera frame (std::invalid_argument otherwise).
+  ShapeEstimate Estimate(const Observation& seen) override;
 
  private:
   Model model_;

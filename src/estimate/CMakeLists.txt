@@ -8,7 +8,8 @@ set(REFOLD_ESTIMATE_TORCH OFF)
 if(TARGET refold_nn AND TARGET refold_perception AND TARGET refold_data)
   set(REFOLD_ESTIMATE_TORCH ON)
   list(APPEND REFOLD_ESTIMATE_SOURCES vtm.cc train.cc estimator.cc heading_sweep.cc rgbd_pipeline.cc)
-  list(APPEND REFOLD_ESTIMATE_TESTS test/vtm_test.cc test/train_test.cc test/heading_sweep_test.cc)
+  list(APPEND REFOLD_ESTIMATE_TESTS test/vtm_test.cc test/train_test.cc test/heading_sweep_test.cc
+       test/rgbd_pipeline_test.cc)
 endif()
 # the refinement hot loop: let the compiler vectorize the float reductions and the sqrt
 set_source_files_properties(refine.cc PROPERTIES COMPILE_OPTIONS

@@ -47,8 +47,10 @@ struct PointFitOptions {
   /// The fitted mesh is returned only when its residual is under this fraction of the prior's;
   /// otherwise the prior is. Fitting a right mesh to noisy points also lowers the residual (by
   /// 15-40 % on the rendered frames of docs/correction.md, "Tracking with the robot's model"),
-  /// and taking such a fit only adds the noise. 1: any round that lowers it, (0, 1].
-  double accept_ratio = 1.0;
+  /// and taking such a fit only adds the noise. 1: any round that lowers it, (0, 1]. 0.6: under
+  /// what fits of a right prior to the noise reach (0.59 at the least; `rgbd-model`'s default,
+  /// `--fit-accept-ratio`).
+  double accept_ratio = 0.6;
   /// Throws std::invalid_argument naming the field and the rule.
   void Validate() const;
 };

@@ -9,6 +9,8 @@ refold_use_torch_pch(refold_eval)
 set_source_files_properties(soak.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 refold_add_test(soak_test SOURCES test/soak_test.cc LIBS refold_eval)
+refold_add_test(eval_test SOURCES test/fold_settings_test.cc LIBS refold_eval)
+refold_use_torch_pch(eval_test)
 # paths.cc knows where the source tree (and its committed models/) is; it includes no torch
 set_source_files_properties(paths.cc PROPERTIES SKIP_PRECOMPILE_HEADERS ON
   COMPILE_DEFINITIONS "REFOLD_SOURCE_ROOT=\"${PROJECT_SOURCE_DIR}\"")

@@ -192,46 +192,13 @@ nlohmann::json RunCorrectionEval(const Models& models, const std::string& datase
   nlohmann::json report;
   report["dataset"] = dataset_dir;
   report["manipulations"] = ids.size();
-  report["settings"] = {
-      {"perturbation", {{"translation_m", options.perturbation.translation},
-                        {"rotation_deg", options.perturbation.rotation_deg},
-                        {"seed", options.seed}}},
-      {"goal_frame", ToString(base.goal_frame())},
-      {"runs", {{"without_correction", options.runs[0]}, {"with_correction", options.runs[1]}}},
-      {"slip_friction", base.scenario_options.slip_friction},
-      {"push_distance_m", base.scenario_options.push_distance},
-      {"push_from", base.scenario_options.push_from},
-      {"threshold", base.controller.threshold},
-      {"check_interval", base.controller.check_interval},
-      {"realtime", base.controller.realtime},
-      // what delays a realtime correction
-      {"realtime_delay", "estimate + prediction + correction"},
-      {"realtime_speedup", base.controller.realtime_speedup},
-      {"optimizer", correct::ToString(base.optimizer.method)},
-      {"calibration", correct::ToString(base.calibration)},
-      {"planner", ToString(base.planner)},
-      {"estimate", ToString(base.estimate)},
-      {"identify_friction", base.identify_friction},
-      {"mid_course", base.mid_course},
-      {"oracle", base.oracle},
-      {"skip_stalled", base.optimizer.skip_stalled},
-      {"rollout_threads", base.optimizer.rollout_threads},
-      {"one_step", base.optimizer.one_step},
-      {"fit_accept_ratio", base.fit_accept_ratio},
-      {"length_weight", base.optimizer.length_weight},
-      {"loss_threshold", base.optimizer.loss_threshold},
-      {"max_iterations", base.optimizer.max_iterations},
-      {"learning_rate", base.optimizer.learning_rate},
-      {"population", base.optimizer.population},
-      {"cem_iterations", base.optimizer.cem_iterations},
-      {"cem_sigma_mid", base.optimizer.cem_sigma_mid},
-      {"max_release_shift", base.optimizer.max_release_shift},
-      {"max_total_release_shift", base.optimizer.max_total_release_shift},
-      {"material", base.material.name},
-      {"table_friction", base.material.table_friction},
-      {"speed", base.controller.arc.speed},
-      {"arc_height", base.controller.arc.height_scale},
-      {"predictor", models.predictor->config().preset}};
+  report["settings"] = FoldSettings(base);
+  report["settings"]["perturbation"] = {{"translation_m", options.perturbation.translation},
+                                        {"rotation_deg", options.perturbation.rotation_deg},
+                                        {"seed", options.seed}};
+  report["settings"]["runs"] = {{"without_correction", options.runs[0]},
+                                {"with_correction", options.runs[1]}};
+  report["settings"]["predictor"] = models.predictor->config().preset;
   std::vector<double> all_times, all_cpu;
   std::vector<double> check_times;  // estimate + prediction of every check with correction on
   // each check's prediction time over the frames it predicted, of every run: how fast this
@@ -406,6 +373,7 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
     return s.str();
   };
   const auto& st = r["settings"];
+  const auto& gn = st["gauss_newton"];
   md << "# Table IV: error between outcome shape and goal shape\n\n"
      << "Command: `" << command << "`\n\n"
      << r["manipulations"].get<int>() << " first-in-sequence test manipulations of `"
@@ -416,8 +384,8 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
                            "points") +
                    (st.value("mid_course", false) ? " and mid-course" : "") +
                    (st.value("identify_friction", false) ? ", friction identified online" : "") +
-                   (st.value("skip_stalled", false) ? ", stalled searches not repeated" : "") +
-                   (st.value("one_step", false) ? ", **one step per correction**" : "") +
+                   (gn["skip_stalled"].get<bool>() ? ", stalled searches not repeated" : "") +
+                   (gn["one_step"].get<bool>() ? ", **one step per correction**" : "") +
                    (st.value("oracle", false)
                         ? "; **oracle**: it knows the scenario's friction and table motion)"
                         : ")")

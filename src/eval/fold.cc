@@ -17,11 +17,14 @@ using correct::Calibration;
 using correct::Disturbance;
 using correct::Estimator;
 using correct::FoldResult;
+using correct::MeshSensor;
 using correct::ModelTrackingEstimator;
 using correct::NetPlanner;
 using correct::Planner;
 using correct::RgbdEstimator;
+using correct::RgbdSensor;
 using correct::Scenario;
+using correct::Sensor;
 using correct::SimEstimator;
 using correct::SimPlanner;
 
@@ -127,20 +130,24 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     // its rollout of the plan, before the robot starts
     planner.SetReference(SimulateReference(*nominal, start, m, o.controller));
   }
-  SimEstimator sim;
-  std::unique_ptr<Estimator> rgbd;
-  Estimator* est = &sim;
-  if (o.estimate == EstimateKind::kRgbd) {
-    if (!models.vtm) throw InputError("models: the rgbd estimate path needs MODELS_DIR/vtm");
-    rgbd = std::make_unique<RgbdEstimator>(models.vtm.get(), o.rgbd_seed);
-    est = rgbd.get();
-  } else if (o.estimate == EstimateKind::kRgbdModel) {
-    estimate::PointFitOptions fit;
-    fit.accept_ratio = o.fit_accept_ratio;
-    rgbd = std::make_unique<ModelTrackingEstimator>(*nominal, o.rgbd_seed, fit);
-    est = rgbd.get();
+  // the sensor and the estimator: the simulator's mesh, or the camera and an estimate from it
+  std::unique_ptr<Sensor> sensor;
+  std::unique_ptr<Estimator> est;
+  if (o.estimate == EstimateKind::kSim) {
+    sensor = std::make_unique<MeshSensor>();
+    est = std::make_unique<SimEstimator>();
+  } else {
+    sensor = std::make_unique<RgbdSensor>(o.rgbd_seed);
+    if (o.estimate == EstimateKind::kRgbd) {
+      if (!models.vtm) throw InputError("models: the rgbd estimate path needs MODELS_DIR/vtm");
+      est = std::make_unique<RgbdEstimator>(models.vtm.get());
+    } else {
+      estimate::PointFitOptions fit;
+      fit.accept_ratio = o.fit_accept_ratio;
+      est = std::make_unique<ModelTrackingEstimator>(*nominal, fit);
+    }
   }
-  return RunFold(model, start, m, goal, d, o.controller, est, &planner);
+  return RunFold(model, start, m, goal, d, o.controller, sensor.get(), est.get(), &planner);
 }
 
 OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame frame) {
@@ -148,30 +155,64 @@ OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame f
   return {MeanVertexError(framed, goal), XyIou(framed, goal)};
 }
 
+namespace {
+
+// Writes each described field of an options struct as a JSON member.
+struct JsonFields {
+  nlohmann::json* j;
+  template <class T>
+  void operator()(const char* name, const T& value, const char* /*doc*/) const {
+    (*j)[name] = value;
+  }
+};
+
+// The described fields of `options` (its Describe), as one JSON object.
+template <class Options>
+nlohmann::json Described(Options options) {
+  nlohmann::json j = nlohmann::json::object();
+  options.Describe(JsonFields{&j});
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json FoldSettings(const FoldOptions& o) {
+  nlohmann::json j = {
+      {"estimate", ToString(o.estimate)},
+      {"planner", ToString(o.planner)},
+      {"optimizer", correct::ToString(o.optimizer.method)},
+      {"calibration", correct::ToString(o.calibration)},
+      {"identify_friction", o.identify_friction},
+      {"mid_course", o.mid_course},
+      {"oracle", o.oracle},
+      {"fit_accept_ratio", o.fit_accept_ratio},
+      {"threshold", o.controller.threshold},
+      {"check_interval", o.controller.check_interval},
+      {"goal_frame", ToString(o.goal_frame())},
+      {"realtime", o.controller.realtime},
+      // what delays a realtime correction
+      {"realtime_delay", "estimate + prediction + correction"},
+      {"realtime_speedup", o.controller.realtime_speedup},
+      {"slip_friction", o.scenario_options.slip_friction},
+      {"push_distance_m", o.scenario_options.push_distance},
+      {"push_from", o.scenario_options.push_from},
+      {"material", o.material.name},
+      {"table_friction", o.material.table_friction},
+      {"speed", o.controller.arc.speed},
+      {"arc_height", o.controller.arc.height_scale}};
+  j.update(Described(o.optimizer));
+  j["adam"] = Described(o.optimizer.adam);
+  j["cem"] = Described(o.optimizer.cem);
+  j["gauss_newton"] = Described(o.optimizer.gauss_newton);
+  return j;
+}
+
 nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOptions& o) {
-  nlohmann::json j;
+  nlohmann::json j = FoldSettings(o);
   j["scenario"] = ToString(o.scenario);
-  j["estimate"] = ToString(o.estimate);
   j["correct"] = o.controller.correct;
-  j["realtime"] = o.controller.realtime;
-  j["realtime_delay"] = "estimate + prediction + correction";
-  j["realtime_speedup"] = o.controller.realtime_speedup;
-  j["optimizer"] = ToString(o.optimizer.method);
-  j["calibration"] = ToString(o.calibration);
-  j["planner"] = ToString(o.planner);
-  j["identify_friction"] = o.identify_friction;
-  j["mid_course"] = o.mid_course;
-  j["oracle"] = o.oracle;
-  j["skip_stalled"] = o.optimizer.skip_stalled;
-  j["rollout_threads"] = o.optimizer.rollout_threads;
-  j["one_step"] = o.optimizer.one_step;
-  j["fit_accept_ratio"] = o.fit_accept_ratio;
-  j["max_iterations"] = o.optimizer.max_iterations;
-  j["material"] = o.material.name;
-  j["threshold"] = o.controller.threshold;
   j["motion_frames"] = r.motion_frames;
   j["total_frames"] = r.total_frames;
-  j["goal_frame"] = ToString(o.goal_frame());
   for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
     const OutcomeScore s = ScoreOutcome(r.outcome, goal, f);
     j[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};

@@ -62,9 +62,8 @@ struct FoldOptions {
   uint64_t rgbd_seed = 0;        ///< sensor-noise seed of the rgbd path
   /// rgbd-model: a check's fit to the points is taken only when it lowers the anchors'
   /// residual to under this fraction of the model's prior (estimate/point_fit.h accept_ratio;
-  /// docs/correction.md, "Tracking with the robot's model"). 1: any fit that lowers it. 0.6:
-  /// under what fits of a right prior to the noise reach (0.59 at the least).
-  double fit_accept_ratio = 0.6;
+  /// docs/correction.md, "Tracking with the robot's model").
+  double fit_accept_ratio = estimate::PointFitOptions{}.accept_ratio;
   Material material;
   /// Sets the trigger (controller.threshold) and the optimizers' stop (optimizer.loss_threshold)
   /// to half of it, so that a correction aims well under the trigger and the next check does not
@@ -98,8 +97,14 @@ struct OutcomeScore {
 };
 OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame frame);
 
-/// The log of one run: outcome_error and iou in the options' goal frame (and both frames under
-/// `world` and `cloth`), the checks, correction times.
+/// The settings of a fold, written once for the run logs and the Table IV reports: the
+/// pipeline's choices, the controller's, the scenarios' and the material's, the optimizer's
+/// shared fields, and each solver's own under "adam", "cem" and "gauss_newton" (their
+/// Describe).
+nlohmann::json FoldSettings(const FoldOptions& options);
+
+/// The log of one run: its FoldSettings, the scenario, outcome_error and iou in the options'
+/// goal frame (and both frames under `world` and `cloth`), the checks, correction times.
 nlohmann::json FoldLog(const correct::FoldResult& r, const Points& goal, const FoldOptions& options);
 
 }  // namespace refold::eval

@@ -28,7 +28,7 @@ expect_error "fold missing models names the command" "refold train predictor" "$
 expect_error "fold rgbd missing vtm names the command" "refold train" "${fold[@]}" --goal "$tmp/flat.ply" --estimate rgbd --models "$tmp/none"
 expect_error "fold negative total trust region" "max_total_release_shift" "${fold[@]}" --goal "$tmp/flat.ply" --max-total-shift -1 --models "$tmp/none"
 expect_error "fold --reference with --calibrate" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --reference --calibrate --models "$tmp/none"
-expect_error "fold negative --cem-mid-sigma" "cem_sigma_mid" "${fold[@]}" --goal "$tmp/flat.ply" --cem-mid-sigma -0.1 --models "$tmp/none"
+expect_error "fold negative --cem-sigma-mid" "--cem-sigma-mid must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --cem-sigma-mid -0.1 --models "$tmp/none"
 expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --goal "$tmp/flat.ply" --planner oracle --models "$tmp/none"
 expect_error "fold zero threshold" "--threshold must be a finite number > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
 expect_error "fold negative time limit" "--time-limit must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
@@ -88,7 +88,7 @@ import json, os, sys
 spelled, default = (json.load(open(os.path.join(d, "log.json"))) for d in sys.argv[1:])
 for j in (spelled, default):
     assert j["pipeline"] == "best" and j["estimate"] == "rgbd-model" and j["planner"] == "sim", j
-    assert j["identify_friction"] and j["one_step"] and j["threshold"] == 0.001, j
+    assert j["identify_friction"] and j["gauss_newton"]["one_step"] and j["threshold"] == 0.001, j
 errors = [c["estimate_error"] for c in spelled["checks"]]
 # a few millimetres on the 24 cm cloth; the VtM path is off by 0.15-0.46 here
 assert errors and max(errors) < 0.03, errors
@@ -110,7 +110,7 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 assert j["pipeline"] == "paper" and j["estimate"] == "rgbd" and j["planner"] == "net", j
 assert j["optimizer"] == "adam" and j["threshold"] == 0.003, j
-assert not j["identify_friction"] and not j["one_step"] and j["calibration"] == "off", j
+assert not j["identify_friction"] and not j["gauss_newton"]["one_step"] and j["calibration"] == "off", j
 PY
   else
     fail "fold --pipeline paper (stderr: $(cat "$tmp/err"))"
@@ -215,9 +215,9 @@ PY
 import json, sys
 paper, best = (json.load(open(p + ".json"))["settings"] for p in sys.argv[1:])
 assert (paper["estimate"], paper["planner"], paper["optimizer"], paper["threshold"]) == ("rgbd", "net", "adam", 0.003), paper
-assert not paper["identify_friction"] and not paper["one_step"], paper
+assert not paper["identify_friction"] and not paper["gauss_newton"]["one_step"], paper
 assert (best["estimate"], best["planner"], best["threshold"]) == ("rgbd-model", "sim", 0.001), best
-assert best["identify_friction"] and best["one_step"] and best["fit_accept_ratio"] == 0.6, best
+assert best["identify_friction"] and best["gauss_newton"]["one_step"] and best["fit_accept_ratio"] == 0.6, best
 commands = [open(p + ".md").read().split("`")[1] for p in sys.argv[1:]]
 assert "--pipeline paper" in commands[0] and "--estimate" not in commands[0], commands[0]
 assert "--pipeline" not in commands[1] and "--planner" not in commands[1], commands[1]

@@ -72,10 +72,12 @@ TEST(Controller, TriggerFiresExactlyWhenThePredictedErrorExceedsTheThreshold) {
   planner.goal = s.goal;
   planner.shift = 0;
   planner.errors = {0.0029, 0.0031, 0.002, 0.02, 0.001, 0.0031, 0.0};
+  MeshSensor sensor;
   SimEstimator est;
   ControllerOptions o;
   o.goal_frame = GoalFrame::kWorld;  // the fake's offsets count whole only there
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
   ASSERT_GE(r.checks.size(), 2u);
   std::vector<int> want_free;
   for (size_t k = 0; k < r.checks.size(); ++k) {
@@ -101,10 +103,12 @@ TEST(Controller, InTheClothFrameOnlyTheShapeTriggers) {
   planner.goal = s.goal;
   planner.shift = 0;
   planner.errors = {0.006, 0.0093};
+  MeshSensor sensor;
   SimEstimator est;
   ControllerOptions o;
   o.goal_frame = GoalFrame::kCloth;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
   ASSERT_GE(r.checks.size(), 2u);
   EXPECT_NEAR(r.checks[0].predicted_mse, 0.002, 1e-6);
   EXPECT_FALSE(r.checks[0].triggered);  // 0.006 in the world frame would have fired
@@ -117,10 +121,12 @@ TEST(Controller, WithoutCorrectionItOnlyWatches) {
   FakePlanner planner;
   planner.goal = s.goal;
   planner.errors = {0.01, 0.01, 0.01};
+  MeshSensor sensor;
   SimEstimator est;
   ControllerOptions o;
   o.correct = false;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
   EXPECT_TRUE(r.checks[0].triggered);
   EXPECT_FALSE(r.checks[0].corrected);
   EXPECT_TRUE(planner.free_frames.empty());
@@ -130,7 +136,7 @@ TEST(Controller, WithoutCorrectionItOnlyWatches) {
 TEST(Controller, OpenLoopReplaysTheSimulatorsOwnRun) {
   Scene s;
   ControllerOptions o;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr, nullptr);
   State state = StateFromMesh(s.model, s.start);
   RunManipulation(s.model, kShort, RunOptions{}, &state, nullptr);
   EXPECT_EQ(MeanVertexError(r.outcome, state.Positions()), 0.0);
@@ -146,11 +152,13 @@ TEST(Controller, AuditSimulatesTheOldAndTheNewRest) {
   FakePlanner planner;
   planner.goal = s.goal;
   planner.errors = {0.0, 0.01};
+  MeshSensor sensor;
   SimEstimator est;
   ControllerOptions o;
   o.audit = true;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
-  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr, nullptr);
   ASSERT_GE(r.checks.size(), 2u);
   EXPECT_LT(r.checks[0].audit_error_old, 0);  // no correction, no audit
   ASSERT_TRUE(r.checks[1].corrected);
@@ -167,10 +175,12 @@ TEST(Controller, CorrectedMotionsRunAndSettleFramesStayZero) {
   FakePlanner planner;
   planner.goal = s.goal;
   planner.errors = {0.01};  // one correction at frame 0
+  MeshSensor sensor;
   SimEstimator est;
   ControllerOptions o;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
-  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr, nullptr);
   ASSERT_EQ(r.executed.size(), open.executed.size());
   for (int f = 0; f < r.total_frames; ++f) {
     if (f < r.motion_frames) {
@@ -190,11 +200,13 @@ TEST(Controller, ASkippedCorrectionLeavesThePlanAndCountsAsNone) {
   planner.skip = true;
   planner.correct_s = 0.0625;  // would delay a realtime correction by 2 frames of 0.04 s
   planner.errors = {0.01, 0.01};
+  MeshSensor sensor;
   SimEstimator est;
   ControllerOptions o;
   o.realtime = true;
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &planner, planner.clock);
-  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr, nullptr);
   ASSERT_GE(r.checks.size(), 2u);
   for (int k = 0; k < 2; ++k) {
     EXPECT_TRUE(r.checks[k].triggered);
@@ -210,22 +222,24 @@ TEST(Controller, ASkippedCorrectionLeavesThePlanAndCountsAsNone) {
 }
 
 // A realtime fold of kShort whose planner corrects at its second check (frame 10, while the
-// hands move), seen through `est`.
-FoldResult RealtimeCorrectionAtTen(const Scene& s, FakePlanner* planner, Estimator* est) {
+// hands move), seen through `sensor`.
+FoldResult RealtimeCorrectionAtTen(const Scene& s, FakePlanner* planner, Sensor* sensor) {
   planner->goal = s.goal;
   planner->errors = {0.0, 0.01};
   ControllerOptions o;
   o.realtime = true;
-  return RunFold(s.model, s.start, kShort, s.goal, {}, o, est, planner, planner->clock);
+  SimEstimator est;
+  return RunFold(s.model, s.start, kShort, s.goal, {}, o, sensor, &est, planner, planner->clock);
 }
 
 TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewReleasePoint) {
   Scene s;
   FakePlanner planner;
   planner.correct_s = 0.125;  // 3.125 frames of 0.04 s -> 4 late frames
+  MeshSensor sensor;
   SimEstimator est;
-  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
-  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, {}, nullptr, nullptr);
+  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &sensor);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, {}, nullptr, nullptr, nullptr);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
   const int late = r.checks[1].late_frames;
@@ -247,6 +261,7 @@ TEST(Controller, RealtimeKeepsTheOldTrajectoryWhileCorrectingAndKeepsTheNewRelea
 // planner may prepare there (only with realtime, only when that check did not correct).
 TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
   Scene s;
+  MeshSensor sensor;
   SimEstimator est;
   ControllerOptions o;
   o.realtime = true;
@@ -254,7 +269,8 @@ TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
   corrects.goal = s.goal;
   corrects.errors = {0.01};
   corrects.correct_s = 0.125;  // would be 4 late frames later on
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &corrects, corrects.clock);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &corrects,
+                         corrects.clock);
   ASSERT_TRUE(r.checks[0].corrected);
   EXPECT_EQ(r.checks[0].late_frames, 0);
   EXPECT_TRUE(corrects.prepared_free_frames.empty());
@@ -262,14 +278,14 @@ TEST(Controller, RealtimeWaitsForTheFirstCheckAndPreparesThere) {
   FakePlanner calm;
   calm.goal = s.goal;
   calm.errors = {0.0};
-  r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &calm, calm.clock);
+  r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &calm, calm.clock);
   ASSERT_FALSE(r.checks[0].triggered);
   EXPECT_EQ(calm.prepared_free_frames, std::vector<int>{r.motion_frames});
 
   FakePlanner waits;
   waits.goal = s.goal;
   o.realtime = false;
-  RunFold(s.model, s.start, kShort, s.goal, {}, o, &est, &waits, waits.clock);
+  RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &waits, waits.clock);
   EXPECT_TRUE(waits.prepared_free_frames.empty());
 }
 
@@ -279,8 +295,9 @@ TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   Scene s;
   FakePlanner planner;
   planner.predict_s = 0.125;  // 3.125 frames of 0.04 s; the correction itself is instant
+  MeshSensor sensor;
   SimEstimator est;
-  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
+  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &sensor);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
   EXPECT_EQ(r.checks[1].predict_s, 0.125);
@@ -296,8 +313,10 @@ FoldResult HalfSecondChecks(const Scene& s, const ControllerOptions& o) {
   FakePlanner planner;
   planner.goal = s.goal;
   planner.predict_s = 0.5;
+  MeshSensor sensor;
   SimEstimator est;
-  return RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &planner, planner.clock);
+  return RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &sensor, &est, &planner,
+                 planner.clock);
 }
 
 // A realtime check takes the robot's computer for its whole wall time, whether it corrects or
@@ -317,9 +336,10 @@ TEST(Controller, RealtimeChecksWaitForTheLastOneToFinish) {
   // the world waiting: every check_interval frames
   FakePlanner waits;
   waits.goal = s.goal;
+  MeshSensor sensor;
   SimEstimator est;
   o.realtime = false;
-  r = RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &est, &waits, waits.clock);
+  r = RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &sensor, &est, &waits, waits.clock);
   for (size_t k = 0; k < r.checks.size(); ++k) {
     EXPECT_EQ(r.checks[k].frame, 10 * static_cast<int>(k));
     EXPECT_EQ(r.checks[k].busy_frames, 0);
@@ -349,14 +369,12 @@ TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
 // The simulated camera's rendering is the world's work, not the robot's: it is logged apart
 // and does not delay a realtime correction.
 TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
-  class SlowCamera : public SimEstimator {
+  class SlowCamera : public MeshSensor {
    public:
     explicit SlowCamera(SimulatedClock* clock) : clock_(clock) {}
-    ShapeEstimate Estimate(const Model& model, const State& state) override {
+    Observation Observe(const Model& world, const State& state) override {
       clock_->Advance(0.25);  // "rendering"
-      ShapeEstimate e = SimEstimator::Estimate(model, state);
-      e.sensor_s = 0.25;
-      return e;
+      return MeshSensor::Observe(world, state);
     }
 
    private:
@@ -364,8 +382,8 @@ TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
   };
   Scene s;
   FakePlanner planner;
-  SlowCamera est(&planner.clock);
-  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &est);
+  SlowCamera sensor(&planner.clock);
+  FoldResult r = RealtimeCorrectionAtTen(s, &planner, &sensor);
   ASSERT_GE(r.checks.size(), 2u);
   ASSERT_TRUE(r.checks[1].corrected);
   EXPECT_EQ(r.checks[1].sensor_s, 0.25);
@@ -377,7 +395,7 @@ TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {
   Scene s;
   ControllerOptions o;
   Disturbance d = DisturbanceFor(Scenario::kPush, kShort, s.start, o.arc);
-  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, d, o, nullptr, nullptr);
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, d, o, nullptr, nullptr, nullptr);
   ASSERT_EQ(static_cast<int>(r.table.size()), r.total_frames);
   Eigen::Vector2d prev = Eigen::Vector2d::Zero();
   for (int f = 0; f < r.total_frames; ++f) {
@@ -392,7 +410,7 @@ TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {
   EXPECT_NEAR(r.table.back().norm(), 0.03, 1e-9);
   EXPECT_LT(r.table.back().x(), 0);  // along d = (-0.3, 0)
   // the cloth went with the table
-  FoldResult still = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr);
+  FoldResult still = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr, nullptr);
   EXPECT_GT(MeanVertexError(r.outcome, still.outcome), 0.02);
 }
 

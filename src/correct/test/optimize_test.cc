@@ -110,8 +110,8 @@ TEST(OptimizeTrajectory, AdamLowersTheLossOnAReachableGoal) {
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // run to the cap
   o.length_weight = 0;
-  o.max_iterations = 30;
-  o.learning_rate = 1e-3;
+  o.adam.max_iterations = 30;
+  o.adam.learning_rate = 1e-3;
   CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
   EXPECT_GT(s.initial_loss, 0.0);
   EXPECT_LT(s.final_loss, 0.5 * s.initial_loss) << s.message;
@@ -127,8 +127,8 @@ TEST(OptimizeTrajectory, SettleFramesAndIdleHandsStayZero) {
     OptimizerOptions o;
     o.method = method;
     o.loss_threshold = 1e-30;
-    o.max_iterations = 5;
-    o.cem_iterations = 2;
+    o.adam.max_iterations = 5;
+    o.cem.iterations = 2;
     OptimizeTrajectory(p, &pr, o);
     auto settle = pr.motions.index({0, Slice(kFree, torch::indexing::None)});
     EXPECT_EQ(settle.abs().max().item<double>(), 0.0) << ToString(method);
@@ -149,7 +149,7 @@ TEST(OptimizeTrajectory, CemLowersTheLossOnAReachableGoal) {
   o.length_weight = 0;
   CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
   EXPECT_LT(s.final_loss, 0.5 * s.initial_loss) << s.message;
-  EXPECT_EQ(s.rollouts, 1 + o.cem_iterations * o.population);
+  EXPECT_EQ(s.rollouts, 1 + o.cem.iterations * o.cem.population);
   // the returned trajectory scores what the summary says
   auto out = p.Final(pr.shape, pr.motions);
   EXPECT_NEAR(TrajectoryLoss(out, pr.motions, pr.goal, 0, 1)[0].item<double>(), s.final_loss,
@@ -164,7 +164,7 @@ TEST(OptimizeTrajectory, CemWithoutMidCourseOffsetsOnlyShiftsTheReleasePoint) {
   const auto before = pr.motions.clone();
   OptimizerOptions o;
   o.method = Method::kCem;
-  o.cem_sigma_mid = 0;
+  o.cem.sigma_mid = 0;
   o.loss_threshold = 1e-30;
   CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
   EXPECT_LT(s.final_loss, s.initial_loss);
@@ -200,10 +200,10 @@ TEST(OptimizeTrajectory, TrustRegionBoundsTheReleaseShift) {
     o.max_release_shift = bound;
     o.loss_threshold = 1e-30;  // run to the cap
     o.length_weight = 0;
-    o.learning_rate = 5e-3;
-    o.max_iterations = 60;
-    o.cem_iterations = 20;
-    o.cem_sigma_end = 0.1;
+    o.adam.learning_rate = 5e-3;
+    o.adam.max_iterations = 60;
+    o.cem.iterations = 20;
+    o.cem.sigma_end = 0.1;
     *s = OptimizeTrajectory(p, &pr, o);
     auto d = (pr.motions - before).index({0, Slice(0, kFree), Slice(0, 3)}).sum(0);
     return d.norm().item<double>();
@@ -221,9 +221,9 @@ TEST(OptimizeTrajectory, TrustRegionBoundsTheReleaseShift) {
   EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
                         "OptimizerOptions.max_release_shift must be finite and >= 0");
   OptimizerOptions no_threads;
-  no_threads.rollout_threads = 0;
+  no_threads.gauss_newton.rollout_threads = 0;
   EXPECT_THROWS_MESSAGE(no_threads.Validate(), std::invalid_argument,
-                        "OptimizerOptions.rollout_threads must be in [1, 64]");
+                        "GaussNewtonOptions.rollout_threads must be in [1, 64]");
 }
 
 // The whole-manipulation bound counts what earlier corrections moved: with 0.003 already used
@@ -242,9 +242,9 @@ TEST(OptimizeTrajectory, TotalTrustRegionCountsEarlierCorrections) {
       o.max_total_release_shift = 0.004;
       o.loss_threshold = 1e-30;
       o.length_weight = 0;
-      o.learning_rate = 5e-3;
-      o.max_iterations = 60;
-      o.cem_iterations = 20;
+      o.adam.learning_rate = 5e-3;
+      o.adam.max_iterations = 60;
+      o.cem.iterations = 20;
       CorrectionSummary s = OptimizeTrajectory(p, &pr, o);
       auto d = (pr.motions - before).index({0, Slice(0, kFree), Slice(0, 3)}).sum(0);
       d[0] += prior_x;
@@ -271,10 +271,10 @@ TEST(OptimizeTrajectory, RejectsMalformedProblems) {
   pr.free_frames = 1000;
   EXPECT_THROW(OptimizeTrajectory(p, &pr), InputError);
   OptimizerOptions bad;
-  bad.learning_rate = -1;
+  bad.adam.learning_rate = -1;
   pr = Problem(p, Motions(-0.01, 0.0));
   EXPECT_THROWS_MESSAGE(OptimizeTrajectory(p, &pr, bad), std::invalid_argument,
-                        "OptimizerOptions.learning_rate must be finite and > 0");
+                        "AdamOptions.learning_rate must be finite and > 0");
 }
 
 }  // namespace

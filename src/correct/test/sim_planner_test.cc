@@ -308,7 +308,7 @@ TEST(SimPlanner, OneStepCorrectionsCostOneRolloutWithACarriedJacobian) {
   OptimizerOptions o;
   o.loss_threshold = 1e-30;
   o.goal_frame = GoalFrame::kWorld;  // a release shift shows as such (see above)
-  o.one_step = true;
+  o.gauss_newton.one_step = true;
   SimPlanner planner(c.model, o, c.plan.settle_frames);
   planner.Begin(c.start, goal);
   HandMotions m = c.plan.motions;
@@ -335,7 +335,7 @@ TEST(SimPlanner, PrepareLeavesTheFirstCorrectionOneRollout) {
   OptimizerOptions o;
   o.loss_threshold = 1e-30;
   o.goal_frame = GoalFrame::kWorld;
-  o.one_step = true;
+  o.gauss_newton.one_step = true;
   SimPlanner planner(c.model, o, c.plan.settle_frames);
   planner.Begin(c.start, goal);
   HandMotions m = c.plan.motions;
@@ -357,7 +357,7 @@ TEST(SimPlanner, PreparesAJacobianOnEveryFrictionCandidate) {
   const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // every correction steps
-  o.one_step = true;
+  o.gauss_newton.one_step = true;
   const std::vector<double> candidates = SimPlanner::DefaultFrictionCandidates();
   SimPlanner planner(BuildModel(), o, plan.settle_frames, candidates);
   const Points goal = FlatCloth();  // anything the plan misses
@@ -395,7 +395,7 @@ TEST(SimPlanner, PreparesEachCandidatesJacobianAsItsOwnModels) {
   const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   OptimizerOptions o;
   o.loss_threshold = 1e-30;
-  o.one_step = true;
+  o.gauss_newton.one_step = true;
   SimOptions slippery;
   slippery.table_friction = 0.08;
   SimPlanner rough_nominal(BuildModel(), o, plan.settle_frames, {0.08});
@@ -472,7 +472,7 @@ TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   const Points goal = c.OpenLoop(c.Raised(0.03));
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // run every step
-  o.skip_stalled = true;
+  o.gauss_newton.skip_stalled = true;
   // from Begin, corrections from the same state gain less and less, until one gains under
   // kMinGain
   auto stalled = [&](SimPlanner* planner, HandMotions* m) {
@@ -504,7 +504,7 @@ TEST(SimPlanner, DoesNotRepeatASearchThatStalled) {
   EXPECT_FALSE(planner.Correct(c.now, farther, frames, &m).skipped);
   // (and after Begin: `stalled` begins anew on a stalled planner and expects a search)
   // by default it searches again every time
-  o.skip_stalled = false;
+  o.gauss_newton.skip_stalled = false;
   SimPlanner always(c.model, o, c.plan.settle_frames);
   ASSERT_TRUE(stalled(&always, &m));
   EXPECT_FALSE(always.Correct(c.now, goal, frames, &m).skipped);
@@ -518,7 +518,7 @@ TEST(SimPlanner, RolloutsOnThreadsChangeNothingButTheTime) {
   o.goal_frame = GoalFrame::kWorld;
   HandMotions serial_m = c.plan.motions, threaded_m = c.plan.motions;
   SimPlanner serial(c.model, o, c.plan.settle_frames);
-  o.rollout_threads = 3;  // more threads than some batches have rollouts
+  o.gauss_newton.rollout_threads = 3;  // more threads than some batches have rollouts
   SimPlanner threaded(c.model, o, c.plan.settle_frames);
   for (SimPlanner* p : {&serial, &threaded}) p->Begin(c.start, goal);
   const CorrectionSummary a = serial.Correct(c.now, goal, c.plan.motion_frames, &serial_m);
@@ -537,7 +537,7 @@ TEST(SimPlanner, ReplaysOnThreadsChangeNothing) {
   const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   OptimizerOptions o;
   SimPlanner serial(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
-  o.rollout_threads = 2;
+  o.gauss_newton.rollout_threads = 2;
   SimPlanner threaded(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
   for (SimPlanner* p : {&serial, &threaded}) p->Begin(FlatCloth(), FlatCloth());
   // the world slips; both planners watch the same checks

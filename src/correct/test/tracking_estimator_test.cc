@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
 #include <utility>
 
 #include "core/metrics.h"
+#include "core/test/expect_throws_message.h"
+#include "correct/rgbd_estimator.h"
 #include "sim/run.h"
 
 namespace refold::correct {
@@ -21,10 +24,12 @@ class Watcher : public Planner {
 
 const Manipulation kFold = Manipulation::Parse("1 1 nan nan -0.8 0");
 
-// Fewer rounds than the default keep the test short.
+// Fewer rounds than the default keep the test short; every fit that lowers the residual is
+// taken (the gate has its own test below).
 estimate::PointFitOptions QuickFit() {
   estimate::PointFitOptions o;
   o.rounds = 4;
+  o.accept_ratio = 1;
   return o;
 }
 
@@ -35,11 +40,13 @@ TEST(ModelTrackingEstimator, FollowsAPushedClothTheModelAloneLoses) {
   o.correct = false;
   o.keep_every = o.check_interval;
   const Disturbance push = DisturbanceFor(Scenario::kPush, kFold, start, o.arc);
-  ModelTrackingEstimator estimator(model, 3, QuickFit());
+  RgbdSensor camera(3);
+  ModelTrackingEstimator estimator(model, QuickFit());
   Watcher watcher;
-  const FoldResult world = RunFold(model, start, kFold, start, push, o, &estimator, &watcher);
+  const FoldResult world =
+      RunFold(model, start, kFold, start, push, o, &camera, &estimator, &watcher);
   // the robot's model alone: the same motions, the table still
-  const FoldResult alone = RunFold(model, start, kFold, start, {}, o, nullptr, nullptr);
+  const FoldResult alone = RunFold(model, start, kFold, start, {}, o, nullptr, nullptr, nullptr);
   ASSERT_GE(world.checks.size(), 4u);
   double worst_estimate = 0, worst_model = 0;
   for (const CheckRecord& c : world.checks) {
@@ -66,9 +73,11 @@ std::pair<double, double> EstimateErrors(const Disturbance& d, double accept_rat
   o.correct = false;
   estimate::PointFitOptions fit = QuickFit();
   fit.accept_ratio = accept_ratio;
-  ModelTrackingEstimator estimator(model, 3, fit);
+  RgbdSensor camera(3);
+  ModelTrackingEstimator estimator(model, fit);
   Watcher watcher;
-  const FoldResult r = RunFold(model, FlatCloth(), kFold, FlatCloth(), d, o, &estimator, &watcher);
+  const FoldResult r =
+      RunFold(model, FlatCloth(), kFold, FlatCloth(), d, o, &camera, &estimator, &watcher);
   double sum = 0, worst = 0;
   for (const CheckRecord& c : r.checks) sum += c.estimate_error, worst = std::max(worst, c.estimate_error);
   return {sum / r.checks.size(), worst};
@@ -89,15 +98,47 @@ TEST(ModelTrackingEstimator, AnAcceptRatioKeepsAnUndisturbedTwinOnTrackAndStillF
 TEST(ModelTrackingEstimator, KeepsTheSimulatorsLabelsAndGrasps) {
   const Model model = BuildModel();
   const Points start = FlatCloth();
-  ModelTrackingEstimator estimator(model, 5, QuickFit());
+  RgbdSensor camera(5);
+  ModelTrackingEstimator estimator(model, QuickFit());
+  camera.Begin();
   estimator.Begin(start);
   State s = StateFromMesh(model, start);
   Grasp(model, &s, 0, VertexIndex(31, 31));
   estimator.Executed({});
-  const ShapeEstimate e = estimator.Estimate(model, s);
+  const ShapeEstimate e = estimator.Estimate(camera.Observe(model, s));
   EXPECT_EQ(e.grasped[0], VertexIndex(31, 31));
   EXPECT_EQ(e.grasped[1], -1);
-  EXPECT_LT(e.truth_error, 0.01);  // the flat cloth at rest, through sensor noise
+  // the flat cloth at rest, through sensor noise
+  EXPECT_LT(MeanVertexError(s.Positions(), e.mesh), 0.01);
+}
+
+// An estimator gets what its sensor gives, and says so when it gets the wrong kind.
+TEST(Sensor, EachEstimatorNamesTheObservationItNeeds) {
+  const Model model = BuildModel();
+  State s = StateFromMesh(model, FlatCloth());
+  Grasp(model, &s, 1, VertexIndex(0, 31));
+  MeshSensor mesh;
+  RgbdSensor camera(1);
+  const Observation exact = mesh.Observe(model, s), frame = camera.Observe(model, s);
+  EXPECT_EQ(exact.mesh, s.Positions());
+  EXPECT_EQ(exact.camera, nullptr);
+  EXPECT_EQ(frame.mesh.rows(), 0);
+  ASSERT_NE(frame.camera, nullptr);
+  for (const Observation* o : {&exact, &frame}) {
+    EXPECT_FALSE(o->hands[0].holding());
+    EXPECT_EQ(o->hands[1].grasped, VertexIndex(0, 31));
+    EXPECT_EQ(o->hands[1].gripper, s.hands[1]);
+    ASSERT_EQ(o->HeldGrippers().size(), 1u);
+  }
+  SimEstimator sim;
+  ModelTrackingEstimator tracking(model, QuickFit());
+  tracking.Begin(FlatCloth());
+  EXPECT_EQ(sim.Estimate(exact).mesh, s.Positions());
+  EXPECT_THROWS_MESSAGE(sim.Estimate(frame), std::invalid_argument,
+                        "SimEstimator: the observation has no mesh (it needs a MeshSensor)");
+  EXPECT_THROWS_MESSAGE(
+      tracking.Estimate(exact), std::invalid_argument,
+      "ModelTrackingEstimator: the observation has no camera frame (it needs an RgbdSensor)");
 }
 
 }  // namespace

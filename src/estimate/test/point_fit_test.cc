@@ -87,12 +87,13 @@ TEST(FitToPoints, LeavesAMeshThatIsRightWhereItIs) {
 }
 
 TEST(FitToPoints, AnAcceptRatioKeepsARightPriorAndStillTakesUpAMiss) {
-  PointFitOptions gated;
+  PointFitOptions gated, any;
   gated.accept_ratio = 0.75;
-  // a right prior: the default fit moves it by the noise, the gated one leaves it exactly
+  any.accept_ratio = 1;
+  // a right prior: a fit that takes any gain moves it by the noise, the gated one leaves it
   const Points right = testing::BentCloth();
   const Points noisy = OverheadView(right, 0.0005);
-  const PointFitResult loose = FitToPoints(right, noisy, {}, kOverhead);
+  const PointFitResult loose = FitToPoints(right, noisy, {}, kOverhead, any);
   const PointFitResult kept = FitToPoints(right, noisy, {}, kOverhead, gated);
   EXPECT_FALSE(loose.kept_prior);
   EXPECT_GT(loose.residual_after, gated.accept_ratio * loose.residual_before);  // noise only
