@@ -9,6 +9,7 @@
 
 #include "core/metrics.h"
 #include "core/normalize.h"
+#include "core/test/expect_throws_message.h"
 #include "sim/run.h"
 #include "sim/step.h"
 
@@ -572,8 +573,11 @@ TEST(SimPlanner, StopsAtItsTimeLimit) {
 }
 
 TEST(SimPlanner, RejectsInvalidFrictionCandidates) {
-  EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {0.1, -0.2}), std::invalid_argument);
-  EXPECT_THROW(SimPlanner(BuildModel(), OptimizerOptions{}, 40, {std::nan("")}), std::invalid_argument);
+  for (const std::vector<double>& bad : {std::vector<double>{0.1, -0.2}, {std::nan("")}}) {
+    EXPECT_THROWS_MESSAGE(SimPlanner(BuildModel(), OptimizerOptions{}, 40, bad),
+                          std::invalid_argument,
+                          "SimPlanner: friction candidates must be finite and >= 0");
+  }
 }
 
 }  // namespace

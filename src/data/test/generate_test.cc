@@ -10,6 +10,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/normalize.h"
+#include "core/test/expect_throws_message.h"
 #include "data/sequence_io.h"
 #include "data/store.h"
 
@@ -235,7 +236,8 @@ TEST(GenerateControl, ShardOutOfRangeIsAnInputError) {
   GenerateControl c;
   c.shard_index = 2;
   c.shard_count = 2;
-  EXPECT_THROW(c.Validate(), InputError);
+  EXPECT_THROWS_MESSAGE(c.Validate(), InputError,
+                        "--shard 2/2 is out of range (I/N needs 0 <= I < N)");
 }
 
 }  // namespace refold

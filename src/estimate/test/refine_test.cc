@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/normalize.h"
 #include "core/rng.h"
+#include "core/test/expect_throws_message.h"
 #include "estimate/test/test_shapes.h"
 
 namespace refold::estimate {
@@ -136,7 +137,7 @@ TEST(RefineOptions, ValidateNamesTheField) {
   }
   o = RefineOptions{};
   o.window = 0;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument, "RefineOptions.window must be >= 1");
   o = RefineOptions{};
   o.max_iterations = -1;
   EXPECT_THROW(Refiner{o}, std::invalid_argument);

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "core/test/expect_throws_message.h"
 #include "nn/checkpoint.h"
 #include "estimate/test/test_shapes.h"
 
@@ -241,10 +242,12 @@ TEST(VtmTraining, OptionsAreValidated) {
   VtmTrainOptions o;
   EXPECT_NO_THROW(o.Validate());
   o.batch_size = 0;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "VtmTrainOptions.batch_size must be >= 1");
   o = VtmTrainOptions{};
   o.lr_decay = 1.5;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "VtmTrainOptions.lr_decay must be in (0, 1]");
 }
 
 }  // namespace

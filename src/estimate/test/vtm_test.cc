@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/symmetry.h"
+#include "core/test/expect_throws_message.h"
 #include "estimate/test/test_shapes.h"
 #include "nn/checkpoint.h"
 
@@ -47,7 +48,8 @@ TEST(VtmConfig, PresetsAndParameterCounts) {
   EXPECT_THROW(VtmConfig::FromPreset("huge"), std::invalid_argument);
   VtmConfig bad = Tiny();
   bad.hidden = {};
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "VtmConfig.hidden must name at least one layer");
   EXPECT_EQ(VtmConfig::FromJson(Tiny().ToJson()).hidden, Tiny().hidden);
   EXPECT_THROW(VtmConfig::FromJson({{"hidden", "wide"}}), InputError);
 }

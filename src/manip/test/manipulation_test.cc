@@ -4,6 +4,7 @@
 
 #include "core/error.h"
 #include "core/normalize.h"
+#include "core/test/expect_throws_message.h"
 
 namespace refold {
 
@@ -100,11 +101,14 @@ TEST(Manipulation, DefaultArcsAreThePaperCircleSquashedTowardsTheGraspReleaseLin
 TEST(Manipulation, InvalidArcHeightScaleIsRejected) {
   ArcOptions o;
   o.height_scale = 0;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "ArcOptions.height_scale must be in (0, 1]");
   o.height_scale = 1.5;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "ArcOptions.height_scale must be in (0, 1]");
   o.height_scale = std::nan("");
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "ArcOptions.height_scale must be in (0, 1]");
 }
 
 TEST(Manipulation, SingleHandedMovesOnlyHandZeroAndSettlesWithZeros) {

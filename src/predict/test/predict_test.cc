@@ -8,6 +8,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/normalize.h"
+#include "core/test/expect_throws_message.h"
 #include "nn/checkpoint.h"
 #include "predict/evaluate.h"
 #include "predict/examples.h"
@@ -43,10 +44,12 @@ TEST(PredictorConfig, PaperEncoderSizesAreThePapers) {
   EXPECT_EQ(back.init_state, c.init_state);
   PredictorConfig bad = c;
   bad.strides = {2, 3};
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "PredictorConfig.channels, kernels and strides must have the same length");
   bad = c;
   bad.kernels = {3, 3, 9};
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "PredictorConfig.kernels[2] = 9 exceeds the input size");
   EXPECT_THROW(PredictorConfig::Preset("huge"), std::invalid_argument);
 }
 
@@ -197,10 +200,12 @@ TEST(VertexDecoder, ShapesFramesAndConfigRoundTrip) {
   EXPECT_EQ(PredictorConfig::FromJson(old).decoder, "transposed");
   PredictorConfig bad = c;
   bad.decoder = "mlp";
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "PredictorConfig.decoder must be transposed or vertex, got 'mlp'");
   bad = c;
   bad.residual = true;
-  EXPECT_THROW(bad.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "PredictorConfig.residual: the vertex decoder always outputs");
   auto j = c.ToJson();
   j["map_size"] = 0;
   EXPECT_THROW(PredictorConfig::FromJson(j), InputError);
@@ -517,7 +522,8 @@ TEST(Training, ReconstructionLossNeedsDirectDecoding) {
     EXPECT_NE(std::string(e.what()).find("direct decoding"), std::string::npos) << e.what();
   }
   o.reconstruction_weight = -1;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "TrainOptions.reconstruction_weight must be >= 0");
   fs::remove_all(dir);
 }
 

@@ -52,7 +52,8 @@ TEST(SimOptions, ValidateNamesTheField) {
   }
   o = SimOptions{};
   o.substeps = 0;
-  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "SimOptions.substeps must be in [1, 1000]");
   EXPECT_NO_THROW(SimOptions{}.Validate());
 }
 

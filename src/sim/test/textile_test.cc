@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/test/expect_throws_message.h"
 #include "sim/constraints.h"
 #include "sim/run.h"
 #include "sim/state.h"
@@ -68,7 +69,8 @@ TEST(Textile, StretchGrowsWithTheLoad) {
   EXPECT_GT(none.strain, 0.0);
   EXPECT_GT(loaded.strain, none.strain);
   EXPECT_GT(loaded.expected_strain, none.expected_strain);
-  EXPECT_THROW(HangingStrip(m, SimOptions{}, std::nan("")), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(HangingStrip(m, SimOptions{}, std::nan("")), std::invalid_argument,
+                        "load must be finite and >= 0 (N)");
 }
 
 // Isometric bending carries B at the default solver settings (10 substeps, 4 over-relaxed
@@ -132,7 +134,8 @@ TEST(Textile, AStateMadeFromAFoldedMeshTakesItsCreasesAsSet) {
 TEST(Textile, SettleOptionsAreValidated) {
   SettleOptions bad;
   bad.frames = 0;
-  EXPECT_THROW(Cantilever(Material{}, SimOptions{}, bad), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(Cantilever(Material{}, SimOptions{}, bad), std::invalid_argument,
+                        "SettleOptions.frames must be in [1, 100000]");
 }
 
 }  // namespace
