@@ -1,8 +1,8 @@
 # module eval: the experiments: one fold run end to end with its log and pictures (fold.h,
 # fold_pictures.h), Table IV (trajectory correction, docs/correction.md) and the simulator soak
 # (docs/reliability.md).
-add_library(refold_eval fold.cc fold_pictures.cc paths.cc estimation.cc prediction.cc correction.cc
-            soak.cc)
+add_library(refold_eval fold.cc fold_pictures.cc demo.cc paths.cc estimation.cc prediction.cc
+            correction.cc soak.cc)
 target_link_libraries(refold_eval PUBLIC refold_correct refold_data refold_render)
 refold_use_torch_pch(refold_eval)
 # the soak uses no torch: compiled without its precompiled header
