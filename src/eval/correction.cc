@@ -152,6 +152,178 @@ void ParallelFor(int n, int jobs, const std::function<void(int)>& run) {
   if (error) std::rethrow_exception(error);
 }
 
+// The test manipulations of `ids`, read on one thread (the runs may then run in parallel).
+std::vector<TestManipulation> LoadTests(const Dataset& ds, const std::vector<int>& ids,
+                                        const CorrectionEvalOptions& options) {
+  std::vector<TestManipulation> tests;
+  for (int id : ids) {
+    auto header = ds.Header(id);
+    if (header->spans.empty()) continue;
+    const int first = header->spans[0][0], last = header->spans[0][1];
+    const auto& row = header->manipulations[0];
+    TestManipulation t;
+    t.id = id;
+    t.m = Manipulation::FromArray({row[0], row[1], row[2], row[3], row[4], row[5]});
+    t.start = correct::PerturbStart(ds.Frame(id, first), options.perturbation, options.seed,
+                                    static_cast<uint64_t>(id));
+    t.goal = ds.Frame(id, last);
+    tests.push_back(std::move(t));
+  }
+  return tests;
+}
+
+// One run of a scenario: a test manipulation, with or without correction.
+struct Run {
+  int test = 0;  ///< index in the tests
+  int with = 0;  ///< 1: with correction
+};
+
+// Every run of scenario `sc` on options.jobs threads (writing each run's log and a progress line
+// as it ends), returned in order, so that the tally is the same for any number of jobs.
+std::vector<RunOutcome> RunScenario(const Models& models,
+                                    const std::vector<TestManipulation>& tests,
+                                    const std::vector<Run>& todo, const FoldOptions& base,
+                                    correct::Scenario sc, const CorrectionEvalOptions& options) {
+  const std::string name = correct::ToString(sc);
+  const int chosen = static_cast<int>(base.goal_frame());
+  std::vector<RunOutcome> outcomes(todo.size());
+  std::mutex log_mu;
+  ParallelFor(static_cast<int>(todo.size()), options.jobs, [&](int k) {
+    const auto [i, with] = todo[k];
+    FoldOptions fo = base;
+    fo.scenario = sc;
+    fo.controller.correct = with == 1;
+    outcomes[k] = RunOne(models, tests[i], fo);
+    const correct::FoldResult& r = outcomes[k].result;
+    if (!options.logs_dir.empty()) {
+      AtomicWriteString(options.logs_dir + "/" + name + "-" + std::to_string(tests[i].id) + "-" +
+                            (with ? "with" : "without") + ".json",
+                        FoldLog(r, tests[i].goal, fo).dump(1) + "\n");
+    }
+    if (options.progress) {
+      std::lock_guard<std::mutex> lock(log_mu);
+      std::cerr << "eval correction: " << name << " seq " << tests[i].id
+                << (with ? " with" : " without") << " correction: error "
+                << outcomes[k].error[chosen] << ", iou " << outcomes[k].iou[chosen] << ", "
+                << r.corrections() << " corrections (" << r.skipped() << " skipped), "
+                << r.wall_s << " s\n";
+    }
+  });
+  return outcomes;
+}
+
+// The timings of every run of the report.
+struct Timings {
+  std::vector<double> correction_s, correction_cpu_s;
+  std::vector<double> check_s;  ///< estimate + prediction of every check with correction on
+  /// each check's prediction time over the frames it predicted, of every run: how fast this
+  /// machine is, which realtime results depend on
+  std::vector<double> prediction_s_per_frame;
+};
+
+// One scenario's numbers, tallied run by run in order.
+struct ScenarioTally {
+  // the errors and IoUs in both goal frames, for the report's comparison: [frame][with]
+  std::vector<double> err[2][2], iou[2][2];
+  // the errors of the manipulations whose run with correction corrected at least once
+  // (with, without) and of the rest (never over the trigger: with = without)
+  std::vector<double> corrected_err[2], uncorrected_err;
+  std::vector<double> times;  ///< correction wall times
+  int corrections = 0, audited = 0, helped = 0;
+  double audit_gain = 0;  ///< sum over audited corrections of (old - new) true error
+
+  // Adds one run (`chosen`: the goal frame of table4) and returns its entry of the report's
+  // "runs".
+  nlohmann::json Add(const RunOutcome& o, const std::string& name, int id, int with, int chosen,
+                     bool have_without, Timings* t) {
+    const correct::FoldResult& r = o.result;
+    for (int f = 0; f < 2; ++f) {
+      err[f][with].push_back(o.error[f]);
+      iou[f][with].push_back(o.iou[f]);
+    }
+    const double e = err[chosen][with].back(), u = iou[chosen][with].back();
+    const auto ct = r.correction_times();
+    const auto cc = r.correction_cpu_times();
+    std::vector<int> rollouts, frames;  // of each correction, as ct and cc
+    for (const auto& c : r.checks) {
+      if (c.corrected) rollouts.push_back(c.correction_rollouts), frames.push_back(c.frame);
+      if (with == 1) t->check_s.push_back(c.estimate_s + c.predict_s);
+      const int predicted = r.total_frames - c.frame;
+      if (c.predict_s > 0 && predicted > 0) {
+        t->prediction_s_per_frame.push_back(c.predict_s / predicted);
+      }
+    }
+    if (with == 1) {
+      times.insert(times.end(), ct.begin(), ct.end());
+      t->correction_cpu_s.insert(t->correction_cpu_s.end(), cc.begin(), cc.end());
+      corrections += r.corrections();
+      if (r.corrections() > 0) {
+        if (have_without) {  // the split needs the run without correction
+          corrected_err[0].push_back(err[chosen][0].back());
+          corrected_err[1].push_back(e);
+        }
+      } else {
+        uncorrected_err.push_back(e);
+      }
+      for (const auto& c : r.checks) {
+        if (c.audit_error_old < 0) continue;
+        ++audited;
+        helped += c.audit_error_new < c.audit_error_old;
+        audit_gain += c.audit_error_old - c.audit_error_new;
+      }
+    }
+    return {{"scenario", name},
+            {"sequence", id},
+            {"correct", with == 1},
+            {"outcome_error", e},
+            {"iou", u},
+            {"world", o.by_frame["world"]},
+            {"cloth", o.by_frame["cloth"]},
+            {"corrections", r.corrections()},
+            {"corrections_skipped", r.skipped()},
+            {"correction_s", ct},
+            {"correction_cpu_s", cc},
+            {"correction_rollouts", rollouts},
+            {"correction_frames", frames},
+            {"motion_frames", r.motion_frames},
+            {"wall_s", r.wall_s}};
+  }
+
+  // The scenario's entries of table4, iou, by_goal_frame, details, triggered and audit.
+  void Write(const std::string& name, int chosen, nlohmann::json* report) const {
+    nlohmann::json& rep = *report;
+    const auto& e = err[chosen];
+    const auto& u = iou[chosen];
+    rep["table4"][name] = {{"with_correction", Num(Mean(e[1]))},
+                           {"without_correction", Num(Mean(e[0]))}};
+    rep["iou"][name] = {{"with_correction", Num(Mean(u[1]))},
+                        {"without_correction", Num(Mean(u[0]))}};
+    for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
+      const int k = static_cast<int>(f);
+      rep["by_goal_frame"][ToString(f)][name] = {
+          {"outcome_error", {{"with_correction", Num(Mean(err[k][1]))},
+                             {"without_correction", Num(Mean(err[k][0]))}}},
+          {"iou", {{"with_correction", Num(Mean(iou[k][1]))},
+                   {"without_correction", Num(Mean(iou[k][0]))}}}};
+    }
+    rep["details"][name] = {{"median_error_with", Num(Median(e[1]))},
+                            {"median_error_without", Num(Median(e[0]))},
+                            {"corrections", corrections},
+                            {"correction_time_median_s", Num(Median(times))},
+                            {"correction_time_max_s", Num(Max(times))}};
+    rep["triggered"][name] = {{"count", corrected_err[1].size()},
+                              {"with_correction", Num(Mean(corrected_err[1]))},
+                              {"without_correction", Num(Mean(corrected_err[0]))},
+                              {"untriggered_count", uncorrected_err.size()},
+                              {"untriggered_error", Num(Mean(uncorrected_err))}};
+    if (audited > 0) {
+      rep["audit"][name] = {{"corrections", audited},
+                            {"helped", helped},
+                            {"mean_error_change", -audit_gain / audited}};
+    }
+  }
+};
+
 }  // namespace
 
 nlohmann::json RunCorrectionEval(const Models& models, const std::string& dataset_dir,
@@ -173,21 +345,7 @@ nlohmann::json RunCorrectionEval(const Models& models, const std::string& datase
   }
   FoldOptions base = options.fold;
   ApplyDatasetSettings(ds.meta(), &base);
-  // read here, on one thread: the runs below may run in parallel
-  std::vector<TestManipulation> tests;
-  for (int id : ids) {
-    auto header = ds.Header(id);
-    if (header->spans.empty()) continue;
-    const int first = header->spans[0][0], last = header->spans[0][1];
-    const auto& row = header->manipulations[0];
-    TestManipulation t;
-    t.id = id;
-    t.m = Manipulation::FromArray({row[0], row[1], row[2], row[3], row[4], row[5]});
-    t.start = correct::PerturbStart(ds.Frame(id, first), options.perturbation, options.seed,
-                                    static_cast<uint64_t>(id));
-    t.goal = ds.Frame(id, last);
-    tests.push_back(std::move(t));
-  }
+  const std::vector<TestManipulation> tests = LoadTests(ds, ids, options);
 
   nlohmann::json report;
   report["dataset"] = dataset_dir;
@@ -199,150 +357,41 @@ nlohmann::json RunCorrectionEval(const Models& models, const std::string& datase
   report["settings"]["runs"] = {{"without_correction", options.runs[0]},
                                 {"with_correction", options.runs[1]}};
   report["settings"]["predictor"] = models.predictor->config().preset;
-  std::vector<double> all_times, all_cpu;
-  std::vector<double> check_times;  // estimate + prediction of every check with correction on
-  // each check's prediction time over the frames it predicted, of every run: how fast this
-  // machine is, which realtime results depend on
-  std::vector<double> frame_times;
+  Timings timings;
   nlohmann::json runs = nlohmann::json::array();
   Stopwatch t0;
   const int chosen = static_cast<int>(base.goal_frame());  // the frame of table4 and iou
-  for (correct::Scenario sc : options.scenarios) {
-    const std::string name = correct::ToString(sc);
-    std::vector<double> times;
-    // the errors and IoUs in both goal frames, for the report's comparison: [frame][with];
-    // err and iou are the chosen frame's
-    std::vector<double> frame_err[2][2], frame_iou[2][2];
-    auto& err = frame_err[chosen];
-    auto& iou = frame_iou[chosen];
-    // the errors of the manipulations whose run with correction corrected at least once
-    // (with, without) and of the rest (never over the trigger: with = without)
-    std::vector<double> corrected_err[2], uncorrected_err;
-    int corrections = 0, audited = 0, helped = 0;
-    double audit_gain = 0;  // sum over audited corrections of (old - new) true error
-    // every run of this scenario, on options.jobs threads, then tallied in order: the report
-    // is the same for any number of jobs
-    std::vector<std::pair<int, int>> todo;  // (index in tests, with)
-    for (int i = 0; i < static_cast<int>(tests.size()); ++i) {
-      for (int with = 0; with < 2; ++with) {
-        if (options.runs[with]) todo.push_back({i, with});
-      }
-    }
-    std::vector<RunOutcome> outcomes(todo.size());
-    std::mutex log_mu;
-    ParallelFor(static_cast<int>(todo.size()), options.jobs, [&](int k) {
-      const auto [i, with] = todo[k];
-      FoldOptions fo = base;
-      fo.scenario = sc;
-      fo.controller.correct = with == 1;
-      outcomes[k] = RunOne(models, tests[i], fo);
-      const correct::FoldResult& r = outcomes[k].result;
-      if (!options.logs_dir.empty()) {
-        AtomicWriteString(options.logs_dir + "/" + name + "-" + std::to_string(tests[i].id) +
-                              "-" + (with ? "with" : "without") + ".json",
-                          FoldLog(r, tests[i].goal, fo).dump(1) + "\n");
-      }
-      if (options.progress) {
-        std::lock_guard<std::mutex> lock(log_mu);
-        std::cerr << "eval correction: " << name << " seq " << tests[i].id
-                  << (with ? " with" : " without") << " correction: error "
-                  << outcomes[k].error[chosen] << ", iou " << outcomes[k].iou[chosen] << ", "
-                  << r.corrections() << " corrections (" << r.skipped() << " skipped), "
-                  << r.wall_s << " s\n";
-      }
-    });
-    for (size_t k = 0; k < todo.size(); ++k) {
-      const int id = tests[todo[k].first].id, with = todo[k].second;
-      const correct::FoldResult& r = outcomes[k].result;
-      const nlohmann::json& by_frame = outcomes[k].by_frame;
-      for (int f = 0; f < 2; ++f) {
-        frame_err[f][with].push_back(outcomes[k].error[f]);
-        frame_iou[f][with].push_back(outcomes[k].iou[f]);
-      }
-      const double e = err[with].back(), u = iou[with].back();
-      auto ct = r.correction_times();
-      auto cc = r.correction_cpu_times();
-      std::vector<int> rollouts, frames;  // of each correction, as ct and cc
-      for (const auto& c : r.checks) {
-        if (c.corrected) rollouts.push_back(c.correction_rollouts), frames.push_back(c.frame);
-        if (with == 1) check_times.push_back(c.estimate_s + c.predict_s);
-        const int predicted = r.total_frames - c.frame;
-        if (c.predict_s > 0 && predicted > 0) frame_times.push_back(c.predict_s / predicted);
-      }
-      if (with == 1) {
-        times.insert(times.end(), ct.begin(), ct.end());
-        all_cpu.insert(all_cpu.end(), cc.begin(), cc.end());
-        corrections += r.corrections();
-        if (r.corrections() > 0) {
-          if (options.runs[0]) {  // the split needs the run without correction
-            corrected_err[0].push_back(err[0].back());
-            corrected_err[1].push_back(e);
-          }
-        } else {
-          uncorrected_err.push_back(e);
-        }
-        for (const auto& c : r.checks) {
-          if (c.audit_error_old < 0) continue;
-          ++audited;
-          helped += c.audit_error_new < c.audit_error_old;
-          audit_gain += c.audit_error_old - c.audit_error_new;
-        }
-      }
-      runs.push_back({{"scenario", name},
-                      {"sequence", id},
-                      {"correct", with == 1},
-                      {"outcome_error", e},
-                      {"iou", u},
-                      {"world", by_frame["world"]},
-                      {"cloth", by_frame["cloth"]},
-                      {"corrections", r.corrections()},
-                      {"corrections_skipped", r.skipped()},
-                      {"correction_s", ct},
-                      {"correction_cpu_s", cc},
-                      {"correction_rollouts", rollouts},
-                      {"correction_frames", frames},
-                      {"motion_frames", r.motion_frames},
-                      {"wall_s", r.wall_s}});
-    }
-    all_times.insert(all_times.end(), times.begin(), times.end());
-    report["table4"][name] = {{"with_correction", Num(Mean(err[1]))},
-                              {"without_correction", Num(Mean(err[0]))}};
-    report["iou"][name] = {{"with_correction", Num(Mean(iou[1]))},
-                           {"without_correction", Num(Mean(iou[0]))}};
-    for (GoalFrame f : {GoalFrame::kWorld, GoalFrame::kCloth}) {
-      const int k = static_cast<int>(f);
-      report["by_goal_frame"][ToString(f)][name] = {
-          {"outcome_error", {{"with_correction", Num(Mean(frame_err[k][1]))},
-                             {"without_correction", Num(Mean(frame_err[k][0]))}}},
-          {"iou", {{"with_correction", Num(Mean(frame_iou[k][1]))},
-                   {"without_correction", Num(Mean(frame_iou[k][0]))}}}};
-    }
-    report["details"][name] = {{"median_error_with", Num(Median(err[1]))},
-                               {"median_error_without", Num(Median(err[0]))},
-                               {"corrections", corrections},
-                               {"correction_time_median_s", Num(Median(times))},
-                               {"correction_time_max_s", Num(Max(times))}};
-    report["triggered"][name] = {{"count", corrected_err[1].size()},
-                                 {"with_correction", Num(Mean(corrected_err[1]))},
-                                 {"without_correction", Num(Mean(corrected_err[0]))},
-                                 {"untriggered_count", uncorrected_err.size()},
-                                 {"untriggered_error", Num(Mean(uncorrected_err))}};
-    if (audited > 0) {
-      report["audit"][name] = {{"corrections", audited},
-                               {"helped", helped},
-                               {"mean_error_change", -audit_gain / audited}};
+  std::vector<Run> todo;
+  for (int i = 0; i < static_cast<int>(tests.size()); ++i) {
+    for (int with = 0; with < 2; ++with) {
+      if (options.runs[with]) todo.push_back({i, with});
     }
   }
-  report["correction_time_s"] = {
-      {"median", Num(Median(all_times))}, {"max", Num(Max(all_times))}, {"count", all_times.size()}};
-  report["correction_cpu_s"] = {{"median", Num(Median(all_cpu))}, {"max", Num(Max(all_cpu))}};
+  for (correct::Scenario sc : options.scenarios) {
+    const std::string name = correct::ToString(sc);
+    const std::vector<RunOutcome> outcomes = RunScenario(models, tests, todo, base, sc, options);
+    ScenarioTally tally;
+    for (size_t k = 0; k < todo.size(); ++k) {
+      runs.push_back(tally.Add(outcomes[k], name, tests[todo[k].test].id, todo[k].with, chosen,
+                               options.runs[0], &timings));
+    }
+    timings.correction_s.insert(timings.correction_s.end(), tally.times.begin(),
+                                tally.times.end());
+    tally.Write(name, chosen, &report);
+  }
+  const Timings& t = timings;
+  report["correction_time_s"] = {{"median", Num(Median(t.correction_s))},
+                                 {"max", Num(Max(t.correction_s))},
+                                 {"count", t.correction_s.size()}};
+  report["correction_cpu_s"] = {{"median", Num(Median(t.correction_cpu_s))},
+                                {"max", Num(Max(t.correction_cpu_s))}};
   // what every check costs before any correction: the robot waits for it too, or (realtime)
   // acts on a state that old
-  report["check_time_s"] = {{"median", Num(Median(check_times))},
-                            {"max", Num(Max(check_times))},
-                            {"count", check_times.size()}};
-  report["prediction_s_per_frame"] = {{"median", Num(Median(frame_times))},
-                                      {"count", frame_times.size()}};
+  report["check_time_s"] = {{"median", Num(Median(t.check_s))},
+                            {"max", Num(Max(t.check_s))},
+                            {"count", t.check_s.size()}};
+  report["prediction_s_per_frame"] = {{"median", Num(Median(t.prediction_s_per_frame))},
+                                      {"count", t.prediction_s_per_frame.size()}};
   report["wall_s"] = t0.Seconds();
   report["runs"] = runs;
   return report;
