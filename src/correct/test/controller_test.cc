@@ -391,6 +391,16 @@ TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
   EXPECT_EQ(r.checks[1].late_frames, 0);  // 0.25 s would be 7 frames
 }
 
+// The three stages of a check come together or not at all.
+TEST(Controller, ASensorWithoutAPlannerIsRefused) {
+  Scene s;
+  MeshSensor sensor;
+  SimEstimator est;
+  EXPECT_THROWS_MESSAGE(
+      RunFold(s.model, s.start, kShort, s.goal, {}, {}, &sensor, &est, nullptr),
+      std::invalid_argument, "RunFold: a sensor, an estimator and a planner, or none of them");
+}
+
 TEST(Controller, PushMovesTheTableOnlyOnItsFrames) {
   Scene s;
   ControllerOptions o;
