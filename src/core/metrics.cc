@@ -105,6 +105,18 @@ Points InGoalFrame(const Points& shape, const Points& goal, GoalFrame frame) {
   return moved;
 }
 
+double XyArea(const Points& mesh, double pixel) {
+  CheckGridMesh(mesh, "area shape");
+  if (!(pixel > 0)) throw std::invalid_argument("XyArea: pixel must be > 0");
+  const Eigen::Vector2d lo = mesh.leftCols<2>().colwise().minCoeff().cast<double>().transpose();
+  const Eigen::Vector2d hi = mesh.leftCols<2>().colwise().maxCoeff().cast<double>().transpose();
+  const int w = static_cast<int>(std::ceil((hi.x() - lo.x()) / pixel)) + 1;
+  const int h = static_cast<int>(std::ceil((hi.y() - lo.y()) / pixel)) + 1;
+  if (static_cast<double>(w) * h > 1e8) throw InputError("XyArea: shape too large to raster");
+  const auto r = RasterizeXy(mesh, lo, pixel, w, h);
+  return std::count(r.begin(), r.end(), 1) * pixel * pixel;
+}
+
 double XyIou(const Points& a, const Points& b, const IouOptions& options) {
   CheckGridMesh(a, "IoU shape a");
   CheckGridMesh(b, "IoU shape b");

@@ -40,6 +40,10 @@ struct IouOptions {
   double pixel = 0.001;  ///< raster cell size, meters (1 mm: 240 cells along the flat cloth)
 };
 
+/// Area of the XY projection of a grid mesh (its triangles filled), m^2, counted on a raster of
+/// `pixel` m cells (the cells whose centre a triangle covers).
+double XyArea(const Points& mesh, double pixel);
+
 /// Intersection over union of the XY projections of two grid meshes (their triangles filled),
 /// rasterized on a common grid covering both. Returns 1 when both are empty.
 double XyIou(const Points& a, const Points& b, const IouOptions& options = {});

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/metrics.h"
 #include "sim/state.h"
 #include "sim/step.h"
 
@@ -40,35 +41,6 @@ State Settle(const Model& model, Points start, const SettleOptions& settle) {
   State s = StateFromMesh(model, start);
   for (int f = 0; f < settle.frames; ++f) StepFrame(model, &s, kStill);
   return s;
-}
-
-// Area covered by the mesh's triangles seen from above, on a raster of `cell` m.
-double ProjectedArea(const Points& mesh, double cell) {
-  const double lo_x = mesh.col(0).minCoeff(), lo_y = mesh.col(1).minCoeff();
-  const int nx = static_cast<int>(std::ceil((mesh.col(0).maxCoeff() - lo_x) / cell)) + 1;
-  const int ny = static_cast<int>(std::ceil((mesh.col(1).maxCoeff() - lo_y) / cell)) + 1;
-  std::vector<char> covered(static_cast<size_t>(nx) * ny, 0);
-  for (const auto& f : GridFaces()) {
-    double ax = mesh(f[0], 0), ay = mesh(f[0], 1), bx = mesh(f[1], 0), by = mesh(f[1], 1),
-           cx = mesh(f[2], 0), cy = mesh(f[2], 1);
-    double area2 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax);
-    if (std::abs(area2) < 1e-14) continue;
-    int i0 = std::max(0, static_cast<int>((std::min({ax, bx, cx}) - lo_x) / cell));
-    int i1 = std::min(nx - 1, static_cast<int>((std::max({ax, bx, cx}) - lo_x) / cell) + 1);
-    int j0 = std::max(0, static_cast<int>((std::min({ay, by, cy}) - lo_y) / cell));
-    int j1 = std::min(ny - 1, static_cast<int>((std::max({ay, by, cy}) - lo_y) / cell) + 1);
-    for (int i = i0; i <= i1; ++i) {
-      for (int j = j0; j <= j1; ++j) {
-        double px = lo_x + (i + 0.5) * cell, py = lo_y + (j + 0.5) * cell;
-        double w0 = (bx - px) * (cy - py) - (by - py) * (cx - px);
-        double w1 = (cx - px) * (ay - py) - (cy - py) * (ax - px);
-        double w2 = (ax - px) * (by - py) - (ay - py) * (bx - px);
-        bool inside = area2 > 0 ? (w0 >= 0 && w1 >= 0 && w2 >= 0) : (w0 <= 0 && w1 <= 0 && w2 <= 0);
-        if (inside) covered[static_cast<size_t>(i) * ny + j] = 1;
-      }
-    }
-  }
-  return std::count(covered.begin(), covered.end(), 1) * cell * cell;
 }
 
 }  // namespace
@@ -140,7 +112,7 @@ DrapeResult Drape(const Material& material, const SimOptions& options,
   Model model = PinnedModel(material, options, settle, pinned);
   State s = Settle(model, start, settle);
   r.max_speed = MaxSpeed(s);
-  r.projected_area_m2 = ProjectedArea(s.Positions(), 0.0005);
+  r.projected_area_m2 = XyArea(s.Positions(), 0.0005);
   const double disc = kPi * r.disc_radius_m * r.disc_radius_m;
   const double cloth = options.cloth_side * options.cloth_side;
   r.drape_coefficient = (r.projected_area_m2 - disc) / (cloth - disc);

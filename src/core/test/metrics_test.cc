@@ -60,6 +60,21 @@ TEST(Metrics, ParseGoalFrameNamesTheChoices) {
   }
 }
 
+// The flat cloth covers its side squared (to the raster's cell), wherever it lies; folded onto
+// its right half (32 columns: the two middle ones meet at x = h/2) it covers side (side/2 - h/2).
+TEST(Metrics, XyAreaOfTheFlatClothIsItsSideSquared) {
+  const double side2 = kClothSide * kClothSide;
+  Points flat = FlatCloth();
+  EXPECT_NEAR(XyArea(flat, 0.0005), side2, 0.01 * side2);
+  flat.col(0).array() += 3.0f;
+  EXPECT_NEAR(XyArea(flat, 0.0005), side2, 0.01 * side2);
+  Points folded = FlatCloth();
+  for (int v = 0; v < kVertices; ++v) folded(v, 0) = std::abs(folded(v, 0));
+  const double h = kClothSide / (kGrid - 1);
+  EXPECT_NEAR(XyArea(folded, 0.0005), kClothSide * (kClothSide / 2 - h / 2), 0.01 * side2);
+  EXPECT_THROW(XyArea(flat, 0.0), std::invalid_argument);
+}
+
 TEST(Metrics, IouOfShapeWithItselfIsOne) {
   Points a = FlatCloth();
   EXPECT_DOUBLE_EQ(XyIou(a, a), 1.0);
