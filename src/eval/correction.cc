@@ -18,6 +18,7 @@
 #include "core/error.h"
 #include "core/metrics.h"
 #include "data/store.h"
+#include "eval/report_text.h"
 
 namespace refold::eval {
 namespace {
@@ -41,12 +42,6 @@ double Max(const std::vector<double>& v) {
 }
 
 nlohmann::json Num(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
-// x as a person writes it ("4", "0.5").
-std::string Plain(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
 
 // The report's words for the settings' calibration.
 std::string CalibrationNote(const nlohmann::json& settings) {
@@ -413,13 +408,7 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
   AtomicWriteString(prefix + ".json", r.dump(2) + "\n");
   std::ostringstream md;
   auto f = [](const nlohmann::json& x, int p = 4) {
-    std::ostringstream s;
-    if (x.is_number()) {
-      s << std::fixed << std::setprecision(p) << x.get<double>();
-    } else {
-      s << "n/a";
-    }
-    return s.str();
+    return x.is_number() ? Fixed(x.get<double>(), p) : std::string("n/a");
   };
   const auto& st = r["settings"];
   const auto& gn = st["gauss_newton"];

@@ -12,24 +12,13 @@
 #include "core/grid.h"
 #include "core/ply.h"
 #include "eval/fold_pictures.h"
+#include "eval/report_text.h"
 #include "render/render.h"
 #include "sim/model.h"
 
 namespace refold::eval {
 namespace {
 namespace fs = std::filesystem;
-
-std::string Fixed(double x, int p) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(p) << x;
-  return s.str();
-}
-
-std::string Number(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
 
 // One fold of the demo: its label in the report, its options and what it gave.
 struct DemoRun {
@@ -155,12 +144,10 @@ const Manipulation& m = options.manipulation;
     Stats st;
     const auto times = r.result.correction_times();
     for (double t : times) st.tmax = std::max(st.tmax, t), st.tmean += t / times.size();
+    const auto& checks = r.result.checks;
     double sum = 0;
-    int n = 0;
-    for (const auto& c : r.result.checks) {
-      if (c.estimate_error >= 0) sum += c.estimate_error, ++n;
-    }
-    if (n > 0) st.est = sum / n;
+    for (const auto& c : checks) sum += c.estimate_error;
+    if (!checks.empty()) st.est = sum / checks.size();
     stats.push_back(st);
   }
   const double wall =
@@ -186,11 +173,11 @@ const Manipulation& m = options.manipulation;
       "the table moves 3 cm along the fold direction from frame 10 to half the motion";
   const std::string ours = "estimate " + estimate + " (" + EstimateWords(o.estimate) +
                            "); planner: " + PlannerWords(o) + "; trigger MSE > " +
-                           Number(threshold);
+                           Plain(threshold);
   const std::string papers =
       runs.size() > 2 ? "estimate rgbd (" + EstimateWords(EstimateKind::kRgbd) +
                             "); planner: " + PlannerWords(runs[2].options) +
-                            "; trigger MSE > " + Number(runs[2].options.controller.threshold) +
+                            "; trigger MSE > " + Plain(runs[2].options.controller.threshold) +
                             ". The compact nets are far less accurate than the paper's "
                             "(docs/results/README.md)."
                       : std::string();
