@@ -255,7 +255,7 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     }
     if (collide) InelasticPairs(&s, ws);
   }
-  if (!model.bend_stencils.empty()) sim::PlasticFlow(model, &s);
+  sim::PlasticFlow(model, &s);  // nothing without plastic isometric bending
   ++s.frame;
   CheckDivergence(model, s);
 }

@@ -22,7 +22,7 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
 namespace sim {
 /// Plastic flow of the isometric bending (Material::bending_yield_curvature): the interior
 /// stencils bent beyond the yield move their rest values (State::bend_rest) to within it. Run
-/// at the end of every frame; a no-op for an elastic material.
+/// at the end of every frame; a no-op with the bending springs or an elastic material.
 void PlasticFlow(const Model& model, State* state);
 }  // namespace sim
 
