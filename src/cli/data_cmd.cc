@@ -75,7 +75,10 @@ void AddGenerate(CLI::App& app) {
   cmd->add_option("--max-displacement", o->max_displacement, "longest displacement (normalized)");
   cmd->add_option("--min-displacement", o->min_displacement, "shortest displacement (normalized)");
   cmd->add_option("--substeps", o->sim.substeps, "simulator substeps per frame");
+  auto bending = std::make_shared<BendingFlags>();
+  AddBendingOptions(cmd, bending.get());
   cmd->callback([=] {
+    bending->ApplyTo(&o->sim);
     GenerateControl c;
     c.jobs = *jobs;
     std::tie(c.shard_index, c.shard_count) = ParseShard(*shard);

@@ -18,6 +18,7 @@ void AddBenchSoak(CLI::App& app) {
               "frame (the report's nan and explosions say whether it passed)");
   struct Args {
     eval::SoakOptions soak;
+    BendingFlags bending;
     std::string out;
     bool json = false, progress = false;
   };
@@ -35,10 +36,12 @@ void AddBenchSoak(CLI::App& app) {
   cmd->add_option("--explosion-strain", a->soak.explosion_strain,
                   "stretch strain over which a frame counts as an explosion")
       ->check(CLI::Range(1e-12, 1e6));
+  AddBendingOptions(cmd, &a->bending);
   cmd->add_option("--out", a->out, "report prefix: writes PREFIX.json and PREFIX.md");
   cmd->add_flag("--json", a->json, "print the JSON report");
   cmd->add_flag("--progress", a->progress, "a line on stderr every 1 % of the manipulations");
   cmd->callback([a] {
+    a->bending.ApplyTo(&a->soak.sim);
     if (!a->out.empty()) EnsureParentDirectory(a->out);
     const int step = std::max(1, a->soak.manipulations / 100);
     auto progress = [&](int done, int total) {

@@ -116,7 +116,9 @@ nlohmann::json SoakReport::ToJson() const {
                   {"seed", options.seed},
                   {"manipulations_per_cloth", options.manipulations_per_cloth},
                   {"explosion_strain", options.explosion_strain},
-                  {"cpu_seconds", options.cpu_seconds}};
+                  {"cpu_seconds", options.cpu_seconds},
+                  {"bending", BendingModelName(options.sim.bending)},
+                  {"bend_iterations", options.sim.bend_iterations}};
   j["manipulations"] = Manipulations();
   j["frames"] = Frames();
   j["nan"] = Nan();
@@ -185,7 +187,8 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
   std::vector<Model> models;
   for (const auto& name : materials) {
     for (correct::Scenario sc : scenarios) {
-      models.push_back(correct::ScenarioModel(sc, Material::Named(name)));
+      models.push_back(correct::ScenarioModel(sc, Material::Named(name),
+                                              correct::ScenarioOptions{}, options.sim));
       SoakCase c;
       c.material = name;
       c.scenario = correct::ToString(sc);

@@ -6,6 +6,6 @@ target_link_libraries(refold_sim PUBLIC refold_core refold_manip)
 target_compile_options(refold_sim PRIVATE -O3 -fno-math-errno)
 
 refold_add_test(sim_test
-  SOURCES test/collision_test.cc test/model_test.cc test/physics_test.cc test/run_test.cc
+  SOURCES test/collision_test.cc test/constraints_test.cc test/model_test.cc test/physics_test.cc test/run_test.cc
           test/textile_test.cc
   LIBS refold_sim)

@@ -27,26 +27,25 @@ void FindCollisionPairs(const Model& model, const float* x, const float* y, cons
     scale[k] = std::min(scale[k], inv);
   }
   const int cells = dim[0] * dim[1] * dim[2];
-  auto cell_of = [&](int i, int c[3]) {
-    const float p[3] = {x[i], y[i], z[i]};
-    for (int k = 0; k < 3; ++k) {
-      const double ck = (static_cast<double>(p[k]) - lo[k]) * scale[k];
-      c[k] = ck >= dim[k] - 1 || !(ck >= 0) ? (ck > 0 ? dim[k] - 1 : 0) : static_cast<int>(ck);
-    }
+  auto cell_of = [&](int i, int k) {
+    const float p = k == 0 ? x[i] : k == 1 ? y[i] : z[i];
+    const double ck = (static_cast<double>(p) - lo[k]) * scale[k];
+    return ck >= dim[k] - 1 || !(ck >= 0) ? (ck > 0 ? dim[k] - 1 : 0) : static_cast<int>(ck);
   };
   // counting sort of the vertices by cell (x fastest); stable, so the order is deterministic
   grid->cell_start.assign(cells + 1, 0);
   grid->entries.resize(n);
   grid->cell.resize(n);
+  grid->coords.resize(3 * n);
   for (int i = 0; i < n; ++i) {
-    int c[3];
-    cell_of(i, c);
+    int* c = &grid->coords[3 * i];
+    for (int k = 0; k < 3; ++k) c[k] = cell_of(i, k);
     grid->cell[i] = (c[2] * dim[1] + c[1]) * dim[0] + c[0];
     ++grid->cell_start[grid->cell[i] + 1];
   }
   for (int c = 0; c < cells; ++c) grid->cell_start[c + 1] += grid->cell_start[c];
-  std::vector<int> fill(grid->cell_start.begin(), grid->cell_start.end() - 1);
-  for (int i = 0; i < n; ++i) grid->entries[fill[grid->cell[i]]++] = i;
+  grid->fill.assign(grid->cell_start.begin(), grid->cell_start.end() - 1);
+  for (int i = 0; i < n; ++i) grid->entries[grid->fill[grid->cell[i]]++] = i;
 
   pairs->a.clear();
   pairs->b.clear();
@@ -56,8 +55,7 @@ void FindCollisionPairs(const Model& model, const float* x, const float* y, cons
   const float exclude2 = static_cast<float>(model.collision_exclude * model.collision_exclude);
   const float thickness = static_cast<float>(model.options.thickness);
   for (int i = 0; i < n; ++i) {
-    int c[3];
-    cell_of(i, c);
+    const int* c = &grid->coords[3 * i];
     const int x0 = std::max(c[0] - 1, 0), x1 = std::min(c[0] + 1, dim[0] - 1);
     for (int cz = std::max(c[2] - 1, 0); cz <= std::min(c[2] + 1, dim[2] - 1); ++cz) {
       for (int cy = std::max(c[1] - 1, 0); cy <= std::min(c[1] + 1, dim[1] - 1); ++cy) {

@@ -23,6 +23,8 @@ struct HashGrid {
   std::vector<int> cell_start;  ///< cells + 1 prefix sums
   std::vector<int> entries;     ///< vertex indices sorted by cell
   std::vector<int> cell;        ///< cell of each vertex
+  std::vector<int> coords;      ///< its cell's x, y, z indices, 3 per vertex
+  std::vector<int> fill;        ///< next free entry of each cell while sorting
 };
 
 /// All pairs closer than `radius` whose rest distance exceeds model.collision_exclude, in a

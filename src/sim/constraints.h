@@ -5,26 +5,66 @@
 
 #include <cmath>
 
+#ifdef __AVX__
+#include <immintrin.h>
+#endif
+
 namespace refold::sim {
+
+/// A vertex position packed for the constraint sweeps: x, y, z and a lane kept at zero, one
+/// 16-byte SIMD register, so that a constraint loads and stores each of its vertices once
+/// (step.cc packs the positions before the sweeps and unpacks them after).
+typedef float Packed __attribute__((vector_size(16)));
+
+/// x^2 + y^2 + z^2 of a packed vector, summed in that order.
+inline float Norm2(Packed d) { return d[0] * d[0] + d[1] * d[1] + d[2] * d[2]; }
 
 /// XPBD distance constraint C = |pa - pb| - rest, one iteration with lambda starting at zero
 /// (small steps: one iteration per substep, Macklin et al. 2019):
 /// dlambda = -C / (wa + wb + alpha / dt^2), p += w * dlambda * grad C.
 /// `alpha_tilde` is compliance / dt^2. Returns nothing; wa = wb = 0 leaves both points.
-inline void ProjectDistance(float& ax, float& ay, float& az, float& bx, float& by, float& bz,
-                            float wa, float wb, float rest, float alpha_tilde) {
-  float dx = ax - bx, dy = ay - by, dz = az - bz;
-  float len2 = dx * dx + dy * dy + dz * dz;
-  float wsum = wa + wb + alpha_tilde;
+inline void ProjectDistance(Packed& a, Packed& b, float wa, float wb, float rest,
+                            float alpha_tilde) {
+  const Packed d = a - b;
+  const float len2 = Norm2(d);
+  const float wsum = wa + wb + alpha_tilde;
   if (len2 < 1e-20f || wsum <= 0.0f) return;
-  float len = std::sqrt(len2);
-  float s = -(len - rest) / (wsum * len);  // dlambda / len
-  ax += wa * s * dx;
-  ay += wa * s * dy;
-  az += wa * s * dz;
-  bx -= wb * s * dx;
-  by -= wb * s * dy;
-  bz -= wb * s * dz;
+  const float len = std::sqrt(len2);
+  const float s = -(len - rest) / (wsum * len);  // dlambda / len
+  a += (wa * s) * d;
+  b -= (wb * s) * d;
+}
+
+/// Constraints that ProjectDistances projects at once.
+constexpr int kDistanceLanes = 8;
+
+/// ProjectDistance of kDistanceLanes constraints that share no vertex (one colour batch), with
+/// the square roots and divisions done side by side: the same result to the bit (IEEE square
+/// root and division are exact to the rounding in every SIMD lane), at ~half the time of one by
+/// one, whose divider latency bounds the sweep.
+inline void ProjectDistances(Packed* p, const int* a, const int* b, const float* w,
+                             const float* rest, float alpha_tilde) {
+  typedef float Lanes __attribute__((vector_size(4 * kDistanceLanes)));
+  Packed d[kDistanceLanes];
+  Lanes len2, wsum, rest_lanes;
+  for (int k = 0; k < kDistanceLanes; ++k) {
+    d[k] = p[a[k]] - p[b[k]];
+    len2[k] = Norm2(d[k]);
+    wsum[k] = w[a[k]] + w[b[k]] + alpha_tilde;
+    rest_lanes[k] = rest[k];
+  }
+#ifdef __AVX__
+  const Lanes len = _mm256_sqrt_ps(len2);
+#else
+  Lanes len;
+  for (int k = 0; k < kDistanceLanes; ++k) len[k] = std::sqrt(len2[k]);
+#endif
+  const Lanes s = -(len - rest_lanes) / (wsum * len);
+  for (int k = 0; k < kDistanceLanes; ++k) {
+    if (len2[k] < 1e-20f || wsum[k] <= 0.0f) continue;
+    p[a[k]] += (w[a[k]] * s[k]) * d[k];
+    p[b[k]] -= (w[b[k]] * s[k]) * d[k];
+  }
 }
 
 /// The unit normal of an interior (5-point) bending stencil: (v2 - v1) x (v4 - v3), the cross
@@ -75,37 +115,44 @@ inline void BendResidual(const float* x, const float* y, const float* z, const i
   }
 }
 
-/// XPBD isometric bending constraint of one stencil (sim/model.h, BendStencilSet):
-/// C = L - rest n, a 3-vector, where `rest` is the stencil's plastic rest value of n . L (0 for
-/// a cloth that was never creased: then C = L and n is not needed). Gradient coefficient c_k
-/// (1 per neighbour, -(points - 1) for the centre; n held fixed over the projection), so an
-/// iteration is dlambda = -omega (C + alpha~ lambda) / (sum w_k c_k^2 + alpha~),
-/// p_k += w_k c_k dlambda (omega > 1: successive over-relaxation), with the stencil's multiplier
-/// `lambda` (3 floats, zero at the start of a substep) carried over the iterations.
+/// The denominator of a stencil's XPBD step, sum w_k c_k^2 + alpha~ (ProjectBendStencil): it
+/// changes only when a grasp changes the inverse masses, so StepFrame computes the step's
+/// factor -omega / denominator once a frame.
 template <int kPoints>
-inline void ProjectBendStencil(float* x, float* y, float* z, const int* v, const float* w,
-                               float alpha_tilde, float rest, float omega, float* lambda) {
+inline float BendDenominator(const int* v, const float* w, float alpha_tilde) {
   constexpr float kCentre = -(kPoints - 1);
-  float c[3];
-  BendResidual<kPoints>(x, y, z, v, rest, c);
   float wsum = kCentre * kCentre * w[v[0]] + alpha_tilde;
   for (int k = 1; k < kPoints; ++k) wsum += w[v[k]];
-  const float sx = -omega * (c[0] + alpha_tilde * lambda[0]) / wsum;
-  const float sy = -omega * (c[1] + alpha_tilde * lambda[1]) / wsum;
-  const float sz = -omega * (c[2] + alpha_tilde * lambda[2]) / wsum;
-  lambda[0] += sx;
-  lambda[1] += sy;
-  lambda[2] += sz;
-  const float wc = kCentre * w[v[0]];
-  x[v[0]] += wc * sx;
-  y[v[0]] += wc * sy;
-  z[v[0]] += wc * sz;
-  for (int k = 1; k < kPoints; ++k) {
-    const float wk = w[v[k]];
-    x[v[k]] += wk * sx;
-    y[v[k]] += wk * sy;
-    z[v[k]] += wk * sz;
+  return wsum;
+}
+
+/// XPBD isometric bending constraint of one stencil (sim/model.h, BendStencilSet) on packed
+/// positions `p`: C = L - rest n, a 3-vector, where `rest` is the stencil's plastic rest value
+/// of n . L (0 for a cloth that was never creased: then C = L and n is not needed). Gradient
+/// coefficient c_k (1 per neighbour, -(points - 1) for the centre; n held fixed over the
+/// projection), so an iteration is dlambda = -omega (C + alpha~ lambda) / (sum w_k c_k^2 +
+/// alpha~), p_k += w_k c_k dlambda (omega > 1: successive over-relaxation), with the stencil's
+/// multiplier `lambda` (zero at the start of a substep) carried over the iterations;
+/// `factor` is -omega / BendDenominator. The same arithmetic as BendResidual on each axis.
+template <int kPoints>
+inline void ProjectBendStencil(Packed* p, const int* v, const float* w, float alpha_tilde,
+                               float factor, float rest, Packed& lambda) {
+  constexpr float kCentre = -(kPoints - 1);
+  Packed c = kCentre * p[v[0]];
+  for (int k = 1; k < kPoints; ++k) c += p[v[k]];
+  if constexpr (kPoints == 5) {
+    if (rest != 0.0f) {
+      const Packed a = p[v[2]] - p[v[1]], b = p[v[4]] - p[v[3]];
+      Packed n = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0],
+                  0.0f};
+      const float len2 = Norm2(n);
+      if (len2 >= 1e-20f) c -= rest * (n * (1.0f / std::sqrt(len2)));
+    }
   }
+  const Packed step = factor * (c + alpha_tilde * lambda);
+  lambda += step;
+  p[v[0]] += (kCentre * w[v[0]]) * step;
+  for (int k = 1; k < kPoints; ++k) p[v[k]] += w[v[k]] * step;
 }
 
 /// Plastic flow of an interior stencil's rest value `rest` (of n . L): when the elastic part

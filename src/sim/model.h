@@ -71,10 +71,10 @@ struct SimOptions {
   /// each adds ~15 % to a frame.
   int bend_iterations = 4;
   /// Over-relaxation of the isometric bending sweeps, in [1, 2): at 10 substeps and 4 sweeps
-  /// 1 / 1.3 / 1.5 / 1.6 carry 0.74-0.82 / 0.82-0.86 / 0.87-0.89 / 0.89-0.90 of the presets'
+  /// 1 / 1.4 / 1.5 / 1.6 carry 0.74-0.82 / 0.86-0.89 / 0.89-0.91 / 0.92-0.93 of the presets'
   /// bending lengths into the cantilever test (docs/materials.md); a plate 300 times stiffer
-  /// than the towel still sways at 4 mm/s after 8 s at 1.5, at 5 cm/s at 1.6.
-  double bend_over_relaxation = 1.5;
+  /// than the towel settles to 0.3 mm/s in 8 s at 1.6.
+  double bend_over_relaxation = 1.6;
   double frame_time = kFrameTime; ///< seconds per frame
   double gravity = 9.81;          ///< m/s^2, along -z
   double cloth_side = kClothSide; ///< side of the square cloth at rest, m
@@ -104,10 +104,14 @@ struct SimOptions {
   void Validate() const;
 };
 
-/// Constraint list of one kind of spring, in projection order.
+/// Constraint list of one kind of spring, in projection order: colour batches, in each of
+/// which no two constraints share a vertex.
 struct ConstraintSet {
   std::vector<int> a, b;          ///< vertex indices
   std::vector<float> rest;        ///< rest lengths, m
+  /// Where each batch starts, and the size() at the end (batch k is [batch_start[k],
+  /// batch_start[k + 1])).
+  std::vector<int> batch_start;
   float compliance = 0;           ///< m/N
   int size() const { return static_cast<int>(a.size()); }
 };

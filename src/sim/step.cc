@@ -21,7 +21,9 @@ struct Workspace {
   std::vector<float> px, py, pz;   // positions at the start of the substep
   std::vector<float> bx, by, bz;   // positions when the collision list was built
   std::vector<float> w;            // inverse masses, zero for held vertices
-  std::vector<float> bend_lambda;  // isometric bending multipliers, 3 per stencil
+  std::vector<sim::Packed> packed;  // positions during the constraint sweeps
+  std::vector<sim::Packed> bend_lambda;  // isometric bending multipliers, one per stencil
+  std::vector<float> bend_factor;  // per stencil, -omega / sim::BendDenominator, for this frame
   std::array<std::vector<float>, 2> tether;  // max distance of each vertex from held vertex h
   CollisionPairs pairs;
   std::vector<int> touching;       // pairs in contact in this substep
@@ -54,18 +56,36 @@ float MaxMoved2(const State& s, const Workspace& ws) {
   return m;
 }
 
-void ProjectConstraints(const Model& model, State* s, const std::vector<float>& w, float dt2) {
-  float* x = s->x.data();
-  float* y = s->y.data();
-  float* z = s->z.data();
-  for (const auto& set : model.constraints) {
+// The positions packed for the constraint sweeps (sim::Packed) and back.
+void Pack(const State& s, Workspace* ws) {
+  ws->packed.resize(s.x.size());
+  for (size_t i = 0; i < s.x.size(); ++i) ws->packed[i] = sim::Packed{s.x[i], s.y[i], s.z[i], 0.0f};
+}
+
+void Unpack(const Workspace& ws, State* s) {
+  for (size_t i = 0; i < s->x.size(); ++i) {
+    s->x[i] = ws.packed[i][0];
+    s->y[i] = ws.packed[i][1];
+    s->z[i] = ws.packed[i][2];
+  }
+}
+
+// One sweep over the first `sets` constraint sets (model.constraints order).
+void ProjectDistances(const Model& model, int sets, sim::Packed* p, const float* w, float dt2) {
+  for (int k = 0; k < sets; ++k) {
+    const ConstraintSet& set = model.constraints[k];
     const float alpha_tilde = set.compliance / dt2;
-    const int* a = set.a.data();
-    const int* b = set.b.data();
-    const float* rest = set.rest.data();
-    for (int c = 0, m = set.size(); c < m; ++c) {
-      int i = a[c], j = b[c];
-      sim::ProjectDistance(x[i], y[i], z[i], x[j], y[j], z[j], w[i], w[j], rest[c], alpha_tilde);
+    for (size_t k = 0; k + 1 < set.batch_start.size(); ++k) {
+      const int begin = set.batch_start[k], end = set.batch_start[k + 1];
+      int c = begin;
+      for (; c + sim::kDistanceLanes <= end; c += sim::kDistanceLanes) {
+        sim::ProjectDistances(p, set.a.data() + c, set.b.data() + c, w, set.rest.data() + c,
+                              alpha_tilde);
+      }
+      for (; c < end; ++c) {
+        const int i = set.a[c], j = set.b[c];
+        sim::ProjectDistance(p[i], p[j], w[i], w[j], set.rest[c], alpha_tilde);
+      }
     }
   }
 }
@@ -76,47 +96,46 @@ void ProjectConstraints(const Model& model, State* s, const std::vector<float>& 
 // options.bend_over_relaxation; the interior stencils bend towards their plastic rest values
 // (State::bend_rest, empty: flat).
 template <int kPoints>
-void ProjectStencils(const BendStencilSet& set, float* x, float* y, float* z, const float* w,
-                     float alpha_tilde, const float* rest, float omega, float* lambda) {
+void ProjectStencils(const BendStencilSet& set, sim::Packed* p, const float* w, float alpha_tilde,
+                     const float* factor, const float* rest, sim::Packed* lambda) {
   const int* v = set.v.data();
   for (int c = 0, m = set.size(); c < m; ++c) {
-    sim::ProjectBendStencil<kPoints>(x, y, z, v + kPoints * c, w, alpha_tilde,
-                                     rest ? rest[c] : 0.0f, omega, lambda + 3 * c);
+    sim::ProjectBendStencil<kPoints>(p, v + kPoints * c, w, alpha_tilde, factor[c],
+                                     rest ? rest[c] : 0.0f, lambda[c]);
   }
 }
 
-void ProjectBending(const Model& model, State* s, Workspace* ws, float dt2) {
-  std::fill(ws->bend_lambda.begin(), ws->bend_lambda.end(), 0.0f);
-  const float* w = ws->w.data();
+// The stencils' step factors for this frame's inverse masses (held vertices have none).
+void BendFactors(const Model& model, Workspace* ws, float dt2) {
+  ws->bend_factor.resize(model.BendStencilCount());
   const float omega = static_cast<float>(model.options.bend_over_relaxation);
-  for (int it = 0; it < model.options.bend_iterations; ++it) {
-    float* lambda = ws->bend_lambda.data();
-    for (const BendStencilSet& set : model.bend_stencils) {
-      const float alpha_tilde = set.compliance / dt2;
-      if (set.points == 5) {
-        const float* rest = s->bend_rest.empty() ? nullptr : s->bend_rest.data();
-        ProjectStencils<5>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, rest, omega,
-                           lambda);
-      } else {
-        ProjectStencils<3>(set, s->x.data(), s->y.data(), s->z.data(), w, alpha_tilde, nullptr,
-                           omega, lambda);
-      }
-      lambda += 3 * set.size();
+  float* f = ws->bend_factor.data();
+  for (const BendStencilSet& set : model.bend_stencils) {
+    const float alpha_tilde = set.compliance / dt2;
+    for (int c = 0, m = set.size(); c < m; ++c, ++f) {
+      const int* v = set.v.data() + set.points * c;
+      *f = -omega / (set.points == 5 ? sim::BendDenominator<5>(v, ws->w.data(), alpha_tilde)
+                                     : sim::BendDenominator<3>(v, ws->w.data(), alpha_tilde));
     }
   }
 }
 
-// Extra sweep over the stretch and shear constraints only.
-void ProjectStretch(const Model& model, State* s, const std::vector<float>& w, float dt2) {
-  float* x = s->x.data();
-  float* y = s->y.data();
-  float* z = s->z.data();
-  for (int k = 0; k < 2; ++k) {
-    const ConstraintSet& set = model.constraints[k];
-    const float alpha_tilde = set.compliance / dt2;
-    for (int c = 0, m = set.size(); c < m; ++c) {
-      int i = set.a[c], j = set.b[c];
-      sim::ProjectDistance(x[i], y[i], z[i], x[j], y[j], z[j], w[i], w[j], set.rest[c], alpha_tilde);
+void ProjectBending(const Model& model, const State& s, Workspace* ws, float dt2) {
+  std::fill(ws->bend_lambda.begin(), ws->bend_lambda.end(), sim::Packed{});
+  const float* w = ws->w.data();
+  const float* rest = s.bend_rest.empty() ? nullptr : s.bend_rest.data();
+  for (int it = 0; it < model.options.bend_iterations; ++it) {
+    sim::Packed* lambda = ws->bend_lambda.data();
+    const float* factor = ws->bend_factor.data();
+    for (const BendStencilSet& set : model.bend_stencils) {
+      const float alpha_tilde = set.compliance / dt2;
+      if (set.points == 5) {
+        ProjectStencils<5>(set, ws->packed.data(), w, alpha_tilde, factor, rest, lambda);
+      } else {
+        ProjectStencils<3>(set, ws->packed.data(), w, alpha_tilde, factor, nullptr, lambda);
+      }
+      lambda += set.size();
+      factor += set.size();
     }
   }
 }
@@ -204,7 +223,8 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     hand_step[h] = hand_motion[h] / substeps;
     if (s.holding(h)) ws.w[s.grasped[h]] = 0.0f;
   }
-  ws.bend_lambda.resize(3 * model.BendStencilCount());
+  ws.bend_lambda.resize(model.BendStencilCount());
+  BendFactors(model, &ws, dt2);
   if (collide) BuildPairs(model, s, radius, &ws);
   if (model.options.tether_slack >= 0) TetherLengths(model, s, &ws);
 
@@ -236,9 +256,15 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     s.table.x() += table_motion.x() / substeps;
     s.table.y() += table_motion.y() / substeps;
 
-    ProjectConstraints(model, &s, ws.w, dt2);
-    if (!model.bend_stencils.empty()) ProjectBending(model, &s, &ws, dt2);
-    for (int it = 1; it < model.options.stretch_iterations; ++it) ProjectStretch(model, &s, ws.w, dt2);
+    // every constraint set, the bending, then extra sweeps over stretch and shear (sets 0, 1)
+    Pack(s, &ws);
+    ProjectDistances(model, static_cast<int>(model.constraints.size()), ws.packed.data(),
+                     ws.w.data(), dt2);
+    if (!model.bend_stencils.empty()) ProjectBending(model, s, &ws, dt2);
+    for (int it = 1; it < model.options.stretch_iterations; ++it) {
+      ProjectDistances(model, 2, ws.packed.data(), ws.w.data(), dt2);
+    }
+    Unpack(ws, &s);
     ProjectTethers(model, &s, ws);
     if (collide) {
       if (MaxMoved2(s, ws) > rebuild2) BuildPairs(model, s, radius, &ws);

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "core/error.h"
 #include "core/test/expect_throws_message.h"
@@ -90,6 +92,55 @@ TEST(Model, IsometricBendingReplacesTheBendSprings) {
   EXPECT_EQ(BendingModelName(ParseBendingModel("isometric")), "isometric");
   EXPECT_THROWS_MESSAGE(ParseBendingModel("plate"), InputError,
                         "unknown bending model 'plate' (known: isometric, springs)");
+}
+
+// Splits a list of constraints (`points` vertices each) into the fewest runs in which no two
+// share a vertex, walking it in order: the batches a sweep can take without waiting on writes.
+int ConflictFreeRuns(const std::vector<int>& v, int points) {
+  int runs = v.empty() ? 0 : 1;
+  std::vector<char> used(kVertices, 0);
+  for (size_t c = 0; c < v.size(); c += points) {
+    bool clash = false;
+    for (int k = 0; k < points; ++k) clash |= used[v[c + k]] != 0;
+    if (clash) {
+      ++runs;
+      std::fill(used.begin(), used.end(), 0);
+    }
+    for (int k = 0; k < points; ++k) used[v[c + k]] = 1;
+  }
+  return runs;
+}
+
+TEST(Model, BendStencilsComeInBatchesThatShareNoVertex) {
+  SimOptions o;
+  o.bending = BendingModel::kIsometric;
+  Model m = BuildModel(Material{}, o);
+  // every interior vertex centres one 5-point stencil, every edge vertex but the corners one
+  // 3-point stencil
+  std::vector<int> centred(kVertices, 0);
+  for (const BendStencilSet& set : m.bend_stencils) {
+    for (int c = 0; c < set.size(); ++c) ++centred[set.v[set.points * c]];
+  }
+  for (int i = 0; i < kGrid; ++i) {
+    for (int j = 0; j < kGrid; ++j) {
+      const bool corner = (i == 0 || i == kGrid - 1) && (j == 0 || j == kGrid - 1);
+      EXPECT_EQ(centred[VertexIndex(i, j)], corner ? 0 : 1) << i << " " << j;
+    }
+  }
+  EXPECT_EQ(ConflictFreeRuns(m.bend_stencils[0].v, 5), 5);   // five colours
+  EXPECT_LE(ConflictFreeRuns(m.bend_stencils[1].v, 3), 12);  // three per edge at most
+  // the spring batches the model records are conflict-free too
+  for (const ConstraintSet& set : m.constraints) {
+    ASSERT_EQ(set.batch_start.front(), 0);
+    ASSERT_EQ(set.batch_start.back(), set.size());
+    for (size_t k = 0; k + 1 < set.batch_start.size(); ++k) {
+      std::vector<int> pairs;
+      for (int c = set.batch_start[k]; c < set.batch_start[k + 1]; ++c) {
+        pairs.insert(pairs.end(), {set.a[c], set.b[c]});
+      }
+      EXPECT_EQ(ConflictFreeRuns(pairs, 2), 1) << "batch " << k;
+    }
+  }
 }
 
 TEST(Model, FrictionOverridesTheMaterial) {

@@ -178,7 +178,7 @@ TEST_P(Physics, EnergyNeverGrowsDuringAFreeSettle) {
     StepFrame(m, &s, kStill);
     double e = Energy(m, s);
     // once landed, a standing wrinkle (kinetic energy ~1e-7 J) jitters as contacts and bending
-    // settle it: up to 0.23 % (springs) and 0.25 % (isometric) of the start in some frames.
+    // settle it: up to 0.23 % (springs) and 0.18 % (isometric) of the start in some frames.
     // Allow 0.3 % of the start energy per frame (docs/simulator.md, weak points)
     EXPECT_LE(e, previous + 3e-3 * first) << "frame " << f;
     previous = e;
