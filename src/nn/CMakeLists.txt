@@ -19,9 +19,16 @@ target_link_libraries(refold_nn PUBLIC refold_core torch nlohmann_json::nlohmann
 # reuse it (same flags), so a file including torch costs seconds instead of ~20 s.
 target_precompile_headers(refold_nn PRIVATE <torch/torch.h>)
 
-# refold_use_torch_pch(TARGET): reuse refold_nn's precompiled torch header in TARGET.
+# refold_use_torch_pch(TARGET): reuse refold_nn's precompiled torch header in TARGET. The header
+# was compiled as position-independent library code (-fPIC); an executable's objects must be
+# compiled the same way to use it (they link into a PIE executable as they are).
 function(refold_use_torch_pch target)
   target_precompile_headers(${target} REUSE_FROM refold_nn)
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "EXECUTABLE")
+    set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+    target_compile_options(${target} PRIVATE -fPIC)
+  endif()
 endfunction()
 
 refold_add_test(nn_test SOURCES test/nn_test.cc LIBS refold_nn)

@@ -1,0 +1,96 @@
+#include "convert.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace refold::python {
+namespace {
+
+std::string ShapeText(const py::array& a) {
+  std::ostringstream s;
+  s << "(";
+  for (py::ssize_t k = 0; k < a.ndim(); ++k) s << (k ? ", " : "") << a.shape(k);
+  s << (a.ndim() == 1 ? ",)" : ")");
+  return s.str();
+}
+
+template <typename T>
+void RequireFinite(const T* v, py::ssize_t n, const std::string& what) {
+  for (py::ssize_t i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) throw py::value_error(what + " has a non-finite value");
+  }
+}
+
+}  // namespace
+
+py::array CheckedArray(const py::handle& a, const std::string& what) {
+  py::array any = py::array::ensure(a);
+  if (!any) throw py::value_error(what + " must be a NumPy array (or a nested list of numbers)");
+  const char kind = any.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u') {
+    throw py::value_error(what + " must hold real numbers, not dtype " +
+                          py::str(any.dtype()).cast<std::string>());
+  }
+  return any;
+}
+
+py::array_t<float, py::array::c_style> FloatArray(const py::handle& a, const std::string& what) {
+  return py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(CheckedArray(a, what));
+}
+
+py::array_t<double, py::array::c_style> DoubleArray(const py::handle& a, const std::string& what) {
+  return py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(CheckedArray(a, what));
+}
+
+Points ToPoints(const py::handle& a, const std::string& what, bool mesh) {
+  auto f = FloatArray(a, what);
+  const bool grid = f.ndim() == 3 && f.shape(0) == kGrid && f.shape(1) == kGrid && f.shape(2) == 3;
+  const bool rows = f.ndim() == 2 && f.shape(1) == 3 && (!mesh || f.shape(0) == kVertices);
+  if (!grid && !rows) {
+    throw py::value_error(what + " must have shape " +
+                          (mesh ? std::string("(1024, 3) or (32, 32, 3)") : std::string("(N, 3)")) +
+                          ", not " + ShapeText(f));
+  }
+  const py::ssize_t n = grid ? kVertices : f.shape(0);
+  RequireFinite(f.data(), 3 * n, what);
+  Points p(n, 3);
+  std::copy(f.data(), f.data() + 3 * n, p.data());
+  return p;
+}
+
+std::vector<std::array<Eigen::Vector3d, 2>> ToHandMotions(const py::handle& a,
+                                                          const std::string& what) {
+  auto f = DoubleArray(a, what);
+  const bool two = f.ndim() == 3 && f.shape(1) == 2 && f.shape(2) == 3;
+  const bool one = f.ndim() == 2 && f.shape(1) == 3;
+  if (!two && !one) {
+    throw py::value_error(what + " must have shape (F, 2, 3) or (F, 3), not " + ShapeText(f));
+  }
+  RequireFinite(f.data(), f.size(), what);
+  std::vector<std::array<Eigen::Vector3d, 2>> rows(f.shape(0));
+  const double* v = f.data();
+  for (auto& r : rows) {
+    for (int h = 0; h < (two ? 2 : 1); ++h, v += 3) r[h] = Eigen::Vector3d(v[0], v[1], v[2]);
+    if (one) r[1].setZero();
+  }
+  return rows;
+}
+
+py::array_t<float> FromPoints(const Points& p) {
+  py::array_t<float> out({static_cast<py::ssize_t>(p.rows()), py::ssize_t{3}});
+  std::copy(p.data(), p.data() + p.size(), out.mutable_data());
+  return out;
+}
+
+py::array_t<double> FromHandRows(const std::vector<std::array<Eigen::Vector3d, 2>>& rows) {
+  py::array_t<double> out({static_cast<py::ssize_t>(rows.size()), py::ssize_t{2}, py::ssize_t{3}});
+  double* v = out.mutable_data();
+  for (const auto& r : rows) {
+    for (int h = 0; h < 2; ++h) {
+      for (int k = 0; k < 3; ++k) *v++ = r[h][k];
+    }
+  }
+  return out;
+}
+
+}  // namespace refold::python

@@ -1,0 +1,41 @@
+#pragma once
+// NumPy <-> refold conversions shared by the binding files: every array a user passes is
+// checked here, and a wrong shape, dtype or a non-finite value is a ValueError naming the
+// argument (the CLI's one-line message style).
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <Eigen/Dense>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/grid.h"
+
+namespace refold::python {
+
+namespace py = pybind11;
+
+/// A float32 C-contiguous copy of `a` (any real dtype), or ValueError naming `what`.
+py::array_t<float, py::array::c_style> FloatArray(const py::handle& a, const std::string& what);
+
+/// An (N, 3) cloud or a (1024, 3) / (32, 32, 3) mesh. `mesh`: exactly the grid's vertices.
+/// ValueError for another shape or a non-finite value.
+Points ToPoints(const py::handle& a, const std::string& what, bool mesh);
+
+/// A float64 C-contiguous copy of `a` (any real dtype), or ValueError naming `what`.
+py::array_t<double, py::array::c_style> DoubleArray(const py::handle& a, const std::string& what);
+
+/// Per-frame hand motions, (F, 2, 3) (or (F, 3) for one hand), meters, read in double
+/// precision as the simulator plans and steps them.
+std::vector<std::array<Eigen::Vector3d, 2>> ToHandMotions(const py::handle& a,
+                                                          const std::string& what);
+
+/// (N, 3) float32 array owning a copy of `p`.
+py::array_t<float> FromPoints(const Points& p);
+
+/// (F, 2, 3) float64 array of per-frame hand motions or positions.
+py::array_t<double> FromHandRows(const std::vector<std::array<Eigen::Vector3d, 2>>& rows);
+
+}  // namespace refold::python

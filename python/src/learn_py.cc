@@ -1,0 +1,236 @@
+// refold's simulated camera, shape estimator (VtM) and shape predictor in Python.
+
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include <filesystem>
+
+#include <opencv2/imgproc.hpp>
+
+#include "convert.h"
+#include "estimate/camera_frame.h"
+#include "estimate/estimator.h"
+#include "estimate/rgbd_pipeline.h"
+#include "predict/predictor.h"
+
+namespace refold::python {
+namespace {
+
+void RequireFolder(const std::string& dir) {
+  if (!std::filesystem::exists(dir)) {
+    PyErr_SetString(PyExc_FileNotFoundError, (dir + ": no such model folder").c_str());
+    throw py::error_already_set();
+  }
+}
+
+std::vector<estimate::GripperHint> Hints(const py::object& held) {
+  std::vector<estimate::GripperHint> hints;
+  if (held.is_none()) return hints;
+  for (const py::handle& item : held) {
+    auto pair = item.cast<py::tuple>();
+    if (pair.size() != 2) throw py::value_error("held must be a list of (vertex, (x, y, z))");
+    estimate::GripperHint h;
+    h.vertex = pair[0].cast<int>();
+    if (h.vertex < 0 || h.vertex >= kVertices) throw py::value_error("held vertex must be in [0, 1023]");
+    auto p = FloatArray(pair[1], "held position");
+    if (p.size() != 3) throw py::value_error("held position must have 3 values, meters");
+    h.position = Eigen::Vector3d(p.data()[0], p.data()[1], p.data()[2]);
+    if (!h.position.allFinite()) throw py::value_error("held position has a non-finite value");
+    hints.push_back(h);
+  }
+  return hints;
+}
+
+py::dict EstimateDict(const estimate::Estimate& e) {
+  py::dict d;
+  d["mesh"] = FromPoints(e.mesh);
+  d["mu"] = FromPoints(e.MuWorld());
+  d["sigma"] = FromPoints(e.SigmaWorld());
+  d["input_points"] = e.input_points;
+  d["estimation_ms"] = e.estimation_ms;
+  d["refinement_ms"] = e.refinement_ms;
+  return d;
+}
+
+py::array ColorToNumpy(const cv::Mat& bgr) {
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  py::array_t<uint8_t> out({rgb.rows, rgb.cols, 3});
+  for (int r = 0; r < rgb.rows; ++r) {
+    std::copy(rgb.ptr<uint8_t>(r), rgb.ptr<uint8_t>(r) + 3 * rgb.cols, out.mutable_data(r, 0, 0));
+  }
+  return out;
+}
+
+py::array DepthToNumpy(const cv::Mat& depth) {
+  py::array_t<uint16_t> out({depth.rows, depth.cols});
+  for (int r = 0; r < depth.rows; ++r) {
+    std::copy(depth.ptr<uint16_t>(r), depth.ptr<uint16_t>(r) + depth.cols, out.mutable_data(r, 0));
+  }
+  return out;
+}
+
+cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera) {
+  auto c = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!c || c.ndim() != 3 || c.shape(2) != 3 || c.shape(0) != camera.height ||
+      c.shape(1) != camera.width) {
+    throw py::value_error("color must be a uint8 RGB image of shape (" + std::to_string(camera.height) +
+                          ", " + std::to_string(camera.width) + ", 3), the camera's size");
+  }
+  cv::Mat rgb(camera.height, camera.width, CV_8UC3, const_cast<uint8_t*>(c.data())), bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+cv::Mat DepthFromNumpy(const py::array& a, const Camera& camera) {
+  if (a.dtype().kind() != 'u' || a.itemsize() != 2) {
+    throw py::value_error("depth must be a uint16 image in the camera's depth units");
+  }
+  auto d = py::array_t<uint16_t, py::array::c_style>::ensure(a);
+  if (d.ndim() != 2 || d.shape(0) != camera.height || d.shape(1) != camera.width) {
+    throw py::value_error("depth must have shape (" + std::to_string(camera.height) + ", " +
+                          std::to_string(camera.width) + "), the camera's size");
+  }
+  return cv::Mat(camera.height, camera.width, CV_16UC1, const_cast<uint16_t*>(d.data())).clone();
+}
+
+std::vector<Eigen::Vector3d> Grippers(const py::object& grippers) {
+  std::vector<Eigen::Vector3d> out;
+  if (grippers.is_none()) return out;
+  for (const py::handle& g : grippers) {
+    auto p = FloatArray(g, "gripper");
+    if (p.size() != 3) throw py::value_error("a gripper position has 3 values, meters");
+    out.emplace_back(p.data()[0], p.data()[1], p.data()[2]);
+  }
+  return out;
+}
+
+}  // namespace
+
+void AddLearned(py::module_& m) {
+  py::class_<Camera>(m, "Camera",
+                     "Pinhole RGBD camera: intrinsics (pixels), depth unit (m) and the "
+                     "camera-to-world pose (4 x 4). Defaults: the simulated Azure Kinect.")
+      .def(py::init<>())
+      .def_readwrite("width", &Camera::width)
+      .def_readwrite("height", &Camera::height)
+      .def_readwrite("fx", &Camera::fx)
+      .def_readwrite("fy", &Camera::fy)
+      .def_readwrite("cx", &Camera::cx)
+      .def_readwrite("cy", &Camera::cy)
+      .def_readwrite("depth_unit", &Camera::depth_unit)
+      .def_property(
+          "camera_to_world", [](const Camera& c) { return Eigen::Matrix4d(c.camera_to_world.matrix()); },
+          [](Camera& c, const Eigen::Matrix4d& t) { c.camera_to_world.matrix() = t; })
+      .def("validate", &Camera::Validate, "ValueError naming a field out of range");
+
+  py::class_<estimate::SimulatedCamera>(
+      m, "SimulatedCamera",
+      "The simulated RGBD sensor of refold's experiments (render-rgbd's scene and noise).")
+      .def(py::init<uint64_t>(), py::arg("seed") = 1)
+      .def("reset", &estimate::SimulatedCamera::Reset, "A new manipulation: the noise seeds start again.")
+      .def(
+          "capture",
+          [](estimate::SimulatedCamera& cam, const py::handle& mesh, const py::object& grippers) {
+            const Points cloth = ToPoints(mesh, "mesh", true);
+            const auto g = Grippers(grippers);
+            std::shared_ptr<const estimate::CameraFrame> f;
+            {
+              py::gil_scoped_release release;
+              f = cam.Capture(cloth, g);
+            }
+            return py::make_tuple(ColorToNumpy(f->rgbd.color), DepthToNumpy(f->rgbd.depth), f->camera);
+          },
+          py::arg("mesh"), py::arg("grippers") = py::none(),
+          "(color (H, W, 3) uint8 RGB, depth (H, W) uint16 in camera.depth_unit, camera) of the "
+          "cloth `mesh` held at `grippers` (list of (x, y, z)).");
+
+  py::class_<estimate::Estimator>(
+      m, "Estimator",
+      "Shape estimation (paper §IV): points or an RGBD frame -> VtM net -> tracker and "
+      "refinement -> the 32x32 mesh, world frame.")
+      .def_static(
+          "load",
+          [](const std::string& dir) {
+            RequireFolder(dir);
+            return estimate::Estimator::Load(dir);
+          },
+          py::arg("model_dir"), "Loads a VtM model folder (e.g. models/vtm).")
+      .def(
+          "reset",
+          [](estimate::Estimator& e, const py::object& reference) {
+            if (reference.is_none()) {
+              e.Reset();
+            } else {
+              e.Reset(ToPoints(reference, "reference", true));
+            }
+          },
+          py::arg("reference") = py::none(),
+          "A new sequence; `reference` (1024, 3), e.g. the flat cloth, fixes the labeling.")
+      .def(
+          "from_points",
+          [](estimate::Estimator& e, const py::handle& points, const py::object& held) {
+            const Points p = ToPoints(points, "points", false);
+            const auto hints = Hints(held);
+            py::gil_scoped_release release;
+            estimate::Estimate r = e.FromPoints(p, hints);
+            py::gil_scoped_acquire acquire;
+            return EstimateDict(r);
+          },
+          py::arg("points"), py::arg("held") = py::none(),
+          "One frame from a world point cloud (N, 3), meters; `held`: [(vertex, (x, y, z))] "
+          "grasped vertices. Returns mesh, mu (1024, 3), sigma (variances, m^2), timings.")
+      .def(
+          "from_rgbd",
+          [](estimate::Estimator& e, const py::array& color, const py::array& depth,
+             const Camera& camera, const py::object& held, const py::object& grippers) {
+            camera.Validate();
+            const cv::Mat bgr = ColorFromNumpy(color, camera), d = DepthFromNumpy(depth, camera);
+            const auto hints = Hints(held);
+            const auto g = Grippers(grippers);
+            py::gil_scoped_release release;
+            estimate::Estimate r = e.FromRgbd(bgr, d, camera, hints, g);
+            py::gil_scoped_acquire acquire;
+            return EstimateDict(r);
+          },
+          py::arg("color"), py::arg("depth"), py::arg("camera"), py::arg("held") = py::none(),
+          py::arg("grippers") = py::none(),
+          "One frame from an RGB image (H, W, 3) uint8 and a depth image (H, W) uint16 "
+          "(GrabCut segmentation, back-projection, then as from_points).");
+
+  py::class_<predict::Predictor>(
+      m, "Predictor",
+      "Shape prediction (paper §V): the encoder-LSTM-decoder from a start mesh and the "
+      "remaining hand motions to the shapes they lead to.")
+      .def_static(
+          "load",
+          [](const std::string& dir) {
+            RequireFolder(dir);
+            return predict::Predictor::Load(dir);
+          },
+          py::arg("model_dir"), "Loads a predictor model folder (e.g. models/predictor).")
+      .def(
+          "predict",
+          [](const predict::Predictor& p, const py::handle& mesh, std::array<int, 2> grasped,
+             const py::handle& motions, int settle_frames, bool all_frames) {
+            const Points start = ToPoints(mesh, "mesh", true);
+            const auto rows = ToHandMotions(motions, "motions");
+            std::vector<Points> out;
+            {
+              py::gil_scoped_release release;
+              out = p.PredictWorld(start, grasped, rows, settle_frames, all_frames);
+            }
+            py::array_t<float> a({static_cast<py::ssize_t>(out.size()), py::ssize_t{kVertices}, py::ssize_t{3}});
+            for (size_t f = 0; f < out.size(); ++f) {
+              std::copy(out[f].data(), out[f].data() + 3 * kVertices, a.mutable_data(f, 0, 0));
+            }
+            return a;
+          },
+          py::arg("mesh"), py::arg("grasped"), py::arg("motions"), py::arg("settle_frames") = 40,
+          py::arg("all_frames") = false,
+          "The world meshes after `motions` (F, 2, 3), meters, from `mesh` with hands holding "
+          "`grasped` (vertex or -1 each), then `settle_frames` still frames: (1, 1024, 3), or "
+          "every frame with all_frames (`refold predict`).");
+}
+
+}  // namespace refold::python

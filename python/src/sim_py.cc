@@ -1,0 +1,242 @@
+// refold's manipulations, simulator and metrics in Python.
+
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <limits>
+
+#include "convert.h"
+#include "core/metrics.h"
+#include "core/sequence.h"
+#include "manip/manipulation.h"
+#include "sim/run.h"
+#include "sim/step.h"
+
+namespace refold::python {
+namespace {
+
+py::dict TrajectoryDict(const Trajectory& t) {
+  py::dict d;
+  d["hands"] = t.hands;
+  d["grasp_vertex"] = py::make_tuple(t.grasp_vertex[0], t.grasp_vertex[1]);
+  d["motion_frames"] = t.motion_frames;
+  d["settle_frames"] = t.settle_frames;
+  d["positions"] = FromHandRows(t.positions);
+  d["motions"] = FromHandRows(t.motions);
+  return d;
+}
+
+template <typename T>
+py::array_t<T> Frames(const std::vector<T>& v, std::vector<py::ssize_t> shape) {
+  py::array_t<T> out(shape);
+  std::copy(v.begin(), v.end(), out.mutable_data());
+  return out;
+}
+
+py::dict SequenceDict(const Sequence& s) {
+  const py::ssize_t f = s.frames();
+  py::dict d;
+  d["positions"] = Frames(s.positions, {f, kVertices, 3});
+  d["grasped"] = Frames(s.grasped, {f, 2});
+  d["hands"] = Frames(s.hands, {f, 2, 3});
+  d["motions"] = Frames(s.motions, {f, 2, 3});
+  d["table"] = Frames(s.table, {f, 2});
+  return d;
+}
+
+// The step-by-step simulator: one Model (material, options) and the State it advances.
+class Simulator {
+ public:
+  Simulator(const std::string& material, const std::string& bending, int substeps,
+            double friction, bool self_collision)
+      : model_(Build(material, bending, substeps, friction, self_collision)),
+        state_(StateFromMesh(model_, FlatCloth())) {}
+
+  void Reset(const py::object& mesh) {
+    state_ = StateFromMesh(model_, mesh.is_none() ? FlatCloth() : ToPoints(mesh, "mesh", true));
+  }
+  void GraspVertex(int hand, int vertex) {
+    CheckHand(hand);
+    if (vertex < 0 || vertex >= kVertices) {
+      throw py::value_error("vertex must be in [0, 1023], not " + std::to_string(vertex));
+    }
+    Grasp(model_, &state_, hand, vertex);
+  }
+  void ReleaseHand(int hand) {
+    CheckHand(hand);
+    Release(&state_, hand);
+  }
+  void Step(const py::object& hand_motion, const py::object& table_motion) {
+    std::array<Eigen::Vector3d, 2> motion = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+    if (!hand_motion.is_none()) {
+      auto a = DoubleArray(hand_motion, "hand_motion");
+      if (a.size() != 3 && a.size() != 6) {
+        throw py::value_error("hand_motion must have 3 values (hand 0) or shape (2, 3), meters");
+      }
+      const double* v = a.data();
+      for (py::ssize_t h = 0; h < a.size() / 3; ++h) motion[h] = Eigen::Vector3d(v[3 * h], v[3 * h + 1], v[3 * h + 2]);
+      if (!motion[0].allFinite() || !motion[1].allFinite()) {
+        throw py::value_error("hand_motion has a non-finite value");
+      }
+    }
+    Eigen::Vector2d table = Eigen::Vector2d::Zero();
+    if (!table_motion.is_none()) {
+      auto t = FloatArray(table_motion, "table_motion");
+      if (t.size() != 2) throw py::value_error("table_motion must have 2 values (dx, dy), meters");
+      table = Eigen::Vector2d(t.data()[0], t.data()[1]);
+      if (!table.allFinite()) throw py::value_error("table_motion has a non-finite value");
+    }
+    py::gil_scoped_release release;
+    StepFrame(model_, &state_, motion, table);
+  }
+  py::dict Run(const std::string& manipulation, const py::object& push, int push_from,
+               int push_to) {
+    const Manipulation m = Manipulation::Parse(manipulation);
+    RunOptions o;
+    if (!push.is_none()) {
+      auto p = FloatArray(push, "push");
+      if (p.size() != 2) throw py::value_error("push must have 2 values (dx, dy), meters");
+      o.push = Eigen::Vector2d(p.data()[0], p.data()[1]);
+      o.push_from = push_from;
+      o.push_to = push_to;
+    }
+    Sequence seq;
+    RunResult r;
+    {
+      py::gil_scoped_release release;
+      r = RunManipulation(model_, m, o, &state_, &seq);
+    }
+    py::dict d = SequenceDict(seq);
+    d["motion_frames"] = r.motion_frames;
+    d["max_strain"] = r.max_strain;
+    d["overstretched"] = r.overstretched;
+    return d;
+  }
+
+  py::array_t<float> Positions() const { return FromPoints(state_.Positions()); }
+  py::array_t<float> Velocities() const {
+    Points v(kVertices, 3);
+    for (int i = 0; i < kVertices; ++i) v.row(i) << state_.vx[i], state_.vy[i], state_.vz[i];
+    return FromPoints(v);
+  }
+  int Frame() const { return state_.frame; }
+  py::tuple Grasped() const { return py::make_tuple(state_.grasped[0], state_.grasped[1]); }
+  py::array_t<double> Hands() const {
+    py::array_t<double> out({2, 3});
+    for (int h = 0; h < 2; ++h) {
+      for (int k = 0; k < 3; ++k) out.mutable_at(h, k) = state_.hands[h][k];
+    }
+    return out;
+  }
+  double Strain() const { return GripperStrain(model_, state_); }
+  const Model& model() const { return model_; }
+
+ private:
+  static Model Build(const std::string& material, const std::string& bending, int substeps,
+                     double friction, bool self_collision) {
+    SimOptions o;
+    o.bending = ParseBendingModel(bending);
+    o.substeps = substeps;
+    o.table_friction = friction;
+    o.self_collision = self_collision;
+    return BuildModel(Material::Named(material), o);
+  }
+  static void CheckHand(int hand) {
+    if (hand != 0 && hand != 1) throw py::value_error("hand must be 0 or 1, not " + std::to_string(hand));
+  }
+  Model model_;
+  State state_;
+};
+
+}  // namespace
+
+void AddSim(py::module_& m) {
+  m.def("flat_cloth", [](double side) { return FromPoints(FlatCloth(side)); },
+        py::arg("side") = kClothSide,
+        "The flat 32x32 cloth at rest on the table, (1024, 3) float32, meters (row-major grid: "
+        "vertex 32 i + j).");
+
+  py::class_<Manipulation>(m, "Manipulation",
+                           "A fold: grasp points (u, v) of one or two hands and the displacement "
+                           "(dx, dy), normalized units (docs/conventions.md).")
+      .def_static("parse", &Manipulation::Parse, py::arg("text"),
+                  "From 'U1 V1 U2 V2 DX DY' (U2 V2 may be 'nan nan'); ValueError naming the problem.")
+      .def_static("from_array",
+                  [](const std::array<double, 6>& v) { return Manipulation::FromArray(v); },
+                  py::arg("values"), "From 6 numbers (a dataset row).")
+      .def("to_array", &Manipulation::ToArray)
+      .def_property_readonly("dual", &Manipulation::dual)
+      .def_property_readonly("hands", &Manipulation::hands)
+      .def("__str__", &Manipulation::ToString)
+      .def("__repr__", [](const Manipulation& x) { return "Manipulation('" + x.ToString() + "')"; });
+
+  m.def(
+      "plan_trajectory",
+      [](const std::string& manipulation, const py::object& mesh, double speed, double arc_height) {
+        ArcOptions o;
+        o.speed = speed;
+        o.height_scale = arc_height;
+        o.Validate();
+        const Points start = mesh.is_none() ? FlatCloth() : ToPoints(mesh, "mesh", true);
+        return TrajectoryDict(PlanTrajectory(Manipulation::Parse(manipulation), start, o));
+      },
+      py::arg("manipulation"), py::arg("mesh") = py::none(), py::arg("speed") = ArcOptions{}.speed,
+      py::arg("arc_height") = ArcOptions{}.height_scale,
+      "The manipulation's arcs on `mesh` (default: the flat cloth) as per-frame hand positions "
+      "(F + 1, 2, 3) and motions (F + settle, 2, 3), meters, and the grasped vertices (`refold "
+      "manip`).");
+
+  py::class_<Simulator>(m, "Simulator",
+                        "The XPBD cloth simulator, one frame (0.04 s) at a time (docs/simulator.md).")
+      .def(py::init<const std::string&, const std::string&, int, double, bool>(),
+           py::arg("material") = "default", py::arg("bending") = BendingModelName(SimOptions{}.bending),
+           py::arg("substeps") = SimOptions{}.substeps,
+           py::arg("friction") = std::numeric_limits<double>::quiet_NaN(),
+           py::arg("self_collision") = true,
+           "material: default, tshirt, sweater, swimsuit; bending: springs or isometric; "
+           "friction: cloth-table coefficient (NaN: the material's). Starts flat.")
+      .def("reset", &Simulator::Reset, py::arg("mesh") = py::none(),
+           "Starts again at rest at `mesh` (1024, 3) (default: flat), nothing held.")
+      .def("grasp", &Simulator::GraspVertex, py::arg("hand"), py::arg("vertex"),
+           "Hand 0 or 1 takes vertex 0..1023 (the gripper goes to where it is).")
+      .def("release", &Simulator::ReleaseHand, py::arg("hand"))
+      .def("step", &Simulator::Step, py::arg("hand_motion") = py::none(),
+           py::arg("table_motion") = py::none(),
+           "One frame: the held vertices move by hand_motion (2, 3) (or (3,) for hand 0), "
+           "meters, the table by table_motion (2,). RuntimeError if the simulation diverges.")
+      .def("run", &Simulator::Run, py::arg("manipulation"), py::arg("push") = py::none(),
+           py::arg("push_from") = 0, py::arg("push_to") = 0,
+           "A whole manipulation from the current state (planned on it, grasp, arcs, release, "
+           "settle), as `refold sim` runs it: a dict of arrays positions (F, 1024, 3), grasped "
+           "(F, 2), hands (F, 2, 3), motions (F, 2, 3), table (F, 2), frame 0 the start; and "
+           "motion_frames, max_strain, overstretched. `push` (dx, dy) moves the table over "
+           "frames [push_from, push_to).")
+      .def_property_readonly("positions", &Simulator::Positions, "(1024, 3) float32, meters (a copy)")
+      .def_property_readonly("velocities", &Simulator::Velocities, "(1024, 3) float32, m/s (a copy)")
+      .def_property_readonly("frame", &Simulator::Frame, "frames stepped since the start")
+      .def_property_readonly("grasped", &Simulator::Grasped, "vertex held by each hand, -1: none")
+      .def_property_readonly("hands", &Simulator::Hands, "(2, 3) gripper positions, NaN: not holding")
+      .def_property_readonly("strain", &Simulator::Strain,
+                             "stretch between the two held vertices against their rest distance");
+
+  m.def(
+      "vertex_error",
+      [](const py::handle& truth, const py::handle& estimate, bool min_over_labelings) {
+        const Points t = ToPoints(truth, "truth", true), e = ToPoints(estimate, "estimate", true);
+        return min_over_labelings ? MinSymmetryVertexError(t, e) : MeanVertexError(t, e);
+      },
+      py::arg("truth"), py::arg("estimate"), py::arg("min_over_labelings") = true,
+      "Mean vertex distance in cloth lengths; by default the minimum over the grid's 8 "
+      "labelings (the paper's Table I metric).");
+  m.def(
+      "iou",
+      [](const py::handle& a, const py::handle& b, double pixel) {
+        IouOptions o;
+        o.pixel = pixel;
+        return XyIou(ToPoints(a, "a", true), ToPoints(b, "b", true), o);
+      },
+      py::arg("a"), py::arg("b"), py::arg("pixel") = IouOptions{}.pixel,
+      "Intersection over union of the two meshes' projections onto the table (fold IoU).");
+}
+
+}  // namespace refold::python

@@ -1,0 +1,128 @@
+"""Behaviour of the refold Python module against the C++ library it wraps (docs/python.md)."""
+
+import os
+import subprocess
+import unittest
+
+import numpy as np
+
+import refold
+
+SOURCE = os.environ.get("REFOLD_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+MODELS = os.path.join(SOURCE, "models")
+CLI = os.environ.get("REFOLD_CLI", "")
+HALF_FOLD = "-1 -1 -1 1 1.4 0"
+
+
+class Simulation(unittest.TestCase):
+    def test_flat_cloth_is_the_grid_on_the_table(self):
+        flat = refold.flat_cloth()
+        self.assertEqual(flat.shape, (1024, 3))
+        self.assertEqual(flat.dtype, np.float32)
+        self.assertTrue(np.all(flat[:, 2] == 0))
+        self.assertAlmostEqual(float(np.linalg.norm(flat[1] - flat[0])), 0.24 / 31, places=6)
+        self.assertAlmostEqual(float(np.linalg.norm(flat[32] - flat[0])), 0.24 / 31, places=6)
+
+    def test_step_by_step_reproduces_a_whole_run_to_the_bit(self):
+        whole = refold.Simulator()
+        run = whole.run(HALF_FOLD)
+        plan = refold.plan_trajectory(HALF_FOLD)
+        sim = refold.Simulator()
+        for hand in range(plan["hands"]):
+            sim.grasp(hand, plan["grasp_vertex"][hand])
+        for f in range(plan["motion_frames"]):
+            sim.step(plan["motions"][f])
+        for hand in range(2):
+            sim.release(hand)
+        for _ in range(plan["settle_frames"]):
+            sim.step()
+        frames = 1 + plan["motion_frames"] + plan["settle_frames"]
+        self.assertEqual(run["positions"].shape, (frames, 1024, 3))
+        self.assertEqual(run["motion_frames"], plan["motion_frames"])
+        self.assertTrue(np.array_equal(sim.positions, run["positions"][-1]))
+        self.assertTrue(np.array_equal(whole.positions, run["positions"][-1]))
+        self.assertEqual(sim.frame, frames - 1)
+        self.assertEqual(sim.grasped, (-1, -1))
+        # the half fold lays the far edge onto the near one
+        self.assertLess(refold.iou(run["positions"][-1], refold.flat_cloth()), 0.6)
+
+    def test_a_held_vertex_follows_the_hand(self):
+        sim = refold.Simulator(material="swimsuit", bending="isometric")
+        sim.grasp(0, 0)
+        start = sim.positions[0].copy()
+        for _ in range(10):
+            sim.step([0.0, 0.0, 0.002])
+        np.testing.assert_allclose(sim.positions[0], start + [0, 0, 0.02], atol=1e-6)
+        np.testing.assert_allclose(sim.hands[0], start + [0, 0, 0.02], atol=1e-6)
+        self.assertTrue(np.isnan(sim.hands[1]).all())
+
+    def test_bad_input_is_a_value_error_naming_it(self):
+        sim = refold.Simulator()
+        with self.assertRaisesRegex(ValueError, r"mesh must have shape \(1024, 3\) or \(32, 32, 3\), not \(5, 3\)"):
+            sim.reset(np.zeros((5, 3)))
+        mesh = refold.flat_cloth()
+        mesh[7, 2] = np.nan
+        with self.assertRaisesRegex(ValueError, "mesh has a non-finite value"):
+            sim.reset(mesh)
+        with self.assertRaisesRegex(ValueError, "hand must be 0 or 1, not 2"):
+            sim.grasp(2, 0)
+        with self.assertRaisesRegex(ValueError, "unknown material 'silk'"):
+            refold.Simulator(material="silk")
+        with self.assertRaisesRegex(ValueError, "must hold real numbers"):
+            sim.step(np.array(["a", "b", "c"]))
+
+    @unittest.skipUnless(CLI, "REFOLD_CLI names the refold binary (set by CTest)")
+    def test_a_bad_manipulation_gets_the_message_the_cli_prints(self):
+        text = "-1 -1 nan nan 9 0"
+        with self.assertRaises(ValueError) as raised:
+            refold.Manipulation.parse(text)
+        cli = subprocess.run([CLI, "sim", "--manipulation", text, "--out", "/nonexistent/x"],
+                             capture_output=True, text=True)
+        self.assertEqual(cli.returncode, 2)
+        self.assertIn(str(raised.exception), cli.stderr)
+
+
+class Learned(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.vtm = refold.Estimator.load(os.path.join(MODELS, "vtm"))
+        cls.predictor = refold.Predictor.load(os.path.join(MODELS, "predictor"))
+
+    def test_the_flat_cloth_seen_by_the_camera_is_estimated_flat(self):
+        flat = refold.flat_cloth()
+        color, depth, camera = refold.SimulatedCamera(seed=3).capture(flat)
+        self.assertEqual(color.shape, (camera.height, camera.width, 3))
+        self.assertEqual(color.dtype, np.uint8)
+        self.assertEqual(depth.dtype, np.uint16)
+        self.vtm.reset(flat)
+        e = self.vtm.from_rgbd(color, depth, camera)
+        self.assertEqual(e["mesh"].shape, (1024, 3))
+        self.assertTrue((e["sigma"] > 0).all())
+        self.assertLess(refold.vertex_error(flat, e["mesh"]), 0.05)
+        # the same cloth as a point cloud (its vertices)
+        self.vtm.reset(flat)
+        self.assertLess(refold.vertex_error(flat, self.vtm.from_points(flat)["mesh"]), 0.05)
+
+    def test_the_predicted_fold_is_nearer_the_simulated_one_than_the_start(self):
+        plan = refold.plan_trajectory(HALF_FOLD)
+        motions = plan["motions"][:plan["motion_frames"]]
+        out = self.predictor.predict(refold.flat_cloth(), plan["grasp_vertex"], motions,
+                                     settle_frames=plan["settle_frames"])
+        self.assertEqual(out.shape, (1, 1024, 3))
+        folded = refold.Simulator().run(HALF_FOLD)["positions"][-1]
+        self.assertLess(refold.vertex_error(folded, out[0]),
+                        0.5 * refold.vertex_error(folded, refold.flat_cloth()))
+        frames = self.predictor.predict(refold.flat_cloth(), plan["grasp_vertex"], motions,
+                                        settle_frames=plan["settle_frames"], all_frames=True)
+        self.assertEqual(frames.shape[1:], (1024, 3))
+        np.testing.assert_allclose(frames[-1], out[0], atol=1e-6)  # decoded by another path
+
+    def test_a_missing_model_folder_is_file_not_found(self):
+        with self.assertRaises(FileNotFoundError):
+            refold.Estimator.load("/nonexistent/vtm")
+        with self.assertRaises(FileNotFoundError):
+            refold.Predictor.load("/nonexistent/predictor")
+
+
+if __name__ == "__main__":
+    unittest.main()
