@@ -10,6 +10,7 @@ namespace refold::python {
 namespace py = pybind11;
 void AddSim(py::module_& m);
 void AddLearned(py::module_& m);
+void AddCorrect(py::module_& m);
 }  // namespace refold::python
 
 PYBIND11_MODULE(_refold, m) {
@@ -24,4 +25,5 @@ PYBIND11_MODULE(_refold, m) {
   });
   refold::python::AddSim(m);
   refold::python::AddLearned(m);
+  refold::python::AddCorrect(m);
 }

@@ -82,6 +82,47 @@ class Simulation(unittest.TestCase):
         self.assertIn(str(raised.exception), cli.stderr)
 
 
+class Correction(unittest.TestCase):
+    def test_a_check_corrects_a_short_fold_towards_the_goal(self):
+        goal = refold.Simulator().run(HALF_FOLD)["positions"][-1]
+        short = "-1 -1 -1 1 1.1 0"  # the same fold, released 0.3 short
+        plan = refold.plan_trajectory(short)
+        motions = plan["motions"][:plan["motion_frames"]]
+        corrector = refold.Corrector(settle_frames=plan["settle_frames"])
+        flat = refold.flat_cloth()
+        corrector.begin(flat, goal)
+        d = corrector.check(flat, plan["grasp_vertex"], None, motions)
+        self.assertTrue(d["triggered"])
+        self.assertTrue(d["corrected"])
+        self.assertEqual(d["motions"].shape, motions.shape)
+        self.assertEqual(d["friction"], 0.3)  # nothing executed yet: the nominal model
+
+        def outcome(rows):
+            sim = refold.Simulator()
+            for hand in range(plan["hands"]):
+                sim.grasp(hand, plan["grasp_vertex"][hand])
+            for row in rows:
+                sim.step(row)
+            sim.release(0)
+            sim.release(1)
+            for _ in range(plan["settle_frames"]):
+                sim.step()
+            return sim.positions
+
+        before = refold.vertex_error(goal, outcome(motions), min_over_labelings=False)
+        after = refold.vertex_error(goal, outcome(d["motions"]), min_over_labelings=False)
+        self.assertLess(after, 0.7 * before)
+
+    def test_a_check_needs_begin_and_motions_for_held_hands_only(self):
+        corrector = refold.Corrector()
+        flat = refold.flat_cloth()
+        with self.assertRaisesRegex(ValueError, "before Corrector.begin"):
+            corrector.check(flat, (0, -1), None, np.zeros((3, 2, 3)))
+        corrector.begin(flat, flat)
+        with self.assertRaisesRegex(ValueError, "moves hand 1, which grasped says holds nothing"):
+            corrector.check(flat, (0, -1), None, np.ones((3, 2, 3)) * 0.001)
+
+
 class Learned(unittest.TestCase):
     @classmethod
     def setUpClass(cls):

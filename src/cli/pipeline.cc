@@ -5,11 +5,16 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "correct/sim_planner.h"
 
 namespace refold::cli {
 
 Pipeline PipelineNamed(const std::string& name) {
-  if (name == "best") return {"rgbd-model", "sim", "adam", true, true, 0.001};
+  if (name == "best") {
+    using correct::BestPipeline;
+    return {"rgbd-model", "sim", "adam", BestPipeline::kIdentifyFriction, BestPipeline::kOneStep,
+            BestPipeline::kThreshold};
+  }
   if (name == "paper") return {"rgbd", "net", "adam", false, false, 0.003};
   throw InputError("--pipeline: expected best or paper, got '" + name + "'");
 }

@@ -40,6 +40,15 @@
 
 namespace refold::correct {
 
+/// refold's best measured pipeline around the simulator planner (`--pipeline best`,
+/// docs/correction.md): the trigger, one Gauss-Newton step per correction, the cloth-table
+/// friction identified online. The CLI's pipelines and the Python `Corrector` read them here.
+struct BestPipeline {
+  static constexpr double kThreshold = 0.001;
+  static constexpr bool kOneStep = true;
+  static constexpr bool kIdentifyFriction = true;
+};
+
 class SimPlanner : public Planner {
  public:
   /// `model`: the robot's simulator. `options`: the shared fields (loss_threshold,
