@@ -3,6 +3,7 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <cstring>
 #include <filesystem>
 
 #include <opencv2/imgproc.hpp>
@@ -11,6 +12,7 @@
 #include "estimate/camera_frame.h"
 #include "estimate/estimator.h"
 #include "estimate/rgbd_pipeline.h"
+#include "core/normalize.h"
 #include "predict/predictor.h"
 
 namespace refold::python {
@@ -230,7 +232,57 @@ void AddLearned(py::module_& m) {
           py::arg("all_frames") = false,
           "The world meshes after `motions` (F, 2, 3), meters, from `mesh` with hands holding "
           "`grasped` (vertex or -1 each), then `settle_frames` still frames: (1, 1024, 3), or "
-          "every frame with all_frames (`refold predict`).");
+          "every frame with all_frames (`refold predict`).")
+      .def(
+          "gradient",
+          [](const predict::Predictor& p, const py::handle& mesh, std::array<int, 2> grasped,
+             const py::handle& motions, const py::handle& goal, int settle_frames) {
+            const Points start = ToPoints(mesh, "mesh", true), target = ToPoints(goal, "goal", true);
+            const auto rows = ToHandMotions(motions, "motions");
+            for (size_t f = 0; f < rows.size(); ++f) {
+              for (int h = 0; h < 2; ++h) {
+                if (grasped[h] < 0 && !rows[f][h].isZero()) {
+                  throw py::value_error("motions: frame " + std::to_string(f) + " moves hand " +
+                                        std::to_string(h) + ", which holds nothing");
+                }
+              }
+            }
+            const NormFrame frame = ManipulationFrame(start);
+            predict::HandMotions normalized(rows.size());
+            for (size_t f = 0; f < rows.size(); ++f) {
+              for (int h = 0; h < 2; ++h) normalized[f][h] = NormFrame::VectorToNormalized(rows[f][h]);
+            }
+            predict::OutcomeGradient g;
+            {
+              py::gil_scoped_release release;
+              const torch::Tensor shape = predict::ShapeInput(frame.ToNormalized(start), grasped, p.dtype());
+              const torch::Tensor m = predict::MotionInput(normalized, settle_frames, p.dtype());
+              Points goal_n = frame.ToNormalized(target);
+              const torch::Tensor goal_t =
+                  torch::from_blob(goal_n.data(), {1, kVertices, 3}, torch::kFloat32).clone().to(p.dtype());
+              g = p.FinalGradient(shape, m, [&](const torch::Tensor& outcome, const torch::Tensor&) {
+                return (outcome - goal_t).pow(2).mean({1, 2});
+              });
+            }
+            // normalized = world * kNormScale, so d loss / d world = d loss / d normalized * scale
+            const torch::Tensor grad = g.grad.select(0, 0).to(torch::kFloat64).contiguous();
+            py::array_t<double> dw({static_cast<py::ssize_t>(rows.size()), py::ssize_t{2}, py::ssize_t{3}});
+            const double* src = grad.data_ptr<double>();
+            for (size_t k = 0; k < rows.size() * 6; ++k) dw.mutable_data()[k] = src[k] * kNormScale;
+            Points outcome(kVertices, 3);
+            const torch::Tensor o = g.outcome.select(0, 0).to(torch::kFloat32).contiguous();
+            std::memcpy(outcome.data(), o.data_ptr<float>(), sizeof(float) * 3 * kVertices);
+            py::dict d;
+            d["loss"] = g.loss.item<double>();
+            d["outcome"] = FromPoints(frame.ToWorld(outcome));
+            d["grad"] = dw;
+            return d;
+          },
+          py::arg("mesh"), py::arg("grasped"), py::arg("motions"), py::arg("goal"),
+          py::arg("settle_frames") = 40,
+          "The corrector's gradient (paper §VI): loss = the mean squared difference of the "
+          "predicted final shape and `goal` in normalized units, its outcome (world) and grad = "
+          "d loss / d motions (F, 2, 3), per meter of each frame's hand motion.");
 }
 
 }  // namespace refold::python

@@ -158,6 +158,27 @@ class Learned(unittest.TestCase):
         self.assertEqual(frames.shape[1:], (1024, 3))
         np.testing.assert_allclose(frames[-1], out[0], atol=1e-6)  # decoded by another path
 
+    def test_the_motion_gradient_matches_finite_differences_of_its_loss(self):
+        plan = refold.plan_trajectory(HALF_FOLD)
+        motions = plan["motions"][:plan["motion_frames"]].copy()
+        goal = refold.Simulator().run("-1 -1 -1 1 1.2 0")["positions"][-1]
+        args = (refold.flat_cloth(), plan["grasp_vertex"])
+        g = self.predictor.gradient(*args, motions, goal)
+        self.assertEqual(g["grad"].shape, motions.shape)
+        self.assertTrue(np.isfinite(g["grad"]).all())
+        self.assertTrue((g["grad"][:, 1] == 0).all() == (plan["hands"] == 1))
+        # the largest component of the gradient, by central differences of the loss
+        f, h, k = np.unravel_index(np.argmax(np.abs(g["grad"])), g["grad"].shape)
+        eps = 2e-4
+        up, down = motions.copy(), motions.copy()
+        up[f, h, k] += eps
+        down[f, h, k] -= eps
+        fd = (self.predictor.gradient(*args, up, goal)["loss"] -
+              self.predictor.gradient(*args, down, goal)["loss"]) / (2 * eps)
+        self.assertAlmostEqual(fd / g["grad"][f, h, k], 1.0, delta=0.1)
+        np.testing.assert_allclose(
+            g["outcome"], self.predictor.predict(*args, motions, settle_frames=40)[0], atol=1e-5)
+
     def test_a_missing_model_folder_is_file_not_found(self):
         with self.assertRaises(FileNotFoundError):
             refold.Estimator.load("/nonexistent/vtm")
