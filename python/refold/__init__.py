@@ -6,8 +6,8 @@ grid; clouds (N, 3); images (H, W, 3) uint8 RGB and (H, W) uint16 depth. Bad inp
 ValueError (a missing model folder FileNotFoundError) with the message the CLI prints.
 """
 
-from ._refold import (Camera, Corrector, Estimator, Manipulation, Predictor, SimulatedCamera, Simulator,
+from ._refold import (Camera, Corrector, Dataset, Estimator, Manipulation, Predictor, SimulatedCamera, Simulator,
                       flat_cloth, iou, plan_trajectory, vertex_error)
 
-__all__ = ["Camera", "Corrector", "Estimator", "Manipulation", "Predictor", "SimulatedCamera", "Simulator",
+__all__ = ["Camera", "Corrector", "Dataset", "Estimator", "Manipulation", "Predictor", "SimulatedCamera", "Simulator",
            "flat_cloth", "iou", "plan_trajectory", "vertex_error"]

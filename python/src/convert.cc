@@ -93,4 +93,26 @@ py::array_t<double> FromHandRows(const std::vector<std::array<Eigen::Vector3d, 2
   return out;
 }
 
+template <typename T>
+py::array_t<T> Frames(const T* v, std::vector<py::ssize_t> shape) {
+  py::array_t<T> out(shape);
+  std::copy(v, v + out.size(), out.mutable_data());
+  return out;
+}
+
+py::dict SequenceDict(const Sequence& s, bool manipulations) {
+  const py::ssize_t f = s.frames(), k = s.manipulation_count();
+  py::dict d;
+  if (!s.positions.empty()) d["positions"] = Frames(s.positions.data(), {f, kVertices, 3});
+  d["grasped"] = Frames(s.grasped.data(), {f, 2});
+  d["hands"] = Frames(s.hands.data(), {f, 2, 3});
+  d["motions"] = Frames(s.motions.data(), {f, 2, 3});
+  d["table"] = Frames(s.table.data(), {f, 2});
+  if (manipulations) {
+    d["manipulations"] = Frames(s.manipulations.empty() ? nullptr : s.manipulations[0].data(), {k, 6});
+    d["spans"] = Frames(s.spans.empty() ? nullptr : s.spans[0].data(), {k, 2});
+  }
+  return d;
+}
+
 }  // namespace refold::python

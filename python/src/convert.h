@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/grid.h"
+#include "core/sequence.h"
 
 namespace refold::python {
 
@@ -37,5 +38,9 @@ py::array_t<float> FromPoints(const Points& p);
 
 /// (F, 2, 3) float64 array of per-frame hand motions or positions.
 py::array_t<double> FromHandRows(const std::vector<std::array<Eigen::Vector3d, 2>>& rows);
+
+/// A sequence's arrays: positions (F, 1024, 3), grasped (F, 2), hands (F, 2, 3), motions
+/// (F, 2, 3), table (F, 2); with `manipulations`, also manipulations (K, 6) and spans (K, 2).
+py::dict SequenceDict(const Sequence& s, bool manipulations);
 
 }  // namespace refold::python

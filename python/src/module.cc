@@ -11,6 +11,7 @@ namespace py = pybind11;
 void AddSim(py::module_& m);
 void AddLearned(py::module_& m);
 void AddCorrect(py::module_& m);
+void AddData(py::module_& m);
 }  // namespace refold::python
 
 PYBIND11_MODULE(_refold, m) {
@@ -26,4 +27,5 @@ PYBIND11_MODULE(_refold, m) {
   refold::python::AddSim(m);
   refold::python::AddLearned(m);
   refold::python::AddCorrect(m);
+  refold::python::AddData(m);
 }

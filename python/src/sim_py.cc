@@ -7,7 +7,6 @@
 
 #include "convert.h"
 #include "core/metrics.h"
-#include "core/sequence.h"
 #include "manip/manipulation.h"
 #include "sim/run.h"
 #include "sim/step.h"
@@ -23,24 +22,6 @@ py::dict TrajectoryDict(const Trajectory& t) {
   d["settle_frames"] = t.settle_frames;
   d["positions"] = FromHandRows(t.positions);
   d["motions"] = FromHandRows(t.motions);
-  return d;
-}
-
-template <typename T>
-py::array_t<T> Frames(const std::vector<T>& v, std::vector<py::ssize_t> shape) {
-  py::array_t<T> out(shape);
-  std::copy(v.begin(), v.end(), out.mutable_data());
-  return out;
-}
-
-py::dict SequenceDict(const Sequence& s) {
-  const py::ssize_t f = s.frames();
-  py::dict d;
-  d["positions"] = Frames(s.positions, {f, kVertices, 3});
-  d["grasped"] = Frames(s.grasped, {f, 2});
-  d["hands"] = Frames(s.hands, {f, 2, 3});
-  d["motions"] = Frames(s.motions, {f, 2, 3});
-  d["table"] = Frames(s.table, {f, 2});
   return d;
 }
 
@@ -106,7 +87,7 @@ class Simulator {
       py::gil_scoped_release release;
       r = RunManipulation(model_, m, o, &state_, &seq);
     }
-    py::dict d = SequenceDict(seq);
+    py::dict d = SequenceDict(seq, false);
     d["motion_frames"] = r.motion_frames;
     d["max_strain"] = r.max_strain;
     d["overstretched"] = r.overstretched;

@@ -2,6 +2,7 @@
 
 import os
 import subprocess
+import tempfile
 import unittest
 
 import numpy as np
@@ -121,6 +122,43 @@ class Correction(unittest.TestCase):
         corrector.begin(flat, flat)
         with self.assertRaisesRegex(ValueError, "moves hand 1, which grasped says holds nothing"):
             corrector.check(flat, (0, -1), None, np.ones((3, 2, 3)) * 0.001)
+
+
+@unittest.skipUnless(CLI, "REFOLD_CLI names the refold binary (set by CTest)")
+class Data(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.dir = os.path.join(cls.tmp.name, "small")
+        subprocess.run([CLI, "generate", "--sequences", "3", "--seed", "5", "--out", cls.dir],
+                       check=True, capture_output=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_a_sequence_is_what_the_simulator_makes_of_its_manipulations(self):
+        data = refold.Dataset(self.dir)
+        self.assertEqual(len(data), 3)
+        self.assertEqual(sorted(data.split("all")), [0, 1, 2])
+        seq = data.sequence(1)
+        frames = seq["positions"].shape[0]
+        self.assertEqual(seq["grasped"].shape, (frames, 2))
+        self.assertEqual(seq["spans"][-1][1], frames - 1)
+        np.testing.assert_array_equal(data.frame(1, frames // 2), seq["positions"][frames // 2])
+        sim = refold.Simulator(material=data.meta["material"],
+                               bending=data.meta["generator"]["sim"]["bending"])
+        for row, (first, last) in zip(seq["manipulations"], seq["spans"]):
+            run = sim.run(str(refold.Manipulation.from_array(row.astype(float))))
+            # the dataset stores the manipulations as float32, the generator ran them in double:
+            # the replay's arcs differ in the 7th digit, its meshes by about a micrometre
+            np.testing.assert_allclose(run["positions"][-1], seq["positions"][last], atol=1e-5)
+
+    def test_a_missing_or_foreign_directory_is_refused(self):
+        with self.assertRaises(FileNotFoundError):
+            refold.Dataset(os.path.join(self.tmp.name, "none"))
+        with self.assertRaisesRegex(ValueError, "meta.json"):
+            refold.Dataset(self.tmp.name)
 
 
 class Learned(unittest.TestCase):
