@@ -1,13 +1,16 @@
-"""refold from Python: the cloth simulator, the simulated RGBD camera, shape estimation (VtM)
-and shape prediction, with NumPy arrays in and out (docs/python.md).
+"""refold from Python: the cloth simulator, the simulated RGBD camera, shape estimation (VtM),
+shape prediction and the online correction, with NumPy arrays in and out (docs/python.md).
 
 Meshes are (1024, 3) float32 arrays in meters, world frame, vertex 32 i + j of the 32 x 32
 grid; clouds (N, 3); images (H, W, 3) uint8 RGB and (H, W) uint16 depth. Bad input raises
 ValueError (a missing model folder FileNotFoundError) with the message the CLI prints.
 """
 
-from ._refold import (Camera, Corrector, Dataset, Estimator, Manipulation, Predictor, SimulatedCamera, Simulator,
-                      flat_cloth, iou, plan_trajectory, vertex_error)
+from ._refold import (Camera, Corrector, Dataset, Estimator, Manipulation, Predictor,
+                      SimulatedCamera, Simulator, __version__, flat_cloth, iou, plan_trajectory,
+                      random_manipulation, table_motions, vertex_error)
+from .env import FoldEnv
 
-__all__ = ["Camera", "Corrector", "Dataset", "Estimator", "Manipulation", "Predictor", "SimulatedCamera", "Simulator",
-           "flat_cloth", "iou", "plan_trajectory", "vertex_error"]
+__all__ = ["Camera", "Corrector", "Dataset", "Estimator", "FoldEnv", "Manipulation", "Predictor",
+           "SimulatedCamera", "Simulator", "__version__", "flat_cloth", "iou", "plan_trajectory",
+           "random_manipulation", "table_motions", "vertex_error"]

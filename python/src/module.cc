@@ -17,6 +17,7 @@ void AddData(py::module_& m);
 PYBIND11_MODULE(_refold, m) {
   namespace py = pybind11;
   m.doc() = "refold: cloth simulation, shape estimation and shape prediction for folding";
+  m.attr("__version__") = REFOLD_VERSION;
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);

@@ -7,6 +7,9 @@
 
 #include "convert.h"
 #include "core/metrics.h"
+#include "core/rng.h"
+#include "correct/scenario.h"
+#include "data/generate.h"
 #include "manip/manipulation.h"
 #include "sim/run.h"
 #include "sim/step.h"
@@ -29,8 +32,8 @@ py::dict TrajectoryDict(const Trajectory& t) {
 class Simulator {
  public:
   Simulator(const std::string& material, const std::string& bending, int substeps,
-            double friction, bool self_collision)
-      : model_(Build(material, bending, substeps, friction, self_collision)),
+            double friction, bool self_collision, const std::string& scenario)
+      : model_(Build(material, bending, substeps, friction, self_collision, scenario)),
         state_(StateFromMesh(model_, FlatCloth())) {}
 
   void Reset(const py::object& mesh) {
@@ -114,13 +117,15 @@ class Simulator {
 
  private:
   static Model Build(const std::string& material, const std::string& bending, int substeps,
-                     double friction, bool self_collision) {
+                     double friction, bool self_collision, const std::string& scenario) {
     SimOptions o;
     o.bending = ParseBendingModel(bending);
     o.substeps = substeps;
     o.table_friction = friction;
     o.self_collision = self_collision;
-    return BuildModel(Material::Named(material), o);
+    // the slip scenario lowers the friction; push moves the table (table_motions), not the model
+    return correct::ScenarioModel(correct::ParseScenario(scenario), Material::Named(material),
+                                  correct::ScenarioOptions{}, o);
   }
   static void CheckHand(int hand) {
     if (hand != 0 && hand != 1) throw py::value_error("hand must be 0 or 1, not " + std::to_string(hand));
@@ -169,13 +174,15 @@ void AddSim(py::module_& m) {
 
   py::class_<Simulator>(m, "Simulator",
                         "The XPBD cloth simulator, one frame (0.04 s) at a time (docs/simulator.md).")
-      .def(py::init<const std::string&, const std::string&, int, double, bool>(),
+      .def(py::init<const std::string&, const std::string&, int, double, bool, const std::string&>(),
            py::arg("material") = "default", py::arg("bending") = BendingModelName(SimOptions{}.bending),
            py::arg("substeps") = SimOptions{}.substeps,
            py::arg("friction") = std::numeric_limits<double>::quiet_NaN(),
-           py::arg("self_collision") = true,
+           py::arg("self_collision") = true, py::arg("scenario") = "none",
            "material: default, tshirt, sweater, swimsuit; bending: springs or isometric; "
-           "friction: cloth-table coefficient (NaN: the material's). Starts flat.")
+           "friction: cloth-table coefficient (NaN: the material's); scenario: none, slip (the "
+           "friction lowered to 0.175) or push (the same model; table_motions gives the push). "
+           "Starts flat.")
       .def("reset", &Simulator::Reset, py::arg("mesh") = py::none(),
            "Starts again at rest at `mesh` (1024, 3) (default: flat), nothing held.")
       .def("grasp", &Simulator::GraspVertex, py::arg("hand"), py::arg("vertex"),
@@ -199,6 +206,39 @@ void AddSim(py::module_& m) {
       .def_property_readonly("hands", &Simulator::Hands, "(2, 3) gripper positions, NaN: not holding")
       .def_property_readonly("strain", &Simulator::Strain,
                              "stretch between the two held vertices against their rest distance");
+
+  m.def(
+      "table_motions",
+      [](const std::string& scenario, const std::string& manipulation, int motion_frames) {
+        const correct::Disturbance d = correct::MakeDisturbance(
+            correct::ParseScenario(scenario), Manipulation::Parse(manipulation), motion_frames);
+        py::array_t<double> out({static_cast<py::ssize_t>(motion_frames), py::ssize_t{2}});
+        for (int f = 0; f < motion_frames; ++f) {
+          const Eigen::Vector2d t = d.TableMotion(f);
+          out.mutable_at(f, 0) = t.x();
+          out.mutable_at(f, 1) = t.y();
+        }
+        return out;
+      },
+      py::arg("scenario"), py::arg("manipulation"), py::arg("motion_frames"),
+      "The table's XY motion (meters) over each of a manipulation's motion frames in a scenario "
+      "(paper §VII-C): zero but for push, 3 cm along the displacement from frame 10 to halfway.");
+  m.def(
+      "random_manipulation",
+      [](uint64_t seed, int hands, const py::object& mesh) {
+        if (hands != 1 && hands != 2) throw py::value_error("hands must be 1 or 2");
+        const Points start = mesh.is_none() ? FlatCloth() : ToPoints(mesh, "mesh", true);
+        Rng rng(seed, 0);
+        Manipulation m;
+        std::array<int, 2> vertices;
+        if (!DrawManipulation(start, hands, GenerateOptions{}, &rng, &m, &vertices)) {
+          throw py::value_error("the mesh's silhouette has fewer convex corners than hands");
+        }
+        return m;
+      },
+      py::arg("seed"), py::arg("hands") = 2, py::arg("mesh") = py::none(),
+      "A manipulation drawn as `refold generate` draws them (grasps on the silhouette's convex "
+      "corners, displacement direction uniform, length 0.2-2), from the seed.");
 
   m.def(
       "vertex_error",

@@ -1,8 +1,11 @@
 """Behaviour of the refold Python module against the C++ library it wraps (docs/python.md)."""
 
 import os
+import resource
 import subprocess
 import tempfile
+import threading
+import time
 import unittest
 
 import numpy as np
@@ -16,6 +19,9 @@ HALF_FOLD = "-1 -1 -1 1 1.4 0"
 
 
 class Simulation(unittest.TestCase):
+    def test_the_version_is_the_projects(self):
+        self.assertRegex(refold.__version__, r"^\d+\.\d+\.\d+$")
+
     def test_flat_cloth_is_the_grid_on_the_table(self):
         flat = refold.flat_cloth()
         self.assertEqual(flat.shape, (1024, 3))
@@ -72,6 +78,30 @@ class Simulation(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "must hold real numbers"):
             sim.step(np.array(["a", "b", "c"]))
 
+    def test_a_long_call_lets_other_python_threads_run(self):
+        sim = refold.Simulator(substeps=40)  # one run: about half a second
+        ticks = []
+        worker = threading.Thread(target=sim.run, args=(HALF_FOLD,))
+        start = time.monotonic()
+        worker.start()
+        while worker.is_alive():
+            ticks.append(time.monotonic())
+        took = time.monotonic() - start
+        gaps = np.diff([start] + ticks)
+        # with the GIL held this thread would wait for the whole call
+        self.assertLess(gaps.max(), 0.5 * took)
+
+    def test_ten_thousand_calls_do_not_leak(self):
+        flat = refold.flat_cloth()
+        for _ in range(100):
+            refold.vertex_error(flat, flat)
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        for _ in range(10000):
+            refold.vertex_error(flat, flat)
+            refold.Manipulation.parse(HALF_FOLD)
+        grown_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+        self.assertLess(grown_kb, 20000)  # a copy of either mesh kept per call would be 240 MB
+
     @unittest.skipUnless(CLI, "REFOLD_CLI names the refold binary (set by CTest)")
     def test_a_bad_manipulation_gets_the_message_the_cli_prints(self):
         text = "-1 -1 nan nan 9 0"
@@ -81,6 +111,53 @@ class Simulation(unittest.TestCase):
                              capture_output=True, text=True)
         self.assertEqual(cli.returncode, 2)
         self.assertIn(str(raised.exception), cli.stderr)
+
+
+class Environment(unittest.TestCase):
+    def test_the_planned_motions_reach_the_goal_in_the_undisturbed_world(self):
+        env = refold.FoldEnv(manipulation=HALF_FOLD)
+        obs, info = env.reset(seed=1)
+        self.assertEqual(obs["mesh"].shape, (1024, 3))
+        for f, action in enumerate(info["plan"]):
+            obs, reward, terminated, truncated, step_info = env.step(action)
+            self.assertEqual(terminated, f == len(info["plan"]) - 1)
+            self.assertFalse(truncated)
+        self.assertEqual(reward, 0.0)  # the goal is this plan's outcome in this world
+        with self.assertRaisesRegex(RuntimeError, "call reset"):
+            env.step(info["plan"][0])
+
+    def test_a_push_moves_the_outcome_away_from_the_goal(self):
+        env = refold.FoldEnv(manipulation=HALF_FOLD, scenario="push")
+        _, info = env.reset()
+        for action in info["plan"]:
+            _, reward, terminated, _, step_info = env.step(action)
+        self.assertTrue(terminated)
+        self.assertLess(reward, -0.02)
+        self.assertAlmostEqual(-reward, step_info["error"])
+
+    def test_random_steps_are_deterministic_for_a_seed(self):
+        def episode(seed):
+            env = refold.FoldEnv(scenario="slip", max_motion_frames=500)
+            rng = np.random.default_rng(seed)
+            _, info = env.reset(seed=seed)
+            held = np.array([[v >= 0] for v in info["grasped"]], dtype=float)
+            steps, terminated = 0, False
+            while not terminated:
+                _, reward, terminated, _, _ = env.step(rng.uniform(-0.002, 0.002, (2, 3)) * held)
+                steps += 1
+            return steps, reward, info["manipulation"]
+        a = episode(3) + episode(4)
+        self.assertEqual(a, episode(3) + episode(4))
+        self.assertEqual(a[0] + a[3], 1000)
+        self.assertNotEqual(a[2], a[5])  # another seed, another goal
+
+    def test_the_rgbd_observation_is_the_camera_frame(self):
+        env = refold.FoldEnv(manipulation=HALF_FOLD, observe="rgbd")
+        obs, _ = env.reset()
+        self.assertEqual(obs["color"].dtype, np.uint8)
+        self.assertEqual(obs["depth"].shape, obs["color"].shape[:2])
+        with self.assertRaisesRegex(ValueError, "observe must be"):
+            refold.FoldEnv(observe="lidar")
 
 
 class Correction(unittest.TestCase):
