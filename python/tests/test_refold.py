@@ -113,6 +113,43 @@ class Simulation(unittest.TestCase):
         self.assertIn(str(raised.exception), cli.stderr)
 
 
+def read_ply_vertices(path):
+    """The vertices of a binary little-endian PLY written by refold, (N, 3) float32."""
+    with open(path, "rb") as f:
+        data = f.read()
+    header, body = data.split(b"end_header\n", 1)
+    count = int(next(line.split()[2] for line in header.decode().splitlines()
+                     if line.startswith("element vertex")))
+    return np.frombuffer(body[:12 * count], dtype="<f4").reshape(count, 3)
+
+
+@unittest.skipUnless(CLI, "REFOLD_CLI names the refold binary (set by CTest)")
+class SameAsTheCli(unittest.TestCase):
+    def test_the_half_fold_and_its_prediction_are_the_clis(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run([CLI, "sim", "--manipulation", HALF_FOLD, "--all-frames", "--out", tmp],
+                           check=True, capture_output=True)
+            final = refold.Simulator().run(HALF_FOLD)["positions"][-1]
+            self.assertLessEqual(np.abs(final - read_ply_vertices(os.path.join(tmp, "final.ply"))).max(), 1e-6)
+            plan = subprocess.run([CLI, "manip", "--manipulation", HALF_FOLD, "--json"],
+                                  check=True, capture_output=True, text=True).stdout
+            with open(os.path.join(tmp, "motions.json"), "w") as f:
+                f.write(plan)
+            out = os.path.join(tmp, "predicted")
+            subprocess.run([CLI, "predict", "--mesh", os.path.join(tmp, "frame_0000.ply"),
+                            "--grasp", "-1 -1 -1 1", "--motions", os.path.join(tmp, "motions.json"),
+                            "--model", os.path.join(MODELS, "predictor"), "--out", out],
+                           check=True, capture_output=True)
+            predicted_files = [n for n in os.listdir(out) if n.endswith(".ply")]
+            self.assertTrue(predicted_files)
+            plan = refold.plan_trajectory(HALF_FOLD)
+            ours = refold.Predictor.load(os.path.join(MODELS, "predictor")).predict(
+                refold.flat_cloth(), plan["grasp_vertex"], plan["motions"][:plan["motion_frames"]],
+                settle_frames=plan["settle_frames"])[0]
+            theirs = read_ply_vertices(os.path.join(out, sorted(predicted_files)[-1]))
+            self.assertLessEqual(np.abs(ours - theirs).max(), 1e-6)
+
+
 class Environment(unittest.TestCase):
     def test_the_planned_motions_reach_the_goal_in_the_undisturbed_world(self):
         env = refold.FoldEnv(manipulation=HALF_FOLD)
