@@ -7,10 +7,11 @@ ValueError (a missing model folder FileNotFoundError) with the message the CLI p
 """
 
 from ._refold import (Camera, Corrector, Dataset, Estimator, Manipulation, Predictor,
-                      SimulatedCamera, Simulator, __version__, flat_cloth, iou, plan_trajectory,
-                      random_manipulation, table_motions, vertex_error)
+                      SimulatedCamera, Simulator, __version__, flat_cloth, iou, outcome_error,
+                      plan_trajectory, random_manipulation, table_motions, vertex_error)
 from .env import FoldEnv
 
 __all__ = ["Camera", "Corrector", "Dataset", "Estimator", "FoldEnv", "Manipulation", "Predictor",
-           "SimulatedCamera", "Simulator", "__version__", "flat_cloth", "iou", "plan_trajectory",
+           "SimulatedCamera", "Simulator", "__version__", "flat_cloth", "iou", "outcome_error",
+           "plan_trajectory",
            "random_manipulation", "table_motions", "vertex_error"]

@@ -18,10 +18,11 @@ class FoldEnv:
     truncated, info). An action is the hands' motion over one frame, (2, 3) meters (a hand that
     holds nothing must not move). After `max_motion_frames` steps, or a step with
     release=True in `step`, both hands let go, the cloth settles for the plan's settle frames
-    and the episode terminates with reward = -(the outcome's vertex error to the goal, cloth
-    lengths); every other step's reward is 0. The observation is a dict: `mesh` (1024, 3), and
-    with observe="rgbd" also `color` (H, W, 3) uint8 and `depth` (H, W) uint16 of the
-    simulated camera. info carries the goal, the planned motions (`plan`, the nominal policy)
+    and the episode terminates with reward = -outcome_error(outcome, goal) (Table IV's error,
+    cloth lengths, where on the table the cloth lies not counting); every other step's reward
+    is 0. The observation is a dict: `mesh` (1024, 3), and
+    with observe="rgbd" also `color` (H, W, 3) uint8, `depth` (H, W) uint16 and the `camera`
+    (intrinsics and pose) of the simulated camera. info carries the goal, the planned motions (`plan`, the nominal policy)
     and the manipulation.
     """
 
@@ -72,7 +73,7 @@ class FoldEnv:
             self._world.release(1)
             for _ in range(self._plan["settle_frames"]):
                 self._world.step()
-            error = _refold.vertex_error(self._goal, self._world.positions, min_over_labelings=False)
+            error = _refold.outcome_error(self._world.positions, self._goal)
             reward = -error
             info["error"] = error
             self._done = True
@@ -83,5 +84,5 @@ class FoldEnv:
         if self.observe == "mesh":
             return {"mesh": mesh}
         hands = [h for h, v in zip(self._world.hands, self._world.grasped) if v >= 0]
-        color, depth, _ = self._camera.capture(mesh, hands)
-        return {"mesh": mesh, "color": color, "depth": depth}
+        color, depth, camera = self._camera.capture(mesh, hands)
+        return {"mesh": mesh, "color": color, "depth": depth, "camera": camera}

@@ -250,6 +250,16 @@ void AddSim(py::module_& m) {
       "Mean vertex distance in cloth lengths; by default the minimum over the grid's 8 "
       "labelings (the paper's Table I metric).");
   m.def(
+      "outcome_error",
+      [](const py::handle& outcome, const py::handle& goal, const std::string& frame) {
+        const Points g = ToPoints(goal, "goal", true);
+        return MeanVertexError(InGoalFrame(ToPoints(outcome, "outcome", true), g, ParseGoalFrame(frame)), g);
+      },
+      py::arg("outcome"), py::arg("goal"), py::arg("frame") = "cloth",
+      "Table IV's error of a fold's outcome to its goal, cloth lengths: the mean vertex distance "
+      "after moving the outcome so its XY bounding-box centre is the goal's (frame 'cloth', the "
+      "default: where on the table the cloth lies does not count) or as it is ('world').");
+  m.def(
       "iou",
       [](const py::handle& a, const py::handle& b, double pixel) {
         IouOptions o;

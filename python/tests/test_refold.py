@@ -1,8 +1,10 @@
 """Behaviour of the refold Python module against the C++ library it wraps (docs/python.md)."""
 
 import os
+import re
 import resource
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -195,6 +197,16 @@ class Environment(unittest.TestCase):
         self.assertEqual(obs["depth"].shape, obs["color"].shape[:2])
         with self.assertRaisesRegex(ValueError, "observe must be"):
             refold.FoldEnv(observe="lidar")
+
+
+class Examples(unittest.TestCase):
+    def test_the_robot_loop_corrects_the_push(self):
+        script = os.path.join(SOURCE, "examples", "robot_loop.py")
+        out = subprocess.run([sys.executable, script, "--threshold", "0.0001"], check=True,
+                             capture_output=True, text=True, env=dict(os.environ)).stdout
+        without, with_, n = re.search(r"([\d.]+) without correction, ([\d.]+) with (\d+)", out).groups()
+        self.assertGreaterEqual(int(n), 1)
+        self.assertLess(float(with_), 0.5 * float(without))
 
 
 class Correction(unittest.TestCase):
