@@ -1,13 +1,9 @@
 #pragma once
-// Constraint projections of the XPBD solver: small stateless functions on plain floats, apart
-// from the bookkeeping (ordering, neighbour lists) in step.cc. Every function moves positions
-// only; velocities are derived from positions at the end of a substep.
+// Constraint projections of the XPBD solver: small stateless functions on plain floats or on
+// packed positions (Packed), apart from the bookkeeping (ordering, neighbour lists) in step.cc.
+// Every function moves positions only; velocities are derived from positions at the end of a substep.
 
 #include <cmath>
-
-#ifdef __AVX__
-#include <immintrin.h>
-#endif
 
 namespace refold::sim {
 
@@ -33,38 +29,6 @@ inline void ProjectDistance(Packed& a, Packed& b, float wa, float wb, float rest
   const float s = -(len - rest) / (wsum * len);  // dlambda / len
   a += (wa * s) * d;
   b -= (wb * s) * d;
-}
-
-/// Constraints that ProjectDistances projects at once.
-constexpr int kDistanceLanes = 8;
-
-/// ProjectDistance of kDistanceLanes constraints that share no vertex (one colour batch), with
-/// the square roots and divisions done side by side: the same result to the bit (IEEE square
-/// root and division are exact to the rounding in every SIMD lane), at ~half the time of one by
-/// one, whose divider latency bounds the sweep.
-inline void ProjectDistances(Packed* p, const int* a, const int* b, const float* w,
-                             const float* rest, float alpha_tilde) {
-  typedef float Lanes __attribute__((vector_size(4 * kDistanceLanes)));
-  Packed d[kDistanceLanes];
-  Lanes len2, wsum, rest_lanes;
-  for (int k = 0; k < kDistanceLanes; ++k) {
-    d[k] = p[a[k]] - p[b[k]];
-    len2[k] = Norm2(d[k]);
-    wsum[k] = w[a[k]] + w[b[k]] + alpha_tilde;
-    rest_lanes[k] = rest[k];
-  }
-#ifdef __AVX__
-  const Lanes len = _mm256_sqrt_ps(len2);
-#else
-  Lanes len;
-  for (int k = 0; k < kDistanceLanes; ++k) len[k] = std::sqrt(len2[k]);
-#endif
-  const Lanes s = -(len - rest_lanes) / (wsum * len);
-  for (int k = 0; k < kDistanceLanes; ++k) {
-    if (len2[k] < 1e-20f || wsum[k] <= 0.0f) continue;
-    p[a[k]] += (w[a[k]] * s[k]) * d[k];
-    p[b[k]] -= (w[b[k]] * s[k]) * d[k];
-  }
 }
 
 /// The unit normal of an interior (5-point) bending stencil: (v2 - v1) x (v4 - v3), the cross

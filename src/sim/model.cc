@@ -97,14 +97,12 @@ ConstraintSet Coloured(const std::vector<Spring>& springs, SpringType type, doub
   ConstraintSet set;
   set.compliance = static_cast<float>(compliance);
   for (const auto& batch : batches) {
-    set.batch_start.push_back(set.size());
     for (int s : batch) {
       set.a.push_back(springs[s].a);
       set.b.push_back(springs[s].b);
       set.rest.push_back(springs[s].rest);
     }
   }
-  set.batch_start.push_back(set.size());
   return set;
 }
 

@@ -104,14 +104,10 @@ struct SimOptions {
   void Validate() const;
 };
 
-/// Constraint list of one kind of spring, in projection order: colour batches, in each of
-/// which no two constraints share a vertex.
+/// Constraint list of one kind of spring, in projection order.
 struct ConstraintSet {
   std::vector<int> a, b;          ///< vertex indices
   std::vector<float> rest;        ///< rest lengths, m
-  /// Where each batch starts, and the size() at the end (batch k is [batch_start[k],
-  /// batch_start[k + 1])).
-  std::vector<int> batch_start;
   float compliance = 0;           ///< m/N
   int size() const { return static_cast<int>(a.size()); }
 };

@@ -75,17 +75,9 @@ void ProjectDistances(const Model& model, int sets, sim::Packed* p, const float*
   for (int k = 0; k < sets; ++k) {
     const ConstraintSet& set = model.constraints[k];
     const float alpha_tilde = set.compliance / dt2;
-    for (size_t k = 0; k + 1 < set.batch_start.size(); ++k) {
-      const int begin = set.batch_start[k], end = set.batch_start[k + 1];
-      int c = begin;
-      for (; c + sim::kDistanceLanes <= end; c += sim::kDistanceLanes) {
-        sim::ProjectDistances(p, set.a.data() + c, set.b.data() + c, w, set.rest.data() + c,
-                              alpha_tilde);
-      }
-      for (; c < end; ++c) {
-        const int i = set.a[c], j = set.b[c];
-        sim::ProjectDistance(p[i], p[j], w[i], w[j], set.rest[c], alpha_tilde);
-      }
+    for (int c = 0, m = set.size(); c < m; ++c) {
+      const int i = set.a[c], j = set.b[c];
+      sim::ProjectDistance(p[i], p[j], w[i], w[j], set.rest[c], alpha_tilde);
     }
   }
 }

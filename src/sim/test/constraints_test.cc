@@ -1,6 +1,5 @@
-// The constraint projections of sim/constraints.h on hand-made configurations: the batched
-// distance projection against the one-by-one one, and the bending projection against the
-// residual it is meant to remove.
+// The constraint projections of sim/constraints.h on hand-made configurations: the bending
+// projection against the residual it is meant to remove.
 
 #include <gtest/gtest.h>
 
@@ -12,35 +11,6 @@
 
 namespace refold::sim {
 namespace {
-
-TEST(Constraints, BatchedDistanceProjectionEqualsOneByOneToTheBit) {
-  Rng rng(7, 0);
-  std::vector<Packed> p(2 * kDistanceLanes);
-  for (Packed& q : p) q = Packed{float(rng.Uniform(-0.1, 0.1)), float(rng.Uniform(-0.1, 0.1)),
-                                 float(rng.Uniform(0.0, 0.05)), 0.0f};
-  p[3] = p[2];  // a zero-length pair: left alone
-  std::vector<int> a, b;
-  std::vector<float> rest, w(p.size());
-  for (int k = 0; k < kDistanceLanes; ++k) {
-    a.push_back(2 * k);
-    b.push_back(2 * k + 1);
-    rest.push_back(float(rng.Uniform(0.005, 0.02)));
-  }
-  for (float& x : w) x = float(rng.Uniform(1e3, 4e4));
-  w[8] = w[9] = 0.0f;  // both held: left alone
-  w[10] = 0.0f;        // one held: only the other moves
-  const std::vector<Packed> start = p;
-  std::vector<Packed> one = p;
-  for (int k = 0; k < kDistanceLanes; ++k) {
-    ProjectDistance(one[a[k]], one[b[k]], w[a[k]], w[b[k]], rest[k], 0.0f);
-  }
-  ProjectDistances(p.data(), a.data(), b.data(), w.data(), rest.data(), 0.0f);
-  for (size_t i = 0; i < p.size(); ++i) {
-    for (int d = 0; d < 4; ++d) EXPECT_EQ(p[i][d], one[i][d]) << i << " " << d;
-  }
-  EXPECT_EQ(p[10][0], start[10][0]);  // held
-  EXPECT_NE(p[11][0], start[11][0]);  // pulled towards it
-}
 
 // Isometric bending is linear in the positions: one unrelaxed step of a rigid stencil (no
 // compliance) lands on C = 0.

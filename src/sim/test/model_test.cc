@@ -129,18 +129,6 @@ TEST(Model, BendStencilsComeInBatchesThatShareNoVertex) {
   }
   EXPECT_EQ(ConflictFreeRuns(m.bend_stencils[0].v, 5), 5);   // five colours
   EXPECT_LE(ConflictFreeRuns(m.bend_stencils[1].v, 3), 12);  // three per edge at most
-  // the spring batches the model records are conflict-free too
-  for (const ConstraintSet& set : m.constraints) {
-    ASSERT_EQ(set.batch_start.front(), 0);
-    ASSERT_EQ(set.batch_start.back(), set.size());
-    for (size_t k = 0; k + 1 < set.batch_start.size(); ++k) {
-      std::vector<int> pairs;
-      for (int c = set.batch_start[k]; c < set.batch_start[k + 1]; ++c) {
-        pairs.insert(pairs.end(), {set.a[c], set.b[c]});
-      }
-      EXPECT_EQ(ConflictFreeRuns(pairs, 2), 1) << "batch " << k;
-    }
-  }
 }
 
 TEST(Model, FrictionOverridesTheMaterial) {
