@@ -7,11 +7,12 @@ ValueError (a missing model folder FileNotFoundError) with the message the CLI p
 """
 
 from ._refold import (Camera, Corrector, Dataset, Estimator, Manipulation, Predictor,
-                      SimulatedCamera, Simulator, __version__, flat_cloth, iou, outcome_error,
-                      plan_trajectory, random_manipulation, table_motions, vertex_error)
+                      SimulatedCamera, Simulator, __version__, calibrate, flat_cloth, iou,
+                      outcome_error, perceive, plan_trajectory, random_manipulation,
+                      table_motions, vertex_error, voxelize)
 from .env import FoldEnv
 
 __all__ = ["Camera", "Corrector", "Dataset", "Estimator", "FoldEnv", "Manipulation", "Predictor",
-           "SimulatedCamera", "Simulator", "__version__", "flat_cloth", "iou", "outcome_error",
-           "plan_trajectory",
-           "random_manipulation", "table_motions", "vertex_error"]
+           "SimulatedCamera", "Simulator", "__version__", "calibrate", "flat_cloth", "iou",
+           "outcome_error", "perceive", "plan_trajectory", "random_manipulation", "table_motions",
+           "vertex_error", "voxelize"]

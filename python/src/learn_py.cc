@@ -72,6 +72,8 @@ py::array DepthToNumpy(const cv::Mat& depth) {
   return out;
 }
 
+}  // namespace
+
 cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera) {
   auto c = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
   if (!c || c.ndim() != 3 || c.shape(2) != 3 || c.shape(0) != camera.height ||
@@ -106,8 +108,6 @@ std::vector<Eigen::Vector3d> Grippers(const py::object& grippers) {
   }
   return out;
 }
-
-}  // namespace
 
 void AddLearned(py::module_& m) {
   py::class_<Camera>(m, "Camera",

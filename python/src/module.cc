@@ -12,6 +12,7 @@ void AddSim(py::module_& m);
 void AddLearned(py::module_& m);
 void AddCorrect(py::module_& m);
 void AddData(py::module_& m);
+void AddPerception(py::module_& m);
 }  // namespace refold::python
 
 PYBIND11_MODULE(_refold, m) {
@@ -29,4 +30,5 @@ PYBIND11_MODULE(_refold, m) {
   refold::python::AddLearned(m);
   refold::python::AddCorrect(m);
   refold::python::AddData(m);
+  refold::python::AddPerception(m);
 }

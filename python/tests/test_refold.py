@@ -287,6 +287,31 @@ class Data(unittest.TestCase):
             refold.Dataset(self.tmp.name)
 
 
+class Perception(unittest.TestCase):
+    def test_the_camera_frame_of_the_flat_cloth_comes_back_as_its_points(self):
+        flat = refold.flat_cloth()
+        color, depth, camera = refold.SimulatedCamera(seed=5).capture(flat)
+        mask, points = refold.perceive(color, depth, camera)
+        self.assertEqual(mask.shape, depth.shape)
+        self.assertGreater(len(points), 1000)
+        self.assertLess(np.abs(points[:, 2]).max(), 0.01)  # on the table, within the noise
+        half = 0.12 + 0.005
+        self.assertLess(np.abs(points[:, :2]).max(), half)
+        # the camera is found again from the table's depth alone
+        prior = refold.Camera()
+        prior.camera_to_world = camera.camera_to_world
+        found = refold.calibrate(depth, prior)
+        np.testing.assert_allclose(found.camera_to_world[:3, 3], camera.camera_to_world[:3, 3],
+                                   atol=0.01)
+        v = refold.voxelize(points)
+        self.assertEqual(v["voxels"].shape, (32, 32, 32))
+        self.assertGreater(int(v["voxels"].sum()), 100)
+        # points a hair under the table (the depth noise) fall outside the grid's z range
+        self.assertLess(v["dropped"], len(points))
+        with self.assertRaisesRegex(ValueError, "points has a non-finite value"):
+            refold.voxelize(np.full((3, 3), np.nan))
+
+
 class Learned(unittest.TestCase):
     @classmethod
     def setUpClass(cls):

@@ -1,0 +1,92 @@
+// refold's perception in Python: table calibration, cloth segmentation and back-projection,
+// voxelization (paper §IV-A; `refold calibrate`, `refold perceive`, `refold voxelize`).
+
+#include <pybind11/stl.h>
+
+#include "convert.h"
+#include "core/voxel.h"
+#include "perception/calibrate.h"
+#include "perception/segment.h"
+#include "perception/voxel_input.h"
+
+namespace refold::python {
+
+cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera);
+cv::Mat DepthFromNumpy(const py::array& a, const Camera& camera);
+std::vector<Eigen::Vector3d> Grippers(const py::object& grippers);
+
+namespace {
+
+py::array MaskToNumpy(const cv::Mat& mask) {
+  py::array_t<uint8_t> out({mask.rows, mask.cols});
+  for (int r = 0; r < mask.rows; ++r) {
+    std::copy(mask.ptr<uint8_t>(r), mask.ptr<uint8_t>(r) + mask.cols, out.mutable_data(r, 0));
+  }
+  return out;
+}
+
+cv::Mat MaskFromNumpy(const py::object& a, const Camera& camera) {
+  if (a.is_none()) return cv::Mat();
+  auto m = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!m || m.ndim() != 2 || m.shape(0) != camera.height || m.shape(1) != camera.width) {
+    throw py::value_error("previous_mask must be a uint8 image of the camera's size");
+  }
+  return cv::Mat(camera.height, camera.width, CV_8UC1, const_cast<uint8_t*>(m.data())).clone();
+}
+
+}  // namespace
+
+void AddPerception(py::module_& m) {
+  m.def(
+      "calibrate",
+      [](const py::array& depth, const Camera& prior) {
+        prior.Validate();
+        const cv::Mat d = DepthFromNumpy(depth, prior);
+        py::gil_scoped_release release;
+        return CalibrateExtrinsics(prior, FitTablePlane(d, prior));
+      },
+      py::arg("depth"), py::arg("camera"),
+      "`camera` with the extrinsics that put the table plane fitted in `depth` (RANSAC) at "
+      "z = 0 (`refold calibrate`).");
+  m.def(
+      "perceive",
+      [](const py::array& color, const py::array& depth, const Camera& camera,
+         const py::object& previous_mask, const py::object& grippers) {
+        camera.Validate();
+        const cv::Mat c = ColorFromNumpy(color, camera), d = DepthFromNumpy(depth, camera);
+        const cv::Mat previous = MaskFromNumpy(previous_mask, camera);
+        const auto g = Grippers(grippers);
+        cv::Mat mask;
+        Points points;
+        {
+          py::gil_scoped_release release;
+          mask = SegmentCloth(c, d, camera, SegmentOptions{}, previous, g);
+          points = BackProjectMask(d, mask, camera, BackProjectOptions{}, g);
+        }
+        return py::make_tuple(MaskToNumpy(mask), FromPoints(points));
+      },
+      py::arg("color"), py::arg("depth"), py::arg("camera"), py::arg("previous_mask") = py::none(),
+      py::arg("grippers") = py::none(),
+      "(mask (H, W) uint8, 255 = cloth; points (N, 3) world, meters): GrabCut segmentation "
+      "(from `previous_mask` when given, grippers and forearms excluded) and back-projection "
+      "(`refold perceive`).");
+  m.def(
+      "voxelize",
+      [](const py::handle& points, bool canonical_heading) {
+        const VoxelInput v = MakeVoxelInput(ToPoints(points, "points", false), canonical_heading);
+        py::array_t<uint8_t> grid({kVoxels, kVoxels, kVoxels});
+        std::copy(v.grid.data.begin(), v.grid.data.end(), grid.mutable_data());
+        py::dict d;
+        d["voxels"] = grid;
+        d["dropped"] = v.grid.dropped;
+        d["centre"] = py::make_tuple(v.frame.centre.x(), v.frame.centre.y());
+        d["heading"] = v.heading.angle;
+        return d;
+      },
+      py::arg("points"), py::arg("canonical_heading") = false,
+      "The VtM input of a world cloud: voxels (32, 32, 32) uint8 (index x, y, z) in the "
+      "normalized frame centred on `centre` (world XY), turned by `heading` radians with "
+      "canonical_heading; `dropped` points fell outside the workspace (`refold voxelize`).");
+}
+
+}  // namespace refold::python
