@@ -1,6 +1,7 @@
 #include "convert.h"
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 namespace refold::python {
@@ -40,6 +41,23 @@ py::array_t<float, py::array::c_style> FloatArray(const py::handle& a, const std
 
 py::array_t<double, py::array::c_style> DoubleArray(const py::handle& a, const std::string& what) {
   return py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(CheckedArray(a, what));
+}
+
+Eigen::VectorXd ToValues(const py::handle& a, const std::string& what, int n, bool finite) {
+  auto f = DoubleArray(a, what);
+  if (f.size() != n) {
+    throw py::value_error(what + " must have " + std::to_string(n) + " values, not " +
+                          std::to_string(f.size()));
+  }
+  if (finite) RequireFinite(f.data(), n, what);
+  return Eigen::Map<const Eigen::VectorXd>(f.data(), n);
+}
+
+void RequireExists(const std::string& path, const std::string& what) {
+  if (!std::filesystem::exists(path)) {
+    PyErr_SetString(PyExc_FileNotFoundError, (path + ": no such " + what).c_str());
+    throw py::error_already_set();
+  }
 }
 
 Points ToPoints(const py::handle& a, const std::string& what, bool mesh) {

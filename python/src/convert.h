@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 
 #include <Eigen/Dense>
+#include <opencv2/core.hpp>
 #include <array>
 #include <string>
 #include <vector>
@@ -21,6 +22,13 @@ namespace py = pybind11;
 /// A float32 C-contiguous copy of `a` (any real dtype), or ValueError naming `what`.
 py::array_t<float, py::array::c_style> FloatArray(const py::handle& a, const std::string& what);
 
+/// Exactly `n` numbers from `a` (a point or a motion: 2 for x y, 3 for x y z, meters);
+/// ValueError naming `what` for another count or, with `finite`, a NaN or infinite value.
+Eigen::VectorXd ToValues(const py::handle& a, const std::string& what, int n, bool finite = true);
+
+/// FileNotFoundError "PATH: no such WHAT" unless `path` exists.
+void RequireExists(const std::string& path, const std::string& what);
+
 /// An (N, 3) cloud or a (1024, 3) / (32, 32, 3) mesh. `mesh`: exactly the grid's vertices.
 /// ValueError for another shape or a non-finite value.
 Points ToPoints(const py::handle& a, const std::string& what, bool mesh);
@@ -32,6 +40,19 @@ py::array_t<double, py::array::c_style> DoubleArray(const py::handle& a, const s
 /// precision as the simulator plans and steps them.
 std::vector<std::array<Eigen::Vector3d, 2>> ToHandMotions(const py::handle& a,
                                                           const std::string& what);
+
+/// An image's copy: (H, W) for one channel, (H, W, C) for more; T is its element type.
+template <typename T>
+py::array_t<T> ImageToNumpy(const cv::Mat& image) {
+  std::vector<py::ssize_t> shape = {image.rows, image.cols};
+  if (image.channels() > 1) shape.push_back(image.channels());
+  py::array_t<T> out(shape);
+  const size_t row = static_cast<size_t>(image.cols) * image.channels();
+  for (int r = 0; r < image.rows; ++r) {
+    std::copy(image.ptr<T>(r), image.ptr<T>(r) + row, out.mutable_data() + r * row);
+  }
+  return out;
+}
 
 /// (N, 3) float32 array owning a copy of `p`.
 py::array_t<float> FromPoints(const Points& p);

@@ -2,8 +2,6 @@
 
 #include <pybind11/stl.h>
 
-#include <filesystem>
-
 #include "convert.h"
 #include "data/store.h"
 
@@ -14,10 +12,7 @@ void AddData(py::module_& m) {
                       "A dataset directory made by `refold generate` (docs/data-format.md), read "
                       "lazily: parts are opened as sequences are asked for.")
       .def(py::init([](const std::string& dir) {
-             if (!std::filesystem::exists(dir)) {
-               PyErr_SetString(PyExc_FileNotFoundError, (dir + ": no such dataset directory").c_str());
-               throw py::error_already_set();
-             }
+             RequireExists(dir, "dataset directory");
              return std::make_unique<Dataset>(dir);
            }),
            py::arg("dir"))

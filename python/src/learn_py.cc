@@ -3,27 +3,16 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
-#include <cstring>
-#include <filesystem>
-
 #include <opencv2/imgproc.hpp>
 
 #include "convert.h"
 #include "estimate/camera_frame.h"
 #include "estimate/estimator.h"
 #include "estimate/rgbd_pipeline.h"
-#include "core/normalize.h"
 #include "predict/predictor.h"
 
 namespace refold::python {
 namespace {
-
-void RequireFolder(const std::string& dir) {
-  if (!std::filesystem::exists(dir)) {
-    PyErr_SetString(PyExc_FileNotFoundError, (dir + ": no such model folder").c_str());
-    throw py::error_already_set();
-  }
-}
 
 std::vector<estimate::GripperHint> Hints(const py::object& held) {
   std::vector<estimate::GripperHint> hints;
@@ -34,10 +23,7 @@ std::vector<estimate::GripperHint> Hints(const py::object& held) {
     estimate::GripperHint h;
     h.vertex = pair[0].cast<int>();
     if (h.vertex < 0 || h.vertex >= kVertices) throw py::value_error("held vertex must be in [0, 1023]");
-    auto p = FloatArray(pair[1], "held position");
-    if (p.size() != 3) throw py::value_error("held position must have 3 values, meters");
-    h.position = Eigen::Vector3d(p.data()[0], p.data()[1], p.data()[2]);
-    if (!h.position.allFinite()) throw py::value_error("held position has a non-finite value");
+    h.position = ToValues(pair[1], "held position", 3);
     hints.push_back(h);
   }
   return hints;
@@ -57,19 +43,7 @@ py::dict EstimateDict(const estimate::Estimate& e) {
 py::array ColorToNumpy(const cv::Mat& bgr) {
   cv::Mat rgb;
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  py::array_t<uint8_t> out({rgb.rows, rgb.cols, 3});
-  for (int r = 0; r < rgb.rows; ++r) {
-    std::copy(rgb.ptr<uint8_t>(r), rgb.ptr<uint8_t>(r) + 3 * rgb.cols, out.mutable_data(r, 0, 0));
-  }
-  return out;
-}
-
-py::array DepthToNumpy(const cv::Mat& depth) {
-  py::array_t<uint16_t> out({depth.rows, depth.cols});
-  for (int r = 0; r < depth.rows; ++r) {
-    std::copy(depth.ptr<uint16_t>(r), depth.ptr<uint16_t>(r) + depth.cols, out.mutable_data(r, 0));
-  }
-  return out;
+  return ImageToNumpy<uint8_t>(rgb);
 }
 
 }  // namespace
@@ -102,9 +76,7 @@ std::vector<Eigen::Vector3d> Grippers(const py::object& grippers) {
   std::vector<Eigen::Vector3d> out;
   if (grippers.is_none()) return out;
   for (const py::handle& g : grippers) {
-    auto p = FloatArray(g, "gripper");
-    if (p.size() != 3) throw py::value_error("a gripper position has 3 values, meters");
-    out.emplace_back(p.data()[0], p.data()[1], p.data()[2]);
+    out.push_back(ToValues(g, "gripper", 3, false));  // NaN: a gripper out of view
   }
   return out;
 }
@@ -141,7 +113,8 @@ void AddLearned(py::module_& m) {
               py::gil_scoped_release release;
               f = cam.Capture(cloth, g);
             }
-            return py::make_tuple(ColorToNumpy(f->rgbd.color), DepthToNumpy(f->rgbd.depth), f->camera);
+            return py::make_tuple(ColorToNumpy(f->rgbd.color), ImageToNumpy<uint16_t>(f->rgbd.depth),
+                                  f->camera);
           },
           py::arg("mesh"), py::arg("grippers") = py::none(),
           "(color (H, W, 3) uint8 RGB, depth (H, W) uint16 in camera.depth_unit, camera) of the "
@@ -154,7 +127,7 @@ void AddLearned(py::module_& m) {
       .def_static(
           "load",
           [](const std::string& dir) {
-            RequireFolder(dir);
+            RequireExists(dir, "model folder");
             return estimate::Estimator::Load(dir);
           },
           py::arg("model_dir"), "Loads a VtM model folder (e.g. models/vtm).")
@@ -207,7 +180,7 @@ void AddLearned(py::module_& m) {
       .def_static(
           "load",
           [](const std::string& dir) {
-            RequireFolder(dir);
+            RequireExists(dir, "model folder");
             return predict::Predictor::Load(dir);
           },
           py::arg("model_dir"), "Loads a predictor model folder (e.g. models/predictor).")
@@ -239,43 +212,15 @@ void AddLearned(py::module_& m) {
              const py::handle& motions, const py::handle& goal, int settle_frames) {
             const Points start = ToPoints(mesh, "mesh", true), target = ToPoints(goal, "goal", true);
             const auto rows = ToHandMotions(motions, "motions");
-            for (size_t f = 0; f < rows.size(); ++f) {
-              for (int h = 0; h < 2; ++h) {
-                if (grasped[h] < 0 && !rows[f][h].isZero()) {
-                  throw py::value_error("motions: frame " + std::to_string(f) + " moves hand " +
-                                        std::to_string(h) + ", which holds nothing");
-                }
-              }
-            }
-            const NormFrame frame = ManipulationFrame(start);
-            predict::HandMotions normalized(rows.size());
-            for (size_t f = 0; f < rows.size(); ++f) {
-              for (int h = 0; h < 2; ++h) normalized[f][h] = NormFrame::VectorToNormalized(rows[f][h]);
-            }
-            predict::OutcomeGradient g;
+            predict::Predictor::WorldGradient g;
             {
               py::gil_scoped_release release;
-              const torch::Tensor shape = predict::ShapeInput(frame.ToNormalized(start), grasped, p.dtype());
-              const torch::Tensor m = predict::MotionInput(normalized, settle_frames, p.dtype());
-              Points goal_n = frame.ToNormalized(target);
-              const torch::Tensor goal_t =
-                  torch::from_blob(goal_n.data(), {1, kVertices, 3}, torch::kFloat32).clone().to(p.dtype());
-              g = p.FinalGradient(shape, m, [&](const torch::Tensor& outcome, const torch::Tensor&) {
-                return (outcome - goal_t).pow(2).mean({1, 2});
-              });
+              g = p.GradientWorld(start, grasped, rows, settle_frames, target);
             }
-            // normalized = world * kNormScale, so d loss / d world = d loss / d normalized * scale
-            const torch::Tensor grad = g.grad.select(0, 0).to(torch::kFloat64).contiguous();
-            py::array_t<double> dw({static_cast<py::ssize_t>(rows.size()), py::ssize_t{2}, py::ssize_t{3}});
-            const double* src = grad.data_ptr<double>();
-            for (size_t k = 0; k < rows.size() * 6; ++k) dw.mutable_data()[k] = src[k] * kNormScale;
-            Points outcome(kVertices, 3);
-            const torch::Tensor o = g.outcome.select(0, 0).to(torch::kFloat32).contiguous();
-            std::memcpy(outcome.data(), o.data_ptr<float>(), sizeof(float) * 3 * kVertices);
             py::dict d;
-            d["loss"] = g.loss.item<double>();
-            d["outcome"] = FromPoints(frame.ToWorld(outcome));
-            d["grad"] = dw;
+            d["loss"] = g.loss;
+            d["outcome"] = FromPoints(g.outcome);
+            d["grad"] = FromHandRows(g.grad);
             return d;
           },
           py::arg("mesh"), py::arg("grasped"), py::arg("motions"), py::arg("goal"),

@@ -17,14 +17,6 @@ std::vector<Eigen::Vector3d> Grippers(const py::object& grippers);
 
 namespace {
 
-py::array MaskToNumpy(const cv::Mat& mask) {
-  py::array_t<uint8_t> out({mask.rows, mask.cols});
-  for (int r = 0; r < mask.rows; ++r) {
-    std::copy(mask.ptr<uint8_t>(r), mask.ptr<uint8_t>(r) + mask.cols, out.mutable_data(r, 0));
-  }
-  return out;
-}
-
 cv::Mat MaskFromNumpy(const py::object& a, const Camera& camera) {
   if (a.is_none()) return cv::Mat();
   auto m = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
@@ -63,7 +55,7 @@ void AddPerception(py::module_& m) {
           mask = SegmentCloth(c, d, camera, SegmentOptions{}, previous, g);
           points = BackProjectMask(d, mask, camera, BackProjectOptions{}, g);
         }
-        return py::make_tuple(MaskToNumpy(mask), FromPoints(points));
+        return py::make_tuple(ImageToNumpy<uint8_t>(mask), FromPoints(points));
       },
       py::arg("color"), py::arg("depth"), py::arg("camera"), py::arg("previous_mask") = py::none(),
       py::arg("grippers") = py::none(),

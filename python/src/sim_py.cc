@@ -65,10 +65,7 @@ class Simulator {
     }
     Eigen::Vector2d table = Eigen::Vector2d::Zero();
     if (!table_motion.is_none()) {
-      auto t = FloatArray(table_motion, "table_motion");
-      if (t.size() != 2) throw py::value_error("table_motion must have 2 values (dx, dy), meters");
-      table = Eigen::Vector2d(t.data()[0], t.data()[1]);
-      if (!table.allFinite()) throw py::value_error("table_motion has a non-finite value");
+      table = ToValues(table_motion, "table_motion", 2);
     }
     py::gil_scoped_release release;
     StepFrame(model_, &state_, motion, table);
@@ -78,9 +75,7 @@ class Simulator {
     const Manipulation m = Manipulation::Parse(manipulation);
     RunOptions o;
     if (!push.is_none()) {
-      auto p = FloatArray(push, "push");
-      if (p.size() != 2) throw py::value_error("push must have 2 values (dx, dy), meters");
-      o.push = Eigen::Vector2d(p.data()[0], p.data()[1]);
+      o.push = ToValues(push, "push", 2);
       o.push_from = push_from;
       o.push_to = push_to;
     }

@@ -189,9 +189,9 @@ OutcomeGradient Predictor::FinalGradient(const torch::Tensor& shape, const torch
   return g;
 }
 
-std::vector<Points> Predictor::PredictWorld(const Points& mesh, const std::array<int, 2>& grasped,
-                                            const HandMotions& world_motions, int settle_frames,
-                                            bool all_frames) const {
+Predictor::WorldInputs Predictor::PrepareWorld(const Points& mesh, const std::array<int, 2>& grasped,
+                                               const HandMotions& world_motions,
+                                               int settle_frames) const {
   CheckGridMesh(mesh, "input mesh");
   for (size_t f = 0; f < world_motions.size(); ++f) {
     for (int h = 0; h < 2; ++h) {
@@ -202,24 +202,63 @@ std::vector<Points> Predictor::PredictWorld(const Points& mesh, const std::array
     }
   }
   if (world_motions.empty() && settle_frames == 0) throw InputError("motions: no frames");
-  NormFrame frame = ManipulationFrame(mesh);
+  WorldInputs in;
+  in.frame = ManipulationFrame(mesh);
   HandMotions nm(world_motions.size());
   for (size_t f = 0; f < world_motions.size(); ++f) {
     for (int h = 0; h < 2; ++h) nm[f][h] = NormFrame::VectorToNormalized(world_motions[f][h]);
   }
-  auto shape = ShapeInput(frame.ToNormalized(mesh), grasped, dtype());
-  auto motions = MotionInput(nm, settle_frames, dtype());
-  const int64_t t = motions.size(1);
+  in.shape = ShapeInput(in.frame.ToNormalized(mesh), grasped, dtype());
+  in.motions = MotionInput(nm, settle_frames, dtype());
+  return in;
+}
+
+std::vector<Points> Predictor::PredictWorld(const Points& mesh, const std::array<int, 2>& grasped,
+                                            const HandMotions& world_motions, int settle_frames,
+                                            bool all_frames) const {
+  const WorldInputs in = PrepareWorld(mesh, grasped, world_motions, settle_frames);
+  const int64_t t = in.motions.size(1);
   std::vector<int64_t> frames;
   if (!all_frames) frames.push_back(t - 1);
-  auto out = Rollout(shape, motions, frames).select(0, 0).to(torch::kFloat32).contiguous();
+  auto out = Rollout(in.shape, in.motions, frames).select(0, 0).to(torch::kFloat32).contiguous();
   std::vector<Points> result;
   for (int64_t f = 0; f < out.size(0); ++f) {
     Points p(kVertices, 3);
     std::memcpy(p.data(), out[f].data_ptr<float>(), sizeof(float) * kVertices * 3);
-    result.push_back(frame.ToWorld(p));
+    result.push_back(in.frame.ToWorld(p));
   }
   return result;
+}
+
+Predictor::WorldGradient Predictor::GradientWorld(const Points& mesh,
+                                                  const std::array<int, 2>& grasped,
+                                                  const HandMotions& world_motions,
+                                                  int settle_frames, const Points& goal) const {
+  CheckGridMesh(goal, "goal mesh");
+  const WorldInputs in = PrepareWorld(mesh, grasped, world_motions, settle_frames);
+  Points goal_n = in.frame.ToNormalized(goal);
+  const torch::Tensor goal_t =
+      torch::from_blob(goal_n.data(), {1, kVertices, 3}, torch::kFloat32).clone().to(dtype());
+  const OutcomeGradient g = FinalGradient(in.shape, in.motions,
+                                          [&](const torch::Tensor& outcome, const torch::Tensor&) {
+                                            return (outcome - goal_t).pow(2).mean({1, 2});
+                                          });
+  WorldGradient r;
+  r.loss = g.loss.item<double>();
+  Points outcome(kVertices, 3);
+  const torch::Tensor o = g.outcome.select(0, 0).to(torch::kFloat32).contiguous();
+  std::memcpy(outcome.data(), o.data_ptr<float>(), sizeof(float) * kVertices * 3);
+  r.outcome = in.frame.ToWorld(outcome);
+  // normalized = world * kNormScale, so d loss / d world = d loss / d normalized * kNormScale
+  const torch::Tensor grad = g.grad.select(0, 0).to(torch::kFloat64).contiguous();
+  auto a = grad.accessor<double, 2>();
+  r.grad.resize(world_motions.size());
+  for (size_t f = 0; f < world_motions.size(); ++f) {
+    for (int h = 0; h < 2; ++h) {
+      for (int k = 0; k < 3; ++k) r.grad[f][h][k] = a[f][3 * h + k] * kNormScale;
+    }
+  }
+  return r;
 }
 
 }  // namespace refold::predict

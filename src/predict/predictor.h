@@ -89,7 +89,28 @@ class Predictor {
                                    const HandMotions& world_motions, int settle_frames,
                                    bool all_frames) const;
 
+  /// The corrector's gradient in the world frame (the Python `Predictor.gradient`): the same
+  /// inputs as PredictWorld and a `goal` mesh (world); loss = the mean squared difference of the
+  /// predicted final shape and the goal in normalized units, the outcome (world) and d loss /
+  /// d world_motions (per meter, one row per given motion frame). Same errors as PredictWorld.
+  struct WorldGradient {
+    double loss = 0;
+    Points outcome;
+    HandMotions grad;
+  };
+  WorldGradient GradientWorld(const Points& mesh, const std::array<int, 2>& grasped,
+                              const HandMotions& world_motions, int settle_frames,
+                              const Points& goal) const;
+
  private:
+  /// PredictWorld's and GradientWorld's inputs: the manipulation frame of `mesh`, the shape and
+  /// the motion tensors, after their checks.
+  struct WorldInputs {
+    NormFrame frame;
+    torch::Tensor shape, motions;
+  };
+  WorldInputs PrepareWorld(const Points& mesh, const std::array<int, 2>& grasped,
+                           const HandMotions& world_motions, int settle_frames) const;
   torch::Tensor Prepare(const torch::Tensor& shape, int64_t batch) const;
   mutable ShapeNet net_;
   nn::ModelInfo info_;
