@@ -44,39 +44,24 @@ class Corrector {
     correct::HandMotions rest = ToHandMotions(remaining, "remaining");
     const int free_frames = static_cast<int>(rest.size());
     if (free_frames < 1) throw py::value_error("remaining has no motion frames: nothing to correct");
-    const std::array<bool, 2> active = {grasped[0] >= 0, grasped[1] >= 0};
-    for (const auto& row : rest) {
-      for (int h = 0; h < 2; ++h) {
-        if (!active[h] && !row[h].isZero()) {
-          throw py::value_error("remaining moves hand " + std::to_string(h) +
-                                ", which grasped says holds nothing");
-        }
-      }
-    }
+    correct::CheckIdleHandsStill(rest, grasped, "remaining", "grasped");
     rest.resize(rest.size() + settle_frames_, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
     py::dict d;
     py::gil_scoped_release release;
     planner_.Observe(now, done);
-    const correct::CheckPrediction p = correct::PredictCheck(
-        planner_, now, rest, goal_, threshold_, correct::ControllerOptions{}.goal_frame);
-    correct::HandMotions out = rest;
-    correct::CorrectionSummary s;
-    bool corrected = false;
-    if (p.triggered || force) {
-      correct::CheckCorrection c = correct::CorrectCheck(planner_, now, goal_, rest, free_frames, active);
-      s = c.summary;
-      corrected = !s.skipped;
-      if (corrected) out = std::move(c.motions);
-    }
-    out.resize(free_frames);
+    correct::CheckResult r = correct::RunCheck(planner_, now, rest, free_frames, goal_, threshold_,
+                                               correct::ControllerOptions{}.goal_frame, force);
+    r.motions.resize(free_frames);
     py::gil_scoped_acquire acquire;
+    const correct::CheckPrediction& p = r.prediction;
     d["predicted"] = FromPoints(p.outcome);
     d["predicted_mse"] = p.mse;
     d["triggered"] = p.triggered;
-    d["corrected"] = corrected;
-    d["motions"] = FromHandRows(out);
+    d["corrected"] = r.corrected;
+    d["motions"] = FromHandRows(r.motions);
     d["friction"] = planner_.friction();
-    if (p.triggered || force) {
+    if (r.correction_ran) {
+      const correct::CorrectionSummary& s = r.correction;
       d["correction"] = py::dict(py::arg("method") = s.method, py::arg("iterations") = s.iterations,
                                  py::arg("rollouts") = s.rollouts, py::arg("initial_mse") = s.initial_mse,
                                  py::arg("final_mse") = s.final_mse, py::arg("time_s") = s.time_s,

@@ -121,15 +121,7 @@ void AddCorrect(CLI::App& app) {
       throw InputError(a->motions + ": no motion frames left (every row is a settle frame), "
                        "nothing to correct");
     }
-    const std::array<bool, 2> active = {now.grasped[0] >= 0, now.grasped[1] >= 0};
-    for (size_t f = 0; f < remaining.size(); ++f) {
-      for (int h = 0; h < 2; ++h) {
-        if (!active[h] && !remaining[f][h].isZero()) {
-          throw InputError(a->motions + ": frame " + std::to_string(f) + " moves hand " +
-                           std::to_string(h) + ", which --grasp says holds nothing");
-        }
-      }
-    }
+    correct::CheckIdleHandsStill(remaining, now.grasped, a->motions, "--grasp");
     remaining.resize(remaining.size() + a->settle, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
     const int settle = file_settle + a->settle;
     EnsureDirectory(a->out);
@@ -145,10 +137,9 @@ void AddCorrect(CLI::App& app) {
       planner = std::make_unique<correct::NetPlanner>(models.predictor.get(), o.optimizer);
     }
     planner->Begin(start, goal);
-    const Stopwatch predicting;
-    const correct::CheckPrediction p = correct::PredictCheck(
-        *planner, now, remaining, goal, o.controller.threshold, o.goal_frame());
-    const double predict_s = predicting.Seconds();
+    const correct::CheckResult r = correct::RunCheck(*planner, now, remaining, free_frames, goal,
+                                                     o.controller.threshold, o.goal_frame(), a->force);
+    const correct::CheckPrediction& p = r.prediction;
     nlohmann::json d;
     d["pipeline"] = a->pipe.pipeline;
     d["planner"] = a->pipe.chosen.planner;
@@ -161,22 +152,18 @@ void AddCorrect(CLI::App& app) {
     d["predicted_mse"] = p.mse;
     d["predicted_error"] = MeanVertexError(InGoalFrame(p.outcome, goal, o.goal_frame()), goal);
     d["triggered"] = p.triggered;
-    d["predict_s"] = predict_s;
-    predict::HandMotions out = remaining;
+    d["predict_s"] = r.predict_s;
+    const predict::HandMotions& out = r.motions;
     Points corrected_outcome = p.outcome;
-    bool corrected = false;
-    if (p.triggered || a->force) {
-      correct::CheckCorrection c =
-          correct::CorrectCheck(*planner, now, goal, remaining, free_frames, active);
-      const correct::CorrectionSummary& s = c.summary;
-      corrected = !s.skipped;
+    const bool corrected = r.corrected;
+    if (r.correction_ran) {
+      const correct::CorrectionSummary& s = r.correction;
       d["correction"] = {{"method", s.method},     {"iterations", s.iterations},
                          {"rollouts", s.rollouts}, {"initial_mse", s.initial_mse},
                          {"final_mse", s.final_mse}, {"time_s", s.time_s},
                          {"cpu_s", s.cpu_s},       {"converged", s.converged},
                          {"message", s.message}};
       if (corrected) {
-        out = std::move(c.motions);
         corrected_outcome = planner->PredictOutcome(now, out);
         d["release_shift_m"] = ReleaseShift(remaining, out);
       }

@@ -166,6 +166,36 @@ CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const P
   return c;
 }
 
+CheckResult RunCheck(Planner& planner, const ShapeEstimate& now, const HandMotions& remaining,
+                     int free_frames, const Points& goal, double threshold, GoalFrame frame,
+                     bool force) {
+  CheckResult r;
+  const Stopwatch predicting;
+  r.prediction = PredictCheck(planner, now, remaining, goal, threshold, frame);
+  r.predict_s = predicting.Seconds();
+  r.motions = remaining;
+  if (!r.prediction.triggered && !force) return r;
+  const std::array<bool, 2> active = {now.grasped[0] >= 0, now.grasped[1] >= 0};
+  CheckCorrection c = CorrectCheck(planner, now, goal, remaining, free_frames, active);
+  r.correction_ran = true;
+  r.correction = c.summary;
+  r.corrected = !c.summary.skipped;
+  r.motions = std::move(c.motions);
+  return r;
+}
+
+void CheckIdleHandsStill(const HandMotions& remaining, const std::array<int, 2>& grasped,
+                         const std::string& what, const std::string& grasped_name) {
+  for (size_t f = 0; f < remaining.size(); ++f) {
+    for (int h = 0; h < 2; ++h) {
+      if (grasped[h] < 0 && !remaining[f][h].isZero()) {
+        throw InputError(what + ": frame " + std::to_string(f) + " moves hand " +
+                         std::to_string(h) + ", which " + grasped_name + " says holds nothing");
+      }
+    }
+  }
+}
+
 namespace {
 
 // The stages a check runs, and what they need of the run.

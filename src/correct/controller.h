@@ -201,6 +201,26 @@ CheckCorrection CorrectCheck(Planner& planner, const ShapeEstimate& now, const P
                              const HandMotions& remaining, int free_frames,
                              const std::array<bool, 2>& active);
 
+/// One check as a robot's own loop makes it (`refold correct`, the Python Corrector): the
+/// prediction of the `remaining` motions (settle rows included; the first `free_frames` may
+/// change) and, when it triggers or `force` is set, the correction.
+struct CheckResult {
+  CheckPrediction prediction;
+  double predict_s = 0;         ///< wall time of the prediction
+  bool correction_ran = false;  ///< the trigger fired or `force` was set
+  CorrectionSummary correction; ///< when correction_ran
+  bool corrected = false;       ///< the correction ran and changed the plan (not skipped)
+  HandMotions motions;          ///< the remaining motions to run: corrected, or as given
+};
+CheckResult RunCheck(Planner& planner, const ShapeEstimate& now, const HandMotions& remaining,
+                     int free_frames, const Points& goal, double threshold, GoalFrame frame,
+                     bool force);
+
+/// Throws InputError, naming `what`, the frame and the hand, where `remaining` moves a hand
+/// that `grasped` (called `grasped_name` in the message) says holds nothing (-1).
+void CheckIdleHandsStill(const HandMotions& remaining, const std::array<int, 2>& grasped,
+                         const std::string& what, const std::string& grasped_name);
+
 /// Runs manipulation `m` from `start` (world mesh, at rest) on `model` with the disturbance and
 /// the online cycle: at each check the sensor observes the world, the estimator estimates the
 /// shape from that observation and the planner predicts and corrects. The three are used
