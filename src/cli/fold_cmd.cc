@@ -197,6 +197,7 @@ void AddFold(CLI::App& app) {
               "trajectory correction");
   struct Args : CommonArgs {
     std::string goal, manipulation, from, correct = "on", out;
+    BendingFlags bending;  // eval correction takes its dataset's
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--goal", a->goal, "goal mesh (32x32 grid PLY, world frame, meters)")->required();
@@ -209,6 +210,7 @@ void AddFold(CLI::App& app) {
   cmd->add_option("--seed", a->seed, "sensor-noise seed of the rgbd paths")->capture_default_str();
   cmd->add_option("--out", a->out, "output folder")->required();
   AddCommon(cmd, a.get());
+  AddBendingOptions(cmd, &a->bending);
   cmd->callback([a, cmd]() {
     Resolve(*cmd, a.get());
     // inputs first, models last: bad input fails fast
@@ -216,6 +218,7 @@ void AddFold(CLI::App& app) {
       throw InputError("--correct must be on or off, got '" + a->correct + "'");
     }
     eval::FoldOptions o = MakeFoldOptions(*a);
+    a->bending.ApplyTo(&o.sim);
     const Points goal = ReadGridMeshPly(a->goal);
     const Manipulation m = Manipulation::Parse(a->manipulation);
     Points start = a->from.empty() ? FlatCloth() : ReadGridMeshPly(a->from);

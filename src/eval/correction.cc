@@ -71,6 +71,15 @@ void ApplyDatasetSettings(const nlohmann::json& meta, FoldOptions* fold) {
     fold->controller.arc.height_scale =
         g.contains("arc_height") && g["arc_height"].is_number() ? g["arc_height"].get<double>()
                                                                 : 1.0;
+    // a dataset without sim.bending was made with the springs
+    const bool has_bending = g.contains("sim") && g["sim"].is_object() &&
+                             g["sim"].contains("bending") && g["sim"]["bending"].is_string();
+    fold->sim.bending = has_bending ? ParseBendingModel(g["sim"]["bending"].get<std::string>())
+                                    : BendingModel::kSprings;
+    if (has_bending && g["sim"].contains("bend_iterations") &&
+        g["sim"]["bend_iterations"].is_number_integer()) {
+      fold->sim.bend_iterations = g["sim"]["bend_iterations"].get<int>();
+    }
   }
 }
 

@@ -106,13 +106,13 @@ void FoldOptions::Validate() const {
 FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& o) {
   o.Validate();
-  Model model = ScenarioModel(o.scenario, o.material, o.scenario_options);
+  Model model = ScenarioModel(o.scenario, o.material, o.scenario_options, o.sim);
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
   // the robot's own simulator: nominal friction, no disturbance (built only when used)
   std::optional<Model> nominal;
   if (o.planner == PlannerKind::kSim || o.calibration == Calibration::kReference ||
       o.estimate == EstimateKind::kRgbdModel) {
-    nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options);
+    nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options, o.sim);
   }
   std::unique_ptr<Planner> raw;
   if (o.planner == PlannerKind::kSim) {
@@ -198,6 +198,7 @@ nlohmann::json FoldSettings(const FoldOptions& o) {
       {"push_from", o.scenario_options.push_from},
       {"material", o.material.name},
       {"table_friction", o.material.table_friction},
+      {"bending", BendingModelName(o.sim.bending)},
       {"speed", o.controller.arc.speed},
       {"arc_height", o.controller.arc.height_scale}};
   j.update(Described(o.optimizer));

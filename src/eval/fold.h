@@ -14,6 +14,7 @@
 #include "correct/tracking_estimator.h"
 #include "estimate/vtm.h"
 #include "predict/predictor.h"
+#include "sim/model.h"
 
 namespace refold::eval {
 
@@ -65,6 +66,9 @@ struct FoldOptions {
   /// docs/correction.md, "Tracking with the robot's model").
   double fit_accept_ratio = estimate::PointFitOptions{}.accept_ratio;
   Material material;
+  /// The world's simulator options (and the robot's simulator's, where one is used);
+  /// `eval correction` takes the bending model its dataset was made with.
+  SimOptions sim;
   /// Sets the trigger (controller.threshold) and the optimizers' stop (optimizer.loss_threshold)
   /// to half of it, so that a correction aims well under the trigger and the next check does not
   /// fire again on the same drift. The defaults already keep this ratio (0.003, 0.0015).
