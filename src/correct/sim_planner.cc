@@ -115,7 +115,9 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
         for (size_t f = last_executed_; f < executed.size(); ++f) {
           StepFrame(models_[c], &s, executed[f], TableMotion(static_cast<int>(f)));
         }
-        scores_[c] += NormalizedMse(s.Positions(), now.mesh);
+        // in the goal's frame: in the cloth frame a table that carried the cloth away (a push)
+        // is not taken for a friction
+        scores_[c] += NormalizedMse(InGoalFrame(s.Positions(), now.mesh, options_.goal_frame), now.mesh);
         twins_[c] = std::move(s);
       } catch (const ComputeError&) {
         scores_[c] = std::numeric_limits<double>::infinity();  // a diverging model explains nothing
@@ -123,9 +125,14 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
       }
     };
     OnThreads(models_.size(), replay);
+    // a candidate takes over only when it explains the observations clearly better: a push
+    // (the table carrying the cloth) fits every low friction a little better than the nominal
+    // one, a slip fits its own friction by far (docs/correction.md, "Identifying the friction")
+    int best = active_;
     for (size_t c = 0; c < models_.size(); ++c) {
-      if (!ruled_out_[c] && scores_[c] < scores_[active_]) active_ = static_cast<int>(c);
+      if (!ruled_out_[c] && scores_[c] < scores_[best]) best = static_cast<int>(c);
     }
+    if (scores_[best] < kSwitchRatio * scores_[active_]) active_ = best;
     // an exact replay (a score of 0: the world is the robot's own simulator and nothing has
     // disturbed it yet) gives no scale to compare with
     if (scores_[active_] > 0) {

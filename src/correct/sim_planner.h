@@ -84,6 +84,9 @@ class SimPlanner : public Planner {
   /// A friction candidate whose summed replay error passes this many times the lowest is ruled
   /// out for the rest of the manipulation.
   static constexpr double kRuleOutRatio = 10;
+  /// A friction candidate replaces the one in use only when its summed replay error is under
+  /// this fraction of that one's.
+  static constexpr double kSwitchRatio = 0.2;
 
   /// The table's XY motion over manipulation frame f (m), which the predictions and replays
   /// then apply: the world's disturbance, known in advance (`--oracle`, an upper bound of what

@@ -10,6 +10,7 @@
 #include "core/metrics.h"
 #include "core/normalize.h"
 #include "core/test/expect_throws_message.h"
+#include "correct/scenario.h"
 #include "sim/run.h"
 #include "sim/step.h"
 
@@ -79,10 +80,11 @@ TEST(SimPlanner, CorrectionReachesAGoalAShiftedReleaseMade) {
   for (size_t f = c.plan.motion_frames; f < m.size(); ++f) EXPECT_EQ(m[f][0].norm(), 0.0);
   Eigen::Vector3d moved = Eigen::Vector3d::Zero();
   for (int f = 0; f < c.plan.motion_frames; ++f) moved += m[f][0] - c.plan.motions[f][0];
-  // along the fold the outcome follows the release point closely, so x is recovered; a sideways
-  // shift of this small corner fold barely moves the outcome (1.5 cm in y and the 3 mm found
-  // give outcomes 0.1 mm RMS apart), so y is not
-  EXPECT_NEAR(moved.x(), 0.02, 0.005);
+  // along the fold the outcome follows the release point, so most of x is recovered (1.47 cm of
+  // the 2 with isometric bending: the lifted corner's crease takes up the rest, and outcomes
+  // 0.13 mm RMS apart come from the two releases); a sideways shift of this small corner fold
+  // barely moves the outcome, so y is not
+  EXPECT_NEAR(moved.x(), 0.02, 0.0075);
   EXPECT_EQ(moved.z(), 0.0);
 }
 
@@ -444,6 +446,36 @@ TEST(SimPlanner, RulesOutTheFrictionsTheChecksContradict) {
     EXPECT_NE(std::find(left.begin(), left.end(), planner.friction()), left.end());
     EXPECT_EQ(std::find(left.begin(), left.end(), 0.04), left.end()) << world_mu;  // the farthest off
   }
+}
+
+// A push carries the cloth with the table: replayed on a still table, every low friction fits
+// the checks somewhat better than the nominal one (2.9-4.4x at frames 20-40 of this fold in
+// Table IV's push), which is no reason to switch; a slip to 0.175 fits the 0.15 candidate 24x
+// better at frame 20.
+TEST(SimPlanner, APushIsNotTakenForAFriction) {
+  const Manipulation m = Manipulation::Parse("-1 -1 1 1 -0.58 0.54");
+  const Trajectory plan = PlanTrajectory(m, FlatCloth());
+  const Disturbance push = MakeDisturbance(Scenario::kPush, m, plan.motion_frames);
+  SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
+                     SimPlanner::DefaultFrictionCandidates());
+  planner.Begin(FlatCloth(), FlatCloth());
+  std::vector<double> used;  // the friction after each check
+  const Model model = BuildModel();
+  State world = StateFromMesh(model, FlatCloth());
+  for (int h = 0; h < plan.hands; ++h) Grasp(model, &world, h, plan.grasp_vertex[h]);
+  HandMotions executed;
+  for (int f = 0; f <= plan.motion_frames / 2; ++f) {
+    if (f % 10 == 0) {
+      ShapeEstimate now;
+      now.mesh = world.Positions();
+      now.grasped = world.grasped;
+      planner.Observe(now, executed);
+      used.push_back(planner.friction());
+    }
+    StepFrame(model, &world, plan.motions[f], push.TableMotion(f));
+    executed.push_back(plan.motions[f]);
+  }
+  for (double mu : used) EXPECT_EQ(mu, 0.3);
 }
 
 // A model that replays the world exactly (a score of 0) gives no scale to rule the others out
