@@ -6,9 +6,9 @@ PYTHONPATH=build/python /usr/bin/python3 examples/robot_loop.py [--scenario push
 With --rgbd the shape comes from the simulated camera through the VtM estimator (models/vtm);
 otherwise the loop reads the simulator's mesh, as a robot with a perfect tracker would. It
 prints the outcome's error to the goal (Table IV's, cloth lengths) with and without the
-corrections. Measured on a 2-core x86-64 CPU, the half fold under the push: 0.0331 without;
-with the default trigger (0.001) no check triggers; with --threshold 0.0001, 0.0012 after 7
-corrections; with --threshold 0.0001 --rgbd, 0.0782 after 14 (the committed VtM's estimates
+corrections. Measured on a 2-core x86-64 CPU, the half fold under the push: 0.0321 without;
+with the default trigger (0.001) no check triggers; with --threshold 0.0001, 0.0052 after 7
+corrections; with --threshold 0.0001 --rgbd, 0.1486 after 14 (the committed VtM's estimates
 are too far off to correct through: docs/estimation.md).
 """
 

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 5 hours on a 2-core x86-64 CPU, estimated from its parts (data 15 min,
-# training 3 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
+# demo. About 9 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 7 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
 # the paper's, two manipulations at once: 1.5 h of runs, the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
@@ -21,6 +21,8 @@ mkdir -p "$D" "$M" "$RES"
 # data (paper §VII-B), plus Table I's three single-step material test sets and Table IV's
 # 50 first-in-sequence test manipulations (the main set's test split has 27)
 $R generate --sequences 1000 --seed 1 --jobs 2 --out "$D/main"
+# the nets' first runs were on the two-cell springs' data (models/README.md)
+$R generate --bending springs --sequences 1000 --seed 1 --jobs 2 --out "$D/springs-main"
 $R generate --sequences 50 --seed 202 --manipulations-per-sequence 1 --test-only --jobs 2 \
     --out "$D/test-main"
 for m in tshirt sweater swimsuit; do
@@ -32,20 +34,32 @@ done
 # weights (--init) into models/; --resume continues an interrupted run
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 mkdir -p "$OUT/runs"
-$R train vtm --preset compact --dataset "$D/main" --out "$OUT/runs/vtm-scratch" --epochs 30 \
-    --workers 0 $(resume "$OUT/runs/vtm-scratch")
-$R train vtm --preset compact --dataset "$D/main" --out "$M/vtm" --init "$OUT/runs/vtm-scratch" \
-    --epochs 60 --lr 3e-4 --workers 0 $(resume "$M/vtm")
+V=(--preset compact --workers 0)
+$R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-scratch" --epochs 30 \
+    $(resume "$OUT/runs/vtm-scratch")
+$R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-run2" \
+    --init "$OUT/runs/vtm-scratch" --epochs 60 --lr 3e-4 $(resume "$OUT/runs/vtm-run2")
+$R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-run3" \
+    --init "$OUT/runs/vtm-run2" --epochs 60 --lr 1e-4 $(resume "$OUT/runs/vtm-run3")
+$R train vtm "${V[@]}" --dataset "$D/main" --out "$M/vtm" --init "$OUT/runs/vtm-run3" \
+    --epochs 40 --lr 1e-4 $(resume "$M/vtm")
 cp "$OUT/runs/vtm-scratch/log.csv" "$M/vtm/log_from_scratch.csv"
-P=(--preset vertex --no-skip --dataset "$D/main" --loss-frames 8 --bucket 8 --patience 100)
+cp "$OUT/runs/vtm-run2/log.csv" "$M/vtm/log_run2.csv"
+cp "$OUT/runs/vtm-run3/log.csv" "$M/vtm/log_run3.csv"
+P=(--preset vertex --no-skip --loss-frames 8 --bucket 8 --patience 100)
+C=(--epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5)
 if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
-  $R train predictor "${P[@]}" --out "$OUT/runs/predictor-scratch" --epochs 12 \
-      $(resume "$OUT/runs/predictor-scratch")
-  $R train predictor "${P[@]}" --out "$OUT/runs/predictor-scratch" --epochs 17 --lr 3e-4 --resume
+  $R train predictor "${P[@]}" --dataset "$D/springs-main" --out "$OUT/runs/predictor-scratch" \
+      --epochs 12 $(resume "$OUT/runs/predictor-scratch")
+  $R train predictor "${P[@]}" --dataset "$D/springs-main" --out "$OUT/runs/predictor-scratch" \
+      --epochs 17 --lr 3e-4 --resume
 fi
-$R train predictor "${P[@]}" --out "$M/predictor" --init "$OUT/runs/predictor-scratch" \
-    --epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5 $(resume "$M/predictor")
+$R train predictor "${P[@]}" --dataset "$D/springs-main" --out "$OUT/runs/predictor-run2" \
+    --init "$OUT/runs/predictor-scratch" "${C[@]}" $(resume "$OUT/runs/predictor-run2")
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
+    --init "$OUT/runs/predictor-run2" "${C[@]}" $(resume "$M/predictor")
 cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor/train_log_from_scratch.csv"
+cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor/train_log_run2.csv"
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \

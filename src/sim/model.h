@@ -63,10 +63,10 @@ struct SimOptions {
   /// Sweeps over the stretch and shear constraints per substep (bend gets one). Two halve the
   /// strain of a cloth hanging from its corners (10 % -> 5 %) for ~25 % more time.
   int stretch_iterations = 2;
-  /// Bending constraints. Springs stay the default, on which the datasets and committed nets
-  /// were made: isometric bending carries B into the cantilever test, at 60 % of the speed
-  /// (docs/simulator.md, "Bending").
-  BendingModel bending = BendingModel::kSprings;
+  /// Bending constraints. Isometric bending carries B into the cantilever test (0.92-0.93 of
+  /// the bending lengths; springs 0.22-0.28) at 87 % of the springs' speed; the datasets and
+  /// committed nets are made with it (docs/simulator.md, "Bending").
+  BendingModel bending = BendingModel::kIsometric;
   /// Sweeps over the isometric bending constraints per substep (their multipliers accumulate);
   /// each adds ~15 % to a frame.
   int bend_iterations = 4;

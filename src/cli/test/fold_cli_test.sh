@@ -119,7 +119,7 @@ PY
   # later correction is one rollout; one check at a time
   if "$refold" sim --manipulation "1 1 nan nan -0.6 0" --out "$tmp/own" >/dev/null 2>&1 &&
      "$refold" fold --goal "$tmp/own/final.ply" --manipulation "1 1 nan nan -0.6 0" --scenario push \
-       --estimate sim --no-identify-friction --threshold 0.0005 --realtime --models "$src/models" \
+       --estimate sim --no-identify-friction --threshold 0.0001 --realtime --models "$src/models" \
        --out "$tmp/rt" >"$tmp/out" 2>"$tmp/err"; then
     python3 - "$tmp/rt/log.json" <<'PY' && pass "fold --realtime prepares at frame 0 and checks one at a time" || fail "fold --realtime log"
 import json, sys

@@ -52,7 +52,11 @@ std::vector<State> Shapes(const Model& model) {
 }
 
 TEST(CollisionPairs, AreEveryClosePairOfDistantVerticesInOrderOfTheFirst) {
-  const Model model = BuildModel();
+  // the springs fold the flap flatter onto the cloth than isometric bending (whose folds leave
+  // 17 close pairs in one of these shapes), so the search has many pairs to find
+  SimOptions springs;
+  springs.bending = BendingModel::kSprings;
+  const Model model = BuildModel(Material{}, springs);
   const float radius = static_cast<float>(model.options.thickness + model.options.collision_margin);
   HashGrid grid;
   CollisionPairs pairs;

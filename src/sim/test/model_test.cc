@@ -60,7 +60,9 @@ TEST(SimOptions, ValidateNamesTheField) {
 }
 
 TEST(Model, MassAndConstraintCounts) {
-  Model m = BuildModel();
+  SimOptions o;
+  o.bending = BendingModel::kSprings;  // stretch, shear and bend springs
+  Model m = BuildModel(Material{}, o);
   EXPECT_NEAR(m.TotalMass(), 0.30 * 0.24 * 0.24, 1e-6);
   ASSERT_EQ(m.constraints.size(), 3u);
   EXPECT_EQ(m.constraints[0].size(), 1984);
