@@ -115,8 +115,7 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
         for (size_t f = last_executed_; f < executed.size(); ++f) {
           StepFrame(models_[c], &s, executed[f], TableMotion(static_cast<int>(f)));
         }
-        // in the goal's frame: in the cloth frame a table that carried the cloth away (a push)
-        // is not taken for a friction
+        // in the goal's frame: the cloth frame leaves out how far the table carried the cloth
         scores_[c] += NormalizedMse(InGoalFrame(s.Positions(), now.mesh, options_.goal_frame), now.mesh);
         twins_[c] = std::move(s);
       } catch (const ComputeError&) {
@@ -127,7 +126,8 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     OnThreads(models_.size(), replay);
     // a candidate takes over only when it explains the observations clearly better: a push
     // (the table carrying the cloth) fits every low friction a little better than the nominal
-    // one, a slip fits its own friction by far (docs/correction.md, "Identifying the friction")
+    // one, a slip fits its own friction by far (docs/correction.md, "Identifying the table's
+    // friction online")
     int best = active_;
     for (size_t c = 0; c < models_.size(); ++c) {
       if (!ruled_out_[c] && scores_[c] < scores_[best]) best = static_cast<int>(c);
