@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
 
 #include "core/clock.h"
@@ -14,18 +13,6 @@
 
 namespace refold::correct {
 namespace {
-
-Points TensorToPoints(const torch::Tensor& t) {  // [1024, 3]
-  auto c = t.to(torch::kFloat32).contiguous();
-  Points p(kVertices, 3);
-  std::memcpy(p.data(), c.data_ptr<float>(), sizeof(float) * kVertices * 3);
-  return p;
-}
-
-torch::Tensor PointsToTensor(const Points& p, torch::Dtype dtype) {
-  auto t = torch::from_blob(const_cast<float*>(p.data()), {p.rows(), 3}, torch::kFloat32);
-  return t.clone().to(dtype);
-}
 
 HandMotions Scaled(const HandMotions& m, double s) {
   HandMotions out(m.size());
@@ -102,7 +89,7 @@ void NetPlanner::Begin(const Points& first_frame_mesh, const Points& /*goal*/) {
 Points NetPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
   auto shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, predictor_->dtype());
   auto m = predict::MotionInput(Scaled(motions, kNormScale), 0, predictor_->dtype());
-  return frame_.ToWorld(TensorToPoints(predictor_->Final(shape, m)[0]));
+  return frame_.ToWorld(predict::TensorToPoints(predictor_->Final(shape, m)[0]));
 }
 
 CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& goal,
@@ -110,7 +97,7 @@ CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& go
   TrajectoryProblem p;
   const auto dtype = predictor_->dtype();
   p.shape = predict::ShapeInput(frame_.ToNormalized(now.mesh), now.grasped, dtype);
-  p.goal = PointsToTensor(frame_.ToNormalized(goal), dtype);
+  p.goal = predict::PointsToTensor(frame_.ToNormalized(goal), dtype);
   p.motions = predict::MotionInput(Scaled(*motions, kNormScale), 0, dtype);
   p.free_frames = free_frames;
   p.hand_active = {now.grasped[0] >= 0, now.grasped[1] >= 0};

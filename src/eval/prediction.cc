@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 
 #include "core/atomic_file.h"
@@ -20,10 +19,7 @@ namespace fs = std::filesystem;
 namespace {
 
 Points ToMeters(const torch::Tensor& normalized) {
-  auto t = normalized.to(torch::kFloat32).contiguous();
-  Points p(kVertices, 3);
-  std::memcpy(p.data(), t.data_ptr<float>(), sizeof(float) * kVertices * 3);
-  return p / static_cast<float>(kNormScale);
+  return predict::TensorToPoints(normalized) / static_cast<float>(kNormScale);
 }
 
 }  // namespace

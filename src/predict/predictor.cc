@@ -30,6 +30,18 @@ double MinParameterCount(const PredictorConfig& c) {
 
 }  // namespace
 
+Points TensorToPoints(const torch::Tensor& t) {
+  const torch::Tensor c = t.to(torch::kFloat32).contiguous();
+  Points p(kVertices, 3);
+  std::memcpy(p.data(), c.data_ptr<float>(), sizeof(float) * kVertices * 3);
+  return p;
+}
+
+torch::Tensor PointsToTensor(const Points& p, torch::Dtype dtype) {
+  auto t = torch::from_blob(const_cast<float*>(p.data()), {p.rows(), 3}, torch::kFloat32);
+  return t.clone().to(dtype);
+}
+
 torch::Tensor ShapeInput(const Points& normalized_mesh, const std::array<int, 2>& grasped,
                          torch::Dtype dtype) {
   CheckGridMesh(normalized_mesh, "input mesh");
@@ -220,13 +232,9 @@ std::vector<Points> Predictor::PredictWorld(const Points& mesh, const std::array
   const int64_t t = in.motions.size(1);
   std::vector<int64_t> frames;
   if (!all_frames) frames.push_back(t - 1);
-  auto out = Rollout(in.shape, in.motions, frames).select(0, 0).to(torch::kFloat32).contiguous();
+  const torch::Tensor out = Rollout(in.shape, in.motions, frames).select(0, 0);
   std::vector<Points> result;
-  for (int64_t f = 0; f < out.size(0); ++f) {
-    Points p(kVertices, 3);
-    std::memcpy(p.data(), out[f].data_ptr<float>(), sizeof(float) * kVertices * 3);
-    result.push_back(in.frame.ToWorld(p));
-  }
+  for (int64_t f = 0; f < out.size(0); ++f) result.push_back(in.frame.ToWorld(TensorToPoints(out[f])));
   return result;
 }
 
@@ -236,19 +244,14 @@ Predictor::WorldGradient Predictor::GradientWorld(const Points& mesh,
                                                   int settle_frames, const Points& goal) const {
   CheckGridMesh(goal, "goal mesh");
   const WorldInputs in = PrepareWorld(mesh, grasped, world_motions, settle_frames);
-  Points goal_n = in.frame.ToNormalized(goal);
-  const torch::Tensor goal_t =
-      torch::from_blob(goal_n.data(), {1, kVertices, 3}, torch::kFloat32).clone().to(dtype());
+  const torch::Tensor goal_t = PointsToTensor(in.frame.ToNormalized(goal), dtype()).unsqueeze(0);
   const OutcomeGradient g = FinalGradient(in.shape, in.motions,
                                           [&](const torch::Tensor& outcome, const torch::Tensor&) {
                                             return (outcome - goal_t).pow(2).mean({1, 2});
                                           });
   WorldGradient r;
   r.loss = g.loss.item<double>();
-  Points outcome(kVertices, 3);
-  const torch::Tensor o = g.outcome.select(0, 0).to(torch::kFloat32).contiguous();
-  std::memcpy(outcome.data(), o.data_ptr<float>(), sizeof(float) * kVertices * 3);
-  r.outcome = in.frame.ToWorld(outcome);
+  r.outcome = in.frame.ToWorld(TensorToPoints(g.outcome.select(0, 0)));
   // normalized = world * kNormScale, so d loss / d world = d loss / d normalized * kNormScale
   const torch::Tensor grad = g.grad.select(0, 0).to(torch::kFloat64).contiguous();
   auto a = grad.accessor<double, 2>();

@@ -29,6 +29,11 @@ using HandMotions = std::vector<std::array<Eigen::Vector3d, 2>>;
 torch::Tensor ShapeInput(const Points& normalized_mesh, const std::array<int, 2>& grasped,
                          torch::Dtype dtype = torch::kFloat32);
 
+/// A [1024, 3] tensor (any floating dtype) as a mesh, and a mesh as a [1024, 3] tensor of
+/// `dtype` (a copy).
+Points TensorToPoints(const torch::Tensor& t);
+torch::Tensor PointsToTensor(const Points& p, torch::Dtype dtype = torch::kFloat32);
+
 /// [1, T, 6] from per-frame motions (already normalized), followed by `settle_frames` zero rows.
 torch::Tensor MotionInput(const HandMotions& normalized_motions, int settle_frames = 0,
                           torch::Dtype dtype = torch::kFloat32);
