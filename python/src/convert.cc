@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include <opencv2/imgproc.hpp>
+
 namespace refold::python {
 namespace {
 
@@ -131,6 +133,39 @@ py::dict SequenceDict(const Sequence& s, bool manipulations) {
     d["spans"] = Frames(s.spans.empty() ? nullptr : s.spans[0].data(), {k, 2});
   }
   return d;
+}
+
+cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera) {
+  auto c = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!c || c.ndim() != 3 || c.shape(2) != 3 || c.shape(0) != camera.height ||
+      c.shape(1) != camera.width) {
+    throw py::value_error("color must be a uint8 RGB image of shape (" + std::to_string(camera.height) +
+                          ", " + std::to_string(camera.width) + ", 3), the camera's size");
+  }
+  cv::Mat rgb(camera.height, camera.width, CV_8UC3, const_cast<uint8_t*>(c.data())), bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+cv::Mat DepthFromNumpy(const py::array& a, const Camera& camera) {
+  if (a.dtype().kind() != 'u' || a.itemsize() != 2) {
+    throw py::value_error("depth must be a uint16 image in the camera's depth units");
+  }
+  auto d = py::array_t<uint16_t, py::array::c_style>::ensure(a);
+  if (d.ndim() != 2 || d.shape(0) != camera.height || d.shape(1) != camera.width) {
+    throw py::value_error("depth must have shape (" + std::to_string(camera.height) + ", " +
+                          std::to_string(camera.width) + "), the camera's size");
+  }
+  return cv::Mat(camera.height, camera.width, CV_16UC1, const_cast<uint16_t*>(d.data())).clone();
+}
+
+std::vector<Eigen::Vector3d> Grippers(const py::object& grippers) {
+  std::vector<Eigen::Vector3d> out;
+  if (grippers.is_none()) return out;
+  for (const py::handle& g : grippers) {
+    out.push_back(ToValues(g, "gripper", 3, false));  // NaN: a gripper out of view
+  }
+  return out;
 }
 
 }  // namespace refold::python

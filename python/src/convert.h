@@ -14,6 +14,7 @@
 
 #include "core/grid.h"
 #include "core/sequence.h"
+#include "perception/camera.h"
 
 namespace refold::python {
 
@@ -53,6 +54,15 @@ py::array_t<T> ImageToNumpy(const cv::Mat& image) {
   }
   return out;
 }
+
+/// A colour image (H, W, 3) uint8 RGB of the camera's size as OpenCV's BGR; ValueError
+/// otherwise.
+cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera);
+/// A depth image (H, W) uint16 (the camera's depth units) of the camera's size, copied;
+/// ValueError otherwise.
+cv::Mat DepthFromNumpy(const py::array& a, const Camera& camera);
+/// Gripper positions [(x, y, z)] (None: none); NaN is allowed (a gripper out of view).
+std::vector<Eigen::Vector3d> Grippers(const py::object& grippers);
 
 /// (N, 3) float32 array owning a copy of `p`.
 py::array_t<float> FromPoints(const Points& p);

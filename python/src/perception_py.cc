@@ -11,10 +11,6 @@
 
 namespace refold::python {
 
-cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera);
-cv::Mat DepthFromNumpy(const py::array& a, const Camera& camera);
-std::vector<Eigen::Vector3d> Grippers(const py::object& grippers);
-
 namespace {
 
 cv::Mat MaskFromNumpy(const py::object& a, const Camera& camera) {
