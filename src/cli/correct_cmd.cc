@@ -131,7 +131,7 @@ void AddCorrect(CLI::App& app) {
     std::unique_ptr<correct::Planner> planner;
     if (sim) {
       planner = std::make_unique<correct::SimPlanner>(
-          correct::ScenarioModel(correct::Scenario::kNone, o.material), o.optimizer, settle);
+          correct::ScenarioModel(correct::Scenario::kNone, o.material, {}, o.sim), o.optimizer, settle);
     } else {
       models = eval::Models::Load(a->models, false);
       planner = std::make_unique<correct::NetPlanner>(models.predictor.get(), o.optimizer);
