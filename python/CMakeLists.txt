@@ -2,7 +2,7 @@
 # PYTHONPATH=build/python. Built when pybind11 is installed (scripts/setup.sh installs it).
 # NO_EXTRAS: no link-time optimization (a minute of serial linking for no measured gain)
 pybind11_add_module(_refold MODULE NO_EXTRAS src/module.cc src/convert.cc src/sim_py.cc src/learn_py.cc
-                    src/correct_py.cc src/data_py.cc src/perception_py.cc)
+                    src/correct_py.cc src/data_py.cc src/perception_py.cc src/train_py.cc)
 target_link_libraries(_refold PRIVATE refold_correct refold_data refold_estimate refold_predict refold_sim
                                       refold_manip refold_core)
 set(REFOLD_PY_DIR ${PROJECT_BINARY_DIR}/python/refold)

@@ -7,12 +7,14 @@ ValueError (a missing model folder FileNotFoundError) with the message the CLI p
 """
 
 from ._refold import (Camera, Corrector, Dataset, Estimator, Manipulation, Predictor,
-                      SimulatedCamera, Simulator, __version__, calibrate, flat_cloth, iou,
-                      outcome_error, perceive, plan_trajectory, random_manipulation,
-                      table_motions, vertex_error, voxelize)
+                      PredictorExamples, SimulatedCamera, Simulator, VtmSamples, __version__,
+                      calibrate, flat_cloth, iou, outcome_error, perceive, plan_trajectory,
+                      random_manipulation, read_mesh, read_rgbd, table_motions, vertex_error,
+                      voxelize, write_mesh)
 from .env import FoldEnv
 
 __all__ = ["Camera", "Corrector", "Dataset", "Estimator", "FoldEnv", "Manipulation", "Predictor",
-           "SimulatedCamera", "Simulator", "__version__", "calibrate", "flat_cloth", "iou",
-           "outcome_error", "perceive", "plan_trajectory", "random_manipulation", "table_motions",
-           "vertex_error", "voxelize"]
+           "PredictorExamples", "SimulatedCamera", "Simulator", "VtmSamples", "__version__",
+           "calibrate", "flat_cloth", "iou", "outcome_error", "perceive", "plan_trajectory",
+           "random_manipulation", "read_mesh", "read_rgbd", "table_motions", "vertex_error",
+           "voxelize", "write_mesh"]

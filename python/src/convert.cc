@@ -96,10 +96,11 @@ std::vector<std::array<Eigen::Vector3d, 2>> ToHandMotions(const py::handle& a,
   return rows;
 }
 
-py::array_t<float> FromPoints(const Points& p) {
-  py::array_t<float> out({static_cast<py::ssize_t>(p.rows()), py::ssize_t{3}});
-  std::copy(p.data(), p.data() + p.size(), out.mutable_data());
-  return out;
+py::array_t<float> FromPoints(const Points& p) { return FromPoints(Points(p)); }
+
+py::array_t<float> FromPoints(Points&& p) {
+  const py::ssize_t n = p.rows();
+  return Adopt<float>(std::move(p), {n, py::ssize_t{3}}, [](Points& q) { return q.data(); });
 }
 
 py::array_t<double> FromHandRows(const std::vector<std::array<Eigen::Vector3d, 2>>& rows) {
@@ -113,26 +114,32 @@ py::array_t<double> FromHandRows(const std::vector<std::array<Eigen::Vector3d, 2
   return out;
 }
 
-template <typename T>
-py::array_t<T> Frames(const T* v, std::vector<py::ssize_t> shape) {
-  py::array_t<T> out(shape);
-  std::copy(v, v + out.size(), out.mutable_data());
-  return out;
+// A vector of numbers (or of fixed-size rows of them) as an array of `shape`, without a copy.
+template <typename T, typename Row>
+py::array_t<T> Frames(std::vector<Row>&& v, std::vector<py::ssize_t> shape) {
+  return Adopt<T>(std::move(v), shape,
+                  [](std::vector<Row>& w) { return reinterpret_cast<T*>(w.data()); });
 }
 
-py::dict SequenceDict(const Sequence& s, bool manipulations) {
+py::dict SequenceDict(Sequence&& s, bool manipulations) {
   const py::ssize_t f = s.frames(), k = s.manipulation_count();
   py::dict d;
-  if (!s.positions.empty()) d["positions"] = Frames(s.positions.data(), {f, kVertices, 3});
-  d["grasped"] = Frames(s.grasped.data(), {f, 2});
-  d["hands"] = Frames(s.hands.data(), {f, 2, 3});
-  d["motions"] = Frames(s.motions.data(), {f, 2, 3});
-  d["table"] = Frames(s.table.data(), {f, 2});
+  if (!s.positions.empty()) d["positions"] = Frames<float>(std::move(s.positions), {f, kVertices, 3});
+  d["grasped"] = Frames<int16_t>(std::move(s.grasped), {f, 2});
+  d["hands"] = Frames<float>(std::move(s.hands), {f, 2, 3});
+  d["motions"] = Frames<float>(std::move(s.motions), {f, 2, 3});
+  d["table"] = Frames<float>(std::move(s.table), {f, 2});
   if (manipulations) {
-    d["manipulations"] = Frames(s.manipulations.empty() ? nullptr : s.manipulations[0].data(), {k, 6});
-    d["spans"] = Frames(s.spans.empty() ? nullptr : s.spans[0].data(), {k, 2});
+    d["manipulations"] = Frames<float>(std::move(s.manipulations), {k, 6});
+    d["spans"] = Frames<int32_t>(std::move(s.spans), {k, 2});
   }
   return d;
+}
+
+py::array_t<uint8_t> ColorToNumpy(const cv::Mat& bgr) {
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return ImageToNumpy<uint8_t>(rgb);
 }
 
 cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera) {

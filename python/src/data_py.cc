@@ -31,7 +31,7 @@ void AddData(py::module_& m) {
               py::gil_scoped_release release;
               s = d.ReadSequence(seq);
             }
-            return SequenceDict(s, true);
+            return SequenceDict(std::move(s), true);
           },
           py::arg("seq"),
           "Sequence `seq` whole: positions (F, 1024, 3), grasped, hands, motions, table, and "

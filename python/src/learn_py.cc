@@ -3,8 +3,6 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
-#include <opencv2/imgproc.hpp>
-
 #include "convert.h"
 #include "estimate/camera_frame.h"
 #include "estimate/estimator.h"
@@ -38,12 +36,6 @@ py::dict EstimateDict(const estimate::Estimate& e) {
   d["estimation_ms"] = e.estimation_ms;
   d["refinement_ms"] = e.refinement_ms;
   return d;
-}
-
-py::array ColorToNumpy(const cv::Mat& bgr) {
-  cv::Mat rgb;
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  return ImageToNumpy<uint8_t>(rgb);
 }
 
 }  // namespace

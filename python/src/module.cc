@@ -13,6 +13,7 @@ void AddLearned(py::module_& m);
 void AddCorrect(py::module_& m);
 void AddData(py::module_& m);
 void AddPerception(py::module_& m);
+void AddTraining(py::module_& m);
 }  // namespace refold::python
 
 PYBIND11_MODULE(_refold, m) {
@@ -31,4 +32,5 @@ PYBIND11_MODULE(_refold, m) {
   refold::python::AddCorrect(m);
   refold::python::AddData(m);
   refold::python::AddPerception(m);
+  refold::python::AddTraining(m);
 }

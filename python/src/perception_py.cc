@@ -4,7 +4,9 @@
 #include <pybind11/stl.h>
 
 #include "convert.h"
+#include "core/ply.h"
 #include "core/voxel.h"
+#include "perception/image_io.h"
 #include "perception/calibrate.h"
 #include "perception/segment.h"
 #include "perception/voxel_input.h"
@@ -25,6 +27,38 @@ cv::Mat MaskFromNumpy(const py::object& a, const Camera& camera) {
 }  // namespace
 
 void AddPerception(py::module_& m) {
+  m.def(
+      "read_rgbd",
+      [](const std::string& folder) {
+        const std::string color = folder + "/color.png", depth = folder + "/depth.png",
+                          camera = folder + "/camera.json";
+        for (const std::string& f : {color, depth, camera}) RequireExists(f, "file");
+        const Camera cam = ReadCameraJson(camera);
+        const cv::Mat c = ReadColorPng(color), d = ReadDepthPng(depth);
+        if (c.cols != cam.width || c.rows != cam.height || d.cols != cam.width || d.rows != cam.height) {
+          throw py::value_error(folder + ": color.png and depth.png must have camera.json's size (" +
+                                std::to_string(cam.width) + " x " + std::to_string(cam.height) + ")");
+        }
+        return py::make_tuple(ColorToNumpy(c), ImageToNumpy<uint16_t>(d), cam);
+      },
+      py::arg("folder"),
+      "(color (H, W, 3) uint8 RGB, depth (H, W) uint16, camera) from a folder with color.png, "
+      "depth.png and camera.json, as `refold render-rgbd` writes and `refold estimate --color "
+      "--depth --camera` reads them.");
+  m.def(
+      "read_mesh",
+      [](const std::string& path) {
+        RequireExists(path, "file");
+        return FromPoints(ReadGridMeshPly(path));
+      },
+      py::arg("path"), "A 32x32 grid mesh PLY (world frame, meters) as (1024, 3) float32.");
+  m.def(
+      "write_mesh",
+      [](const std::string& path, const py::handle& mesh) {
+        WriteGridMeshPly(path, ToPoints(mesh, "mesh", true));
+      },
+      py::arg("path"), py::arg("mesh"),
+      "Writes a (1024, 3) mesh as the grid PLY (with faces) that the CLI reads and writes.");
   m.def(
       "calibrate",
       [](const py::array& depth, const Camera& prior) {

@@ -85,7 +85,7 @@ class Simulator {
       py::gil_scoped_release release;
       r = RunManipulation(model_, m, o, &state_, &seq);
     }
-    py::dict d = SequenceDict(seq, false);
+    py::dict d = SequenceDict(std::move(seq), false);
     d["motion_frames"] = r.motion_frames;
     d["max_strain"] = r.max_strain;
     d["overstretched"] = r.overstretched;
@@ -148,6 +148,12 @@ void AddSim(py::module_& m) {
       .def("to_array", &Manipulation::ToArray)
       .def_property_readonly("dual", &Manipulation::dual)
       .def_property_readonly("hands", &Manipulation::hands)
+      .def("mirrored", &Manipulation::Mirrored,
+           "The mirror-image fold (u -> -u, dx -> -dx): on the flat cloth its hands move along "
+           "this fold's paths with x -> -x.")
+      .def("rotated", &Manipulation::Rotated, py::arg("quarter_turns"),
+           "The fold turned by quarter_turns x 90 degrees about z (counter-clockwise): grasps and "
+           "displacement turned together.")
       .def("__str__", &Manipulation::ToString)
       .def("__repr__", [](const Manipulation& x) { return "Manipulation('" + x.ToString() + "')"; });
 

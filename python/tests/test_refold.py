@@ -1,5 +1,6 @@
 """Behaviour of the refold Python module against the C++ library it wraps (docs/python.md)."""
 
+import json
 import os
 import re
 import resource
@@ -65,6 +66,40 @@ class Simulation(unittest.TestCase):
         np.testing.assert_allclose(sim.hands[0], start + [0, 0, 0.02], atol=1e-6)
         self.assertTrue(np.isnan(sim.hands[1]).all())
 
+    def test_a_mirrored_or_turned_fold_folds_the_cloth_near_the_mirrored_or_turned_outcome(self):
+        i, j = np.divmod(np.arange(1024), 32)
+
+        def mean_distance(a, b):
+            return float(np.linalg.norm(a - b, axis=1).mean())
+
+        for text in (HALF_FOLD, "0.3 -0.8 nan nan -0.5 0.9"):
+            m = refold.Manipulation.parse(text)
+            np.testing.assert_array_equal(m.mirrored().mirrored().to_array(), m.to_array())
+            np.testing.assert_array_equal(m.rotated(-1).rotated(1).to_array(), m.to_array())
+            final = refold.Simulator().run(text)["positions"][-1]
+            mirrored = refold.Simulator().run(str(m.mirrored()))["positions"][-1]
+            turned = refold.Simulator().run(str(m.rotated(1)))["positions"][-1]
+            # vertex (i, j) of the fold is vertex (31 - i, j) of its mirror image, at x -> -x;
+            # a quarter turn takes vertex (i, j) to (31 - j, i) and (x, y) to (-y, x)
+            mirror_image = final[(31 - i) * 32 + j] * [-1, 1, 1]
+            turned_image = final[:, [1, 0, 2]][j * 32 + (31 - i)] * [-1, 1, 1]
+            # up to the grid's triangulation, whose diagonals all run one way (the mirror image
+            # of the cloth is another discretization): 8-10 mm for the mirror, 2-7 mm for the turn
+            self.assertLess(mean_distance(mirrored, mirror_image), 0.012, text)
+            self.assertLess(mean_distance(turned, turned_image), 0.008, text)
+            self.assertGreater(mean_distance(mirrored, final), 0.03, text)
+
+    def test_arrays_come_back_without_a_copy(self):
+        flat = refold.flat_cloth()
+        self.assertFalse(flat.flags.owndata)  # the C++ buffer, kept alive by the array
+        self.assertIsNotNone(flat.base)
+        run = refold.Simulator().run(HALF_FOLD)
+        self.assertFalse(run["positions"].flags.owndata)
+        color, depth, _ = refold.SimulatedCamera().capture(flat)
+        self.assertFalse(depth.flags.owndata)
+        flat[0] = 7  # writable, and the next call's array is its own
+        self.assertEqual(float(refold.flat_cloth()[0, 0]), np.float32(-0.12))
+
     def test_bad_input_is_a_value_error_naming_it(self):
         sim = refold.Simulator()
         with self.assertRaisesRegex(ValueError, r"mesh must have shape \(1024, 3\) or \(32, 32, 3\), not \(5, 3\)"):
@@ -101,6 +136,7 @@ class Simulation(unittest.TestCase):
         for _ in range(10000):
             refold.vertex_error(flat, flat)
             refold.Manipulation.parse(HALF_FOLD)
+            refold.flat_cloth()  # an array over a C++ buffer, freed with the array
         grown_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
         self.assertLess(grown_kb, 20000)  # a copy of either mesh kept per call would be 240 MB
 
@@ -150,6 +186,64 @@ class SameAsTheCli(unittest.TestCase):
                 settle_frames=plan["settle_frames"])[0]
             theirs = read_ply_vertices(os.path.join(out, sorted(predicted_files)[-1]))
             self.assertLessEqual(np.abs(ours - theirs).max(), 1e-6)
+
+
+    def test_an_rgbd_frame_on_disk_is_estimated_as_the_cli_estimates_it(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run([CLI, "sim", "--manipulation", HALF_FOLD, "--out", tmp], check=True,
+                           capture_output=True)
+            frame = os.path.join(tmp, "frame")
+            subprocess.run([CLI, "render-rgbd", "--mesh", os.path.join(tmp, "final.ply"), "--out",
+                            frame], check=True, capture_output=True)
+            cli_mesh = os.path.join(tmp, "cli.ply")
+            subprocess.run([CLI, "estimate", "--color", os.path.join(frame, "color.png"), "--depth",
+                            os.path.join(frame, "depth.png"), "--camera",
+                            os.path.join(frame, "camera.json"), "--model", os.path.join(MODELS, "vtm"),
+                            "--out", cli_mesh], check=True, capture_output=True)
+            color, depth, camera = refold.read_rgbd(frame)
+            self.assertEqual(color.shape, (camera.height, camera.width, 3))
+            ours = refold.Estimator.load(os.path.join(MODELS, "vtm")).from_rgbd(color, depth, camera)
+            self.assertLessEqual(np.abs(ours["mesh"] - refold.read_mesh(cli_mesh)).max(), 1e-6)
+            # write_mesh writes the PLY the CLI reads
+            written = os.path.join(tmp, "ours.ply")
+            refold.write_mesh(written, ours["mesh"])
+            np.testing.assert_array_equal(read_ply_vertices(written), ours["mesh"])
+            with self.assertRaises(FileNotFoundError):
+                refold.read_rgbd(tmp)  # no color.png there
+
+    def test_a_paper_pipeline_check_is_refold_corrects(self):
+        goal = refold.Simulator().run(HALF_FOLD)["positions"][-1]
+        short = "-1 -1 -1 1 1.1 0"
+        with tempfile.TemporaryDirectory() as tmp:
+            plan_json = subprocess.run([CLI, "manip", "--manipulation", short, "--json"], check=True,
+                                       capture_output=True, text=True).stdout
+            with open(os.path.join(tmp, "motions.json"), "w") as f:
+                f.write(plan_json)
+            flat_ply, goal_ply = os.path.join(tmp, "flat.ply"), os.path.join(tmp, "goal.ply")
+            refold.write_mesh(flat_ply, refold.flat_cloth())
+            refold.write_mesh(goal_ply, goal)
+            out = subprocess.run([CLI, "correct", "--pipeline", "paper", "--mesh", flat_ply, "--grasp",
+                                  "-1 -1 -1 1", "--motions", os.path.join(tmp, "motions.json"),
+                                  "--goal", goal_ply, "--models", MODELS, "--out",
+                                  os.path.join(tmp, "out"), "--json"],
+                                 check=True, capture_output=True, text=True).stdout
+            cli = json.loads(out)
+        plan = refold.plan_trajectory(short)
+        corrector = refold.Corrector(pipeline="paper", models=MODELS,
+                                     settle_frames=plan["settle_frames"])
+        self.assertEqual(corrector.threshold, cli["threshold"])
+        corrector.begin(refold.flat_cloth(), goal)
+        d = corrector.check(refold.flat_cloth(), plan["grasp_vertex"], None,
+                            plan["motions"][:plan["motion_frames"]])
+        # the same net on the same input in another process: equal to float32 rounding
+        self.assertAlmostEqual(d["predicted_mse"] / cli["predicted_mse"], 1, delta=1e-6)
+        self.assertEqual(d["triggered"], cli["triggered"])
+        self.assertEqual(d["corrected"], cli["corrected"])
+        self.assertIsNone(d["friction"])
+        with self.assertRaisesRegex(ValueError, "material is the simulator planner's"):
+            refold.Corrector(pipeline="paper", material="tshirt", models=MODELS)
+        with self.assertRaisesRegex(ValueError, "expected best or paper"):
+            refold.Corrector(pipeline="fast")
 
 
 class Environment(unittest.TestCase):
@@ -207,6 +301,33 @@ class Examples(unittest.TestCase):
         without, with_, n = re.search(r"([\d.]+) without correction, ([\d.]+) with (\d+)", out).groups()
         self.assertGreaterEqual(int(n), 1)
         self.assertLess(float(with_), 0.5 * float(without))
+
+
+    def test_the_fold_is_plotted(self):
+        script = os.path.join(SOURCE, "examples", "plot_fold.py")
+        with tempfile.TemporaryDirectory() as tmp:
+            png = os.path.join(tmp, "fold.png")
+            out = subprocess.run([sys.executable, script, "--manipulation", HALF_FOLD, "--out", png],
+                                 check=True, capture_output=True, text=True, env=dict(os.environ)).stdout
+            self.assertIn("wrote " + png, out)
+            import matplotlib.image
+            self.assertEqual(matplotlib.image.imread(png).shape[:2], (420, 1200))
+
+    @unittest.skipUnless(CLI, "REFOLD_CLI names the refold binary (set by CTest)")
+    def test_an_rgbd_frame_on_disk_is_estimated(self):
+        script = os.path.join(SOURCE, "examples", "estimate_rgbd.py")
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run([CLI, "sim", "--manipulation", "-1 -1 nan nan 1.4 1.4", "--out", tmp],
+                           check=True, capture_output=True)
+            final, frame, mesh = (os.path.join(tmp, n) for n in ("final.ply", "frame", "mesh.ply"))
+            subprocess.run([CLI, "render-rgbd", "--mesh", final, "--out", frame], check=True,
+                           capture_output=True)
+            out = subprocess.run([sys.executable, script, frame, "--model", os.path.join(MODELS, "vtm"),
+                                  "--out", mesh, "--truth", final], check=True, capture_output=True,
+                                 text=True, env=dict(os.environ)).stdout
+            error = float(re.search(r"error ([\d.]+) cloth lengths", out).group(1))
+            self.assertLess(error, 0.1)
+            self.assertEqual(read_ply_vertices(mesh).shape, (1024, 3))
 
 
 class Correction(unittest.TestCase):
@@ -279,6 +400,62 @@ class Data(unittest.TestCase):
             # the dataset stores the manipulations as float32, the generator ran them in double:
             # the replay's arcs differ in the 7th digit, its meshes by about a micrometre
             np.testing.assert_allclose(run["positions"][-1], seq["positions"][last], atol=1e-5)
+
+    def test_predictor_examples_are_the_manipulations_in_their_normalized_frames(self):
+        data = refold.Dataset(self.dir)
+        examples = refold.PredictorExamples(self.dir, split="all")
+        manipulations = [data.sequence(s)["spans"] for s in data.split("all")]
+        self.assertEqual(len(examples), sum(len(spans) for spans in manipulations))
+        e = examples[-1]
+        seq = data.sequence(e["sequence"])
+        first, last = seq["spans"][e["manipulation"]]
+        world = seq["positions"][first:last + 1]
+        # the cloth's XY box centre at the manipulation's first frame at the origin, 1.4 / 0.24
+        # normalized units per meter, z not moved
+        centre = (world[0, :, :2].min(axis=0) + world[0, :, :2].max(axis=0)) / 2
+        expected = (world - [centre[0], centre[1], 0]) * (1.4 / 0.24)
+        np.testing.assert_allclose(e["positions"], expected, atol=1e-5)
+        self.assertEqual(e["motions"].shape, (last - first, 6))
+        np.testing.assert_allclose(e["motions"][:, :3], seq["motions"][first:last, 0] * (1.4 / 0.24),
+                                   atol=1e-6)
+        start = 5
+        b = examples.batch([len(examples) - 1], rotate=False, starts=[start])
+        np.testing.assert_array_equal(b["shape"][0, :, :3], e["positions"][start])
+        n = last - first - start
+        self.assertEqual(b["target"].shape, (1, n, 1024, 3))
+        np.testing.assert_array_equal(b["target"][0], e["positions"][start + 1:])
+        np.testing.assert_array_equal(b["motions"][0], e["motions"][start:])
+        self.assertTrue((b["mask"] == 1).all())
+        drawn = examples.batch([0, 1, 2], seed=4)
+        self.assertEqual(drawn["shape"].shape, (3, 1024, 5))
+        np.testing.assert_array_equal(drawn["target"], examples.batch([0, 1, 2], seed=4)["target"])
+        with self.assertRaisesRegex(ValueError, r"starts\[0\] must be in"):
+            examples.batch([0], starts=[10 ** 6])
+        with self.assertRaises(IndexError):
+            examples[len(examples)]
+
+    def test_vtm_samples_are_the_frames_seen_as_training_sees_them(self):
+        data = refold.Dataset(self.dir)
+        samples = refold.VtmSamples(self.dir, split="all")
+        frames = sum(data.sequence(s)["positions"].shape[0] for s in data.split("all"))
+        self.assertEqual(len(samples), frames)
+        truth = samples.truth(40)
+        np.testing.assert_array_equal(truth["mesh"], data.frame(truth["sequence"], truth["frame"]))
+        a = samples.sample(40, seed=7)
+        self.assertEqual(a["voxels"].shape, (32, 32, 32))
+        self.assertGreater(int(a["voxels"].sum()), 50)
+        self.assertGreater(int(a["visible"].sum()), 0)
+        # the target is the true mesh moved rigidly (and maybe mirrored) into the input's
+        # normalized frame: every distance between two vertices is the mesh's, scaled
+        def distances(p):
+            return np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+        np.testing.assert_allclose(distances(a["target"][::9]), distances(truth["mesh"][::9]) * (1.4 / 0.24),
+                                   atol=1e-4)
+        b = samples.sample(40, seed=7)
+        np.testing.assert_array_equal(a["voxels"], b["voxels"])
+        self.assertFalse(np.array_equal(a["input_points"], samples.sample(40, seed=8)["input_points"]))
+        with self.assertRaisesRegex(ValueError, "expected default or paper"):
+            refold.VtmSamples(self.dir, recipe="mine")
 
     def test_a_missing_or_foreign_directory_is_refused(self):
         with self.assertRaises(FileNotFoundError):

@@ -78,6 +78,28 @@ std::string Manipulation::ToString() const {
   return s.str();
 }
 
+Manipulation Manipulation::Mirrored() const {
+  Manipulation m = *this;
+  m.g1.x() = -g1.x();
+  m.g2.x() = -g2.x();  // NaN stays NaN (one hand)
+  m.d.x() = -d.x();
+  return m;
+}
+
+Manipulation Manipulation::Rotated(int quarter_turns) const {
+  const int k = ((quarter_turns % 4) + 4) % 4;
+  // (x, y) -> (-y, x) once per quarter turn; exact in floating point (no sin/cos)
+  auto turn = [k](Eigen::Vector2d p) {
+    for (int i = 0; i < k; ++i) p = Eigen::Vector2d(-p.y(), p.x());
+    return p;
+  };
+  Manipulation m = *this;
+  m.g1 = turn(g1);
+  if (dual()) m.g2 = turn(g2);
+  m.d = turn(d);
+  return m;
+}
+
 void ArcOptions::Validate() const {
   if (!(speed > 0)) throw std::invalid_argument("ArcOptions.speed must be > 0 (m/s)");
   if (!(frame_time > 0)) throw std::invalid_argument("ArcOptions.frame_time must be > 0 (s)");

@@ -37,6 +37,15 @@ struct Manipulation {
   static Manipulation FromArray(const std::array<double, 6>& v);
   std::array<double, 6> ToArray() const;
   std::string ToString() const;
+
+  /// The mirror-image fold: u -> -u and dx -> -dx, so on the flat cloth (u along x, centred on
+  /// the origin) the hands' paths are those of this fold with x -> -x. A data augmentation:
+  /// from a start mesh mirrored the same way, it folds to the mirrored outcome.
+  Manipulation Mirrored() const;
+  /// The fold turned by `quarter_turns` x 90 degrees about z (counter-clockwise): (u, v) and
+  /// (dx, dy) both turned, so on the flat cloth the hands' paths are this fold's turned about
+  /// the origin. Any integer (negative: clockwise).
+  Manipulation Rotated(int quarter_turns) const;
 };
 
 /// How arcs become per-frame motions.

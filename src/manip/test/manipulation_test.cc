@@ -42,6 +42,44 @@ TEST(Manipulation, HalfFoldReleasesOnTheOppositeCorners) {
   EXPECT_NEAR((t.positions.front()[1] - Eigen::Vector3d(-0.12, 0.12, 0)).norm(), 0, 1e-6);
 }
 
+// The hands' paths of a mirrored or turned fold on the flat cloth are the original's paths
+// mirrored or turned: the geometry of the symmetry, exact up to rounding.
+TEST(Manipulation, MirroredAndRotatedFoldsMoveTheHandsAlongTheTransformedPaths) {
+  const Manipulation folds[] = {Manipulation::Parse("-1 -1 -1 1 1.4 0"),
+                                Manipulation::Parse("0.3 -0.8 nan nan -0.5 0.9"),
+                                Manipulation::Parse("-0.2 0.6 1 -0.4 0.7 -0.3")};
+  for (const Manipulation& m : folds) {
+    const Trajectory t = PlanTrajectory(m, FlatCloth());
+    const Trajectory mirrored = PlanTrajectory(m.Mirrored(), FlatCloth());
+    ASSERT_EQ(mirrored.positions.size(), t.positions.size()) << m.ToString();
+    for (int h = 0; h < t.hands; ++h) {
+      const int v = t.grasp_vertex[h];
+      EXPECT_EQ(mirrored.grasp_vertex[h], VertexIndex(kGrid - 1 - VertexRow(v), VertexCol(v)))
+          << m.ToString();
+    }
+    for (int q = -1; q <= 2; ++q) {
+      const Trajectory turned = PlanTrajectory(m.Rotated(q), FlatCloth());
+      ASSERT_EQ(turned.positions.size(), t.positions.size()) << m.ToString() << " q " << q;
+      const double a = q * M_PI / 2;
+      const Eigen::Matrix3d r = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      for (size_t f = 0; f < t.positions.size(); ++f) {
+        for (int h = 0; h < t.hands; ++h) {
+          EXPECT_LT((turned.positions[f][h] - r * t.positions[f][h]).norm(), 1e-9);
+        }
+      }
+    }
+    for (size_t f = 0; f < t.positions.size(); ++f) {
+      for (int h = 0; h < t.hands; ++h) {
+        const Eigen::Vector3d p = t.positions[f][h];
+        EXPECT_LT((mirrored.positions[f][h] - Eigen::Vector3d(-p.x(), p.y(), p.z())).norm(), 1e-9)
+            << m.ToString() << " frame " << f;
+      }
+    }
+  }
+  EXPECT_TRUE(std::isnan(Manipulation::Parse("1 1 nan nan 1 0").Rotated(1).g2.x()));
+  EXPECT_EQ(folds[0].Rotated(4).ToArray(), folds[0].ToArray());
+}
+
 TEST(Manipulation, HalfFoldKeepsTheHandsDistanceConstant) {
   Trajectory t = PlanTrajectory(Manipulation::Parse("-1 -1 -1 1 1.4 0"), FlatCloth());
   for (const auto& p : t.positions) EXPECT_NEAR((p[0] - p[1]).norm(), 0.24, 1e-6);
