@@ -52,17 +52,18 @@ cv::Vec3b Shade(const cv::Vec3d& bgr, double s) {
                    cv::saturate_cast<uint8_t>(bgr[2] * s));
 }
 
-}  // namespace
-
-RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& grippers,
-                     const Camera& camera, const RgbdOptions& options) {
-  CheckGridMesh(cloth, "cloth mesh");
-  camera.Validate();
-  options.Validate();
-  const auto& faces = GridFaces();
-
-  // scene triangles
+// The scene as triangles: the table and floor planes (kept for their materials; pixels
+// intersect the planes directly), the cloth's faces and the hands.
+struct Scene {
   std::vector<Tri> tris;
+  int first_cloth = 0;                         // tris[first_cloth + k] is cloth face k
+  std::vector<Eigen::Vector3d> vertex_normals;  // the cloth's, area weighted, unit
+};
+
+Scene BuildScene(const Points& cloth, const std::vector<Eigen::Vector3d>& grippers,
+                 const RgbdOptions& options) {
+  const auto& faces = GridFaces();
+  Scene scene;
   auto add = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                  SceneMaterial m, int face) {
     Tri t;
@@ -73,7 +74,7 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
     t.n = n.norm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
     t.material = m;
     t.cloth_face = face;
-    tris.push_back(t);
+    scene.tris.push_back(t);
   };
   {
     Eigen::Vector3d a(options.table_x_min, options.table_y_min, 0),
@@ -85,28 +86,29 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
     add({-f, -f, z}, {f, -f, z}, {f, f, z}, SceneMaterial::kFloor, -1);
     add({-f, -f, z}, {f, f, z}, {-f, f, z}, SceneMaterial::kFloor, -1);
   }
-  const int first_cloth = static_cast<int>(tris.size());
+  scene.first_cloth = static_cast<int>(scene.tris.size());
   for (size_t k = 0; k < faces.size(); ++k) {
     const auto& f = faces[k];
     add(cloth.row(f[0]).cast<double>().transpose(), cloth.row(f[1]).cast<double>().transpose(),
         cloth.row(f[2]).cast<double>().transpose(), SceneMaterial::kCloth, static_cast<int>(k));
   }
-  {
-    std::vector<SceneTriangle> hands;
-    for (const auto& g : FiniteGrippers(grippers)) AppendHandTriangles(g, options.arm, &hands);
-    for (const auto& h : hands) add(h.v[0], h.v[1], h.v[2], h.material, -1);
-  }
+  std::vector<SceneTriangle> hands;
+  for (const auto& g : FiniteGrippers(grippers)) AppendHandTriangles(g, options.arm, &hands);
+  for (const auto& h : hands) add(h.v[0], h.v[1], h.v[2], h.material, -1);
   // smooth cloth vertex normals (area weighted), oriented per pixel towards the camera later
-  std::vector<Eigen::Vector3d> vn(kVertices, Eigen::Vector3d::Zero());
+  scene.vertex_normals.assign(kVertices, Eigen::Vector3d::Zero());
   for (size_t k = 0; k < faces.size(); ++k) {
-    const Tri& t = tris[first_cloth + k];
+    const Tri& t = scene.tris[scene.first_cloth + k];
     Eigen::Vector3d n = (t.v[1] - t.v[0]).cross(t.v[2] - t.v[0]);
-    for (int i = 0; i < 3; ++i) vn[faces[k][i]] += n;
+    for (int i = 0; i < 3; ++i) scene.vertex_normals[faces[k][i]] += n;
   }
-  for (auto& n : vn) n = n.norm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
+  for (auto& n : scene.vertex_normals) n = n.norm() > 0 ? n.normalized() : Eigen::Vector3d(0, 0, 1);
+  return scene;
+}
 
-  // rasterize: the floor and table planes are clipped against the near plane by splitting them
-  // into small tiles, so no vertex lies behind the camera
+// The cloth and the hands through a z-buffer (ids: indices into scene.tris); the table and
+// floor planes are intersected per pixel (NearestSurface), so no vertex lies behind the camera.
+ZBuffer RasterizeClothAndHands(const Scene& scene, const Camera& camera) {
   const Eigen::Isometry3d w2c = camera.camera_to_world.inverse();
   ZBuffer zb;
   zb.Reset(0, 0, camera.width, camera.height);
@@ -116,12 +118,95 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
                            static_cast<float>(camera.fy * c.y() / c.z() + camera.cy),
                            static_cast<float>(c.z()));
   };
-  // only the cloth and the hands go through the z-buffer; the table and floor planes are
-  // intersected per pixel, and a cloth lying on the table (within 1 mm) wins the tie
-  for (size_t t = first_cloth; t < tris.size(); ++t) {
-    const Tri& tr = tris[t];
+  for (size_t t = scene.first_cloth; t < scene.tris.size(); ++t) {
+    const Tri& tr = scene.tris[t];
     zb.DrawTriangle(project(tr.v[0]), project(tr.v[1]), project(tr.v[2]), static_cast<int32_t>(t));
   }
+  return zb;
+}
+
+// The surface seen along the ray `rw` (world direction, not normalized, camera depth 1):
+// the z-buffer's triangle `id` at depth `z`, unless the table (z = 0 inside its extent; a
+// cloth lying on it within 1 mm wins the tie) or else the floor is nearer. id -1: nothing.
+void NearestSurface(const Eigen::Vector3d& origin, const Eigen::Vector3d& rw,
+                    const RgbdOptions& options, int32_t* id, double* z) {
+  if (!(rw.z() < -1e-12)) return;
+  double t = -origin.z() / rw.z();  // camera depth of the table plane
+  const Eigen::Vector3d p = origin + t * rw;
+  int plane = 0;
+  if (!(p.x() >= options.table_x_min && p.x() <= options.table_x_max &&
+        p.y() >= options.table_y_min && p.y() <= options.table_y_max)) {
+    t = (options.floor_z - origin.z()) / rw.z();
+    plane = 2;
+  }
+  if (!(*id >= 0 && *z <= t + 0.001)) {
+    *id = plane;
+    *z = t;
+  }
+}
+
+// A cloth point's smooth normal and geodesic (u, v) from its barycentric coordinates in
+// triangle t (which serve the shading and the grazing-angle dropout only).
+void ClothPointGeometry(const Tri& t, const Eigen::Vector3d& p, const Scene& scene,
+                        Eigen::Vector3d* n, Eigen::Vector2d* uv) {
+  Eigen::Vector3d e1 = t.v[1] - t.v[0], e2 = t.v[2] - t.v[0], d = p - t.v[0];
+  double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), dp1 = d.dot(e1), dp2 = d.dot(e2);
+  double den = d11 * d22 - d12 * d12;
+  double b1 = den > 0 ? (d22 * dp1 - d12 * dp2) / den : 0.0;
+  double b2 = den > 0 ? (d11 * dp2 - d12 * dp1) / den : 0.0;
+  double b0 = 1.0 - b1 - b2;
+  const auto& f = GridFaces()[t.cloth_face];
+  const auto& vn = scene.vertex_normals;
+  Eigen::Vector3d sn = b0 * vn[f[0]] + b1 * vn[f[1]] + b2 * vn[f[2]];
+  if (sn.norm() > 1e-9) *n = sn.normalized();
+  *uv = b0 * Geodesic(f[0]) + b1 * Geodesic(f[1]) + b2 * Geodesic(f[2]);
+}
+
+// The colour of `material` at world point p, lit by `shade` (Lambert + ambient).
+cv::Vec3b SurfaceColor(SceneMaterial material, const Eigen::Vector3d& p, const Eigen::Vector2d& uv,
+                       double shade, const RgbdOptions& options) {
+  static const cv::Vec3d wood(85, 145, 195);
+  switch (material) {
+    case SceneMaterial::kTable:
+      if (options.table_texture == TableTexture::kWood) return Shade(wood, shade * WoodShade(p.x(), p.y()));
+      {
+        int cx = static_cast<int>(std::floor(p.x() / 0.05)), cy = static_cast<int>(std::floor(p.y() / 0.05));
+        return Shade(((cx + cy) & 1) ? cv::Vec3d(200, 200, 200) : cv::Vec3d(110, 110, 110), shade);
+      }
+    case SceneMaterial::kFloor: return Shade(cv::Vec3d(55, 55, 60), shade);
+    case SceneMaterial::kCloth: {
+      // faint weave: thin darker lines every 1/12 of the geodesic range
+      double su = std::abs(std::sin(uv.x() * 6.0 * M_PI)), sv = std::abs(std::sin(uv.y() * 6.0 * M_PI));
+      double weave = 0.93 + 0.07 * std::min(1.0, 4.0 * std::min(su, sv));
+      const cv::Vec3d cloth(options.cloth_bgr[0], options.cloth_bgr[1], options.cloth_bgr[2]);
+      return Shade(cloth, shade * weave);
+    }
+    case SceneMaterial::kGripper: return Shade(cv::Vec3d(70, 72, 75), shade);
+    case SceneMaterial::kArm: return Shade(cv::Vec3d(175, 178, 180), shade);
+    default: return cv::Vec3b(0, 0, 0);
+  }
+}
+
+// cloth_only: the covered pixels and their 4-neighbours, whose depth the back-projection's
+// edge filter compares with
+cv::Mat PixelsNearTheCloth(const ZBuffer& zb, const Camera& camera) {
+  cv::Mat covered(camera.height, camera.width, CV_8UC1), needed;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) covered.at<uint8_t>(y, x) = zb.Id(x, y) >= 0;
+  }
+  cv::dilate(covered, needed, cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3)));
+  return needed;
+}
+
+}  // namespace
+
+RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& grippers,
+                     const Camera& camera, const RgbdOptions& options) {
+  CheckGridMesh(cloth, "cloth mesh");
+  camera.Validate();
+  options.Validate();
+  const Scene scene = BuildScene(cloth, grippers, options);
+  const ZBuffer zb = RasterizeClothAndHands(scene, camera);
 
   RgbdFrame out;
   out.color.create(camera.height, camera.width, CV_8UC3);
@@ -131,18 +216,8 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
   Rng rng(options.seed, 0x5eed);
   const Eigen::Vector3d light = Eigen::Vector3d(0.25, 0.35, 1.0).normalized();
   const Eigen::Matrix3d rot = camera.camera_to_world.linear();
-  const cv::Vec3d wood(85, 145, 195), cloth_c(options.cloth_bgr[0], options.cloth_bgr[1],
-                                              options.cloth_bgr[2]);
-  // cloth_only: the covered pixels and their 4-neighbours, whose depth the back-projection's
-  // edge filter compares with
-  cv::Mat needed;
-  if (options.cloth_only) {
-    cv::Mat covered(camera.height, camera.width, CV_8UC1);
-    for (int y = 0; y < camera.height; ++y) {
-      for (int x = 0; x < camera.width; ++x) covered.at<uint8_t>(y, x) = zb.Id(x, y) >= 0;
-    }
-    cv::dilate(covered, needed, cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3)));
-  }
+  const Eigen::Vector3d origin = camera.camera_to_world.translation();
+  const cv::Mat needed = options.cloth_only ? PixelsNearTheCloth(zb, camera) : cv::Mat();
   for (int y = 0; y < camera.height; ++y) {
     auto* crow = out.color.ptr<cv::Vec3b>(y);
     auto* drow = out.depth.ptr<uint16_t>(y);
@@ -158,28 +233,8 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
         krow[x] = 0;
         continue;
       }
-      {
-        // table (z = 0 inside its extent), else floor
-        Eigen::Vector3d ray_c((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1.0);
-        Eigen::Vector3d rw = rot * ray_c;
-        const Eigen::Vector3d o = camera.camera_to_world.translation();
-        if (rw.z() < -1e-12) {
-          double t = -o.z() / rw.z();  // camera depth of the table plane
-          Eigen::Vector3d p = o + t * rw;
-          int plane = -1;
-          if (p.x() >= options.table_x_min && p.x() <= options.table_x_max &&
-              p.y() >= options.table_y_min && p.y() <= options.table_y_max) {
-            plane = 0;
-          } else {
-            t = (options.floor_z - o.z()) / rw.z();
-            plane = 2;
-          }
-          if (!(id >= 0 && z <= t + 0.001)) {
-            id = plane;
-            z = t;
-          }
-        }
-      }
+      const Eigen::Vector3d ray_c((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1.0);
+      NearestSurface(origin, rot * ray_c, options, &id, &z);
       if (id < 0) {
         crow[x] = cv::Vec3b(20, 20, 20);
         drow[x] = 0;
@@ -187,55 +242,17 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
         krow[x] = 0;
         continue;
       }
-      const Tri& t = tris[id];
-      Eigen::Vector3d ray_c((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1.0);
-      Eigen::Vector3d p = camera.camera_to_world * (ray_c * z);
-      Eigen::Vector3d view = (rot * ray_c).normalized();  // from camera to the point
+      const Tri& t = scene.tris[id];
+      const Eigen::Vector3d p = camera.camera_to_world * (ray_c * z);
+      const Eigen::Vector3d view = (rot * ray_c).normalized();  // from camera to the point
       Eigen::Vector3d n = t.n;
-      double uv_u = 0, uv_v = 0;
-      // the smooth normal serves the shading and the grazing-angle dropout only
+      Eigen::Vector2d uv(0, 0);
       if (t.material == SceneMaterial::kCloth && !options.cloth_only) {
-        // barycentric coordinates of p in the 3D triangle
-        Eigen::Vector3d e1 = t.v[1] - t.v[0], e2 = t.v[2] - t.v[0], d = p - t.v[0];
-        double d11 = e1.dot(e1), d12 = e1.dot(e2), d22 = e2.dot(e2), dp1 = d.dot(e1),
-               dp2 = d.dot(e2);
-        double den = d11 * d22 - d12 * d12;
-        double b1 = den > 0 ? (d22 * dp1 - d12 * dp2) / den : 0.0;
-        double b2 = den > 0 ? (d11 * dp2 - d12 * dp1) / den : 0.0;
-        double b0 = 1.0 - b1 - b2;
-        const auto& f = faces[t.cloth_face];
-        Eigen::Vector3d sn = b0 * vn[f[0]] + b1 * vn[f[1]] + b2 * vn[f[2]];
-        if (sn.norm() > 1e-9) n = sn.normalized();
-        Eigen::Vector2d g = b0 * Geodesic(f[0]) + b1 * Geodesic(f[1]) + b2 * Geodesic(f[2]);
-        uv_u = g.x();
-        uv_v = g.y();
+        ClothPointGeometry(t, p, scene, &n, &uv);
       }
       if (n.dot(view) > 0) n = -n;  // two-sided: face the camera
-      const double lambert = std::max(0.0, n.dot(light));
-      const double shade = 0.45 + 0.55 * lambert;
-      cv::Vec3b c(0, 0, 0);
-      switch (options.cloth_only ? SceneMaterial::kNothing : t.material) {
-        case SceneMaterial::kTable:
-          if (options.table_texture == TableTexture::kWood) {
-            c = Shade(wood, shade * WoodShade(p.x(), p.y()));
-          } else {
-            int cx = static_cast<int>(std::floor(p.x() / 0.05)),
-                cy = static_cast<int>(std::floor(p.y() / 0.05));
-            c = Shade(((cx + cy) & 1) ? cv::Vec3d(200, 200, 200) : cv::Vec3d(110, 110, 110), shade);
-          }
-          break;
-        case SceneMaterial::kFloor: c = Shade(cv::Vec3d(55, 55, 60), shade); break;
-        case SceneMaterial::kCloth: {
-          // faint weave: thin darker lines every 1/12 of the geodesic range
-          double su = std::abs(std::sin(uv_u * 6.0 * M_PI)), sv = std::abs(std::sin(uv_v * 6.0 * M_PI));
-          double weave = 0.93 + 0.07 * std::min(1.0, 4.0 * std::min(su, sv));
-          c = Shade(cloth_c, shade * weave);
-          break;
-        }
-        case SceneMaterial::kGripper: c = Shade(cv::Vec3d(70, 72, 75), shade); break;
-        case SceneMaterial::kArm: c = Shade(cv::Vec3d(175, 178, 180), shade); break;
-        default: c = cv::Vec3b(0, 0, 0);
-      }
+      const double shade = 0.45 + 0.55 * std::max(0.0, n.dot(light));
+      cv::Vec3b c = options.cloth_only ? cv::Vec3b(0, 0, 0) : SurfaceColor(t.material, p, uv, shade, options);
       mrow[x] = static_cast<uint8_t>(t.material);
       krow[x] = t.material == SceneMaterial::kCloth ? 255 : 0;
       double depth = z;

@@ -219,25 +219,12 @@ cv::Mat HeightMap(const cv::Mat& depth, const Camera& camera, const cv::Rect& ro
   return out;
 }
 
-cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
-                     const SegmentOptions& options, const cv::Mat& previous_mask,
-                     const std::vector<Eigen::Vector3d>& grippers, SegmentInfo* info) {
-  options.Validate();
-  CheckRgbd(color, depth, camera);
-  const int W = color.cols, H = color.rows;
-  cv::Mat result = cv::Mat::zeros(H, W, CV_8UC1);
-  SegmentInfo local;
-  SegmentInfo& inf = info ? *info : local;
-  inf = SegmentInfo{};
-  const std::vector<Eigen::Vector3d> hands = FiniteGrippers(grippers);
-  const double hands_z = HandsMinZ(hands, options.arm) - options.hand_margin;
+namespace {
 
-  const bool tracked = !previous_mask.empty() && cv::countNonZero(previous_mask) > 0;
-  if (!previous_mask.empty() &&
-      (previous_mask.size() != color.size() || previous_mask.type() != CV_8UC1)) {
-    throw InputError("previous mask: must be 8-bit single-channel and the image's size, got " +
-                     Describe(previous_mask));
-  }
+// Where to look: the previous mask's box and a margin, or the workspace's box (the table
+// square up to half the cloth's highest) as the camera sees it. Clipped to the image.
+cv::Rect SearchRegion(const cv::Mat& previous_mask, bool tracked, const Camera& camera, int W, int H,
+                      const SegmentOptions& options) {
   cv::Rect roi;
   if (tracked) {
     roi = cv::boundingRect(previous_mask);
@@ -267,20 +254,23 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
                      static_cast<int>(bottom - top) + 1);
     }
   }
-  roi = ClipRect(roi, W, H);
-  inf.roi = roi;
-  inf.tracked = tracked;
-  if (roi.width < 8 || roi.height < 8) return result;
+  return ClipRect(roi, W, H);
+}
 
-  // full-resolution exclusion map inside the ROI: too high above the table, or a hand
+// Full-resolution maps inside the ROI: `excluded` (too high above the table, or inside a
+// hand) and `lifted` (above the table by more than lifted_height: cloth for sure).
+void HeightMaps(const cv::Mat& depth, const Camera& camera, const cv::Rect& roi,
+                const std::vector<Eigen::Vector3d>& hands, const SegmentOptions& options,
+                cv::Mat* excluded, cv::Mat* lifted, int* excluded_px) {
+  const double hands_z = HandsMinZ(hands, options.arm) - options.hand_margin;
   const cv::Mat height = HeightMap(depth, camera, roi);
-  cv::Mat excluded = cv::Mat::zeros(roi.size(), CV_8UC1);
-  cv::Mat lifted = cv::Mat::zeros(roi.size(), CV_8UC1);
+  *excluded = cv::Mat::zeros(roi.size(), CV_8UC1);
+  *lifted = cv::Mat::zeros(roi.size(), CV_8UC1);
   for (int y = 0; y < roi.height; ++y) {
     const float* h = height.ptr<float>(y);
     const uint16_t* d = depth.ptr<uint16_t>(y + roi.y) + roi.x;
-    uint8_t* e = excluded.ptr<uint8_t>(y);
-    uint8_t* l = lifted.ptr<uint8_t>(y);
+    uint8_t* e = excluded->ptr<uint8_t>(y);
+    uint8_t* l = lifted->ptr<uint8_t>(y);
     for (int x = 0; x < roi.width; ++x) {
       if (std::isnan(h[x])) continue;
       bool ex = h[x] > options.max_cloth_height;
@@ -290,12 +280,110 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
       }
       if (ex) {
         e[x] = 255;
-        ++inf.excluded_px;
+        ++*excluded_px;
       } else if (h[x] > options.lifted_height) {
         l[x] = 255;
       }
     }
   }
+}
+
+// A cold start's GrabCut labels: pixels whose colour is far from the table's (a Gaussian fitted
+// to the ROI's border ring, excluded pixels left out) are probably cloth, the rest probably
+// table.
+void MarkPixelsUnlikeTheTable(const cv::Mat& small, const cv::Mat& small_excluded,
+                              const SegmentOptions& options, cv::Mat* gc) {
+  const cv::Size ssize = small.size();
+  const int ring = 2;
+  cv::Mat border = cv::Mat::zeros(ssize, CV_8UC1);
+  cv::rectangle(border, cv::Rect(0, 0, ssize.width, ssize.height), cv::Scalar(255), 2 * ring);
+  border.setTo(0, small_excluded);
+  std::vector<cv::Vec3f> vals;
+  for (int y = 0; y < ssize.height; ++y) {
+    for (int x = 0; x < ssize.width; ++x) {
+      if (border.at<uint8_t>(y, x)) {
+        cv::Vec3b c = small.at<cv::Vec3b>(y, x);
+        vals.emplace_back(c[0], c[1], c[2]);
+      }
+    }
+  }
+  if (vals.size() < 8) return;
+  cv::Mat data(static_cast<int>(vals.size()), 3, CV_32F, vals.data());
+  cv::Mat cov, mean;
+  cv::calcCovarMatrix(data, cov, mean, cv::COVAR_NORMAL | cv::COVAR_ROWS | cv::COVAR_SCALE, CV_64F);
+  cov += cv::Mat::eye(3, 3, CV_64F) * 9.0;  // colour noise floor
+  cv::Mat icov = cov.inv(cv::DECOMP_SVD);
+  const double* m = mean.ptr<double>();
+  const double* ic = icov.ptr<double>();
+  for (int y = 0; y < ssize.height; ++y) {
+    const cv::Vec3b* c = small.ptr<cv::Vec3b>(y);
+    uint8_t* g = gc->ptr<uint8_t>(y);
+    for (int x = 0; x < ssize.width; ++x) {
+      double d[3] = {c[x][0] - m[0], c[x][1] - m[1], c[x][2] - m[2]};
+      double q = 0;
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) q += d[i] * ic[3 * i + j] * d[j];
+      }
+      if (q > options.table_color_distance2) g[x] = cv::GC_PR_FGD;
+    }
+  }
+}
+
+// Contour detection on the ROI's mask: keeps the outer contours of at least
+// min_component_fraction of the largest, filled, with their holes of min_hole_px or more cut
+// out (the hole's boundary pixels stay cloth). Returns the mask; counts the components.
+cv::Mat KeepLargeComponents(const cv::Mat& roi_mask, const SegmentOptions& options, int* components) {
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> hierarchy;
+  cv::findContours(roi_mask, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_SIMPLE);
+  double largest = 0;
+  std::vector<double> area(contours.size());
+  for (size_t k = 0; k < contours.size(); ++k) {
+    area[k] = cv::contourArea(contours[k]);
+    if (hierarchy[k][3] < 0) largest = std::max(largest, area[k]);
+  }
+  cv::Mat clean = cv::Mat::zeros(roi_mask.size(), CV_8UC1);
+  for (size_t k = 0; k < contours.size(); ++k) {
+    if (hierarchy[k][3] >= 0) continue;
+    if (area[k] < options.min_component_fraction * largest || area[k] <= 0) continue;
+    ++*components;
+    cv::drawContours(clean, contours, static_cast<int>(k), cv::Scalar(255), cv::FILLED);
+    for (int c = hierarchy[k][2]; c >= 0; c = hierarchy[c][0]) {
+      if (area[c] >= options.min_hole_px) {
+        cv::drawContours(clean, contours, c, cv::Scalar(0), cv::FILLED);
+        cv::drawContours(clean, contours, c, cv::Scalar(255), 1);
+      }
+    }
+  }
+  return clean;
+}
+
+}  // namespace
+
+cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
+                     const SegmentOptions& options, const cv::Mat& previous_mask,
+                     const std::vector<Eigen::Vector3d>& grippers, SegmentInfo* info) {
+  options.Validate();
+  CheckRgbd(color, depth, camera);
+  const int W = color.cols, H = color.rows;
+  cv::Mat result = cv::Mat::zeros(H, W, CV_8UC1);
+  SegmentInfo local;
+  SegmentInfo& inf = info ? *info : local;
+  inf = SegmentInfo{};
+  const std::vector<Eigen::Vector3d> hands = FiniteGrippers(grippers);
+
+  const bool tracked = !previous_mask.empty() && cv::countNonZero(previous_mask) > 0;
+  if (!previous_mask.empty() &&
+      (previous_mask.size() != color.size() || previous_mask.type() != CV_8UC1)) {
+    throw InputError("previous mask: must be 8-bit single-channel and the image's size, got " +
+                     Describe(previous_mask));
+  }
+  const cv::Rect roi = SearchRegion(previous_mask, tracked, camera, W, H, options);
+  inf.roi = roi;
+  inf.tracked = tracked;
+  if (roi.width < 8 || roi.height < 8) return result;
+  cv::Mat excluded, lifted;
+  HeightMaps(depth, camera, roi, hands, options, &excluded, &lifted, &inf.excluded_px);
 
   // GrabCut on the reduced ROI
   const double s = options.grabcut_scale;
@@ -317,43 +405,7 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
     cv::resize(previous_mask(roi), prev, ssize, 0, 0, cv::INTER_AREA);
     gc.setTo(cv::GC_PR_FGD, prev > 127);
   } else {
-    // table colour model from the ROI border
-    const int ring = 2;
-    cv::Mat border = cv::Mat::zeros(ssize, CV_8UC1);
-    cv::rectangle(border, cv::Rect(0, 0, ssize.width, ssize.height), cv::Scalar(255), 2 * ring);
-    border.setTo(0, small_ex);
-    cv::Mat samples;
-    std::vector<cv::Vec3f> vals;
-    for (int y = 0; y < ssize.height; ++y) {
-      for (int x = 0; x < ssize.width; ++x) {
-        if (border.at<uint8_t>(y, x)) {
-          cv::Vec3b c = small.at<cv::Vec3b>(y, x);
-          vals.emplace_back(c[0], c[1], c[2]);
-        }
-      }
-    }
-    if (vals.size() >= 8) {
-      cv::Mat data(static_cast<int>(vals.size()), 3, CV_32F, vals.data());
-      cv::Mat cov, mean;
-      cv::calcCovarMatrix(data, cov, mean, cv::COVAR_NORMAL | cv::COVAR_ROWS | cv::COVAR_SCALE,
-                          CV_64F);
-      cov += cv::Mat::eye(3, 3, CV_64F) * 9.0;  // colour noise floor
-      cv::Mat icov = cov.inv(cv::DECOMP_SVD);
-      const double* m = mean.ptr<double>();
-      const double* ic = icov.ptr<double>();
-      for (int y = 0; y < ssize.height; ++y) {
-        const cv::Vec3b* c = small.ptr<cv::Vec3b>(y);
-        uint8_t* g = gc.ptr<uint8_t>(y);
-        for (int x = 0; x < ssize.width; ++x) {
-          double d[3] = {c[x][0] - m[0], c[x][1] - m[1], c[x][2] - m[2]};
-          double q = 0;
-          for (int i = 0; i < 3; ++i) {
-            for (int j = 0; j < 3; ++j) q += d[i] * ic[3 * i + j] * d[j];
-          }
-          if (q > options.table_color_distance2) g[x] = cv::GC_PR_FGD;
-        }
-      }
-    }
+    MarkPixelsUnlikeTheTable(small, small_ex, options, &gc);
     gc.setTo(cv::GC_PR_FGD, small_lift);
   }
   gc.setTo(cv::GC_BGD, small_ex);
@@ -383,31 +435,7 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
     roi_mask = small_fg;
   }
   roi_mask.setTo(0, excluded);
-
-  // contour detection: keep the large outer contours, fill their small holes
-  std::vector<std::vector<cv::Point>> contours;
-  std::vector<cv::Vec4i> hierarchy;
-  cv::findContours(roi_mask, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_SIMPLE);
-  double largest = 0;
-  std::vector<double> area(contours.size());
-  for (size_t k = 0; k < contours.size(); ++k) {
-    area[k] = cv::contourArea(contours[k]);
-    if (hierarchy[k][3] < 0) largest = std::max(largest, area[k]);
-  }
-  cv::Mat clean = cv::Mat::zeros(roi.size(), CV_8UC1);
-  for (size_t k = 0; k < contours.size(); ++k) {
-    if (hierarchy[k][3] >= 0) continue;
-    if (area[k] < options.min_component_fraction * largest || area[k] <= 0) continue;
-    ++inf.components;
-    cv::drawContours(clean, contours, static_cast<int>(k), cv::Scalar(255), cv::FILLED);
-    for (int c = hierarchy[k][2]; c >= 0; c = hierarchy[c][0]) {
-      if (area[c] >= options.min_hole_px) {
-        cv::drawContours(clean, contours, c, cv::Scalar(0), cv::FILLED);
-        // the hole's boundary pixels belong to the cloth
-        cv::drawContours(clean, contours, c, cv::Scalar(255), 1);
-      }
-    }
-  }
+  cv::Mat clean = KeepLargeComponents(roi_mask, options, &inf.components);
   clean.setTo(0, excluded);
   clean.copyTo(result(roi));
   return result;
