@@ -272,6 +272,95 @@ double ScheduledLr(const VtmTrainOptions& o, int epoch, long step, long total_st
   return nn::CosineRate(o.lr, o.lr_min, static_cast<double>(step - o.warmup_steps) / span);
 }
 
+namespace {
+
+// The fixed validation inputs: val_samples frames spread evenly over the set, seeded.
+std::vector<VtmBatch> ValidationBatches(const FrameSet& val, const VtmTrainOptions& options) {
+  std::vector<VtmBatch> batches;
+  const long n = std::min<long>(options.val_samples, std::max<long>(val.size(), 1));
+  std::vector<long> ids;
+  std::vector<uint64_t> seeds;
+  for (long i = 0; i < n; ++i) {
+    ids.push_back(static_cast<long>(static_cast<double>(i) * val.size() / n));
+    seeds.push_back(SampleSeed(options.seed, 1, i));
+    if (static_cast<int>(ids.size()) == options.batch_size || i + 1 == n) {
+      batches.push_back(MakeBatch(val, ids, seeds, options.input));
+      ids.clear();
+      seeds.clear();
+    }
+  }
+  return batches;
+}
+
+// The sample-weighted mean loss and mu error over the validation batches.
+std::pair<double, double> Validate(VtmNet& net, const std::vector<VtmBatch>& batches) {
+  double loss = 0, err = 0;
+  long n = 0;
+  for (const VtmBatch& vb : batches) {
+    auto [l, e] = EvaluateBatch(net, vb);
+    loss += l * vb.target.size(0);
+    err += e * vb.target.size(0);
+    n += vb.target.size(0);
+  }
+  return {loss / n, err / n};
+}
+
+// One epoch's updates: `batches` batches of random train frames drawn from Rng(seed, 1000 +
+// epoch), synthesized by `workers` threads ahead of the step (0: on this thread). Returns the
+// mean training loss; *lr is the last step's rate.
+double TrainEpoch(VtmNet& net, VtmAdamState& adam, const FrameSet& train,
+                  const VtmTrainOptions& options, int epoch, long batches, nn::TrainState* state,
+                  Progress* progress, StepTimes* times, double* lr) {
+  const bool use_adam = options.optimizer == VtmOptimizer::kAdam;
+  const long total_steps = batches * options.epochs;
+  Rng rng(options.seed, 1000 + epoch);
+  std::vector<std::vector<long>> ids(batches);
+  std::vector<std::vector<uint64_t>> seeds(batches);
+  for (long b = 0; b < batches; ++b) {
+    for (int i = 0; i < options.batch_size; ++i) {
+      ids[b].push_back(static_cast<long>(rng.Below(train.size())));
+      seeds[b].push_back(rng.NextU64());
+    }
+  }
+  auto make = [&](long b) { return MakeBatch(train, ids[b], seeds[b], options.input); };
+  std::deque<std::future<VtmBatch>> queue;
+  long next = 0;
+  auto refill = [&] {
+    while (options.workers > 0 && next < batches &&
+           static_cast<int>(queue.size()) < options.workers) {
+      queue.push_back(std::async(std::launch::async, make, next++));
+    }
+  };
+  double train_loss = 0;
+  for (long b = 0; b < batches; ++b) {
+    VtmBatch batch;
+    Stopwatch wait;
+    if (options.workers > 0) {
+      refill();
+      batch = queue.front().get();
+      queue.pop_front();
+      refill();
+    } else {
+      batch = make(next++);
+    }
+    times->synthesis += wait.Seconds();
+    *lr = ScheduledLr(options, epoch, state->step, total_steps);
+    const double loss = use_adam ? AdamStep(net, adam, batch, *lr, options.beta_nll, times)
+                                 : SignSgdStep(net, batch, *lr, options.beta_nll, times);
+    if (!std::isfinite(loss)) throw ComputeError("VtM training diverged (loss " + std::to_string(loss) + ")");
+    train_loss += loss;
+    ++state->step;
+    if (options.progress) {
+      char extra[64];
+      std::snprintf(extra, sizeof extra, "loss %.1f", train_loss / (b + 1));
+      progress->Update(b + 1, static_cast<double>((b + 1) * options.batch_size), extra);
+    }
+  }
+  return train_loss / batches;
+}
+
+}  // namespace
+
 VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::string& out,
                          const VtmTrainOptions& options, bool resume,
                          const std::string& dataset_id) {
@@ -323,27 +412,12 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
   } else if (std::error_code ec; fs::exists(log_path, ec)) {
     fs::remove(log_path, ec);  // a fresh run starts a fresh log
   }
+  // the epochs are a fixed schedule: no early stop (the best epoch is kept instead)
   state.stopping.patience = INT_MAX;
   nn::CsvLog log(log_path, {"epoch", "step", "samples", "lr", "train_loss", "val_loss",
                             "val_mu_error", "epoch_seconds", "synthesis_s", "forward_s",
                             "backward_s", "update_s"});
-
-  // the fixed validation inputs
-  std::vector<VtmBatch> val_batches;
-  {
-    const long n = std::min<long>(options.val_samples, std::max<long>(val.size(), 1));
-    std::vector<long> ids;
-    std::vector<uint64_t> seeds;
-    for (long i = 0; i < n; ++i) {
-      ids.push_back(static_cast<long>(static_cast<double>(i) * val.size() / n));
-      seeds.push_back(SampleSeed(options.seed, 1, i));
-      if (static_cast<int>(ids.size()) == options.batch_size || i + 1 == n) {
-        val_batches.push_back(MakeBatch(val, ids, seeds, options.input));
-        ids.clear();
-        seeds.clear();
-      }
-    }
-  }
+  const std::vector<VtmBatch> val_batches = ValidationBatches(val, options);
 
   const long batches = std::max<long>(1, options.samples_per_epoch / options.batch_size);
   double seconds = 0;
@@ -352,65 +426,13 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
                             : options.epochs;
   for (int epoch = state.epoch; epoch < last_epoch; ++epoch) {
     const Stopwatch t0;
-    const long total_steps = batches * options.epochs;
     StepTimes times;
     double lr = 0;
-    Rng rng(options.seed, 1000 + epoch);
-    std::vector<std::vector<long>> ids(batches);
-    std::vector<std::vector<uint64_t>> seeds(batches);
-    for (long b = 0; b < batches; ++b) {
-      for (int i = 0; i < options.batch_size; ++i) {
-        ids[b].push_back(static_cast<long>(rng.Below(train.size())));
-        seeds[b].push_back(rng.NextU64());
-      }
-    }
-    auto make = [&](long b) { return MakeBatch(train, ids[b], seeds[b], options.input); };
-    std::deque<std::future<VtmBatch>> queue;
-    long next = 0;
-    auto refill = [&] {
-      while (options.workers > 0 && next < batches &&
-             static_cast<int>(queue.size()) < options.workers) {
-        queue.push_back(std::async(std::launch::async, make, next++));
-      }
-    };
     Progress progress("vtm epoch " + std::to_string(epoch + 1) + "/" + std::to_string(options.epochs),
                       batches, "samples");
-    double train_loss = 0;
-    for (long b = 0; b < batches; ++b) {
-      VtmBatch batch;
-      Stopwatch wait;
-      if (options.workers > 0) {
-        refill();
-        batch = queue.front().get();
-        queue.pop_front();
-        refill();
-      } else {
-        batch = make(next++);
-      }
-      times.synthesis += wait.Seconds();
-      lr = ScheduledLr(options, epoch, state.step, total_steps);
-      const double loss = use_adam ? AdamStep(net, adam, batch, lr, options.beta_nll, &times)
-                                   : SignSgdStep(net, batch, lr, options.beta_nll, &times);
-      if (!std::isfinite(loss)) throw ComputeError("VtM training diverged (loss " + std::to_string(loss) + ")");
-      train_loss += loss;
-      ++state.step;
-      if (options.progress) {
-        char extra[64];
-        std::snprintf(extra, sizeof extra, "loss %.1f", train_loss / (b + 1));
-        progress.Update(b + 1, static_cast<double>((b + 1) * options.batch_size), extra);
-      }
-    }
-    train_loss /= batches;
-    double val_loss = 0, val_err = 0;
-    for (const VtmBatch& vb : val_batches) {
-      auto [l, e] = EvaluateBatch(net, vb);
-      val_loss += l * vb.target.size(0);
-      val_err += e * vb.target.size(0);
-    }
-    long nval = 0;
-    for (const VtmBatch& vb : val_batches) nval += vb.target.size(0);
-    val_loss /= nval;
-    val_err /= nval;
+    const double train_loss =
+        TrainEpoch(net, adam, train, options, epoch, batches, &state, &progress, &times, &lr);
+    const auto [val_loss, val_err] = Validate(net, val_batches);
     const double dt = t0.Seconds();
     seconds += dt;
     if (options.progress) {
