@@ -129,12 +129,134 @@ void EstimationEvalOptions::Validate() const {
   estimator.tracker.Validate();
 }
 
+namespace {
+
+using SetResults = std::map<std::string, SetResult>;  // "<set>.<split>"
+
+// Table I's and the baselines' summaries, Table II's times, the frame counts.
+void AddTables(const SetResults& r, const std::vector<std::string>& sets, nlohmann::json* j) {
+  for (const std::string& set : sets) {
+    for (const std::string split : {"test", "train"}) {
+      auto it = r.find(set + "." + split);
+      if (it == r.end()) continue;
+      (*j)["table1"][set]["mu"][split] = ToJson(Summarize(it->second.mu));
+      (*j)["table1"][set]["refined"][split] = ToJson(Summarize(it->second.refined));
+      (*j)["table1"][set]["flat_cloth"][split] = ToJson(Summarize(it->second.flat));
+      (*j)["table1"][set]["mean_shape"][split] = ToJson(Summarize(it->second.mean_shape));
+    }
+  }
+  for (const std::string set : {"main", "first_step"}) {
+    const SetResult& s = r.at(set + ".test");
+    (*j)["table2"][set]["estimation_ms"] = ToJson(Summarize(s.est_ms));
+    (*j)["table2"][set]["refinement_ms"] = ToJson(Summarize(s.ref_ms));
+  }
+  (*j)["frames"] = {{"test", r.at("main.test").mu.size()}, {"train", r.at("main.train").mu.size()},
+                    {"first_step_test", r.at("first_step.test").mu.size()}};
+}
+
+// The seam sweep of the flat cloth and of a fold (HeadingSweep): into the JSON, and its
+// Markdown rows.
+std::string AddSeamSweep(Estimator& est, const Points& folded, nlohmann::json* j) {
+  std::string md;
+  for (const auto& [label, shape] : {std::pair<std::string, Points>{"flat", FlatCloth()},
+                                     std::pair<std::string, Points>{"folded", folded}}) {
+    auto sweep = HeadingSweep(est, shape, 5);
+    nlohmann::json rows = nlohmann::json::array();
+    md += "| " + label + " |";
+    for (const auto& p : sweep) {
+      rows.push_back({{"turn_deg", p.turn_deg}, {"mu_error", p.mu_error},
+                      {"mu_radius", p.mu_radius}, {"truth_radius", p.truth_radius}});
+      char cell[32];
+      std::snprintf(cell, sizeof cell, " %.3f |", p.mu_error);
+      md += cell;
+    }
+    char worst[32];
+    std::snprintf(worst, sizeof worst, " %.2f |\n", WorstOverMedian(sweep));
+    md += worst;
+    (*j)["heading_sweep"][label] = {{"turns", rows}, {"worst_over_median", WorstOverMedian(sweep)}};
+  }
+  return md;
+}
+
+// Fig. 6: per example, the truth, the voxel input, mu and the refined mesh.
+cv::Mat Figure6(const std::vector<Example>& examples) {
+  std::vector<cv::Mat> rows;
+  for (const Example& ex : examples) {
+    RenderOptions ro;
+    ro.panel_size = 200;
+    ro.fixed_centre = true;
+    ro.centre = ex.truth.leftCols<2>().colwise().mean().cast<double>().transpose();
+    rows.push_back(Caption(Tile({Caption(RenderMeshPanels(ex.truth, ro), "ground truth"),
+                                 Caption(RenderPointPanels(ex.voxels, ro), "voxel input"),
+                                 Caption(RenderMeshPanels(ex.mu, ro), "estimate (mu)"),
+                                 Caption(RenderMeshPanels(ex.refined, ro), "refined")}),
+                           ex.label));
+  }
+  return Tile(rows, true);
+}
+
+// The report in the paper's layout.
+std::string Markdown(const EstimationEvalOptions& o, const SetResults& r,
+                     const std::vector<std::string>& sets, const std::string& sweep_md) {
+  auto find = [&](const std::string& key, auto field) {
+    auto it = r.find(key);
+    return it == r.end() ? Summary{} : Summarize(it->second.*field);
+  };
+  std::string md = "# Mesh estimation (paper Tables I and II)\n\nModel `" + o.model +
+                   "`, dataset `" + o.dataset + "`, " + std::to_string(o.sequences) +
+                   " sequences per split, every " + std::to_string(o.every) +
+                   (o.every == 1 ? "st" : "th") + " frame (" +
+                   std::to_string(r.at("main.test").mu.size()) + " test / " +
+                   std::to_string(r.at("main.train").mu.size()) + " train frames).\n\n";
+  md += "## Table I: mesh estimation accuracy\n\nError unit: length of the side of the cloth "
+        "(min over the 8 labelings). mu: mu-component of the net's estimate. R: refined.\n\n";
+  md += "| Set | Type | Test mean (st.dev.) / median | Train mean (st.dev.) / median |\n|---|---|---|---|\n";
+  auto row = [&](const std::string& set, const std::string& label) {
+    md += "| " + label + " | mu | " + Cell(find(set + ".test", &SetResult::mu)) + " | " +
+          Cell(find(set + ".train", &SetResult::mu)) + " |\n";
+    md += "|  | R | " + Cell(find(set + ".test", &SetResult::refined)) + " | " +
+          Cell(find(set + ".train", &SetResult::refined)) + " |\n";
+  };
+  row("main", "Main set");
+  row("first_step", "First step");
+  for (const auto& s : sets)
+    if (s != "main" && s != "first_step") row(s, s);
+  md += "\nBaselines (no net): *flat* answers the flat cloth centred on the input, *mean* the "
+        "training set's mean shape (2000 frames); a net that does not beat them by far has "
+        "not learned.\n\n| Set | Baseline | Test mean (st.dev.) / median | Train mean "
+        "(st.dev.) / median |\n|---|---|---|---|\n";
+  for (const auto& set : sets) {
+    if (r.find(set + ".test") == r.end()) continue;
+    md += "| " + set + " | flat | " + Cell(find(set + ".test", &SetResult::flat)) + " | " +
+          Cell(find(set + ".train", &SetResult::flat)) + " |\n";
+    md += "| " + set + " | mean | " + Cell(find(set + ".test", &SetResult::mean_shape)) + " | " +
+          Cell(find(set + ".train", &SetResult::mean_shape)) + " |\n";
+  }
+  md += "\n## Seam sweep\n\nThe shape turned about its centroid by 0, 5, ..., 85 degrees, each "
+        "estimated on its own (mu, cloth lengths); last column: the worst turn over the "
+        "median (a net without a labeling seam stays under 2).\n\n| shape |";
+  for (int deg = 0; deg < 90; deg += 5) md += " " + std::to_string(deg) + "° |";
+  md += " worst / median |\n|---|";
+  for (int deg = 0; deg <= 90; deg += 5) md += "---|";
+  md += "\n" + sweep_md;
+  md += "\n## Table II: estimation and refinement time\n\nmean (st.dev.) / median, ms, this "
+        "machine, batch 1, one thread. Estimation = voxels to mu, sigma (VtM forward); "
+        "refinement = alignment + sign descent.\n\n| Time cost | Main set | First step |\n|---|---|---|\n";
+  md += "| Estimation | " + Cell(find("main.test", &SetResult::est_ms), 2) + " | " +
+        Cell(find("first_step.test", &SetResult::est_ms), 2) + " |\n";
+  md += "| Refinement | " + Cell(find("main.test", &SetResult::ref_ms), 2) + " | " +
+        Cell(find("first_step.test", &SetResult::ref_ms), 2) + " |\n";
+  return md;
+}
+
+}  // namespace
+
 EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
   o.Validate();
   const Stopwatch t0;
   Estimator est = Estimator::Load(o.model, o.estimator);
   auto ds = std::make_shared<const Dataset>(o.dataset);
-  std::map<std::string, SetResult> r;  // "<set>.<split>"
+  SetResults r;
   std::vector<Example> examples;
   const Points mean_shape = MeanShape(DatasetFrames(ds, "train"), 2000);
   Points folded_example;  // the end of the first test sequence's first manipulation
@@ -148,14 +270,14 @@ EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
       folded_example = first.Get(first.size() - 1).mesh;
     }
   }
-  std::vector<std::string> material_names;
+  std::vector<std::string> sets = {"main", "first_step", "tshirt", "sweater", "swimsuit"};
   for (const std::string& dir : o.materials) {
     auto m = std::make_shared<const Dataset>(dir);
     std::string name = m->meta().value("material", fs::path(dir).filename().string());
     DatasetFrames frames(m, "test", false, o.every, o.sequences);
     if (frames.size() == 0) throw InputError(dir + ": the test split has no frames");
     RunSet(est, frames, name, mean_shape, &r[name + ".test"], nullptr, nullptr, 0);
-    material_names.push_back(name);
+    if (std::find(sets.begin(), sets.end(), name) == sets.end()) sets.push_back(name);
   }
   EstimationReport report;
   nlohmann::json& j = report.json;
@@ -165,129 +287,11 @@ EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
   j["sequences_per_split"] = o.sequences;
   j["model_info"] = nn::ReadModelInfo(o.model, "vtm").config;
   j["units"] = {{"error", "cloth side lengths (min over the 8 labelings)"}, {"time", "ms"}};
-  std::vector<std::string> sets = {"main", "first_step", "tshirt", "sweater", "swimsuit"};
-  for (const auto& m : material_names)
-    if (std::find(sets.begin(), sets.end(), m) == sets.end()) sets.push_back(m);
-  for (const std::string& set : sets) {
-    for (const std::string kind : {"mu", "refined"}) {
-      for (const std::string split : {"test", "train"}) {
-        auto it = r.find(set + "." + split);
-        if (it == r.end()) continue;
-        j["table1"][set][kind][split] = ToJson(Summarize(kind == "mu" ? it->second.mu : it->second.refined));
-      }
-    }
-  }
-  for (const std::string& set : sets) {
-    for (const std::string split : {"test", "train"}) {
-      auto it = r.find(set + "." + split);
-      if (it == r.end()) continue;
-      j["table1"][set]["flat_cloth"][split] = ToJson(Summarize(it->second.flat));
-      j["table1"][set]["mean_shape"][split] = ToJson(Summarize(it->second.mean_shape));
-    }
-  }
-  // the seam sweep: the flat cloth and a fold turned through a quarter turn
-  std::string sweep_md;
-  for (const auto& [label, shape] : {std::pair<std::string, Points>{"flat", FlatCloth()},
-                                     std::pair<std::string, Points>{"folded", folded_example}}) {
-    auto sweep = HeadingSweep(est, shape, 5);
-    nlohmann::json rows = nlohmann::json::array();
-    sweep_md += "| " + label + " |";
-    for (const auto& p : sweep) {
-      rows.push_back({{"turn_deg", p.turn_deg}, {"mu_error", p.mu_error},
-                      {"mu_radius", p.mu_radius}, {"truth_radius", p.truth_radius}});
-      char cell[32];
-      std::snprintf(cell, sizeof cell, " %.3f |", p.mu_error);
-      sweep_md += cell;
-    }
-    char worst[32];
-    std::snprintf(worst, sizeof worst, " %.2f |\n", WorstOverMedian(sweep));
-    sweep_md += worst;
-    j["heading_sweep"][label] = {{"turns", rows}, {"worst_over_median", WorstOverMedian(sweep)}};
-  }
-  for (const std::string set : {"main", "first_step"}) {
-    const SetResult& s = r["main" == set ? "main.test" : "first_step.test"];
-    j["table2"][set]["estimation_ms"] = ToJson(Summarize(s.est_ms));
-    j["table2"][set]["refinement_ms"] = ToJson(Summarize(s.ref_ms));
-  }
-  j["frames"] = {{"test", r["main.test"].mu.size()}, {"train", r["main.train"].mu.size()},
-                 {"first_step_test", r["first_step.test"].mu.size()}};
-  // Fig. 6
-  if (!examples.empty()) {
-    std::vector<cv::Mat> rows;
-    for (const Example& ex : examples) {
-      RenderOptions ro;
-      ro.panel_size = 200;
-      ro.fixed_centre = true;
-      ro.centre = ex.truth.leftCols<2>().colwise().mean().cast<double>().transpose();
-      auto panel = [&](const cv::Mat& m, const std::string& c) { return Caption(m, c); };
-      rows.push_back(Caption(Tile({panel(RenderMeshPanels(ex.truth, ro), "ground truth"),
-                                   panel(RenderPointPanels(ex.voxels, ro), "voxel input"),
-                                   panel(RenderMeshPanels(ex.mu, ro), "estimate (mu)"),
-                                   panel(RenderMeshPanels(ex.refined, ro), "refined")}),
-                             ex.label));
-    }
-    report.figure = Tile(rows, true);
-  }
+  AddTables(r, sets, &j);
+  const std::string sweep_md = AddSeamSweep(est, folded_example, &j);
+  if (!examples.empty()) report.figure = Figure6(examples);
   j["wall_s"] = t0.Seconds();
-  // Markdown in the paper's layout
-  std::string& md = report.markdown;
-  md = "# Mesh estimation (paper Tables I and II)\n\nModel `" + o.model +
-                   "`, dataset `" + o.dataset + "`, " + std::to_string(o.sequences) +
-                   " sequences per split, every " + std::to_string(o.every) +
-                   (o.every == 1 ? "st" : "th") + " frame (" +
-                   std::to_string(r["main.test"].mu.size()) + " test / " +
-                   std::to_string(r["main.train"].mu.size()) + " train frames).\n\n";
-  md += "## Table I: mesh estimation accuracy\n\nError unit: length of the side of the cloth "
-        "(min over the 8 labelings). mu: mu-component of the net's estimate. R: refined.\n\n";
-  md += "| Set | Type | Test mean (st.dev.) / median | Train mean (st.dev.) / median |\n|---|---|---|---|\n";
-  auto row = [&](const std::string& set, const std::string& label) {
-    for (const std::string kind : {"mu", "refined"}) {
-      auto get = [&](const std::string& split) {
-        auto it = r.find(set + "." + split);
-        if (it == r.end()) return Summary{};
-        return Summarize(kind == "mu" ? it->second.mu : it->second.refined);
-      };
-      md += "| " + (kind == "mu" ? label : std::string("")) + " | " + (kind == "mu" ? "mu" : "R") +
-            " | " + Cell(get("test")) + " | " + Cell(get("train")) + " |\n";
-    }
-  };
-  row("main", "Main set");
-  row("first_step", "First step");
-  for (const auto& s : sets)
-    if (s != "main" && s != "first_step") row(s, s);
-  md += "\nBaselines (no net): *flat* answers the flat cloth centred on the input, *mean* the "
-        "training set's mean shape (2000 frames); a net that does not beat them by far has "
-        "not learned.\n\n| Set | Baseline | Test mean (st.dev.) / median | Train mean "
-        "(st.dev.) / median |\n|---|---|---|---|\n";
-  for (const auto& set : sets) {
-    for (const std::string kind : {"flat", "mean"}) {
-      auto get = [&](const std::string& split) {
-        auto it = r.find(set + "." + split);
-        if (it == r.end()) return Summary{};
-        return Summarize(kind == "flat" ? it->second.flat : it->second.mean_shape);
-      };
-      if (r.find(set + ".test") == r.end()) continue;
-      md += "| " + set + " | " + kind + " | " + Cell(get("test")) + " | " + Cell(get("train")) + " |\n";
-    }
-  }
-  md += "\n## Seam sweep\n\nThe shape turned about its centroid by 0, 5, ..., 85 degrees, each "
-        "estimated on its own (mu, cloth lengths); last column: the worst turn over the "
-        "median (a net without a labeling seam stays under 2).\n\n| shape |";
-  for (int deg = 0; deg < 90; deg += 5) md += " " + std::to_string(deg) + "° |";
-  md += " worst / median |\n|---|";
-  for (int deg = 0; deg <= 90; deg += 5) md += "---|";
-  md += "\n" + sweep_md;
-  md += "\n## Table II: estimation and refinement time\n\nmean (st.dev.) / median, ms, this "
-        "machine, batch 1, one thread. Estimation = voxels to mu, sigma (VtM forward); "
-        "refinement = alignment + sign descent.\n\n| Time cost | Main set | First step |\n|---|---|---|\n";
-  for (const std::string kind : {"estimation_ms", "refinement_ms"}) {
-    auto st = [&](const std::string& set) {
-      const SetResult& s = r[set];
-      return Summarize(kind == "estimation_ms" ? s.est_ms : s.ref_ms);
-    };
-    md += std::string("| ") + (kind == "estimation_ms" ? "Estimation" : "Refinement") + " | " +
-          Cell(st("main.test"), 2) + " | " + Cell(st("first_step.test"), 2) + " |\n";
-  }
+  report.markdown = Markdown(o, r, sets, sweep_md);
   return report;
 }
 
