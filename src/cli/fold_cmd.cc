@@ -34,6 +34,8 @@ struct CommonArgs {
   double cem_sigma_mid = correct::CemOptions{}.sigma_mid;
   double fit_accept_ratio = eval::FoldOptions{}.fit_accept_ratio;
   double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
+  double check_cost = correct::ControllerOptions{}.check_cost_s;
+  double correction_cost = correct::ControllerOptions{}.correction_cost_s;
   double time_limit = correct::OptimizerOptions{}.time_limit_s;
   int rollout_threads = correct::GaussNewtonOptions{}.rollout_threads;
   std::optional<int> max_iterations;  ///< the chosen solver's cap; unset: its default
@@ -53,6 +55,13 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_flag("--realtime", a->realtime,
                 "the old trajectory runs while a check estimates, predicts and corrects; "
                 "default: off (the world waits)");
+  cmd->add_option("--check-cost", a->check_cost,
+                  "with --realtime: every check keeps the robot busy this long, s, instead of "
+                  "its measured time, so the run is the same on any machine (-1: measured)")
+      ->capture_default_str();
+  cmd->add_option("--correction-cost", a->correction_cost,
+                  "with --check-cost: a check that corrects takes this much longer, s")
+      ->capture_default_str();
   cmd->add_option("--fit-accept-ratio", a->fit_accept_ratio,
                   "with --estimate rgbd-model: take a fit to the points only when it lowers "
                   "their residual to under this fraction of the model's, in (0, 1]")
@@ -133,6 +142,8 @@ eval::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
   o.controller.realtime_speedup = a.realtime_speedup;
+  o.controller.check_cost_s = a.check_cost;
+  o.controller.correction_cost_s = a.correction_cost;
   o.controller.audit = a.audit;
   o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
   o.calibration = eval::CalibrationFromFlags(a.calibrate, a.reference);
@@ -173,6 +184,8 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";
   if (a.realtime_speedup != d.realtime_speedup) s << " --realtime-speedup " << a.realtime_speedup;
+  if (a.check_cost != d.check_cost) s << " --check-cost " << a.check_cost;
+  if (a.correction_cost != d.correction_cost) s << " --correction-cost " << a.correction_cost;
   if (a.goal_frame != d.goal_frame) s << " --goal-frame " << a.goal_frame;
   if (a.time_limit != d.time_limit) s << " --time-limit " << a.time_limit;
   if (a.skip_stalled) s << " --skip-stalled";

@@ -34,6 +34,19 @@ void ControllerOptions::Validate() const {
   if (!(realtime_speedup > 0) || !std::isfinite(realtime_speedup)) {
     throw std::invalid_argument("ControllerOptions.realtime_speedup must be finite and > 0");
   }
+  if (!(check_cost_s == -1 || (check_cost_s >= 0 && std::isfinite(check_cost_s)))) {
+    throw std::invalid_argument("ControllerOptions.check_cost_s must be -1 (measured) or finite and >= 0");
+  }
+  if (!(correction_cost_s >= 0) || !std::isfinite(correction_cost_s)) {
+    throw std::invalid_argument("ControllerOptions.correction_cost_s must be finite and >= 0");
+  }
+  if (correction_cost_s > 0 && check_cost_s < 0) {
+    throw std::invalid_argument("ControllerOptions.correction_cost_s needs a check_cost_s >= 0");
+  }
+  if (check_cost_s >= 0 && realtime_speedup != 1.0) {
+    throw std::invalid_argument("ControllerOptions: check_cost_s replaces the measured times that "
+                                "realtime_speedup divides; give one of them");
+  }
 }
 
 int FoldResult::corrections() const {
@@ -247,7 +260,10 @@ CheckRecord RunCheck(const Cycle& cycle, const Model& model, const State& s, int
   // realtime: the world ran on through the whole check (estimate, prediction and
   // correction); before the first frame the robot waits for its plan, as any robot does
   if (options.realtime && f > 0) {
-    const double busy_s = (c.estimate_s + c.predict_s + c.correction_s) / options.realtime_speedup;
+    const double busy_s =
+        options.check_cost_s >= 0
+            ? options.check_cost_s + (c.corrected ? options.correction_cost_s : 0.0)
+            : (c.estimate_s + c.predict_s + c.correction_s) / options.realtime_speedup;
     c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
   }
   if (options.realtime && options.correct && f == 0 && !c.corrected) {

@@ -122,6 +122,12 @@ struct ControllerOptions {
   /// computer that many times as fast (it separates the clock's share of realtime's gap from
   /// the planner's). 1: this computer.
   double realtime_speedup = 1.0;
+  /// Realtime only: a cost model in place of the measured times, so that a realtime run gives
+  /// the same result on any machine, loaded or not. With check_cost_s >= 0 every check (its
+  /// estimate and prediction) keeps the robot's computer busy check_cost_s seconds, and a check
+  /// that corrects correction_cost_s more; -1: the check's measured time.
+  double check_cost_s = -1;
+  double correction_cost_s = 0;
   ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
   int keep_every = 0;

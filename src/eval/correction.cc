@@ -444,6 +444,12 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
                         ? " with each check's time divided by " +
                               Plain(st["realtime_speedup"].get<double>()) +
                               " (**diagnostic**: a computer that much faster)"
+                        : std::string()) +
+                   (st.value("check_cost_s", -1.0) >= 0
+                        ? " on a **cost model**: a check takes " +
+                              Plain(st["check_cost_s"].get<double>()) + " s and a correction " +
+                              Plain(st.value("correction_cost_s", 0.0)) +
+                              " s more, whatever this machine measured"
                         : std::string())
              : "; the world waits while correcting")
      << CalibrationNote(st) << "; goal frame **" << st.value("goal_frame", "world") << "** ("

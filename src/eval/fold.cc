@@ -77,6 +77,17 @@ void FoldOptions::Validate() const {
     throw std::logic_error("FoldOptions: the controller and the optimizer compare with the goal "
                            "in different frames (use SetGoalFrame)");
   }
+  // the flags' own words first; the structs' checks name their fields
+  if (controller.check_cost_s >= 0 && !controller.realtime) {
+    throw InputError("--check-cost needs --realtime");
+  }
+  if (controller.check_cost_s >= 0 && controller.realtime_speedup != 1.0) {
+    throw InputError("--check-cost and --realtime-speedup: give one (a cost model replaces the "
+                     "measured times that the speed-up divides)");
+  }
+  if (controller.correction_cost_s > 0 && controller.check_cost_s < 0) {
+    throw InputError("--correction-cost needs --check-cost");
+  }
   controller.Validate();
   optimizer.Validate();
   scenario_options.Validate();
@@ -191,8 +202,12 @@ nlohmann::json FoldSettings(const FoldOptions& o) {
       {"goal_frame", ToString(o.goal_frame())},
       {"realtime", o.controller.realtime},
       // what delays a realtime correction
-      {"realtime_delay", "estimate + prediction + correction"},
+      {"realtime_delay", o.controller.check_cost_s >= 0 ? "the cost model: check_cost_s, + "
+                                                          "correction_cost_s when it corrects"
+                                                        : "estimate + prediction + correction"},
       {"realtime_speedup", o.controller.realtime_speedup},
+      {"check_cost_s", o.controller.check_cost_s},
+      {"correction_cost_s", o.controller.correction_cost_s},
       {"slip_friction", o.scenario_options.slip_friction},
       {"push_distance_m", o.scenario_options.push_distance},
       {"push_from", o.scenario_options.push_from},

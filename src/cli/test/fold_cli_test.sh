@@ -35,6 +35,9 @@ expect_error "fold negative time limit" "--time-limit must be finite and >= 0" "
 expect_error "fold zero rollout threads" "--rollout-threads must be in" "${fold[@]}" --goal "$tmp/flat.ply" --rollout-threads 0 --models "$tmp/none"
 expect_error "fold --realtime-speedup without --realtime" "needs --realtime" "${fold[@]}" --goal "$tmp/flat.ply" --realtime-speedup 2 --models "$tmp/none"
 expect_error "fold zero --realtime-speedup" "--realtime-speedup must be finite and > 0" "${fold[@]}" --goal "$tmp/flat.ply" --realtime --realtime-speedup 0 --models "$tmp/none"
+expect_error "fold --check-cost without --realtime" "--check-cost needs --realtime" "${fold[@]}" --goal "$tmp/flat.ply" --check-cost 0.2 --models "$tmp/none"
+expect_error "fold --correction-cost without --check-cost" "--correction-cost needs --check-cost" "${fold[@]}" --goal "$tmp/flat.ply" --realtime --correction-cost 0.2 --models "$tmp/none"
+expect_error "fold --check-cost with --realtime-speedup" "give one" "${fold[@]}" --goal "$tmp/flat.ply" --realtime --check-cost 0.2 --realtime-speedup 2 --models "$tmp/none"
 expect_error "fold negative iterations" "--max-iterations must be >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --max-iterations -1 --models "$tmp/none"
 expect_error "fold zero --fit-accept-ratio" "--fit-accept-ratio must be in (0, 1]" "${fold[@]}" --goal "$tmp/flat.ply" --fit-accept-ratio 0 --models "$tmp/none"
 expect_error "fold unknown goal frame" "known: world, cloth" "${fold[@]}" --goal "$tmp/flat.ply" --goal-frame table --models "$tmp/none"
@@ -136,6 +139,24 @@ PY
   else
     fail "fold --realtime (stderr: $(cat "$tmp/err"))"
   fi
+  # realtime on a cost model: the checks' timing is the model's, so two runs are the same
+  for k in 1 2; do
+    "$refold" fold --goal "$tmp/own/final.ply" --manipulation "1 1 nan nan -0.6 0" --scenario push \
+      --estimate sim --threshold 0.0001 --realtime --check-cost 0.3 --correction-cost 0.2 \
+      --models "$src/models" --out "$tmp/cost$k" >"$tmp/out" 2>"$tmp/err" || fail "fold --check-cost (stderr: $(cat "$tmp/err"))"
+  done
+  python3 - "$tmp/cost1/log.json" "$tmp/cost2/log.json" <<'PY' && pass "fold --realtime --check-cost repeats exactly" || fail "fold --check-cost log"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+keys = ("frame", "busy_frames", "late_frames", "corrected", "predicted_error")
+rows = [[c[k] for k in keys] for c in a["checks"]]
+assert rows == [[c[k] for k in keys] for c in b["checks"]], (rows, b["checks"])
+assert a["outcome_error"] == b["outcome_error"]
+for c in a["checks"][1:]:  # ceil(0.3 / 0.04) and ceil(0.5 / 0.04)
+    assert c["busy_frames"] == (13 if c["corrected"] else 8), c
+assert any(c["corrected"] for c in a["checks"]), a["checks"]
+assert a["check_cost_s"] == 0.3 and a["correction_cost_s"] == 0.2
+PY
   # a report prefix in a folder that does not exist yet: created before the runs, not after
   if "$refold" generate --sequences 1 --manipulations-per-sequence 1 --test-only --seed 3 \
        --out "$tmp/ds1" >/dev/null 2>&1 &&

@@ -366,6 +366,43 @@ TEST(Controller, RealtimeSpeedupDividesEachChecksTime) {
                         "ControllerOptions.realtime_speedup must be finite and > 0");
 }
 
+// With a cost model the measured times do not count: checks take check_cost_s, and those that
+// correct correction_cost_s more, however long the (fake) work took.
+TEST(Controller, ACheckCostModelReplacesTheMeasuredTimes) {
+  Scene s;
+  ControllerOptions o;
+  o.realtime = true;
+  o.check_cost_s = 0.2;
+  o.correction_cost_s = 0.3;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.predict_s = 0.5;  // measured, and ignored
+  planner.correct_s = 2.0;
+  planner.errors = {0, 0.01, 0, 0, 0, 0};  // the second check corrects
+  MeshSensor sensor;
+  SimEstimator est;
+  FoldResult r = RunFold(s.model, s.start, kLongerDrag, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
+  ASSERT_GE(r.checks.size(), 4u);
+  EXPECT_FALSE(r.checks[0].corrected);
+  EXPECT_TRUE(r.checks[1].corrected);
+  EXPECT_EQ(r.checks[1].busy_frames, 13);  // ceil(0.5 s / 0.04 s)
+  EXPECT_EQ(r.checks[1].late_frames, 13);
+  for (size_t k = 2; k + 1 < r.checks.size(); ++k) {
+    EXPECT_FALSE(r.checks[k].corrected) << k;
+    EXPECT_EQ(r.checks[k].busy_frames, 5) << k;  // ceil(0.2 s / 0.04 s)
+    EXPECT_EQ(r.checks[k + 1].frame - r.checks[k].frame, 10) << k;
+  }
+  o.realtime_speedup = 2;
+  EXPECT_THROWS_MESSAGE(HalfSecondChecks(s, o), std::invalid_argument,
+                        "ControllerOptions: check_cost_s replaces the measured times that "
+                        "realtime_speedup divides; give one of them");
+  o.realtime_speedup = 1;
+  o.check_cost_s = -1;
+  EXPECT_THROWS_MESSAGE(HalfSecondChecks(s, o), std::invalid_argument,
+                        "ControllerOptions.correction_cost_s needs a check_cost_s >= 0");
+}
+
 // The simulated camera's rendering is the world's work, not the robot's: it is logged apart
 // and does not delay a realtime correction.
 TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
