@@ -160,6 +160,9 @@ void SegmentOptions::Validate() const {
   if (track_iterations < 1 || track_iterations > 20) fail("track_iterations must be in [1, 20]");
   if (cold_iterations < 1 || cold_iterations > 20) fail("cold_iterations must be in [1, 20]");
   if (!(workspace_half > 0)) fail("workspace_half must be positive");
+  if (!(table_half == 0 || table_half > workspace_half)) {
+    fail("table_half must be 0 (no second search) or larger than workspace_half");
+  }
   if (roi_margin_px < 2) fail("roi_margin_px must be >= 2");
   if (!(max_cloth_height > lifted_height)) fail("max_cloth_height must exceed lifted_height");
   if (!(lifted_height > 0)) fail("lifted_height must be positive");
@@ -358,17 +361,23 @@ cv::Mat KeepLargeComponents(const cv::Mat& roi_mask, const SegmentOptions& optio
   return clean;
 }
 
-}  // namespace
+// Whether `mask` comes within `px` pixels of a side of `roi` that lies inside the image: the
+// cloth may go on beyond the region searched.
+bool ReachesTheRegionsEdge(const cv::Mat& mask, const cv::Rect& roi, int px) {
+  if (cv::countNonZero(mask) == 0) return false;
+  const cv::Rect box = cv::boundingRect(mask);
+  return (roi.x > 0 && box.x - roi.x < px) || (roi.y > 0 && box.y - roi.y < px) ||
+         (roi.x + roi.width < mask.cols && roi.x + roi.width - (box.x + box.width) < px) ||
+         (roi.y + roi.height < mask.rows && roi.y + roi.height - (box.y + box.height) < px);
+}
 
-cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
-                     const SegmentOptions& options, const cv::Mat& previous_mask,
-                     const std::vector<Eigen::Vector3d>& grippers, SegmentInfo* info) {
-  options.Validate();
+cv::Mat SegmentInRegion(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
+                        const SegmentOptions& options, const cv::Mat& previous_mask,
+                        const std::vector<Eigen::Vector3d>& grippers, SegmentInfo* info) {
   CheckRgbd(color, depth, camera);
   const int W = color.cols, H = color.rows;
   cv::Mat result = cv::Mat::zeros(H, W, CV_8UC1);
-  SegmentInfo local;
-  SegmentInfo& inf = info ? *info : local;
+  SegmentInfo& inf = *info;
   inf = SegmentInfo{};
   const std::vector<Eigen::Vector3d> hands = FiniteGrippers(grippers);
 
@@ -439,6 +448,30 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
   clean.setTo(0, excluded);
   clean.copyTo(result(roi));
   return result;
+}
+
+}  // namespace
+
+cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
+                     const SegmentOptions& options, const cv::Mat& previous_mask,
+                     const std::vector<Eigen::Vector3d>& grippers, SegmentInfo* info) {
+  options.Validate();
+  SegmentInfo local;
+  SegmentInfo* found = info ? info : &local;
+  cv::Mat mask = SegmentInRegion(color, depth, camera, options, previous_mask, grippers, found);
+  // the GrabCut border (2 px of the reduced image) is background: a cloth cut off by the
+  // region's edge ends that far inside it
+  const int edge = static_cast<int>(std::ceil(2 / options.grabcut_scale)) + 4;
+  if (!found->tracked && options.table_half > 0 &&
+      (cv::countNonZero(mask) == 0 || ReachesTheRegionsEdge(mask, found->roi, edge))) {
+    SegmentOptions wide = options;
+    wide.workspace_half = options.table_half;
+    wide.workspace_centre = options.table_centre;
+    wide.table_half = 0;
+    mask = SegmentInRegion(color, depth, camera, wide, previous_mask, grippers, found);
+    found->widened = true;
+  }
+  return mask;
 }
 
 Points BackProjectMask(const cv::Mat& depth, const cv::Mat& mask, const Camera& camera,

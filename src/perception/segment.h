@@ -26,6 +26,12 @@ struct SegmentOptions {
   /// |x - cx|, |y - cy| <= workspace_half on the table (meters).
   double workspace_half = 0.28;
   Eigen::Vector2d workspace_centre = Eigen::Vector2d::Zero();
+  /// First frame: when the cloth is not found in the workspace square or reaches its edge (a
+  /// fold that left it off the table's centre), the search is repeated over this larger square,
+  /// the table top the default camera sees (x from -0.40 to 0.50 m, |y| <= 0.45 m). 0: no
+  /// second search. The small square stays first: its border samples the table alone.
+  double table_half = 0.45;
+  Eigen::Vector2d table_centre = Eigen::Vector2d(0.05, 0.0);
   /// Tracking: the region of interest is the previous mask's box grown by this many pixels.
   int roi_margin_px = 24;
   /// Anything higher above the table is not cloth (arms, the robot), meters.
@@ -58,6 +64,7 @@ struct SegmentInfo {
   int components = 0;      ///< contours kept
   int excluded_px = 0;     ///< pixels removed as arms/grippers (height or given positions)
   int refined_px = 0;      ///< boundary pixels whose label the colour refinement changed
+  bool widened = false;    ///< a first frame searched the table square (SegmentOptions::table_half)
 };
 
 /// Checks a colour/depth pair against each other and the camera; throws InputError naming the

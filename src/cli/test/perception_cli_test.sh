@@ -115,4 +115,13 @@ expect_error 2 "color.png: depth image must be 16-bit" "$R" calibrate --depth "$
 expect_error 2 "nofy.json: missing field 'fy'" "$R" render-rgbd --mesh "$T/flat.ply" \
   --camera "$T/nofy.json" --out "$T/r"
 expect_error 2 "--grippers" "$R" render-rgbd --mesh "$T/flat.ply" --grippers "1 2" --out "$T/r"
+# a fold that leaves the cloth off the table's centre (x -0.34..-0.10 m, y 0.10..0.34 m, beyond
+# the first search square): found whole, its mask within 2 % of the renderer's pixel count
+# (the mask's overlap with the renderer's is Segment.FindsTheClothWhereverItLiesOnTheTable)
+"$R" sim --manipulation "-1 1 nan nan -1.26 1.27" --out "$T/off" >/dev/null 2>&1 || fail "sim off-centre fold"
+rendered=$("$R" render-rgbd --mesh "$T/off/final.ply" --out "$T/offc" | grep -o '[0-9]* visible cloth pixels' | cut -d' ' -f1)
+found=$("$R" perceive --color "$T/offc/color.png" --depth "$T/offc/depth.png" --camera "$T/offc/camera.json" \
+  --out "$T/off.ply" 2>"$T/err" | grep -o 'mask [0-9]* px' | cut -d' ' -f2) || fail "perceive off-centre fold: $(cat "$T/err")"
+[ -n "$found" ] && [ "$rendered" -gt 15000 ] && [ $((100 * found)) -ge $((98 * rendered)) ] &&
+  [ $((100 * found)) -le $((102 * rendered)) ] || fail "off-centre fold: mask of ${found:-no} px, the renderer's ${rendered}"
 echo "perception CLI: all checks passed"

@@ -140,6 +140,55 @@ TEST(Segment, MaskDoesNotDependOnOpenCVsRandomState) {
   EXPECT_EQ(differing_runs, 0);
 }
 
+// The flat cloth and a half fold, turned 0, 30 and 60 degrees, moved over the table the camera
+// sees (centres x from -0.26 to 0.38 m, y within +-0.34 m, the cloth whole on the table): a
+// first frame's mask matches the renderer's everywhere, also where a fold leaves the cloth far
+// off the table's centre (`-1 1 nan nan -1.26 1.27` puts it at x -0.34..-0.10, y 0.10..0.34).
+TEST(Segment, FindsTheClothWhereverItLiesOnTheTable) {
+  Camera cam = DefaultCamera();
+  const Points flat = FlatCloth();
+  Points half = flat;  // the far half laid onto the near one, 3 mm above it
+  for (int v = 0; v < kVertices; ++v) {
+    if (half(v, 0) > 0) {
+      half(v, 0) = -half(v, 0);
+      half(v, 2) = 0.003f;
+    }
+  }
+  double worst = 1;
+  std::string where;
+  int placements = 0;
+  for (const Points* shape : {&flat, static_cast<const Points*>(&half)}) {
+    for (double deg : {0.0, 30.0, 60.0}) {
+      const Eigen::Matrix3f r =
+          Eigen::AngleAxisf(static_cast<float>(deg * M_PI / 180), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+      for (double x = -0.26; x <= 0.381; x += 0.16) {
+        for (double y = -0.34; y <= 0.341; y += 0.17) {
+          Points mesh = (*shape * r.transpose()).eval();
+          mesh.col(0).array() += static_cast<float>(x);
+          mesh.col(1).array() += static_cast<float>(y);
+          // on the table (x from -0.40 to 0.50 m) and in view (the image's lower edge sees
+          // the table's near edge within |y| <= 0.4 m)
+          const Eigen::Vector3f lo = mesh.colwise().minCoeff(), hi = mesh.colwise().maxCoeff();
+          if (lo.x() < -0.39f || hi.x() > 0.49f || std::max(-lo.y(), hi.y()) > 0.45f) continue;
+          ++placements;
+          RgbdOptions ro;
+          ro.seed = 7;
+          const RgbdFrame f = RenderRgbd(mesh, {}, cam, ro);
+          const double iou = MaskIoU(SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), {}),
+                                     f.cloth_mask);
+          if (iou < worst) {
+            worst = iou;
+            where = (shape == &flat ? "flat" : "half fold") + std::string(" at ") + std::to_string(x) +
+                    ", " + std::to_string(y) + ", " + std::to_string(deg) + " deg";
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GE(worst, 0.95) << where;
+  EXPECT_GE(placements, 60);
+}
+
 TEST(Segment, HandIsExcluded) {
   auto s = testing::LiftedCornerScene();
   Camera cam = DefaultCamera();
