@@ -50,7 +50,8 @@ TEST(PredictorConfig, PaperEncoderSizesAreThePapers) {
   bad.kernels = {3, 3, 9};
   EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
                         "PredictorConfig.kernels[2] = 9 exceeds the input size");
-  EXPECT_THROW(PredictorConfig::Preset("huge"), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(PredictorConfig::Preset("huge"), std::invalid_argument,
+                        "preset must be paper, compact or vertex, got 'huge'");
 }
 
 TEST(ShapeNet, OutputShapesForBothPresets) {
@@ -182,7 +183,8 @@ TEST(VertexDecoder, UpsamplingIsTorchsBilinearWithAlignedCorners) {
                   .align_corners(true));
     EXPECT_LT((UpsampleToGrid(maps) - want).abs().max().item<double>(), 1e-12) << n;
   }
-  EXPECT_THROW(UpsampleToGrid(torch::zeros({2, 3, 4, 5})), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(UpsampleToGrid(torch::zeros({2, 3, 4, 5})), std::invalid_argument,
+                        "UpsampleToGrid: expected [..., n, n]");
 }
 
 TEST(VertexDecoder, ShapesFramesAndConfigRoundTrip) {
@@ -208,7 +210,8 @@ TEST(VertexDecoder, ShapesFramesAndConfigRoundTrip) {
                         "PredictorConfig.residual: the vertex decoder always outputs");
   auto j = c.ToJson();
   j["map_size"] = 0;
-  EXPECT_THROW(PredictorConfig::FromJson(j), InputError);
+  EXPECT_THROWS_MESSAGE(PredictorConfig::FromJson(j), InputError,
+                        "map_size must be a whole number in [1, 32]");
   torch::manual_seed(3);
   ShapeNet net(c);
   EXPECT_LT(net->ParameterCount() * 2, 3'000'000);  // <= 3 MB even as float16... and float32:
@@ -221,7 +224,8 @@ TEST(VertexDecoder, ShapesFramesAndConfigRoundTrip) {
   auto some = net->forward(shape, m, {4, 1});
   EXPECT_TRUE(torch::allclose(some.select(1, 0), all.select(1, 4), 1e-5, 1e-6));
   EXPECT_TRUE(torch::allclose(some.select(1, 1), all.select(1, 1), 1e-5, 1e-6));
-  EXPECT_THROW(net->Decode(torch::randn({1, c.latent})), std::logic_error);
+  EXPECT_THROWS_MESSAGE(net->Decode(torch::randn({1, c.latent})), std::logic_error,
+                        "the vertex decoder decodes through DecodeAt");
 }
 
 TEST(VertexDecoder, OutputIsTheStartShapePlusAPerVertexChange) {
@@ -301,7 +305,7 @@ TEST(VertexDecoder, BatchRotationAndSaveLoad) {
   auto j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
   j["config"]["vertex_hidden"] = 9;
   AtomicWriteString(dir + "/model.json", j.dump());
-  EXPECT_THROW(Predictor::Load(dir), InputError);
+  EXPECT_THROWS_MESSAGE(Predictor::Load(dir), InputError, "the config does not match the weights");
   fs::remove_all(dir);
 }
 
@@ -385,18 +389,24 @@ TEST(Predictor, SettleFramesAreFedAsZeros) {
 TEST(Predictor, BadInputsAreInputErrors) {
   Predictor p(PredictorConfig::Tiny());
   auto shape = RandomShape(1);
-  EXPECT_THROW(p.Rollout(shape, torch::zeros({1, 5, 4})), InputError);  // wrong width
+  EXPECT_THROWS_MESSAGE(p.Rollout(shape, torch::zeros({1, 5, 4})), InputError,
+                        "motions: expected [B, T, 6]");  // wrong width
   auto nan = torch::zeros({1, 5, 6});
   nan[0][2][1] = std::nan("");
-  EXPECT_THROW(p.Rollout(shape, nan), InputError);
-  EXPECT_THROW(p.Rollout(torch::zeros({1, 1000, 5}), torch::zeros({1, 5, 6})), InputError);
-  EXPECT_THROW(p.Rollout(shape, torch::zeros({1, 5, 6}), {5}), InputError);  // frame out of range
-  EXPECT_THROW(p.Rollout(RandomShape(2), torch::zeros({3, 5, 6})), InputError);
-  EXPECT_THROW(ShapeInput(FlatCloth(), {1024, -1}), InputError);
+  EXPECT_THROWS_MESSAGE(p.Rollout(shape, nan), InputError, "motions: not finite");
+  EXPECT_THROWS_MESSAGE(p.Rollout(torch::zeros({1, 1000, 5}), torch::zeros({1, 5, 6})), InputError,
+                        "shape: expected [B, 1024, 5], got [1, 1000, 5]");
+  EXPECT_THROWS_MESSAGE(p.Rollout(shape, torch::zeros({1, 5, 6}), {5}), InputError,
+                        "frame 5 is outside the 5 predicted frames");  // frame out of range
+  EXPECT_THROWS_MESSAGE(p.Rollout(RandomShape(2), torch::zeros({3, 5, 6})), InputError,
+                        "shape batch 2 differs from the 3 motion sequences");
+  EXPECT_THROWS_MESSAGE(ShapeInput(FlatCloth(), {1024, -1}), InputError,
+                        "vertex 1024 is not on the 32x32 cloth");
   HandMotions hm(2, {Eigen::Vector3d(std::nan(""), 0, 0), Eigen::Vector3d::Zero()});
-  EXPECT_THROW(MotionInput(hm), InputError);
+  EXPECT_THROWS_MESSAGE(MotionInput(hm), InputError, "motions: frame 0 hand 0 is not finite");
   HandMotions second(2, {Eigen::Vector3d::Zero(), Eigen::Vector3d(0.01, 0, 0)});
-  EXPECT_THROW(p.PredictWorld(FlatCloth(), {0, -1}, second, 0, false), InputError);
+  EXPECT_THROWS_MESSAGE(p.PredictWorld(FlatCloth(), {0, -1}, second, 0, false), InputError,
+                        "moves hand 1, which holds nothing");
 }
 
 TEST(Predictor, SaveLoadRoundTripAndForeignModels) {
@@ -413,13 +423,15 @@ TEST(Predictor, SaveLoadRoundTripAndForeignModels) {
   auto j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
   j["config"]["latent"] = 9;
   AtomicWriteString(dir + "/model.json", j.dump());
-  EXPECT_THROW(Predictor::Load(dir), InputError);
+  EXPECT_THROWS_MESSAGE(Predictor::Load(dir), InputError,
+                        "enc_dense.weight has shape [8, 8], the config expects [9, 8]");
   // another kind of model
   nn::ModelInfo other;
   other.kind = "vtm";
   nn::SaveModel(dir, *p.net(), other);
-  EXPECT_THROW(Predictor::Load(dir), InputError);
-  EXPECT_THROW(Predictor::Load(dir + "/missing"), InputError);
+  EXPECT_THROWS_MESSAGE(Predictor::Load(dir), InputError, "is a 'vtm' model, expected 'predictor'");
+  EXPECT_THROWS_MESSAGE(Predictor::Load(dir + "/missing"), InputError,
+                        "missing: no such directory");
   fs::remove_all(dir);
 }
 
@@ -568,7 +580,7 @@ TEST(Examples, FromSequenceUsesTheManipulationFrame) {
   EXPECT_NEAR(e.positions[0][kVertices - 1][0].item<double>(), 0.7, 1e-5);
   EXPECT_EQ(e.grasped[0][0].item<int64_t>(), 0);
   EXPECT_EQ(e.grasped[1][0].item<int64_t>(), -1);
-  EXPECT_THROW(ExampleFromSequence(seq, 2), InputError);
+  EXPECT_THROWS_MESSAGE(ExampleFromSequence(seq, 2), InputError, "no manipulation 2");
 }
 
 TEST(Training, TrainsSavesAndResumes) {
@@ -584,12 +596,14 @@ TEST(Training, TrainsSavesAndResumes) {
   EXPECT_EQ(s.steps, 4);
   Predictor p = Predictor::Load(dir);
   EXPECT_EQ(p.info().dataset_id, "synthetic");
-  EXPECT_THROW(TrainPredictor(PredictorConfig::Tiny(), train, val, o, dir, false), InputError);
+  EXPECT_THROWS_MESSAGE(TrainPredictor(PredictorConfig::Tiny(), train, val, o, dir, false),
+                        InputError, "already holds a training checkpoint: pass --resume");
   o.epochs = 3;
   TrainSummary r = TrainPredictor(PredictorConfig::Tiny(), train, val, o, dir, true);
   EXPECT_EQ(r.epochs, 3);
   EXPECT_EQ(r.steps, 6);
-  EXPECT_THROW(TrainPredictor(PredictorConfig::Compact(), train, val, o, dir, true), InputError);
+  EXPECT_THROWS_MESSAGE(TrainPredictor(PredictorConfig::Compact(), train, val, o, dir, true),
+                        InputError, "the config does not match the weights");
   std::ifstream log(dir + "/train_log.csv");
   int lines = 0;
   for (std::string l; std::getline(log, l);) ++lines;
@@ -620,8 +634,8 @@ TEST(Training, VertexNetTrainsWithBucketsAndResumesExactly) {
   EXPECT_TRUE(torch::equal(pa.Final(shape, m), pb.Final(shape, m)));
   // the reconstruction loss is refused: the decoder outputs s_i plus a change
   o.reconstruction_weight = 1;
-  EXPECT_THROW(TrainPredictor(TinyVertex(), train, val, o, TempDir("vertex_recon"), false),
-               InputError);
+  EXPECT_THROWS_MESSAGE(TrainPredictor(TinyVertex(), train, val, o, TempDir("vertex_recon"), false),
+               InputError, "--reconstruction-weight needs direct decoding");
   fs::remove_all(once);
   fs::remove_all(twice);
 }
@@ -646,7 +660,8 @@ TEST(Training, BucketingCutsPaddingAndProfileCountsTheParts) {
   EXPECT_NEAR(plain.total(), plain.batch + plain.encoder + plain.lstm + plain.decoder +
                                  plain.backward + plain.update, 1e-12);
   EXPECT_EQ(plain.ToJson()["steps"], 8);
-  EXPECT_THROW(ProfileTraining(TinyVertex(), train, o, 0), InputError);
+  EXPECT_THROWS_MESSAGE(ProfileTraining(TinyVertex(), train, o, 0), InputError,
+                        "--profile-steps must be >= 1");
 }
 
 TEST(Evaluate, KinematicBaselineMovesOnlyTheHeldVertices) {
