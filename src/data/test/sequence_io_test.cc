@@ -1,6 +1,8 @@
 #include "data/sequence_io.h"
 
 #include <gtest/gtest.h>
+
+#include "core/test/expect_throws_message.h"
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -85,7 +87,8 @@ TEST(SequenceFile, PartialReadsMatchTheWholeSequence) {
   Sequence header = ReadSequence(f.id(), 0, path, /*positions=*/false);
   EXPECT_TRUE(header.positions.empty());
   EXPECT_TRUE(SameBits(header.spans, s.spans));
-  EXPECT_THROW(ReadPositions(f.id(), 0, s.frames() - 2, 5, window.data(), path), InputError);
+  EXPECT_THROWS_MESSAGE(ReadPositions(f.id(), 0, s.frames() - 2, 5, window.data(), path),
+                        InputError, "of positions are out of range");
   fs::remove_all(dir);
 }
 
@@ -104,15 +107,18 @@ TEST(SequenceFile, TruncatedFileIsAnInputError) {
   std::string path = (dir / "frames.h5").string();
   WriteSequenceFile(path, testing::SyntheticSequence(4, 1), {});
   fs::resize_file(path, fs::file_size(path) / 2);
-  EXPECT_THROW(ReadSequenceFile(path), InputError);
+  EXPECT_THROWS_MESSAGE(ReadSequenceFile(path), InputError, "frames.h5: cannot open as HDF5");
   std::ofstream(dir / "junk.h5") << "not hdf5";
-  EXPECT_THROW(ReadSequenceFile((dir / "junk.h5").string()), InputError);
-  EXPECT_THROW(ReadSequenceFile((dir / "missing.h5").string()), InputError);
+  EXPECT_THROWS_MESSAGE(ReadSequenceFile((dir / "junk.h5").string()), InputError,
+                        "junk.h5: not an HDF5 file");
+  EXPECT_THROWS_MESSAGE(ReadSequenceFile((dir / "missing.h5").string()), InputError,
+                        "missing.h5: No such file or directory");
   fs::remove_all(dir);
 }
 
 TEST(SequenceFile, UnwritablePathIsAnInputError) {
-  EXPECT_THROW(WriteSequenceFile("/nonexistent_dir_refold/frames.h5", Sequence{}, {}), InputError);
+  EXPECT_THROWS_MESSAGE(WriteSequenceFile("/nonexistent_dir_refold/frames.h5", Sequence{}, {}),
+                        InputError, "directory /nonexistent_dir_refold does not exist");
 }
 
 // Writes `path` under a 100 KiB file-size limit and exits: 0 when the write failed with an
@@ -162,8 +168,10 @@ TEST(SequenceFile, ACorruptRootGroupIsAnInputError) {
 TEST(SequenceFile, AFifoOrADirectoryIsAnInputError) {
   const fs::path dir = TempDir("fifo");
   ASSERT_EQ(mkfifo((dir / "frames.h5").c_str(), 0600), 0);
-  EXPECT_THROW(ReadSequenceFile((dir / "frames.h5").string()), InputError);  // must not block
-  EXPECT_THROW(ReadSequenceFile(dir.string()), InputError);
+  EXPECT_THROWS_MESSAGE(ReadSequenceFile((dir / "frames.h5").string()), InputError,
+                        "not a regular file (a FIFO, socket or device)");  // must not block
+  EXPECT_THROWS_MESSAGE(ReadSequenceFile(dir.string()), InputError,
+                        "is a directory, expected a HDF5 file");
   fs::remove_all(dir);
 }
 
@@ -171,7 +179,8 @@ TEST(SequenceFile, InconsistentSequenceIsRefused) {
   Sequence s = testing::SyntheticSequence(5, 1);
   s.hands.pop_back();
   fs::path dir = TempDir("inconsistent");
-  EXPECT_THROW(WriteSequenceFile((dir / "f.h5").string(), s, {}), InputError);
+  EXPECT_THROWS_MESSAGE(WriteSequenceFile((dir / "f.h5").string(), s, {}), InputError,
+                        "hands has 359 values, expected 360 for 60 frames");
   EXPECT_FALSE(fs::exists(dir / "f.h5"));
   fs::remove_all(dir);
 }

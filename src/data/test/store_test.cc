@@ -1,6 +1,8 @@
 #include "data/store.h"
 
 #include <gtest/gtest.h>
+
+#include "core/test/expect_throws_message.h"
 #include <unistd.h>
 
 #include <cstring>
@@ -65,7 +67,7 @@ TEST(MakeSplits, PaperScaleAndSmallSets) {
   EXPECT_EQ(s["test"].size(), 1u);
   s = MakeSplits(500);
   EXPECT_EQ(s["val"].size(), 14u);
-  EXPECT_THROW(MakeSplits(2), InputError);
+  EXPECT_THROWS_MESSAGE(MakeSplits(2), InputError, "a dataset needs at least 3 sequences");
   EXPECT_EQ(MakeSplits(2, true)["test"].size(), 2u);
 }
 
@@ -86,8 +88,8 @@ TEST(Dataset, ReadsFramesAndWindowsLikeTheWholeSequence) {
     EXPECT_EQ(ds.Spans(id), want.spans);
     EXPECT_EQ(ds.SequenceMeta(id)["id"], id);
   }
-  EXPECT_THROW(ds.Frame(5, 0), InputError);
-  EXPECT_THROW(ds.Split("bogus"), InputError);
+  EXPECT_THROWS_MESSAGE(ds.Frame(5, 0), InputError, "no sequence 5 (the dataset has 5)");
+  EXPECT_THROWS_MESSAGE(ds.Split("bogus"), InputError, "unknown split 'bogus'");
   EXPECT_EQ(ds.Split("all").size(), 5u);
   fs::remove_all(dir);
 }
@@ -99,15 +101,16 @@ TEST(Dataset, MissingAndCorruptPartsAreInputErrors) {
   std::string p0 = PartPath(dir.string(), 0);
   fs::resize_file(p0, fs::file_size(p0) / 2);
   Dataset ds(dir.string());
-  EXPECT_THROW(ds.Frame(0, 0), InputError);
+  EXPECT_THROWS_MESSAGE(ds.Frame(0, 0), InputError, "part-00000.h5: cannot open as HDF5");
   try {
     ds.Frame(2, 0);
     ADD_FAILURE();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("part-00001.h5"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(ReadPartInfo(p0), InputError);
-  EXPECT_THROW(Dataset((dir / "nothing").string()), InputError);
+  EXPECT_THROWS_MESSAGE(ReadPartInfo(p0), InputError, "part-00000.h5: cannot open as HDF5");
+  EXPECT_THROWS_MESSAGE(Dataset((dir / "nothing").string()), InputError,
+                        "nothing: not a dataset directory");
   fs::remove_all(dir);
 }
 

@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+
+#include "core/test/expect_throws_message.h"
 #include <torch/torch.h>
 
 #include <filesystem>
@@ -76,26 +78,28 @@ TEST(Checkpoint, TheSameWeightsSavedTwiceGiveTheSameBytes) {
 TEST(Checkpoint, MissingTruncatedForeignAndMismatchedModelsAreInputErrors) {
   Tiny a;
   auto dir = TempDir("bad");
-  EXPECT_THROW(ReadModelInfo(dir + "/nope"), InputError);
-  EXPECT_THROW(ReadModelInfo(dir), InputError);  // empty folder
+  EXPECT_THROWS_MESSAGE(ReadModelInfo(dir + "/nope"), InputError, "nope: no such directory");
+  EXPECT_THROWS_MESSAGE(ReadModelInfo(dir), InputError, "model.json is missing");  // empty folder
   ModelInfo info;
   info.kind = "tiny";
   SaveModel(dir, *a, info);
-  EXPECT_THROW(ReadModelInfo(dir, "predictor"), InputError);  // wrong kind
+  EXPECT_THROWS_MESSAGE(ReadModelInfo(dir, "predictor"), InputError,
+                        "is a 'tiny' model, expected 'predictor'");  // wrong kind
   // config that does not match the weights
   Tiny wide(16);
-  EXPECT_THROW(LoadWeights(dir, *wide), InputError);
+  EXPECT_THROWS_MESSAGE(LoadWeights(dir, *wide), InputError,
+                        "the config does not match the weights");
   // truncated archive: caught by the size check, and by LibTorch's reader without the sidecar
   std::string pt = dir + "/model.pt";
   std::string bytes = ReadFileBytes(pt);
   AtomicWriteString(pt, bytes.substr(0, bytes.size() / 2));
-  EXPECT_THROW(ReadModelInfo(dir, "tiny"), InputError);
-  EXPECT_THROW(LoadWeights(dir, *a), InputError);
+  EXPECT_THROWS_MESSAGE(ReadModelInfo(dir, "tiny"), InputError, "model.json records");
+  EXPECT_THROWS_MESSAGE(LoadWeights(dir, *a), InputError, "not a readable LibTorch archive");
   // foreign file
   AtomicWriteString(pt, "this is not a torch archive\n");
-  EXPECT_THROW(LoadWeights(dir, *a), InputError);
+  EXPECT_THROWS_MESSAGE(LoadWeights(dir, *a), InputError, "not a readable LibTorch archive");
   AtomicWriteString(dir + "/model.json", "{not json");
-  EXPECT_THROW(ReadModelInfo(dir), InputError);
+  EXPECT_THROWS_MESSAGE(ReadModelInfo(dir), InputError, "model.json: not valid JSON");
   fs::remove_all(dir);
 }
 
@@ -136,9 +140,10 @@ TEST(Training, TinyNetLearnsAndResumesFromCheckpoint) {
 
   CsvLog log(dir + "/log.csv", {"epoch", "loss"});
   log.Row({1, 0.5});
-  EXPECT_THROW(log.Row({1}), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(log.Row({1}), std::invalid_argument, "CsvLog::Row: 1 values for 2 columns");
   { CsvLog again(dir + "/log.csv", {"epoch", "loss"}); again.Row({2, 0.25}); }
-  EXPECT_THROW(CsvLog(dir + "/log.csv", {"epoch", "other"}), InputError);
+  EXPECT_THROWS_MESSAGE(CsvLog(dir + "/log.csv", {"epoch", "other"}), InputError,
+                        "existing log has columns 'epoch,loss', expected 'epoch,other'");
   std::ifstream in(dir + "/log.csv");
   std::string l1, l2, l3;
   std::getline(in, l1), std::getline(in, l2), std::getline(in, l3);
