@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <filesystem>
 
 #include "core/error.h"
@@ -14,12 +16,12 @@ TEST(AtomicWrite, FailureKeepsTheOldFileAndLeavesNoTemporary) {
   fs::create_directories(dir);
   std::string path = (dir / "out.txt").string();
   AtomicWriteString(path, "old");
-  EXPECT_THROW(AtomicWrite(path,
+  EXPECT_THROWS_MESSAGE(AtomicWrite(path,
                            [](const std::string& tmp) {
                              AtomicWriteString(tmp, "half");
                              throw std::runtime_error("interrupted");
                            }),
-               std::runtime_error);
+               std::runtime_error, "interrupted");
   EXPECT_EQ(ReadFileBytes(path), "old");
   int files = 0;
   for (auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
@@ -28,7 +30,8 @@ TEST(AtomicWrite, FailureKeepsTheOldFileAndLeavesNoTemporary) {
 }
 
 TEST(AtomicWrite, MissingDirectoryIsAnInputError) {
-  EXPECT_THROW(AtomicWriteString("/nonexistent-dir-refold/x.txt", "x"), InputError);
+  EXPECT_THROWS_MESSAGE(AtomicWriteString("/nonexistent-dir-refold/x.txt", "x"), InputError,
+                        "directory /nonexistent-dir-refold does not exist");
 }
 
 }  // namespace refold

@@ -28,7 +28,8 @@ TEST(SimulatedClock, RefusesNegativeAndNonFiniteSteps) {
   SimulatedClock clock;
   EXPECT_THROWS_MESSAGE(clock.Advance(-1), std::invalid_argument,
                         "SimulatedClock::Advance: seconds must be finite and >= 0");
-  EXPECT_THROW(clock.Advance(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(clock.Advance(std::numeric_limits<double>::quiet_NaN()),
+                        std::invalid_argument, "SimulatedClock::Advance: seconds must be finite and >= 0");
   EXPECT_EQ(clock.Now(), 0.0);
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include "core/error.h"
 
 namespace refold {
@@ -28,8 +30,10 @@ TEST(Grid, NearestVertexRoundsAndRejectsOutsidePoints) {
   EXPECT_EQ(NearestVertex(-1, -1), 0);
   EXPECT_EQ(NearestVertex(1, -1), VertexIndex(31, 0));
   EXPECT_EQ(NearestVertex(GeodesicCoord(5) + 0.01, GeodesicCoord(7) - 0.01), VertexIndex(5, 7));
-  EXPECT_THROW(NearestVertex(1.2, 0), InputError);
-  EXPECT_THROW(NearestVertex(0, std::nan("")), InputError);
+  EXPECT_THROWS_MESSAGE(NearestVertex(1.2, 0), InputError,
+                        "geodesic point (1.2, 0) is outside the cloth [-1, 1]^2");
+  EXPECT_THROWS_MESSAGE(NearestVertex(0, std::nan("")), InputError,
+                        "geodesic point (0, nan) is outside the cloth");
 }
 
 TEST(Grid, NearestMeshVertexSkipsTheExcludedOne) {
@@ -69,7 +73,7 @@ TEST(Grid, CheckGridMeshNamesTheProblem) {
   }
   Points flat = FlatCloth();
   flat(17, 1) = std::nanf("");
-  EXPECT_THROW(CheckGridMesh(flat, "m"), InputError);
+  EXPECT_THROWS_MESSAGE(CheckGridMesh(flat, "m"), InputError, "m: point 17 is not finite");
 }
 
 TEST(Grid, CheckGridMeshRejectsAbsurdCoordinates) {
@@ -81,7 +85,8 @@ TEST(Grid, CheckGridMeshRejectsAbsurdCoordinates) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("big.ply: vertex 17"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(CheckGridMesh(FlatCloth() * 1e5f, "m"), InputError);  // centimetres as metres, and worse
+  EXPECT_THROWS_MESSAGE(CheckGridMesh(FlatCloth() * 1e5f, "m"), InputError,
+                        "vertex 0 has a coordinate of 12000 m");  // centimetres as metres, and worse
   EXPECT_NO_THROW(CheckGridMesh(FlatCloth() * 30.0f, "m"));         // 7.2 m: large, still a cloth
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include "core/error.h"
 #include "core/symmetry.h"
 
@@ -72,7 +74,7 @@ TEST(Metrics, XyAreaOfTheFlatClothIsItsSideSquared) {
   for (int v = 0; v < kVertices; ++v) folded(v, 0) = std::abs(folded(v, 0));
   const double h = kClothSide / (kGrid - 1);
   EXPECT_NEAR(XyArea(folded, 0.0005), kClothSide * (kClothSide / 2 - h / 2), 0.01 * side2);
-  EXPECT_THROW(XyArea(flat, 0.0), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(XyArea(flat, 0.0), std::invalid_argument, "XyArea: pixel must be > 0");
 }
 
 TEST(Metrics, IouOfShapeWithItselfIsOne) {

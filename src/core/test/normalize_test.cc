@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include "core/error.h"
 
 namespace refold {
@@ -33,6 +35,6 @@ TEST(Normalize, VectorsOnlyScale) {
   EXPECT_NEAR(NormFrame::VectorToWorld(NormFrame::VectorToNormalized(v)).z(), 0.01, 1e-12);
 }
 
-TEST(Normalize, EmptyCloudIsAnError) { EXPECT_THROW(XyBoxCentre(Points(0, 3)), InputError); }
+TEST(Normalize, EmptyCloudIsAnError) { EXPECT_THROWS_MESSAGE(XyBoxCentre(Points(0, 3)), InputError, "cannot centre an empty point cloud"); }
 
 }  // namespace refold

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <filesystem>
 #include <fstream>
 
@@ -52,7 +54,8 @@ TEST(Npy, ReadsAFileWrittenByNumpy) {
   EXPECT_EQ(five, 5.0f);
   // truncated
   std::ofstream(p, std::ios::binary) << b.substr(0, b.size() - 3);
-  EXPECT_THROW(ReadNpy(p), InputError);
+  EXPECT_THROWS_MESSAGE(ReadNpy(p), InputError,
+                        "does not match its 21 bytes of data (truncated or corrupt)");
   fs::remove(p);
 }
 
@@ -102,7 +105,8 @@ TEST(Npy, ShapesThePayloadDoesNotMatchAreRefused) {
 TEST(Npy, WrongShapeForVoxelsIsAnError) {
   std::string p = TmpPath("w.npy");
   WriteNpy(p, NpyArray{"|u1", {4, 4}, std::vector<uint8_t>(16, 0)});
-  EXPECT_THROW(ReadVoxelsNpy(p), InputError);
+  EXPECT_THROWS_MESSAGE(ReadVoxelsNpy(p), InputError,
+                        "expected a uint8 voxel grid of shape (32, 32, 32)");
   fs::remove(p);
 }
 

@@ -1,6 +1,8 @@
 #include "core/output_set.h"
 
 #include <gtest/gtest.h>
+
+#include "core/test/expect_throws_message.h"
 #include <unistd.h>
 
 #include <filesystem>
@@ -81,7 +83,7 @@ TEST_F(OutputSetTest, RefusesAFolderAsAFileAndAFileAsAFolder) {
 TEST_F(OutputSetTest, CommitRefusesAStagedFileThatWasNeverWritten) {
   OutputSet set;
   set.Stage((dir_ / "a.txt").string());
-  EXPECT_THROW(set.Commit(), InputError);
+  EXPECT_THROWS_MESSAGE(set.Commit(), InputError, "a.txt: nothing was written to it");
   EXPECT_FALSE(fs::exists(dir_ / "a.txt"));
 }
 

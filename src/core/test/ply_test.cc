@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <filesystem>
 #include <fstream>
 
@@ -70,13 +72,16 @@ TEST_F(PlyTest, TruncatedAndMalformedFilesAreClearErrors) {
     EXPECT_NE(std::string(e.what()).find("trunc.ply"), std::string::npos);
   }
   Write("junk.ply", "hello world");
-  EXPECT_THROW(ReadPly(Path("junk.ply")), InputError);
+  EXPECT_THROWS_MESSAGE(ReadPly(Path("junk.ply")), InputError,
+                        "junk.ply: not a PLY file (missing 'ply' magic)");
   Write("noend.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n");
-  EXPECT_THROW(ReadPly(Path("noend.ply")), InputError);
+  EXPECT_THROWS_MESSAGE(ReadPly(Path("noend.ply")), InputError,
+                        "noend.ply: PLY header is incomplete");
   Write("nan.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                    "property float z\nend_header\nfoo 0 0\n");
-  EXPECT_THROW(ReadPly(Path("nan.ply")), InputError);
-  EXPECT_THROW(ReadPly(Path("missing.ply")), InputError);
+  EXPECT_THROWS_MESSAGE(ReadPly(Path("nan.ply")), InputError, "nan.ply: PLY value 'foo");
+  EXPECT_THROWS_MESSAGE(ReadPly(Path("missing.ply")), InputError,
+                        "missing.ply: No such file or directory");
 }
 
 // The message of the InputError ReadPly throws for `name`, or "" when it reads the file.
@@ -137,7 +142,8 @@ TEST_F(PlyTest, NonGridMeshIsRejectedWhereAGridIsNeeded) {
 }
 
 TEST_F(PlyTest, FailedWriteLeavesNoFile) {
-  EXPECT_THROW(WriteGridMeshPly(Path("nodir/m.ply"), FlatCloth()), InputError);
+  EXPECT_THROWS_MESSAGE(WriteGridMeshPly(Path("nodir/m.ply"), FlatCloth()), InputError,
+                        "nodir does not exist");
   EXPECT_FALSE(fs::exists(Path("nodir")));
 }
 

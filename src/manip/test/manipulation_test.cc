@@ -18,11 +18,16 @@ TEST(Manipulation, ParsesSixNumbersAndNanSecondGrasp) {
 }
 
 TEST(Manipulation, MalformedTextIsAnInputError) {
-  EXPECT_THROW(Manipulation::Parse("1 2 3"), InputError);
-  EXPECT_THROW(Manipulation::Parse("-1 -1 -1 1 x 0"), InputError);
-  EXPECT_THROW(Manipulation::Parse("-1.5 -1 -1 1 1 0"), InputError);
-  EXPECT_THROW(Manipulation::Parse("-1 -1 nan 1 1 0"), InputError);
-  EXPECT_THROW(Manipulation::Parse("-1 -1 -1 1 nan 0"), InputError);
+  EXPECT_THROWS_MESSAGE(Manipulation::Parse("1 2 3"), InputError,
+                        "expected 6 numbers \"U1 V1 U2 V2 DX DY\" (U2 V2 may be nan), got 3");
+  EXPECT_THROWS_MESSAGE(Manipulation::Parse("-1 -1 -1 1 x 0"), InputError,
+                        "manipulation: 'x' is not a number");
+  EXPECT_THROWS_MESSAGE(Manipulation::Parse("-1.5 -1 -1 1 1 0"), InputError,
+                        "grasp point g1 (-1.5, -1) is outside the cloth's geodesic range");
+  EXPECT_THROWS_MESSAGE(Manipulation::Parse("-1 -1 nan 1 1 0"), InputError,
+                        "the second grasp point must be two numbers or 'nan nan'");
+  EXPECT_THROWS_MESSAGE(Manipulation::Parse("-1 -1 -1 1 nan 0"), InputError,
+                        "displacement (DX DY) must be finite");
 }
 
 TEST(Manipulation, HalfFoldReleasesOnTheOppositeCorners) {

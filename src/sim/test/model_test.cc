@@ -147,9 +147,12 @@ TEST(State, GraspHoldsAndReleaseClears) {
   Grasp(m, &s, 0, 5);
   EXPECT_EQ(s.grasped[0], 5);
   EXPECT_FLOAT_EQ(s.hands[0].x(), FlatCloth()(5, 0));
-  EXPECT_THROW(Grasp(m, &s, 1, 5), std::invalid_argument);
-  EXPECT_THROW(Grasp(m, &s, 2, 6), std::invalid_argument);
-  EXPECT_THROW(Grasp(m, &s, 1, 1024), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(Grasp(m, &s, 1, 5), std::invalid_argument,
+                        "Grasp: vertex 5 is already held by the other hand");
+  EXPECT_THROWS_MESSAGE(Grasp(m, &s, 2, 6), std::invalid_argument,
+                        "Grasp: hand must be 0 or 1, got 2");
+  EXPECT_THROWS_MESSAGE(Grasp(m, &s, 1, 1024), std::invalid_argument,
+                        "Grasp: vertex must be in [0, 1024), got 1024");
   Release(&s, 0);
   EXPECT_EQ(s.grasped[0], -1);
   EXPECT_TRUE(std::isnan(s.hands[0].x()));
@@ -159,7 +162,8 @@ TEST(State, FromMeshRejectsWrongSize) {
   Model m = BuildModel();
   Points p(10, 3);
   p.setZero();
-  EXPECT_THROW(StateFromMesh(m, p), InputError);
+  EXPECT_THROWS_MESSAGE(StateFromMesh(m, p), InputError,
+                        "expected a 32x32 grid mesh (1024 vertices), got 10 vertices");
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <cmath>
 
 #include "core/error.h"
@@ -190,7 +192,8 @@ TEST_P(Physics, DivergenceIsAComputeError) {
   Model m = DefaultModel();
   State s = StateFromMesh(m, FlatCloth());
   s.vz[100] = 1e6f;  // an exploded state
-  EXPECT_THROW(StepFrame(m, &s, kStill), ComputeError);
+  EXPECT_THROWS_MESSAGE(StepFrame(m, &s, kStill), ComputeError,
+                        "simulation diverged at frame 1: vertex 0 moves at");
   State t = StateFromMesh(m, FlatCloth());
   t.x[3] = std::nanf("");
   EXPECT_FALSE(DivergenceReason(m, t).empty());

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <cmath>
 #include <cstring>
 
@@ -118,8 +120,8 @@ TEST(RunManipulation, PushMovesTheTableOverTheGivenFrames) {
   EXPECT_NEAR(seq.table[2 * (seq.frames() - 1)], 0.03, 1e-6);
   o.push_to = 100000;
   State t = StateFromMesh(m, FlatCloth());
-  EXPECT_THROW(RunManipulation(m, Manipulation::Parse(kShort), o, &t, nullptr),
-               std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(RunManipulation(m, Manipulation::Parse(kShort), o, &t, nullptr),
+               std::invalid_argument, "RunOptions.push_to (100000) exceeds the manipulation's 68 frames");
 }
 
 TEST(GripperStrain, MeasuresHandsPulledApart) {
