@@ -194,7 +194,8 @@ TEST(Generate, TwoShardsMergedEqualASingleRun) {
   EXPECT_FALSE(Generate(o, s0.string(), c).complete);
   c.shard_index = 1;
   EXPECT_FALSE(Generate(o, s1.string(), c).complete);
-  EXPECT_THROW(MergeDatasets({s0.string()}, merged.string()), InputError);  // part 1 missing
+  EXPECT_THROWS_MESSAGE(MergeDatasets({s0.string()}, merged.string()), InputError,
+                        "1 of 3 parts are in none of the inputs (first missing: part 1)");  // part 1 missing
   EXPECT_FALSE(fs::exists(merged));
   MergeDatasets({s0.string(), s1.string()}, merged.string());
   EXPECT_EQ(DirBytes(whole), DirBytes(merged));
@@ -227,7 +228,7 @@ TEST(Generate, CorruptPartIsAnErrorAndIsKept) {
   std::string part = PartPath(d.string(), 0);
   fs::resize_file(part, fs::file_size(part) / 3);
   auto size = fs::file_size(part);
-  EXPECT_THROW(Generate(o, d.string()), InputError);
+  EXPECT_THROWS_MESSAGE(Generate(o, d.string()), InputError, "part-00000.h5: cannot open as HDF5");
   EXPECT_EQ(fs::file_size(part), size);
   fs::remove_all(d);
 }

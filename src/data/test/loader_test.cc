@@ -1,6 +1,8 @@
 #include "data/loader.h"
 
 #include <gtest/gtest.h>
+
+#include "core/test/expect_throws_message.h"
 #include <unistd.h>
 
 #include <cstring>
@@ -119,7 +121,7 @@ TEST_F(LoaderTest, FramesCarryTheirGraspState) {
 TEST_F(LoaderTest, ABadSplitIsAnInputError) {
   LoaderOptions o;
   o.split = "nope";
-  EXPECT_THROW(WindowLoader(ds_, o), InputError);
+  EXPECT_THROWS_MESSAGE(WindowLoader(ds_, o), InputError, "unknown split 'nope'");
 }
 
 }  // namespace refold

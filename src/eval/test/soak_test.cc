@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include "sim/model.h"
 
 namespace refold::eval {
@@ -51,7 +53,7 @@ TEST(Soak, StopsAfterItsCpuTime) {
 TEST(Soak, OptionsAreChecked) {
   SoakOptions o;
   o.manipulations = 0;
-  EXPECT_THROW(RunSoak(o), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(RunSoak(o), std::invalid_argument, "--manipulations must be >= 1");
 }
 
 }  // namespace

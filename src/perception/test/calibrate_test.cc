@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include "core/error.h"
 #include "perception/rgbd_render.h"
 #include "perception/test/test_scenes.h"
@@ -46,11 +48,13 @@ TEST(Calibrate, RecoversTiltedOffsetTablePlane) {
 TEST(Calibrate, RejectsBadDepth) {
   Camera c = DefaultCamera();
   cv::Mat eight(576, 640, CV_8UC1, cv::Scalar(1));
-  EXPECT_THROW(FitTablePlane(eight, c), InputError);
+  EXPECT_THROWS_MESSAGE(FitTablePlane(eight, c), InputError,
+                        "depth image must be 16-bit single-channel");
   cv::Mat empty(576, 640, CV_16UC1, cv::Scalar(0));
-  EXPECT_THROW(FitTablePlane(empty, c), InputError);
+  EXPECT_THROWS_MESSAGE(FitTablePlane(empty, c), InputError, "too few to fit the table plane");
   cv::Mat small(100, 100, CV_16UC1, cv::Scalar(800));
-  EXPECT_THROW(FitTablePlane(small, c), InputError);
+  EXPECT_THROWS_MESSAGE(FitTablePlane(small, c), InputError,
+                        "depth image size 100x100 differs from the camera's 640x576");
 }
 
 }  // namespace

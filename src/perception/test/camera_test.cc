@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -71,7 +73,8 @@ TEST(Camera, BadRotationIsRejected) {
     f << R"({"width": 640, "height": 576, "fx": 417, "fy": 452, "cx": 319.5, "cy": 287.5,
             "camera_to_world": [[2,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})";
   }
-  EXPECT_THROW(ReadCameraJson(path), InputError);
+  EXPECT_THROWS_MESSAGE(ReadCameraJson(path), InputError,
+                        "camera_to_world rotation must be orthonormal and right-handed");
 }
 
 // The message ReadCameraJson gives for a camera file of `json`, or "" when it reads it.

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -64,7 +66,8 @@ TEST(RenderRgbd, ClothOnlyIsTheFullRenderOnTheClothsPixels) {
   ASSERT_EQ(a.rows(), b.rows());
   EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0f);
   o.noise = true;
-  EXPECT_THROW(RenderRgbd(scene.mesh, scene.grippers, cam, o), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(RenderRgbd(scene.mesh, scene.grippers, cam, o), std::invalid_argument,
+                        "RgbdOptions.cloth_only needs noise off");
 }
 
 TEST(RenderRgbd, NoiseIsSeededAndGrowsWithRange) {

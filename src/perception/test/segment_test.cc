@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
@@ -232,10 +234,10 @@ TEST(Segment, BadInputNamesTheProblem) {
   // a scene with no cloth gives an empty mask, not an error
   cv::Mat m = SegmentCloth(color, depth, cam);
   EXPECT_EQ(cv::countNonZero(m), 0);
-  EXPECT_THROW(MakeVoxelInput(Points(0, 3)), InputError);
+  EXPECT_THROWS_MESSAGE(MakeVoxelInput(Points(0, 3)), InputError, "point cloud has no points");
   Points nan(2, 3);
   nan << 0, 0, 0, NAN, 0, 0;
-  EXPECT_THROW(MakeVoxelInput(nan), InputError);
+  EXPECT_THROWS_MESSAGE(MakeVoxelInput(nan), InputError, "point cloud: point 1 is not finite");
 }
 
 }  // namespace

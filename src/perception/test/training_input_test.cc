@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include "core/error.h"
 #include "perception/camera.h"
 #include "perception/rgbd_render.h"
@@ -341,11 +343,14 @@ TEST(TrainingInput, CameraOffsetChangesOcclusionWithinBounds) {
 TEST(TrainingInput, BadInput) {
   Points bad = FlatCloth();
   bad(3, 1) = NAN;
-  EXPECT_THROW(SynthesizeTrainingInput(bad, {}, 0), InputError);
-  EXPECT_THROW(SynthesizeTrainingInput(Points(10, 3), {}, 0), InputError);
+  EXPECT_THROWS_MESSAGE(SynthesizeTrainingInput(bad, {}, 0), InputError,
+                        "mesh: point 3 is not finite");
+  EXPECT_THROWS_MESSAGE(SynthesizeTrainingInput(Points(10, 3), {}, 0), InputError,
+                        "expected a 32x32 grid mesh (1024 vertices), got 10 vertices");
   TrainingInputOptions o;
   o.duplicates = 0;
-  EXPECT_THROW(SynthesizeTrainingInput(FlatCloth(), {}, 0, o), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(SynthesizeTrainingInput(FlatCloth(), {}, 0, o), std::invalid_argument,
+                        "TrainingInputOptions.duplicates must be in [1, 64]");
 }
 
 }  // namespace

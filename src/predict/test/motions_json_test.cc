@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -42,8 +44,10 @@ TEST(MotionsJson, RoundTripsRowsAndSettleFrames) {
   for (size_t f = 0; f < m.size(); ++f) {
     for (int h = 0; h < 2; ++h) EXPECT_EQ(back.motions[f][h], m[f][h]) << f << " " << h;
   }
-  EXPECT_THROW(MotionsJson(m, 4), std::invalid_argument);
-  EXPECT_THROW(MotionsJson(m, -1), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(MotionsJson(m, 4), std::invalid_argument,
+                        "MotionsJson: settle_frames 4 outside [0, 3]");
+  EXPECT_THROWS_MESSAGE(MotionsJson(m, -1), std::invalid_argument,
+                        "MotionsJson: settle_frames -1 outside [0, 3]");
 }
 
 TEST(MotionsJson, ReadsBareRowsAndPerHandRowsWithoutSettleFrames) {

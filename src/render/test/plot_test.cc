@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <filesystem>
 #include <fstream>
 
@@ -33,8 +35,10 @@ TEST(Plot, BadCsvIsNamed) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("row 2 column 3 is not a number"), std::string::npos);
   }
-  EXPECT_THROW(ReadCsvColumns(p, "samples", "nope"), InputError);
-  EXPECT_THROW(ReadCsvColumns("/nonexistent/x.csv", "a", "b"), InputError);
+  EXPECT_THROWS_MESSAGE(ReadCsvColumns(p, "samples", "nope"), InputError,
+                        "no column 'nope' (header: epoch,samples,val)");
+  EXPECT_THROWS_MESSAGE(ReadCsvColumns("/nonexistent/x.csv", "a", "b"), InputError,
+                        "/nonexistent/x.csv: cannot read the file");
   std::filesystem::remove(p);
 }
 
@@ -53,7 +57,8 @@ TEST(Plot, APowerLawIsAStraightLine) {
       red += c[2] > 200 && c[0] < 80 && c[1] < 80;
     }
   EXPECT_GT(red, 100);
-  EXPECT_THROW(PlotLogLog({PlotSeries{}}, "x", "y", ""), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(PlotLogLog({PlotSeries{}}, "x", "y", ""), std::invalid_argument,
+                        "PlotLogLog: no positive point to plot");
 }
 
 }  // namespace

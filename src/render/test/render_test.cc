@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 namespace refold {
 
 // Pixels that differ from the plain background and the table grid.
@@ -44,7 +46,8 @@ TEST(Render, RejectsBadInput) {
   EXPECT_ANY_THROW(RenderMeshPanels(nan));
   RenderOptions o;
   o.panel_size = 3;
-  EXPECT_THROW(RenderMeshPanels(FlatCloth(), o), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(RenderMeshPanels(FlatCloth(), o), std::invalid_argument,
+                        "RenderOptions.panel_size must be in [32, 4096]");
 }
 
 }  // namespace refold
