@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <string>
 #include <vector>
 
@@ -73,7 +75,8 @@ TEST(CalibratedPlanner, ReferenceCalibrationRemovesThePredictorsErrorAtEachFrame
   est.mesh = start;
   est.grasped = ref.grasped;
   planner.Begin(start, goal);
-  EXPECT_THROW(planner.PredictOutcome(est, plan), std::logic_error) << "no reference yet";
+  EXPECT_THROWS_MESSAGE(planner.PredictOutcome(est, plan), std::logic_error,
+                        "CalibratedPlanner: kReference without SetReference");
   planner.SetReference(ref);
   planner.Begin(start, goal);
   raw.Begin(start, goal);
@@ -92,7 +95,8 @@ TEST(CalibratedPlanner, ReferenceCalibrationRemovesThePredictorsErrorAtEachFrame
         << f;
   }
   const HandMotions at5(plan.begin() + 5, plan.end());
-  EXPECT_THROW(planner.PredictOutcome(est, at5), std::logic_error) << "no reference state at 5";
+  EXPECT_THROWS_MESSAGE(planner.PredictOutcome(est, at5), std::logic_error,
+                        "CalibratedPlanner: the reference has no state at frame 5");
 }
 
 // A correction aims at goal + offset: the inner planner is asked for the goal its own bias

@@ -263,13 +263,15 @@ TEST(OptimizeTrajectory, RejectsMalformedProblems) {
   auto p = TinyPredictor();
   TrajectoryProblem pr = Problem(p, Motions(-0.01, 0.0));
   pr.goal = torch::zeros({32, 32});
-  EXPECT_THROW(OptimizeTrajectory(p, &pr), InputError);
+  EXPECT_THROWS_MESSAGE(OptimizeTrajectory(p, &pr), InputError,
+                        "goal: expected [1024, 3], got [32, 32]");
   pr = Problem(p, Motions(-0.01, 0.0));
   pr.goal[5][1] = NAN;
-  EXPECT_THROW(OptimizeTrajectory(p, &pr), InputError);
+  EXPECT_THROWS_MESSAGE(OptimizeTrajectory(p, &pr), InputError, "goal: not finite (NaN)");
   pr = Problem(p, Motions(-0.01, 0.0));
   pr.free_frames = 1000;
-  EXPECT_THROW(OptimizeTrajectory(p, &pr), InputError);
+  EXPECT_THROWS_MESSAGE(OptimizeTrajectory(p, &pr), InputError,
+                        "trajectory problem: free_frames 1000 outside [0, 34]");
   OptimizerOptions bad;
   bad.adam.learning_rate = -1;
   pr = Problem(p, Motions(-0.01, 0.0));

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <cmath>
 
 #include "core/error.h"
@@ -59,12 +61,13 @@ TEST(GaussianMesh, CheckRejectsBadEstimates) {
   GaussianMesh e = Constant(0.0f, 1.0f);
   EXPECT_NO_THROW(e.Check("e"));
   e.sigma(3, 1) = 0.0f;
-  EXPECT_THROW(e.Check("e"), InputError);
+  EXPECT_THROWS_MESSAGE(e.Check("e"), InputError, "sigma: variances must be > 0");
   e = Constant(0.0f, 1.0f);
   e.mu(2, 2) = NAN;
-  EXPECT_THROW(e.Check("e"), InputError);
+  EXPECT_THROWS_MESSAGE(e.Check("e"), InputError, "mu: point 2 is not finite");
   e.mu.resize(10, 3);
-  EXPECT_THROW(e.Check("e"), InputError);
+  EXPECT_THROWS_MESSAGE(e.Check("e"), InputError,
+                        "mu: expected a 32x32 grid mesh (1024 vertices), got 10 vertices");
 }
 
 }  // namespace

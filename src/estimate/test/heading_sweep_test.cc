@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <cstdlib>
 #include <string>
 
@@ -22,7 +24,8 @@ TEST(HeadingSweep, TurnsThroughAQuarterTurn) {
     EXPECT_NEAR(sweep[k].truth_radius, std::sqrt(33.0 / 186.0), 1e-4);
     EXPECT_GT(sweep[k].mu_error, 0.0);
   }
-  EXPECT_THROW(HeadingSweep(est, FlatCloth(), 0), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(HeadingSweep(est, FlatCloth(), 0), std::invalid_argument,
+                        "HeadingSweep: step_deg must be in (0, 90]");
 }
 
 // The committed VtM sees the flat cloth and a half fold alike at every turn: no labeling seam.

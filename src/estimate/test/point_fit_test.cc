@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <cmath>
 #include <map>
 
@@ -106,7 +108,8 @@ TEST(FitToPoints, AnAcceptRatioKeepsARightPriorAndStillTakesUpAMiss) {
   EXPECT_FALSE(moved.kept_prior);
   EXPECT_LT(MeanVertexError(moved.mesh, truth), 0.4 * MeanVertexError(FlatCloth(), truth));
   gated.accept_ratio = 0;
-  EXPECT_THROW(FitToPoints(right, noisy, {}, kOverhead, gated), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(FitToPoints(right, noisy, {}, kOverhead, gated), std::invalid_argument,
+                        "PointFitOptions.accept_ratio must be in (0, 1]");
 }
 
 TEST(FitToPoints, HiddenVerticesFollowTheirSeenNeighbours) {
@@ -152,7 +155,8 @@ TEST(FitToPoints, NamesWhatIsWrongWithItsInput) {
   EXPECT_NE(message(flat, seen, {{2000, Eigen::Vector3d::Zero()}}).find("2000"), std::string::npos);
   PointFitOptions bad;
   bad.rounds = 0;
-  EXPECT_THROW(FitToPoints(flat, seen, {}, kOverhead, bad), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(FitToPoints(flat, seen, {}, kOverhead, bad), std::invalid_argument,
+                        "PointFitOptions.rounds must be >= 1");
 }
 
 }  // namespace

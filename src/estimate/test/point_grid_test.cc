@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <limits>
 #include <stdexcept>
 
@@ -76,11 +78,14 @@ TEST(PointGrid, EmptyCloudsAndBadRadii) {
   const PointGrid grid(empty, 0.01);
   EXPECT_EQ(grid.Nearest(Eigen::RowVector3f::Zero()).first, -1);
   EXPECT_EQ(NearestByScan(Eigen::RowVector3f::Zero(), empty).first, -1);
-  EXPECT_THROW(PointGrid(empty, 0.0), std::invalid_argument);
-  EXPECT_THROW(PointGrid(empty, std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(PointGrid(empty, 0.0), std::invalid_argument,
+                        "PointGrid: radius must be finite and > 0");
+  EXPECT_THROWS_MESSAGE(PointGrid(empty, std::numeric_limits<double>::quiet_NaN()),
+                        std::invalid_argument, "PointGrid: radius must be finite and > 0");
   Points bad = Points::Zero(2, 3);
   bad(1, 2) = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THROW(PointGrid(bad, 0.01), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(PointGrid(bad, 0.01), std::invalid_argument,
+                        "PointGrid: the points must be finite");
 }
 
 }  // namespace

@@ -140,20 +140,24 @@ TEST(RefineOptions, ValidateNamesTheField) {
   EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument, "RefineOptions.window must be >= 1");
   o = RefineOptions{};
   o.max_iterations = -1;
-  EXPECT_THROW(Refiner{o}, std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(Refiner{o}, std::invalid_argument,
+                        "RefineOptions.max_iterations must be >= 0");
 }
 
 TEST(Refiner, RejectsMalformedInput) {
   Refiner refiner;
   GaussianMesh e{Points::Zero(kVertices, 3), Points::Constant(kVertices, 3, 0.05f)};
   Points mesh = Points::Zero(10, 3);
-  EXPECT_THROW(refiner.Refine(e, &mesh), InputError);
+  EXPECT_THROWS_MESSAGE(refiner.Refine(e, &mesh), InputError,
+                        "refinement initial mesh: expected a 32x32 grid mesh");
   mesh = Points::Zero(kVertices, 3);
   mesh(5, 0) = NAN;
-  EXPECT_THROW(refiner.Refine(e, &mesh), InputError);
+  EXPECT_THROWS_MESSAGE(refiner.Refine(e, &mesh), InputError,
+                        "refinement initial mesh: point 5 is not finite");
   mesh(5, 0) = 0.0f;
   e.sigma(1, 1) = -1.0f;
-  EXPECT_THROW(refiner.Refine(e, &mesh), InputError);
+  EXPECT_THROWS_MESSAGE(refiner.Refine(e, &mesh), InputError,
+                        "refinement estimate sigma: variances must be > 0");
 }
 
 }  // namespace

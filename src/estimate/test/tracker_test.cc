@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/test/expect_throws_message.h"
+
 #include <cmath>
 
 #include "core/error.h"
@@ -141,10 +143,12 @@ TEST(Tracker, RejectsBadHintsAndOptions) {
   GaussianMesh e = FakeNet(FlatCloth(), &frame, 0, 1);
   GripperHint h;
   h.vertex = 1024;
-  EXPECT_THROW(tracker.Update(e, frame, {h}), InputError);
+  EXPECT_THROWS_MESSAGE(tracker.Update(e, frame, {h}), InputError,
+                        "gripper hint: vertex index 1024 is outside [0, 1024)");
   TrackerOptions o;
   o.restart_distance = -1;
-  EXPECT_THROW(Tracker{o}, std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(Tracker{o}, std::invalid_argument,
+                        "TrackerOptions.restart_distance must be >= 0");
 }
 
 }  // namespace

@@ -101,11 +101,13 @@ TEST(VtmTraining, TrainsEndToEndAndResumes) {
   EXPECT_GE(s.best_epoch, 1);
   EXPECT_NO_THROW(VtmModel::Load(dir));
   // a second run without --resume would overwrite the checkpoint: refused
-  EXPECT_THROW(TrainVtm(frames, frames, dir, o, false), InputError);
+  EXPECT_THROWS_MESSAGE(TrainVtm(frames, frames, dir, o, false), InputError,
+                        "already holds a training checkpoint: pass --resume");
   // other options: refused
   VtmTrainOptions other = o;
   other.lr *= 2;
-  EXPECT_THROW(TrainVtm(frames, frames, dir, other, true), InputError);
+  EXPECT_THROWS_MESSAGE(TrainVtm(frames, frames, dir, other, true), InputError,
+                        "the checkpoint was trained with other options");
   // resume to 3 epochs runs exactly one more
   o.epochs = 3;
   VtmTrainSummary r = TrainVtm(frames, frames, dir, o, true, "synthetic");
@@ -224,7 +226,8 @@ TEST(VtmTraining, AdamRunResumesExactly) {
   // the cosine's length is fixed by the epochs: a resume to another count is refused
   VtmTrainOptions longer = o;
   longer.epochs = 4;
-  EXPECT_THROW(TrainVtm(frames, frames, resumed, longer, true), InputError);
+  EXPECT_THROWS_MESSAGE(TrainVtm(frames, frames, resumed, longer, true), InputError,
+                        "the checkpoint was trained with other options");
   VtmTrainSummary r = TrainVtm(frames, frames, resumed, o, true);
   EXPECT_EQ(r.epochs_this_run, 1);
   VtmNet a(o.net), b(o.net);

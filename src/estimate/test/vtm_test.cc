@@ -45,13 +45,15 @@ TEST(VtmConfig, PresetsAndParameterCounts) {
   long n = 0;
   for (const auto& p : net->parameters()) n += p.numel();
   EXPECT_EQ(n, Tiny().ParameterCount());
-  EXPECT_THROW(VtmConfig::FromPreset("huge"), std::invalid_argument);
+  EXPECT_THROWS_MESSAGE(VtmConfig::FromPreset("huge"), std::invalid_argument,
+                        "unknown VtM preset 'huge' (expected paper, compact or tiny)");
   VtmConfig bad = Tiny();
   bad.hidden = {};
   EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
                         "VtmConfig.hidden must name at least one layer");
   EXPECT_EQ(VtmConfig::FromJson(Tiny().ToJson()).hidden, Tiny().hidden);
-  EXPECT_THROW(VtmConfig::FromJson({{"hidden", "wide"}}), InputError);
+  EXPECT_THROWS_MESSAGE(VtmConfig::FromJson({{"hidden", "wide"}}), InputError,
+                        "VtM config: hidden must be an array of at most 16 whole numbers");
 }
 
 TEST(VtmNet, SparseFirstLayerEqualsDenseInForwardAndGradient) {
@@ -152,7 +154,7 @@ TEST(VtmModel, SavesAsFloat16AndLoadsBack) {
 TEST(VtmModel, BadModelFoldersAreInputErrors) {
   torch::manual_seed(4);
   const std::string dir = TempDir("bad");
-  EXPECT_THROW(VtmModel::Load(dir), InputError);  // missing
+  EXPECT_THROWS_MESSAGE(VtmModel::Load(dir), InputError, ": no such directory");  // missing
   VtmNet net(Tiny());
   SaveVtmModel(dir, net, "", {});
   EXPECT_NO_THROW(VtmModel::Load(dir));
@@ -160,18 +162,18 @@ TEST(VtmModel, BadModelFoldersAreInputErrors) {
   nlohmann::json j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
   j["config"]["hidden"] = {32, 8};
   AtomicWriteString(dir + "/model.json", j.dump());
-  EXPECT_THROW(VtmModel::Load(dir), InputError);
+  EXPECT_THROWS_MESSAGE(VtmModel::Load(dir), InputError, "more than model.pt's");
   // another kind of model
   j["config"]["hidden"] = {16, 8};
   j["kind"] = "predictor";
   AtomicWriteString(dir + "/model.json", j.dump());
-  EXPECT_THROW(VtmModel::Load(dir), InputError);
+  EXPECT_THROWS_MESSAGE(VtmModel::Load(dir), InputError, "is a 'predictor' model, expected 'vtm'");
   // truncated weights
   j["kind"] = "vtm";
   AtomicWriteString(dir + "/model.json", j.dump());
   std::string bytes = ReadFileBytes(dir + "/model.pt");
   AtomicWriteString(dir + "/model.pt", bytes.substr(0, bytes.size() / 3));
-  EXPECT_THROW(VtmModel::Load(dir), InputError);
+  EXPECT_THROWS_MESSAGE(VtmModel::Load(dir), InputError, "(truncated or replaced)");
   fs::remove_all(dir);
 }
 
