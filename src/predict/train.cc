@@ -303,6 +303,63 @@ void CheckTrainOutput(const std::string& out_dir, bool resume) {
   }
 }
 
+namespace {
+
+// One Adam step on batch `bt`: the prediction loss (sampled frames with loss_frames, else every
+// frame), plus the reconstruction loss when asked, backward, clipping, the update. Returns the
+// prediction loss (the logged train loss).
+double TrainStep(ShapeNet& net, torch::optim::Adam& adam, const Batch& bt,
+                 const TrainOptions& options, int epoch, Rng* rng) {
+  adam.zero_grad();
+  auto loss = options.loss_frames > 0 ? SampledFramesMse(net, bt, options.loss_frames, rng)
+                                      : MaskedMse(net->forward(bt.shape, bt.motions), bt);
+  const double prediction_loss = loss.item<double>();
+  if (options.reconstruction_weight > 0) {
+    loss = loss + options.reconstruction_weight * ReconstructionMse(net, bt);
+  }
+  loss.backward();
+  if (options.grad_clip > 0) torch::nn::utils::clip_grad_norm_(net->parameters(), options.grad_clip);
+  adam.step();
+  if (!std::isfinite(loss.item<double>())) {
+    throw ComputeError("training diverged (loss " + std::to_string(prediction_loss) +
+                       ") at epoch " + std::to_string(epoch + 1) + "; lower --lr");
+  }
+  return prediction_loss;
+}
+
+// model.json's record of how the saved weights were trained.
+nn::ModelInfo TrainedModelInfo(const PredictorConfig& config, const TrainOptions& options,
+                               const nn::TrainState& state, double train_loss, double val_loss,
+                               size_t train_examples, size_t val_examples,
+                               const std::string& dataset_id) {
+  nn::ModelInfo info;
+  info.dataset_id = dataset_id;
+  info.normalization = {{"frame", "per-manipulation: XY box centre of the cloth at the "
+                                  "manipulation's first frame, scale 1.4/0.24 per meter"},
+                        {"scale_per_meter", 1.4 / 0.24},
+                        {"motion_scale", config.motion_scale}};
+  info.training = {{"epoch", state.epoch},
+                   {"step", state.step},
+                   {"train_loss", train_loss},
+                   {"val_loss", val_loss},
+                   {"train_examples", train_examples},
+                   {"val_examples", val_examples},
+                   {"batch", options.batch},
+                   {"learning_rate", options.learning_rate},
+                   {"schedule", options.cosine ? "cosine" : "constant"},
+                   {"lr_min", options.lr_min},
+                   {"init_from", options.init_from},
+                   {"rotate", options.rotate},
+                   {"max_frames", options.max_frames},
+                   {"loss_frames", options.loss_frames},
+                   {"reconstruction_weight", options.reconstruction_weight},
+                   {"bucket", options.bucket},
+                   {"seed", options.seed}};
+  return info;
+}
+
+}  // namespace
+
 TrainSummary TrainPredictor(const PredictorConfig& config,
                             const std::vector<ManipulationExample>& train,
                             const std::vector<ManipulationExample>& val,
@@ -358,26 +415,8 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
     for (int s = 0; s < steps; ++s) {
       Batch bt = PlannedBatch(plan, s, &rng, options);
       if (options.cosine) SetLearningRate(&adam, CosineLr(options, state.step, steps));
-      adam.zero_grad();
-      auto loss = options.loss_frames > 0
-                      ? SampledFramesMse(net, bt, options.loss_frames, &rng)
-                      : MaskedMse(net->forward(bt.shape, bt.motions), bt);
-      double prediction_loss = loss.item<double>();
-      if (options.reconstruction_weight > 0) {
-        loss = loss + options.reconstruction_weight * ReconstructionMse(net, bt);
-      }
-      loss.backward();
-      if (options.grad_clip > 0) {
-        torch::nn::utils::clip_grad_norm_(net->parameters(), options.grad_clip);
-      }
-      adam.step();
+      loss_sum += TrainStep(net, adam, bt, options, epoch, &rng);
       ++state.step;
-      double l = prediction_loss;  // the logged train loss stays the prediction's
-      if (!std::isfinite(loss.item<double>())) {
-        throw ComputeError("training diverged (loss " + std::to_string(l) + ") at epoch " +
-                           std::to_string(epoch + 1) + "; lower --lr");
-      }
-      loss_sum += l;
       if (options.progress) {
         char extra[64];
         std::snprintf(extra, sizeof extra, "loss %.5f", loss_sum / (s + 1));
@@ -400,30 +439,8 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
              val_loss, state.stopping.best, secs,
              static_cast<torch::optim::AdamOptions&>(adam.param_groups()[0].options()).lr()});
     if (best) {
-      nn::ModelInfo info;
-      info.dataset_id = dataset_id;
-      info.normalization = {{"frame", "per-manipulation: XY box centre of the cloth at the "
-                                      "manipulation's first frame, scale 1.4/0.24 per meter"},
-                            {"scale_per_meter", 1.4 / 0.24},
-                            {"motion_scale", config.motion_scale}};
-      info.training = {{"epoch", state.epoch},
-                       {"step", state.step},
-                       {"train_loss", last_train},
-                       {"val_loss", val_loss},
-                       {"train_examples", train.size()},
-                       {"val_examples", val.size()},
-                       {"batch", options.batch},
-                       {"learning_rate", options.learning_rate},
-                       {"schedule", options.cosine ? "cosine" : "constant"},
-                       {"lr_min", options.lr_min},
-                       {"init_from", options.init_from},
-                       {"rotate", options.rotate},
-                       {"max_frames", options.max_frames},
-                       {"loss_frames", options.loss_frames},
-                       {"reconstruction_weight", options.reconstruction_weight},
-                       {"bucket", options.bucket},
-                       {"seed", options.seed}};
-      predictor.Save(out_dir, info);
+      predictor.Save(out_dir, TrainedModelInfo(config, options, state, last_train, val_loss,
+                                               train.size(), val.size(), dataset_id));
     }
     nn::SaveCheckpoint(ckpt, *net, adam, state);
     ++epochs_this_run;
