@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 9 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 7 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
+# demo. About 10 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 8 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
 # the paper's, two manipulations at once: 1.5 h of runs, the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
@@ -56,10 +56,14 @@ if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; the
 fi
 $R train predictor "${P[@]}" --dataset "$D/springs-main" --out "$OUT/runs/predictor-run2" \
     --init "$OUT/runs/predictor-scratch" "${C[@]}" $(resume "$OUT/runs/predictor-run2")
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run3" \
+    --init "$OUT/runs/predictor-run2" "${C[@]}" $(resume "$OUT/runs/predictor-run3")
 $R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
-    --init "$OUT/runs/predictor-run2" "${C[@]}" $(resume "$M/predictor")
+    --init "$OUT/runs/predictor-run3" --epochs 40 --lr 3e-4 --schedule cosine --lr-min 1e-5 \
+    $(resume "$M/predictor")
 cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor/train_log_from_scratch.csv"
 cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor/train_log_run2.csv"
+cp "$OUT/runs/predictor-run3/train_log.csv" "$M/predictor/train_log_run3.csv"
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
