@@ -9,12 +9,12 @@ ValueError (a missing model folder FileNotFoundError) with the message the CLI p
 from ._refold import (Camera, Corrector, Dataset, Estimator, Manipulation, Predictor,
                       PredictorExamples, SimulatedCamera, Simulator, VtmSamples, __version__,
                       calibrate, flat_cloth, iou, outcome_error, perceive, plan_trajectory,
-                      random_manipulation, read_mesh, read_rgbd, table_motions, vertex_error,
-                      voxelize, write_mesh)
+                      random_manipulation, read_mesh, read_rgbd, refine, table_motions,
+                      vertex_error, voxelize, write_mesh)
 from .env import FoldEnv
 
 __all__ = ["Camera", "Corrector", "Dataset", "Estimator", "FoldEnv", "Manipulation", "Predictor",
            "PredictorExamples", "SimulatedCamera", "Simulator", "VtmSamples", "__version__",
            "calibrate", "flat_cloth", "iou", "outcome_error", "perceive", "plan_trajectory",
-           "random_manipulation", "read_mesh", "read_rgbd", "table_motions", "vertex_error",
-           "voxelize", "write_mesh"]
+           "random_manipulation", "read_mesh", "read_rgbd", "refine", "table_motions",
+           "vertex_error", "voxelize", "write_mesh"]

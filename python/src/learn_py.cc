@@ -6,6 +6,7 @@
 #include "convert.h"
 #include "estimate/camera_frame.h"
 #include "estimate/estimator.h"
+#include "estimate/refine.h"
 #include "estimate/rgbd_pipeline.h"
 #include "predict/predictor.h"
 
@@ -25,6 +26,16 @@ std::vector<estimate::GripperHint> Hints(const py::object& held) {
     hints.push_back(h);
   }
   return hints;
+}
+
+VoxelGrid VoxelsFromNumpy(const py::handle& a) {
+  auto v = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!v || v.ndim() != 3 || v.shape(0) != kVoxels || v.shape(1) != kVoxels || v.shape(2) != kVoxels) {
+    throw py::value_error("voxels must be a (32, 32, 32) uint8 grid (voxelize's)");
+  }
+  VoxelGrid g;
+  std::transform(v.data(), v.data() + v.size(), g.data.begin(), [](uint8_t x) { return x ? 1 : 0; });
+  return g;
 }
 
 py::dict EstimateDict(const estimate::Estimate& e) {
@@ -115,6 +126,32 @@ void AddLearned(py::module_& m) {
           "One frame from a world point cloud (N, 3), meters; `held`: [(vertex, (x, y, z))] "
           "grasped vertices. Returns mesh, mu (1024, 3), sigma (variances, m^2), timings.")
       .def(
+          "from_voxels",
+          [](estimate::Estimator& e, const py::handle& voxels, const py::handle& centre,
+             double heading, const py::handle& heading_shift, const py::object& held) {
+            const VoxelGrid grid = VoxelsFromNumpy(voxels);
+            NormFrame frame;
+            frame.centre = ToValues(centre, "centre", 2);
+            CanonicalHeading h;
+            h.angle = heading;
+            h.shift = ToValues(heading_shift, "heading_shift", 2).cast<float>();
+            if (e.model().config().canonical_heading && h.IsIdentity()) {
+              throw py::value_error(
+                  "this model reads grids in the canonical heading: pass the grid's heading and "
+                  "heading_shift (voxelize(points, canonical_heading=True) gives them)");
+            }
+            const auto hints = Hints(held);
+            py::gil_scoped_release release;
+            estimate::Estimate r = e.FromVoxels(grid, frame, hints, h);
+            py::gil_scoped_acquire acquire;
+            return EstimateDict(r);
+          },
+          py::arg("voxels"), py::arg("centre") = py::make_tuple(0.0, 0.0), py::arg("heading") = 0.0,
+          py::arg("heading_shift") = py::make_tuple(0.0, 0.0), py::arg("held") = py::none(),
+          "One frame from a VtM voxel grid (32, 32, 32) in the normalized frame centred on "
+          "`centre` (world XY, meters), turned by `heading` and re-centred by `heading_shift` "
+          "(voxelize's outputs); then as from_points.")
+      .def(
           "from_rgbd",
           [](estimate::Estimator& e, const py::array& color, const py::array& depth,
              const Camera& camera, const py::object& held, const py::object& grippers) {
@@ -131,6 +168,38 @@ void AddLearned(py::module_& m) {
           py::arg("grippers") = py::none(),
           "One frame from an RGB image (H, W, 3) uint8 and a depth image (H, W) uint16 "
           "(GrabCut segmentation, back-projection, then as from_points).");
+
+  m.def(
+      "refine",
+      [](const py::handle& mu, const py::handle& sigma, const py::object& mesh, int max_iterations) {
+        estimate::RefineOptions o;
+        o.max_iterations = max_iterations;
+        o.Validate();
+        const Points mu_w = ToPoints(mu, "mu", true), sigma_w = ToPoints(sigma, "sigma", true);
+        const Points start_w = mesh.is_none() ? mu_w : ToPoints(mesh, "mesh", true);
+        // the normalized frame of mu's XY box: the refinement's units (springs at 1.4/0.24 per m)
+        const NormFrame frame{XyBoxCentre(mu_w)};
+        estimate::GaussianMesh g{frame.ToNormalized(mu_w), sigma_w * (kNormScale * kNormScale)};
+        Points s = frame.ToNormalized(start_w);
+        estimate::RefineSummary r;
+        {
+          py::gil_scoped_release release;
+          r = estimate::Refiner(o).Refine(g, &s);
+        }
+        py::dict d;
+        d["mesh"] = FromPoints(frame.ToWorld(s));
+        d["iterations"] = r.iterations;
+        d["initial_loss"] = r.initial_loss;
+        d["final_loss"] = r.final_loss;
+        d["converged"] = r.converged;
+        return d;
+      },
+      py::arg("mu"), py::arg("sigma"), py::arg("mesh") = py::none(),
+      py::arg("max_iterations") = estimate::RefineOptions{}.max_iterations,
+      "The refinement of paper §IV-B on its own: sign descent from `mesh` (default: mu) on the "
+      "Gaussian NLL of (mu, sigma) plus the grid's springs and the table, world frame (mu and "
+      "mesh in meters, sigma variances in m^2). Returns the refined mesh, the iterations, the "
+      "initial and final loss (normalized units) and whether it stabilized.");
 
   py::class_<predict::Predictor>(
       m, "Predictor",

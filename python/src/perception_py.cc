@@ -103,12 +103,14 @@ void AddPerception(py::module_& m) {
         d["dropped"] = v.grid.dropped;
         d["centre"] = py::make_tuple(v.frame.centre.x(), v.frame.centre.y());
         d["heading"] = v.heading.angle;
+        d["heading_shift"] = py::make_tuple(v.heading.shift.x(), v.heading.shift.y());
         return d;
       },
       py::arg("points"), py::arg("canonical_heading") = false,
       "The VtM input of a world cloud: voxels (32, 32, 32) uint8 (index x, y, z) in the "
-      "normalized frame centred on `centre` (world XY), turned by `heading` radians with "
-      "canonical_heading; `dropped` points fell outside the workspace (`refold voxelize`).");
+      "normalized frame centred on `centre` (world XY), turned by `heading` radians and "
+      "re-centred by `heading_shift` (normalized units) with canonical_heading; `dropped` "
+      "points fell outside the workspace (`refold voxelize`).");
 }
 
 }  // namespace refold::python

@@ -510,6 +510,42 @@ class Learned(unittest.TestCase):
         self.vtm.reset(flat)
         self.assertLess(refold.vertex_error(flat, self.vtm.from_points(flat)["mesh"]), 0.05)
 
+    def test_a_voxel_grid_is_estimated_as_its_points_are(self):
+        folded = refold.Simulator().run("-1 -1 nan nan 1.4 1.4")["positions"][-1]
+        _, depth, camera = refold.SimulatedCamera(seed=2).capture(folded)
+        color, _, _ = refold.SimulatedCamera(seed=2).capture(folded)
+        _, points = refold.perceive(color, depth, camera)
+        v = refold.voxelize(points, canonical_heading=True)  # the committed model's input
+        self.vtm.reset()
+        from_points = self.vtm.from_points(points)
+        self.vtm.reset()
+        from_grid = self.vtm.from_voxels(v["voxels"], v["centre"], v["heading"], v["heading_shift"])
+        np.testing.assert_allclose(from_grid["mu"], from_points["mu"], atol=1e-6)
+        np.testing.assert_allclose(from_grid["mesh"], from_points["mesh"], atol=1e-6)
+        with self.assertRaisesRegex(ValueError, "pass the grid's heading"):
+            self.vtm.from_voxels(v["voxels"], v["centre"])
+        with self.assertRaisesRegex(ValueError, r"voxels must be a \(32, 32, 32\) uint8 grid"):
+            self.vtm.from_voxels(np.zeros((16, 16, 16)), v["centre"], 0.1)
+
+    def test_refinement_pulls_a_noisy_mesh_back_to_the_grids_lengths(self):
+        flat = refold.flat_cloth()
+        noisy = flat + np.random.default_rng(4).normal(0, 0.004, flat.shape).astype(np.float32)
+        noisy[:, 2] = np.abs(noisy[:, 2])
+
+        def edge_error(mesh):  # mean |length - rest| of the grid's horizontal edges, meters
+            g = mesh.reshape(32, 32, 3)
+            return float(np.abs(np.linalg.norm(g[:, 1:] - g[:, :-1], axis=-1) - 0.24 / 31).mean())
+
+        # mu is the noisy mesh with a wide sigma: the springs win and restore the lengths
+        r = refold.refine(noisy, np.full((1024, 3), 1e-4, np.float32))
+        self.assertLess(r["final_loss"], r["initial_loss"])
+        self.assertLess(edge_error(r["mesh"]), 0.5 * edge_error(noisy))
+        # the true flat cloth with a tight sigma stays where it is (within a millimetre)
+        r = refold.refine(flat, np.full((1024, 3), 1e-6, np.float32))
+        self.assertLess(np.abs(r["mesh"] - flat).max(), 0.001)
+        with self.assertRaisesRegex(ValueError, "variances must be > 0"):
+            refold.refine(flat, np.zeros((1024, 3)))
+
     def test_the_predicted_fold_is_nearer_the_simulated_one_than_the_start(self):
         plan = refold.plan_trajectory(HALF_FOLD)
         motions = plan["motions"][:plan["motion_frames"]]
