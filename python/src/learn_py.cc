@@ -49,9 +49,8 @@ py::dict EstimateDict(const estimate::Estimate& e) {
   return d;
 }
 
-}  // namespace
-
-void AddLearned(py::module_& m) {
+// The camera, its simulated RGBD frames.
+void AddCamera(py::module_& m) {
   py::class_<Camera>(m, "Camera",
                      "Pinhole RGBD camera: intrinsics (pixels), depth unit (m) and the "
                      "camera-to-world pose (4 x 4). Defaults: the simulated Azure Kinect.")
@@ -90,6 +89,10 @@ void AddLearned(py::module_& m) {
           "(color (H, W, 3) uint8 RGB, depth (H, W) uint16 in camera.depth_unit, camera) of the "
           "cloth `mesh` held at `grippers` (list of (x, y, z)).");
 
+}
+
+// Shape estimation: the estimator and the refinement on its own.
+void AddEstimation(py::module_& m) {
   py::class_<estimate::Estimator>(
       m, "Estimator",
       "Shape estimation (paper §IV): points or an RGBD frame -> VtM net -> tracker and "
@@ -201,6 +204,10 @@ void AddLearned(py::module_& m) {
       "mesh in meters, sigma variances in m^2). Returns the refined mesh, the iterations, the "
       "initial and final loss (normalized units) and whether it stabilized.");
 
+}
+
+// Shape prediction.
+void AddPrediction(py::module_& m) {
   py::class_<predict::Predictor>(
       m, "Predictor",
       "Shape prediction (paper §V): the encoder-LSTM-decoder from a start mesh and the "
@@ -256,6 +263,14 @@ void AddLearned(py::module_& m) {
           "The corrector's gradient (paper §VI): loss = the mean squared difference of the "
           "predicted final shape and `goal` in normalized units, its outcome (world) and grad = "
           "d loss / d motions (F, 2, 3), per meter of each frame's hand motion.");
+}
+
+}  // namespace
+
+void AddLearned(py::module_& m) {
+  AddCamera(m);
+  AddEstimation(m);
+  AddPrediction(m);
 }
 
 }  // namespace refold::python
