@@ -54,10 +54,9 @@ class Corrector {
                                                         : identify_friction.cast<bool>();
       o.gauss_newton.one_step = correct::BestPipeline::kOneStep;
       o.Validate();
-      sim_planner_ = new correct::SimPlanner(
+      planner_ = std::make_unique<correct::SimPlanner>(
           correct::ScenarioModel(correct::Scenario::kNone, Material::Named(material)), o,
           settle_frames, identify ? correct::SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
-      planner_.reset(sim_planner_);
     }
   }
 
@@ -98,7 +97,8 @@ class Corrector {
     d["triggered"] = p.triggered;
     d["corrected"] = r.corrected;
     d["motions"] = FromHandRows(r.motions);
-    d["friction"] = sim_planner_ ? py::cast(sim_planner_->friction()) : py::none();
+    const auto* sim = dynamic_cast<const correct::SimPlanner*>(planner_.get());
+    d["friction"] = sim ? py::cast(sim->friction()) : py::none();
     if (r.correction_ran) {
       const correct::CorrectionSummary& s = r.correction;
       d["correction"] = py::dict(py::arg("method") = s.method, py::arg("iterations") = s.iterations,
@@ -116,7 +116,6 @@ class Corrector {
   int settle_frames_;
   std::unique_ptr<predict::Predictor> predictor_;  // the paper pipeline's net
   std::unique_ptr<correct::Planner> planner_;
-  correct::SimPlanner* sim_planner_ = nullptr;  // planner_ when it is the simulator planner
   Points goal_;
   bool begun_ = false;
 };

@@ -35,10 +35,7 @@ void AddPerception(py::module_& m) {
         for (const std::string& f : {color, depth, camera}) RequireExists(f, "file");
         const Camera cam = ReadCameraJson(camera);
         const cv::Mat c = ReadColorPng(color), d = ReadDepthPng(depth);
-        if (c.cols != cam.width || c.rows != cam.height || d.cols != cam.width || d.rows != cam.height) {
-          throw py::value_error(folder + ": color.png and depth.png must have camera.json's size (" +
-                                std::to_string(cam.width) + " x " + std::to_string(cam.height) + ")");
-        }
+        CheckRgbd(c, d, cam, color, depth);  // the pair against each other and the camera
         return py::make_tuple(ColorToNumpy(c), ImageToNumpy<uint16_t>(d), cam);
       },
       py::arg("folder"),

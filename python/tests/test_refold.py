@@ -512,8 +512,7 @@ class Learned(unittest.TestCase):
 
     def test_a_voxel_grid_is_estimated_as_its_points_are(self):
         folded = refold.Simulator().run("-1 -1 nan nan 1.4 1.4")["positions"][-1]
-        _, depth, camera = refold.SimulatedCamera(seed=2).capture(folded)
-        color, _, _ = refold.SimulatedCamera(seed=2).capture(folded)
+        color, depth, camera = refold.SimulatedCamera(seed=2).capture(folded)
         _, points = refold.perceive(color, depth, camera)
         v = refold.voxelize(points, canonical_heading=True)  # the committed model's input
         self.vtm.reset()
