@@ -361,10 +361,9 @@ cv::Mat KeepLargeComponents(const cv::Mat& roi_mask, const SegmentOptions& optio
   return clean;
 }
 
-// Whether `mask` comes within `px` pixels of a side of `roi` that lies inside the image: the
-// cloth may go on beyond the region searched.
+// Whether the non-empty `mask` comes within `px` pixels of a side of `roi` that lies inside the
+// image: the cloth may go on beyond the region searched.
 bool ReachesTheRegionsEdge(const cv::Mat& mask, const cv::Rect& roi, int px) {
-  if (cv::countNonZero(mask) == 0) return false;
   const cv::Rect box = cv::boundingRect(mask);
   return (roi.x > 0 && box.x - roi.x < px) || (roi.y > 0 && box.y - roi.y < px) ||
          (roi.x + roi.width < mask.cols && roi.x + roi.width - (box.x + box.width) < px) ||
