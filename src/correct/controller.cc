@@ -227,6 +227,7 @@ CheckRecord RunCheck(const Cycle& cycle, const Model& model, const State& s, int
   const ShapeEstimate est = cycle.estimator->Estimate(seen);
   c.estimate_s = te.Seconds();
   c.estimate_error = MeanVertexError(s.Positions(), est.mesh);
+  c.estimate_model_only = est.model_only;
   HandMotions remaining(motions.begin() + f, motions.end());
   const Stopwatch tp(cycle.clock);
   cycle.planner->Observe(est, executed);

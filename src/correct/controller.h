@@ -34,6 +34,9 @@ using predict::HandMotions;
 struct ShapeEstimate {
   Points mesh;
   std::array<int, 2> grasped = {-1, -1};
+  /// the estimator gave its model's shape back unchanged: its fit to the observation was refused
+  /// or nothing was in view (ModelTrackingEstimator); the other estimators never set it
+  bool model_only = false;
 };
 
 /// Function (a) of Fig. 1.
@@ -163,6 +166,7 @@ struct CheckRecord {
   double estimate_s = 0, predict_s = 0, sensor_s = 0;
   /// mean vertex distance of the estimate to the world's mesh, cloth lengths
   double estimate_error = 0;
+  bool estimate_model_only = false;  ///< ShapeEstimate::model_only of this check's estimate
   /// audit: MeanVertexError (cloth lengths) to the goal of the rest of the manipulation run
   /// open loop with the old and with the corrected motions (-1: not audited).
   double audit_error_old = -1, audit_error_new = -1;

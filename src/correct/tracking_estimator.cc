@@ -43,11 +43,13 @@ ShapeEstimate ModelTrackingEstimator::Estimate(const Observation& seen) {
   ShapeEstimate e;
   if (observed.rows() < 20) {
     e.mesh = prior;  // nothing in view: the model alone
+    e.model_only = true;
   } else {
-    e.mesh = estimate::FitToPoints(
-                 prior, observed, pins,
-                 [&](const Points& mesh) { return pipeline_.SyntheticView(mesh, grippers); }, fit_)
-                 .mesh;
+    const estimate::PointFitResult fit = estimate::FitToPoints(
+        prior, observed, pins,
+        [&](const Points& mesh) { return pipeline_.SyntheticView(mesh, grippers); }, fit_);
+    e.mesh = fit.mesh;
+    e.model_only = fit.kept_prior;
   }
   for (int v = 0; v < kVertices; ++v) {  // the twin goes on from the estimate, at its velocities
     twin.x[v] = e.mesh(v, 0);

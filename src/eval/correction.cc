@@ -37,6 +37,16 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// The q-quantile (0 <= q <= 1) by linear interpolation between order statistics.
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double at = q * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(at);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (at - lo) * (v[hi] - v[lo]);
+}
+
 double Max(const std::vector<double>& v) {
   return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end());
 }
@@ -233,6 +243,10 @@ struct ScenarioTally {
   // (with, without) and of the rest (never over the trigger: with = without)
   std::vector<double> corrected_err[2], uncorrected_err;
   std::vector<double> times;  ///< correction wall times
+  /// every check's estimate error against the world's mesh (runs with correction), and how many
+  /// of those estimates were the estimator's model alone (its fit refused, nothing in view)
+  std::vector<double> estimate_err;
+  int estimate_model_only = 0;
   int corrections = 0, audited = 0, helped = 0;
   double audit_gain = 0;  ///< sum over audited corrections of (old - new) true error
 
@@ -258,6 +272,10 @@ struct ScenarioTally {
       }
     }
     if (with == 1) {
+      for (const auto& c : r.checks) {
+        estimate_err.push_back(c.estimate_error);
+        estimate_model_only += c.estimate_model_only;
+      }
       times.insert(times.end(), ct.begin(), ct.end());
       t->correction_cpu_s.insert(t->correction_cpu_s.end(), cc.begin(), cc.end());
       corrections += r.corrections();
@@ -320,6 +338,11 @@ struct ScenarioTally {
                               {"without_correction", Num(Mean(corrected_err[0]))},
                               {"untriggered_count", uncorrected_err.size()},
                               {"untriggered_error", Num(Mean(uncorrected_err))}};
+    rep["estimate"][name] = {{"checks", estimate_err.size()},
+                             {"error_mean", Num(Mean(estimate_err))},
+                             {"error_p90", Num(Quantile(estimate_err, 0.9))},
+                             {"error_max", Num(Max(estimate_err))},
+                             {"model_only", estimate_model_only}};
     if (audited > 0) {
       rep["audit"][name] = {{"corrections", audited},
                             {"helped", helped},
@@ -519,6 +542,21 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
       md << "| " << title.at(name) << " | " << t["count"].get<int>() << " | "
          << f(t["with_correction"]) << " | " << f(t["without_correction"]) << " | "
          << t["untriggered_count"].get<int>() << " | " << f(t["untriggered_error"]) << " |\n";
+    }
+    md << "\n";
+  }
+  if (r.contains("estimate")) {
+    md << "The estimate at every check of the runs with correction, against the world's mesh "
+          "(mean vertex distance); \"model only\": checks whose estimate was the estimator's "
+          "model alone, its fit to the points refused or nothing in view:\n\n| Scenario | "
+          "checks | mean | 90th percentile | worst | model only |\n| --- | --- | --- | --- | --- "
+          "| --- |\n";
+    for (const std::string name : {"none", "slip", "push"}) {
+      if (!r["estimate"].contains(name)) continue;
+      const auto& e = r["estimate"][name];
+      md << "| " << title.at(name) << " | " << e["checks"].get<int>() << " | "
+         << f(e["error_mean"]) << " | " << f(e["error_p90"]) << " | " << f(e["error_max"])
+         << " | " << e["model_only"].get<int>() << " |\n";
     }
     md << "\n";
   }

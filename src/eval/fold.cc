@@ -258,6 +258,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"estimate_s", c.estimate_s},
                       {"sensor_s", c.sensor_s},
                       {"estimate_error", c.estimate_error},
+                      {"estimate_model_only", c.estimate_model_only},
                       {"predict_s", c.predict_s}});
     if (c.audit_error_old >= 0) {
       checks.back()["audit_error_old"] = c.audit_error_old;

@@ -174,6 +174,15 @@ for run in r["runs"]:
         run["sequence"], "with" if run["correct"] else "without"))))
     assert log["outcome_error"] == run["outcome_error"] and log["corrections"] == run["corrections"]
     assert log["checks"] and log["checks"][0]["frame"] == 0, log["checks"][:1]
+# the report's estimate statistics are those of the run with correction's checks
+log = json.load(open(os.path.join(sys.argv[2], "none-%d-with.json" % r["runs"][0]["sequence"])))
+errors = sorted(c["estimate_error"] for c in log["checks"])
+e = r["estimate"]["none"]
+assert e["checks"] == len(errors) and e["error_max"] == errors[-1], (e, errors)
+assert abs(e["error_mean"] - sum(errors) / len(errors)) < 1e-12, (e, errors)
+assert errors[0] <= e["error_p90"] <= errors[-1], (e, errors)
+assert e["model_only"] == sum(c["estimate_model_only"] for c in log["checks"]), e
+assert 0 < e["model_only"] < len(errors), e  # some fits refused (the prior of frame 0), not all
 PY
     python3 - "$tmp/new/dir/t4.json" <<'PY' && pass "eval correction splits its error into corrected and never-triggered runs" || fail "eval correction triggered split"
 import json, sys
