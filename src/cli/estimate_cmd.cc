@@ -145,7 +145,7 @@ void AddTrainVtm(CLI::App& app) {
   struct Args {
     std::string preset = "compact", dataset, out, optimizer = "adam", schedule = "cosine";
     std::vector<int> hidden;
-    bool resume = false, quiet = false, canonical = true, paper_recipe = false;
+    bool resume = false, quiet = false, canonical = true, paper_recipe = false, hints = false;
     int max_sequences = -1;
     VtmTrainOptions o;
   };
@@ -193,6 +193,10 @@ void AddTrainVtm(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--canonical-heading", a->canonical,
                   "voxelize in the cloud's canonical heading (true/false)")->capture_default_str();
+  cmd->add_flag("--hint-inputs", a->hints,
+                "the net also takes what the robot knows beside the cloud: where the cloth "
+                "started and which vertex each hand holds, where (our addition; "
+                "docs/estimation.md)");
   cmd->add_option("--heading-jitter-deg", a->o.input.heading_jitter_deg,
                   "augmentation: turn the canonical input by U(-j, j) degrees")->capture_default_str();
   cmd->add_option("--keep-footprint", a->o.input.keep_footprint,
@@ -234,6 +238,7 @@ void AddTrainVtm(CLI::App& app) {
     a->o.optimizer = a->optimizer == "adam" ? VtmOptimizer::kAdam : VtmOptimizer::kSignSgd;
     a->o.schedule = a->schedule == "cosine" ? LrSchedule::kCosine : LrSchedule::kExponential;
     a->o.net.canonical_heading = a->canonical;
+    a->o.net.hint_inputs = a->hints;
     a->o.input.canonical_heading = a->canonical;
     a->o.progress = !a->quiet;
     a->o.Validate();

@@ -36,16 +36,34 @@ GaussianMesh FromCanonical(const GaussianMesh& canonical, const CanonicalHeading
   return {heading.Undo(canonical.mu), heading.UndoVariances(canonical.sigma)};
 }
 
+VtmHints HintsInGrid(const NormFrame& frame, const CanonicalHeading& heading,
+                     const std::vector<GripperHint>& held) {
+  Points probes = Points::Zero(3, 3);  // the table origin, then the grippers
+  std::array<std::pair<int, Eigen::Vector3f>, 2> hands = {{{-1, {}}, {-1, {}}}};
+  for (size_t h = 0; h < 2 && h < held.size(); ++h) {
+    hands[h].first = held[h].vertex;
+    probes.row(1 + h) = held[h].position.cast<float>().transpose();
+  }
+  probes = heading.Apply(frame.ToNormalized(probes));
+  for (int h = 0; h < 2; ++h) hands[h].second = probes.row(1 + h).transpose();
+  return MakeVtmHints(probes.row(0).head<2>().transpose(), hands);
+}
+
 Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
                                const std::vector<GripperHint>& grippers,
-                               const CanonicalHeading& heading) {
+                               const CanonicalHeading& heading, const VtmHints* hints) {
   if (voxels.data.size() != static_cast<size_t>(kVtmInputs))
     throw InputError("voxel grid: expected 32x32x32 voxels");
   Estimate e;
   e.occupied_voxels = voxels.Occupied();
   if (e.occupied_voxels == 0) throw InputError("voxel grid: no occupied voxel (nothing to estimate)");
   Stopwatch t0;
-  e.net = FromCanonical(model_.Predict(voxels), heading);
+  VtmHints own{};
+  if (model_.config().hint_inputs && hints == nullptr) {
+    own = HintsInGrid(frame, heading, grippers);
+    hints = &own;
+  }
+  e.net = FromCanonical(model_.Predict(voxels, hints), heading);
   e.estimation_ms = t0.Milliseconds();
   t0 = Stopwatch();
   e.track = tracker_.Update(e.net, frame, grippers);

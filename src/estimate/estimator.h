@@ -41,6 +41,12 @@ struct Estimate {
 /// The net's output in the grid's canonical frame turned back into the normalized frame.
 GaussianMesh FromCanonical(const GaussianMesh& canonical, const CanonicalHeading& heading);
 
+/// The hint inputs (VtmConfig::hint_inputs) of a grid voxelized in `frame` turned by `heading`:
+/// the table origin (world 0, 0, where every sequence's flat cloth starts) and the first two
+/// held vertices at their world positions.
+VtmHints HintsInGrid(const NormFrame& frame, const CanonicalHeading& heading,
+                     const std::vector<GripperHint>& held);
+
 class Estimator {
  public:
   Estimator(VtmModel model, const EstimatorOptions& options = {});
@@ -58,9 +64,10 @@ class Estimator {
   /// One frame from a voxel grid in the normalized frame `frame` turned by `heading` (the grid's
   /// CanonicalHeading, as MakeVoxelInput or SynthesizeTrainingInput return it; the identity for
   /// models without canonical_heading).
+  /// A net with hint inputs gets `hints`, or when none are given HintsInGrid of `grippers`.
   Estimate FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
                       const std::vector<GripperHint>& grippers = {},
-                      const CanonicalHeading& heading = {});
+                      const CanonicalHeading& heading = {}, const VtmHints* hints = nullptr);
   /// One registered RGBD frame: segmentation (tracked from the previous mask), back-projection,
   /// then FromPoints. `gripper_positions` (world) are excluded from the cloth with their arms.
   Estimate FromRgbd(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,

@@ -40,7 +40,8 @@ std::vector<HeadingSweepPoint> HeadingSweep(Estimator& estimator, const Points& 
     Points turned = RotateZ(mesh.rowwise() - centre, deg * M_PI / 180.0).rowwise() + centre;
     TrainingInput input = SynthesizeTrainingInput(turned, {}, 1, in);
     estimator.Reset();
-    Estimate e = estimator.FromVoxels(input.voxels, input.frame, {}, input.heading);
+    const VtmHints hints = input.Hints({-1, -1});
+    Estimate e = estimator.FromVoxels(input.voxels, input.frame, {}, input.heading, &hints);
     HeadingSweepPoint p;
     p.turn_deg = deg;
     p.mu_error = MinSymmetryVertexError(turned, e.MuWorld());

@@ -94,7 +94,8 @@ Points RgbdPipeline::Estimate(const CameraFrame& frame,
     return *s.tracker.previous();
   }
   VoxelInput in = MakeVoxelInput(points, s.vtm->config().canonical_heading);
-  GaussianMesh g = FromCanonical(s.vtm->Predict(in.grid), in.heading);
+  const VtmHints h = HintsInGrid(in.frame, in.heading, hints);
+  GaussianMesh g = FromCanonical(s.vtm->Predict(in.grid, &h), in.heading);
   return s.tracker.Update(g, in.frame, hints).mesh_world;
 }
 

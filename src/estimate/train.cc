@@ -50,6 +50,7 @@ TruthFrame DatasetFrames::Get(long i) const {
   for (int hand = 0; hand < 2; ++hand) {
     const float* p = h->hands.data() + (static_cast<size_t>(e.frame) * 2 + hand) * 3;
     t.grippers.emplace_back(p[0], p[1], p[2]);
+    t.grasped[hand] = h->grasped[static_cast<size_t>(e.frame) * 2 + hand];
   }
   t.sequence = e.seq;
   t.frame = e.frame;
@@ -109,15 +110,18 @@ nlohmann::json VtmTrainOptions::ToJson() const {
 VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
                    const std::vector<uint64_t>& seeds, const TrainingInputOptions& options) {
   std::vector<TrainingInput> inputs;
+  std::vector<VtmHints> hints;
   inputs.reserve(ids.size());
   for (size_t i = 0; i < ids.size(); ++i) {
     const TruthFrame t = frames.Get(ids[i]);
     inputs.push_back(SynthesizeTrainingInput(t.mesh, t.grippers, seeds[i], options));
+    hints.push_back(inputs.back().Hints(t.grasped));
   }
   std::vector<const VoxelGrid*> grids;
   for (const auto& in : inputs) grids.push_back(&in.voxels);
   VtmBatch b;
   b.voxels = ToSparse(grids);
+  b.voxels.hints = HintTensor(hints);
   b.target = torch::empty({static_cast<int64_t>(ids.size()), kVertices, 3});
   for (size_t i = 0; i < inputs.size(); ++i) {
     std::copy_n(inputs[i].target.data(), kVertices * 3, b.target[i].data_ptr<float>());
@@ -176,6 +180,7 @@ double VtmLossAndGradients(VtmNet& net, const VtmBatch& batch, double beta, torc
   const torch::Tensor ga = a.grad();  // [B, H]
   *row_grad = FirstLayerWeightGradient(v, ga, rows);
   net->input_bias.mutable_grad() = ga.sum(0);
+  if (net->hint_weight.defined()) net->hint_weight.mutable_grad() = v.hints.t().mm(ga);
   if (times) times->backward += backward.Seconds();
   return loss.item<double>();
 }
@@ -255,12 +260,23 @@ uint64_t SampleSeed(uint64_t seed, uint64_t stream, uint64_t i) {
 void InitFromModel(const std::string& dir, const VtmConfig& config, VtmNet& net) {
   const nn::ModelInfo info = nn::ReadModelInfo(dir, "vtm");
   const VtmConfig from = VtmConfig::FromJson(info.config);
-  // the storage dtype and the preset's name do not change the net; everything else does
-  if (from.hidden != config.hidden || from.canonical_heading != config.canonical_heading) {
+  // the storage dtype and the preset's name do not change the net; everything else does, but
+  // for hint inputs added to a net without them: their weight starts at zero
+  const bool adds_hints = config.hint_inputs && !from.hint_inputs;
+  if (from.hidden != config.hidden || from.canonical_heading != config.canonical_heading ||
+      (from.hint_inputs && !config.hint_inputs)) {
     throw InputError("--init " + dir + ": its net " + from.ToJson().dump() +
                      " is not the one being trained " + config.ToJson().dump());
   }
-  nn::LoadWeights(dir, *net);
+  if (!adds_hints) {
+    nn::LoadWeights(dir, *net);
+    return;
+  }
+  VtmNet source(from);
+  nn::LoadWeights(dir, *source);
+  torch::NoGradGuard no_grad;
+  auto dst = net->named_parameters();
+  for (const auto& p : source->named_parameters()) dst[p.key()].copy_(p.value());
 }
 
 }  // namespace

@@ -30,6 +30,7 @@ namespace refold::estimate {
 struct TruthFrame {
   Points mesh;
   std::vector<Eigen::Vector3d> grippers;
+  std::array<int, 2> grasped = {-1, -1};  ///< the vertex each hand holds (-1: none)
   int sequence = -1, frame = -1;  ///< where it came from (-1: not from a dataset)
   bool first_step = false;        ///< the frame belongs to the sequence's first manipulation
 };

@@ -56,6 +56,7 @@ nlohmann::json VtmConfig::ToJson() const {
           {"storage", storage},
           {"init_fan_in", init_fan_in},
           {"canonical_heading", canonical_heading},
+          {"hint_inputs", hint_inputs},
           {"inputs", kVtmInputs},
           {"outputs", kVtmOutputs}};
 }
@@ -69,6 +70,7 @@ VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
     c.storage = j.value("storage", "float32");
     c.init_fan_in = j.value("init_fan_in", 256.0);
     c.canonical_heading = j.value("canonical_heading", false);
+    c.hint_inputs = j.value("hint_inputs", false);
     if (j.value("inputs", kVtmInputs) != kVtmInputs || j.value("outputs", kVtmOutputs) != kVtmOutputs)
       throw InputError("VtM config: inputs/outputs must be 32768/6144");
   } catch (const nlohmann::json::exception& e) {
@@ -84,6 +86,7 @@ VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
 
 long VtmConfig::ParameterCount() const {
   long n = static_cast<long>(kVtmInputs) * hidden[0] + hidden[0];
+  if (hint_inputs) n += static_cast<long>(kVtmHints) * hidden[0];
   for (size_t i = 1; i < hidden.size(); ++i) n += static_cast<long>(hidden[i - 1]) * hidden[i] + hidden[i];
   n += static_cast<long>(hidden.back()) * kVtmOutputs + kVtmOutputs;
   return n;
@@ -107,6 +110,14 @@ SparseVoxels ToSparse(const std::vector<const VoxelGrid*>& grids) {
 
 SparseVoxels ToSparse(const VoxelGrid& grid) { return ToSparse(std::vector<const VoxelGrid*>{&grid}); }
 
+torch::Tensor HintTensor(const std::vector<VtmHints>& hints) {
+  torch::Tensor t = torch::empty({static_cast<int64_t>(hints.size()), kVtmHints});
+  for (size_t b = 0; b < hints.size(); ++b) {
+    std::copy_n(hints[b].data(), kVtmHints, t[b].data_ptr<float>());
+  }
+  return t;
+}
+
 torch::Tensor ToDense(const std::vector<const VoxelGrid*>& grids) {
   torch::Tensor t = torch::zeros({static_cast<int64_t>(grids.size()), kVtmInputs});
   auto a = t.accessor<float, 2>();
@@ -123,6 +134,9 @@ VtmNetImpl::VtmNetImpl(const VtmConfig& config) : config_(config) {
   input_weight = register_parameter("input_weight",
                                     torch::empty({kVtmInputs, h0}).uniform_(-bound, bound));
   input_bias = register_parameter("input_bias", torch::empty({h0}).uniform_(-bound, bound));
+  if (config_.hint_inputs) {
+    hint_weight = register_parameter("hint_weight", torch::zeros({kVtmHints, h0}));
+  }
   int prev = h0;
   for (size_t i = 1; i <= config_.hidden.size(); ++i) {
     const int width = i < config_.hidden.size() ? config_.hidden[i] : kVtmOutputs;
@@ -135,11 +149,15 @@ torch::Tensor VtmNetImpl::FirstLayerSparse(const SparseVoxels& v) {
   if (v.batch() == 0) throw std::invalid_argument("VtmNet: empty batch");
   auto bag = torch::embedding_bag(input_weight, v.indices, v.offsets, /*scale_grad_by_freq=*/false,
                                   /*mode=sum*/ 0, /*sparse=*/true);
-  return std::get<0>(bag) + input_bias;
+  torch::Tensor a = std::get<0>(bag) + input_bias;
+  if (hint_weight.defined() && v.hints.defined()) a = a + v.hints.mm(hint_weight);
+  return a;
 }
 
-torch::Tensor VtmNetImpl::FirstLayerDense(const torch::Tensor& x) {
-  return torch::addmm(input_bias, x, input_weight);
+torch::Tensor VtmNetImpl::FirstLayerDense(const torch::Tensor& x, const torch::Tensor& hints) {
+  torch::Tensor a = torch::addmm(input_bias, x, input_weight);
+  if (hint_weight.defined() && hints.defined()) a = a + hints.mm(hint_weight);
+  return a;
 }
 
 VtmOutput VtmNetImpl::Head(torch::Tensor a) {
@@ -156,7 +174,9 @@ VtmOutput VtmNetImpl::Head(torch::Tensor a) {
 }
 
 VtmOutput VtmNetImpl::Forward(const SparseVoxels& v) { return Head(FirstLayerSparse(v)); }
-VtmOutput VtmNetImpl::ForwardDense(const torch::Tensor& x) { return Head(FirstLayerDense(x)); }
+VtmOutput VtmNetImpl::ForwardDense(const torch::Tensor& x, const torch::Tensor& hints) {
+  return Head(FirstLayerDense(x, hints));
+}
 
 torch::Tensor SymmetryTable() {
   static const torch::Tensor table = [] {
@@ -221,13 +241,20 @@ VtmModel VtmModel::Load(const std::string& dir) {
   return VtmModel(net);
 }
 
-GaussianMesh VtmModel::Predict(const VoxelGrid& grid) const {
-  return PredictBatch({&grid}).front();
+GaussianMesh VtmModel::Predict(const VoxelGrid& grid, const VtmHints* hints) const {
+  return PredictBatch({&grid}, hints ? std::vector<VtmHints>{*hints} : std::vector<VtmHints>{})
+      .front();
 }
 
-std::vector<GaussianMesh> VtmModel::PredictBatch(const std::vector<const VoxelGrid*>& grids) const {
+std::vector<GaussianMesh> VtmModel::PredictBatch(const std::vector<const VoxelGrid*>& grids,
+                                                 const std::vector<VtmHints>& hints) const {
+  if (!hints.empty() && hints.size() != grids.size()) {
+    throw std::invalid_argument("VtmModel::PredictBatch: one hint row per grid");
+  }
   torch::NoGradGuard no_grad;
-  VtmOutput out = net_->Forward(ToSparse(grids));
+  SparseVoxels v = ToSparse(grids);
+  if (!hints.empty()) v.hints = HintTensor(hints);
+  VtmOutput out = net_->Forward(v);
   std::vector<GaussianMesh> meshes;
   for (size_t b = 0; b < grids.size(); ++b) meshes.push_back(ToGaussianMesh(out, b));
   return meshes;

@@ -16,6 +16,7 @@
 
 #include "core/voxel.h"
 #include "estimate/gaussian_mesh.h"
+#include "perception/voxel_input.h"
 
 namespace refold::estimate {
 
@@ -33,6 +34,9 @@ struct VtmConfig {
   /// The input grid is voxelized in the canonical heading frame (perception CanonicalHeading):
   /// the estimator turns the cloud before voxelizing and turns mu, sigma back.
   bool canonical_heading = false;
+  /// The first layer also takes the 14 hint inputs (perception MakeVtmHints: the table origin and
+  /// the held vertices in the grid's frame) through a [14, hidden[0]] weight (our addition).
+  bool hint_inputs = false;
 
   void Validate() const;
   /// Paper §IV-A-1: four hidden layers of 4096 (~210M parameters, ~840 MB in fp32).
@@ -57,11 +61,15 @@ struct VtmOutput {
 /// and offsets (int64 [B], where each sample's indices start).
 struct SparseVoxels {
   torch::Tensor indices, offsets;
+  /// float [B, kVtmHints] (MakeVtmHints), or undefined: all zero. Used by nets with hint_inputs.
+  torch::Tensor hints;
   int64_t batch() const { return offsets.size(0); }
 };
 
 SparseVoxels ToSparse(const std::vector<const VoxelGrid*>& grids);
 SparseVoxels ToSparse(const VoxelGrid& grid);
+/// [B, kVtmHints] float.
+torch::Tensor HintTensor(const std::vector<VtmHints>& hints);
 /// Dense [B, 32768] float 0/1 tensor of the grids (the reference path).
 torch::Tensor ToDense(const std::vector<const VoxelGrid*>& grids);
 
@@ -71,11 +79,11 @@ class VtmNetImpl : public torch::nn::Module {
 
   /// The sparse fast path: occupied voxel indices in, VtmOutput out.
   VtmOutput Forward(const SparseVoxels& voxels);
-  /// The plain dense path: [B, 32768] float in.
-  VtmOutput ForwardDense(const torch::Tensor& voxels);
+  /// The plain dense path: [B, 32768] float in (and [B, kVtmHints] hints, or undefined).
+  VtmOutput ForwardDense(const torch::Tensor& voxels, const torch::Tensor& hints = {});
   /// The first layer's pre-activation both ways ([B, hidden[0]]).
   torch::Tensor FirstLayerSparse(const SparseVoxels& voxels);
-  torch::Tensor FirstLayerDense(const torch::Tensor& voxels);
+  torch::Tensor FirstLayerDense(const torch::Tensor& voxels, const torch::Tensor& hints = {});
 
   /// Everything after the first layer's pre-activation (tanh, hidden layers, output).
   VtmOutput ForwardFromFirstLayer(const torch::Tensor& first_pre_activation) {
@@ -85,6 +93,9 @@ class VtmNetImpl : public torch::nn::Module {
   const VtmConfig& config() const { return config_; }
   /// First-layer weight [32768, hidden[0]] (one row per voxel) and bias.
   torch::Tensor input_weight, input_bias;
+  /// With hint_inputs: the hints' weight [kVtmHints, hidden[0]], zero at initialization (so a
+  /// net started from a model without hints computes what that model did); else undefined.
+  torch::Tensor hint_weight;
 
  private:
   VtmOutput Head(torch::Tensor first_pre_activation);
@@ -116,9 +127,11 @@ class VtmModel {
   static VtmModel Load(const std::string& dir);
   explicit VtmModel(VtmNet net) : net_(std::move(net)) { net_->eval(); }
 
-  /// One grid in, the probabilistic mesh (normalized VtM frame) out.
-  GaussianMesh Predict(const VoxelGrid& grid) const;
-  std::vector<GaussianMesh> PredictBatch(const std::vector<const VoxelGrid*>& grids) const;
+  /// One grid in, the probabilistic mesh (normalized VtM frame) out; `hints` for a net with
+  /// hint_inputs (ignored otherwise; none: zeros).
+  GaussianMesh Predict(const VoxelGrid& grid, const VtmHints* hints = nullptr) const;
+  std::vector<GaussianMesh> PredictBatch(const std::vector<const VoxelGrid*>& grids,
+                                         const std::vector<VtmHints>& hints = {}) const;
 
   const VtmNet& net() const { return net_; }
   const VtmConfig& config() const { return net_->config(); }

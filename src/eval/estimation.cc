@@ -86,7 +86,10 @@ void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name
     const uint64_t seed = SplitMix64((static_cast<uint64_t>(t.sequence) << 32) ^ t.frame);
     TrainingInput input = SynthesizeTrainingInput(t.mesh, t.grippers, seed, in);
     if (input.voxels.Occupied() == 0) continue;
-    Estimate e = est.FromVoxels(input.voxels, input.frame, {}, input.heading);
+    // a net with hint inputs gets what the robot knows (where the cloth started, the held
+    // vertices); the refinement gets no pins either way, as Table I's protocol
+    const VtmHints hints = input.Hints(t.grasped);
+    Estimate e = est.FromVoxels(input.voxels, input.frame, {}, input.heading, &hints);
     const double mu_err = MinSymmetryVertexError(t.mesh, e.MuWorld());
     const double r_err = MinSymmetryVertexError(t.mesh, e.mesh);
     const double flat_err =

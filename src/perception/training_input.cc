@@ -180,24 +180,43 @@ TrainingInput SynthesizeTrainingInput(const Points& mesh,
   out.frame = VtmFrame(n > 0 ? vis : mesh);
   Points in = out.frame.ToNormalized(vis);
   Points tgt = out.frame.ToNormalized(mesh);
+  // the table origin and the grippers (0 for a free hand) go where the target goes
+  Points probes = Points::Zero(3, 3);
+  std::array<bool, 2> holding = {false, false};
+  for (size_t h = 0; h < 2 && h < grippers.size(); ++h) {
+    holding[h] = grippers[h].allFinite();
+    if (holding[h]) probes.row(1 + h) = grippers[h].cast<float>().transpose();
+  }
+  probes = out.frame.ToNormalized(probes);
   // mirroring and rotation: input and target alike, then re-centre on the input's XY box
   if (out.mirrored) {
     in = MirrorX(in);
     tgt = MirrorX(tgt);
+    probes = MirrorX(probes);
   }
   if (rotation != 0) {
     const double a = rotation * M_PI / 180.0;
     in = RotateZ(in, a);
     tgt = RotateZ(tgt, a);
+    probes = RotateZ(probes, a);
   }
   {
     Eigen::Vector2d c = XyBoxCentre(n > 0 ? in : tgt);
     Eigen::RowVector3f shift(static_cast<float>(c.x()), static_cast<float>(c.y()), 0.0f);
     in.rowwise() -= shift;
     tgt.rowwise() -= shift;
+    probes.rowwise() -= shift;
   }
   out.target = tgt;
+  auto keep_probes = [&] {
+    out.origin = probes.row(0).head<2>().transpose();
+    for (int h = 0; h < 2; ++h) {
+      out.grippers[h] = holding[h] ? Eigen::Vector3f(probes.row(1 + h).transpose())
+                                   : Eigen::Vector3f::Constant(NAN);
+    }
+  };
   if (n == 0) {
+    keep_probes();
     out.input_points.resize(0, 3);
     return out;
   }
@@ -231,10 +250,16 @@ TrainingInput SynthesizeTrainingInput(const Points& mesh,
     out.heading = CanonicalHeading::Of(pts, jitter * M_PI / 180.0);
     pts = out.heading.Apply(pts);
     out.target = out.heading.Apply(out.target);
+    probes = out.heading.Apply(probes);
   }
+  keep_probes();
   out.voxels = Voxelize(pts);
   out.input_points = std::move(pts);
   return out;
+}
+
+VtmHints TrainingInput::Hints(const std::array<int, 2>& grasped) const {
+  return MakeVtmHints(origin, {{{grasped[0], grippers[0]}, {grasped[1], grippers[1]}}});
 }
 
 }  // namespace refold

@@ -79,6 +79,13 @@ struct TrainingInput {
   /// The turn into the grid's frame (identity unless canonical_heading): voxels and target are
   /// in heading.Apply of the frame above (after mirroring, rotation and re-centring).
   CanonicalHeading heading;
+  /// The table origin's XY and each hand's gripper (NaN: none) in the grid's frame: carried
+  /// through the same mirroring, rotation, re-centring and heading as the target, as
+  /// MakeVtmHints takes them.
+  Eigen::Vector2f origin = Eigen::Vector2f::Zero();
+  std::array<Eigen::Vector3f, 2> grippers;
+  /// The hint inputs of this sample, with the vertex each hand holds (-1: none).
+  VtmHints Hints(const std::array<int, 2>& grasped) const;
 };
 
 /// One training sample. Random draws come in a fixed order whatever the options (camera offset,

@@ -64,6 +64,23 @@ Points CanonicalHeading::UndoVariances(const Points& v) const {
   return w;
 }
 
+VtmHints MakeVtmHints(const Eigen::Vector2f& origin,
+                      const std::array<std::pair<int, Eigen::Vector3f>, 2>& held) {
+  VtmHints h{};
+  h[0] = origin.x();
+  h[1] = origin.y();
+  for (int hand = 0; hand < 2; ++hand) {
+    const auto& [vertex, gripper] = held[hand];
+    if (vertex < 0 || vertex >= kVertices || !gripper.allFinite()) continue;
+    float* f = h.data() + 2 + 6 * hand;
+    f[0] = 1;
+    f[1] = gripper.x(), f[2] = gripper.y(), f[3] = gripper.z();
+    f[4] = 2.0f * (vertex / kGrid) / (kGrid - 1) - 1;
+    f[5] = 2.0f * (vertex % kGrid) / (kGrid - 1) - 1;
+  }
+  return h;
+}
+
 VoxelInput MakeVoxelInput(const Points& world_points, bool canonical_heading) {
   if (world_points.rows() == 0) throw InputError("point cloud has no points");
   CheckFinite(world_points, "point cloud");

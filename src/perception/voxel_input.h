@@ -6,6 +6,8 @@
 // and counted).
 
 #include <Eigen/Dense>
+#include <array>
+#include <utility>
 
 #include "core/grid.h"
 #include "core/normalize.h"
@@ -44,7 +46,27 @@ struct VoxelInput {
   Points normalized;   ///< the input points in the normalized workspace (before the heading)
   CanonicalHeading heading;  ///< normalized -> the grid's frame (identity unless asked for)
   VoxelGrid grid;      ///< grid.dropped counts the points outside the workspace
+  /// World points (meters) into the grid's frame: frame, then heading.
+  Points ToGrid(const Points& world) const { return heading.Apply(frame.ToNormalized(world)); }
 };
+
+/// The VtM's hint inputs (our addition; estimate::VtmConfig::hint_inputs): what a robot knows
+/// beside the cloud, in the grid's frame (normalized units, after the canonical heading): the XY
+/// of the table's origin, where each sequence's flat cloth starts; then per hand 1 if it holds
+/// a vertex, its gripper's position and the held vertex's grid coordinates (2i/31 - 1, 2j/31 - 1,
+/// vertex 32 i + j); zeros for a free hand.
+///
+/// Why: the cloud alone does not say which side of a fold lies on top (a settled half fold is a
+/// two-layer rectangle whose crease may lie on either long side), nor which corner a hand lifted;
+/// a net given only voxels averages the possibilities. Where the cloth started and which vertex
+/// each hand holds tell them apart.
+constexpr int kVtmHints = 14;
+using VtmHints = std::array<float, kVtmHints>;
+
+/// `origin`: the table origin's XY in the grid's frame; `held[h]`: hand h's vertex (-1: free) and
+/// its gripper in the grid's frame.
+VtmHints MakeVtmHints(const Eigen::Vector2f& origin,
+                      const std::array<std::pair<int, Eigen::Vector3f>, 2>& held);
 
 /// Throws InputError on an empty cloud or a NaN/infinite coordinate (naming the point).
 /// `canonical_heading`: voxelize in the canonical heading frame (models trained that way).

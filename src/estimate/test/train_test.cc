@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/test/expect_throws_message.h"
+#include "estimate/estimator.h"
 #include "nn/checkpoint.h"
 #include "estimate/test/test_shapes.h"
 
@@ -163,6 +164,114 @@ TEST(VtmTraining, TheFirstAdamStepsEqualTorchAdamOnTheDenseNet) {
     EXPECT_LT((a[p.key()] - p.value()).abs().max().item<double>(), 1e-5) << p.key();
   }
   EXPECT_EQ(state->step.item<int64_t>(), 3);
+}
+
+// The hint weight's gradient is formed by hand from the first layer's output gradient, like the
+// bias's: it must equal autograd through the dense net with the same hints.
+TEST(VtmTraining, HintWeightGradientEqualsDenseAutograd) {
+  torch::manual_seed(4);
+  VtmConfig c = Tiny();
+  c.hint_inputs = true;
+  VtmNet net(c);
+  {
+    torch::NoGradGuard no_grad;
+    net->hint_weight.normal_(0, 0.1);  // away from its zero start, so every path matters
+  }
+  MemoryFrames frames = SyntheticFrames();
+  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3}, {31, 32, 33, 34}, TrainingInputOptions{});
+  batch.voxels.hints = torch::randn({4, kVtmHints});
+  torch::Tensor rows, row_grad;
+  VtmLossAndGradients(net, batch, 0.5, &rows, &row_grad, nullptr);
+  const torch::Tensor by_hand = net->hint_weight.grad().clone();
+  // the dense input from the sparse indices
+  torch::Tensor x = torch::zeros({4, kVtmInputs});
+  auto off = batch.voxels.offsets.accessor<int64_t, 1>();
+  auto idx = batch.voxels.indices.accessor<int64_t, 1>();
+  for (int64_t b = 0; b < 4; ++b) {
+    const int64_t end = b + 1 < 4 ? off[b + 1] : batch.voxels.indices.size(0);
+    for (int64_t j = off[b]; j < end; ++j) x[b][idx[j]] = 1;
+  }
+  net->zero_grad();
+  MinLabelingNll(net->ForwardDense(x, batch.voxels.hints), batch.target, nullptr, 0.5)
+      .mean()
+      .backward();
+  const torch::Tensor ref = net->hint_weight.grad();
+  EXPECT_GT(ref.abs().max().item<double>(), 0);
+  EXPECT_LT((by_hand - ref).abs().max().item<double>(), 1e-5 * ref.abs().max().item<double>());
+}
+
+// What the net is trained on and what the estimator gives it at run time must agree: the same
+// clean cloud (no augmentation, every vertex visible) gives the same hints both ways.
+TEST(VtmTraining, TrainingAndRunTimeHintsAgree) {
+  Points mesh = testing::LiftedCorner();
+  mesh.col(0).array() += 0.05f;
+  const int held = 1023;
+  const Eigen::Vector3d gripper = mesh.row(held).cast<double>().transpose();
+  TrainingInputOptions o;
+  o.occlusion = false;
+  o.duplicates = 1;
+  o.noise_std = 0;
+  o.mirror_probability = 0;
+  o.rotation_max_deg = 0;
+  o.tilt_max_deg = 0;
+  o.z_shift_max = 0;
+  o.canonical_heading = true;
+  o.heading_jitter_deg = 0;
+  const TrainingInput t =
+      SynthesizeTrainingInput(mesh, {gripper, Eigen::Vector3d::Constant(NAN)}, 5, o);
+  const VtmHints trained = t.Hints({held, -1});
+  const VoxelInput in = MakeVoxelInput(mesh, /*canonical_heading=*/true);
+  const VtmHints run = HintsInGrid(in.frame, in.heading, {{held, gripper}});
+  for (int k = 0; k < kVtmHints; ++k) EXPECT_NEAR(trained[k], run[k], 1e-5) << "hint " << k;
+  EXPECT_EQ(run[2], 1);
+  EXPECT_EQ(run[8], 0);  // the second hand is free
+}
+
+// Hint inputs added to a model without them start at zero: the net computes what the model did.
+TEST(VtmTraining, HintInputsAddedByInitChangeNothingAtFirst) {
+  MemoryFrames frames = SyntheticFrames();
+  VtmTrainOptions o;
+  o.net = Tiny();
+  o.epochs = 1;
+  o.samples_per_epoch = 8;
+  o.val_samples = 5;
+  o.batch_size = 8;
+  o.progress = false;
+  const std::string plain = TempDir("plain"), hinted = TempDir("hinted");
+  TrainVtm(frames, frames, plain, o, false, "synthetic");
+  VtmModel from = VtmModel::Load(plain);
+  VtmConfig c = o.net;
+  c.hint_inputs = true;
+  VtmNet net(c);
+  auto dst = net->named_parameters();
+  {
+    torch::NoGradGuard no_grad;
+    for (const auto& p : from.net()->named_parameters()) dst[p.key()].copy_(p.value());
+  }
+  VtmModel with(net);
+  const TrainingInput t = SynthesizeTrainingInput(testing::FoldedCloth(), {}, 9, {});
+  VtmHints h{};
+  h.fill(0.7f);
+  EXPECT_LT((with.Predict(t.voxels, &h).mu - from.Predict(t.voxels).mu).cwiseAbs().maxCoeff(), 1e-6);
+  // through --init: training starts from the plain model's weights, the hint weight at zero
+  VtmTrainOptions init = o;
+  init.net = c;
+  init.init_from = plain;
+  init.lr = 1e-12;  // steps that move nothing measurable
+  init.lr_min = 0;
+  init.warmup_steps = 0;
+  TrainVtm(frames, frames, hinted, init, false, "synthetic");
+  VtmModel trained = VtmModel::Load(hinted);
+  EXPECT_TRUE(trained.config().hint_inputs);
+  EXPECT_LT(trained.net()->hint_weight.abs().max().item<double>(), 1e-9);
+  EXPECT_LT((trained.Predict(t.voxels, &h).mu - from.Predict(t.voxels).mu).cwiseAbs().maxCoeff(), 1e-4);
+  // the other way round is refused: a hinted model cannot start a net without hints
+  VtmTrainOptions back = o;
+  back.init_from = hinted;
+  EXPECT_THROWS_MESSAGE(TrainVtm(frames, frames, TempDir("back"), back, false, "synthetic"),
+                        InputError, "is not the one being trained");
+  fs::remove_all(plain);
+  fs::remove_all(hinted);
 }
 
 TEST(VtmTraining, BetaNllWeightsEachTermBySigmaHeldConstant) {

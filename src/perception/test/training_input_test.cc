@@ -211,6 +211,40 @@ TEST(TrainingInput, CanonicalHeadingTurnsInputAndTargetAlike) {
   EXPECT_LT(best, 1e-4);
 }
 
+// The hints must say where the held vertex and the table origin are in the very frame the target
+// is in, through mirroring, rotation, re-centring and the canonical heading alike.
+TEST(TrainingInput, HintsFollowTheTargetThroughEveryAugmentation) {
+  auto s = LiftedCornerScene();
+  Points mesh = s.mesh;
+  mesh.col(0).array() += 0.04f;  // off the table's origin
+  mesh.col(1).array() -= 0.03f;
+  const int held = 31;
+  const Eigen::Vector3d gripper = mesh.row(held).cast<double>().transpose();
+  const Eigen::Vector3d none = Eigen::Vector3d::Constant(NAN);
+  TrainingInputOptions o;  // every augmentation on
+  o.canonical_heading = true;
+  int mirrored = 0;
+  for (uint64_t seed = 1; seed <= 8; ++seed) {
+    TrainingInput t = SynthesizeTrainingInput(mesh, {none, gripper}, seed, o);
+    mirrored += t.mirrored;
+    const VtmHints h = t.Hints({-1, held});
+    EXPECT_EQ(h[2], 0);  // hand 0 is free: all zero
+    EXPECT_EQ(h[3], 0);
+    EXPECT_EQ(h[8], 1);  // hand 1 holds vertex 31 = (i 0, j 31)
+    EXPECT_LT((Eigen::Vector3f(h[9], h[10], h[11]) - t.target.row(held).transpose()).norm(), 1e-5)
+        << "seed " << seed;
+    EXPECT_FLOAT_EQ(h[12], -1);
+    EXPECT_FLOAT_EQ(h[13], 1);
+    // the origin: the world point (0, 0) mapped as the mesh was; its distance to the held
+    // vertex's XY is that of the world, scaled to normalized units
+    const double world = std::hypot(gripper.x(), gripper.y()) * kNormScale;
+    EXPECT_NEAR((Eigen::Vector2f(h[0], h[1]) - t.target.row(held).head<2>().transpose()).norm(),
+                world, 1e-4);
+  }
+  EXPECT_GT(mirrored, 0);
+  EXPECT_LT(mirrored, 8);
+}
+
 TEST(TrainingInput, KeepFootprintKeepsTheTiltedPointsOnTheTable) {
   auto s = FlatScene();
   TrainingInputOptions o = Plain();
