@@ -32,8 +32,10 @@ py::dict TrajectoryDict(const Trajectory& t) {
 class Simulator {
  public:
   Simulator(const std::string& material, const std::string& bending, int substeps,
-            double friction, bool self_collision, const std::string& scenario)
-      : model_(Build(material, bending, substeps, friction, self_collision, scenario)),
+            double friction, bool self_collision, const std::string& scenario,
+            double strain_limit)
+      : model_(Build(material, bending, substeps, friction, self_collision, scenario,
+                     strain_limit)),
         state_(StateFromMesh(model_, FlatCloth())) {}
 
   void Reset(const py::object& mesh) {
@@ -112,8 +114,10 @@ class Simulator {
 
  private:
   static Model Build(const std::string& material, const std::string& bending, int substeps,
-                     double friction, bool self_collision, const std::string& scenario) {
+                     double friction, bool self_collision, const std::string& scenario,
+                     double strain_limit) {
     SimOptions o;
+    o.strain_limit = strain_limit;
     o.bending = ParseBendingModel(bending);
     o.substeps = substeps;
     o.table_friction = friction;
@@ -175,15 +179,18 @@ void AddSim(py::module_& m) {
 
   py::class_<Simulator>(m, "Simulator",
                         "The XPBD cloth simulator, one frame (0.04 s) at a time (docs/simulator.md).")
-      .def(py::init<const std::string&, const std::string&, int, double, bool, const std::string&>(),
+      .def(py::init<const std::string&, const std::string&, int, double, bool, const std::string&,
+                    double>(),
            py::arg("material") = "default", py::arg("bending") = BendingModelName(SimOptions{}.bending),
            py::arg("substeps") = SimOptions{}.substeps,
            py::arg("friction") = std::numeric_limits<double>::quiet_NaN(),
            py::arg("self_collision") = true, py::arg("scenario") = "none",
+           py::arg("strain_limit") = SimOptions{}.strain_limit,
            "material: default, tshirt, sweater, swimsuit; bending: springs or isometric; "
            "friction: cloth-table coefficient (NaN: the material's); scenario: none, slip (the "
-           "friction lowered to 0.175) or push (the same model; table_motions gives the push). "
-           "Starts flat.")
+           "friction lowered to 0.175) or push (the same model; table_motions gives the push); "
+           "strain_limit: no stretch or shear edge longer than 1 + this times its rest length "
+           "after each substep (0: off). Starts flat.")
       .def("reset", &Simulator::Reset, py::arg("mesh") = py::none(),
            "Starts again at rest at `mesh` (1024, 3) (default: flat), nothing held.")
       .def("grasp", &Simulator::GraspVertex, py::arg("hand"), py::arg("vertex"),

@@ -41,15 +41,16 @@ std::array<int, 2> ParseGrasp(const std::string& text, const std::string& what);
 /// (0, 1] are rejected naming the option.
 void AddArcHeightOption(CLI::App* cmd, double* value);
 
-/// The simulator's bending flags as typed: `--bending` and `--bend-iterations`.
+/// The simulator's solver flags as typed: `--bending`, `--bend-iterations`, `--strain-limit`.
 struct BendingFlags {
   std::string model = BendingModelName(SimOptions{}.bending);
   int iterations = SimOptions{}.bend_iterations;
-  /// Sets options->bending (InputError for an unknown name) and options->bend_iterations.
+  double strain_limit = SimOptions{}.strain_limit;
+  /// Sets options->bending (InputError for an unknown name), bend_iterations, strain_limit.
   void ApplyTo(SimOptions* options) const;
 };
 
-/// Adds `--bending` and `--bend-iterations` to `cmd`, stored in `*flags`.
+/// Adds `--bending`, `--bend-iterations` and `--strain-limit` to `cmd`, stored in `*flags`.
 void AddBendingOptions(CLI::App* cmd, BendingFlags* flags);
 
 }  // namespace refold::cli

@@ -95,6 +95,7 @@ void AddArcHeightOption(CLI::App* cmd, double* value) {
 void BendingFlags::ApplyTo(SimOptions* options) const {
   options->bending = ParseBendingModel(model);
   options->bend_iterations = iterations;
+  options->strain_limit = strain_limit;
 }
 
 void AddBendingOptions(CLI::App* cmd, BendingFlags* flags) {
@@ -103,6 +104,11 @@ void AddBendingOptions(CLI::App* cmd, BendingFlags* flags) {
   cmd->add_option("--bend-iterations", flags->iterations,
                   "sweeps over the isometric bending constraints per substep")
       ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  cmd->add_option("--strain-limit", flags->strain_limit,
+                  "strain limiting: after each substep's sweeps no stretch or shear edge stays "
+                  "longer than (1 + S) times its rest length (0: off; docs/simulator.md)")
+      ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
 }
 

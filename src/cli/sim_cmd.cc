@@ -36,7 +36,8 @@ nlohmann::json OptionsJson(const SimOptions& o) {
           {"gravity", o.gravity},     {"cloth_side", o.cloth_side},
           {"thickness", o.thickness}, {"self_collision", o.self_collision},
           {"tether_slack", o.tether_slack},
-          {"bending", BendingModelName(o.bending)}, {"bend_iterations", o.bend_iterations}};
+          {"bending", BendingModelName(o.bending)}, {"bend_iterations", o.bend_iterations},
+          {"strain_limit", o.strain_limit}};
 }
 
 void AddSimCommand(CLI::App& app) {
@@ -180,6 +181,7 @@ void AddSimBench(CLI::App& app) {
                           {"substeps", model.options.substeps},
                           {"bending", BendingModelName(model.options.bending)},
                           {"bend_iterations", model.options.bend_iterations},
+                          {"strain_limit", model.options.strain_limit},
                           {"self_collision", model.options.self_collision},
                           {"cpu_s", best},
                           {"wall_s", best_wall},

@@ -52,6 +52,7 @@ void RunPerMaterial(const char* name, const TextileArgs& a, const TextileTest& t
                       {"bending", BendingModelName(o.bending)},
                       {"substeps", o.substeps},
                       {"bend_iterations", o.bend_iterations},
+                      {"strain_limit", o.strain_limit},
                       {"settle_frames", settle.frames}};
   j.update(extra);
   nlohmann::json rows = nlohmann::json::array();

@@ -208,6 +208,7 @@ nlohmann::json GenerateOptions::Meta() const {
               {"bending", BendingModelName(sim.bending)},
               {"bend_iterations", sim.bend_iterations},
               {"max_speed", sim.max_speed}};
+  if (sim.strain_limit > 0) g["sim"]["strain_limit"] = sim.strain_limit;
   const Material& mat = model.material;
   g["material_parameters"] = {{"density", mat.density},
                               {"stretch_compliance", mat.stretch_compliance},

@@ -90,6 +90,9 @@ void ApplyDatasetSettings(const nlohmann::json& meta, FoldOptions* fold) {
         g["sim"]["bend_iterations"].is_number_integer()) {
       fold->sim.bend_iterations = g["sim"]["bend_iterations"].get<int>();
     }
+    if (has_bending && g["sim"].contains("strain_limit") && g["sim"]["strain_limit"].is_number()) {
+      fold->sim.strain_limit = g["sim"]["strain_limit"].get<double>();
+    }
   }
 }
 

@@ -118,7 +118,8 @@ nlohmann::json SoakReport::ToJson() const {
                   {"explosion_strain", options.explosion_strain},
                   {"cpu_seconds", options.cpu_seconds},
                   {"bending", BendingModelName(options.sim.bending)},
-                  {"bend_iterations", options.sim.bend_iterations}};
+                  {"bend_iterations", options.sim.bend_iterations},
+                  {"strain_limit", options.sim.strain_limit}};
   j["manipulations"] = Manipulations();
   j["frames"] = Frames();
   j["nan"] = Nan();

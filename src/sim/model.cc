@@ -136,6 +136,7 @@ void SimOptions::Validate() const {
   Require(static_friction_factor >= 1 && std::isfinite(static_friction_factor),
           "static_friction_factor", "finite and >= 1");
   Require(std::isfinite(tether_slack), "tether_slack", "finite (negative: no tethers)");
+  Require(strain_limit >= 0 && strain_limit <= 10, "strain_limit", "in [0, 10] (0: off)");
   Require(max_speed > 0 && std::isfinite(max_speed), "max_speed", "finite and > 0 (m/s)");
 }
 

@@ -97,6 +97,12 @@ struct SimOptions {
   /// from a gripper than at rest, which holds a cloth hanging from two corners under 2 % strain
   /// (1 % slack lets the top row sag onto an ellipse and stretch 3.6 %, docs/simulator.md).
   double tether_slack = 0.0;
+  /// Strain limiting (Provot 1995), our addition: after the constraint sweeps of each substep, a
+  /// stretch or shear edge longer than (1 + strain_limit) times its rest length is shortened
+  /// to it, split by inverse mass; 0 turns it off. The few Gauss-Seidel sweeps leave single
+  /// edges at 50-160 % strain where the bending constraints outweigh them (docs/simulator.md,
+  /// "Strain limiting").
+  double strain_limit = 0.0;
   /// A vertex faster than this (m/s) means the simulation diverged (ComputeError).
   double max_speed = 20.0;
 

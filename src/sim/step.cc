@@ -82,6 +82,29 @@ void ProjectDistances(const Model& model, int sets, sim::Packed* p, const float*
   }
 }
 
+// Strain limiting: every stretch and shear edge (sets 0 and 1) longer than `factor` times its
+// rest length is put back to it, split by inverse mass (one sweep in the sets' colour order).
+void LimitStrain(const Model& model, float factor, State* s, const float* w) {
+  float* x = s->x.data();
+  float* y = s->y.data();
+  float* z = s->z.data();
+  for (int k = 0; k < 2 && k < static_cast<int>(model.constraints.size()); ++k) {
+    const ConstraintSet& set = model.constraints[k];
+    for (int c = 0, m = set.size(); c < m; ++c) {
+      const int i = set.a[c], j = set.b[c];
+      const float dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+      const float len2 = dx * dx + dy * dy + dz * dz, max_len = factor * set.rest[c];
+      if (len2 <= max_len * max_len) continue;
+      const float wsum = w[i] + w[j];
+      if (wsum == 0.0f) continue;
+      const float len = std::sqrt(len2);
+      const float f = (len - max_len) / (len * wsum);
+      x[i] += w[i] * f * dx, y[i] += w[i] * f * dy, z[i] += w[i] * f * dz;
+      x[j] -= w[j] * f * dx, y[j] -= w[j] * f * dy, z[j] -= w[j] * f * dz;
+    }
+  }
+}
+
 // Isometric bending: options.bend_iterations sweeps over each stencil set, the multipliers
 // (3 per stencil, zero at the start of the substep) accumulated over the sweeps
 // (sim/constraints.h, ProjectBendStencil), each step over-relaxed by
@@ -261,6 +284,9 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     if (collide) {
       if (MaxMoved2(s, ws) > rebuild2) BuildPairs(model, s, radius, &ws);
       ProjectPairs(model, &s, ws);
+    }
+    if (model.options.strain_limit > 0) {
+      LimitStrain(model, static_cast<float>(1.0 + model.options.strain_limit), &s, ws.w.data());
     }
     for (int i = 0; i < n; ++i) {
       if (ws.w[i] == 0.0f) continue;

@@ -94,6 +94,15 @@ expect_error "substeps out of range names the flag" "--substeps" \
   "$refold" sim --manipulation "$short" --substeps 0 --out "$tmp/x"
 expect_error "bend iterations out of range names the flag" "--bend-iterations" \
   "$refold" sim --manipulation "$short" --bend-iterations 1000 --out "$tmp/x"
+expect_error "a negative strain limit names the flag" "--strain-limit" \
+  "$refold" sim --manipulation "$short" --strain-limit -0.1 --out "$tmp/x"
+if "$refold" sim --manipulation "$short" --strain-limit 0.1 --out "$tmp/limited" >/dev/null 2>&1 &&
+   python3 -c 'import json,sys; assert json.load(open(sys.argv[1]))["sim_options"]["strain_limit"] == 0.1' \
+     "$tmp/limited/summary.json"; then
+  pass "sim --strain-limit is recorded in the summary"
+else
+  fail "sim --strain-limit"
+fi
 expect_error "unknown bending model" "unknown bending model 'plate' (known: isometric, springs)" \
   "$refold" sim --manipulation "$short" --bending plate --out "$tmp/x"
 

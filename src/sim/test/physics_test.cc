@@ -199,6 +199,44 @@ TEST_P(Physics, DivergenceIsAComputeError) {
   EXPECT_FALSE(DivergenceReason(m, t).empty());
 }
 
+// The largest strain of any stretch edge (grid neighbours) over the sequence's frames.
+double MaxEdgeStrain(const Model& m, const Sequence& seq) {
+  double worst = 0;
+  for (int f = 0; f < seq.frames(); ++f) {
+    const Points p = seq.Frame(f);
+    for (int i = 0; i < kGrid; ++i) {
+      for (int j = 0; j < kGrid; ++j) {
+        const int v = VertexIndex(i, j);
+        if (i + 1 < kGrid) worst = std::max<double>(worst, (p.row(v) - p.row(VertexIndex(i + 1, j))).norm());
+        if (j + 1 < kGrid) worst = std::max<double>(worst, (p.row(v) - p.row(VertexIndex(i, j + 1))).norm());
+      }
+    }
+  }
+  return worst / m.spacing - 1;
+}
+
+// A two-hand drag of 1.8 cloth sides that crumples the cloth on itself: the sweeps and the
+// contacts leave single edges past twice their rest length; strain limiting after the contacts
+// holds every frame's worst edge to a fraction of that (docs/simulator.md, "Strain limiting").
+TEST(StrainLimit, BoundsTheEdgesACrumplingDragOverstretches) {
+  const Manipulation drag = Manipulation::Parse("1 1 1 -1 0.123286 1.82229");
+  double strain[2];
+  for (int limited = 0; limited < 2; ++limited) {
+    SimOptions o;
+    o.strain_limit = limited ? 0.1 : 0.0;
+    const Model m = BuildModel(Material{}, o);
+    State s = StateFromMesh(m, FlatCloth());
+    Sequence seq;
+    RunManipulation(m, drag, {}, &s, &seq);
+    strain[limited] = MaxEdgeStrain(m, seq);
+  }
+  EXPECT_GT(strain[0], 1.0);  // measured 1.09
+  EXPECT_LT(strain[1], 0.45);  // measured 0.40: one sweep per substep, the table after it
+  SimOptions bad;
+  bad.strain_limit = -0.1;
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument, "strain_limit");
+}
+
 INSTANTIATE_TEST_SUITE_P(Bending, Physics,
                          ::testing::Values(BendingModel::kSprings, BendingModel::kIsometric),
                          [](const auto& info) { return BendingModelName(info.param); });
