@@ -197,6 +197,9 @@ void AddTrainVtm(CLI::App& app) {
                 "the net also takes what the robot knows beside the cloud: where the cloth "
                 "started and which vertex each hand holds, where (our addition; "
                 "docs/estimation.md)");
+  cmd->add_option("--hint-lr-scale", a->o.hint_lr_scale,
+                  "with --hint-inputs and Adam: the hint weight's learning rate as a multiple of "
+                  "--lr, in (0, 1e4]")->capture_default_str();
   cmd->add_option("--heading-jitter-deg", a->o.input.heading_jitter_deg,
                   "augmentation: turn the canonical input by U(-j, j) degrees")->capture_default_str();
   cmd->add_option("--keep-footprint", a->o.input.keep_footprint,

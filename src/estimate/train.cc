@@ -71,6 +71,7 @@ void VtmTrainOptions::Validate() const {
   if (!(lr_min >= 0) || !std::isfinite(lr_min)) fail("lr_min must be finite and >= 0");
   if (warmup_steps < 0) fail("warmup_steps must be >= 0");
   if (!(beta_nll >= 0 && beta_nll <= 1)) fail("beta_nll must be in [0, 1]");
+  if (!(hint_lr_scale > 0 && hint_lr_scale <= 1e4)) fail("hint_lr_scale must be in (0, 1e4]");
   if (input.canonical_heading != net.canonical_heading)
     fail("input.canonical_heading must equal net.canonical_heading");
   if (workers < 0 || workers > 16) fail("workers must be in [0, 16]");
@@ -102,6 +103,7 @@ nlohmann::json VtmTrainOptions::ToJson() const {
             {"canonical_heading", input.canonical_heading},
             {"heading_jitter_deg", input.heading_jitter_deg}}}};
   if (!init_from.empty()) j["init_from"] = init_from;
+  if (hint_lr_scale != 1) j["hint_lr_scale"] = hint_lr_scale;  // absent: 1 (older runs resume)
   // the cosine's length is the whole run: a resume must keep it
   if (schedule == LrSchedule::kCosine) j["epochs"] = epochs;
   return j;
@@ -201,7 +203,7 @@ double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr, double beta, S
 }
 
 double AdamStep(VtmNet& net, VtmAdamState& state, const VtmBatch& batch, double lr, double beta,
-                StepTimes* times) {
+                StepTimes* times, double hint_lr_scale) {
   constexpr double b1 = 0.9, b2 = 0.999, eps = 1e-8;
   torch::Tensor rows, g;
   const double loss = VtmLossAndGradients(net, batch, beta, &rows, &g, times);
@@ -230,7 +232,8 @@ double AdamStep(VtmNet& net, VtmAdamState& state, const VtmBatch& batch, double 
     if (!pg.defined()) continue;
     m.mul_(b1).add_(pg, 1 - b1);
     v.mul_(b2).addcmul_(pg, pg, 1 - b2);
-    p.addcdiv_(m, v.sqrt().div_(bc2_sqrt).add_(eps), -step_size);
+    const double scale = p.is_same(net->hint_weight) ? hint_lr_scale : 1.0;
+    p.addcdiv_(m, v.sqrt().div_(bc2_sqrt).add_(eps), -step_size * scale);
   }
   if (times) times->update += update.Seconds();
   return loss;
@@ -361,7 +364,8 @@ double TrainEpoch(VtmNet& net, VtmAdamState& adam, const FrameSet& train,
     }
     times->synthesis += wait.Seconds();
     *lr = ScheduledLr(options, epoch, state->step, total_steps);
-    const double loss = use_adam ? AdamStep(net, adam, batch, *lr, options.beta_nll, times)
+    const double loss = use_adam ? AdamStep(net, adam, batch, *lr, options.beta_nll, times,
+                                            options.hint_lr_scale)
                                  : SignSgdStep(net, batch, *lr, options.beta_nll, times);
     if (!std::isfinite(loss)) throw ComputeError("VtM training diverged (loss " + std::to_string(loss) + ")");
     train_loss += loss;

@@ -92,6 +92,9 @@ struct VtmTrainOptions {
   double lr_min = 1e-5;             ///< floor (kExponential) / final lr (kCosine)
   long warmup_steps = 0;            ///< steps of linear warm-up (kCosine)
   double beta_nll = 0;              ///< beta of the beta-NLL (0: the paper's NLL), in [0, 1]
+  /// Adam: the hint weight (VtmConfig::hint_inputs) learns at this multiple of lr, in (0, 1e4]:
+  /// it starts at zero beside weights that have trained for hours.
+  double hint_lr_scale = 1;
   uint64_t seed = 1;                ///< frame draws, inputs, init
   /// A model folder whose weights the net starts from (same architecture) instead of a random
   /// init: fine-tuning, with a fresh optimizer and schedule. Empty: random init.
@@ -163,7 +166,7 @@ double SignSgdStep(VtmNet& net, const VtmBatch& batch, double lr, double beta = 
 /// One Adam step (beta1 0.9, beta2 0.999, eps 1e-8, bias-corrected) on a batch; the first
 /// layer's weight rows of unoccupied voxels are left alone. Returns the batch loss before it.
 double AdamStep(VtmNet& net, VtmAdamState& state, const VtmBatch& batch, double lr,
-                double beta = 0, StepTimes* times = nullptr);
+                double beta = 0, StepTimes* times = nullptr, double hint_lr_scale = 1);
 
 /// The learning rate of optimizer step `step` (0-based) of a run of `total_steps`.
 double ScheduledLr(const VtmTrainOptions& options, int epoch, long step, long total_steps);

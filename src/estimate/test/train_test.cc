@@ -166,6 +166,26 @@ TEST(VtmTraining, TheFirstAdamStepsEqualTorchAdamOnTheDenseNet) {
   EXPECT_EQ(state->step.item<int64_t>(), 3);
 }
 
+// Adam's first step moves every parameter by about lr (g / |g|); the hint weight by
+// hint_lr_scale times that.
+TEST(VtmTraining, TheHintWeightLearnsAtItsOwnRate) {
+  VtmConfig c = Tiny();
+  c.hint_inputs = true;
+  MemoryFrames frames = SyntheticFrames();
+  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3}, {41, 42, 43, 44}, TrainingInputOptions{});
+  batch.voxels.hints = torch::ones({4, kVtmHints});
+  double moved[2];
+  for (int k = 0; k < 2; ++k) {
+    torch::manual_seed(6);
+    VtmNet net(c);
+    VtmAdamState state(net);
+    AdamStep(net, state, batch, 1e-4, 0.5, nullptr, k == 0 ? 1.0 : 50.0);
+    moved[k] = net->hint_weight.abs().max().item<double>();
+  }
+  EXPECT_NEAR(moved[0], 1e-4, 1e-6);
+  EXPECT_NEAR(moved[1], 50e-4, 5e-5);
+}
+
 // The hint weight's gradient is formed by hand from the first layer's output gradient, like the
 // bias's: it must equal autograd through the dense net with the same hints.
 TEST(VtmTraining, HintWeightGradientEqualsDenseAutograd) {
@@ -360,6 +380,10 @@ TEST(VtmTraining, OptionsAreValidated) {
   o.lr_decay = 1.5;
   EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
                         "VtmTrainOptions.lr_decay must be in (0, 1]");
+  o = VtmTrainOptions{};
+  o.hint_lr_scale = 0;
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument,
+                        "VtmTrainOptions.hint_lr_scale must be in (0, 1e4]");
 }
 
 }  // namespace
