@@ -99,6 +99,17 @@ def rows():
         t = c["correction_time_s"]["median"]
         out.append(("IV", "time of one correction, s, median (%s)" % pipeline, "1–20", "%.2f" % t,
                     verdict(t <= 20), report))
+    rt = load("correction-realtime")
+    if rt:
+        w = [rt["table4"][k]["with_correction"] for k, _ in SCENARIOS]
+        wo = [rt["table4"][k]["without_correction"] for k, _ in SCENARIOS]
+        v = lower(w, [0.022, 0.048, 0.031])
+        worse = [name for (k, name), a, b in zip(SCENARIOS, w, wo) if a >= b]
+        if worse:
+            v += "; worse than no correction: " + ", ".join(worse)
+        out.append(("IV", "realtime, the world moving while the robot thinks: with correction, "
+                    "the three scenarios (default)", "0.022 / 0.048 / 0.031",
+                    " / ".join(f3(x) for x in w), v, "correction-realtime"))
     return out
 
 

@@ -1,6 +1,8 @@
 // `refold fold` and `refold eval correction`: the online estimation-prediction-correction cycle
 // on one manipulation, and Table IV (paper §VII-F; docs/correction.md).
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -382,7 +384,88 @@ void AddEvalCorrection(CLI::App& app) {
   });
 }
 
+// ---------------------------------------------------------------- refold bench check
+
+double MedianOf(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// What a robot's computer spends on one check of the online cycle (issue: "a faster cycle"):
+// the estimate from the camera frame and the prediction of the rest of the manipulation, over
+// every check of a few folds through the chosen pipeline, with correction off so that every
+// check is the same work. The simulated camera's rendering is timed apart: a real camera
+// renders nothing.
+void AddBenchCheck(CLI::App& app) {
+  CLI::App* bench = Group(app, "bench", "Measure speed on this machine");
+  auto* cmd = bench->add_subcommand(
+      "check", "Median time of one check of the online cycle (the estimate from the camera "
+               "frame, the prediction of the rest) through the chosen pipeline");
+  struct Args : CommonArgs {
+    std::string manipulation = "-1 -1 -1 1 1.4 0";
+    int runs = 3;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  a->scenario = "push";
+  cmd->add_option("--manipulation", a->manipulation, "the fold \"U1 V1 U2 V2 DX DY\"")
+      ->capture_default_str();
+  cmd->add_option("--runs", a->runs, "folds, each with its own sensor-noise seed")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  cmd->add_flag("--json", a->json, "print JSON");
+  AddCommon(cmd, a.get());
+  cmd->callback([a, cmd]() {
+    Resolve(*cmd, a.get());
+    eval::FoldOptions o = MakeFoldOptions(*a);
+    o.controller.correct = false;
+    const Manipulation m = Manipulation::Parse(a->manipulation);
+    auto plan = nn::ApplyThreadingPolicy();
+    eval::Models models = eval::Models::Load(a->models, o.estimate == eval::EstimateKind::kRgbd);
+    const Points start = FlatCloth();
+    const Points goal = correct::RunFold(BuildModel(o.material, o.sim), start, m, start, {},
+                                         o.controller, nullptr, nullptr, nullptr)
+                            .outcome;
+    std::vector<double> estimate, predict, check, sensor;
+    for (int k = 0; k < a->runs; ++k) {
+      o.rgbd_seed = static_cast<uint64_t>(k);
+      const correct::FoldResult r = eval::Fold(models, start, m, goal, o);
+      for (const auto& c : r.checks) {
+        estimate.push_back(1e3 * c.estimate_s);
+        predict.push_back(1e3 * c.predict_s);
+        check.push_back(1e3 * (c.estimate_s + c.predict_s));
+        sensor.push_back(1e3 * c.sensor_s);
+      }
+    }
+    nlohmann::json j = {{"benchmark", "check"},
+                        {"pipeline", a->pipe.pipeline},
+                        {"estimate", a->pipe.chosen.estimate},
+                        {"planner", a->pipe.chosen.planner},
+                        {"manipulation", m.ToString()},
+                        {"scenario", a->scenario},
+                        {"checks", check.size()},
+                        {"estimate_ms_median", MedianOf(estimate)},
+                        {"prediction_ms_median", MedianOf(predict)},
+                        {"check_ms_median", MedianOf(check)},
+                        {"sensor_ms_median", MedianOf(sensor)},
+                        {"threads", plan.ToString()}};
+    if (a->json) {
+      std::cout << j.dump(1) << "\n";
+      return;
+    }
+    std::printf("check (%s: estimate %s, planner %s), %zu checks of %d folds: estimate %.1f ms, "
+                "prediction %.1f ms, check %.1f ms (medians, wall); the simulated camera's "
+                "render %.1f ms apart\n",
+                a->pipe.pipeline.c_str(), a->pipe.chosen.estimate.c_str(),
+                a->pipe.chosen.planner.c_str(), check.size(), a->runs, MedianOf(estimate),
+                MedianOf(predict), MedianOf(check), MedianOf(sensor));
+  });
+}
+
 CommandRegistrar fold_registrar(60, AddFold);
+CommandRegistrar bench_check_registrar(91, AddBenchCheck);
 CommandRegistrar eval_registrar(61, AddEvalCorrection);
 
 }  // namespace

@@ -282,6 +282,21 @@ PY
   else
     fail "eval correction into a new folder (stderr: $(tail -2 "$tmp/err"))"
   fi
+  # bench check: every check of the folds timed, the parts and the whole
+  if "$refold" bench check --models "$src/models" --runs 1 --json >"$tmp/bench.json" 2>"$tmp/err"; then
+    python3 - "$tmp/bench.json" <<'PY' && pass "bench check times the estimate, the prediction and the whole check" || fail "bench check report"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["benchmark"] == "check" and j["estimate"] == "rgbd-model" and j["scenario"] == "push", j
+assert j["checks"] >= 10, j  # a check every 10 frames of a ~140-frame fold
+for k in ("estimate_ms_median", "prediction_ms_median", "sensor_ms_median"):
+    assert 0 < j[k] < j["check_ms_median"] + j["sensor_ms_median"], (k, j)
+assert max(j["estimate_ms_median"], j["prediction_ms_median"]) < j["check_ms_median"], j
+PY
+  else
+    fail "bench check (stderr: $(tail -2 "$tmp/err"))"
+  fi
+  expect_error "bench check with no fold" "--runs" "$refold" bench check --runs 0
 else
   echo "skip fold with models: $src/models/predictor is not there yet"
 fi
