@@ -182,7 +182,9 @@ double VtmLossAndGradients(VtmNet& net, const VtmBatch& batch, double beta, torc
   const torch::Tensor ga = a.grad();  // [B, H]
   *row_grad = FirstLayerWeightGradient(v, ga, rows);
   net->input_bias.mutable_grad() = ga.sum(0);
-  if (net->hint_weight.defined()) net->hint_weight.mutable_grad() = v.hints.t().mm(ga);
+  if (net->hint_weight.defined() && v.hints.defined()) {
+    net->hint_weight.mutable_grad() = v.hints.t().mm(ga);
+  }
   if (times) times->backward += backward.Seconds();
   return loss.item<double>();
 }
