@@ -104,11 +104,11 @@ def rows():
         w = [rt["table4"][k]["with_correction"] for k, _ in SCENARIOS]
         wo = [rt["table4"][k]["without_correction"] for k, _ in SCENARIOS]
         v = lower(w, [0.022, 0.048, 0.031])
-        worse = [name for (k, name), a, b in zip(SCENARIOS, w, wo) if a >= b]
+        worse = [k for (k, _), a, b in zip(SCENARIOS, w, wo) if a >= b]
         if worse:
             v += "; worse than no correction: " + ", ".join(worse)
-        out.append(("IV", "realtime, the world moving while the robot thinks: with correction, "
-                    "the three scenarios (default)", "0.022 / 0.048 / 0.031",
+        out.append(("IV", "realtime, with correction: undisturbed / slip / push (default)",
+                    "0.022 / 0.048 / 0.031",
                     " / ".join(f3(x) for x in w), v, "correction-realtime"))
     return out
 
