@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 10 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 8 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
-# the paper's, two manipulations at once: 1.5 h of runs, the demo 1 min).
+# demo. About 11.5 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 8.5 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
+# the paper's, two manipulations at once, 1 h for the realtime one: 2.5 h of runs, the demo 1
+# min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -41,11 +42,14 @@ $R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-run2" \
     --init "$OUT/runs/vtm-scratch" --epochs 60 --lr 3e-4 $(resume "$OUT/runs/vtm-run2")
 $R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-run3" \
     --init "$OUT/runs/vtm-run2" --epochs 60 --lr 1e-4 $(resume "$OUT/runs/vtm-run3")
-$R train vtm "${V[@]}" --dataset "$D/main" --out "$M/vtm" --init "$OUT/runs/vtm-run3" \
-    --epochs 40 --lr 1e-4 $(resume "$M/vtm")
+$R train vtm "${V[@]}" --dataset "$D/main" --out "$OUT/runs/vtm-run4" --init "$OUT/runs/vtm-run3" \
+    --epochs 40 --lr 1e-4 $(resume "$OUT/runs/vtm-run4")
+$R train vtm "${V[@]}" --dataset "$D/main" --out "$M/vtm" --init "$OUT/runs/vtm-run4" \
+    --hint-inputs --hint-lr-scale 100 --epochs 20 --lr 1e-4 $(resume "$M/vtm")
 cp "$OUT/runs/vtm-scratch/log.csv" "$M/vtm/log_from_scratch.csv"
 cp "$OUT/runs/vtm-run2/log.csv" "$M/vtm/log_run2.csv"
 cp "$OUT/runs/vtm-run3/log.csv" "$M/vtm/log_run3.csv"
+cp "$OUT/runs/vtm-run4/log.csv" "$M/vtm/log_run4.csv"
 P=(--preset vertex --no-skip --loss-frames 8 --bucket 8 --patience 100)
 C=(--epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5)
 if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
@@ -73,4 +77,6 @@ $R eval prediction --model "$M/predictor" --dataset "$D/main" --out "$RES/predic
 T=(--models "$M" --dataset "$D/test-main" --count 50 --scenarios none,slip,push)
 $R eval correction "${T[@]}" --out "$RES/correction"
 $R eval correction "${T[@]}" --pipeline paper --jobs 2 --out "$RES/correction-paper"
+$R eval correction "${T[@]}" --realtime --check-cost 0.25 --correction-cost 0.24 \
+    --out "$RES/correction-realtime"
 $R demo --models "$M" --out "$RES/demo"
