@@ -239,7 +239,7 @@ DemoSummary RunDemo(const DemoOptions& options, const std::string& out_dir) {
   Models models = Models::Load(options.models_dir, need_vtm);
   const Points start = FlatCloth();
   // the goal: the same fold, undisturbed, open loop
-  Model plain = BuildModel(o.material);
+  Model plain = BuildModel(o.material, o.sim);  // the world's simulator, undisturbed
   const Points goal = correct::RunFold(plain, start, options.manipulation, start, {}, o.controller,
                                        nullptr, nullptr, nullptr).outcome;
   std::cerr << "demo: goal simulated\n";
