@@ -18,11 +18,11 @@ python3 - "$src/docs/results" <<'PY' && pass "docs/results holds the current rep
 import os, sys
 d = sys.argv[1]
 allowed = {"README.md", "demo"}
-for r in ("estimation", "prediction", "correction", "correction-paper"):
+for r in ("estimation", "prediction", "correction", "correction-paper", "correction-realtime"):
     allowed |= {r + ".md", r + ".json"}
 extra = [f for f in os.listdir(d) if f not in allowed and not f.endswith(".png")]
 assert not extra, extra
-for r in ("correction", "correction-paper"):
+for r in ("correction", "correction-paper", "correction-realtime"):
     path = os.path.join(d, r + ".json")
     if not os.path.exists(path):
         continue
