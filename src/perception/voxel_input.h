@@ -46,8 +46,6 @@ struct VoxelInput {
   Points normalized;   ///< the input points in the normalized workspace (before the heading)
   CanonicalHeading heading;  ///< normalized -> the grid's frame (identity unless asked for)
   VoxelGrid grid;      ///< grid.dropped counts the points outside the workspace
-  /// World points (meters) into the grid's frame: frame, then heading.
-  Points ToGrid(const Points& world) const { return heading.Apply(frame.ToNormalized(world)); }
 };
 
 /// The VtM's hint inputs (our addition; estimate::VtmConfig::hint_inputs): what a robot knows
@@ -59,7 +57,7 @@ struct VoxelInput {
 /// Why: the cloud alone does not say which side of a fold lies on top (a settled half fold is a
 /// two-layer rectangle whose crease may lie on either long side), nor which corner a hand lifted;
 /// a net given only voxels averages the possibilities. Where the cloth started and which vertex
-/// each hand holds tell them apart.
+/// each hand holds tell them apart (what that gains: docs/estimation.md, "Hint inputs").
 constexpr int kVtmHints = 14;
 using VtmHints = std::array<float, kVtmHints>;
 

@@ -100,8 +100,8 @@ struct SimOptions {
   /// Strain limiting (Provot 1995), our addition: after the constraint sweeps of each substep, a
   /// stretch or shear edge longer than (1 + strain_limit) times its rest length is shortened
   /// to it, split by inverse mass; 0 turns it off. The few Gauss-Seidel sweeps leave single
-  /// edges at 50-160 % strain where the bending constraints outweigh them (docs/simulator.md,
-  /// "Strain limiting").
+  /// edges at 50-160 % strain where the contacts and the bending push against them
+  /// (docs/simulator.md, "Strain limiting").
   double strain_limit = 0.0;
   /// A vertex faster than this (m/s) means the simulation diverged (ComputeError).
   double max_speed = 20.0;
