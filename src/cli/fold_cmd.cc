@@ -1,7 +1,6 @@
 // `refold fold` and `refold eval correction`: the online estimation-prediction-correction cycle
 // on one manipulation, and Table IV (paper §VII-F; docs/correction.md).
 
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -14,6 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/ply.h"
+#include "core/stats.h"
 #include "eval/correction.h"
 #include "eval/fold.h"
 #include "eval/fold_pictures.h"
@@ -386,14 +386,9 @@ void AddEvalCorrection(CLI::App& app) {
 
 // ---------------------------------------------------------------- refold bench check
 
-double MedianOf(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+double MedianOf(const std::vector<double>& v) { return Summarize(v).median; }
 
-// What a robot's computer spends on one check of the online cycle (issue: "a faster cycle"):
+// What a robot's computer spends on one check of the online cycle:
 // the estimate from the camera frame and the prediction of the rest of the manipulation, over
 // every check of a few folds through the chosen pipeline, with correction off so that every
 // check is the same work. The simulated camera's rendering is timed apart: a real camera
@@ -425,9 +420,7 @@ void AddBenchCheck(CLI::App& app) {
     auto plan = nn::ApplyThreadingPolicy();
     eval::Models models = eval::Models::Load(a->models, o.estimate == eval::EstimateKind::kRgbd);
     const Points start = FlatCloth();
-    const Points goal = correct::RunFold(BuildModel(o.material, o.sim), start, m, start, {},
-                                         o.controller, nullptr, nullptr, nullptr)
-                            .outcome;
+    const Points goal = eval::UndisturbedOutcome(start, m, o);
     std::vector<double> estimate, predict, check, sensor;
     for (int k = 0; k < a->runs; ++k) {
       o.rgbd_seed = static_cast<uint64_t>(k);

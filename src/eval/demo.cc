@@ -238,10 +238,7 @@ DemoSummary RunDemo(const DemoOptions& options, const std::string& out_dir) {
   for (const auto& r : runs) need_vtm |= r.options.estimate == EstimateKind::kRgbd;
   Models models = Models::Load(options.models_dir, need_vtm);
   const Points start = FlatCloth();
-  // the goal: the same fold, undisturbed, open loop
-  Model plain = BuildModel(o.material, o.sim);  // the world's simulator, undisturbed
-  const Points goal = correct::RunFold(plain, start, options.manipulation, start, {}, o.controller,
-                                       nullptr, nullptr, nullptr).outcome;
+  const Points goal = UndisturbedOutcome(start, options.manipulation, o);
   std::cerr << "demo: goal simulated\n";
   for (auto& r : runs) {
     std::cerr << "demo: folding, " << r.label << "...\n";

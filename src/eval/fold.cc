@@ -114,6 +114,12 @@ void FoldOptions::Validate() const {
   }
 }
 
+Points UndisturbedOutcome(const Points& start, const Manipulation& m, const FoldOptions& options) {
+  return correct::RunFold(BuildModel(options.material, options.sim), start, m, start, {},
+                          options.controller, nullptr, nullptr, nullptr)
+      .outcome;
+}
+
 FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& o) {
   o.Validate();

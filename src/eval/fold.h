@@ -94,6 +94,10 @@ struct FoldOptions {
 correct::FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& options);
 
+/// A goal for `m` from `start`: the manipulation run open loop on the world's simulator
+/// (options.material, options.sim) without disturbance, to its settled end.
+Points UndisturbedOutcome(const Points& start, const Manipulation& m, const FoldOptions& options);
+
 /// The outcome error (cloth lengths, labels kept) and XY-projection IoU of `outcome` against
 /// `goal` in `frame`.
 struct OutcomeScore {

@@ -36,6 +36,18 @@ VtmConfig Tiny() {
   return c;
 }
 
+// A run small enough for a test: the tiny net, batches of 8, 5 validation frames, no progress.
+VtmTrainOptions SmallRun(int epochs, long samples_per_epoch) {
+  VtmTrainOptions o;
+  o.net = Tiny();
+  o.epochs = epochs;
+  o.samples_per_epoch = samples_per_epoch;
+  o.val_samples = 5;
+  o.batch_size = 8;
+  o.progress = false;
+  return o;
+}
+
 std::string TempDir(const std::string& name) {
   auto d = fs::temp_directory_path() / ("refold_train_test_" + name + std::to_string(getpid()));
   fs::remove_all(d);
@@ -88,13 +100,7 @@ TEST(VtmTraining, ASignSgdStepLowersTheLossOnAFixedBatch) {
 
 TEST(VtmTraining, TrainsEndToEndAndResumes) {
   MemoryFrames frames = SyntheticFrames();
-  VtmTrainOptions o;
-  o.net = Tiny();
-  o.epochs = 2;
-  o.samples_per_epoch = 16;
-  o.val_samples = 5;
-  o.batch_size = 8;
-  o.progress = false;
+  VtmTrainOptions o = SmallRun(2, 16);
   const std::string dir = TempDir("e2e");
   VtmTrainSummary s = TrainVtm(frames, frames, dir, o, /*resume=*/false, "synthetic");
   EXPECT_EQ(s.epochs_done, 2);
@@ -250,13 +256,7 @@ TEST(VtmTraining, TrainingAndRunTimeHintsAgree) {
 // Hint inputs added to a model without them start at zero: the net computes what the model did.
 TEST(VtmTraining, HintInputsAddedByInitChangeNothingAtFirst) {
   MemoryFrames frames = SyntheticFrames();
-  VtmTrainOptions o;
-  o.net = Tiny();
-  o.epochs = 1;
-  o.samples_per_epoch = 8;
-  o.val_samples = 5;
-  o.batch_size = 8;
-  o.progress = false;
+  VtmTrainOptions o = SmallRun(1, 8);
   const std::string plain = TempDir("plain"), hinted = TempDir("hinted");
   TrainVtm(frames, frames, plain, o, false, "synthetic");
   VtmModel from = VtmModel::Load(plain);
@@ -332,8 +332,7 @@ TEST(VtmTraining, CosineScheduleWarmsUpThenFallsToTheFloor) {
 
 TEST(VtmTraining, AdamRunResumesExactly) {
   MemoryFrames frames = SyntheticFrames();
-  VtmTrainOptions o;
-  o.net = Tiny();
+  VtmTrainOptions o = SmallRun(3, 16);
   o.net.canonical_heading = true;
   o.input.canonical_heading = true;
   o.input.keep_footprint = true;
@@ -342,11 +341,6 @@ TEST(VtmTraining, AdamRunResumesExactly) {
   o.lr = 1e-3;
   o.warmup_steps = 2;
   o.beta_nll = 0.5;
-  o.epochs = 3;
-  o.samples_per_epoch = 16;
-  o.val_samples = 5;
-  o.batch_size = 8;
-  o.progress = false;
   const std::string straight = TempDir("adam_straight"), resumed = TempDir("adam_resumed");
   TrainVtm(frames, frames, straight, o, false);
   VtmTrainOptions part = o;
