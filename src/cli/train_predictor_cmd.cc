@@ -61,6 +61,13 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--loss-frames", a->o.loss_frames,
                   "decoded frames per example in the training loss: the last + uniform others "
                   "(0: all, paper; a few make a step several times cheaper)");
+  cmd->add_option("--loss-vertices", a->o.loss_vertices,
+                  "with --loss-frames: vertices per step in the training loss, drawn at random "
+                  "(0: all 1024; the vertex decoder then decodes only those)")
+      ->check(CLI::Range(0, 1024));
+  cmd->add_flag("--distance-loss", a->o.distance_loss,
+                "with --loss-frames: train on the mean vertex distance (Table III's metric) "
+                "instead of the MSE; validation stays the MSE");
   cmd->add_option("--reconstruction-weight", a->o.reconstruction_weight,
                   "weight of an auxiliary loss: the autoencoder's reconstruction of the input "
                   "shape (0: off, the paper; our addition, direct decoding only)");
@@ -125,17 +132,19 @@ void AddTrainPredictor(CLI::App& app) {
       j["config"] = config.ToJson();
       j["batch"] = a->o.batch;
       j["loss_frames"] = a->o.loss_frames;
+      j["loss_vertices"] = a->o.loss_vertices;
       j["bucket"] = a->o.bucket;
       j["train_manipulations"] = train.size();
       j["threads"] = plan.ToString();
       EnsureDirectory(a->out);
       WriteJsonFile(a->out + "/profile.json", j);
       const double n = prof.steps;
-      std::printf("%d steps (batch %d, loss frames %d, bucket %d), seconds per step: batch %.4f, "
-                  "encoder %.4f, LSTM %.4f, decoder %.4f, backward %.4f, update %.4f, total "
-                  "%.4f; LSTM steps on padding %.1f %%, mean window %.1f frames; wrote "
-                  "%s/profile.json\n",
-                  prof.steps, a->o.batch, a->o.loss_frames, a->o.bucket, prof.batch / n,
+      std::printf("%d steps (batch %d, loss frames %d, loss vertices %d, bucket %d), seconds per "
+                  "step: batch %.4f, encoder %.4f, LSTM %.4f, decoder %.4f, backward %.4f, update "
+                  "%.4f, total %.4f; LSTM steps on padding %.1f %%, mean window %.1f frames; "
+                  "wrote %s/profile.json\n",
+                  prof.steps, a->o.batch, a->o.loss_frames, a->o.loss_vertices, a->o.bucket,
+                  prof.batch / n,
                   prof.encoder / n, prof.lstm / n, prof.decoder / n, prof.backward / n,
                   prof.update / n, prof.total() / n, 100 * prof.padded_fraction, prof.mean_window,
                   a->out.c_str());

@@ -254,19 +254,25 @@ torch::Tensor ShapeNetImpl::DecodeFrames(const torch::Tensor& shape, const torch
 
 torch::Tensor ShapeNetImpl::DecodeAt(const torch::Tensor& shape, const Encoding& enc,
                                      const torch::Tensor& motions, const torch::Tensor& latents,
-                                     const torch::Tensor& idx) {
+                                     const torch::Tensor& idx, const torch::Tensor& vertices) {
   const int64_t b = latents.size(0), f = idx.size(1), l = latents.size(2);
   auto chosen = latents.gather(1, idx.unsqueeze(2).expand({b, f, l}));  // [B, F, L]
-  if (!config_.vertex_decoder()) return DecodeFrames(shape, chosen);
+  if (!config_.vertex_decoder()) {
+    auto all = DecodeFrames(shape, chosen);
+    return vertices.defined() ? all.index_select(2, vertices) : all;
+  }
   // the hands' displacement after motion f: inclusive cumulative sum
   auto cumulative = motions.cumsum(1).gather(1, idx.unsqueeze(2).expand({b, f, kMotionInputs}));
-  return DecodeVertex(shape, enc, chosen, cumulative);
+  return DecodeVertex(shape, enc, chosen, cumulative, vertices);
 }
 
 torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encoding& enc,
                                          const torch::Tensor& latents,
-                                         const torch::Tensor& cumulative) {
+                                         const torch::Tensor& cumulative,
+                                         const torch::Tensor& vertices) {
   const int64_t b = latents.size(0), f = latents.size(1);
+  const bool some = vertices.defined();
+  const int64_t k = some ? vertices.size(0) : kVertices;
   const int h = config_.vertex_hidden, cm = config_.map_channels, ms = config_.map_size;
   auto xyz = shape.slice(2, 0, 3);                           // [B, 1024, 3]
   auto flags = shape.slice(2, 3, 5);                         // [B, 1024, 2]
@@ -285,20 +291,26 @@ torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encod
       statics.push_back(up.permute({0, 2, 3, 1}).reshape({b, kVertices, m.size(1)}));
     }
   }
-  auto pre_static = vertex_static_->forward(torch::cat(statics, 2));   // [B, 1024, H]
+  auto statics_in = torch::cat(statics, 2);                          // [B, 1024, S]
+  if (some) {
+    statics_in = statics_in.index_select(1, vertices);                   // [B, K, S]
+    xyz = xyz.index_select(1, vertices);
+  }
+  auto pre_static = vertex_static_->forward(statics_in);                 // [B, K, H]
   // per frame and hand: hand(t) - s_i,v and its length (zero for a hand that holds nothing)
   auto hand = grasp_xyz.unsqueeze(1) + cumulative.reshape({b, f, 2, 3});   // [B, F, 2, 3]
   auto offset = (hand.unsqueeze(2) - xyz.unsqueeze(1).unsqueeze(3)) *
-                holds.view({b, 1, 1, 2, 1});                                // [B, F, 1024, 2, 3]
-  auto length = (offset.pow(2).sum(-1, true) + 1e-6).sqrt();               // [B, F, 1024, 2, 1]
-  auto dynamic = torch::cat({offset, length}, -1).reshape({b, f, kVertices, 8});
-  auto pre_dynamic = vertex_dynamic_->forward(dynamic);                     // [B, F, 1024, H]
+                holds.view({b, 1, 1, 2, 1});                                // [B, F, K, 2, 3]
+  auto length = (offset.pow(2).sum(-1, true) + 1e-6).sqrt();               // [B, F, K, 2, 1]
+  auto dynamic = torch::cat({offset, length}, -1).reshape({b, f, k, 8});
+  auto pre_dynamic = vertex_dynamic_->forward(dynamic);                     // [B, F, K, H]
   // the latent's coarse map, upsampled to the grid
   auto z = latents.reshape({b * f, config_.latent});
   auto map = torch::tanh(map_dense_->forward(z)).reshape({b * f, cm, ms, ms});
   map = map_proj_->forward(torch::tanh(map_conv_->forward(map)));         // [BF, H, ms, ms]
-  map = UpsampleToGrid(map);
-  auto pre_map = map.permute({0, 2, 3, 1}).reshape({b, f, kVertices, h});
+  map = UpsampleToGrid(map).reshape({b * f, h, kVertices});
+  if (some) map = map.index_select(2, vertices);
+  auto pre_map = map.permute({0, 2, 1}).reshape({b, f, k, h});
   auto x = torch::tanh(pre_static.unsqueeze(1) + pre_dynamic + pre_map);
   for (const auto& m : *vertex_hidden_) x = torch::tanh(m->as<torch::nn::Linear>()->forward(x));
   return xyz.unsqueeze(1) + vertex_out_->forward(x);

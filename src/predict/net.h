@@ -59,10 +59,12 @@ class ShapeNetImpl : public torch::nn::Module {
   /// Decodes the frames `idx` [B, F] (int64, per example) of a rollout: `shape` [B, 1024, 5]
   /// and `motions` [B, T, 6] as the net saw them (canonical frame when the config says so),
   /// `enc` of that shape, `latents` [B, T, L] from Latents. Returns [B, F, 1024, 3] in the same
-  /// frame. Works for both decoders.
+  /// frame. Works for both decoders. With `vertices` (int64 [K], grid indices) only those
+  /// vertices are decoded: [B, F, K, 3], the same numbers as the full decode's columns (the
+  /// vertex decoder computes only them, so a training loss on K of 1024 costs ~K/1024).
   torch::Tensor DecodeAt(const torch::Tensor& shape, const Encoding& enc,
                          const torch::Tensor& motions, const torch::Tensor& latents,
-                         const torch::Tensor& idx);
+                         const torch::Tensor& idx, const torch::Tensor& vertices = {});
   /// Latents [B, F, L] -> shapes [B, F, 1024, 3]; adds the input xyz of `shape` [B, 1024, 5]
   /// when the config is residual.
   torch::Tensor DecodeFrames(const torch::Tensor& shape, const torch::Tensor& latents);
@@ -97,7 +99,8 @@ class ShapeNetImpl : public torch::nn::Module {
   torch::nn::ModuleList vertex_hidden_{nullptr};
   torch::Tensor uv_;  // [1024, 2] grid coordinates (u, v) in [-1, 1], a buffer
   torch::Tensor DecodeVertex(const torch::Tensor& shape, const Encoding& enc,
-                             const torch::Tensor& latents, const torch::Tensor& cumulative);
+                             const torch::Tensor& latents, const torch::Tensor& cumulative,
+                             const torch::Tensor& vertices);
 };
 TORCH_MODULE(ShapeNet);
 

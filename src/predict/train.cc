@@ -27,6 +27,9 @@ void TrainOptions::Validate() const {
   if (!(min_delta >= 0)) fail("min_delta must be >= 0");
   if (max_frames < 0) fail("max_frames must be >= 0");
   if (loss_frames < 0) fail("loss_frames must be >= 0");
+  if (loss_vertices < 0 || loss_vertices > kVertices) fail("loss_vertices must be in [0, 1024]");
+  if (loss_vertices > 0 && loss_frames == 0) fail("loss_vertices needs loss_frames > 0");
+  if (distance_loss && loss_frames == 0) fail("distance_loss needs loss_frames > 0");
   if (steps_per_epoch < 0) fail("steps_per_epoch must be >= 0");
   if (bucket < 0) fail("bucket must be >= 0");
   if (val_starts < 1) fail("val_starts must be >= 1");
@@ -70,8 +73,12 @@ double Since(Stopwatch* t) {
 }
 }  // namespace
 
-torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng,
-                               PhaseTimes* times) {
+SampledLoss SampledLossOf(const TrainOptions& options) {
+  return {options.loss_frames, options.loss_vertices, options.distance_loss};
+}
+
+torch::Tensor SampledFramesLoss(ShapeNet& net, const Batch& batch, const SampledLoss& loss,
+                                Rng* rng, PhaseTimes* times) {
   Stopwatch clock;
   ShapeNetImpl::Canonical in = net->ToCanonical(batch.shape, batch.motions);
   ShapeNetImpl::Encoding enc = net->EncodeMaps(in.shape);
@@ -79,6 +86,7 @@ torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rn
   auto latents = net->Latents(enc.latent, in.motions);  // [B, T, L]
   if (times) times->lstm += Since(&clock);
   const int64_t b = latents.size(0);
+  const int frames = loss.frames;
   auto lengths = batch.mask.sum(1).to(torch::kLong);
   std::vector<int64_t> index(b * frames);
   for (int64_t k = 0; k < b; ++k) {
@@ -87,12 +95,26 @@ torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rn
     for (int j = 1; j < frames; ++j) index[k * frames + j] = static_cast<int64_t>(rng->Below(len));
   }
   auto idx = torch::tensor(index, torch::kLong).view({b, frames});
-  auto shapes = net->FromCanonical(net->DecodeAt(in.shape, enc, in.motions, latents, idx),
-                                   in.heading);
+  torch::Tensor vertices;  // undefined: all
+  if (loss.vertices > 0 && loss.vertices < kVertices) {
+    // a partial Fisher-Yates shuffle: the first `vertices` of a random permutation
+    std::vector<int64_t> perm(kVertices);
+    for (int v = 0; v < kVertices; ++v) perm[v] = v;
+    for (int v = 0; v < loss.vertices; ++v) {
+      std::swap(perm[v], perm[v + rng->Below(kVertices - v)]);
+    }
+    perm.resize(loss.vertices);
+    vertices = torch::tensor(perm, torch::kLong);
+  }
+  auto shapes = net->FromCanonical(
+      net->DecodeAt(in.shape, enc, in.motions, latents, idx, vertices), in.heading);
   auto target = batch.target.gather(1, idx.view({b, frames, 1, 1}).expand({b, frames, kVertices, 3}));
-  auto loss = (shapes - target).pow(2).mean();
+  if (vertices.defined()) target = target.index_select(2, vertices);
+  auto diff = shapes - target;
+  // the distance's gradient is finite at 0 thanks to the small floor under the root
+  auto value = loss.distance ? (diff.pow(2).sum(-1) + 1e-12).sqrt().mean() : diff.pow(2).mean();
   if (times) times->decoder += Since(&clock);
-  return loss;
+  return value;
 }
 
 torch::Tensor ReconstructionMse(ShapeNet& net, const Batch& batch) {
@@ -239,7 +261,7 @@ TrainingProfile ProfileTraining(const PredictorConfig& config,
       PhaseTimes t;
       torch::Tensor loss;
       if (options.loss_frames > 0) {
-        loss = SampledFramesMse(net, bt, options.loss_frames, &rng, &t);
+        loss = SampledFramesLoss(net, bt, SampledLossOf(options), &rng, &t);
       } else {
         // every frame: the forward by parts
         Stopwatch c;
@@ -311,7 +333,7 @@ namespace {
 double TrainStep(ShapeNet& net, torch::optim::Adam& adam, const Batch& bt,
                  const TrainOptions& options, int epoch, Rng* rng) {
   adam.zero_grad();
-  auto loss = options.loss_frames > 0 ? SampledFramesMse(net, bt, options.loss_frames, rng)
+  auto loss = options.loss_frames > 0 ? SampledFramesLoss(net, bt, SampledLossOf(options), rng)
                                       : MaskedMse(net->forward(bt.shape, bt.motions), bt);
   const double prediction_loss = loss.item<double>();
   if (options.reconstruction_weight > 0) {
@@ -352,6 +374,8 @@ nn::ModelInfo TrainedModelInfo(const PredictorConfig& config, const TrainOptions
                    {"rotate", options.rotate},
                    {"max_frames", options.max_frames},
                    {"loss_frames", options.loss_frames},
+                   {"loss_vertices", options.loss_vertices},
+                   {"distance_loss", options.distance_loss},
                    {"reconstruction_weight", options.reconstruction_weight},
                    {"bucket", options.bucket},
                    {"seed", options.seed}};

@@ -32,6 +32,10 @@ struct TrainOptions {
   int max_frames = 0;          ///< cap on the window after the start frame (0: to the end, paper)
   int loss_frames = 0;         ///< decoded frames per example in the training loss: its last
                                ///< frame + uniform others (0: every frame, paper)
+  int loss_vertices = 0;       ///< with loss_frames: vertices per step in the training loss,
+                               ///< drawn without replacement (0: all 1024)
+  bool distance_loss = false;  ///< with loss_frames: the mean vertex distance (Table III's
+                               ///< metric) instead of the MSE; validation stays the MSE
   double reconstruction_weight = 0;  ///< weight of an auxiliary loss: the decoder's shape from
                                      ///< the encoder's latent of s_i against s_i (0: off, paper)
   int steps_per_epoch = 0;     ///< optimizer steps per epoch (0: one pass, ceil(train / batch))
@@ -47,15 +51,24 @@ struct TrainOptions {
   void Validate() const;
 };
 
-/// The training MSE over `frames` decoded frames per example instead of all T: the example's
-/// last target frame plus frames - 1 drawn uniformly (with replacement) from its window. The
-/// decoder dominates a step's cost, so this is ~T/frames times cheaper; validation stays exact.
+/// What the sampled training loss decodes and how it scores it.
+struct SampledLoss {
+  int frames = 8;          ///< decoded frames per example: its last + frames - 1 uniform others
+  int vertices = 0;        ///< vertices per step, the same for the whole batch (0: all 1024)
+  bool distance = false;   ///< mean vertex distance instead of the MSE
+};
 /// Forward seconds of one loss evaluation by part (ProfileTraining).
 struct PhaseTimes {
   double encoder = 0, lstm = 0, decoder = 0;
 };
-torch::Tensor SampledFramesMse(ShapeNet& net, const Batch& batch, int frames, Rng* rng,
-                               PhaseTimes* times = nullptr);
+/// The training loss over `loss.frames` decoded frames per example instead of all T: the
+/// example's last target frame plus frames - 1 drawn uniformly (with replacement) from its
+/// window, and over `loss.vertices` vertices drawn without replacement. The decoder dominates a
+/// step's cost, so this is ~(T/frames)(1024/vertices) times cheaper; validation stays exact.
+torch::Tensor SampledFramesLoss(ShapeNet& net, const Batch& batch, const SampledLoss& loss,
+                                Rng* rng, PhaseTimes* times = nullptr);
+/// The SampledLoss that `options` ask for (loss_frames > 0).
+SampledLoss SampledLossOf(const TrainOptions& options);
 
 /// MSE of the autoencoder alone: Decode(Encode(s_i)) against s_i's xyz (the batch's input
 /// shapes), in the caller's frame. Direct decoding only (a residual net decodes a change).

@@ -274,6 +274,28 @@ TEST(VertexDecoder, HandOffsetsGiveTheMotionsADirectPath) {
   EXPECT_EQ(p.FinalGradient(shape, m, loss).grad.abs().sum().item<double>(), 0.0);
 }
 
+// The training loss's vertex subset decodes only those vertices: the same numbers as the
+// full decode's columns, skip connections and canonical heading included.
+TEST(VertexDecoder, DecodingSomeVerticesGivesTheFullDecodesColumns) {
+  torch::manual_seed(8);
+  auto c = TinyVertex();
+  c.canonical_heading = true;
+  c.cumulative_input = true;
+  ShapeNet net(c);
+  auto shape = RandomShape(2);
+  auto m = torch::randn({2, 5, 6}) * 0.03;
+  torch::NoGradGuard ng;
+  auto in = net->ToCanonical(shape, m);
+  auto enc = net->EncodeMaps(in.shape);
+  auto latents = net->Latents(enc.latent, in.motions);
+  auto idx = torch::tensor(std::vector<int64_t>{4, 0, 2, 4, 1, 3}, torch::kLong).view({2, 3});
+  auto vertices = torch::tensor(std::vector<int64_t>{1023, 0, 517, 33, 32, 600}, torch::kLong);
+  auto full = net->DecodeAt(in.shape, enc, in.motions, latents, idx);
+  auto some = net->DecodeAt(in.shape, enc, in.motions, latents, idx, vertices);
+  ASSERT_EQ(some.sizes(), (std::vector<int64_t>{2, 3, 6, 3}));
+  EXPECT_LT((some - full.index_select(2, vertices)).abs().max().item<double>(), 1e-6);
+}
+
 TEST(VertexDecoder, BatchRotationAndSaveLoad) {
   torch::manual_seed(7);
   auto c = TinyVertex();
@@ -476,13 +498,55 @@ TEST(Training, SampledFramesLossPicksEachExamplesOwnFrames) {
   double by_hand = 0.5 * ((all[0][10] - b.target[0][10]).pow(2).mean().item<double>() +
                           (all[1][5] - b.target[1][5]).pow(2).mean().item<double>());
   Rng r(3);
-  EXPECT_NEAR(SampledFramesMse(net, b, 1, &r).item<double>(), by_hand, 1e-6 * by_hand);
+  EXPECT_NEAR(SampledFramesLoss(net, b, {1}, &r).item<double>(), by_hand, 1e-6 * by_hand);
   // many sampled frames estimate the per-example mean of all frames
   double mean_all = 0.5 * ((all[0] - b.target[0]).pow(2).mean().item<double>() +
                            (all[1].slice(0, 0, 6) - b.target[1].slice(0, 0, 6))
                                .pow(2).mean().item<double>());
-  double sampled = SampledFramesMse(net, b, 4000, &r).item<double>();
+  double sampled = SampledFramesLoss(net, b, {4000}, &r).item<double>();
   EXPECT_NEAR(sampled, mean_all, 0.05 * mean_all);
+}
+
+TEST(Training, SampledLossOverSomeVerticesAndAsADistance) {
+  torch::manual_seed(9);
+  auto a = SyntheticExamples(1, 12, 3, 23), c = SyntheticExamples(1, 7, 2, 24);
+  std::vector<const ManipulationExample*> group{&a[0], &c[0]};
+  Rng rng(2);
+  Batch b = MakeBatch(group, &rng, false, 0, 0);   // windows of 11 and 6 frames
+  ShapeNet net(TinyVertex());
+  torch::NoGradGuard ng;
+  auto all = net->forward(b.shape, b.motions);
+  auto d0 = all[0][10] - b.target[0][10], d1 = all[1][5] - b.target[1][5];   // last frames
+  const double mse = 0.5 * (d0.pow(2).mean().item<double>() + d1.pow(2).mean().item<double>());
+  // all 1024 vertices draw nothing: the same loss as no subset
+  Rng r1(3), r2(3);
+  EXPECT_EQ(SampledFramesLoss(net, b, {1, 1024}, &r1).item<double>(),
+            SampledFramesLoss(net, b, {1, 0}, &r2).item<double>());
+  // 64 vertices a step estimate the mean over all of them, without bias
+  Rng r(4);
+  double sum = 0;
+  const int draws = 400;
+  for (int k = 0; k < draws; ++k) sum += SampledFramesLoss(net, b, {1, 64}, &r).item<double>();
+  EXPECT_NEAR(sum / draws, mse, 0.05 * mse);
+  // the distance: the mean over vertices of |prediction - target|, by hand
+  const double distance = 0.5 * (d0.pow(2).sum(-1).sqrt().mean().item<double>() +
+                                 d1.pow(2).sum(-1).sqrt().mean().item<double>());
+  EXPECT_NEAR(SampledFramesLoss(net, b, {1, 0, true}, &r).item<double>(), distance,
+              1e-5 * distance);
+}
+
+TEST(Training, VertexSubsetAndDistanceLossNeedSampledFrames) {
+  TrainOptions o;
+  o.loss_vertices = 256;
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument, "TrainOptions.loss_vertices needs loss_frames > 0");
+  o.loss_frames = 8;
+  o.Validate();
+  o.loss_vertices = 1025;
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument, "TrainOptions.loss_vertices must be in [0, 1024]");
+  o.loss_vertices = 0;
+  o.loss_frames = 0;
+  o.distance_loss = true;
+  EXPECT_THROWS_MESSAGE(o.Validate(), std::invalid_argument, "TrainOptions.distance_loss needs loss_frames > 0");
 }
 
 TEST(Training, ReconstructionLossIsTheAutoencodersErrorAndTrainingLowersIt) {
