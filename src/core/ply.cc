@@ -1,5 +1,6 @@
 #include "core/ply.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -125,17 +126,21 @@ int ToIndex(double v, const std::string& path) {
   return static_cast<int>(v);
 }
 
-}  // namespace
+// The header: its elements and properties, the format, where the body starts.
+struct Header {
+  bool ascii = false;
+  std::vector<Element> elements;
+  size_t body = 0;  ///< offset of the body's first byte
+};
 
-PlyData ReadPly(const std::string& path) {
-  const std::string bytes = ReadInputFile(path, kMaxPlyBytes, "PLY file");
+Header ParseHeader(const std::string& bytes, const std::string& path) {
   std::istringstream header(bytes);
   std::string line;
   if (!std::getline(header, line) || line.substr(0, 3) != "ply") {
     throw InputError(path + ": not a PLY file (missing 'ply' magic)");
   }
-  bool ascii = false, have_format = false, have_end = false;
-  std::vector<Element> elements;
+  Header h;
+  bool have_format = false, have_end = false;
   while (std::getline(header, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ls(line);
@@ -144,7 +149,7 @@ PlyData ReadPly(const std::string& path) {
     if (key == "format") {
       std::string f;
       ls >> f;
-      if (f == "ascii") ascii = true;
+      if (f == "ascii") h.ascii = true;
       else if (f != "binary_little_endian")
         throw InputError(path + ": unsupported PLY format '" + f + "'");
       have_format = true;
@@ -152,9 +157,9 @@ PlyData ReadPly(const std::string& path) {
       Element e;
       ls >> e.name >> e.count;
       if (!ls || e.count < 0) throw InputError(path + ": malformed PLY element line '" + line + "'");
-      elements.push_back(e);
+      h.elements.push_back(e);
     } else if (key == "property") {
-      if (elements.empty()) throw InputError(path + ": PLY property before any element");
+      if (h.elements.empty()) throw InputError(path + ": PLY property before any element");
       Property p;
       std::string t;
       ls >> t;
@@ -168,7 +173,7 @@ PlyData ReadPly(const std::string& path) {
         p.type = ParseType(t, path);
         ls >> p.name;
       }
-      elements.back().props.push_back(p);
+      h.elements.back().props.push_back(p);
     } else if (key == "end_header") {
       have_end = true;
       break;
@@ -177,11 +182,13 @@ PlyData ReadPly(const std::string& path) {
   if (!have_format || !have_end) throw InputError(path + ": PLY header is incomplete");
   // a header that ends the file leaves tellg at -1: the body is empty
   const std::streamoff at = header.tellg();
-  const size_t body = at < 0 ? bytes.size() : static_cast<size_t>(at);
+  h.body = at < 0 ? bytes.size() : static_cast<size_t>(at);
+  return h;
+}
 
-  PlyData out;
-  BodyReader reader(bytes, body, ascii, path);
-  // every element's rows must fit in the body before anything is allocated for them
+// Every element's rows must fit in the body before anything is allocated for them.
+void CheckRowsFit(const std::vector<Element>& elements, const BodyReader& reader,
+                  const std::string& path) {
   size_t need = 0;
   for (const Element& e : elements) {
     size_t row = 0;
@@ -194,50 +201,72 @@ PlyData ReadPly(const std::string& path) {
     }
     need += e.count * row;
   }
+}
+
+// The vertex element's x, y, z into out->vertices (other properties read and dropped).
+void ReadVertices(const Element& e, BodyReader* reader, const std::string& path, PlyData* out) {
+  int ix = -1, iy = -1, iz = -1;
+  for (size_t k = 0; k < e.props.size(); ++k) {
+    if (e.props[k].name == "x") ix = static_cast<int>(k);
+    if (e.props[k].name == "y") iy = static_cast<int>(k);
+    if (e.props[k].name == "z") iz = static_cast<int>(k);
+  }
+  if (ix < 0 || iy < 0 || iz < 0) throw InputError(path + ": PLY vertices lack x, y or z");
+  if (e.props[ix].is_list || e.props[iy].is_list || e.props[iz].is_list) {
+    throw InputError(path + ": PLY vertex x, y and z must not be lists");
+  }
+  out->vertices.resize(e.count, 3);
+  for (long r = 0; r < e.count; ++r) {
+    for (size_t k = 0; k < e.props.size(); ++k) {
+      const Property& p = e.props[k];
+      if (p.is_list) {
+        long n = reader->ReadCount(p.count_type, p.type);
+        for (long q = 0; q < n; ++q) reader->Read(p.type);
+        continue;
+      }
+      double v = reader->Read(p.type);
+      if (static_cast<int>(k) == ix) out->vertices(r, 0) = static_cast<float>(v);
+      if (static_cast<int>(k) == iy) out->vertices(r, 1) = static_cast<float>(v);
+      if (static_cast<int>(k) == iz) out->vertices(r, 2) = static_cast<float>(v);
+    }
+  }
+}
+
+// Any other element; a face element's vertex_indices (or vertex_index) lists are fanned into
+// triangles in out->faces.
+void ReadOtherElement(const Element& e, BodyReader* reader, const std::string& path,
+                      PlyData* out) {
+  for (long r = 0; r < e.count; ++r) {
+    for (const Property& p : e.props) {
+      if (!p.is_list) {
+        reader->Read(p.type);
+        continue;
+      }
+      long n = reader->ReadCount(p.count_type, p.type);
+      std::vector<int> idx(n);
+      for (long q = 0; q < n; ++q) idx[q] = ToIndex(reader->Read(p.type), path);
+      if (e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index")) {
+        for (long q = 1; q + 1 < n; ++q) out->faces.push_back({idx[0], idx[q], idx[q + 1]});
+      }
+    }
+  }
+}
+
+}  // namespace
+
+PlyData ReadPly(const std::string& path) {
+  const std::string bytes = ReadInputFile(path, kMaxPlyBytes, "PLY file");
+  const Header h = ParseHeader(bytes, path);
+  PlyData out;
+  BodyReader reader(bytes, h.body, h.ascii, path);
+  CheckRowsFit(h.elements, reader, path);
   bool have_vertices = false;
-  for (const Element& e : elements) {
+  for (const Element& e : h.elements) {
     if (e.name == "vertex") {
-      int ix = -1, iy = -1, iz = -1;
-      for (size_t k = 0; k < e.props.size(); ++k) {
-        if (e.props[k].name == "x") ix = static_cast<int>(k);
-        if (e.props[k].name == "y") iy = static_cast<int>(k);
-        if (e.props[k].name == "z") iz = static_cast<int>(k);
-      }
-      if (ix < 0 || iy < 0 || iz < 0) throw InputError(path + ": PLY vertices lack x, y or z");
-      if (e.props[ix].is_list || e.props[iy].is_list || e.props[iz].is_list) {
-        throw InputError(path + ": PLY vertex x, y and z must not be lists");
-      }
-      out.vertices.resize(e.count, 3);
+      ReadVertices(e, &reader, path, &out);
       have_vertices = true;
-      for (long r = 0; r < e.count; ++r) {
-        for (size_t k = 0; k < e.props.size(); ++k) {
-          const Property& p = e.props[k];
-          if (p.is_list) {
-            long n = reader.ReadCount(p.count_type, p.type);
-            for (long q = 0; q < n; ++q) reader.Read(p.type);
-            continue;
-          }
-          double v = reader.Read(p.type);
-          if (static_cast<int>(k) == ix) out.vertices(r, 0) = static_cast<float>(v);
-          if (static_cast<int>(k) == iy) out.vertices(r, 1) = static_cast<float>(v);
-          if (static_cast<int>(k) == iz) out.vertices(r, 2) = static_cast<float>(v);
-        }
-      }
     } else {
-      for (long r = 0; r < e.count; ++r) {
-        for (const Property& p : e.props) {
-          if (!p.is_list) {
-            reader.Read(p.type);
-            continue;
-          }
-          long n = reader.ReadCount(p.count_type, p.type);
-          std::vector<int> idx(n);
-          for (long q = 0; q < n; ++q) idx[q] = ToIndex(reader.Read(p.type), path);
-          if (e.name == "face" && (p.name == "vertex_indices" || p.name == "vertex_index")) {
-            for (long q = 1; q + 1 < n; ++q) out.faces.push_back({idx[0], idx[q], idx[q + 1]});
-          }
-        }
-      }
+      ReadOtherElement(e, &reader, path, &out);
     }
   }
   if (!have_vertices) throw InputError(path + ": PLY file has no vertex element");

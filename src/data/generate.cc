@@ -12,6 +12,7 @@
 #include <condition_variable>
 #include <exception>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <set>
@@ -347,22 +348,16 @@ void GenerateControl::Validate() const {
   }
 }
 
-GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
-                         const GenerateControl& control) {
-  Stopwatch t0;
-  options.Validate();
-  control.Validate();
-  nlohmann::json meta = options.Meta();
-  PrepareDirectory(dir, meta);
-  const ShardLock lock(dir, control.shard_index, control.shard_count);
-  RemoveStaleTemporaries(dir);
-  Model model = GenerationModel(options);
-  const nlohmann::json config = ConfigOf(meta);
+namespace {
+
+// The sequences still to simulate: those of the parts this shard owns that are not on disk yet.
+// A part on disk of another configuration is an error: parts are never overwritten.
+std::vector<int> SequencesToGenerate(const std::string& dir, const GenerateOptions& options,
+                                     const GenerateControl& control, const nlohmann::json& config,
+                                     GenerateSummary* summary) {
   const int per_part = options.sequences_per_part;
   const int parts = PartCount(options.sequences, per_part);
-
-  GenerateSummary summary;
-  std::vector<int> todo_parts;
+  std::vector<int> ids;
   for (int p = control.shard_index; p < parts; p += control.shard_count) {
     std::string path = PartPath(dir, p);
     std::error_code ec;
@@ -372,28 +367,32 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
         throw InputError(path + ": belongs to another configuration; remove it or use another "
                                 "--out");
       }
-      ++summary.parts_skipped;
+      ++summary->parts_skipped;
       continue;
     }
-    todo_parts.push_back(p);
-  }
-  std::vector<int> ids;
-  for (int p : todo_parts) {
     for (int k = p * per_part; k < std::min(options.sequences, (p + 1) * per_part); ++k) {
       ids.push_back(k);
     }
   }
+  return ids;
+}
 
-  // Workers simulate sequences in id order (claimed one at a time, at most `window` ahead of
-  // the writer); this thread writes them in order, so parts get the same bytes for any --jobs.
-  const size_t window = static_cast<size_t>(2 * control.jobs);
+// Called on the calling thread with each simulated sequence, in id order: its index in ids,
+// the sequence and its simulation seconds. Returns false to stop.
+using ConsumeSequence = std::function<bool(size_t, GeneratedSequence&&, double)>;
+
+// Workers simulate ids[] (claimed one at a time, at most 2 * jobs ahead of the consumer); this
+// thread hands them to `consume` in order, so what is written does not depend on `jobs`.
+// Rethrows the first error of a worker or of `consume` after every worker has stopped.
+void SimulateInOrder(const Model& model, const GenerateOptions& options,
+                     const std::vector<int>& ids, int jobs, const ConsumeSequence& consume) {
+  const size_t window = static_cast<size_t>(2 * jobs);
   std::mutex mu;
   std::condition_variable cv;
   size_t next_claim = 0, next_write = 0;
-  std::map<size_t, GeneratedSequence> ready;
+  std::map<size_t, std::pair<GeneratedSequence, double>> ready;
   std::exception_ptr error;
   bool stop = false;
-  std::vector<double> sim_seconds(ids.size(), 0.0);
 
   auto worker = [&] {
     while (true) {
@@ -408,10 +407,9 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
       try {
         Stopwatch s0;
         GeneratedSequence g = GenerateSequence(model, options, ids[idx]);
-        double s = s0.Seconds();
+        const double seconds = s0.Seconds();
         std::lock_guard<std::mutex> lock(mu);
-        sim_seconds[idx] = s;
-        ready.emplace(idx, std::move(g));
+        ready.emplace(idx, std::make_pair(std::move(g), seconds));
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);
         if (!error) error = std::current_exception();
@@ -421,13 +419,12 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
     }
   };
   std::vector<std::thread> threads;
-  int nthreads = std::min<int>(control.jobs, std::max<size_t>(1, ids.size()));
+  const int nthreads = std::min<int>(jobs, std::max<size_t>(1, ids.size()));
   for (int t = 0; t < nthreads && !ids.empty(); ++t) threads.emplace_back(worker);
 
-  std::unique_ptr<PartWriter> writer;
   try {
     for (size_t idx = 0; idx < ids.size(); ++idx) {
-      GeneratedSequence g;
+      std::pair<GeneratedSequence, double> g;
       {
         std::unique_lock<std::mutex> lock(mu);
         cv.wait(lock, [&] { return error || ready.count(idx); });
@@ -435,42 +432,18 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
         g = std::move(ready[idx]);
         ready.erase(idx);
       }
-      int k = ids[idx];
-      int p = k / per_part;
-      int first = p * per_part;
-      if (!writer) {
-        writer = std::make_unique<PartWriter>(dir, p, first,
-                                              std::min(options.sequences, first + per_part) - first,
-                                              config);
-      }
-      writer->Add(g.sequence, g.meta, g.stats);
-      summary.sequences_written++;
-      summary.frames_written += g.stats.frames;
-      summary.sim_s += sim_seconds[idx];
-      bool last_of_part = k + 1 == std::min(options.sequences, first + per_part);
-      if (last_of_part) {
-        writer->Finish();
-        writer.reset();
-        summary.parts_written++;
-      }
+      const bool go_on = consume(idx, std::move(g.first), g.second);
       {
         std::lock_guard<std::mutex> lock(mu);
         next_write = idx + 1;
-        if (control.stop_after_parts >= 0 && summary.parts_written >= control.stop_after_parts) {
-          stop = true;
-        }
+        if (!go_on) stop = true;
       }
       cv.notify_all();
-      if (control.progress) {
-        control.progress(static_cast<long>(idx + 1), static_cast<long>(ids.size()),
-                         summary.frames_written);
-      }
-      if (stop) break;
+      if (!go_on) break;
     }
   } catch (...) {
     std::lock_guard<std::mutex> lock(mu);
     if (!error) error = std::current_exception();
-    stop = true;
   }
   {
     std::lock_guard<std::mutex> lock(mu);
@@ -478,8 +451,50 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
   }
   cv.notify_all();
   for (auto& t : threads) t.join();
-  writer.reset();  // an unfinished part's temporary file is removed
   if (error) std::rethrow_exception(error);
+}
+
+}  // namespace
+
+GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
+                         const GenerateControl& control) {
+  Stopwatch t0;
+  options.Validate();
+  control.Validate();
+  nlohmann::json meta = options.Meta();
+  PrepareDirectory(dir, meta);
+  const ShardLock lock(dir, control.shard_index, control.shard_count);
+  RemoveStaleTemporaries(dir);
+  Model model = GenerationModel(options);
+  const nlohmann::json config = ConfigOf(meta);
+  const int per_part = options.sequences_per_part;
+
+  GenerateSummary summary;
+  const std::vector<int> ids = SequencesToGenerate(dir, options, control, config, &summary);
+  // an unfinished part's temporary file is removed when the writer goes, also on an error
+  std::unique_ptr<PartWriter> writer;
+  SimulateInOrder(model, options, ids, control.jobs,
+                  [&](size_t idx, GeneratedSequence&& g, double sim_s) {
+    const int k = ids[idx];
+    const int first = k / per_part * per_part;
+    const int last = std::min(options.sequences, first + per_part);
+    if (!writer) writer = std::make_unique<PartWriter>(dir, k / per_part, first, last - first, config);
+    writer->Add(g.sequence, g.meta, g.stats);
+    summary.sequences_written++;
+    summary.frames_written += g.stats.frames;
+    summary.sim_s += sim_s;
+    if (k + 1 == last) {  // the part's last sequence
+      writer->Finish();
+      writer.reset();
+      summary.parts_written++;
+    }
+    if (control.progress) {
+      control.progress(static_cast<long>(idx + 1), static_cast<long>(ids.size()),
+                       summary.frames_written);
+    }
+    return control.stop_after_parts < 0 || summary.parts_written < control.stop_after_parts;
+  });
+  writer.reset();
   summary.complete = FinalizeDataset(dir);
   summary.wall_s = t0.Seconds();
   return summary;

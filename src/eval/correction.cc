@@ -438,143 +438,175 @@ std::string EstimateText(const std::string& kind) {
 }
 }  // namespace
 
-void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
-                           const std::string& command) {
-  AtomicWriteString(prefix + ".json", r.dump(2) + "\n");
-  std::ostringstream md;
-  auto f = [](const nlohmann::json& x, int p = 4) {
-    return x.is_number() ? Fixed(x.get<double>(), p) : std::string("n/a");
-  };
-  const auto& st = r["settings"];
+namespace {
+
+std::string Cell(const nlohmann::json& x, int places = 4) {
+  return x.is_number() ? Fixed(x.get<double>(), places) : std::string("n/a");
+}
+
+const std::map<std::string, std::string>& ScenarioTitles() {
+  static const std::map<std::string, std::string> titles = {
+      {"none", "1. Undisturbed"}, {"slip", "2. Cloth slipping"}, {"push", "3. External disruption"}};
+  return titles;
+}
+
+// The planner part of the report's first sentence.
+std::string PlannerText(const nlohmann::json& st) {
+  if (st["planner"].get<std::string>() != "sim") return "optimizer " + st["optimizer"].get<std::string>();
   const auto& gn = st["gauss_newton"];
+  return std::string("**planner: the robot's own simulator** (Gauss-Newton on the release points") +
+         (st.value("mid_course", false) ? " and mid-course" : "") +
+         (st.value("identify_friction", false) ? ", friction identified online" : "") +
+         (gn["skip_stalled"].get<bool>() ? ", stalled searches not repeated" : "") +
+         (gn["one_step"].get<bool>() ? ", **one step per correction**" : "") +
+         (st.value("oracle", false) ? "; **oracle**: it knows the scenario's friction and table motion)"
+                                    : ")");
+}
+
+// How the world's time runs while a check works.
+std::string TimingText(const nlohmann::json& st) {
+  if (!st["realtime"].get<bool>()) return "; the world waits while correcting";
+  std::string text =
+      "; **realtime** (the old trajectory runs while the check estimates, predicts and corrects)";
+  if (st.value("realtime_speedup", 1.0) != 1.0) {
+    text += " with each check's time divided by " + Plain(st["realtime_speedup"].get<double>()) +
+            " (**diagnostic**: a computer that much faster)";
+  }
+  if (st.value("check_cost_s", -1.0) >= 0) {
+    text += " on a **cost model**: a check takes " + Plain(st["check_cost_s"].get<double>()) +
+            " s and a correction " + Plain(st.value("correction_cost_s", 0.0)) +
+            " s more, whatever this machine measured";
+  }
+  return text;
+}
+
+// The title, the command, what was run and Table IV itself.
+void WriteTable4(const nlohmann::json& r, const std::string& command, std::ostream& md) {
+  const auto& st = r["settings"];
+  const bool cloth_frame = st.value("goal_frame", "world") == "cloth";
   md << "# Table IV: error between outcome shape and goal shape\n\n"
      << "Command: `" << command << "`\n\n"
      << r["manipulations"].get<int>() << " first-in-sequence test manipulations of `"
      << r["dataset"].get<std::string>() << "` per scenario; estimate = "
-     << EstimateText(st.value("estimate", std::string("sim"))) << "; "
-     << (st["planner"].get<std::string>() == "sim"
-             ? std::string("**planner: the robot's own simulator** (Gauss-Newton on the release "
-                           "points") +
-                   (st.value("mid_course", false) ? " and mid-course" : "") +
-                   (st.value("identify_friction", false) ? ", friction identified online" : "") +
-                   (gn["skip_stalled"].get<bool>() ? ", stalled searches not repeated" : "") +
-                   (gn["one_step"].get<bool>() ? ", **one step per correction**" : "") +
-                   (st.value("oracle", false)
-                        ? "; **oracle**: it knows the scenario's friction and table motion)"
-                        : ")")
-             : "optimizer " + st["optimizer"].get<std::string>())
-     << (st["realtime"].get<bool>()
-             ? "; **realtime** (the old trajectory runs while the check estimates, predicts and "
-               "corrects)" +
-                   (st.value("realtime_speedup", 1.0) != 1.0
-                        ? " with each check's time divided by " +
-                              Plain(st["realtime_speedup"].get<double>()) +
-                              " (**diagnostic**: a computer that much faster)"
-                        : std::string()) +
-                   (st.value("check_cost_s", -1.0) >= 0
-                        ? " on a **cost model**: a check takes " +
-                              Plain(st["check_cost_s"].get<double>()) + " s and a correction " +
-                              Plain(st.value("correction_cost_s", 0.0)) +
-                              " s more, whatever this machine measured"
-                        : std::string())
-             : "; the world waits while correcting")
-     << CalibrationNote(st) << "; goal frame **" << st.value("goal_frame", "world") << "** ("
-     << (st.value("goal_frame", "world") == "cloth"
-             ? "outcome and goal compared with their XY centres together, as the paper's "
-               "normalized format centres every shape"
-             : "outcome and goal compared where they lie on the table")
+     << EstimateText(st.value("estimate", std::string("sim"))) << "; " << PlannerText(st)
+     << TimingText(st) << CalibrationNote(st) << "; goal frame **"
+     << st.value("goal_frame", "world") << "** ("
+     << (cloth_frame ? "outcome and goal compared with their XY centres together, as the paper's "
+                       "normalized format centres every shape"
+                     : "outcome and goal compared where they lie on the table")
      << ", docs/conventions.md). Unit: length of the side of the cloth.\n\n"
      << "| Scenario | With correction | No correction | paper (with / without) | IoU with | IoU without |\n"
      << "| --- | --- | --- | --- | --- | --- |\n";
   const std::map<std::string, std::string> paper = {
       {"none", "0.022 / 0.026"}, {"slip", "0.048 / 0.059"}, {"push", "0.031 / n/a"}};
-  const std::map<std::string, std::string> title = {
-      {"none", "1. Undisturbed"}, {"slip", "2. Cloth slipping"}, {"push", "3. External disruption"}};
   for (const std::string name : {"none", "slip", "push"}) {
     if (!r["table4"].contains(name)) continue;
     const auto& row = r["table4"][name];
-    md << "| " << title.at(name) << " | " << f(row["with_correction"]) << " | "
-       << f(row["without_correction"]) << " | " << paper.at(name) << " | "
-       << f(r["iou"][name]["with_correction"], 3) << " | "
-       << f(r["iou"][name]["without_correction"], 3) << " |\n";
+    md << "| " << ScenarioTitles().at(name) << " | " << Cell(row["with_correction"]) << " | "
+       << Cell(row["without_correction"]) << " | " << paper.at(name) << " | "
+       << Cell(r["iou"][name]["with_correction"], 3) << " | "
+       << Cell(r["iou"][name]["without_correction"], 3) << " |\n";
   }
+}
+
+// What the corrections, checks and predictions cost on this machine.
+void WriteTimes(const nlohmann::json& r, std::ostream& md) {
   md << "\nCorrection time on this CPU (" << r["correction_time_s"]["count"].get<int>()
-     << " corrections): median " << f(r["correction_time_s"]["median"], 3) << " s, max "
-     << f(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
-     << f(r["correction_cpu_s"]["median"], 3) << " s, max " << f(r["correction_cpu_s"]["max"], 3)
+     << " corrections): median " << Cell(r["correction_time_s"]["median"], 3) << " s, max "
+     << Cell(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
+     << Cell(r["correction_cpu_s"]["median"], 3) << " s, max " << Cell(r["correction_cpu_s"]["max"], 3)
      << " s (wall time includes waiting for a core on a shared machine).";
   if (r.contains("check_time_s") && r["check_time_s"]["count"].get<int>() > 0) {
     md << " Every check's estimate and prediction, before any correction ("
        << r["check_time_s"]["count"].get<int>() << " checks): median "
-       << f(r["check_time_s"]["median"], 3) << " s, max " << f(r["check_time_s"]["max"], 3)
+       << Cell(r["check_time_s"]["median"], 3) << " s, max " << Cell(r["check_time_s"]["max"], 3)
        << " s wall.";
   }
   if (r.contains("prediction_s_per_frame") && r["prediction_s_per_frame"]["count"].get<int>() > 0) {
     md << " A prediction took a median "
-       << f(Num(1e3 * r["prediction_s_per_frame"]["median"].get<double>()), 3)
+       << Cell(Num(1e3 * r["prediction_s_per_frame"]["median"].get<double>()), 3)
        << " ms per frame it predicted: the speed of this machine, on which realtime results "
           "depend (the same runs on a machine twice as fast are half as late).";
   }
   md << "\n\n";
+}
+
+// One optional per-scenario table: `intro` (ending in the header rows), then a row per
+// scenario present in r[key], its cells made by `cells`.
+void WriteScenarioTable(
+    const nlohmann::json& r, const std::string& key, const std::string& intro,
+    const std::function<std::string(const std::string&, const nlohmann::json&)>& cells,
+    std::ostream& md) {
+  if (!r.contains(key)) return;
+  md << intro;
+  for (const std::string name : {"none", "slip", "push"}) {
+    if (!r[key].contains(name)) continue;
+    md << "| " << ScenarioTitles().at(name) << " | " << cells(name, r[key][name]) << " |\n";
+  }
+  md << "\n";
+}
+
+// The breakdowns: goal frames, triggered or not, the estimates, the audit.
+void WriteBreakdowns(const nlohmann::json& r, std::ostream& md) {
   if (r.contains("by_goal_frame")) {
-    md << "The same runs scored in both goal frames (the trigger and the corrector used the one "
-          "above):\n\n| Scenario | world: with | world: without | cloth: with | cloth: "
-          "without | cloth IoU with | cloth IoU without |\n| --- | --- | --- | --- | --- | --- "
-          "| --- |\n";
-    const auto& w = r["by_goal_frame"]["world"];
     const auto& c = r["by_goal_frame"]["cloth"];
-    for (const std::string name : {"none", "slip", "push"}) {
-      if (!w.contains(name)) continue;
-      md << "| " << title.at(name) << " | " << f(w[name]["outcome_error"]["with_correction"])
-         << " | " << f(w[name]["outcome_error"]["without_correction"]) << " | "
-         << f(c[name]["outcome_error"]["with_correction"]) << " | "
-         << f(c[name]["outcome_error"]["without_correction"]) << " | "
-         << f(c[name]["iou"]["with_correction"], 3) << " | "
-         << f(c[name]["iou"]["without_correction"], 3) << " |\n";
-    }
-    md << "\n";
+    WriteScenarioTable(
+        r["by_goal_frame"], "world",
+        "The same runs scored in both goal frames (the trigger and the corrector used the one "
+        "above):\n\n| Scenario | world: with | world: without | cloth: with | cloth: "
+        "without | cloth IoU with | cloth IoU without |\n| --- | --- | --- | --- | --- | --- "
+        "| --- |\n",
+        [&](const std::string& name, const nlohmann::json& w) {
+          return Cell(w["outcome_error"]["with_correction"]) + " | " +
+                 Cell(w["outcome_error"]["without_correction"]) + " | " +
+                 Cell(c[name]["outcome_error"]["with_correction"]) + " | " +
+                 Cell(c[name]["outcome_error"]["without_correction"]) + " | " +
+                 Cell(c[name]["iou"]["with_correction"], 3) + " | " +
+                 Cell(c[name]["iou"]["without_correction"], 3);
+        },
+        md);
   }
-  if (r.contains("triggered")) {
-    md << "Where the error is: the manipulations that corrected at least once, and the rest, "
-          "whose predicted error never crossed the trigger (their runs with and without "
-          "correction are the same):\n\n| Scenario | corrected: count | with | without | never "
-          "triggered: count | error |\n| --- | --- | --- | --- | --- | --- |\n";
-    for (const std::string name : {"none", "slip", "push"}) {
-      if (!r["triggered"].contains(name)) continue;
-      const auto& t = r["triggered"][name];
-      md << "| " << title.at(name) << " | " << t["count"].get<int>() << " | "
-         << f(t["with_correction"]) << " | " << f(t["without_correction"]) << " | "
-         << t["untriggered_count"].get<int>() << " | " << f(t["untriggered_error"]) << " |\n";
-    }
-    md << "\n";
-  }
-  if (r.contains("estimate")) {
-    md << "The estimate at every check of the runs with correction, against the world's mesh "
-          "(mean vertex distance); \"model only\": checks whose estimate was the estimator's "
-          "model alone, its fit to the points refused or nothing in view:\n\n| Scenario | "
-          "checks | mean | 90th percentile | worst | model only |\n| --- | --- | --- | --- | --- "
-          "| --- |\n";
-    for (const std::string name : {"none", "slip", "push"}) {
-      if (!r["estimate"].contains(name)) continue;
-      const auto& e = r["estimate"][name];
-      md << "| " << title.at(name) << " | " << e["checks"].get<int>() << " | "
-         << f(e["error_mean"]) << " | " << f(e["error_p90"]) << " | " << f(e["error_max"])
-         << " | " << e["model_only"].get<int>() << " |\n";
-    }
-    md << "\n";
-  }
-  if (r.contains("audit")) {
-    md << "Audit (each correction's rest of the manipulation simulated open loop with the old "
-          "and the new motions):\n\n| Scenario | corrections | lowered the true error | mean "
-          "change of the true error |\n| --- | --- | --- | --- |\n";
-    for (const std::string name : {"none", "slip", "push"}) {
-      if (!r["audit"].contains(name)) continue;
-      const auto& a = r["audit"][name];
-      md << "| " << title.at(name) << " | " << a["corrections"].get<int>() << " | "
-         << a["helped"].get<int>() << " | " << f(a["mean_error_change"]) << " |\n";
-    }
-    md << "\n";
-  }
+  WriteScenarioTable(
+      r, "triggered",
+      "Where the error is: the manipulations that corrected at least once, and the rest, "
+      "whose predicted error never crossed the trigger (their runs with and without "
+      "correction are the same):\n\n| Scenario | corrected: count | with | without | never "
+      "triggered: count | error |\n| --- | --- | --- | --- | --- | --- |\n",
+      [](const std::string&, const nlohmann::json& t) {
+        return std::to_string(t["count"].get<int>()) + " | " + Cell(t["with_correction"]) +
+               " | " + Cell(t["without_correction"]) + " | " +
+               std::to_string(t["untriggered_count"].get<int>()) + " | " +
+               Cell(t["untriggered_error"]);
+      },
+      md);
+  WriteScenarioTable(
+      r, "estimate",
+      "The estimate at every check of the runs with correction, against the world's mesh "
+      "(mean vertex distance); \"model only\": checks whose estimate was the estimator's "
+      "model alone, its fit to the points refused or nothing in view:\n\n| Scenario | "
+      "checks | mean | 90th percentile | worst | model only |\n| --- | --- | --- | --- | --- "
+      "| --- |\n",
+      [](const std::string&, const nlohmann::json& e) {
+        return std::to_string(e["checks"].get<int>()) + " | " + Cell(e["error_mean"]) + " | " +
+               Cell(e["error_p90"]) + " | " + Cell(e["error_max"]) + " | " +
+               std::to_string(e["model_only"].get<int>());
+      },
+      md);
+  WriteScenarioTable(
+      r, "audit",
+      "Audit (each correction's rest of the manipulation simulated open loop with the old "
+      "and the new motions):\n\n| Scenario | corrections | lowered the true error | mean "
+      "change of the true error |\n| --- | --- | --- | --- |\n",
+      [](const std::string&, const nlohmann::json& a) {
+        return std::to_string(a["corrections"].get<int>()) + " | " +
+               std::to_string(a["helped"].get<int>()) + " | " + Cell(a["mean_error_change"]);
+      },
+      md);
+}
+
+// The scenarios' and trigger's settings, and where the runs are.
+void WriteSettings(const nlohmann::json& r, const std::string& prefix, std::ostream& md) {
+  const auto& st = r["settings"];
   md << "Settings: start perturbation N(0, " << st["perturbation"]["translation_m"].get<double>()
      << " m) per axis and N(0, " << st["perturbation"]["rotation_deg"].get<double>()
      << " deg) about z (seed " << st["perturbation"]["seed"].get<uint64_t>()
@@ -587,11 +619,23 @@ void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
      << " (normalized units, 0 = none); predictor preset " << st["predictor"].get<std::string>()
      << (st.value("estimate", std::string("sim")) == "rgbd-model"
              ? "; a fit to the points taken when its residual is under " +
-                   f(st.value("fit_accept_ratio", 1.0), 2) + " of the model's"
+                   Cell(st.value("fit_accept_ratio", 1.0), 2) + " of the model's"
              : std::string())
      << ".\n\n"
-     << "Total wall time " << f(r["wall_s"], 1) << " s. Every run is in " << prefix
+     << "Total wall time " << Cell(r["wall_s"], 1) << " s. Every run is in " << prefix
      << ".json.\n";
+}
+
+}  // namespace
+
+void WriteCorrectionReport(const nlohmann::json& r, const std::string& prefix,
+                           const std::string& command) {
+  AtomicWriteString(prefix + ".json", r.dump(2) + "\n");
+  std::ostringstream md;
+  WriteTable4(r, command, md);
+  WriteTimes(r, md);
+  WriteBreakdowns(r, md);
+  WriteSettings(r, prefix, md);
   AtomicWriteString(prefix + ".md", md.str());
 }
 
