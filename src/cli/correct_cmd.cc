@@ -45,20 +45,154 @@ nlohmann::json ReleaseShift(const predict::HandMotions& before, const predict::H
   return j;
 }
 
+struct Args {  // the command's flags
+  std::string mesh, start, grasp, motions, goal, out, models = eval::DefaultModelsDir();
+  PipelineArgs pipe;
+  std::string material = "default";
+  std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
+  int settle = 0;
+  bool force = false, json = false;
+};
+
+// The check's inputs, read and validated: the shape now, the start and goal, the remaining
+// motions with their settle frames.
+struct CheckInputs {
+  correct::ShapeEstimate now;
+  Points start, goal;
+  predict::HandMotions remaining;
+  int free_frames = 0, settle = 0;
+};
+
+CheckInputs ReadCheckInputs(const Args& a) {
+  CheckInputs in;
+  in.now.mesh = ReadGridMeshPly(a.mesh);  // rejects what is not a finite 32x32 grid
+  in.start = a.start.empty() ? in.now.mesh : ReadGridMeshPly(a.start);
+  in.goal = ReadGridMeshPly(a.goal);
+  in.now.grasped = ParseGrasp(a.grasp, "--grasp");
+  predict::MotionsFile file = predict::ReadMotionsJson(a.motions);
+  in.remaining = std::move(file.motions);
+  const int file_settle =
+      file.settle_frames >= 0 ? file.settle_frames : TrailingZeroRows(in.remaining);
+  in.free_frames = static_cast<int>(in.remaining.size()) - file_settle;
+  if (in.free_frames < 1) {
+    throw InputError(a.motions + ": no motion frames left (every row is a settle frame), "
+                     "nothing to correct");
+  }
+  correct::CheckIdleHandsStill(in.remaining, in.now.grasped, a.motions, "--grasp");
+  in.remaining.resize(in.remaining.size() + a.settle,
+                      {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
+  in.settle = file_settle + a.settle;
+  return in;
+}
+
+// The fold options the flags ask for; refuses flags that do not fit the chosen planner.
+eval::FoldOptions CheckOptions(Args& a, const CLI::App& cmd) {
+  ResolvePipeline(cmd, &a.pipe);
+  eval::FoldOptions o;
+  ApplyPipeline(a.pipe.chosen, &o);
+  o.material = Material::Named(a.material);
+  o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
+  o.Validate();
+  const bool sim = o.planner == eval::PlannerKind::kSim;
+  if (a.pipe.chosen.one_step && !sim) throw InputError("--one-step needs --planner sim");
+  if (cmd.count("--material") > 0 && !sim) throw InputError("--material needs --planner sim");
+  if (cmd.count("--optimizer") > 0 && sim) {
+    throw InputError("--optimizer is the learned predictor's (--planner net); the simulator "
+                     "planner uses Gauss-Newton");
+  }
+  return o;
+}
+
+// decision.png: the goal, the predicted outcome, the corrected one.
+void WriteDecisionPicture(const std::string& path, const Points& goal, const Points& predicted,
+                          double mse, const Points& corrected_outcome, bool corrected,
+                          double mse_after) {
+  RenderOptions ro;
+  ro.title = "goal";
+  const cv::Mat g = RenderMeshPanels(goal, ro);
+  ro.title = "predicted, MSE " + std::to_string(mse);
+  const cv::Mat before = RenderMeshPanels(predicted, ro);
+  ro.title = corrected ? "corrected, MSE " + std::to_string(mse_after) : std::string("not corrected");
+  const cv::Mat after = RenderMeshPanels(corrected_outcome, ro);
+  WritePng(path, Tile({g, before, after}, true));
+}
+
+void Run(Args& args, const CLI::App& cmd) {
+  // inputs first, models last: bad input fails fast
+  const eval::FoldOptions o = CheckOptions(args, cmd);
+  const Args& a = args;
+  const CheckInputs in = ReadCheckInputs(a);
+  EnsureDirectory(a.out);
+  nn::ApplyThreadingPolicy();
+
+  eval::Models models;
+  std::unique_ptr<correct::Planner> planner;
+  if (o.planner == eval::PlannerKind::kSim) {
+    planner = std::make_unique<correct::SimPlanner>(
+        correct::ScenarioModel(correct::Scenario::kNone, o.material, {}, o.sim), o.optimizer,
+        in.settle);
+  } else {
+    models = eval::Models::Load(a.models, false);
+    planner = std::make_unique<correct::NetPlanner>(models.predictor.get(), o.optimizer);
+  }
+  planner->Begin(in.start, in.goal);
+  const correct::CheckResult r =
+      correct::RunCheck(*planner, in.now, in.remaining, in.free_frames, in.goal,
+                        o.controller.threshold, o.goal_frame(), a.force);
+  const correct::CheckPrediction& p = r.prediction;
+  nlohmann::json d;
+  d["pipeline"] = a.pipe.pipeline;
+  d["planner"] = a.pipe.chosen.planner;
+  if (o.planner == eval::PlannerKind::kNet) d["optimizer"] = a.pipe.chosen.optimizer;
+  d["one_step"] = o.optimizer.gauss_newton.one_step;
+  d["goal_frame"] = a.goal_frame;
+  d["threshold"] = o.controller.threshold;
+  d["free_frames"] = in.free_frames;
+  d["settle_frames"] = in.settle;
+  d["predicted_mse"] = p.mse;
+  d["predicted_error"] = MeanVertexError(InGoalFrame(p.outcome, in.goal, o.goal_frame()), in.goal);
+  d["triggered"] = p.triggered;
+  d["predict_s"] = r.predict_s;
+  Points corrected_outcome = p.outcome;
+  if (r.correction_ran) {
+    const correct::CorrectionSummary& s = r.correction;
+    d["correction"] = {{"method", s.method},     {"iterations", s.iterations},
+                       {"rollouts", s.rollouts}, {"initial_mse", s.initial_mse},
+                       {"final_mse", s.final_mse}, {"time_s", s.time_s},
+                       {"cpu_s", s.cpu_s},       {"converged", s.converged},
+                       {"message", s.message}};
+    if (r.corrected) {
+      corrected_outcome = planner->PredictOutcome(in.now, r.motions);
+      d["release_shift_m"] = ReleaseShift(in.remaining, r.motions);
+    }
+  }
+  d["corrected"] = r.corrected;
+  const double mse_after =
+      NormalizedMse(InGoalFrame(corrected_outcome, in.goal, o.goal_frame()), in.goal);
+  d["predicted_mse_after"] = mse_after;
+  const fs::path out(a.out);
+  WriteJsonFile((out / "motions.json").string(), predict::MotionsJson(r.motions, in.settle));
+  WriteGridMeshPly((out / "predicted.ply").string(), p.outcome);
+  WriteGridMeshPly((out / "corrected.ply").string(), corrected_outcome);
+  WriteJsonFile((out / "decision.json").string(), d);
+  WriteDecisionPicture((out / "decision.png").string(), in.goal, p.outcome, p.mse,
+                       corrected_outcome, r.corrected, mse_after);
+  if (a.json) {
+    std::cout << d.dump(2) << "\n";
+  } else {
+    std::cout << "correct: predicted MSE " << p.mse << " (trigger " << o.controller.threshold
+              << "), " << (r.corrected ? "corrected to " : "not corrected: ") << mse_after
+              << "; wrote " << a.out
+              << "/{motions.json,decision.json,predicted.ply,corrected.ply,decision.png}\n";
+  }
+}
+
 void AddCorrect(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "correct",
       "One check of the online cycle on an estimated shape (for a robot's own loop): predict the "
       "outcome of the remaining motions, compare it with the goal, write corrected motions when "
       "the trigger fires");
-  struct Args {
-    std::string mesh, start, grasp, motions, goal, out, models = eval::DefaultModelsDir();
-    PipelineArgs pipe;
-    std::string material = "default";
-    std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
-    int settle = 0;
-    bool force = false, json = false;
-  };
   auto a = std::make_shared<Args>();
   cmd->add_option("--mesh", a->mesh,
                   "the cloth now (PLY, 32x32 grid, world frame, meters; e.g. `refold estimate`'s "
@@ -92,107 +226,7 @@ void AddCorrect(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--force", a->force, "correct even when the trigger does not fire; default: off");
   cmd->add_flag("--json", a->json, "print decision.json on stdout; default: off");
-  cmd->callback([a, cmd] {
-    // inputs first, models last: bad input fails fast
-    ResolvePipeline(*cmd, &a->pipe);
-    eval::FoldOptions o;
-    ApplyPipeline(a->pipe.chosen, &o);
-    o.material = Material::Named(a->material);
-    o.SetGoalFrame(ParseGoalFrame(a->goal_frame));
-    o.Validate();
-    const bool sim = o.planner == eval::PlannerKind::kSim;
-    if (a->pipe.chosen.one_step && !sim) throw InputError("--one-step needs --planner sim");
-    if (cmd->count("--material") > 0 && !sim) throw InputError("--material needs --planner sim");
-    if (cmd->count("--optimizer") > 0 && sim) {
-      throw InputError("--optimizer is the learned predictor's (--planner net); the simulator "
-                       "planner uses Gauss-Newton");
-    }
-    correct::ShapeEstimate now;  // ReadGridMeshPly rejects what is not a finite 32x32 grid
-    now.mesh = ReadGridMeshPly(a->mesh);
-    const Points start = a->start.empty() ? now.mesh : ReadGridMeshPly(a->start);
-    const Points goal = ReadGridMeshPly(a->goal);
-    now.grasped = ParseGrasp(a->grasp, "--grasp");
-    predict::MotionsFile file = predict::ReadMotionsJson(a->motions);
-    predict::HandMotions remaining = std::move(file.motions);
-    const int file_settle =
-        file.settle_frames >= 0 ? file.settle_frames : TrailingZeroRows(remaining);
-    const int free_frames = static_cast<int>(remaining.size()) - file_settle;
-    if (free_frames < 1) {
-      throw InputError(a->motions + ": no motion frames left (every row is a settle frame), "
-                       "nothing to correct");
-    }
-    correct::CheckIdleHandsStill(remaining, now.grasped, a->motions, "--grasp");
-    remaining.resize(remaining.size() + a->settle, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
-    const int settle = file_settle + a->settle;
-    EnsureDirectory(a->out);
-    nn::ApplyThreadingPolicy();
-
-    eval::Models models;
-    std::unique_ptr<correct::Planner> planner;
-    if (sim) {
-      planner = std::make_unique<correct::SimPlanner>(
-          correct::ScenarioModel(correct::Scenario::kNone, o.material, {}, o.sim), o.optimizer, settle);
-    } else {
-      models = eval::Models::Load(a->models, false);
-      planner = std::make_unique<correct::NetPlanner>(models.predictor.get(), o.optimizer);
-    }
-    planner->Begin(start, goal);
-    const correct::CheckResult r = correct::RunCheck(*planner, now, remaining, free_frames, goal,
-                                                     o.controller.threshold, o.goal_frame(), a->force);
-    const correct::CheckPrediction& p = r.prediction;
-    nlohmann::json d;
-    d["pipeline"] = a->pipe.pipeline;
-    d["planner"] = a->pipe.chosen.planner;
-    if (o.planner == eval::PlannerKind::kNet) d["optimizer"] = a->pipe.chosen.optimizer;
-    d["one_step"] = o.optimizer.gauss_newton.one_step;
-    d["goal_frame"] = a->goal_frame;
-    d["threshold"] = o.controller.threshold;
-    d["free_frames"] = free_frames;
-    d["settle_frames"] = settle;
-    d["predicted_mse"] = p.mse;
-    d["predicted_error"] = MeanVertexError(InGoalFrame(p.outcome, goal, o.goal_frame()), goal);
-    d["triggered"] = p.triggered;
-    d["predict_s"] = r.predict_s;
-    const predict::HandMotions& out = r.motions;
-    Points corrected_outcome = p.outcome;
-    const bool corrected = r.corrected;
-    if (r.correction_ran) {
-      const correct::CorrectionSummary& s = r.correction;
-      d["correction"] = {{"method", s.method},     {"iterations", s.iterations},
-                         {"rollouts", s.rollouts}, {"initial_mse", s.initial_mse},
-                         {"final_mse", s.final_mse}, {"time_s", s.time_s},
-                         {"cpu_s", s.cpu_s},       {"converged", s.converged},
-                         {"message", s.message}};
-      if (corrected) {
-        corrected_outcome = planner->PredictOutcome(now, out);
-        d["release_shift_m"] = ReleaseShift(remaining, out);
-      }
-    }
-    d["corrected"] = corrected;
-    d["predicted_mse_after"] =
-        NormalizedMse(InGoalFrame(corrected_outcome, goal, o.goal_frame()), goal);
-    WriteJsonFile((fs::path(a->out) / "motions.json").string(), predict::MotionsJson(out, settle));
-    WriteGridMeshPly((fs::path(a->out) / "predicted.ply").string(), p.outcome);
-    WriteGridMeshPly((fs::path(a->out) / "corrected.ply").string(), corrected_outcome);
-    WriteJsonFile((fs::path(a->out) / "decision.json").string(), d);
-    RenderOptions ro;
-    ro.title = "goal";
-    const cv::Mat g = RenderMeshPanels(goal, ro);
-    ro.title = "predicted, MSE " + std::to_string(p.mse);
-    const cv::Mat before = RenderMeshPanels(p.outcome, ro);
-    ro.title = corrected ? "corrected, MSE " + std::to_string(d["predicted_mse_after"].get<double>())
-                         : std::string("not corrected");
-    const cv::Mat after = RenderMeshPanels(corrected_outcome, ro);
-    WritePng((fs::path(a->out) / "decision.png").string(), Tile({g, before, after}, true));
-    if (a->json) {
-      std::cout << d.dump(2) << "\n";
-    } else {
-      std::cout << "correct: predicted MSE " << p.mse << " (trigger " << o.controller.threshold
-                << "), " << (corrected ? "corrected to " : "not corrected: ")
-                << d["predicted_mse_after"].get<double>() << "; wrote " << a->out
-                << "/{motions.json,decision.json,predicted.ply,corrected.ply,decision.png}\n";
-    }
-  });
+  cmd->callback([a, cmd] { Run(*a, *cmd); });
 }
 
 CommandRegistrar reg(62, AddCorrect);

@@ -14,20 +14,96 @@
 namespace refold::cli {
 namespace {
 
+struct Args {  // the command's flags
+  std::string preset = "compact", dataset, out, schedule = "constant";
+  bool resume = false;
+  int max_sequences = 0, val_sequences = 0;
+  predict::TrainOptions o;
+  double max_hours = 0;
+  bool residual = false, cumulative = false, canonical = false, no_skip = false;
+  int profile_steps = 0, vertex_hidden = 0, vertex_layers = 0, map_size = 0, map_channels = 0;
+  int lstm_layers = 0, latent = 0;
+};
+
+// The net the flags ask for: the preset with the flags' changes.
+predict::PredictorConfig ConfigOf(const Args& a) {
+  auto config = predict::PredictorConfig::Preset(a.preset);
+  if (a.residual) config.residual = true;
+  if (a.cumulative) config.cumulative_input = true;
+  if (a.canonical) config.canonical_heading = true;
+  if (a.no_skip) config.skip = false;
+  if (a.vertex_hidden > 0) config.vertex_hidden = a.vertex_hidden;
+  if (a.vertex_layers > 0) config.vertex_layers = a.vertex_layers;
+  if (a.map_size > 0) config.map_size = a.map_size;
+  if (a.map_channels > 0) config.map_channels = a.map_channels;
+  if (a.lstm_layers > 0) config.lstm_layers = a.lstm_layers;
+  if (a.latent > 0) config.latent = a.latent;
+  try {
+    config.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());
+  }
+  return config;
+}
+
+// --profile-steps: times the training steps by part and writes OUT/profile.json.
+void Profile(const Args& a, const predict::PredictorConfig& config,
+             const std::vector<predict::ManipulationExample>& train,
+             const nn::ThreadingPlan& plan) {
+  auto prof = predict::ProfileTraining(config, train, a.o, a.profile_steps);
+  auto j = prof.ToJson();
+  j["preset"] = a.preset;
+  j["config"] = config.ToJson();
+  j["batch"] = a.o.batch;
+  j["loss_frames"] = a.o.loss_frames;
+  j["loss_vertices"] = a.o.loss_vertices;
+  j["bucket"] = a.o.bucket;
+  j["train_manipulations"] = train.size();
+  j["threads"] = plan.ToString();
+  EnsureDirectory(a.out);
+  WriteJsonFile(a.out + "/profile.json", j);
+  const double n = prof.steps;
+  std::printf("%d steps (batch %d, loss frames %d, loss vertices %d, bucket %d), seconds per "
+              "step: batch %.4f, encoder %.4f, LSTM %.4f, decoder %.4f, backward %.4f, update "
+              "%.4f, total %.4f; LSTM steps on padding %.1f %%, mean window %.1f frames; "
+              "wrote %s/profile.json\n",
+              prof.steps, a.o.batch, a.o.loss_frames, a.o.loss_vertices, a.o.bucket,
+              prof.batch / n,
+              prof.encoder / n, prof.lstm / n, prof.decoder / n, prof.backward / n,
+              prof.update / n, prof.total() / n, 100 * prof.padded_fraction, prof.mean_window,
+              a.out.c_str());
+}
+
+void Run(Args& a) {
+  const predict::PredictorConfig config = ConfigOf(a);
+  a.o.max_seconds = a.max_hours * 3600.0;
+  a.o.cosine = a.schedule == "cosine";
+  a.o.Validate();
+  if (a.profile_steps < 0) throw InputError("--profile-steps must be >= 1");
+  // bad input first, before any output
+  predict::CheckTrainSetup(config, a.o);
+  if (a.profile_steps == 0) predict::CheckTrainOutput(a.out, a.resume);
+  std::string dataset_id = predict::DatasetId(a.dataset);
+  auto plan = nn::ApplyThreadingPolicy();
+  predict::ReuseFreedMemory();
+  std::fprintf(stderr, "threads: %s\n", plan.ToString().c_str());
+  auto train = predict::LoadExamples(a.dataset, "train", a.max_sequences);
+  if (a.profile_steps > 0) return Profile(a, config, train, plan);
+  auto val = predict::LoadExamples(a.dataset, "val", a.val_sequences);
+  std::fprintf(stderr, "training %s predictor on %zu manipulations, validating on %zu\n",
+               a.preset.c_str(), train.size(), val.size());
+  auto s = predict::TrainPredictor(config, train, val, a.o, a.out, a.resume,
+                                   dataset_id);
+  std::printf("%s after %d epochs (%ld steps): best validation MSE %.6f at epoch %d, "
+              "%.1f s/epoch; model in %s\n",
+              s.message.c_str(), s.epochs, s.steps, s.best_val_loss, s.best_epoch,
+              s.seconds_per_epoch, a.out.c_str());
+}
+
 void AddTrainPredictor(CLI::App& app) {
   CLI::App* train = Group(app, "train", "Train a net");
   auto* cmd = train->add_subcommand(
       "predictor", "Train the shape-transition net (encoder-LSTM-decoder) on a dataset");
-  struct Args {
-    std::string preset = "compact", dataset, out, schedule = "constant";
-    bool resume = false;
-    int max_sequences = 0, val_sequences = 0;
-    predict::TrainOptions o;
-    double max_hours = 0;
-    bool residual = false, cumulative = false, canonical = false, no_skip = false;
-    int profile_steps = 0, vertex_hidden = 0, vertex_layers = 0, map_size = 0, map_channels = 0;
-    int lstm_layers = 0, latent = 0;
-  };
   auto a = std::make_shared<Args>();
   cmd->add_option("--preset", a->preset,
                   "net: compact (trains here), paper (§V-B) or vertex (compact's encoder and "
@@ -96,70 +172,7 @@ void AddTrainPredictor(CLI::App& app) {
   cmd->add_option("--val-sequences", a->val_sequences,
                   "use at most this many validation sequences (0: all)");
   cmd->add_option("--max-hours", a->max_hours, "stop after the epoch that passes this (0: off)");
-  cmd->callback([a] {
-    auto config = predict::PredictorConfig::Preset(a->preset);
-    if (a->residual) config.residual = true;
-    if (a->cumulative) config.cumulative_input = true;
-    if (a->canonical) config.canonical_heading = true;
-    if (a->no_skip) config.skip = false;
-    if (a->vertex_hidden > 0) config.vertex_hidden = a->vertex_hidden;
-    if (a->vertex_layers > 0) config.vertex_layers = a->vertex_layers;
-    if (a->map_size > 0) config.map_size = a->map_size;
-    if (a->map_channels > 0) config.map_channels = a->map_channels;
-    if (a->lstm_layers > 0) config.lstm_layers = a->lstm_layers;
-    if (a->latent > 0) config.latent = a->latent;
-    try {
-      config.Validate();
-    } catch (const std::invalid_argument& e) {
-      throw InputError(e.what());
-    }
-    a->o.max_seconds = a->max_hours * 3600.0;
-    a->o.cosine = a->schedule == "cosine";
-    a->o.Validate();
-    if (a->profile_steps < 0) throw InputError("--profile-steps must be >= 1");
-    // bad input first, before any output
-    predict::CheckTrainSetup(config, a->o);
-    if (a->profile_steps == 0) predict::CheckTrainOutput(a->out, a->resume);
-    std::string dataset_id = predict::DatasetId(a->dataset);
-    auto plan = nn::ApplyThreadingPolicy();
-    predict::ReuseFreedMemory();
-    std::fprintf(stderr, "threads: %s\n", plan.ToString().c_str());
-    auto train = predict::LoadExamples(a->dataset, "train", a->max_sequences);
-    if (a->profile_steps > 0) {
-      auto prof = predict::ProfileTraining(config, train, a->o, a->profile_steps);
-      auto j = prof.ToJson();
-      j["preset"] = a->preset;
-      j["config"] = config.ToJson();
-      j["batch"] = a->o.batch;
-      j["loss_frames"] = a->o.loss_frames;
-      j["loss_vertices"] = a->o.loss_vertices;
-      j["bucket"] = a->o.bucket;
-      j["train_manipulations"] = train.size();
-      j["threads"] = plan.ToString();
-      EnsureDirectory(a->out);
-      WriteJsonFile(a->out + "/profile.json", j);
-      const double n = prof.steps;
-      std::printf("%d steps (batch %d, loss frames %d, loss vertices %d, bucket %d), seconds per "
-                  "step: batch %.4f, encoder %.4f, LSTM %.4f, decoder %.4f, backward %.4f, update "
-                  "%.4f, total %.4f; LSTM steps on padding %.1f %%, mean window %.1f frames; "
-                  "wrote %s/profile.json\n",
-                  prof.steps, a->o.batch, a->o.loss_frames, a->o.loss_vertices, a->o.bucket,
-                  prof.batch / n,
-                  prof.encoder / n, prof.lstm / n, prof.decoder / n, prof.backward / n,
-                  prof.update / n, prof.total() / n, 100 * prof.padded_fraction, prof.mean_window,
-                  a->out.c_str());
-      return;
-    }
-    auto val = predict::LoadExamples(a->dataset, "val", a->val_sequences);
-    std::fprintf(stderr, "training %s predictor on %zu manipulations, validating on %zu\n",
-                 a->preset.c_str(), train.size(), val.size());
-    auto s = predict::TrainPredictor(config, train, val, a->o, a->out, a->resume,
-                                     dataset_id);
-    std::printf("%s after %d epochs (%ld steps): best validation MSE %.6f at epoch %d, "
-                "%.1f s/epoch; model in %s\n",
-                s.message.c_str(), s.epochs, s.steps, s.best_val_loss, s.best_epoch,
-                s.seconds_per_epoch, a->out.c_str());
-  });
+  cmd->callback([a] { Run(*a); });
 }
 
 CommandRegistrar reg(60, AddTrainPredictor);

@@ -208,6 +208,51 @@ void InelasticPairs(State* s, const Workspace& ws) {
   }
 }
 
+// A substep's prediction: the positions before it kept in ws->p*, gravity and drag moving the
+// free vertices (pinned ones, inverse mass 0, stay).
+void PredictFreeVertices(const Model& model, float drag, float g_dt, float dt, State* state,
+                         Workspace* ws) {
+  State& s = *state;
+  float* x = s.x.data();
+  float* y = s.y.data();
+  float* z = s.z.data();
+  for (int i = 0; i < model.n; ++i) {
+    ws->px[i] = x[i];
+    ws->py[i] = y[i];
+    ws->pz[i] = z[i];
+    if (model.inv_mass[i] == 0.0f) continue;
+    float vx = s.vx[i] * drag, vy = s.vy[i] * drag, vz = (s.vz[i] - g_dt) * drag;
+    x[i] += vx * dt;
+    y[i] += vy * dt;
+    z[i] += vz * dt;
+  }
+}
+
+// Held vertices follow their gripper, moved once per substep (position only: the velocity is
+// derived from it afterwards, never applied on top of it).
+void MoveHeldVertices(const std::array<Eigen::Vector3d, 2>& hand_step, State* state) {
+  State& s = *state;
+  for (int h = 0; h < 2; ++h) {
+    if (!s.holding(h)) continue;
+    s.hands[h] += hand_step[h];
+    const int v = s.grasped[h];
+    s.x[v] = static_cast<float>(s.hands[h].x());
+    s.y[v] = static_cast<float>(s.hands[h].y());
+    s.z[v] = static_cast<float>(s.hands[h].z());
+  }
+}
+
+// XPBD's velocity: the substep's displacement over its time.
+void VelocitiesFromPositions(const Workspace& ws, float inv_dt, State* state) {
+  State& s = *state;
+  const int n = static_cast<int>(s.x.size());
+  for (int i = 0; i < n; ++i) {
+    s.vx[i] = (s.x[i] - ws.px[i]) * inv_dt;
+    s.vy[i] = (s.y[i] - ws.py[i]) * inv_dt;
+    s.vz[i] = (s.z[i] - ws.pz[i]) * inv_dt;
+  }
+}
+
 }  // namespace
 
 void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3d, 2>& hand_motion,
@@ -247,27 +292,8 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
   float* y = s.y.data();
   float* z = s.z.data();
   for (int step = 0; step < substeps; ++step) {
-    // predict: gravity and drag on free vertices (pinned ones, inverse mass 0, stay)
-    for (int i = 0; i < n; ++i) {
-      ws.px[i] = x[i];
-      ws.py[i] = y[i];
-      ws.pz[i] = z[i];
-      if (model.inv_mass[i] == 0.0f) continue;
-      float vx = s.vx[i] * drag, vy = s.vy[i] * drag, vz = (s.vz[i] - g_dt) * drag;
-      x[i] += vx * dt;
-      y[i] += vy * dt;
-      z[i] += vz * dt;
-    }
-    // held vertices follow their gripper, moved once per substep (position only: the velocity
-    // below is derived from it, never applied on top of it)
-    for (int h = 0; h < 2; ++h) {
-      if (!s.holding(h)) continue;
-      s.hands[h] += hand_step[h];
-      int v = s.grasped[h];
-      x[v] = static_cast<float>(s.hands[h].x());
-      y[v] = static_cast<float>(s.hands[h].y());
-      z[v] = static_cast<float>(s.hands[h].z());
-    }
+    PredictFreeVertices(model, drag, g_dt, dt, &s, &ws);
+    MoveHeldVertices(hand_step, &s);
     s.table.x() += table_motion.x() / substeps;
     s.table.y() += table_motion.y() / substeps;
 
@@ -292,11 +318,7 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
       if (ws.w[i] == 0.0f) continue;
       sim::ProjectTable(x[i], y[i], z[i], ws.px[i], ws.py[i], tdx, tdy, table_mu_s, table_mu_k);
     }
-    for (int i = 0; i < n; ++i) {
-      s.vx[i] = (x[i] - ws.px[i]) * inv_dt;
-      s.vy[i] = (y[i] - ws.py[i]) * inv_dt;
-      s.vz[i] = (z[i] - ws.pz[i]) * inv_dt;
-    }
+    VelocitiesFromPositions(ws, inv_dt, &s);
     if (collide) InelasticPairs(&s, ws);
   }
   sim::PlasticFlow(model, &s);  // nothing without plastic isometric bending
