@@ -11,6 +11,8 @@
 namespace refold {
 namespace fs = std::filesystem;
 
+// A checklist in the order of the header's promise, each check a few lines that add to the
+// same list of problems; its length is the list's.
 std::vector<std::string> CheckDataset(const std::string& dir) {
   std::vector<std::string> problems;
   nlohmann::json meta = ReadMeta(dir);

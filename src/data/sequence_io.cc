@@ -157,6 +157,8 @@ std::vector<int> SequenceIds(hid_t file, const std::string& what) {
   return ids;
 }
 
+// A checklist in the order of the header's promise, each check a few lines that add to the
+// same list of problems; its length is the list's.
 std::vector<std::string> ValidateSequence(const Sequence& s, int settle_frames) {
   std::vector<std::string> problems;
   auto add = [&](const std::string& p) {

@@ -349,6 +349,46 @@ double TrainStep(ShapeNet& net, torch::optim::Adam& adam, const Batch& bt,
   return prediction_loss;
 }
 
+// The loop state: fresh, or the checkpoint's (weights and Adam's moments into `net` and
+// `adam`) with this run's patience and step size.
+nn::TrainState StartState(const std::string& ckpt, bool resume, const TrainOptions& options,
+                          ShapeNet& net, torch::optim::Adam* adam) {
+  nn::TrainState state;
+  if (resume) {
+    state = nn::LoadCheckpoint(ckpt, *net, *adam);
+    // options may change on resume, and so may the step size (a lower --lr on resume is a
+    // fine-tuning phase); the optimizer archive carries the old one
+    SetLearningRate(adam, options.learning_rate);
+  }
+  state.stopping.patience = options.patience;
+  state.stopping.min_delta = options.min_delta;
+  return state;
+}
+
+// The steps of epoch state->epoch: the epoch's seeded plan of batches (shuffled, bucketed by
+// window length with options.bucket), the schedule's rate, one Adam update per batch. Returns
+// the mean training loss.
+double RunEpoch(ShapeNet& net, torch::optim::Adam& adam,
+                const std::vector<ManipulationExample>& train, const TrainOptions& options,
+                int steps, nn::TrainState* state, Progress* bar) {
+  const int epoch = state->epoch;
+  Rng rng(options.seed, 1000 + static_cast<uint64_t>(epoch));
+  EpochPlan plan = PlanEpoch(train, options, steps, &rng);
+  double loss_sum = 0;
+  for (int s = 0; s < steps; ++s) {
+    Batch bt = PlannedBatch(plan, s, &rng, options);
+    if (options.cosine) SetLearningRate(&adam, CosineLr(options, state->step, steps));
+    loss_sum += TrainStep(net, adam, bt, options, epoch, &rng);
+    ++state->step;
+    if (options.progress) {
+      char extra[64];
+      std::snprintf(extra, sizeof extra, "loss %.5f", loss_sum / (s + 1));
+      bar->Update(s + 1, -1, extra);
+    }
+  }
+  return loss_sum / steps;
+}
+
 // model.json's record of how the saved weights were trained.
 nn::ModelInfo TrainedModelInfo(const PredictorConfig& config, const TrainOptions& options,
                                const nn::TrainState& state, double train_loss, double val_loss,
@@ -408,17 +448,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   net->train();
   torch::optim::Adam adam(net->parameters(),
                           torch::optim::AdamOptions(options.learning_rate));
-  nn::TrainState state;
-  state.stopping.patience = options.patience;
-  state.stopping.min_delta = options.min_delta;
-  if (resume) {
-    state = nn::LoadCheckpoint(ckpt, *net, adam);
-    state.stopping.patience = options.patience;  // options may change on resume
-    state.stopping.min_delta = options.min_delta;
-    // and so may the step size (a lower --lr on resume is a fine-tuning phase); the
-    // optimizer archive carries the old one
-    SetLearningRate(&adam, options.learning_rate);
-  }
+  nn::TrainState state = StartState(ckpt, resume, options, net, &adam);
   nn::CsvLog log((fs::path(out_dir) / "train_log.csv").string(),
                  {"epoch", "step", "train_loss", "val_loss", "best_val_loss", "seconds", "lr"});
 
@@ -430,24 +460,8 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   int epochs_this_run = 0;
   while (state.epoch < options.epochs && !state.stopping.ShouldStop()) {
     const int epoch = state.epoch;  // 0-based epoch being run
-    Rng rng(options.seed, 1000 + static_cast<uint64_t>(epoch));
-    // shuffled order of the training examples for this epoch, cut into batches (bucketed by
-    // window length with options.bucket)
-    EpochPlan plan = PlanEpoch(train, options, steps, &rng);
     Progress bar("epoch " + std::to_string(epoch + 1), steps, "steps");
-    double loss_sum = 0;
-    for (int s = 0; s < steps; ++s) {
-      Batch bt = PlannedBatch(plan, s, &rng, options);
-      if (options.cosine) SetLearningRate(&adam, CosineLr(options, state.step, steps));
-      loss_sum += TrainStep(net, adam, bt, options, epoch, &rng);
-      ++state.step;
-      if (options.progress) {
-        char extra[64];
-        std::snprintf(extra, sizeof extra, "loss %.5f", loss_sum / (s + 1));
-        bar.Update(s + 1, -1, extra);
-      }
-    }
-    last_train = loss_sum / steps;
+    last_train = RunEpoch(net, adam, train, options, steps, &state, &bar);
     double val_loss = ValidationLoss(predictor, val, options.val_starts, options.max_frames,
                                      options.batch);
     state.epoch = epoch + 1;
