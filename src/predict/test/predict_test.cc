@@ -115,6 +115,14 @@ PredictorConfig TinyVertex() {
   return c;
 }
 
+// The same with the cumulative input and the canonical heading.
+PredictorConfig CanonicalTinyVertex() {
+  PredictorConfig c = TinyVertex();
+  c.canonical_heading = true;
+  c.cumulative_input = true;
+  return c;
+}
+
 // (cumulative input, canonical heading, vertex decoder)
 class GradientCheck : public ::testing::TestWithParam<std::tuple<bool, bool, bool>> {};
 
@@ -278,10 +286,7 @@ TEST(VertexDecoder, HandOffsetsGiveTheMotionsADirectPath) {
 // full decode's columns, skip connections and canonical heading included.
 TEST(VertexDecoder, DecodingSomeVerticesGivesTheFullDecodesColumns) {
   torch::manual_seed(8);
-  auto c = TinyVertex();
-  c.canonical_heading = true;
-  c.cumulative_input = true;
-  ShapeNet net(c);
+  ShapeNet net(CanonicalTinyVertex());
   auto shape = RandomShape(2);
   auto m = torch::randn({2, 5, 6}) * 0.03;
   torch::NoGradGuard ng;
@@ -298,9 +303,7 @@ TEST(VertexDecoder, DecodingSomeVerticesGivesTheFullDecodesColumns) {
 
 TEST(VertexDecoder, BatchRotationAndSaveLoad) {
   torch::manual_seed(7);
-  auto c = TinyVertex();
-  c.canonical_heading = true;
-  c.cumulative_input = true;
+  auto c = CanonicalTinyVertex();
   Predictor p(c);
   auto shape = RandomShape(1);
   auto m = torch::randn({3, 6, 6}) * 0.02;
