@@ -141,42 +141,88 @@ Points RotateZ(const Points& p, double radians) {
   return r;
 }
 
+namespace {
+
+// Every scalar draw of a sample, in a fixed order, into `out`; returns the heading jitter (deg).
+double DrawAugmentation(uint64_t seed, const TrainingInputOptions& options, TrainingInput* out) {
+  Rng rng(seed, 0);
+  Eigen::Vector3d offset;
+  for (int k = 0; k < 3; ++k) offset[k] = rng.Uniform(-1.0, 1.0) * options.camera_offset[k];
+  const double u_mirror = rng.Uniform();
+  out->rotation_deg = rng.Uniform(-1.0, 1.0) * options.rotation_max_deg;
+  out->tilt_x_deg = rng.Uniform(-1.0, 1.0) * options.tilt_max_deg;
+  out->tilt_y_deg = rng.Uniform(-1.0, 1.0) * options.tilt_max_deg;
+  out->z_shift = rng.Uniform() * options.z_shift_max;
+  const double jitter = rng.Uniform(-1.0, 1.0) * options.heading_jitter_deg;
+  out->camera_centre = options.camera_position + offset;
+  out->mirrored = u_mirror < options.mirror_probability;
+  return jitter;
+}
+
+// The vertices the offset camera sees (all without occlusion), before any centring.
+Points VisiblePart(const Points& mesh, const std::vector<Eigen::Vector3d>& grippers,
+                   const TrainingInputOptions& options, TrainingInput* out) {
+  if (options.occlusion) {
+    out->visible = VisibleVertices(mesh, grippers, out->camera_centre, options.visibility);
+  } else {
+    out->visible.assign(kVertices, 1);
+  }
+  Points vis(kVertices, 3);
+  int n = 0;
+  for (int v = 0; v < kVertices; ++v) {
+    if (out->visible[v]) vis.row(n++) = mesh.row(v);
+  }
+  vis.conservativeResize(n, 3);
+  out->visible_count = n;
+  return vis;
+}
+
+// Each point `duplicates` times with independent noise (the input only).
+Points NoisyDuplicates(const Points& in, uint64_t seed, const TrainingInputOptions& options) {
+  const int n = static_cast<int>(in.rows()), k = options.duplicates;
+  Points pts(n * k, 3);
+  Rng noise(seed, 1);
+  const float sd = static_cast<float>(options.noise_std);
+  for (int r = 0; r < n; ++r) {
+    for (int d = 0; d < k; ++d) {
+      const int row = r * k + d;
+      for (int c = 0; c < 3; ++c) {
+        pts(row, c) = in(r, c) + (sd > 0 ? sd * static_cast<float>(noise.Normal()) : 0.0f);
+      }
+    }
+  }
+  return pts;
+}
+
+// Tilt about X then Y through the origin (or, keeping the footprint, the XY centroid with
+// nothing under the table), then the z-shift (the input only).
+void TiltAndShift(const TrainingInput& out, const TrainingInputOptions& options, Points* points) {
+  Points& pts = *points;
+  if (out.tilt_x_deg != 0 || out.tilt_y_deg != 0) {
+    const double ax = out.tilt_x_deg * M_PI / 180.0, ay = out.tilt_y_deg * M_PI / 180.0;
+    Eigen::Matrix3f r = (Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix()
+                            .cast<float>();
+    Eigen::RowVector3f pivot = Eigen::RowVector3f::Zero();
+    if (options.keep_footprint) pivot.head<2>() = pts.leftCols(2).colwise().mean();
+    pts = (((pts.rowwise() - pivot) * r.transpose()).rowwise() + pivot).eval();
+    if (options.keep_footprint) pts.col(2) = pts.col(2).cwiseMax(0.0f);
+  }
+  pts.col(2).array() += static_cast<float>(out.z_shift);
+}
+
+}  // namespace
+
 TrainingInput SynthesizeTrainingInput(const Points& mesh,
                                       const std::vector<Eigen::Vector3d>& grippers, uint64_t seed,
                                       const TrainingInputOptions& options) {
   CheckGridMesh(mesh, "mesh");
   options.Validate();
   TrainingInput out;
-  // all scalar draws first, in a fixed order
-  Rng rng(seed, 0);
-  Eigen::Vector3d offset;
-  for (int k = 0; k < 3; ++k) offset[k] = rng.Uniform(-1.0, 1.0) * options.camera_offset[k];
-  const double u_mirror = rng.Uniform();
-  const double rotation = rng.Uniform(-1.0, 1.0) * options.rotation_max_deg;
-  const double tilt_x = rng.Uniform(-1.0, 1.0) * options.tilt_max_deg;
-  const double tilt_y = rng.Uniform(-1.0, 1.0) * options.tilt_max_deg;
-  const double z_shift = rng.Uniform() * options.z_shift_max;
-  const double jitter = rng.Uniform(-1.0, 1.0) * options.heading_jitter_deg;
-  out.camera_centre = options.camera_position + offset;
-  out.mirrored = u_mirror < options.mirror_probability;
-  out.rotation_deg = rotation;
-  out.tilt_x_deg = tilt_x;
-  out.tilt_y_deg = tilt_y;
-  out.z_shift = z_shift;
-
-  // visibility from the offset camera, before any centring
-  if (options.occlusion) {
-    out.visible = VisibleVertices(mesh, grippers, out.camera_centre, options.visibility);
-  } else {
-    out.visible.assign(kVertices, 1);
-  }
-  Points vis(kVertices, 3);
-  int n = 0;
-  for (int v = 0; v < kVertices; ++v) {
-    if (out.visible[v]) vis.row(n++) = mesh.row(v);
-  }
-  vis.conservativeResize(n, 3);
-  out.visible_count = n;
+  const double jitter = DrawAugmentation(seed, options, &out);
+  const Points vis = VisiblePart(mesh, grippers, options, &out);
+  const int n = out.visible_count;
   out.frame = VtmFrame(n > 0 ? vis : mesh);
   Points in = out.frame.ToNormalized(vis);
   Points tgt = out.frame.ToNormalized(mesh);
@@ -194,8 +240,8 @@ TrainingInput SynthesizeTrainingInput(const Points& mesh,
     tgt = MirrorX(tgt);
     probes = MirrorX(probes);
   }
-  if (rotation != 0) {
-    const double a = rotation * M_PI / 180.0;
+  if (out.rotation_deg != 0) {
+    const double a = out.rotation_deg * M_PI / 180.0;
     in = RotateZ(in, a);
     tgt = RotateZ(tgt, a);
     probes = RotateZ(probes, a);
@@ -220,32 +266,8 @@ TrainingInput SynthesizeTrainingInput(const Points& mesh,
     out.input_points.resize(0, 3);
     return out;
   }
-  // duplicated points with independent noise (input only)
-  const int k = options.duplicates;
-  Points pts(n * k, 3);
-  Rng noise(seed, 1);
-  const float sd = static_cast<float>(options.noise_std);
-  for (int r = 0; r < n; ++r) {
-    for (int d = 0; d < k; ++d) {
-      const int row = r * k + d;
-      for (int c = 0; c < 3; ++c) {
-        pts(row, c) = in(r, c) + (sd > 0 ? sd * static_cast<float>(noise.Normal()) : 0.0f);
-      }
-    }
-  }
-  // tilt about X then Y through the origin (or the XY centroid), then z-shift (input only)
-  if (tilt_x != 0 || tilt_y != 0) {
-    const double ax = tilt_x * M_PI / 180.0, ay = tilt_y * M_PI / 180.0;
-    Eigen::Matrix3f r = (Eigen::AngleAxisd(ay, Eigen::Vector3d::UnitY()) *
-                         Eigen::AngleAxisd(ax, Eigen::Vector3d::UnitX()))
-                            .toRotationMatrix()
-                            .cast<float>();
-    Eigen::RowVector3f pivot = Eigen::RowVector3f::Zero();
-    if (options.keep_footprint) pivot.head<2>() = pts.leftCols(2).colwise().mean();
-    pts = (((pts.rowwise() - pivot) * r.transpose()).rowwise() + pivot).eval();
-    if (options.keep_footprint) pts.col(2) = pts.col(2).cwiseMax(0.0f);
-  }
-  pts.col(2).array() += static_cast<float>(z_shift);
+  Points pts = NoisyDuplicates(in, seed, options);
+  TiltAndShift(out, options, &pts);
   if (options.canonical_heading) {
     out.heading = CanonicalHeading::Of(pts, jitter * M_PI / 180.0);
     pts = out.heading.Apply(pts);
