@@ -381,6 +381,55 @@ double TrainEpoch(VtmNet& net, VtmAdamState& adam, const FrameSet& train,
   return train_loss / batches;
 }
 
+// The loop state: fresh (no early stop: the epochs are a fixed schedule and the best one is
+// kept), or the checkpoint's, with Adam's moments and the best epoch so far, when `resume`
+// and the checkpoint was trained with the same options `opts`.
+nn::TrainState StartState(const std::string& ckpt, const std::string& out, bool resume,
+                          bool use_adam, const nlohmann::json& opts, VtmNet& net,
+                          torch::optim::SGD& placeholder, VtmAdamState& adam,
+                          VtmTrainSummary* summary) {
+  nn::TrainState state;
+  if (nn::HasCheckpoint(ckpt)) {
+    if (!resume) {
+      throw InputError(out + " already holds a training checkpoint: pass --resume to continue it "
+                             "or choose another output folder");
+    }
+    state = nn::LoadCheckpoint(ckpt, *net, placeholder);
+    if (use_adam) {
+      nn::LoadModuleArchive((fs::path(ckpt) / "adam.pt").string(), *adam);
+      if (adam->step.item<int64_t>() != state.step)
+        throw InputError(ckpt + ": adam.pt is from another step than the checkpoint (" +
+                         std::to_string(adam->step.item<int64_t>()) + " against " +
+                         std::to_string(state.step) + ")");
+    }
+    if (state.extra.value("options", nlohmann::json()) != opts) {
+      throw InputError(ckpt + ": the checkpoint was trained with other options (" +
+                       state.extra.value("options", nlohmann::json()).dump() + ")");
+    }
+    summary->resumed = true;
+    summary->best_val_mu_error = state.extra.value("best_val_mu_error", 0.0);
+    summary->best_val_loss = state.extra.value("best_val_loss", 0.0);
+  }
+  state.stopping.patience = INT_MAX;
+  state.stopping.min_delta = 0.0;
+  return state;
+}
+
+// The checkpoint after an epoch: weights, Adam's moments (adam.pt, before state.json, which
+// commits the checkpoint), the options and the best epoch so far.
+void SaveRunCheckpoint(const std::string& ckpt, bool use_adam, const nlohmann::json& opts,
+                       const VtmTrainSummary& summary, VtmNet& net,
+                       torch::optim::SGD& placeholder, VtmAdamState& adam, nn::TrainState* state) {
+  state->extra["options"] = opts;
+  state->extra["best_val_mu_error"] = summary.best_val_mu_error;
+  state->extra["best_val_loss"] = summary.best_val_loss;
+  if (use_adam) {
+    EnsureDirectory(ckpt);
+    nn::SaveModuleArchive((fs::path(ckpt) / "adam.pt").string(), *adam);
+  }
+  nn::SaveCheckpoint(ckpt, *net, placeholder, *state);
+}
+
 }  // namespace
 
 VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::string& out,
@@ -405,37 +454,14 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
   torch::optim::SGD placeholder(net->parameters(), torch::optim::SGDOptions(options.lr));
   VtmAdamState adam(net);  // archived beside the checkpoint (adam.pt) when training with Adam
   const bool use_adam = options.optimizer == VtmOptimizer::kAdam;
-  const std::string adam_path = (fs::path(ckpt) / "adam.pt").string();
-  nn::TrainState state;
-  state.stopping.patience = INT_MAX;
-  state.stopping.min_delta = 0.0;
   VtmTrainSummary summary;
   const nlohmann::json opts = options.ToJson();
-  if (nn::HasCheckpoint(ckpt)) {
-    if (!resume) {
-      throw InputError(out + " already holds a training checkpoint: pass --resume to continue it "
-                             "or choose another output folder");
-    }
-    state = nn::LoadCheckpoint(ckpt, *net, placeholder);
-    if (use_adam) {
-      nn::LoadModuleArchive(adam_path, *adam);
-      if (adam->step.item<int64_t>() != state.step)
-        throw InputError(ckpt + ": adam.pt is from another step than the checkpoint (" +
-                         std::to_string(adam->step.item<int64_t>()) + " against " +
-                         std::to_string(state.step) + ")");
-    }
-    if (state.extra.value("options", nlohmann::json()) != opts) {
-      throw InputError(ckpt + ": the checkpoint was trained with other options (" +
-                       state.extra.value("options", nlohmann::json()).dump() + ")");
-    }
-    summary.resumed = true;
-    summary.best_val_mu_error = state.extra.value("best_val_mu_error", 0.0);
-    summary.best_val_loss = state.extra.value("best_val_loss", 0.0);
-  } else if (std::error_code ec; fs::exists(log_path, ec)) {
-    fs::remove(log_path, ec);  // a fresh run starts a fresh log
+  nn::TrainState state = StartState(ckpt, out, resume, use_adam, opts, net, placeholder, adam,
+                                    &summary);
+  if (!summary.resumed) {
+    std::error_code ec;
+    if (fs::exists(log_path, ec)) fs::remove(log_path, ec);  // a fresh run starts a fresh log
   }
-  // the epochs are a fixed schedule: no early stop (the best epoch is kept instead)
-  state.stopping.patience = INT_MAX;
   nn::CsvLog log(log_path, {"epoch", "step", "samples", "lr", "train_loss", "val_loss",
                             "val_mu_error", "epoch_seconds", "synthesis_s", "forward_s",
                             "backward_s", "update_s"});
@@ -471,25 +497,18 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
     if (state.stopping.Update(val_err, epoch + 1)) {
       summary.best_val_mu_error = val_err;
       summary.best_val_loss = val_loss;
-      nlohmann::json training = {{"epochs", epoch + 1},
-                                 {"steps", state.step},
-                                 {"val_loss", val_loss},
-                                 {"val_mu_error", val_err},
-                                 {"train_loss", train_loss},
-                                 {"options", opts},
-                                 {"train_frames", train.size()},
-                                 {"val_frames", val.size()}};
-      SaveVtmModel(out, net, dataset_id, training);
+      SaveVtmModel(out, net, dataset_id,
+                   {{"epochs", epoch + 1},
+                    {"steps", state.step},
+                    {"val_loss", val_loss},
+                    {"val_mu_error", val_err},
+                    {"train_loss", train_loss},
+                    {"options", opts},
+                    {"train_frames", train.size()},
+                    {"val_frames", val.size()}});
     }
     state.epoch = epoch + 1;
-    state.extra["options"] = opts;
-    state.extra["best_val_mu_error"] = summary.best_val_mu_error;
-    state.extra["best_val_loss"] = summary.best_val_loss;
-    if (use_adam) {  // before state.json, which commits the checkpoint
-      EnsureDirectory(ckpt);
-      nn::SaveModuleArchive(adam_path, *adam);
-    }
-    nn::SaveCheckpoint(ckpt, *net, placeholder, state);
+    SaveRunCheckpoint(ckpt, use_adam, opts, summary, net, placeholder, adam, &state);
     ++summary.epochs_this_run;
   }
   summary.epochs_done = state.epoch;
