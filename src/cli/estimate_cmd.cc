@@ -138,18 +138,70 @@ void AddEstimate(CLI::App& app) {
 
 // ---------------------------------------------------------------- refold train vtm
 
+struct TrainVtmArgs {  // the command's flags
+  std::string preset = "compact", dataset, out, optimizer = "adam", schedule = "cosine";
+  std::vector<int> hidden;
+  bool resume = false, quiet = false, canonical = true, paper_recipe = false, hints = false;
+  int max_sequences = -1;
+  VtmTrainOptions o;
+};
+
+// The training options the flags ask for: --paper-recipe's defaults under the flags given.
+void ResolveTrainVtmOptions(TrainVtmArgs& a, const CLI::App& cmd) {
+  if (a.paper_recipe) {
+    auto unset = [&cmd](const char* flag) { return cmd.count(flag) == 0; };
+    if (unset("--optimizer")) a.optimizer = "signsgd";
+    if (unset("--schedule")) a.schedule = "exponential";
+    if (unset("--lr")) a.o.lr = 2e-4;
+    if (unset("--lr-min")) a.o.lr_min = 1e-5;
+    if (unset("--beta-nll")) a.o.beta_nll = 0;
+    if (unset("--canonical-heading")) a.canonical = false;
+    if (unset("--keep-footprint")) a.o.input.keep_footprint = false;
+    if (unset("--epochs")) a.o.epochs = 30;
+    if (unset("--warmup-steps")) a.o.warmup_steps = 0;
+  }
+  a.o.net = VtmConfig::FromPreset(a.preset);
+  if (!a.hidden.empty()) {
+    if (a.hidden.size() > 8) throw InputError("--hidden: at most 8 layers");
+    a.o.net.hidden = a.hidden;
+    a.o.net.preset = "custom";
+  }
+  a.o.optimizer = a.optimizer == "adam" ? VtmOptimizer::kAdam : VtmOptimizer::kSignSgd;
+  a.o.schedule = a.schedule == "cosine" ? LrSchedule::kCosine : LrSchedule::kExponential;
+  a.o.net.canonical_heading = a.canonical;
+  a.o.net.hint_inputs = a.hints;
+  a.o.input.canonical_heading = a.canonical;
+  a.o.progress = !a.quiet;
+  a.o.Validate();
+}
+
+void RunTrainVtm(TrainVtmArgs& a, const CLI::App& cmd) {
+  nn::ApplyThreadingPolicy();
+  ResolveTrainVtmOptions(a, cmd);
+  auto ds = std::make_shared<const Dataset>(a.dataset);
+  DatasetFrames train(ds, "train", false, 1, a.max_sequences);
+  DatasetFrames val(ds, "val");
+  if (train.size() == 0) throw InputError(a.dataset + ": the train split has no frames");
+  if (val.size() == 0) throw InputError(a.dataset + ": the val split has no frames");
+  if (!a.quiet) {
+    std::cerr << "train vtm: " << train.size() << " train frames, " << val.size()
+              << " val frames, preset " << a.preset << " (" << a.o.net.ParameterCount()
+              << " parameters)\n";
+  }
+  const std::string id = ds->meta().value("dataset_id", fs::path(a.dataset).filename().string());
+  VtmTrainSummary s = TrainVtm(train, val, a.out, a.o, a.resume, id);
+  std::printf("trained %d epochs (%d this run, %.1f s each), best epoch %d: val loss %.2f, "
+              "val mu error %.4f cloth lengths -> %s\n",
+              s.epochs_done, s.epochs_this_run, s.seconds_per_epoch, s.best_epoch,
+              s.best_val_loss, s.best_val_mu_error, a.out.c_str());
+}
+
+// The flags, one per statement: a list as long as the command's options.
 void AddTrainVtm(CLI::App& app) {
   CLI::App* train = Group(app, "train", "Train a net");
   auto* cmd = train->add_subcommand("vtm", "Train the Voxel-to-Mesh net on a dataset "
                                            "(min-over-labelings NLL; docs/estimation.md)");
-  struct Args {
-    std::string preset = "compact", dataset, out, optimizer = "adam", schedule = "cosine";
-    std::vector<int> hidden;
-    bool resume = false, quiet = false, canonical = true, paper_recipe = false, hints = false;
-    int max_sequences = -1;
-    VtmTrainOptions o;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<TrainVtmArgs>();
   // the defaults are the measured best recipe (docs/estimation.md, "Training")
   a->o.epochs = 40;
   a->o.lr = 1e-3;
@@ -218,50 +270,7 @@ void AddTrainVtm(CLI::App& app) {
   cmd->add_option("--rotation-max-deg", a->o.input.rotation_max_deg,
                   "augmentation: rotate each input about z by U(-r, r) degrees")->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "no progress line");
-  cmd->callback([a, cmd] {
-    nn::ApplyThreadingPolicy();
-    if (a->paper_recipe) {
-      auto unset = [cmd](const char* flag) { return cmd->count(flag) == 0; };
-      if (unset("--optimizer")) a->optimizer = "signsgd";
-      if (unset("--schedule")) a->schedule = "exponential";
-      if (unset("--lr")) a->o.lr = 2e-4;
-      if (unset("--lr-min")) a->o.lr_min = 1e-5;
-      if (unset("--beta-nll")) a->o.beta_nll = 0;
-      if (unset("--canonical-heading")) a->canonical = false;
-      if (unset("--keep-footprint")) a->o.input.keep_footprint = false;
-      if (unset("--epochs")) a->o.epochs = 30;
-      if (unset("--warmup-steps")) a->o.warmup_steps = 0;
-    }
-    a->o.net = VtmConfig::FromPreset(a->preset);
-    if (!a->hidden.empty()) {
-      if (a->hidden.size() > 8) throw InputError("--hidden: at most 8 layers");
-      a->o.net.hidden = a->hidden;
-      a->o.net.preset = "custom";
-    }
-    a->o.optimizer = a->optimizer == "adam" ? VtmOptimizer::kAdam : VtmOptimizer::kSignSgd;
-    a->o.schedule = a->schedule == "cosine" ? LrSchedule::kCosine : LrSchedule::kExponential;
-    a->o.net.canonical_heading = a->canonical;
-    a->o.net.hint_inputs = a->hints;
-    a->o.input.canonical_heading = a->canonical;
-    a->o.progress = !a->quiet;
-    a->o.Validate();
-    auto ds = std::make_shared<const Dataset>(a->dataset);
-    DatasetFrames train(ds, "train", false, 1, a->max_sequences);
-    DatasetFrames val(ds, "val");
-    if (train.size() == 0) throw InputError(a->dataset + ": the train split has no frames");
-    if (val.size() == 0) throw InputError(a->dataset + ": the val split has no frames");
-    if (!a->quiet) {
-      std::cerr << "train vtm: " << train.size() << " train frames, " << val.size()
-                << " val frames, preset " << a->preset << " (" << a->o.net.ParameterCount()
-                << " parameters)\n";
-    }
-    const std::string id = ds->meta().value("dataset_id", fs::path(a->dataset).filename().string());
-    VtmTrainSummary s = TrainVtm(train, val, a->out, a->o, a->resume, id);
-    std::printf("trained %d epochs (%d this run, %.1f s each), best epoch %d: val loss %.2f, "
-                "val mu error %.4f cloth lengths -> %s\n",
-                s.epochs_done, s.epochs_this_run, s.seconds_per_epoch, s.best_epoch,
-                s.best_val_loss, s.best_val_mu_error, a->out.c_str());
-  });
+  cmd->callback([a, cmd] { RunTrainVtm(*a, *cmd); });
 }
 
 // ---------------------------------------------------------------- refold eval estimation
