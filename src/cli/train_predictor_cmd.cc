@@ -68,10 +68,9 @@ void Profile(const Args& a, const predict::PredictorConfig& config,
               "%.4f, total %.4f; LSTM steps on padding %.1f %%, mean window %.1f frames; "
               "wrote %s/profile.json\n",
               prof.steps, a.o.batch, a.o.loss_frames, a.o.loss_vertices, a.o.bucket,
-              prof.batch / n,
-              prof.encoder / n, prof.lstm / n, prof.decoder / n, prof.backward / n,
-              prof.update / n, prof.total() / n, 100 * prof.padded_fraction, prof.mean_window,
-              a.out.c_str());
+              prof.batch / n, prof.encoder / n, prof.lstm / n, prof.decoder / n,
+              prof.backward / n, prof.update / n, prof.total() / n, 100 * prof.padded_fraction,
+              prof.mean_window, a.out.c_str());
 }
 
 void Run(Args& a) {
@@ -92,8 +91,7 @@ void Run(Args& a) {
   auto val = predict::LoadExamples(a.dataset, "val", a.val_sequences);
   std::fprintf(stderr, "training %s predictor on %zu manipulations, validating on %zu\n",
                a.preset.c_str(), train.size(), val.size());
-  auto s = predict::TrainPredictor(config, train, val, a.o, a.out, a.resume,
-                                   dataset_id);
+  auto s = predict::TrainPredictor(config, train, val, a.o, a.out, a.resume, dataset_id);
   std::printf("%s after %d epochs (%ld steps): best validation MSE %.6f at epoch %d, "
               "%.1f s/epoch; model in %s\n",
               s.message.c_str(), s.epochs, s.steps, s.best_val_loss, s.best_epoch,
