@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Rebuilds the committed compact models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 11.5 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 8.5 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
+# demo. About 12 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 9 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
 # the paper's, two manipulations at once, 1 h for the realtime one: 2.5 h of runs, the demo 1
 # min).
 # Generation and training resume where they stopped, so a killed run continues with the same
@@ -62,12 +62,16 @@ $R train predictor "${P[@]}" --dataset "$D/springs-main" --out "$OUT/runs/predic
     --init "$OUT/runs/predictor-scratch" "${C[@]}" $(resume "$OUT/runs/predictor-run2")
 $R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run3" \
     --init "$OUT/runs/predictor-run2" "${C[@]}" $(resume "$OUT/runs/predictor-run3")
-$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run4" \
     --init "$OUT/runs/predictor-run3" --epochs 40 --lr 3e-4 --schedule cosine --lr-min 1e-5 \
-    $(resume "$M/predictor")
+    $(resume "$OUT/runs/predictor-run4")
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
+    --init "$OUT/runs/predictor-run4" --loss-vertices 256 --epochs 30 --lr 3e-4 \
+    --schedule cosine --lr-min 1e-5 $(resume "$M/predictor")
 cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor/train_log_from_scratch.csv"
 cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor/train_log_run2.csv"
 cp "$OUT/runs/predictor-run3/train_log.csv" "$M/predictor/train_log_run3.csv"
+cp "$OUT/runs/predictor-run4/train_log.csv" "$M/predictor/train_log_run4.csv"
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
