@@ -48,7 +48,7 @@ std::string PlannerWords(const FoldOptions& o) {
     return "the robot's simulator, friction identified online, one Gauss-Newton step per "
            "correction";
   }
-  return "the learned predictor (compact), " + correct::ToString(o.optimizer.method);
+  return "the learned predictor, " + correct::ToString(o.optimizer.method);
 }
 
 // One frame for all the outcome panels: centred on the XY box of every shape and wide enough to
@@ -162,7 +162,7 @@ DemoWords Words(const std::vector<DemoRun>& runs, const DemoOptions& options) {
     w.papers = "estimate rgbd (" + EstimateWords(EstimateKind::kRgbd) + "); planner: " +
                PlannerWords(runs[2].options) + "; trigger MSE > " +
                Plain(runs[2].options.controller.threshold) +
-               ". The compact nets are far less accurate than the paper's "
+               ". The committed nets are far less accurate than the paper's "
                "(docs/results/README.md).";
   }
   return w;
