@@ -2,7 +2,6 @@
 // `refold calibrate`, `refold bench perception` (docs/perception.md).
 
 #include <algorithm>
-#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <opencv2/imgproc.hpp>
@@ -14,6 +13,7 @@
 #include "core/npy.h"
 #include "core/output_set.h"
 #include "core/ply.h"
+#include "perception/bench.h"
 #include "perception/calibrate.h"
 #include "perception/camera.h"
 #include "perception/image_io.h"
@@ -241,11 +241,6 @@ void AddCalibrate(CLI::App& app) {
   });
 }
 
-double Ms(double a, double b) { return 1000 * (b - a); }  // WallClock() readings, s
-
-// process CPU time, ms (all threads): on a shared, loaded machine wall time overstates cost
-double CpuMs() { return 1000.0 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
-
 void AddBench(CLI::App& app) {
   auto* bench = Group(app, "bench", "Benchmarks");
   auto* cmd = bench->add_subcommand(
@@ -259,90 +254,13 @@ void AddBench(CLI::App& app) {
   cmd->add_option("--grabcut-scale", *scale, "GrabCut image scale");
   cmd->callback([=] {
     if (*reps < 1) throw std::invalid_argument("--reps must be >= 1");
-    Camera cam = DefaultCamera();
-    // a flat cloth and a lifted corner with its gripper
-    Points flat = FlatCloth();
-    Points lifted = FlatCloth();
-    const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized(), hinge(-0.048, 0.048, 0);
-    const Eigen::Matrix3d r = Eigen::AngleAxisd(55 * M_PI / 180, axis).toRotationMatrix();
-    for (int v = 0; v < kVertices; ++v) {
-      Eigen::Vector2d gv = Geodesic(v);
-      if (-gv.x() + gv.y() <= 0.8) continue;
-      lifted.row(v) = (hinge + r * (lifted.row(v).cast<double>().transpose() - hinge))
-                          .cast<float>().transpose();
-    }
-    struct Case { const char* name; Points mesh; std::vector<Eigen::Vector3d> g; };
-    std::vector<Case> cases = {
-        {"flat", flat, {}},
-        {"lifted-corner", lifted, {lifted.row(VertexIndex(0, 31)).cast<double>().transpose()}}};
-    nlohmann::json j;
-    j["camera"] = {{"width", cam.width}, {"height", cam.height}};
-    j["grabcut_scale"] = *scale;
-    j["reps"] = *reps;
-    SegmentOptions so;
-    so.grabcut_scale = *scale;
-    for (const auto& c : cases) {
-      RgbdFrame f = RenderRgbd(c.mesh, c.g, cam);
-      cv::Mat cold = SegmentCloth(f.color, f.depth, cam, so, cv::Mat(), c.g);
-      double t_cold = 0, t_track = 0, t_bp = 0, t_vox = 0, cpu_cold = 0, cpu_frame = 0;
-      cv::Mat mask;
-      Points pts;
-      VoxelInput vi;
-      for (int k = 0; k < *reps; ++k) {
-        const double c0 = CpuMs();
-        const double t0 = WallClock().Now();
-        cv::Mat m0 = SegmentCloth(f.color, f.depth, cam, so, cv::Mat(), c.g);
-        const double t1 = WallClock().Now();
-        const double c1 = CpuMs();
-        mask = SegmentCloth(f.color, f.depth, cam, so, cold, c.g);
-        const double t2 = WallClock().Now();
-        pts = BackProjectMask(f.depth, mask, cam, BackProjectOptions{}, c.g);
-        const double t3 = WallClock().Now();
-        vi = MakeVoxelInput(pts);
-        const double t4 = WallClock().Now();
-        cpu_cold += c1 - c0;
-        cpu_frame += CpuMs() - c1;
-        t_cold += Ms(t0, t1);
-        t_track += Ms(t1, t2);
-        t_bp += Ms(t2, t3);
-        t_vox += Ms(t3, t4);
-      }
-      const double n = *reps;
-      nlohmann::json e = {{"segment_cold_ms", t_cold / n},     {"segment_tracked_ms", t_track / n},
-                          {"backproject_ms", t_bp / n},        {"voxelize_ms", t_vox / n},
-                          {"frame_ms", (t_track + t_bp + t_vox) / n},
-                          {"segment_cold_cpu_ms", cpu_cold / n},
-                          {"frame_cpu_ms", cpu_frame / n},
-                          {"mask_iou_cold", MaskIoU(cold, f.cloth_mask)},
-                          {"mask_iou_tracked", MaskIoU(mask, f.cloth_mask)},
-                          {"points", pts.rows()},             {"voxels", vi.grid.Occupied()}};
-      j["frames"][c.name] = e;
-    }
-    {
-      TrainingInputOptions to;
-      const int samples = std::max(200, 50 * *reps);
-      const double c0 = CpuMs();
-      const double t0 = WallClock().Now();
-      size_t occ = 0;
-      for (int k = 0; k < samples; ++k) {
-        TrainingInput ti = SynthesizeTrainingInput(k % 2 ? lifted : flat,
-                                                   k % 2 ? cases[1].g : cases[0].g, k, to);
-        occ += ti.voxels.Occupied();
-      }
-      const double t1 = WallClock().Now();
-      const double cpu = CpuMs() - c0;
-      j["training_input"] = {{"samples", samples},
-                             {"cpu_ms_per_sample", cpu / samples},
-                             {"ms_per_sample", Ms(t0, t1) / samples},
-                             {"samples_per_minute", samples / (Ms(t0, t1) / 60000.0)},
-                             {"mean_occupied", static_cast<double>(occ) / samples}};
-    }
+    const nlohmann::json j = BenchPerception(*reps, *scale);
     if (*json) {
       std::cout << j.dump(2) << "\n";
       return;
     }
-    std::printf("perception path per %dx%d frame (mean of %d, GrabCut scale %.2f):\n", cam.width,
-                cam.height, *reps, *scale);
+    std::printf("perception path per %dx%d frame (mean of %d, GrabCut scale %.2f):\n",
+                j["camera"]["width"].get<int>(), j["camera"]["height"].get<int>(), *reps, *scale);
     for (auto& [name, e] : j["frames"].items()) {
       std::printf("  %-14s segment cold %.2f ms (IoU %.4f), tracked %.2f ms (IoU %.4f), "
                   "back-project %.2f ms, voxelize %.2f ms -> tracked frame %.2f ms (CPU %.2f ms); "
