@@ -40,18 +40,105 @@ nlohmann::json OptionsJson(const SimOptions& o) {
           {"strain_limit", o.strain_limit}};
 }
 
+struct SimArgs {  // the command's flags
+  std::string manipulation, from, material = "default", push, out = ".";
+  double friction = std::nan("");
+  int substeps = SimOptions{}.substeps;
+  BendingFlags bending;
+  double arc_height = ArcOptions{}.height_scale;
+  bool all_frames = false;
+};
+
+// The simulator's options the flags ask for.
+SimOptions SimOptionsOf(const SimArgs& a) {
+  SimOptions options;
+  options.substeps = a.substeps;
+  a.bending.ApplyTo(&options);
+  if (!std::isnan(a.friction)) {
+    if (!(a.friction >= 0) || !std::isfinite(a.friction)) {
+      throw std::invalid_argument("--friction must be a finite number >= 0");
+    }
+    options.table_friction = a.friction;
+  }
+  return options;
+}
+
+// The run's arc and push the flags ask for.
+RunOptions RunOptionsOf(const SimArgs& a) {
+  RunOptions run;
+  run.arc.height_scale = a.arc_height;
+  if (!a.push.empty()) {
+    std::vector<double> p = ParseNumbers(a.push, 4, "--push \"DX DY FROM TO\"");
+    if (p[2] != std::floor(p[2]) || p[3] != std::floor(p[3]) || p[2] < 0 || p[3] <= p[2]) {
+      throw InputError("--push: FROM and TO must be whole frame numbers with 0 <= FROM < TO");
+    }
+    run.push = {p[0], p[1]};
+    run.push_from = static_cast<int>(p[2]);
+    run.push_to = static_cast<int>(p[3]);
+  }
+  return run;
+}
+
+// summary.json: what was simulated, with which material and options, and how it went.
+nlohmann::json SimSummary(const SimArgs& a, const Manipulation& m, const Model& model,
+                          const SimOptions& options, const RunOptions& run, const RunResult& r,
+                          const Sequence& seq) {
+  return {
+      {"manipulation", m.ToArray()},
+      {"frames", seq.frames()},
+      {"motion_frames", r.motion_frames},
+      {"settle_frames", run.arc.settle_frames},
+      {"arc_height", run.arc.height_scale},
+      {"simulated_s", (seq.frames() - 1) * options.frame_time},
+      {"wall_s", r.wall_s},
+      {"max_strain", r.max_strain},
+      {"max_strain_limit", run.max_strain},
+      {"overstretched", r.overstretched},
+      {"material", MaterialJson(model)},
+      {"sim_options", OptionsJson(options)},
+      {"push", {run.push.x(), run.push.y(), run.push_from, run.push_to}},
+      {"from", a.from.empty() ? "flat" : a.from},
+      {"message", r.message}};
+}
+
+void RunSim(const SimArgs& a) {
+  Manipulation m = Manipulation::Parse(a.manipulation);
+  Material material = Material::Named(a.material);
+  const SimOptions options = SimOptionsOf(a);
+  const RunOptions run = RunOptionsOf(a);
+  Points start = a.from.empty() ? FlatCloth(options.cloth_side) : ReadGridMeshPly(a.from);
+  Model model = BuildModel(material, options);
+  CheckOutputDirectory(a.out, "--out");
+
+  State state = StateFromMesh(model, start);
+  Sequence seq;
+  RunResult r = RunManipulation(model, m, run, &state, &seq);
+  Points final_mesh = state.Positions();
+
+  const nlohmann::json summary = SimSummary(a, m, model, options, run, r, seq);
+  OutputSet out;  // all files or none
+  WriteGridMeshPly(out.Stage(a.out + "/final.ply"), final_mesh);
+  RenderOptions ro;
+  ro.title = "refold sim " + m.ToString();
+  WritePng(out.Stage(a.out + "/final.png"), RenderMeshPanels(final_mesh, ro));
+  WriteSequenceFile(out.Stage(a.out + "/frames.h5"), seq, summary);
+  WriteJsonFile(out.Stage(a.out + "/summary.json"), summary);
+  for (int f = 0; a.all_frames && f < seq.frames(); ++f) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%04d.ply", f);
+    WriteGridMeshPly(out.Stage(a.out + name), seq.Frame(f));
+  }
+  out.Commit();
+  std::printf("%s\n%d frames (%.2f s simulated) in %.2f s wall; wrote %s/{final.ply,final.png,"
+              "frames.h5,summary.json}%s\n",
+              r.message.c_str(), seq.frames(), (seq.frames() - 1) * options.frame_time,
+              r.wall_s, a.out.c_str(), a.all_frames ? " and frame_NNNN.ply" : "");
+}
+
 void AddSimCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "sim", "Simulate one manipulation from the flat (or given) cloth and write its frames");
-  struct Args {
-    std::string manipulation, from, material = "default", push, out = ".";
-    double friction = std::nan("");
-    int substeps = SimOptions{}.substeps;
-    BendingFlags bending;
-    double arc_height = ArcOptions{}.height_scale;
-    bool all_frames = false;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<SimArgs>();
   cmd->add_option("--manipulation", a->manipulation,
                   "\"U1 V1 U2 V2 DX DY\": geodesic grasps, displacement in normalized units "
                   "(U2 V2 = nan nan: one hand)")
@@ -70,72 +157,7 @@ void AddSimCommand(CLI::App& app) {
   cmd->add_flag("--all-frames", a->all_frames,
                 "also write every frame as frame_NNNN.ply (frame 0: the start, frame f: after f "
                 "frames' motions)");
-  cmd->callback([a] {
-    Manipulation m = Manipulation::Parse(a->manipulation);
-    Material material = Material::Named(a->material);
-    SimOptions options;
-    options.substeps = a->substeps;
-    a->bending.ApplyTo(&options);
-    if (!std::isnan(a->friction)) {
-      if (!(a->friction >= 0) || !std::isfinite(a->friction)) {
-        throw std::invalid_argument("--friction must be a finite number >= 0");
-      }
-      options.table_friction = a->friction;
-    }
-    RunOptions run;
-    run.arc.height_scale = a->arc_height;
-    if (!a->push.empty()) {
-      std::vector<double> p = ParseNumbers(a->push, 4, "--push \"DX DY FROM TO\"");
-      if (p[2] != std::floor(p[2]) || p[3] != std::floor(p[3]) || p[2] < 0 || p[3] <= p[2]) {
-        throw InputError("--push: FROM and TO must be whole frame numbers with 0 <= FROM < TO");
-      }
-      run.push = {p[0], p[1]};
-      run.push_from = static_cast<int>(p[2]);
-      run.push_to = static_cast<int>(p[3]);
-    }
-    Points start = a->from.empty() ? FlatCloth(options.cloth_side) : ReadGridMeshPly(a->from);
-    Model model = BuildModel(material, options);
-    CheckOutputDirectory(a->out, "--out");
-
-    State state = StateFromMesh(model, start);
-    Sequence seq;
-    RunResult r = RunManipulation(model, m, run, &state, &seq);
-    Points final_mesh = state.Positions();
-
-    nlohmann::json summary = {
-        {"manipulation", m.ToArray()},
-        {"frames", seq.frames()},
-        {"motion_frames", r.motion_frames},
-        {"settle_frames", run.arc.settle_frames},
-        {"arc_height", run.arc.height_scale},
-        {"simulated_s", (seq.frames() - 1) * options.frame_time},
-        {"wall_s", r.wall_s},
-        {"max_strain", r.max_strain},
-        {"max_strain_limit", run.max_strain},
-        {"overstretched", r.overstretched},
-        {"material", MaterialJson(model)},
-        {"sim_options", OptionsJson(options)},
-        {"push", {run.push.x(), run.push.y(), run.push_from, run.push_to}},
-        {"from", a->from.empty() ? "flat" : a->from},
-        {"message", r.message}};
-    OutputSet out;  // all files or none
-    WriteGridMeshPly(out.Stage(a->out + "/final.ply"), final_mesh);
-    RenderOptions ro;
-    ro.title = "refold sim " + m.ToString();
-    WritePng(out.Stage(a->out + "/final.png"), RenderMeshPanels(final_mesh, ro));
-    WriteSequenceFile(out.Stage(a->out + "/frames.h5"), seq, summary);
-    WriteJsonFile(out.Stage(a->out + "/summary.json"), summary);
-    for (int f = 0; a->all_frames && f < seq.frames(); ++f) {
-      char name[32];
-      std::snprintf(name, sizeof name, "/frame_%04d.ply", f);
-      WriteGridMeshPly(out.Stage(a->out + name), seq.Frame(f));
-    }
-    out.Commit();
-    std::printf("%s\n%d frames (%.2f s simulated) in %.2f s wall; wrote %s/{final.ply,final.png,"
-                "frames.h5,summary.json}%s\n",
-                r.message.c_str(), seq.frames(), (seq.frames() - 1) * options.frame_time,
-                r.wall_s, a->out.c_str(), a->all_frames ? " and frame_NNNN.ply" : "");
-  });
+  cmd->callback([a] { RunSim(*a); });
 }
 
 void AddSimBench(CLI::App& app) {
