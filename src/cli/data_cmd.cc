@@ -45,6 +45,47 @@ long DirectoryBytes(const std::string& dir) {
   return bytes;
 }
 
+// The sequences this run will write: those of the shard's parts not on disk yet.
+long SequencesToWrite(const GenerateOptions& o, const std::string& out, const GenerateControl& c) {
+  long todo = 0;
+  for (int p = c.shard_index; p < PartCount(o.sequences, o.sequences_per_part); p += c.shard_count) {
+    if (!fs::exists(PartPath(out, p))) {
+      todo += std::min(o.sequences, (p + 1) * o.sequences_per_part) - p * o.sequences_per_part;
+    }
+  }
+  return todo;
+}
+
+// What the run wrote, how fast, and whether the dataset is complete.
+void PrintGenerateSummary(const GenerateOptions& o, const std::string& out,
+                          const GenerateSummary& s, int jobs) {
+  nlohmann::json meta = ReadMeta(out);
+  int parts = PartCount(o.sequences, o.sequences_per_part);
+  int present = 0;
+  for (int p = 0; p < parts; ++p) present += fs::exists(PartPath(out, p));
+  std::printf("%s: wrote %d part(s) (%ld sequences, %ld frames) in %.1f s, skipped %d complete "
+              "part(s)\n",
+              out.c_str(), s.parts_written, s.sequences_written, s.frames_written, s.wall_s,
+              s.parts_skipped);
+  if (s.sequences_written > 0) {
+    std::printf("  %.1f frames/s, %.2f s/sequence (wall, %d job(s)); %.2f s/sequence of "
+                "simulation per thread\n",
+                s.frames_written / s.wall_s, s.wall_s / s.sequences_written, jobs,
+                s.sim_s / s.sequences_written);
+  }
+  if (s.complete) {
+    const auto& st = meta["stats"];
+    std::printf("  complete: %d sequences, %ld frames, mean %.1f motion frames per "
+                "manipulation, redraws %s, %.1f MB\n",
+                o.sequences, st["frames"].get<long>(), st["mean_motion_frames"].get<double>(),
+                st["redraws"].dump().c_str(), DirectoryBytes(out) / 1e6);
+  } else {
+    std::printf("  incomplete: %d of %d parts present (run the other shards, then `refold "
+                "dataset merge`, or resume)\n",
+                present, parts);
+  }
+}
+
 void AddGenerate(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "generate",
@@ -85,15 +126,7 @@ void AddGenerate(CLI::App& app) {
     o->Validate();
     c.Validate();
     if (*jobs > 1) cv::setNumThreads(1);  // parallel over sequences, not inside OpenCV
-    // sequences this run will write: the shard's parts not on disk yet
-    long todo = 0;
-    for (int p = c.shard_index; p < PartCount(o->sequences, o->sequences_per_part);
-         p += c.shard_count) {
-      if (!fs::exists(PartPath(*out, p))) {
-        todo += std::min(o->sequences, (p + 1) * o->sequences_per_part) -
-                p * o->sequences_per_part;
-      }
-    }
+    const long todo = SequencesToWrite(*o, *out, c);
     Progress progress("generate", todo, "sequences");
     Stopwatch start;
     auto frames_per_s = [start](long frames) {
@@ -109,31 +142,7 @@ void AddGenerate(CLI::App& app) {
     };
     GenerateSummary s = Generate(*o, *out, c);
     if (todo > 0) progress.Finish(frames_per_s(frames_done));
-    nlohmann::json meta = ReadMeta(*out);
-    int parts = PartCount(o->sequences, o->sequences_per_part);
-    int present = 0;
-    for (int p = 0; p < parts; ++p) present += fs::exists(PartPath(*out, p));
-    std::printf("%s: wrote %d part(s) (%ld sequences, %ld frames) in %.1f s, skipped %d complete "
-                "part(s)\n",
-                out->c_str(), s.parts_written, s.sequences_written, s.frames_written, s.wall_s,
-                s.parts_skipped);
-    if (s.sequences_written > 0) {
-      std::printf("  %.1f frames/s, %.2f s/sequence (wall, %d job(s)); %.2f s/sequence of "
-                  "simulation per thread\n",
-                  s.frames_written / s.wall_s, s.wall_s / s.sequences_written, *jobs,
-                  s.sim_s / s.sequences_written);
-    }
-    if (s.complete) {
-      const auto& st = meta["stats"];
-      std::printf("  complete: %d sequences, %ld frames, mean %.1f motion frames per "
-                  "manipulation, redraws %s, %.1f MB\n",
-                  o->sequences, st["frames"].get<long>(), st["mean_motion_frames"].get<double>(),
-                  st["redraws"].dump().c_str(), DirectoryBytes(*out) / 1e6);
-    } else {
-      std::printf("  incomplete: %d of %d parts present (run the other shards, then `refold "
-                  "dataset merge`, or resume)\n",
-                  present, parts);
-    }
+    PrintGenerateSummary(*o, *out, s, *jobs);
   });
 }
 
