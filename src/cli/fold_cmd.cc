@@ -297,18 +297,69 @@ std::string SelectionOptions(int count, const std::vector<int>& sequences) {
   return out;
 }
 
+struct EvalCorrectionArgs : CommonArgs {  // the command's flags
+  std::string dataset, out, scenarios = "none,slip,push", runs = "both", logs;
+  std::vector<int> sequences;
+  int count = 50, jobs = 1;
+  uint64_t perturb_seed = 1;
+  correct::Perturbation perturbation;
+};
+
+// The experiment's options the flags ask for.
+eval::CorrectionEvalOptions CorrectionEvalOptionsOf(const EvalCorrectionArgs& a) {
+  eval::CorrectionEvalOptions o;
+  o.logs_dir = a.logs;
+  o.fold = MakeFoldOptions(a);
+  o.count = a.count;
+  o.jobs = a.jobs;
+  o.sequences = a.sequences;
+  o.seed = a.perturb_seed;
+  o.perturbation = a.perturbation;
+  if (a.runs == "both") {
+    o.runs = {true, true};
+  } else if (a.runs == "off" || a.runs == "on") {
+    o.runs = {a.runs == "off", a.runs == "on"};
+  } else {
+    throw InputError("--correct: expected both, off or on, got '" + a.runs + "'");
+  }
+  o.scenarios.clear();
+  std::stringstream ss(a.scenarios);
+  for (std::string tok; std::getline(ss, tok, ',');) {
+    o.scenarios.push_back(correct::ParseScenario(tok));
+  }
+  o.Validate();
+  return o;
+}
+
+void RunEvalCorrection(EvalCorrectionArgs& a, const CLI::App& cmd) {
+  Resolve(cmd, &a);
+  const eval::CorrectionEvalOptions o = CorrectionEvalOptionsOf(a);
+  if (!fs::exists(fs::path(a.dataset) / "meta.json")) {
+    throw InputError("--dataset " + a.dataset + ": no meta.json (make one with `refold "
+                     "generate`)");
+  }
+  EnsureParentDirectory(a.out);
+  if (!a.logs.empty()) EnsureDirectory(a.logs);
+  nn::ApplyThreadingPolicy();
+  eval::Models models =
+      eval::Models::Load(a.models, o.fold.estimate == eval::EstimateKind::kRgbd);
+  nlohmann::json r = eval::RunCorrectionEval(models, a.dataset, o);
+  std::string command = "refold eval correction --models " + a.models + " --dataset " +
+                        a.dataset + " --out " + a.out + SelectionOptions(a.count, a.sequences) +
+                        " --scenarios " + a.scenarios + NonDefaultOptions(a) +
+                        (a.perturb_seed != 1 ? " --seed " + std::to_string(a.perturb_seed)
+                                              : std::string()) +
+                        PerturbationOptions(a.perturbation) +
+                        (a.runs != "both" ? " --correct " + a.runs : std::string());
+  eval::WriteCorrectionReport(r, a.out, command);
+  std::cout << "eval correction: wrote " << a.out << ".md and " << a.out << ".json\n";
+}
+
 void AddEvalCorrection(CLI::App& app) {
   CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
   auto* cmd = ev->add_subcommand(
       "correction", "Table IV: outcome error with and without trajectory correction per scenario");
-  struct Args : CommonArgs {
-    std::string dataset, out, scenarios = "none,slip,push", runs = "both", logs;
-    std::vector<int> sequences;
-    int count = 50, jobs = 1;
-    uint64_t perturb_seed = 1;
-    correct::Perturbation perturbation;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<EvalCorrectionArgs>();
   cmd->add_option("--dataset", a->dataset, "dataset directory (its test split)")->required();
   cmd->add_option("--out", a->out, "report path prefix: writes OUT.md and OUT.json")->required();
   auto* count = cmd->add_option("--count", a->count,
@@ -341,47 +392,7 @@ void AddEvalCorrection(CLI::App& app) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   AddCommon(cmd, a.get());
-  cmd->callback([a, cmd]() {
-    Resolve(*cmd, a.get());
-    eval::CorrectionEvalOptions o;
-    o.logs_dir = a->logs;
-    o.fold = MakeFoldOptions(*a);
-    o.count = a->count;
-    o.jobs = a->jobs;
-    o.sequences = a->sequences;
-    o.seed = a->perturb_seed;
-    o.perturbation = a->perturbation;
-    if (a->runs == "both") {
-      o.runs = {true, true};
-    } else if (a->runs == "off" || a->runs == "on") {
-      o.runs = {a->runs == "off", a->runs == "on"};
-    } else {
-      throw InputError("--correct: expected both, off or on, got '" + a->runs + "'");
-    }
-    o.scenarios.clear();
-    std::stringstream ss(a->scenarios);
-    for (std::string tok; std::getline(ss, tok, ',');) o.scenarios.push_back(correct::ParseScenario(tok));
-    o.Validate();
-    if (!fs::exists(fs::path(a->dataset) / "meta.json")) {
-      throw InputError("--dataset " + a->dataset + ": no meta.json (make one with `refold "
-                       "generate`)");
-    }
-    EnsureParentDirectory(a->out);
-    if (!a->logs.empty()) EnsureDirectory(a->logs);
-    nn::ApplyThreadingPolicy();
-    eval::Models models =
-        eval::Models::Load(a->models, o.fold.estimate == eval::EstimateKind::kRgbd);
-    nlohmann::json r = eval::RunCorrectionEval(models, a->dataset, o);
-    std::string command = "refold eval correction --models " + a->models + " --dataset " +
-                          a->dataset + " --out " + a->out + SelectionOptions(a->count, a->sequences) +
-                          " --scenarios " + a->scenarios + NonDefaultOptions(*a) +
-                          (a->perturb_seed != 1 ? " --seed " + std::to_string(a->perturb_seed)
-                                                : std::string()) +
-                          PerturbationOptions(a->perturbation) +
-                          (a->runs != "both" ? " --correct " + a->runs : std::string());
-    eval::WriteCorrectionReport(r, a->out, command);
-    std::cout << "eval correction: wrote " << a->out << ".md and " << a->out << ".json\n";
-  });
+  cmd->callback([a, cmd]() { RunEvalCorrection(*a, *cmd); });
 }
 
 // ---------------------------------------------------------------- refold bench check
