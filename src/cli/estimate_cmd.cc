@@ -40,16 +40,98 @@ namespace {
 
 // ---------------------------------------------------------------- refold estimate
 
+struct EstimateArgs {  // the command's flags
+  std::string points, voxels, color, depth, camera, model, out, png, mu, sigma, centre;
+  bool json = false, no_refine = false;
+};
+
+// The estimate from whichever input was given.
+Estimate EstimateFromInput(const EstimateArgs& a, Estimator& est) {
+  if (!a.points.empty()) {
+    Points p = ReadPointCloudPly(a.points);
+    if (p.rows() == 0) throw InputError(a.points + ": the point cloud is empty");
+    return est.FromPoints(p);
+  }
+  if (!a.voxels.empty()) {
+    if (est.model().config().canonical_heading)
+      throw InputError(a.model + " reads voxel grids turned into its canonical heading: give "
+                                  "--points or --color/--depth/--camera");
+    VoxelGrid g = ReadVoxelsNpy(a.voxels);
+    NormFrame f;
+    if (!a.centre.empty()) {
+      auto c = ParseNumbers(a.centre, 2, "--centre");
+      f.centre = {c[0], c[1]};
+    }
+    return est.FromVoxels(g, f);
+  }
+  const Camera cam = ReadCameraJson(a.camera);
+  return est.FromRgbd(ReadColorPng(a.color), ReadDepthPng(a.depth), cam);
+}
+
+// --out, and --mu, --sigma and --png when asked: all files or none.
+void WriteEstimateOutputs(const EstimateArgs& a, const Estimate& e) {
+  OutputSet out;
+  WriteGridMeshPly(out.Stage(a.out), e.mesh);
+  if (!a.mu.empty()) WriteGridMeshPly(out.Stage(a.mu), e.MuWorld());
+  if (!a.sigma.empty()) {
+    NpyArray arr;
+    arr.dtype = "<f4";
+    arr.shape = {static_cast<size_t>(kVertices), 3};
+    Points s = e.SigmaWorld();
+    arr.bytes.resize(kVertices * 3 * sizeof(float));
+    std::memcpy(arr.bytes.data(), s.data(), arr.bytes.size());
+    WriteNpy(out.Stage(a.sigma), arr);
+  }
+  if (!a.png.empty()) {
+    RenderOptions ro;
+    ro.title = "refined estimate";
+    WritePng(out.Stage(a.png), RenderMeshPanels(e.mesh, ro));
+  }
+  out.Commit();
+}
+
+// --json: what the estimate took and how the refinement went.
+nlohmann::json EstimateJson(const EstimateArgs& a, const Estimate& e) {
+  return {{"out", a.out},
+          {"input_points", e.input_points},
+          {"dropped_points", e.dropped_points},
+          {"occupied_voxels", e.occupied_voxels},
+          {"estimation_ms", e.estimation_ms},
+          {"refinement_ms", e.refinement_ms},
+          {"refine",
+           {{"iterations", e.track.refine.iterations},
+            {"initial_loss", e.track.refine.initial_loss},
+            {"final_loss", e.track.refine.final_loss},
+            {"converged", e.track.refine.converged}}},
+          {"frame_centre", {e.track.frame.centre.x(), e.track.frame.centre.y()}},
+          {"sigma_mean_m2", e.SigmaWorld().mean()}};
+}
+
+void RunEstimate(const EstimateArgs& a) {
+  const int inputs = !a.points.empty() + !a.voxels.empty() + !a.color.empty();
+  if (inputs != 1) {
+    throw InputError("give exactly one input: --points, --voxels or --color/--depth/--camera");
+  }
+  if (!a.color.empty() && (a.depth.empty() || a.camera.empty()))
+    throw InputError("--color needs --depth and --camera");
+  // the outputs are checked before the work: a bad path fails fast, and none is half-written
+  for (const std::string* path : {&a.out, &a.mu, &a.sigma, &a.png}) {
+    if (!path->empty()) OutputSet::CheckTarget(*path);
+  }
+  EstimatorOptions o;
+  o.tracker.refine_enabled = !a.no_refine;
+  Estimator est = Estimator::Load(a.model, o);
+  const Estimate e = EstimateFromInput(a, est);
+  WriteEstimateOutputs(a, e);
+  if (a.json) std::cout << EstimateJson(a, e).dump(2) << "\n";
+}
+
 void AddEstimate(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "estimate",
       "Estimate the cloth mesh from a point cloud, a voxel grid or an RGBD frame (VtM net + "
       "refinement); writes the refined 32x32 mesh in the world frame");
-  struct Args {
-    std::string points, voxels, color, depth, camera, model, out, png, mu, sigma, centre;
-    bool json = false, no_refine = false;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<EstimateArgs>();
   auto* g_points = cmd->add_option("--points", a->points, "point cloud PLY (world frame, meters)");
   auto* g_voxels = cmd->add_option("--voxels", a->voxels,
                                    "voxel grid NPY (uint8 [32][32][32], normalized VtM frame)");
@@ -67,73 +149,7 @@ void AddEstimate(CLI::App& app) {
   cmd->add_flag("--no-refine", a->no_refine, "write mu without refinement");
   g_points->excludes(g_voxels)->excludes(g_color);
   g_voxels->excludes(g_color);
-  cmd->callback([a] {
-    const int inputs = !a->points.empty() + !a->voxels.empty() + !a->color.empty();
-    if (inputs != 1) throw InputError("give exactly one input: --points, --voxels or --color/--depth/--camera");
-    if (!a->color.empty() && (a->depth.empty() || a->camera.empty()))
-      throw InputError("--color needs --depth and --camera");
-    // the outputs are checked before the work: a bad path fails fast, and none is half-written
-    for (const std::string* path : {&a->out, &a->mu, &a->sigma, &a->png}) {
-      if (!path->empty()) OutputSet::CheckTarget(*path);
-    }
-    EstimatorOptions o;
-    o.tracker.refine_enabled = !a->no_refine;
-    Estimator est = Estimator::Load(a->model, o);
-    Estimate e;
-    if (!a->points.empty()) {
-      Points p = ReadPointCloudPly(a->points);
-      if (p.rows() == 0) throw InputError(a->points + ": the point cloud is empty");
-      e = est.FromPoints(p);
-    } else if (!a->voxels.empty()) {
-      if (est.model().config().canonical_heading)
-        throw InputError(a->model + " reads voxel grids turned into its canonical heading: give "
-                                    "--points or --color/--depth/--camera");
-      VoxelGrid g = ReadVoxelsNpy(a->voxels);
-      NormFrame f;
-      if (!a->centre.empty()) {
-        auto c = ParseNumbers(a->centre, 2, "--centre");
-        f.centre = {c[0], c[1]};
-      }
-      e = est.FromVoxels(g, f);
-    } else {
-      Camera cam = ReadCameraJson(a->camera);
-      e = est.FromRgbd(ReadColorPng(a->color), ReadDepthPng(a->depth), cam);
-    }
-    OutputSet out;  // all files or none
-    WriteGridMeshPly(out.Stage(a->out), e.mesh);
-    if (!a->mu.empty()) WriteGridMeshPly(out.Stage(a->mu), e.MuWorld());
-    if (!a->sigma.empty()) {
-      NpyArray arr;
-      arr.dtype = "<f4";
-      arr.shape = {static_cast<size_t>(kVertices), 3};
-      Points s = e.SigmaWorld();
-      arr.bytes.resize(kVertices * 3 * sizeof(float));
-      std::memcpy(arr.bytes.data(), s.data(), arr.bytes.size());
-      WriteNpy(out.Stage(a->sigma), arr);
-    }
-    if (!a->png.empty()) {
-      RenderOptions ro;
-      ro.title = "refined estimate";
-      WritePng(out.Stage(a->png), RenderMeshPanels(e.mesh, ro));
-    }
-    out.Commit();
-    if (a->json) {
-      nlohmann::json j = {{"out", a->out},
-                          {"input_points", e.input_points},
-                          {"dropped_points", e.dropped_points},
-                          {"occupied_voxels", e.occupied_voxels},
-                          {"estimation_ms", e.estimation_ms},
-                          {"refinement_ms", e.refinement_ms},
-                          {"refine",
-                           {{"iterations", e.track.refine.iterations},
-                            {"initial_loss", e.track.refine.initial_loss},
-                            {"final_loss", e.track.refine.final_loss},
-                            {"converged", e.track.refine.converged}}},
-                          {"frame_centre", {e.track.frame.centre.x(), e.track.frame.centre.y()}},
-                          {"sigma_mean_m2", e.SigmaWorld().mean()}};
-      std::cout << j.dump(2) << "\n";
-    }
-  });
+  cmd->callback([a] { RunEstimate(*a); });
 }
 
 // ---------------------------------------------------------------- refold train vtm
