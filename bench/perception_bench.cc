@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "perception/bench.h"
 #include "perception/rgbd_render.h"
 #include "perception/segment.h"
 #include "perception/training_input.h"
@@ -13,21 +14,9 @@
 namespace refold {
 namespace {
 
-Points LiftedCorner() {
-  Points m = FlatCloth();
-  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized(), hinge(-0.048, 0.048, 0);
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(55 * M_PI / 180, axis).toRotationMatrix();
-  for (int v = 0; v < kVertices; ++v) {
-    Eigen::Vector2d g = Geodesic(v);
-    if (-g.x() + g.y() <= 0.8) continue;
-    m.row(v) = (hinge + r * (m.row(v).cast<double>().transpose() - hinge)).cast<float>().transpose();
-  }
-  return m;
-}
-
 struct Frame {
   Camera cam = DefaultCamera();
-  Points mesh = LiftedCorner();
+  Points mesh = LiftedCornerCloth();
   std::vector<Eigen::Vector3d> grippers{mesh.row(VertexIndex(0, 31)).cast<double>().transpose()};
   RgbdFrame f = RenderRgbd(mesh, grippers, cam);
   cv::Mat prev = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), grippers);

@@ -29,17 +29,9 @@ struct Case {
   std::vector<Eigen::Vector3d> grippers;
 };
 
-// A flat cloth and a corner lifted by 55 degrees about the diagonal, held by its gripper.
+// A flat cloth and the lifted corner, held by its gripper.
 std::vector<Case> Cases() {
-  Points lifted = FlatCloth();
-  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized(), hinge(-0.048, 0.048, 0);
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(55 * M_PI / 180, axis).toRotationMatrix();
-  for (int v = 0; v < kVertices; ++v) {
-    Eigen::Vector2d gv = Geodesic(v);
-    if (-gv.x() + gv.y() <= 0.8) continue;
-    lifted.row(v) = (hinge + r * (lifted.row(v).cast<double>().transpose() - hinge))
-                        .cast<float>().transpose();
-  }
+  const Points lifted = LiftedCornerCloth();
   return {{"flat", FlatCloth(), {}},
           {"lifted-corner", lifted, {lifted.row(VertexIndex(0, 31)).cast<double>().transpose()}}};
 }
@@ -102,6 +94,18 @@ nlohmann::json TimeTrainingInput(const std::vector<Case>& cases, int samples) {
 }
 
 }  // namespace
+
+Points LiftedCornerCloth() {
+  Points m = FlatCloth();
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized(), hinge(-0.048, 0.048, 0);
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(55 * M_PI / 180, axis).toRotationMatrix();
+  for (int v = 0; v < kVertices; ++v) {
+    const Eigen::Vector2d g = Geodesic(v);
+    if (-g.x() + g.y() <= 0.8) continue;
+    m.row(v) = (hinge + r * (m.row(v).cast<double>().transpose() - hinge)).cast<float>().transpose();
+  }
+  return m;
+}
 
 nlohmann::json BenchPerception(int reps, double grabcut_scale) {
   if (reps < 1) throw std::invalid_argument("--reps must be >= 1");

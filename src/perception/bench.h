@@ -5,7 +5,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/grid.h"
+
 namespace refold {
+
+/// The flat cloth with the corner at (-1, 1) and its triangle beyond -u + v = 0.8 lifted by 55
+/// degrees about the diagonal: the benchmarks' occluding case.
+Points LiftedCornerCloth();
 
 /// Means over `reps` repetitions (>= 1; std::invalid_argument otherwise), wall and process CPU
 /// milliseconds, with GrabCut at `grabcut_scale`: {"camera", "grabcut_scale", "reps",
