@@ -1,6 +1,6 @@
 add_library(refold_core
   atomic_file.cc clock.cc grid.cc input_file.cc metrics.cc normalize.cc npy.cc output_set.cc ply.cc progress.cc rng.cc springs.cc
-  stats.cc
+  sequence.cc stats.cc
   symmetry.cc
   voxel.cc)
 target_include_directories(refold_core PUBLIC ${PROJECT_SOURCE_DIR}/src)

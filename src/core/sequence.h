@@ -38,4 +38,9 @@ struct Sequence {
   }
 };
 
+/// Appends `run`, recorded from its own frame 0, to `seq`. When `seq` has frames, run's frame 0
+/// is seq's last frame (the shared frame): its positions and table stay, its grasp record and
+/// motions become run's; run's manipulations and spans follow, shifted to seq's frames.
+void AppendSequence(Sequence&& run, Sequence* seq);
+
 }  // namespace refold

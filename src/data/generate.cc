@@ -44,32 +44,6 @@ void WriteMeta(const std::string& dir, const nlohmann::json& meta) {
   AtomicWriteString(MetaPath(dir), meta.dump(2) + "\n");
 }
 
-// Appends `local` (a run recorded from an empty sequence, frame 0 = seq's last frame) to `seq`.
-void AppendRun(const Sequence& local, Sequence* seq) {
-  if (seq->frames() == 0) {
-    *seq = local;
-    return;
-  }
-  const int first = seq->frames() - 1;
-  for (int k = 0; k < 2; ++k) seq->grasped[2 * first + k] = local.grasped[k];
-  for (int k = 0; k < 6; ++k) {
-    seq->hands[6 * first + k] = local.hands[k];
-    seq->motions[6 * first + k] = local.motions[k];
-  }
-  auto append = [](auto& dst, const auto& src, size_t per_frame) {
-    dst.insert(dst.end(), src.begin() + per_frame, src.end());
-  };
-  append(seq->positions, local.positions, 3 * kVertices);
-  append(seq->grasped, local.grasped, 2);
-  append(seq->hands, local.hands, 6);
-  append(seq->motions, local.motions, 6);
-  append(seq->table, local.table, 2);
-  for (size_t k = 0; k < local.spans.size(); ++k) {
-    seq->manipulations.push_back(local.manipulations[k]);
-    seq->spans.push_back({local.spans[k][0] + first, local.spans[k][1] + first});
-  }
-}
-
 // Removes temporary part files left by killed runs (their process is gone).
 void RemoveStaleTemporaries(const std::string& dir) {
   std::error_code ec;
@@ -316,7 +290,7 @@ GeneratedSequence GenerateSequence(const Model& model, const GenerateOptions& op
         continue;
       }
       state = std::move(trial);
-      AppendRun(local, &out.sequence);
+      AppendSequence(std::move(local), &out.sequence);
       motion_frames.push_back(r.motion_frames);
       strains.push_back(r.max_strain);
       out.stats.motion_frames += r.motion_frames;

@@ -51,41 +51,6 @@ void RunOptions::Validate() const {
   }
 }
 
-namespace {
-
-// Appends one manipulation's frames `local` (its first frame the shared start) to `seq`, with
-// its row in seq->manipulations and its span.
-void AppendRun(Sequence&& local, const Manipulation& m, int total, Sequence* seq) {
-  const bool fresh = seq->frames() == 0;
-  const int first = fresh ? 0 : seq->frames() - 1;
-  if (fresh) {
-    *seq = std::move(local);
-  } else {
-    // frame `first` is shared: its positions and table stay, its grasp record and motions
-    // become this manipulation's
-    for (int k = 0; k < 2; ++k) seq->grasped[2 * first + k] = local.grasped[k];
-    for (int k = 0; k < 6; ++k) {
-      seq->hands[6 * first + k] = local.hands[k];
-      seq->motions[6 * first + k] = local.motions[k];
-    }
-    auto append = [](auto& dst, const auto& src, size_t per_frame) {
-      dst.insert(dst.end(), src.begin() + per_frame, src.end());
-    };
-    append(seq->positions, local.positions, 3 * kVertices);
-    append(seq->grasped, local.grasped, 2);
-    append(seq->hands, local.hands, 6);
-    append(seq->motions, local.motions, 6);
-    append(seq->table, local.table, 2);
-  }
-  std::array<float, 6> row;
-  auto a = m.ToArray();
-  for (int k = 0; k < 6; ++k) row[k] = static_cast<float>(a[k]);
-  seq->manipulations.push_back(row);
-  seq->spans.push_back({first, first + total});
-}
-
-}  // namespace
-
 RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOptions& options,
                           State* state, Sequence* seq) {
   options.Validate();
@@ -141,7 +106,13 @@ RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOp
   if (r.overstretched) msg << " (over the limit " << options.max_strain << ")";
   r.message = msg.str();
 
-  if (seq != nullptr) AppendRun(std::move(local), m, total, seq);
+  if (seq == nullptr) return r;
+  std::array<float, 6> row;
+  auto a = m.ToArray();
+  for (int k = 0; k < 6; ++k) row[k] = static_cast<float>(a[k]);
+  local.manipulations.push_back(row);
+  local.spans.push_back({0, total});
+  AppendSequence(std::move(local), seq);
   return r;
 }
 
