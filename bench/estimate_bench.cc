@@ -75,15 +75,17 @@ VoxelGrid TypicalGrid() {
       .voxels;
 }
 
-// VtM forward at batch 1 (sparse first layer), random weights: range(0) = 0 compact, 1 paper.
+// VtM forward at batch 1, random weights: range(0) = 0 compact (sparse first layer), 1 paper,
+// 2 conv.
 void BM_VtmForwardBatch1(benchmark::State& state) {
   nn::ApplyThreadingPolicy();
-  VtmModel model(VtmNet(state.range(0) ? VtmConfig::Paper() : VtmConfig::Compact()));
+  const VtmConfig configs[] = {VtmConfig::Compact(), VtmConfig::Paper(), VtmConfig::Conv()};
+  VtmModel model(VtmNet(configs[state.range(0)]));
   const VoxelGrid g = TypicalGrid();
   for (auto _ : state) benchmark::DoNotOptimize(model.Predict(g).mu.data());
   state.counters["occupied"] = g.Occupied();
 }
-BENCHMARK(BM_VtmForwardBatch1)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_VtmForwardBatch1)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // One training sample's input synthesis (occlusion, noise, augmentation, voxels).
 void BM_SynthesizeTrainingInput(benchmark::State& state) {

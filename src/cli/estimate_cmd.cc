@@ -156,7 +156,7 @@ void AddEstimate(CLI::App& app) {
 
 struct TrainVtmArgs {  // the command's flags
   std::string preset = "compact", dataset, out, optimizer = "adam", schedule = "cosine";
-  std::vector<int> hidden;
+  std::vector<int> hidden, conv_channels;
   bool resume = false, quiet = false, canonical = true, paper_recipe = false, hints = false;
   int max_sequences = -1;
   VtmTrainOptions o;
@@ -180,6 +180,12 @@ void ResolveTrainVtmOptions(TrainVtmArgs& a, const CLI::App& cmd) {
   if (!a.hidden.empty()) {
     if (a.hidden.size() > 8) throw InputError("--hidden: at most 8 layers");
     a.o.net.hidden = a.hidden;
+    a.o.net.preset = "custom";
+  }
+  if (!a.conv_channels.empty()) {
+    if (a.o.net.encoder != "conv") throw InputError("--conv-channels needs --preset conv");
+    if (a.conv_channels.size() > 5) throw InputError("--conv-channels: at most 5 convolutions");
+    a.o.net.conv_channels = a.conv_channels;
     a.o.net.preset = "custom";
   }
   a.o.optimizer = a.optimizer == "adam" ? VtmOptimizer::kAdam : VtmOptimizer::kSignSgd;
@@ -226,12 +232,19 @@ void AddTrainVtm(CLI::App& app) {
   a->o.beta_nll = 0.5;
   a->o.input.keep_footprint = true;
   cmd->add_option("--hidden", a->hidden,
-                  "hidden widths instead of the preset's, comma-separated, the first the sparse "
+                  "hidden widths instead of the preset's, comma-separated, the first the input "
                   "layer's (each in [1, 8192]; the preset then names the recipe only)")
       ->delimiter(',')
       ->check(CLI::Range(1, 8192));
-  cmd->add_option("--preset", a->preset, "net size: compact (trains here, <= 40 MB), paper (4 x 4096), tiny (tests)")
-      ->check(CLI::IsMember({"compact", "paper", "tiny"}))->capture_default_str();
+  cmd->add_option("--preset", a->preset,
+                  "net: compact (trains here, <= 40 MB), conv (compact's layers behind a "
+                  "convolutional input encoder; our addition), paper (4 x 4096), tiny (tests)")
+      ->check(CLI::IsMember({"compact", "conv", "paper", "tiny"}))->capture_default_str();
+  cmd->add_option("--conv-channels", a->conv_channels,
+                  "with --preset conv: output channels of each stride-2 convolution, "
+                  "comma-separated (at most 5, each in [1, 4096])")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 4096));
   cmd->add_option("--dataset", a->dataset, "dataset directory (meta.json + part-*.h5)")->required();
   cmd->add_option("--out", a->out, "model folder (model.pt, model.json, log.csv, checkpoint/)")
       ->required();
@@ -358,7 +371,7 @@ Summary TimeIt(int reps, const std::function<void()>& fn) {
 void AddBenchEstimate(CLI::App& app) {
   CLI::App* bench = Group(app, "bench", "Measure speed on this machine");
   auto* cmd = bench->add_subcommand(
-      "estimate", "VtM forward at batch 1 (compact and paper presets) and refinement time");
+      "estimate", "VtM forward at batch 1 (compact, conv and paper presets) and refinement time");
   auto json = std::make_shared<bool>(false);
   auto reps = std::make_shared<int>(50);
   auto skip_paper = std::make_shared<bool>(false);
@@ -394,6 +407,7 @@ void AddBenchEstimate(CLI::App& app) {
     };
     torch::manual_seed(1);
     forward(VtmModel(VtmNet(VtmConfig::Compact())), "compact_forward_ms");
+    forward(VtmModel(VtmNet(VtmConfig::Conv())), "conv_forward_ms");
     if (!*skip_paper) forward(VtmModel(VtmNet(VtmConfig::Paper())), "paper_forward_ms");
     if (!model->empty()) forward(VtmModel::Load(*model), "model_forward_ms");
     // refinement from mu of a noisy estimate of the same cloth (normalized frame)

@@ -167,6 +167,16 @@ double VtmLossAndGradients(VtmNet& net, const VtmBatch& batch, double beta, torc
   net->train();
   net->zero_grad();
   const SparseVoxels& v = batch.voxels;
+  if (!net->input_weight.defined()) {  // the conv encoder: plain autograd, no sparse rows
+    torch::Tensor loss = MinLabelingNll(net->Forward(v), batch.target, nullptr, beta).mean();
+    if (times) times->forward += forward.Seconds();
+    Stopwatch backward;
+    loss.backward();
+    *rows = torch::empty({0}, torch::kInt64);
+    *row_grad = torch::empty({0});
+    if (times) times->backward += backward.Seconds();
+    return loss.item<double>();
+  }
   torch::Tensor a;
   {
     torch::NoGradGuard no_grad;
@@ -269,6 +279,7 @@ void InitFromModel(const std::string& dir, const VtmConfig& config, VtmNet& net)
   // for hint inputs added to a net without them: their weight starts at zero
   const bool adds_hints = config.hint_inputs && !from.hint_inputs;
   if (from.hidden != config.hidden || from.canonical_heading != config.canonical_heading ||
+      from.encoder != config.encoder || from.conv_channels != config.conv_channels ||
       (from.hint_inputs && !config.hint_inputs)) {
     throw InputError("--init " + dir + ": its net " + from.ToJson().dump() +
                      " is not the one being trained " + config.ToJson().dump());

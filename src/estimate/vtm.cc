@@ -20,6 +20,15 @@ void VtmConfig::Validate() const {
     throw std::invalid_argument("VtmConfig.storage must be \"float16\" or \"float32\"");
   if (!(init_fan_in >= 1.0) || !std::isfinite(init_fan_in))
     throw std::invalid_argument("VtmConfig.init_fan_in must be finite and >= 1");
+  if (encoder != "dense" && encoder != "conv")
+    throw std::invalid_argument("VtmConfig.encoder must be \"dense\" or \"conv\"");
+  if (encoder == "conv") {
+    if (conv_channels.empty() || conv_channels.size() > 5)
+      throw std::invalid_argument("VtmConfig.conv_channels must name 1 to 5 convolutions");
+    for (int c : conv_channels) {
+      if (c < 1 || c > 4096) throw std::invalid_argument("VtmConfig.conv_channels must be in [1, 4096]");
+    }
+  }
 }
 
 VtmConfig VtmConfig::Paper() {
@@ -38,20 +47,28 @@ VtmConfig VtmConfig::Compact() {
   return c;
 }
 
+VtmConfig VtmConfig::Conv() {
+  VtmConfig c = Compact();
+  c.preset = "conv";
+  c.encoder = "conv";
+  return c;
+}
+
 VtmConfig VtmConfig::FromPreset(const std::string& name) {
   if (name == "paper") return Paper();
   if (name == "compact") return Compact();
+  if (name == "conv") return Conv();
   if (name == "tiny") {  // tests and smoke runs only
     VtmConfig c;
     c.preset = "tiny";
     c.hidden = {16, 16};
     return c;
   }
-  throw std::invalid_argument("unknown VtM preset '" + name + "' (expected paper, compact or tiny)");
+  throw std::invalid_argument("unknown VtM preset '" + name + "' (expected paper, compact, conv or tiny)");
 }
 
 nlohmann::json VtmConfig::ToJson() const {
-  return {{"preset", preset},
+  nlohmann::json j = {{"preset", preset},
           {"hidden", hidden},
           {"storage", storage},
           {"init_fan_in", init_fan_in},
@@ -59,6 +76,12 @@ nlohmann::json VtmConfig::ToJson() const {
           {"hint_inputs", hint_inputs},
           {"inputs", kVtmInputs},
           {"outputs", kVtmOutputs}};
+  // absent: the dense input layer (model files without the field load unchanged)
+  if (encoder != "dense") {
+    j["encoder"] = encoder;
+    j["conv_channels"] = conv_channels;
+  }
+  return j;
 }
 
 VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
@@ -71,6 +94,8 @@ VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
     c.init_fan_in = j.value("init_fan_in", 256.0);
     c.canonical_heading = j.value("canonical_heading", false);
     c.hint_inputs = j.value("hint_inputs", false);
+    c.encoder = j.value("encoder", "dense");
+    if (c.encoder == "conv") c.conv_channels = JsonInts(j.at("conv_channels"), 1, 4096, 5, "VtM config: conv_channels");
     if (j.value("inputs", kVtmInputs) != kVtmInputs || j.value("outputs", kVtmOutputs) != kVtmOutputs)
       throw InputError("VtM config: inputs/outputs must be 32768/6144");
   } catch (const nlohmann::json::exception& e) {
@@ -85,7 +110,17 @@ VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
 }
 
 long VtmConfig::ParameterCount() const {
-  long n = static_cast<long>(kVtmInputs) * hidden[0] + hidden[0];
+  long n = hidden[0];
+  if (encoder == "conv") {
+    long in = kVoxels;
+    for (int c : conv_channels) {
+      n += in * c * 9 + c;
+      in = c;
+    }
+    n += in * ConvMapSide() * ConvMapSide() * hidden[0];
+  } else {
+    n += static_cast<long>(kVtmInputs) * hidden[0];
+  }
   if (hint_inputs) n += static_cast<long>(kVtmHints) * hidden[0];
   for (size_t i = 1; i < hidden.size(); ++i) n += static_cast<long>(hidden[i - 1]) * hidden[i] + hidden[i];
   n += static_cast<long>(hidden.back()) * kVtmOutputs + kVtmOutputs;
@@ -131,8 +166,21 @@ VtmNetImpl::VtmNetImpl(const VtmConfig& config) : config_(config) {
   config_.Validate();
   const int h0 = config_.hidden[0];
   const double bound = 1.0 / std::sqrt(config_.init_fan_in);
-  input_weight = register_parameter("input_weight",
-                                    torch::empty({kVtmInputs, h0}).uniform_(-bound, bound));
+  if (config_.encoder == "conv") {
+    int in = kVoxels;
+    for (size_t i = 0; i < config_.conv_channels.size(); ++i) {
+      const int c = config_.conv_channels[i];
+      convs_.push_back(register_module(
+          "conv" + std::to_string(i + 1),
+          torch::nn::Conv2d(torch::nn::Conv2dOptions(in, c, 3).stride(2).padding(1))));
+      in = c;
+    }
+    const int side = config_.ConvMapSide();
+    conv_out_ = register_module("conv_out", torch::nn::Linear(torch::nn::LinearOptions(in * side * side, h0).bias(false)));
+  } else {
+    input_weight = register_parameter("input_weight",
+                                      torch::empty({kVtmInputs, h0}).uniform_(-bound, bound));
+  }
   input_bias = register_parameter("input_bias", torch::empty({h0}).uniform_(-bound, bound));
   if (config_.hint_inputs) {
     hint_weight = register_parameter("hint_weight", torch::zeros({kVtmHints, h0}));
@@ -145,8 +193,29 @@ VtmNetImpl::VtmNetImpl(const VtmConfig& config) : config_(config) {
   }
 }
 
+torch::Tensor SparseToDense(const SparseVoxels& v) {
+  const int64_t b = v.batch(), n = v.indices.size(0);
+  torch::Tensor dense = torch::zeros({b * kVtmInputs});
+  if (n > 0) {
+    torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
+    torch::Tensor sample = torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
+    dense.index_fill_(0, v.indices + sample * kVtmInputs, 1.0);
+  }
+  return dense.view({b, kVtmInputs});
+}
+
+torch::Tensor VtmNetImpl::ConvFirstLayer(const torch::Tensor& x, const torch::Tensor& hints) {
+  // [B, x, y, z] -> [B, z, x, y]: the height bins are the image's channels
+  torch::Tensor h = x.view({-1, kVoxels, kVoxels, kVoxels}).permute({0, 3, 1, 2}).contiguous();
+  for (auto& conv : convs_) h = torch::relu(conv->forward(h));
+  torch::Tensor a = conv_out_->forward(h.flatten(1)) + input_bias;
+  if (hint_weight.defined() && hints.defined()) a = a + hints.mm(hint_weight);
+  return a;
+}
+
 torch::Tensor VtmNetImpl::FirstLayerSparse(const SparseVoxels& v) {
   if (v.batch() == 0) throw std::invalid_argument("VtmNet: empty batch");
+  if (config_.encoder == "conv") return ConvFirstLayer(SparseToDense(v), v.hints);
   auto bag = torch::embedding_bag(input_weight, v.indices, v.offsets, /*scale_grad_by_freq=*/false,
                                   /*mode=sum*/ 0, /*sparse=*/true);
   torch::Tensor a = std::get<0>(bag) + input_bias;
@@ -155,6 +224,7 @@ torch::Tensor VtmNetImpl::FirstLayerSparse(const SparseVoxels& v) {
 }
 
 torch::Tensor VtmNetImpl::FirstLayerDense(const torch::Tensor& x, const torch::Tensor& hints) {
+  if (config_.encoder == "conv") return ConvFirstLayer(x, hints);
   torch::Tensor a = torch::addmm(input_bias, x, input_weight);
   if (hint_weight.defined() && hints.defined()) a = a + hints.mm(hint_weight);
   return a;

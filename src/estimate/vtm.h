@@ -37,6 +37,14 @@ struct VtmConfig {
   /// The first layer also takes the 14 hint inputs (perception MakeVtmHints: the table origin and
   /// the held vertices in the grid's frame) through a [14, hidden[0]] weight (our addition).
   bool hint_inputs = false;
+  /// The input layer: "dense" (the paper's: one weight row per voxel) or "conv" (our addition:
+  /// the grid as a 32 x 32 image with the 32 height bins as channels, 3x3 convolutions of
+  /// stride 2 and ReLU, one per entry of conv_channels, then a dense layer to hidden[0]).
+  std::string encoder = "dense";
+  std::vector<int> conv_channels = {64, 128, 256};  ///< "conv": output channels per convolution
+
+  /// The side of the conv encoder's last feature map (32 halved per convolution).
+  int ConvMapSide() const { return kVoxels >> conv_channels.size(); }
 
   void Validate() const;
   /// Paper §IV-A-1: four hidden layers of 4096 (~210M parameters, ~840 MB in fp32).
@@ -44,7 +52,10 @@ struct VtmConfig {
   /// Fits the repository (<= 40 MB as fp16) and a CPU training budget: 384, 768, 768
   /// (~18.2M parameters, ~36.4 MB as fp16).
   static VtmConfig Compact();
-  /// "paper", "compact" or "tiny" (16, 16: tests and smoke runs); std::invalid_argument otherwise.
+  /// Compact's layers behind the conv encoder (64, 128, 256 channels; ~7.2M parameters).
+  static VtmConfig Conv();
+  /// "paper", "compact", "conv" or "tiny" (16, 16: tests and smoke runs); std::invalid_argument
+  /// otherwise.
   static VtmConfig FromPreset(const std::string& name);
   nlohmann::json ToJson() const;
   /// InputError naming the field when `j` is not a valid config.
@@ -72,6 +83,8 @@ SparseVoxels ToSparse(const VoxelGrid& grid);
 torch::Tensor HintTensor(const std::vector<VtmHints>& hints);
 /// Dense [B, 32768] float 0/1 tensor of the grids (the reference path).
 torch::Tensor ToDense(const std::vector<const VoxelGrid*>& grids);
+/// The same from the sparse form (the conv encoder's input).
+torch::Tensor SparseToDense(const SparseVoxels& voxels);
 
 class VtmNetImpl : public torch::nn::Module {
  public:
@@ -91,7 +104,8 @@ class VtmNetImpl : public torch::nn::Module {
   }
 
   const VtmConfig& config() const { return config_; }
-  /// First-layer weight [32768, hidden[0]] (one row per voxel) and bias.
+  /// First-layer weight [32768, hidden[0]] (one row per voxel; "dense" encoder only, undefined
+  /// for "conv") and bias.
   torch::Tensor input_weight, input_bias;
   /// With hint_inputs: the hints' weight [kVtmHints, hidden[0]], zero at initialization (so a
   /// net started from a model without hints computes what that model did); else undefined.
@@ -99,7 +113,11 @@ class VtmNetImpl : public torch::nn::Module {
 
  private:
   VtmOutput Head(torch::Tensor first_pre_activation);
+  /// The conv encoder's pre-activation of hidden[0] from dense [B, 32768] grids.
+  torch::Tensor ConvFirstLayer(const torch::Tensor& voxels, const torch::Tensor& hints);
   VtmConfig config_;
+  std::vector<torch::nn::Conv2d> convs_;  // "conv" encoder
+  torch::nn::Linear conv_out_{nullptr};   // "conv": the flattened last map -> hidden[0]
   std::vector<torch::nn::Linear> layers_;  // hidden[1..], then the output layer
 };
 TORCH_MODULE(VtmNet);

@@ -330,6 +330,39 @@ TEST(VtmTraining, CosineScheduleWarmsUpThenFallsToTheFloor) {
   EXPECT_NEAR(ScheduledLr(o, 2, 0, 110), 1e-3 * 0.81, 1e-12);
 }
 
+TEST(VtmTraining, ConvEncoderTrainsByAdamAndResumesExactly) {
+  MemoryFrames frames = SyntheticFrames();
+  VtmTrainOptions o = SmallRun(3, 16);
+  o.net.encoder = "conv";
+  o.net.conv_channels = {4, 8};
+  o.optimizer = VtmOptimizer::kAdam;
+  o.lr = 1e-3;
+  // the steps lower the loss on a fixed batch
+  torch::manual_seed(2);
+  VtmNet net(o.net);
+  VtmAdamState adam(net);
+  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3, 4}, {21, 22, 23, 24, 25}, o.input);
+  const double before = EvaluateBatch(net, batch).first;
+  for (int i = 0; i < 20; ++i) AdamStep(net, adam, batch, 1e-3);
+  EXPECT_LT(EvaluateBatch(net, batch).first, before);
+  // and a stopped run resumed equals a straight one
+  const std::string straight = TempDir("conv_straight"), resumed = TempDir("conv_resumed");
+  TrainVtm(frames, frames, straight, o, false);
+  VtmTrainOptions part = o;
+  part.stop_after_epochs = 2;
+  TrainVtm(frames, frames, resumed, part, false);
+  TrainVtm(frames, frames, resumed, o, true);
+  VtmNet a(o.net), b(o.net);
+  nn::LoadModuleArchive(straight + "/checkpoint/model.pt", *a);
+  nn::LoadModuleArchive(resumed + "/checkpoint/model.pt", *b);
+  auto pb = b->named_parameters();
+  for (auto& p : a->named_parameters()) {
+    EXPECT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
+  }
+  fs::remove_all(resumed);
+  fs::remove_all(straight);
+}
+
 TEST(VtmTraining, AdamRunResumesExactly) {
   MemoryFrames frames = SyntheticFrames();
   VtmTrainOptions o = SmallRun(3, 16);

@@ -46,7 +46,7 @@ TEST(VtmConfig, PresetsAndParameterCounts) {
   for (const auto& p : net->parameters()) n += p.numel();
   EXPECT_EQ(n, Tiny().ParameterCount());
   EXPECT_THROWS_MESSAGE(VtmConfig::FromPreset("huge"), std::invalid_argument,
-                        "unknown VtM preset 'huge' (expected paper, compact or tiny)");
+                        "unknown VtM preset 'huge' (expected paper, compact, conv or tiny)");
   VtmConfig bad = Tiny();
   bad.hidden = {};
   EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
@@ -92,6 +92,76 @@ TEST(VtmNet, SparseFirstLayerEqualsDenseInForwardAndGradient) {
   }
   ASSERT_GE(row, 0);
   EXPECT_EQ(g_sparse[row].abs().sum().item<double>(), 0.0);
+}
+
+VtmConfig TinyConv() {
+  VtmConfig c = Tiny();
+  c.encoder = "conv";
+  c.conv_channels = {4, 6};
+  c.hint_inputs = true;
+  return c;
+}
+
+TEST(VtmConfig, ConvEncoderConfigRoundTripsAndIsChecked) {
+  const VtmConfig conv = VtmConfig::FromPreset("conv");
+  EXPECT_EQ(conv.encoder, "conv");
+  EXPECT_EQ(conv.hidden, VtmConfig::Compact().hidden);
+  EXPECT_LT(conv.ParameterCount() * 2, 40'000'000);
+  const VtmConfig back = VtmConfig::FromJson(TinyConv().ToJson());
+  EXPECT_EQ(back.encoder, "conv");
+  EXPECT_EQ(back.conv_channels, (std::vector<int>{4, 6}));
+  // a dense model's file has no encoder field and reads as dense
+  EXPECT_FALSE(Tiny().ToJson().contains("encoder"));
+  EXPECT_EQ(VtmConfig::FromJson(Tiny().ToJson()).encoder, "dense");
+  nlohmann::json j = TinyConv().ToJson();
+  j["encoder"] = "graph";
+  EXPECT_THROWS_MESSAGE(VtmConfig::FromJson(j), InputError,
+                        "VtM config: VtmConfig.encoder must be \"dense\" or \"conv\"");
+  VtmConfig bad = TinyConv();
+  bad.conv_channels = {};
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "VtmConfig.conv_channels must name 1 to 5 convolutions");
+  VtmNet net(TinyConv());
+  long n = 0;
+  for (const auto& p : net->parameters()) n += p.numel();
+  EXPECT_EQ(n, TinyConv().ParameterCount());
+  EXPECT_FALSE(net->input_weight.defined());
+}
+
+// The conv encoder's input image, laid out by hand from the grid's (x, y, z) cells: channel z,
+// row x, column y.
+torch::Tensor HeightBinImage(const VoxelGrid& g) {
+  torch::Tensor img = torch::zeros({1, kVoxels, kVoxels, kVoxels});
+  auto a = img.accessor<float, 4>();
+  for (int x = 0; x < kVoxels; ++x)
+    for (int y = 0; y < kVoxels; ++y)
+      for (int z = 0; z < kVoxels; ++z) a[0][z][x][y] = g.data[(x * kVoxels + y) * kVoxels + z];
+  return img;
+}
+
+TEST(VtmNet, ConvEncoderSeesTheHeightBinsAsChannels) {
+  torch::manual_seed(5);
+  VtmNet net(TinyConv());
+  std::vector<VoxelGrid> grids = {RandomGrid(1, 0.02), VoxelGrid{}, RandomGrid(3, 0.005)};
+  std::vector<const VoxelGrid*> ptrs;
+  for (auto& g : grids) ptrs.push_back(&g);
+  SparseVoxels sparse = ToSparse(ptrs);
+  sparse.hints = torch::randn({3, kVtmHints});
+  EXPECT_TRUE(torch::equal(SparseToDense(sparse), ToDense(ptrs)));
+  torch::Tensor a = net->FirstLayerSparse(sparse);
+  EXPECT_TRUE(torch::allclose(a, net->FirstLayerDense(ToDense(ptrs), sparse.hints), 1e-5, 1e-6));
+  // the same layers applied by hand to the hand-laid image
+  auto params = net->named_parameters();
+  for (int b = 0; b < 3; ++b) {
+    torch::Tensor h = HeightBinImage(grids[b]);
+    for (const char* c : {"conv1", "conv2"}) {
+      h = torch::relu(torch::conv2d(h, params[std::string(c) + ".weight"],
+                                    params[std::string(c) + ".bias"], 2, 1));
+    }
+    torch::Tensor want = h.flatten(1).mm(params["conv_out.weight"].t()) + net->input_bias +
+                         sparse.hints.slice(0, b, b + 1).mm(net->hint_weight);
+    EXPECT_LT(((a[b] - want[0]).norm() / want.norm()).item<double>(), 1e-5) << b;
+  }
 }
 
 TEST(VtmNet, SigmaIsAVarianceAboveTheFloor) {
@@ -146,6 +216,28 @@ TEST(VtmModel, SavesAsFloat16AndLoadsBack) {
   VtmOutput ref = net->Forward(ToSparse(g));
   GaussianMesh back = model.Predict(g);
   GaussianMesh want = ToGaussianMesh(ref, 0);
+  EXPECT_LT((back.mu - want.mu).cwiseAbs().maxCoeff(), 2e-2);
+  EXPECT_LT((back.sigma - want.sigma).cwiseAbs().maxCoeff(), 2e-2);
+  fs::remove_all(dir);
+}
+
+TEST(VtmModel, ConvNetSavesAsFloat16AndLoadsBack) {
+  torch::manual_seed(6);
+  VtmConfig c = TinyConv();
+  c.storage = "float16";
+  VtmNet net(c);
+  const std::string dir = TempDir("conv_fp16");
+  SaveVtmModel(dir, net, "synthetic", {{"epochs", 0}});
+  VtmModel model = VtmModel::Load(dir);
+  EXPECT_EQ(model.config().encoder, "conv");
+  VoxelGrid g = RandomGrid(8, 0.02);
+  VtmHints hints{};
+  hints[0] = 0.3f;
+  torch::NoGradGuard ng;
+  SparseVoxels v = ToSparse(g);
+  v.hints = HintTensor({hints});
+  GaussianMesh want = ToGaussianMesh(net->Forward(v), 0);
+  GaussianMesh back = model.Predict(g, &hints);
   EXPECT_LT((back.mu - want.mu).cwiseAbs().maxCoeff(), 2e-2);
   EXPECT_LT((back.sigma - want.sigma).cwiseAbs().maxCoeff(), 2e-2);
   fs::remove_all(dir);
