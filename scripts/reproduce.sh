@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Rebuilds the committed compact models and every report of docs/results/ from nothing:
+# Rebuilds the committed models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 12 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 9 h, Tables I-III 10 min, Table IV 0.8 h for the default pipeline and 45 min for
-# the paper's, two manipulations at once, 1 h for the realtime one: 2.5 h of runs, the demo 1
-# min).
+# demo. About 10 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 6.5 h: the VtM 1.3 h, the predictor's six runs 5 h; Tables I-III 10 min, Table IV
+# 0.8 h for the default pipeline and 45 min for the paper's, two manipulations at once, 1 h for
+# the realtime one: 2.5 h of runs; the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -22,7 +22,7 @@ mkdir -p "$D" "$M" "$RES"
 # data (paper §VII-B), plus Table I's three single-step material test sets and Table IV's
 # 50 first-in-sequence test manipulations (the main set's test split has 27)
 $R generate --sequences 1000 --seed 1 --jobs 2 --out "$D/main"
-# the nets' first runs were on the two-cell springs' data (models/README.md)
+# the predictor's first runs were on the two-cell springs' data (models/README.md)
 $R generate --bending springs --sequences 1000 --seed 1 --jobs 2 --out "$D/springs-main"
 $R generate --sequences 50 --seed 202 --manipulations-per-sequence 1 --test-only --jobs 2 \
     --out "$D/test-main"
@@ -31,25 +31,13 @@ for m in tshirt sweater swimsuit; do
       --seed 101 --jobs 2 --out "$D/test-$m"
 done
 
-# models (models/README.md): each net from scratch into runs/, then a run started from those
-# weights (--init) into models/; --resume continues an interrupted run
+# models (models/README.md): the VtM from scratch in one run; the predictor from scratch into
+# runs/, then runs started from the last one's weights (--init), the last into models/;
+# --resume continues an interrupted run
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 mkdir -p "$OUT/runs"
-V=(--preset compact --workers 0)
-$R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-scratch" --epochs 30 \
-    $(resume "$OUT/runs/vtm-scratch")
-$R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-run2" \
-    --init "$OUT/runs/vtm-scratch" --epochs 60 --lr 3e-4 $(resume "$OUT/runs/vtm-run2")
-$R train vtm "${V[@]}" --dataset "$D/springs-main" --out "$OUT/runs/vtm-run3" \
-    --init "$OUT/runs/vtm-run2" --epochs 60 --lr 1e-4 $(resume "$OUT/runs/vtm-run3")
-$R train vtm "${V[@]}" --dataset "$D/main" --out "$OUT/runs/vtm-run4" --init "$OUT/runs/vtm-run3" \
-    --epochs 40 --lr 1e-4 $(resume "$OUT/runs/vtm-run4")
-$R train vtm "${V[@]}" --dataset "$D/main" --out "$M/vtm" --init "$OUT/runs/vtm-run4" \
-    --hint-inputs --hint-lr-scale 100 --epochs 20 --lr 1e-4 $(resume "$M/vtm")
-cp "$OUT/runs/vtm-scratch/log.csv" "$M/vtm/log_from_scratch.csv"
-cp "$OUT/runs/vtm-run2/log.csv" "$M/vtm/log_run2.csv"
-cp "$OUT/runs/vtm-run3/log.csv" "$M/vtm/log_run3.csv"
-cp "$OUT/runs/vtm-run4/log.csv" "$M/vtm/log_run4.csv"
+$R train vtm --preset conv --workers 0 --hint-inputs --hint-lr-scale 10 --dataset "$D/main" \
+    --out "$M/vtm" --epochs 90 $(resume "$M/vtm")
 P=(--preset vertex --no-skip --loss-frames 8 --bucket 8 --patience 100)
 C=(--epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5)
 if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
@@ -65,13 +53,17 @@ $R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run3
 $R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run4" \
     --init "$OUT/runs/predictor-run3" --epochs 40 --lr 3e-4 --schedule cosine --lr-min 1e-5 \
     $(resume "$OUT/runs/predictor-run4")
-$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run5" \
     --init "$OUT/runs/predictor-run4" --loss-vertices 256 --epochs 30 --lr 3e-4 \
+    --schedule cosine --lr-min 1e-5 $(resume "$OUT/runs/predictor-run5")
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
+    --init "$OUT/runs/predictor-run5" --loss-vertices 256 --epochs 60 --lr 3e-4 \
     --schedule cosine --lr-min 1e-5 $(resume "$M/predictor")
 cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor/train_log_from_scratch.csv"
 cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor/train_log_run2.csv"
 cp "$OUT/runs/predictor-run3/train_log.csv" "$M/predictor/train_log_run3.csv"
 cp "$OUT/runs/predictor-run4/train_log.csv" "$M/predictor/train_log_run4.csv"
+cp "$OUT/runs/predictor-run5/train_log.csv" "$M/predictor/train_log_run5.csv"
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \

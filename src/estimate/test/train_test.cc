@@ -330,6 +330,18 @@ TEST(VtmTraining, CosineScheduleWarmsUpThenFallsToTheFloor) {
   EXPECT_NEAR(ScheduledLr(o, 2, 0, 110), 1e-3 * 0.81, 1e-12);
 }
 
+// The last checkpoints of two runs of net `config` hold the same weights, bit for bit.
+void ExpectSameCheckpointWeights(const VtmConfig& config, const std::string& run_a,
+                                 const std::string& run_b) {
+  VtmNet a(config), b(config);
+  nn::LoadModuleArchive(run_a + "/checkpoint/model.pt", *a);
+  nn::LoadModuleArchive(run_b + "/checkpoint/model.pt", *b);
+  auto pb = b->named_parameters();
+  for (auto& p : a->named_parameters()) {
+    EXPECT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
+  }
+}
+
 TEST(VtmTraining, ConvEncoderTrainsByAdamAndResumesExactly) {
   MemoryFrames frames = SyntheticFrames();
   VtmTrainOptions o = SmallRun(3, 16);
@@ -352,13 +364,7 @@ TEST(VtmTraining, ConvEncoderTrainsByAdamAndResumesExactly) {
   part.stop_after_epochs = 2;
   TrainVtm(frames, frames, resumed, part, false);
   TrainVtm(frames, frames, resumed, o, true);
-  VtmNet a(o.net), b(o.net);
-  nn::LoadModuleArchive(straight + "/checkpoint/model.pt", *a);
-  nn::LoadModuleArchive(resumed + "/checkpoint/model.pt", *b);
-  auto pb = b->named_parameters();
-  for (auto& p : a->named_parameters()) {
-    EXPECT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
-  }
+  ExpectSameCheckpointWeights(o.net, straight, resumed);
   fs::remove_all(resumed);
   fs::remove_all(straight);
 }
@@ -386,13 +392,7 @@ TEST(VtmTraining, AdamRunResumesExactly) {
                         "the checkpoint was trained with other options");
   VtmTrainSummary r = TrainVtm(frames, frames, resumed, o, true);
   EXPECT_EQ(r.epochs_this_run, 1);
-  VtmNet a(o.net), b(o.net);
-  nn::LoadModuleArchive(straight + "/checkpoint/model.pt", *a);
-  nn::LoadModuleArchive(resumed + "/checkpoint/model.pt", *b);
-  auto pb = b->named_parameters();
-  for (auto& p : a->named_parameters()) {
-    EXPECT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
-  }
+  ExpectSameCheckpointWeights(o.net, straight, resumed);
   fs::remove_all(resumed);
   fs::remove_all(straight);
 }

@@ -203,44 +203,28 @@ TEST(VtmLoss, MatchesTheCppNllAndItsMinOverLabelings) {
   EXPECT_NEAR(MinLabelingNll(out, target)[0].item<double>(), 0.0, 1e-9);
 }
 
+// Both input layers: the dense one and the conv encoder (with hint inputs).
 TEST(VtmModel, SavesAsFloat16AndLoadsBack) {
   torch::manual_seed(3);
-  VtmConfig c = Tiny();
-  c.storage = "float16";
-  VtmNet net(c);
-  const std::string dir = TempDir("fp16");
-  SaveVtmModel(dir, net, "synthetic", {{"epochs", 0}});
-  VtmModel model = VtmModel::Load(dir);
-  VoxelGrid g = RandomGrid(7, 0.02);
-  torch::NoGradGuard ng;
-  VtmOutput ref = net->Forward(ToSparse(g));
-  GaussianMesh back = model.Predict(g);
-  GaussianMesh want = ToGaussianMesh(ref, 0);
-  EXPECT_LT((back.mu - want.mu).cwiseAbs().maxCoeff(), 2e-2);
-  EXPECT_LT((back.sigma - want.sigma).cwiseAbs().maxCoeff(), 2e-2);
-  fs::remove_all(dir);
-}
-
-TEST(VtmModel, ConvNetSavesAsFloat16AndLoadsBack) {
-  torch::manual_seed(6);
-  VtmConfig c = TinyConv();
-  c.storage = "float16";
-  VtmNet net(c);
-  const std::string dir = TempDir("conv_fp16");
-  SaveVtmModel(dir, net, "synthetic", {{"epochs", 0}});
-  VtmModel model = VtmModel::Load(dir);
-  EXPECT_EQ(model.config().encoder, "conv");
-  VoxelGrid g = RandomGrid(8, 0.02);
-  VtmHints hints{};
-  hints[0] = 0.3f;
-  torch::NoGradGuard ng;
-  SparseVoxels v = ToSparse(g);
-  v.hints = HintTensor({hints});
-  GaussianMesh want = ToGaussianMesh(net->Forward(v), 0);
-  GaussianMesh back = model.Predict(g, &hints);
-  EXPECT_LT((back.mu - want.mu).cwiseAbs().maxCoeff(), 2e-2);
-  EXPECT_LT((back.sigma - want.sigma).cwiseAbs().maxCoeff(), 2e-2);
-  fs::remove_all(dir);
+  for (VtmConfig c : {Tiny(), TinyConv()}) {
+    c.storage = "float16";
+    VtmNet net(c);
+    const std::string dir = TempDir("fp16");
+    SaveVtmModel(dir, net, "synthetic", {{"epochs", 0}});
+    VtmModel model = VtmModel::Load(dir);
+    EXPECT_EQ(model.config().encoder, c.encoder);
+    VoxelGrid g = RandomGrid(7, 0.02);
+    VtmHints hints{};
+    hints[0] = 0.3f;
+    torch::NoGradGuard ng;
+    SparseVoxels v = ToSparse(g);
+    v.hints = HintTensor({hints});
+    GaussianMesh want = ToGaussianMesh(net->Forward(v), 0);
+    GaussianMesh back = model.Predict(g, &hints);
+    EXPECT_LT((back.mu - want.mu).cwiseAbs().maxCoeff(), 2e-2) << c.encoder;
+    EXPECT_LT((back.sigma - want.sigma).cwiseAbs().maxCoeff(), 2e-2) << c.encoder;
+    fs::remove_all(dir);
+  }
 }
 
 TEST(VtmModel, BadModelFoldersAreInputErrors) {
