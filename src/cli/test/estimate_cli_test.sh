@@ -51,6 +51,16 @@ import json, sys; c = json.load(open('$tmp/custom/model.json'))['config']
 sys.exit(0 if c['hidden'] == [12, 8] and c['preset'] == 'custom' else 1)" \
       && pass "train vtm --hidden sets the widths" || fail "train vtm --hidden sets the widths"
   expect_error "train vtm --hidden 0" "--hidden" "$refold" train vtm --hidden 0,8 --dataset "$tmp/ds" --out "$tmp/custom0"
+  "$refold" train vtm --preset conv --conv-channels 4,8 --hidden 12 --hint-inputs --dataset "$tmp/ds" \
+      --out "$tmp/conv" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet >/dev/null 2>&1 \
+      && python3 -c "
+import json, sys; c = json.load(open('$tmp/conv/model.json'))['config']
+sys.exit(0 if c['encoder'] == 'conv' and c['conv_channels'] == [4, 8] else 1)" \
+      && "$refold" estimate --model "$tmp/conv" --points "$tmp/flat.ply" --out "$tmp/conv.ply" >/dev/null 2>&1 \
+      && pass "train vtm --preset conv trains a conv encoder that estimates" \
+      || fail "train vtm --preset conv trains a conv encoder that estimates"
+  expect_error "train vtm --conv-channels without the conv preset" "--conv-channels needs --preset conv" \
+    "$refold" train vtm --preset tiny --conv-channels 4 --dataset "$tmp/ds" --out "$tmp/conv0"
   # SIGKILL at a random moment after the first checkpoint, then --resume: the weights (bytes)
   # and the log's numbers (epoch .. val_mu_error, not its timings) of an uninterrupted run
   kill_and_resume "$tmp/whole" "$tmp/killed" "$refold" train vtm --preset tiny --dataset "$tmp/ds" \
