@@ -458,6 +458,13 @@ cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& c
   SegmentInfo local;
   SegmentInfo* found = info ? info : &local;
   cv::Mat mask = SegmentInRegion(color, depth, camera, options, previous_mask, grippers, found);
+  if (found->tracked && cv::countNonZero(mask) == 0) {
+    // the cloth left the last frame's mask (a lost track, or an unrelated frame): search for it
+    // as on a first frame
+    mask = SegmentCloth(color, depth, camera, options, cv::Mat(), grippers, found);
+    found->retracked = true;
+    return mask;
+  }
   // the GrabCut border (2 px of the reduced image) is background: a cloth cut off by the
   // region's edge ends that far inside it
   const int edge = static_cast<int>(std::ceil(2 / options.grabcut_scale)) + 4;

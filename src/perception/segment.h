@@ -65,6 +65,7 @@ struct SegmentInfo {
   int excluded_px = 0;     ///< pixels removed as arms/grippers (height or given positions)
   int refined_px = 0;      ///< boundary pixels whose label the colour refinement changed
   bool widened = false;    ///< a first frame searched the table square (SegmentOptions::table_half)
+  bool retracked = false;  ///< the previous mask found nothing, so the frame was searched afresh
 };
 
 /// Checks a colour/depth pair against each other and the camera; throws InputError naming the
@@ -79,7 +80,9 @@ cv::Mat HeightMap(const cv::Mat& depth, const Camera& camera, const cv::Rect& ro
 
 /// The cloth mask (CV_8UC1, 255 = cloth, full image size). `previous_mask` (same size, may be
 /// empty) initializes GrabCut from the last frame; `grippers` (world, may be empty or NaN) are
-/// excluded with their forearms. Returns an all-zero mask when no cloth is found.
+/// excluded with their forearms. When the cloth is not found from `previous_mask`, the frame is
+/// searched as a first frame (SegmentInfo::retracked). Returns an all-zero mask when no cloth
+/// is found.
 cv::Mat SegmentCloth(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
                      const SegmentOptions& options = {}, const cv::Mat& previous_mask = cv::Mat(),
                      const std::vector<Eigen::Vector3d>& grippers = {},

@@ -191,6 +191,27 @@ TEST(Segment, FindsTheClothWhereverItLiesOnTheTable) {
   EXPECT_GE(placements, 60);
 }
 
+// A previous mask from another place (a lost track, or frames of unrelated scenes through one
+// estimator) finds nothing there; the frame is then searched afresh.
+TEST(Segment, ALostTrackIsSearchedAfresh) {
+  Camera cam = DefaultCamera();
+  Points here = FlatCloth(), there = FlatCloth();
+  here.col(0).array() -= 0.2f;
+  there.col(0).array() += 0.25f;
+  RgbdOptions ro;
+  ro.seed = 7;
+  const RgbdFrame a = RenderRgbd(here, {}, cam, ro), b = RenderRgbd(there, {}, cam, ro);
+  SegmentInfo info;
+  const cv::Mat mask = SegmentCloth(b.color, b.depth, cam, SegmentOptions{}, a.cloth_mask, {}, &info);
+  EXPECT_TRUE(info.retracked);
+  EXPECT_GE(MaskIoU(mask, b.cloth_mask), 0.95);
+  // a track that still finds the cloth is not searched afresh
+  SegmentInfo kept;
+  SegmentCloth(b.color, b.depth, cam, SegmentOptions{}, b.cloth_mask, {}, &kept);
+  EXPECT_TRUE(kept.tracked);
+  EXPECT_FALSE(kept.retracked);
+}
+
 TEST(Segment, HandIsExcluded) {
   auto s = testing::LiftedCornerScene();
   Camera cam = DefaultCamera();
