@@ -239,7 +239,8 @@ void AddTrainVtm(CLI::App& app) {
   cmd->add_option("--preset", a->preset,
                   "net: compact (trains here, <= 40 MB), conv (compact's layers behind a "
                   "convolutional input encoder; our addition), paper (4 x 4096), tiny (tests)")
-      ->check(CLI::IsMember({"compact", "conv", "paper", "tiny"}))->capture_default_str();
+      ->check(CLI::IsMember({"compact", "conv", "paper", "tiny"}))
+      ->capture_default_str();
   cmd->add_option("--conv-channels", a->conv_channels,
                   "with --preset conv: output channels of each stride-2 convolution, "
                   "comma-separated (at most 5, each in [1, 4096])")

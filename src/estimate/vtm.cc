@@ -26,7 +26,8 @@ void VtmConfig::Validate() const {
     if (conv_channels.empty() || conv_channels.size() > 5)
       throw std::invalid_argument("VtmConfig.conv_channels must name 1 to 5 convolutions");
     for (int c : conv_channels) {
-      if (c < 1 || c > 4096) throw std::invalid_argument("VtmConfig.conv_channels must be in [1, 4096]");
+      if (c < 1 || c > 4096)
+        throw std::invalid_argument("VtmConfig.conv_channels must be in [1, 4096]");
     }
   }
 }
@@ -64,18 +65,19 @@ VtmConfig VtmConfig::FromPreset(const std::string& name) {
     c.hidden = {16, 16};
     return c;
   }
-  throw std::invalid_argument("unknown VtM preset '" + name + "' (expected paper, compact, conv or tiny)");
+  throw std::invalid_argument("unknown VtM preset '" + name +
+                              "' (expected paper, compact, conv or tiny)");
 }
 
 nlohmann::json VtmConfig::ToJson() const {
   nlohmann::json j = {{"preset", preset},
-          {"hidden", hidden},
-          {"storage", storage},
-          {"init_fan_in", init_fan_in},
-          {"canonical_heading", canonical_heading},
-          {"hint_inputs", hint_inputs},
-          {"inputs", kVtmInputs},
-          {"outputs", kVtmOutputs}};
+                      {"hidden", hidden},
+                      {"storage", storage},
+                      {"init_fan_in", init_fan_in},
+                      {"canonical_heading", canonical_heading},
+                      {"hint_inputs", hint_inputs},
+                      {"inputs", kVtmInputs},
+                      {"outputs", kVtmOutputs}};
   // absent: the dense input layer (model files without the field load unchanged)
   if (encoder != "dense") {
     j["encoder"] = encoder;
@@ -95,7 +97,8 @@ VtmConfig VtmConfig::FromJson(const nlohmann::json& j) {
     c.canonical_heading = j.value("canonical_heading", false);
     c.hint_inputs = j.value("hint_inputs", false);
     c.encoder = j.value("encoder", "dense");
-    if (c.encoder == "conv") c.conv_channels = JsonInts(j.at("conv_channels"), 1, 4096, 5, "VtM config: conv_channels");
+    if (c.encoder == "conv")
+      c.conv_channels = JsonInts(j.at("conv_channels"), 1, 4096, 5, "VtM config: conv_channels");
     if (j.value("inputs", kVtmInputs) != kVtmInputs || j.value("outputs", kVtmOutputs) != kVtmOutputs)
       throw InputError("VtM config: inputs/outputs must be 32768/6144");
   } catch (const nlohmann::json::exception& e) {
@@ -176,10 +179,11 @@ VtmNetImpl::VtmNetImpl(const VtmConfig& config) : config_(config) {
       in = c;
     }
     const int side = config_.ConvMapSide();
-    conv_out_ = register_module("conv_out", torch::nn::Linear(torch::nn::LinearOptions(in * side * side, h0).bias(false)));
+    conv_out_ = register_module(
+        "conv_out", torch::nn::Linear(torch::nn::LinearOptions(in * side * side, h0).bias(false)));
   } else {
-    input_weight = register_parameter("input_weight",
-                                      torch::empty({kVtmInputs, h0}).uniform_(-bound, bound));
+    input_weight =
+        register_parameter("input_weight", torch::empty({kVtmInputs, h0}).uniform_(-bound, bound));
   }
   input_bias = register_parameter("input_bias", torch::empty({h0}).uniform_(-bound, bound));
   if (config_.hint_inputs) {
@@ -198,7 +202,8 @@ torch::Tensor SparseToDense(const SparseVoxels& v) {
   torch::Tensor dense = torch::zeros({b * kVtmInputs});
   if (n > 0) {
     torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
-    torch::Tensor sample = torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
+    torch::Tensor sample =
+        torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
     dense.index_fill_(0, v.indices + sample * kVtmInputs, 1.0);
   }
   return dense.view({b, kVtmInputs});

@@ -116,8 +116,8 @@ class VtmNetImpl : public torch::nn::Module {
   /// The conv encoder's pre-activation of hidden[0] from dense [B, 32768] grids.
   torch::Tensor ConvFirstLayer(const torch::Tensor& voxels, const torch::Tensor& hints);
   VtmConfig config_;
-  std::vector<torch::nn::Conv2d> convs_;  // "conv" encoder
-  torch::nn::Linear conv_out_{nullptr};   // "conv": the flattened last map -> hidden[0]
+  std::vector<torch::nn::Conv2d> convs_;   // "conv" encoder
+  torch::nn::Linear conv_out_{nullptr};    // "conv": the flattened last map -> hidden[0]
   std::vector<torch::nn::Linear> layers_;  // hidden[1..], then the output layer
 };
 TORCH_MODULE(VtmNet);

@@ -202,7 +202,8 @@ TEST(Segment, ALostTrackIsSearchedAfresh) {
   ro.seed = 7;
   const RgbdFrame a = RenderRgbd(here, {}, cam, ro), b = RenderRgbd(there, {}, cam, ro);
   SegmentInfo info;
-  const cv::Mat mask = SegmentCloth(b.color, b.depth, cam, SegmentOptions{}, a.cloth_mask, {}, &info);
+  const cv::Mat mask =
+      SegmentCloth(b.color, b.depth, cam, SegmentOptions{}, a.cloth_mask, {}, &info);
   EXPECT_TRUE(info.retracked);
   EXPECT_GE(MaskIoU(mask, b.cloth_mask), 0.95);
   // a track that still finds the cloth is not searched afresh
