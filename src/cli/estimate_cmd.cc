@@ -155,7 +155,7 @@ void AddEstimate(CLI::App& app) {
 // ---------------------------------------------------------------- refold train vtm
 
 struct TrainVtmArgs {  // the command's flags
-  std::string preset = "compact", dataset, out, optimizer = "adam", schedule = "cosine";
+  std::string preset = "conv", dataset, out, optimizer = "adam", schedule = "cosine";
   std::vector<int> hidden, conv_channels;
   bool resume = false, quiet = false, canonical = true, paper_recipe = false, hints = false;
   int max_sequences = -1;
@@ -175,6 +175,7 @@ void ResolveTrainVtmOptions(TrainVtmArgs& a, const CLI::App& cmd) {
     if (unset("--keep-footprint")) a.o.input.keep_footprint = false;
     if (unset("--epochs")) a.o.epochs = 30;
     if (unset("--warmup-steps")) a.o.warmup_steps = 0;
+    if (unset("--preset")) a.preset = "compact";  // the paper's dense input layer
   }
   a.o.net = VtmConfig::FromPreset(a.preset);
   if (!a.hidden.empty()) {
@@ -237,8 +238,9 @@ void AddTrainVtm(CLI::App& app) {
       ->delimiter(',')
       ->check(CLI::Range(1, 8192));
   cmd->add_option("--preset", a->preset,
-                  "net: compact (trains here, <= 40 MB), conv (compact's layers behind a "
-                  "convolutional input encoder; our addition), paper (4 x 4096), tiny (tests)")
+                  "net: conv (compact's layers behind a convolutional input encoder; our "
+                  "addition), compact (the paper's dense input layer, <= 40 MB), paper (4 x "
+                  "4096), tiny (tests)")
       ->check(CLI::IsMember({"compact", "conv", "paper", "tiny"}))
       ->capture_default_str();
   cmd->add_option("--conv-channels", a->conv_channels,
@@ -289,7 +291,8 @@ void AddTrainVtm(CLI::App& app) {
                   "(true/false)")->capture_default_str();
   cmd->add_flag("--paper-recipe", a->paper_recipe,
                 "the paper's recipe: SignSGD, lr 2e-4 x 0.9^epoch (floor 1e-5), plain NLL, no "
-                "canonical heading, tilt about the origin, 30 epochs; options given beside it win");
+                "canonical heading, tilt about the origin, 30 epochs, the compact preset (the "
+                "paper's dense input layer); options given beside it win");
   cmd->add_option("--workers", a->o.workers, "input-synthesis threads beside training (0: none)")
       ->capture_default_str();
   cmd->add_option("--seed", a->o.seed, "seed of frame draws, inputs and init")->capture_default_str();
