@@ -138,8 +138,7 @@ torch::Tensor FirstLayerWeightGradient(const SparseVoxels& v, const torch::Tenso
     *rows = torch::empty({0}, torch::kInt64);
     return torch::zeros({0, grad_out.size(1)}, grad_out.options());
   }
-  torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
-  torch::Tensor sample = torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
+  torch::Tensor sample = SampleOfEachIndex(v);
   auto [uniq, inverse, counts] = torch::_unique2(v.indices, /*sorted=*/false, /*return_inverse=*/true);
   // occupancy counts [U, B], then one product: gathering grad_out per occupied voxel instead
   // ([n, H], ~100 MB a batch) spent most of a training step in memory traffic

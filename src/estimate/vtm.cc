@@ -197,14 +197,17 @@ VtmNetImpl::VtmNetImpl(const VtmConfig& config) : config_(config) {
   }
 }
 
+torch::Tensor SampleOfEachIndex(const SparseVoxels& v) {
+  const int64_t n = v.indices.size(0);
+  torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
+  return torch::repeat_interleave(torch::arange(v.batch(), torch::kInt64), ends - v.offsets);
+}
+
 torch::Tensor SparseToDense(const SparseVoxels& v) {
-  const int64_t b = v.batch(), n = v.indices.size(0);
+  const int64_t b = v.batch();
   torch::Tensor dense = torch::zeros({b * kVtmInputs});
-  if (n > 0) {
-    torch::Tensor ends = torch::cat({v.offsets.slice(0, 1), torch::full({1}, n, torch::kInt64)});
-    torch::Tensor sample =
-        torch::repeat_interleave(torch::arange(b, torch::kInt64), ends - v.offsets);
-    dense.index_fill_(0, v.indices + sample * kVtmInputs, 1.0);
+  if (v.indices.size(0) > 0) {
+    dense.index_fill_(0, v.indices + SampleOfEachIndex(v) * kVtmInputs, 1.0);
   }
   return dense.view({b, kVtmInputs});
 }

@@ -85,6 +85,8 @@ torch::Tensor HintTensor(const std::vector<VtmHints>& hints);
 torch::Tensor ToDense(const std::vector<const VoxelGrid*>& grids);
 /// The same from the sparse form (the conv encoder's input).
 torch::Tensor SparseToDense(const SparseVoxels& voxels);
+/// The sample each occupied index belongs to, int64 [indices].
+torch::Tensor SampleOfEachIndex(const SparseVoxels& voxels);
 
 class VtmNetImpl : public torch::nn::Module {
  public:
