@@ -104,13 +104,14 @@ void AddTrainPredictor(CLI::App& app) {
       "predictor", "Train the shape-transition net (encoder-LSTM-decoder) on a dataset");
   auto a = std::make_shared<Args>();
   cmd->add_option("--preset", a->preset,
-                  "net: compact (trains here), paper (§V-B) or vertex (compact's encoder and "
-                  "LSTM, per-vertex decoder; our addition)")
-      ->check(CLI::IsMember({"compact", "paper", "vertex", "tiny"}));
-  cmd->add_option("--dataset", a->dataset, "dataset directory (meta.json + part-*.h5)")
-      ->required();
-  cmd->add_option("--out", a->out, "model folder to write (model.pt, model.json, train_log.csv, "
-                                    "checkpoint/)")
+                  "net: compact (trains here), paper (§V-B), vertex (compact's encoder and "
+                  "LSTM, per-vertex decoder; our addition) or grid (the vertex decoder with a "
+                  "convolutional LSTM whose state lies on the cloth's grid; our addition)")
+      ->check(CLI::IsMember({"compact", "paper", "vertex", "grid", "tiny"}));
+  cmd->add_option("--dataset", a->dataset, "dataset directory (meta.json + part-*.h5)")->required();
+  cmd->add_option("--out", a->out,
+                  "model folder to write (model.pt, model.json, train_log.csv, "
+                  "checkpoint/)")
       ->required();
   cmd->add_option("--epochs", a->o.epochs, "maximum epochs (early stopping ends sooner)");
   cmd->add_flag("--resume", a->resume, "continue from OUT/checkpoint");
@@ -153,8 +154,10 @@ void AddTrainPredictor(CLI::App& app) {
                   "update, padding), write OUT/profile.json and stop (no training)");
   cmd->add_option("--vertex-hidden", a->vertex_hidden, "vertex decoder: per-vertex width");
   cmd->add_option("--vertex-layers", a->vertex_layers, "vertex decoder: per-vertex hidden layers");
-  cmd->add_option("--map-size", a->map_size, "vertex decoder: side of the latent's coarse map");
-  cmd->add_option("--map-channels", a->map_channels, "vertex decoder: channels of that map");
+  cmd->add_option("--map-size", a->map_size,
+                  "vertex decoder: side of the latent's coarse map (grid: of the recurrent state)");
+  cmd->add_option("--map-channels", a->map_channels,
+                  "vertex decoder: channels of that map (grid: of the recurrent state)");
   cmd->add_flag("--no-skip", a->no_skip,
                 "vertex decoder: without the encoder's feature maps at every vertex");
   cmd->add_option("--lstm-layers", a->lstm_layers, "LSTM layers (0: the preset's)");

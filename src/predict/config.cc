@@ -30,6 +30,15 @@ PredictorConfig PredictorConfig::Vertex() {
   return c;
 }
 
+PredictorConfig PredictorConfig::Grid() {
+  PredictorConfig c = Vertex();
+  c.preset = "grid";
+  c.recurrent = "conv";
+  c.skip = false;
+  c.map_channels = 16;  // a training step 1.3x the vertex preset's; 32 channels: 2x
+  return c;
+}
+
 PredictorConfig PredictorConfig::Tiny() {
   PredictorConfig c;
   c.preset = "tiny";
@@ -43,8 +52,9 @@ PredictorConfig PredictorConfig::Preset(const std::string& name) {
   if (name == "paper") return Paper();
   if (name == "compact") return Compact();
   if (name == "vertex") return Vertex();
+  if (name == "grid") return Grid();
   if (name == "tiny") return Tiny();
-  throw std::invalid_argument("preset must be paper, compact or vertex, got '" + name + "'");
+  throw std::invalid_argument("preset must be paper, compact, vertex or grid, got '" + name + "'");
 }
 
 std::vector<int> PredictorConfig::EncoderSizes() const {
@@ -89,6 +99,23 @@ void PredictorConfig::Validate() const {
     if (vertex_hidden < 1) fail("vertex_hidden must be >= 1");
     if (vertex_layers < 1) fail("vertex_layers must be >= 1");
   }
+  if (recurrent != "lstm" && recurrent != "conv") {
+    fail("recurrent must be lstm or conv, got '" + recurrent + "'");
+  }
+  if (grid_state()) {
+    if (!vertex_decoder()) fail("recurrent: the grid state (conv) needs the vertex decoder");
+    if (skip) fail("skip: the grid state (conv) has no encoder feature maps to skip");
+    if (map_size < 2 || map_size > kGrid / 2 || kGrid % map_size != 0 ||
+        (map_size & (map_size - 1)) != 0) {
+      fail(
+          "map_size must be 2, 4, 8 or 16 with the grid state (conv): the start shape reaches "
+          "it by stride-2 convolutions");
+    }
+  }
+}
+
+int PredictorConfig::StateSize() const {
+  return grid_state() ? map_channels * map_size * map_size : latent;
 }
 
 std::string ToString(InitState s) {
@@ -120,6 +147,7 @@ nlohmann::json PredictorConfig::ToJson() const {
     j["vertex_hidden"] = vertex_hidden;
     j["vertex_layers"] = vertex_layers;
     j["skip"] = skip;
+    j["recurrent"] = recurrent;
   }
   return j;
 }
@@ -150,6 +178,7 @@ PredictorConfig PredictorConfig::FromJson(const nlohmann::json& j) {
     c.vertex_layers = JsonInt(j.value("vertex_layers", nlohmann::json(c.vertex_layers)), 1, 64,
                               w + "vertex_layers");
     c.skip = j.value("skip", c.skip);
+    c.recurrent = j.value("recurrent", c.recurrent);  // absent in models written before the field
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("predictor config: missing or malformed field (") + e.what() +
                      ")");

@@ -55,6 +55,14 @@ struct PredictorConfig {
   int vertex_hidden = 64;  ///< vertex decoder: width of the per-vertex layers
   int vertex_layers = 2;   ///< vertex decoder: per-vertex hidden layers (>= 1)
   bool skip = true;        ///< vertex decoder: the encoder's feature maps feed every vertex
+  /// The recurrent state: "lstm" (the paper's: one latent vector of `latent` units per layer)
+  /// or "conv" (our addition, preset `grid`, docs/predictor.md): a convolutional LSTM whose state
+  /// is the vertex decoder's coarse map itself, map_channels x map_size x map_size, laid out on
+  /// the cloth's grid. Its initial state is the start shape through stride-2 convolutions; each
+  /// frame's input is the motions (shared by all cells) and, per cell, the offset of each hand
+  /// from the cell's start position; the recurrence is a 3x3 convolution of the state. With
+  /// "conv" the paper's encoder, `latent`, `lstm_layers` and `channels` are unused.
+  std::string recurrent = "lstm";
 
   /// The paper's net: convs 64/128/256, kernels 3/3/5, strides 2/3/1 (32 -> 15 -> 5 -> 1),
   /// dense 256, LSTM 10 x 256.
@@ -64,9 +72,12 @@ struct PredictorConfig {
   /// Compact's encoder and LSTM (cumulative input, canonical heading) with the per-vertex
   /// decoder (decoder "vertex"; our addition, docs/predictor.md).
   static PredictorConfig Vertex();
+  /// Vertex() with the convolutional LSTM on the grid (recurrent "conv", 16 x 8 x 8 state, no
+  /// skip connections; our addition, docs/predictor.md).
+  static PredictorConfig Grid();
   /// Tiny sizes for tests.
   static PredictorConfig Tiny();
-  /// Paper(), Compact(), Vertex() or Tiny() by name; std::invalid_argument otherwise.
+  /// Paper(), Compact(), Vertex(), Grid() or Tiny() by name; std::invalid_argument otherwise.
   static PredictorConfig Preset(const std::string& name);
 
   /// Throws std::invalid_argument naming the field and the rule.
@@ -74,6 +85,10 @@ struct PredictorConfig {
   /// Spatial sizes along the encoder: {32, 15, 5, 1} for the paper preset.
   std::vector<int> EncoderSizes() const;
   bool vertex_decoder() const { return decoder == "vertex"; }
+  bool grid_state() const { return recurrent == "conv"; }
+  /// Elements of the recurrent state the decoder reads per frame: latent, or the grid state's
+  /// map_channels * map_size^2.
+  int StateSize() const;
 
   nlohmann::json ToJson() const;
   /// Throws InputError on missing or malformed fields (a model.json that is not ours).

@@ -51,9 +51,54 @@ torch::Tensor UpsampleToGrid(const torch::Tensor& maps) {
   return torch::matmul(torch::matmul(a, maps), a.t());
 }
 
+namespace {
+
+// the recurrence's inputs per frame: the motions, and with cumulative input their running sum
+int MotionInputs(const PredictorConfig& c) { return kMotionInputs * (c.cumulative_input ? 2 : 1); }
+
+}  // namespace
+
 ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
   config_.Validate();
   sizes_ = config_.EncoderSizes();
+  if (config_.grid_state()) {
+    BuildGridState();
+  } else {
+    BuildEncoderAndLstm();
+  }
+  if (config_.vertex_decoder()) {
+    BuildVertexDecoder();
+  } else {
+    BuildTransposedDecoder();
+  }
+}
+
+void ShapeNetImpl::BuildGridState() {
+  const int cm = config_.map_channels, inputs = MotionInputs(config_);
+  state_enc_ = register_module("state_enc", torch::nn::ModuleList());
+  int in = kShapeChannels;
+  for (int side = kGrid; side > config_.map_size; side /= 2) {
+    const int out = side / 2 == config_.map_size ? cm : 32;
+    // kernel 4, stride 2, padding 1 halves the side exactly
+    state_enc_->push_back(
+        torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, 4).stride(2).padding(1)));
+    in = out;
+  }
+  cell_motion_ = register_module("cell_motion", torch::nn::Linear(inputs, 4 * cm));
+  cell_hands_ = register_module("cell_hands",
+                                torch::nn::Linear(torch::nn::LinearOptions(8, 4 * cm).bias(false)));
+  cell_recurrent_ = register_module(
+      "cell_recurrent",
+      torch::nn::Conv2d(torch::nn::Conv2dOptions(cm, 4 * cm, 3).padding(1).bias(false)));
+  {
+    // forget gate bias 1 (gates in the order input, forget, cell, output): the state keeps the
+    // start shape until the motions say otherwise
+    torch::NoGradGuard no_grad;
+    cell_motion_->bias.slice(0, cm, 2 * cm).fill_(1.0);
+  }
+}
+
+void ShapeNetImpl::BuildEncoderAndLstm() {
   const size_t n = config_.channels.size();
   enc_convs_ = register_module("enc_convs", torch::nn::ModuleList());
   int in = kShapeChannels;
@@ -66,47 +111,55 @@ ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
   const int flat = config_.channels.back() * sizes_.back() * sizes_.back();
   enc_dense_ = register_module("enc_dense", torch::nn::Linear(flat, config_.latent));
   lstm_ = register_module(
-      "lstm", torch::nn::LSTM(torch::nn::LSTMOptions(kMotionInputs * (config_.cumulative_input ? 2 : 1),
-                                                     config_.latent)
+      "lstm", torch::nn::LSTM(torch::nn::LSTMOptions(MotionInputs(config_), config_.latent)
                                   .num_layers(config_.lstm_layers)
                                   .batch_first(true)));
-  if (config_.vertex_decoder()) {
-    const int h = config_.vertex_hidden, cm = config_.map_channels, ms = config_.map_size;
+}
+
+void ShapeNetImpl::BuildVertexDecoder() {
+  const size_t n = config_.channels.size();
+  const int h = config_.vertex_hidden, cm = config_.map_channels, ms = config_.map_size;
+  // the grid state is the coarse map itself; the LSTM's latent is mapped onto it
+  if (!config_.grid_state()) {
     map_dense_ = register_module("map_dense", torch::nn::Linear(config_.latent, cm * ms * ms));
-    map_conv_ = register_module(
-        "map_conv", torch::nn::Conv2d(torch::nn::Conv2dOptions(cm, cm, 3).padding(1)));
-    map_proj_ = register_module(
-        "map_proj", torch::nn::Conv2d(torch::nn::Conv2dOptions(cm, h, 1).bias(false)));
-    // per vertex: xyz, q_r, q_l, u, v, and per hand (grid distance to its vertex, holds one)
-    int statics = 3 + 2 + 2 + 4;
-    if (config_.skip) {
-      for (size_t l = 0; l < n; ++l) {
-        if (sizes_[l + 1] > 1) statics += config_.channels[l];
-      }
-    }
-    vertex_static_ = register_module("vertex_static", torch::nn::Linear(statics, h));
-    // per hand and frame: hand(t) - s_i,v (3) and its length
-    vertex_dynamic_ = register_module(
-        "vertex_dynamic", torch::nn::Linear(torch::nn::LinearOptions(8, h).bias(false)));
-    vertex_hidden_ = register_module("vertex_hidden", torch::nn::ModuleList());
-    for (int k = 1; k < config_.vertex_layers; ++k) {
-      vertex_hidden_->push_back(torch::nn::Linear(h, h));
-    }
-    vertex_out_ = register_module("vertex_out", torch::nn::Linear(h, 3));
-    {
-      // start near "nothing moves": small output layer, zero bias
-      torch::NoGradGuard no_grad;
-      vertex_out_->weight.mul_(0.1);
-      vertex_out_->bias.zero_();
-    }
-    auto uv = torch::zeros({kVertices, 2});
-    for (int v = 0; v < kVertices; ++v) {
-      uv[v][0] = GeodesicCoord(VertexRow(v));
-      uv[v][1] = GeodesicCoord(VertexCol(v));
-    }
-    uv_ = register_buffer("uv", uv);
-    return;
   }
+  map_conv_ = register_module("map_conv",
+                              torch::nn::Conv2d(torch::nn::Conv2dOptions(cm, cm, 3).padding(1)));
+  map_proj_ = register_module("map_proj",
+                              torch::nn::Conv2d(torch::nn::Conv2dOptions(cm, h, 1).bias(false)));
+  // per vertex: xyz, q_r, q_l, u, v, and per hand (grid distance to its vertex, holds one)
+  int statics = 3 + 2 + 2 + 4;
+  if (config_.skip) {
+    for (size_t l = 0; l < n; ++l) {
+      if (sizes_[l + 1] > 1) statics += config_.channels[l];
+    }
+  }
+  vertex_static_ = register_module("vertex_static", torch::nn::Linear(statics, h));
+  // per hand and frame: hand(t) - s_i,v (3) and its length
+  vertex_dynamic_ = register_module("vertex_dynamic",
+                                    torch::nn::Linear(torch::nn::LinearOptions(8, h).bias(false)));
+  vertex_hidden_ = register_module("vertex_hidden", torch::nn::ModuleList());
+  for (int k = 1; k < config_.vertex_layers; ++k) {
+    vertex_hidden_->push_back(torch::nn::Linear(h, h));
+  }
+  vertex_out_ = register_module("vertex_out", torch::nn::Linear(h, 3));
+  {
+    // start near "nothing moves": small output layer, zero bias
+    torch::NoGradGuard no_grad;
+    vertex_out_->weight.mul_(0.1);
+    vertex_out_->bias.zero_();
+  }
+  auto uv = torch::zeros({kVertices, 2});
+  for (int v = 0; v < kVertices; ++v) {
+    uv[v][0] = GeodesicCoord(VertexRow(v));
+    uv[v][1] = GeodesicCoord(VertexCol(v));
+  }
+  uv_ = register_buffer("uv", uv);
+}
+
+void ShapeNetImpl::BuildTransposedDecoder() {
+  const size_t n = config_.channels.size();
+  const int flat = config_.channels.back() * sizes_.back() * sizes_.back();
   dec_dense_ = register_module("dec_dense", torch::nn::Linear(config_.latent, flat));
   dec_convs_ = register_module("dec_convs", torch::nn::ModuleList());
   for (size_t k = 0; k < n; ++k) {
@@ -128,6 +181,7 @@ ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
 }
 
 torch::Tensor ShapeNetImpl::Encode(const torch::Tensor& shape) {
+  if (config_.grid_state()) return EncodeMaps(shape).latent;
   const int64_t b = shape.size(0);
   // [B, 1024, 5] -> [B, 5, 32, 32] (channel, i, j)
   auto x = shape.reshape({b, kGrid, kGrid, kShapeChannels}).permute({0, 3, 1, 2});
@@ -141,6 +195,11 @@ ShapeNetImpl::Encoding ShapeNetImpl::EncodeMaps(const torch::Tensor& shape) {
   const int64_t b = shape.size(0);
   Encoding e;
   auto x = shape.reshape({b, kGrid, kGrid, kShapeChannels}).permute({0, 3, 1, 2});
+  if (config_.grid_state()) {
+    for (const auto& m : *state_enc_) x = torch::tanh(m->as<torch::nn::Conv2d>()->forward(x));
+    e.latent = x.reshape({b, -1});  // the initial state map, flattened
+    return e;
+  }
   for (const auto& m : *enc_convs_) {
     x = torch::tanh(m->as<torch::nn::Conv2d>()->forward(x));
     if (x.size(2) > 1) e.maps.push_back(x);
@@ -149,7 +208,13 @@ ShapeNetImpl::Encoding ShapeNetImpl::EncodeMaps(const torch::Tensor& shape) {
   return e;
 }
 
-torch::Tensor ShapeNetImpl::Latents(const torch::Tensor& latent0, const torch::Tensor& motions) {
+torch::Tensor ShapeNetImpl::Latents(const torch::Tensor& latent0, const torch::Tensor& motions,
+                                    const torch::Tensor& shape) {
+  if (config_.grid_state()) {
+    if (!shape.defined())
+      throw std::logic_error("ShapeNet::Latents: the grid state needs the shape");
+    return GridLatents(latent0, motions, shape);
+  }
   const int64_t b = latent0.size(0);
   auto rep = latent0.unsqueeze(0).expand({config_.lstm_layers, b, config_.latent}).contiguous();
   auto zero = torch::zeros_like(rep);
@@ -230,7 +295,7 @@ torch::Tensor ShapeNetImpl::forward(const torch::Tensor& shape, const torch::Ten
   Canonical in = ToCanonical(shape, motions);
   if (config_.vertex_decoder()) {
     Encoding enc = EncodeMaps(in.shape);
-    auto latents = Latents(enc.latent, in.motions);  // [B, T, L]
+    auto latents = Latents(enc.latent, in.motions, in.shape);  // [B, T, L]
     const int64_t b = latents.size(0), t = latents.size(1);
     torch::Tensor idx = frames.empty() ? torch::arange(t, torch::kLong)
                                        : torch::tensor(frames, torch::kLong);
@@ -266,6 +331,65 @@ torch::Tensor ShapeNetImpl::DecodeAt(const torch::Tensor& shape, const Encoding&
   return DecodeVertex(shape, enc, chosen, cumulative, vertices);
 }
 
+namespace {
+
+// Each hand's grasped vertex in `shape` [B, 1024, 5]: whether it holds one ([B, 2]) and that
+// vertex's start position ([B, 2, 3], zero for a hand that holds nothing).
+struct Grasps {
+  torch::Tensor holds, xyz;
+};
+Grasps GraspsOf(const torch::Tensor& shape) {
+  auto flags = shape.slice(2, 3, 5);
+  return {flags.sum(1).clamp(0.0, 1.0),
+          torch::einsum("bvh,bvk->bhk", {flags, shape.slice(2, 0, 3)})};
+}
+
+// Per frame, point and hand: hand(t) - point and its length, [B, F, K, 8] (hand 0's xyz,
+// length, then hand 1's), zero offsets for a hand that holds nothing. hand(t) = the grasped
+// vertex's start + `cumulative` [B, F, 6], the hands' summed motions; `points` [B, K, 3].
+torch::Tensor HandOffsets(const Grasps& g, const torch::Tensor& cumulative,
+                          const torch::Tensor& points) {
+  const int64_t b = points.size(0), f = cumulative.size(1), k = points.size(1);
+  auto hand = g.xyz.unsqueeze(1) + cumulative.reshape({b, f, 2, 3});  // [B, F, 2, 3]
+  auto offset = (hand.unsqueeze(2) - points.unsqueeze(1).unsqueeze(3)) *
+                g.holds.view({b, 1, 1, 2, 1});                // [B, F, K, 2, 3]
+  auto length = (offset.pow(2).sum(-1, true) + 1e-6).sqrt();  // [B, F, K, 2, 1]
+  return torch::cat({offset, length}, -1).reshape({b, f, k, 8});
+}
+
+}  // namespace
+
+torch::Tensor ShapeNetImpl::GridLatents(const torch::Tensor& state0, const torch::Tensor& motions,
+                                        const torch::Tensor& shape) {
+  const int64_t b = shape.size(0), t = motions.size(1);
+  const int cm = config_.map_channels, ms = config_.map_size;
+  if (t == 0) return torch::zeros({b, 0, config_.StateSize()}, state0.options());
+  // each cell's start position: the mean of its vertices
+  auto grid_xyz = shape.slice(2, 0, 3).reshape({b, kGrid, kGrid, 3}).permute({0, 3, 1, 2});
+  auto cells = torch::adaptive_avg_pool2d(grid_xyz, {ms, ms}).flatten(2).transpose(1, 2);
+  auto cumulative = motions.cumsum(1);  // inclusive: the input of frame f moves the hands by f
+  auto input = motions * config_.motion_scale;
+  if (config_.cumulative_input) input = torch::cat({input, cumulative}, 2);
+  // the input half of every frame's gates at once: [B, T, 4C, ms, ms]
+  auto x = cell_hands_->forward(HandOffsets(GraspsOf(shape), cumulative, cells)) +
+           cell_motion_->forward(input).unsqueeze(2);  // [B, T, P, 4C]
+  // one tensor per frame at once: select(1, f) in the loop would make each frame's backward
+  // write a zero tensor the size of x
+  auto frames = x.transpose(2, 3).reshape({b, t, 4 * cm, ms, ms}).unbind(1);
+  auto state = state0.reshape({b, cm, ms, ms});
+  torch::Tensor h = config_.init_state == InitState::kCell ? torch::zeros_like(state) : state;
+  torch::Tensor c = config_.init_state == InitState::kHidden ? torch::zeros_like(state) : state;
+  std::vector<torch::Tensor> out;
+  out.reserve(t);
+  for (int64_t f = 0; f < t; ++f) {
+    auto gates = (frames[f] + cell_recurrent_->forward(h)).chunk(4, 1);
+    c = torch::sigmoid(gates[1]) * c + torch::sigmoid(gates[0]) * torch::tanh(gates[2]);
+    h = torch::sigmoid(gates[3]) * torch::tanh(c);
+    out.push_back(h.reshape({b, -1}));
+  }
+  return torch::stack(out, 1);
+}
+
 torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encoding& enc,
                                          const torch::Tensor& latents,
                                          const torch::Tensor& cumulative,
@@ -277,14 +401,13 @@ torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encod
   auto xyz = shape.slice(2, 0, 3);                           // [B, 1024, 3]
   auto flags = shape.slice(2, 3, 5);                         // [B, 1024, 2]
   auto uv = uv_.to(shape.scalar_type()).unsqueeze(0).expand({b, kVertices, 2});
-  auto holds = flags.sum(1).clamp(0.0, 1.0);                 // [B, 2]
-  // each hand's grasped vertex: its start position and grid coordinates (zero: none)
-  auto grasp_xyz = torch::einsum("bvh,bvk->bhk", {flags, xyz});    // [B, 2, 3]
-  auto grasp_uv = torch::einsum("bvh,bvk->bhk", {flags, uv});      // [B, 2, 2]
-  auto duv = uv.unsqueeze(2) - grasp_uv.unsqueeze(1);              // [B, 1024, 2, 2]
-  auto grid_dist = duv.pow(2).sum(-1).clamp_min(1e-12).sqrt() * holds.unsqueeze(1);  // [B,1024,2]
+  const Grasps grasps = GraspsOf(shape);
+  auto grasp_uv = torch::einsum("bvh,bvk->bhk", {flags, uv});  // [B, 2, 2]
+  auto duv = uv.unsqueeze(2) - grasp_uv.unsqueeze(1);          // [B, 1024, 2, 2]
+  auto grid_dist =
+      duv.pow(2).sum(-1).clamp_min(1e-12).sqrt() * grasps.holds.unsqueeze(1);  // [B, 1024, 2]
   std::vector<torch::Tensor> statics{xyz, flags, uv, grid_dist,
-                                     holds.unsqueeze(1).expand({b, kVertices, 2})};
+                                     grasps.holds.unsqueeze(1).expand({b, kVertices, 2})};
   if (config_.skip) {
     for (const auto& m : enc.maps) {
       auto up = UpsampleToGrid(m);
@@ -298,16 +421,13 @@ torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encod
   }
   auto pre_static = vertex_static_->forward(statics_in);                 // [B, K, H]
   // per frame and hand: hand(t) - s_i,v and its length (zero for a hand that holds nothing)
-  auto hand = grasp_xyz.unsqueeze(1) + cumulative.reshape({b, f, 2, 3});   // [B, F, 2, 3]
-  auto offset = (hand.unsqueeze(2) - xyz.unsqueeze(1).unsqueeze(3)) *
-                holds.view({b, 1, 1, 2, 1});                                // [B, F, K, 2, 3]
-  auto length = (offset.pow(2).sum(-1, true) + 1e-6).sqrt();               // [B, F, K, 2, 1]
-  auto dynamic = torch::cat({offset, length}, -1).reshape({b, f, k, 8});
-  auto pre_dynamic = vertex_dynamic_->forward(dynamic);                     // [B, F, K, H]
-  // the latent's coarse map, upsampled to the grid
-  auto z = latents.reshape({b * f, config_.latent});
-  auto map = torch::tanh(map_dense_->forward(z)).reshape({b * f, cm, ms, ms});
-  map = map_proj_->forward(torch::tanh(map_conv_->forward(map)));         // [BF, H, ms, ms]
+  auto pre_dynamic = vertex_dynamic_->forward(HandOffsets(grasps, cumulative, xyz));  // [B,F,K,H]
+  // the coarse map (the grid state itself, or the LSTM's latent mapped onto it), upsampled
+  auto z = latents.reshape({b * f, config_.StateSize()});
+  auto map = config_.grid_state()
+                 ? z.reshape({b * f, cm, ms, ms})
+                 : torch::tanh(map_dense_->forward(z)).reshape({b * f, cm, ms, ms});
+  map = map_proj_->forward(torch::tanh(map_conv_->forward(map)));  // [BF, H, ms, ms]
   map = UpsampleToGrid(map).reshape({b * f, h, kVertices});
   if (some) map = map.index_select(2, vertices);
   auto pre_map = map.permute({0, 2, 1}).reshape({b, f, k, h});

@@ -51,8 +51,11 @@ class ShapeNetImpl : public torch::nn::Module {
   };
   Encoding EncodeMaps(const torch::Tensor& shape);
   /// Latent sequence [B, T, L] (last LSTM layer's hidden state after each motion) from the
-  /// initial latent [B, L] and motions [B, T, 6].
-  torch::Tensor Latents(const torch::Tensor& latent0, const torch::Tensor& motions);
+  /// initial latent [B, L] and motions [B, T, 6]. With the grid state (config.grid_state())
+  /// L = StateSize(), the state maps flattened, and `shape` [B, 1024, 5] is required: each
+  /// cell's input holds the hands' offsets from its start position.
+  torch::Tensor Latents(const torch::Tensor& latent0, const torch::Tensor& motions,
+                        const torch::Tensor& shape = {});
   /// [N, L] -> shapes [N, 1024, 3] (transposed decoder only: the vertex decoder needs the
   /// start shape and the hands, DecodeAt).
   torch::Tensor Decode(const torch::Tensor& latents);
@@ -98,6 +101,17 @@ class ShapeNetImpl : public torch::nn::Module {
   torch::nn::Conv2d map_conv_{nullptr}, map_proj_{nullptr};
   torch::nn::ModuleList vertex_hidden_{nullptr};
   torch::Tensor uv_;  // [1024, 2] grid coordinates (u, v) in [-1, 1], a buffer
+  // grid state: stride-2 convolutions from the start shape to the initial state; the cell's
+  // input layers (motions shared by all cells, per-cell hand offsets) and its 3x3 recurrence
+  torch::nn::ModuleList state_enc_{nullptr};
+  torch::nn::Linear cell_motion_{nullptr}, cell_hands_{nullptr};
+  torch::nn::Conv2d cell_recurrent_{nullptr};
+  void BuildGridState();
+  void BuildEncoderAndLstm();
+  void BuildVertexDecoder();
+  void BuildTransposedDecoder();
+  torch::Tensor GridLatents(const torch::Tensor& state0, const torch::Tensor& motions,
+                            const torch::Tensor& shape);
   torch::Tensor DecodeVertex(const torch::Tensor& shape, const Encoding& enc,
                              const torch::Tensor& latents, const torch::Tensor& cumulative,
                              const torch::Tensor& vertices);

@@ -14,6 +14,10 @@ namespace {
 // and decoder's dense layers and convolutions): with 2 bytes a parameter at least, a config
 // that needs more than model.pt holds is refused before the net is built.
 double MinParameterCount(const PredictorConfig& c) {
+  if (c.grid_state()) {  // the 3x3 recurrence and the per-vertex layers
+    return 36.0 * c.map_channels * c.map_channels +
+           static_cast<double>(c.vertex_hidden) * c.vertex_hidden * (c.vertex_layers - 1);
+  }
   const double latent = c.latent;
   double n = 4.0 * latent * latent * c.lstm_layers;
   const int side = c.EncoderSizes().back();

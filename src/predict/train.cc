@@ -83,7 +83,7 @@ torch::Tensor SampledFramesLoss(ShapeNet& net, const Batch& batch, const Sampled
   ShapeNetImpl::Canonical in = net->ToCanonical(batch.shape, batch.motions);
   ShapeNetImpl::Encoding enc = net->EncodeMaps(in.shape);
   if (times) times->encoder += Since(&clock);
-  auto latents = net->Latents(enc.latent, in.motions);  // [B, T, L]
+  auto latents = net->Latents(enc.latent, in.motions, in.shape);  // [B, T, L]
   if (times) times->lstm += Since(&clock);
   const int64_t b = latents.size(0);
   const int frames = loss.frames;
@@ -268,7 +268,7 @@ TrainingProfile ProfileTraining(const PredictorConfig& config,
         ShapeNetImpl::Canonical in = net->ToCanonical(bt.shape, bt.motions);
         ShapeNetImpl::Encoding enc = net->EncodeMaps(in.shape);
         t.encoder += Since(&c);
-        auto latents = net->Latents(enc.latent, in.motions);
+        auto latents = net->Latents(enc.latent, in.motions, in.shape);
         t.lstm += Since(&c);
         const int64_t b = latents.size(0), f = latents.size(1);
         auto idx = torch::arange(f, torch::kLong).unsqueeze(0).expand({b, f});

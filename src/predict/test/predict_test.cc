@@ -51,7 +51,7 @@ TEST(PredictorConfig, PaperEncoderSizesAreThePapers) {
   EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
                         "PredictorConfig.kernels[2] = 9 exceeds the input size");
   EXPECT_THROWS_MESSAGE(PredictorConfig::Preset("huge"), std::invalid_argument,
-                        "preset must be paper, compact or vertex, got 'huge'");
+                        "preset must be paper, compact, vertex or grid, got 'huge'");
 }
 
 TEST(ShapeNet, OutputShapesForBothPresets) {
@@ -123,14 +123,29 @@ PredictorConfig CanonicalTinyVertex() {
   return c;
 }
 
-// (cumulative input, canonical heading, vertex decoder)
-class GradientCheck : public ::testing::TestWithParam<std::tuple<bool, bool, bool>> {};
+// The vertex decoder with the convolutional LSTM on the grid, at test sizes.
+PredictorConfig TinyGrid() {
+  PredictorConfig c = TinyVertex();
+  c.recurrent = "conv";
+  c.skip = false;
+  return c;
+}
+
+enum class TinyNet { kTransposed, kVertex, kGrid };
+PredictorConfig Tiny(TinyNet n) {
+  if (n == TinyNet::kVertex) return TinyVertex();
+  if (n == TinyNet::kGrid) return TinyGrid();
+  return PredictorConfig::Tiny();
+}
+
+// (cumulative input, canonical heading, net)
+class GradientCheck : public ::testing::TestWithParam<std::tuple<bool, bool, TinyNet>> {};
 
 // plain, with the cumulative-displacement input (its gradient runs through cumsum) and with the
 // canonical heading (through the heading's dependence on the motions)
 TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   torch::manual_seed(5);
-  PredictorConfig config = std::get<2>(GetParam()) ? TinyVertex() : PredictorConfig::Tiny();
+  PredictorConfig config = Tiny(std::get<2>(GetParam()));
   config.cumulative_input = std::get<0>(GetParam());
   config.canonical_heading = std::get<1>(GetParam());
   EXPECT_EQ(PredictorConfig::FromJson(config.ToJson()).cumulative_input, config.cumulative_input);
@@ -174,11 +189,13 @@ TEST_P(GradientCheck, GradientWrtMotionsMatchesFiniteDifferences) {
   EXPECT_TRUE(torch::allclose(g0.grad[0], g.grad[0], 1e-10, 1e-12));
 }
 INSTANTIATE_TEST_SUITE_P(Predictor, GradientCheck,
-                         ::testing::Values(std::make_tuple(false, false, false),
-                                           std::make_tuple(true, false, false),
-                                           std::make_tuple(false, true, false),
-                                           std::make_tuple(false, false, true),
-                                           std::make_tuple(true, true, true)));
+                         ::testing::Values(std::make_tuple(false, false, TinyNet::kTransposed),
+                                           std::make_tuple(true, false, TinyNet::kTransposed),
+                                           std::make_tuple(false, true, TinyNet::kTransposed),
+                                           std::make_tuple(false, false, TinyNet::kVertex),
+                                           std::make_tuple(true, true, TinyNet::kVertex),
+                                           std::make_tuple(false, false, TinyNet::kGrid),
+                                           std::make_tuple(true, true, TinyNet::kGrid)));
 
 TEST(VertexDecoder, UpsamplingIsTorchsBilinearWithAlignedCorners) {
   torch::manual_seed(2);
@@ -285,53 +302,175 @@ TEST(VertexDecoder, HandOffsetsGiveTheMotionsADirectPath) {
 // The training loss's vertex subset decodes only those vertices: the same numbers as the
 // full decode's columns, skip connections and canonical heading included.
 TEST(VertexDecoder, DecodingSomeVerticesGivesTheFullDecodesColumns) {
-  torch::manual_seed(8);
-  ShapeNet net(CanonicalTinyVertex());
-  auto shape = RandomShape(2);
-  auto m = torch::randn({2, 5, 6}) * 0.03;
-  torch::NoGradGuard ng;
-  auto in = net->ToCanonical(shape, m);
-  auto enc = net->EncodeMaps(in.shape);
-  auto latents = net->Latents(enc.latent, in.motions);
-  auto idx = torch::tensor(std::vector<int64_t>{4, 0, 2, 4, 1, 3}, torch::kLong).view({2, 3});
-  auto vertices = torch::tensor(std::vector<int64_t>{1023, 0, 517, 33, 32, 600}, torch::kLong);
-  auto full = net->DecodeAt(in.shape, enc, in.motions, latents, idx);
-  auto some = net->DecodeAt(in.shape, enc, in.motions, latents, idx, vertices);
-  ASSERT_EQ(some.sizes(), (std::vector<int64_t>{2, 3, 6, 3}));
-  EXPECT_LT((some - full.index_select(2, vertices)).abs().max().item<double>(), 1e-6);
+  for (bool grid : {false, true}) {
+    torch::manual_seed(8);
+    PredictorConfig c = CanonicalTinyVertex();
+    if (grid) {
+      c.recurrent = "conv";
+      c.skip = false;
+    }
+    ShapeNet net(c);
+    auto shape = RandomShape(2);
+    auto m = torch::randn({2, 5, 6}) * 0.03;
+    torch::NoGradGuard ng;
+    auto in = net->ToCanonical(shape, m);
+    auto enc = net->EncodeMaps(in.shape);
+    auto latents = net->Latents(enc.latent, in.motions, in.shape);
+    auto idx = torch::tensor(std::vector<int64_t>{4, 0, 2, 4, 1, 3}, torch::kLong).view({2, 3});
+    auto vertices = torch::tensor(std::vector<int64_t>{1023, 0, 517, 33, 32, 600}, torch::kLong);
+    auto full = net->DecodeAt(in.shape, enc, in.motions, latents, idx);
+    auto some = net->DecodeAt(in.shape, enc, in.motions, latents, idx, vertices);
+    ASSERT_EQ(some.sizes(), (std::vector<int64_t>{2, 3, 6, 3}));
+    EXPECT_LT((some - full.index_select(2, vertices)).abs().max().item<double>(), 1e-6) << grid;
+  }
 }
 
 TEST(VertexDecoder, BatchRotationAndSaveLoad) {
-  torch::manual_seed(7);
-  auto c = CanonicalTinyVertex();
-  Predictor p(c);
-  auto shape = RandomShape(1);
-  auto m = torch::randn({3, 6, 6}) * 0.02;
-  auto batched = p.Rollout(shape, m);
-  for (int b = 0; b < 3; ++b) {
-    EXPECT_TRUE(torch::allclose(batched.slice(0, b, b + 1), p.Rollout(shape, m.slice(0, b, b + 1)),
-                                1e-5, 1e-5)) << b;
+  for (bool grid : {false, true}) {
+    torch::manual_seed(7);
+    auto c = CanonicalTinyVertex();
+    if (grid) {
+      c.recurrent = "conv";
+      c.skip = false;
+    }
+    Predictor p(c);
+    auto shape = RandomShape(1);
+    auto m = torch::randn({3, 6, 6}) * 0.02;
+    auto batched = p.Rollout(shape, m);
+    for (int b = 0; b < 3; ++b) {
+      EXPECT_TRUE(torch::allclose(batched.slice(0, b, b + 1),
+                                  p.Rollout(shape, m.slice(0, b, b + 1)), 1e-5, 1e-5))
+          << b;
+    }
+    // equivariance: the hand offsets are turned with the inputs
+    p.To(torch::kFloat64);
+    auto s64 = RandomShape(2, torch::kFloat64);
+    auto m64 = torch::randn({2, 5, 6}, torch::kFloat64) * 0.02;
+    auto base = p.Rollout(s64, m64);
+    for (double a : {0.7, -2.9}) {
+      auto turned = p.Rollout(Turn(s64, a, {0}), Turn(m64, a, {0, 3}));
+      EXPECT_LT((turned - Turn(base, a, {0})).abs().max().item<double>(), 1e-10) << a;
+    }
+    auto dir = TempDir(grid ? "grid_model" : "vertex_model");
+    p.To(torch::kFloat32);
+    p.Save(dir, {});
+    Predictor q = Predictor::Load(dir);
+    EXPECT_EQ(q.config().decoder, "vertex");
+    EXPECT_EQ(q.config().recurrent, c.recurrent);
+    EXPECT_TRUE(torch::equal(p.Final(shape, m), q.Final(shape, m)));
+    auto j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
+    j["config"]["vertex_hidden"] = 9;
+    AtomicWriteString(dir + "/model.json", j.dump());
+    EXPECT_THROWS_MESSAGE(Predictor::Load(dir), InputError,
+                          "the config does not match the weights");
+    fs::remove_all(dir);
   }
-  // equivariance: the hand offsets are turned with the inputs
-  p.To(torch::kFloat64);
-  auto s64 = RandomShape(2, torch::kFloat64);
-  auto m64 = torch::randn({2, 5, 6}, torch::kFloat64) * 0.02;
-  auto base = p.Rollout(s64, m64);
-  for (double a : {0.7, -2.9}) {
-    auto turned = p.Rollout(Turn(s64, a, {0}), Turn(m64, a, {0, 3}));
-    EXPECT_LT((turned - Turn(base, a, {0})).abs().max().item<double>(), 1e-10) << a;
+}
+
+TEST(GridState, ConfigIsCheckedAndRoundTrips) {
+  auto c = PredictorConfig::Grid();
+  EXPECT_EQ(c.recurrent, "conv");
+  EXPECT_EQ(c.decoder, "vertex");
+  EXPECT_FALSE(c.skip);
+  EXPECT_EQ(c.StateSize(), c.map_channels * c.map_size * c.map_size);
+  EXPECT_EQ(PredictorConfig::FromJson(c.ToJson()).recurrent, "conv");
+  // models written without the field have the paper's LSTM
+  auto old = PredictorConfig::Vertex().ToJson();
+  old.erase("recurrent");
+  EXPECT_EQ(PredictorConfig::FromJson(old).recurrent, "lstm");
+  PredictorConfig bad = c;
+  bad.recurrent = "gru";
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "PredictorConfig.recurrent must be lstm or conv, got 'gru'");
+  bad = c;
+  bad.skip = true;
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "PredictorConfig.skip: the grid state (conv) has no encoder feature maps");
+  for (int side : {1, 6, 32}) {
+    bad = c;
+    bad.map_size = side;
+    EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                          "PredictorConfig.map_size must be 2, 4, 8 or 16");
   }
-  auto dir = TempDir("vertex_model");
-  p.To(torch::kFloat32);
-  p.Save(dir, {});
-  Predictor q = Predictor::Load(dir);
-  EXPECT_EQ(q.config().decoder, "vertex");
-  EXPECT_TRUE(torch::equal(p.Final(shape, m), q.Final(shape, m)));
-  auto j = nlohmann::json::parse(ReadFileBytes(dir + "/model.json"));
-  j["config"]["vertex_hidden"] = 9;
-  AtomicWriteString(dir + "/model.json", j.dump());
-  EXPECT_THROWS_MESSAGE(Predictor::Load(dir), InputError, "the config does not match the weights");
-  fs::remove_all(dir);
+  bad = PredictorConfig::Compact();
+  bad.recurrent = "conv";
+  EXPECT_THROWS_MESSAGE(bad.Validate(), std::invalid_argument,
+                        "the grid state (conv) needs the vertex decoder");
+  torch::manual_seed(3);
+  ShapeNet net(c);
+  EXPECT_LT(net->ParameterCount() * 4, 3'000'000);  // float32 under 3 MB
+  torch::NoGradGuard ng;
+  auto shape = RandomShape(2);
+  auto m = torch::randn({2, 5, 6}) * 0.01;
+  EXPECT_EQ(net->forward(shape, m).sizes(), (std::vector<int64_t>{2, 5, 1024, 3}));
+  auto in = net->ToCanonical(shape, m);
+  EXPECT_THROWS_MESSAGE(net->Latents(net->Encode(in.shape), in.motions), std::logic_error,
+                        "the grid state needs the shape");
+}
+
+// The first frame's state, computed from the definition cell by cell (each cell's start
+// position the mean of its 8 x 8 vertices; the gates input, forget, cell, output; a 3x3
+// recurrence with zeros outside the grid), against the net's batched recurrence.
+TEST(GridState, TheFirstFrameIsAConvLstmStepOnTheCells) {
+  torch::manual_seed(12);
+  PredictorConfig config = TinyGrid();  // 4 channels on a 4 x 4 grid, hand 1 holds nothing
+  ShapeNet net(config);
+  net->to(torch::kFloat64);
+  torch::NoGradGuard ng;
+  auto shape = RandomShape(1, torch::kFloat64);  // hand 0 holds vertex 0
+  auto m = torch::randn({1, 3, 6}, torch::kFloat64) * 0.05;
+  m.slice(2, 3, 6).zero_();
+  auto state0 = net->Encode(shape);
+  auto states = net->Latents(state0, m, shape);
+  const int cm = 4, ms = 4, cell = 8;
+  ASSERT_EQ(states.sizes(), (std::vector<int64_t>{1, 3, cm * ms * ms}));
+  auto params = net->named_parameters();
+  auto w_m = params["cell_motion.weight"], b_m = params["cell_motion.bias"];
+  auto w_h = params["cell_hands.weight"], w_r = params["cell_recurrent.weight"];
+  auto h0 = state0.view({cm, ms, ms}), h1 = states[0][0].view({cm, ms, ms});
+  auto xyz = shape[0];
+  double max_err = 0;
+  for (int p = 0; p < ms; ++p) {
+    for (int q = 0; q < ms; ++q) {
+      double centre[3] = {0, 0, 0};
+      for (int i = p * cell; i < (p + 1) * cell; ++i) {
+        for (int j = q * cell; j < (q + 1) * cell; ++j) {
+          for (int k = 0; k < 3; ++k) centre[k] += xyz[32 * i + j][k].item<double>();
+        }
+      }
+      double feature[8] = {0, 0, 0, 0, 0, 0, 0, std::sqrt(1e-6)};  // hand 1: no offset
+      double len2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        feature[k] = xyz[0][k].item<double>() + m[0][0][k].item<double>() - centre[k] / 64;
+        len2 += feature[k] * feature[k];
+      }
+      feature[3] = std::sqrt(len2 + 1e-6);
+      std::vector<double> a(4 * cm);
+      for (int g = 0; g < 4 * cm; ++g) {
+        a[g] = b_m[g].item<double>();
+        for (int k = 0; k < 6; ++k)
+          a[g] += w_m[g][k].item<double>() * 50 * m[0][0][k].item<double>();
+        for (int k = 0; k < 8; ++k) a[g] += w_h[g][k].item<double>() * feature[k];
+        for (int c = 0; c < cm; ++c) {
+          for (int dp = -1; dp <= 1; ++dp) {
+            for (int dq = -1; dq <= 1; ++dq) {
+              if (p + dp < 0 || p + dp >= ms || q + dq < 0 || q + dq >= ms) continue;
+              a[g] +=
+                  w_r[g][c][dp + 1][dq + 1].item<double>() * h0[c][p + dp][q + dq].item<double>();
+            }
+          }
+        }
+      }
+      auto sig = [](double x) { return 1 / (1 + std::exp(-x)); };
+      for (int c = 0; c < cm; ++c) {
+        double c1 =
+            sig(a[cm + c]) * h0[c][p][q].item<double>() + sig(a[c]) * std::tanh(a[2 * cm + c]);
+        double want = sig(a[3 * cm + c]) * std::tanh(c1);
+        max_err = std::max(max_err, std::abs(want - h1[c][p][q].item<double>()));
+      }
+    }
+  }
+  EXPECT_LT(max_err, 1e-12);
 }
 
 // With the canonical heading the prediction of a rotated scene is the rotated prediction,
@@ -679,32 +818,34 @@ TEST(Training, TrainsSavesAndResumes) {
 }
 
 TEST(Training, VertexNetTrainsWithBucketsAndResumesExactly) {
-  auto train = SyntheticExamples(8, 14, 3, 51), val = SyntheticExamples(2, 14, 3, 52);
-  TrainOptions o;
-  o.epochs = 2;
-  o.batch = 2;
-  o.bucket = 2;
-  o.loss_frames = 3;
-  o.progress = false;
-  auto once = TempDir("vertex_once"), twice = TempDir("vertex_twice");
-  TrainSummary a = TrainPredictor(TinyVertex(), train, val, o, once, false);
-  EXPECT_EQ(a.steps, 8);
-  o.epochs = 1;
-  TrainPredictor(TinyVertex(), train, val, o, twice, false);
-  o.epochs = 2;
-  TrainSummary b = TrainPredictor(TinyVertex(), train, val, o, twice, true);
-  EXPECT_EQ(b.steps, 8);
-  EXPECT_DOUBLE_EQ(a.best_val_loss, b.best_val_loss);
-  auto shape = RandomShape(1);
-  auto m = torch::randn({1, 5, 6}) * 0.01;
-  Predictor pa = Predictor::Load(once), pb = Predictor::Load(twice);
-  EXPECT_TRUE(torch::equal(pa.Final(shape, m), pb.Final(shape, m)));
-  // the reconstruction loss is refused: the decoder outputs s_i plus a change
-  o.reconstruction_weight = 1;
-  EXPECT_THROWS_MESSAGE(TrainPredictor(TinyVertex(), train, val, o, TempDir("vertex_recon"), false),
-               InputError, "--reconstruction-weight needs direct decoding");
-  fs::remove_all(once);
-  fs::remove_all(twice);
+  for (const PredictorConfig& config : {TinyVertex(), TinyGrid()}) {
+    auto train = SyntheticExamples(8, 14, 3, 51), val = SyntheticExamples(2, 14, 3, 52);
+    TrainOptions o;
+    o.epochs = 2;
+    o.batch = 2;
+    o.bucket = 2;
+    o.loss_frames = 3;
+    o.progress = false;
+    auto once = TempDir("vertex_once"), twice = TempDir("vertex_twice");
+    TrainSummary a = TrainPredictor(config, train, val, o, once, false);
+    EXPECT_EQ(a.steps, 8);
+    o.epochs = 1;
+    TrainPredictor(config, train, val, o, twice, false);
+    o.epochs = 2;
+    TrainSummary b = TrainPredictor(config, train, val, o, twice, true);
+    EXPECT_EQ(b.steps, 8);
+    EXPECT_DOUBLE_EQ(a.best_val_loss, b.best_val_loss);
+    auto shape = RandomShape(1);
+    auto m = torch::randn({1, 5, 6}) * 0.01;
+    Predictor pa = Predictor::Load(once), pb = Predictor::Load(twice);
+    EXPECT_TRUE(torch::equal(pa.Final(shape, m), pb.Final(shape, m)));
+    // the reconstruction loss is refused: the decoder outputs s_i plus a change
+    o.reconstruction_weight = 1;
+    EXPECT_THROWS_MESSAGE(TrainPredictor(config, train, val, o, TempDir("vertex_recon"), false),
+                          InputError, "--reconstruction-weight needs direct decoding");
+    fs::remove_all(once);
+    fs::remove_all(twice);
+  }
 }
 
 TEST(Training, BucketingCutsPaddingAndProfileCountsTheParts) {
