@@ -270,15 +270,15 @@ void AddBenchPredict(CLI::App& app) {
   auto model = std::make_shared<std::string>();
   cmd->add_flag("--json", *json, "print JSON");
   cmd->add_option("--model", *model, "also time this (trained) model folder");
-  cmd->add_option("--preset", *preset, "compact, paper, both (compact and paper) or vertex")
-      ->check(CLI::IsMember({"compact", "paper", "both", "vertex"}));
+  cmd->add_option("--preset", *preset, "compact, paper, both (compact and paper), vertex or grid")
+      ->check(CLI::IsMember({"compact", "paper", "both", "vertex", "grid"}));
   cmd->add_option("--reps", *reps, "timed repetitions per case")->check(CLI::PositiveNumber);
   cmd->callback([=] {
     auto plan = nn::ApplyThreadingPolicy();
     predict::ReuseFreedMemory();
     std::vector<predict::BenchResult> all;
-    for (std::string p : {"compact", "paper", "vertex"}) {
-      if (!(*preset == p || (*preset == "both" && p != "vertex"))) continue;
+    for (std::string p : {"compact", "paper", "vertex", "grid"}) {
+      if (!(*preset == p || (*preset == "both" && (p == "compact" || p == "paper")))) continue;
       auto r = predict::BenchPredictor(predict::PredictorConfig::Preset(p), *reps);
       all.insert(all.end(), r.begin(), r.end());
     }
