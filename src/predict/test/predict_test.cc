@@ -398,7 +398,9 @@ TEST(GridState, ConfigIsCheckedAndRoundTrips) {
                         "the grid state (conv) needs the vertex decoder");
   torch::manual_seed(3);
   ShapeNet net(c);
-  EXPECT_LT(net->ParameterCount() * 4, 3'000'000);  // float32 under 3 MB
+  // state convolutions 2592 + 8208, gates' inputs 832 + 512, recurrence 9216, map 2320 + 1024,
+  // per-vertex layers 768 + 512 + 4160 + 195
+  EXPECT_EQ(net->ParameterCount(), 30339);
   torch::NoGradGuard ng;
   auto shape = RandomShape(2);
   auto m = torch::randn({2, 5, 6}) * 0.01;
