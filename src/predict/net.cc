@@ -367,7 +367,7 @@ torch::Tensor ShapeNetImpl::GridLatents(const torch::Tensor& state0, const torch
   // each cell's start position: the mean of its vertices
   auto grid_xyz = shape.slice(2, 0, 3).reshape({b, kGrid, kGrid, 3}).permute({0, 3, 1, 2});
   auto cells = torch::adaptive_avg_pool2d(grid_xyz, {ms, ms}).flatten(2).transpose(1, 2);
-  auto cumulative = motions.cumsum(1);  // inclusive: the input of frame f moves the hands by f
+  auto cumulative = motions.cumsum(1);  // inclusive: where the hands are after motion f
   auto input = motions * config_.motion_scale;
   if (config_.cumulative_input) input = torch::cat({input, cumulative}, 2);
   // the input half of every frame's gates at once: [B, T, 4C, ms, ms]
