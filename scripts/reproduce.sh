@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Rebuilds the committed models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 10 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 6.5 h: the VtM 1.3 h, the predictor's six runs 5 h; Tables I-III 10 min, Table IV
-# 0.8 h for the default pipeline and 45 min for the paper's, two manipulations at once, 1 h for
-# the realtime one: 2.5 h of runs; the demo 1 min).
+# demo. About 11 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 7.6 h: the VtM's two runs 2.4 h, the predictor's six runs 5 h; Tables I-III
+# 10 min, Table IV 0.8 h for the default pipeline and 45 min for the paper's, two
+# manipulations at once, 1 h for the realtime one: 2.5 h of runs; the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -36,8 +36,11 @@ done
 # --resume continues an interrupted run
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 mkdir -p "$OUT/runs"
-$R train vtm --preset conv --workers 0 --hint-inputs --hint-lr-scale 10 --dataset "$D/main" \
-    --out "$M/vtm" --epochs 90 $(resume "$M/vtm")
+V=(--preset conv --workers 0 --hint-inputs --hint-lr-scale 10 --dataset "$D/main")
+$R train vtm "${V[@]}" --out "$OUT/runs/vtm-run1" --epochs 90 $(resume "$OUT/runs/vtm-run1")
+$R train vtm "${V[@]}" --out "$M/vtm" --init "$OUT/runs/vtm-run1" --epochs 75 --lr 3e-4 --seed 2 \
+    $(resume "$M/vtm")
+cp "$OUT/runs/vtm-run1/log.csv" "$M/vtm/log_run1.csv"
 P=(--preset vertex --no-skip --loss-frames 8 --bucket 8 --patience 100)
 C=(--epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5)
 if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
