@@ -56,6 +56,14 @@ namespace {
 // the recurrence's inputs per frame: the motions, and with cumulative input their running sum
 int MotionInputs(const PredictorConfig& c) { return kMotionInputs * (c.cumulative_input ? 2 : 1); }
 
+// [B, T, MotionInputs(c)]: the scaled motions, then (cumulative input) `cumulative`, their
+// inclusive running sum
+torch::Tensor RecurrentInput(const PredictorConfig& c, const torch::Tensor& motions,
+                             const torch::Tensor& cumulative) {
+  auto input = motions * c.motion_scale;
+  return c.cumulative_input ? torch::cat({input, cumulative}, 2) : input;
+}
+
 }  // namespace
 
 ShapeNetImpl::ShapeNetImpl(const PredictorConfig& config) : config_(config) {
@@ -220,8 +228,7 @@ torch::Tensor ShapeNetImpl::Latents(const torch::Tensor& latent0, const torch::T
   auto zero = torch::zeros_like(rep);
   torch::Tensor h0 = config_.init_state == InitState::kCell ? zero : rep;
   torch::Tensor c0 = config_.init_state == InitState::kHidden ? zero : rep;
-  auto input = motions * config_.motion_scale;
-  if (config_.cumulative_input) input = torch::cat({input, motions.cumsum(1)}, 2);
+  auto input = RecurrentInput(config_, motions, motions.cumsum(1));
   auto out = lstm_->forward(input, std::make_tuple(h0, c0));
   return std::get<0>(out);
 }
@@ -368,8 +375,7 @@ torch::Tensor ShapeNetImpl::GridLatents(const torch::Tensor& state0, const torch
   auto grid_xyz = shape.slice(2, 0, 3).reshape({b, kGrid, kGrid, 3}).permute({0, 3, 1, 2});
   auto cells = torch::adaptive_avg_pool2d(grid_xyz, {ms, ms}).flatten(2).transpose(1, 2);
   auto cumulative = motions.cumsum(1);  // inclusive: where the hands are after motion f
-  auto input = motions * config_.motion_scale;
-  if (config_.cumulative_input) input = torch::cat({input, cumulative}, 2);
+  auto input = RecurrentInput(config_, motions, cumulative);
   // the input half of every frame's gates at once: [B, T, 4C, ms, ms]
   auto x = cell_hands_->forward(HandOffsets(GraspsOf(shape), cumulative, cells)) +
            cell_motion_->forward(input).unsqueeze(2);  // [B, T, P, 4C]
