@@ -123,13 +123,15 @@ PredictorConfig CanonicalTinyVertex() {
   return c;
 }
 
-// The vertex decoder with the convolutional LSTM on the grid, at test sizes.
-PredictorConfig TinyGrid() {
-  PredictorConfig c = TinyVertex();
+// `c` with the convolutional LSTM on the grid in place of the LSTM.
+PredictorConfig WithGridState(PredictorConfig c) {
   c.recurrent = "conv";
   c.skip = false;
   return c;
 }
+
+// The vertex decoder with the convolutional LSTM on the grid, at test sizes.
+PredictorConfig TinyGrid() { return WithGridState(TinyVertex()); }
 
 enum class TinyNet { kTransposed, kVertex, kGrid };
 PredictorConfig Tiny(TinyNet n) {
@@ -305,10 +307,7 @@ TEST(VertexDecoder, DecodingSomeVerticesGivesTheFullDecodesColumns) {
   for (bool grid : {false, true}) {
     torch::manual_seed(8);
     PredictorConfig c = CanonicalTinyVertex();
-    if (grid) {
-      c.recurrent = "conv";
-      c.skip = false;
-    }
+    if (grid) c = WithGridState(c);
     ShapeNet net(c);
     auto shape = RandomShape(2);
     auto m = torch::randn({2, 5, 6}) * 0.03;
@@ -329,10 +328,7 @@ TEST(VertexDecoder, BatchRotationAndSaveLoad) {
   for (bool grid : {false, true}) {
     torch::manual_seed(7);
     auto c = CanonicalTinyVertex();
-    if (grid) {
-      c.recurrent = "conv";
-      c.skip = false;
-    }
+    if (grid) c = WithGridState(c);
     Predictor p(c);
     auto shape = RandomShape(1);
     auto m = torch::randn({3, 6, 6}) * 0.02;
