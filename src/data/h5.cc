@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/input_file.h"
+#include "data/h5_global_heap.h"
 
 namespace refold::h5 {
 namespace {
@@ -249,6 +250,7 @@ std::string ReadStringAttr(hid_t loc, const std::string& name, const std::string
   Handle ftype(H5Aget_type(a.id()));
   if (H5Tget_class(ftype.id()) != H5T_STRING) Fail(what, "attribute " + name + " is not a string");
   if (H5Tis_variable_str(ftype.id()) > 0) {
+    CheckVlenStringHeap(loc, a.id(), name, what);
     Handle type(H5Tcopy(H5T_C_S1));
     H5Tset_size(type.id(), H5T_VARIABLE);
     H5Tset_cset(type.id(), H5Tget_cset(ftype.id()));

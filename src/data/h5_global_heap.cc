@@ -1,0 +1,129 @@
+#include "data/h5_global_heap.h"
+
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include "core/error.h"
+#include "data/h5.h"
+
+namespace refold::h5 {
+namespace {
+
+[[noreturn]] void Fail(const std::string& what, const std::string& problem) {
+  throw InputError(what + ": " + problem);
+}
+
+constexpr char kDescriptorTag[] = "refold: variable-length descriptor";
+
+// A soft conversion from a variable-length string to an opaque type tagged kDescriptorTag that
+// leaves the bytes as they are: H5Aread hands a conversion the attribute's data in its file
+// form, so reading into that opaque type gives the descriptor (length, heap collection address,
+// object index) without touching the heap.
+herr_t KeepFileForm(hid_t src, hid_t dst, H5T_cdata_t* cdata, size_t, size_t, size_t, void*,
+                    void*, hid_t) {
+  if (cdata->command != H5T_CONV_INIT) return 0;  // CONV: the bytes stay; FREE: nothing held
+  cdata->need_bkg = H5T_BKG_NO;
+  if (H5Tis_variable_str(src) <= 0 || H5Tget_class(dst) != H5T_OPAQUE) return -1;
+  char* tag = H5Tget_tag(dst);
+  const bool ours = tag != nullptr && std::strcmp(tag, kDescriptorTag) == 0;
+  H5free_memory(tag);
+  return ours ? 0 : -1;
+}
+
+void RegisterKeepFileForm() {
+  static const bool done = [] {
+    Handle src(H5Tcopy(H5T_C_S1));
+    H5Tset_size(src.id(), H5T_VARIABLE);
+    Handle dst(H5Tcreate(H5T_OPAQUE, 1));
+    H5Tregister(H5T_PERS_SOFT, "refold_keep_file_form", src.id(), dst.id(), KeepFileForm);
+    return true;
+  }();
+  (void)done;
+}
+
+uint64_t LittleEndian(const uint8_t* p, size_t bytes) {
+  uint64_t v = 0;
+  for (size_t i = bytes; i-- > 0;) v = (v << 8) | p[i];
+  return v;
+}
+
+}  // namespace
+
+void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
+                         const std::string& what) {
+  Quiet();
+  RegisterKeepFileForm();
+  const std::string bad = "attribute " + name + " points into a corrupt global heap";
+  Handle file(H5Iget_file_id(loc));
+  Handle fcpl(H5Fget_create_plist(file.id()));
+  size_t sizeof_addr = 0, sizeof_size = 0;
+  hsize_t userblock = 0;
+  if (H5Pget_sizes(fcpl.id(), &sizeof_addr, &sizeof_size) < 0 ||
+      H5Pget_userblock(fcpl.id(), &userblock) < 0 || sizeof_addr > 8 || sizeof_size > 8) {
+    Fail(what, "cannot read the file's address sizes");
+  }
+  Handle space(H5Aget_space(attr));
+  if (H5Sget_simple_extent_npoints(space.id()) != 1) {
+    Fail(what, "attribute " + name + " is not a single string");
+  }
+
+  // the descriptor: sequence length (4 bytes), collection address, object index (4 bytes)
+  const size_t descriptor_size = 4 + sizeof_addr + 4;
+  Handle opaque(H5Tcreate(H5T_OPAQUE, descriptor_size));
+  H5Tset_tag(opaque.id(), kDescriptorTag);
+  std::vector<uint8_t> d(descriptor_size);
+  if (H5Aread(attr, opaque.id(), d.data()) < 0) Fail(what, "cannot read attribute " + name);
+  const uint64_t length = LittleEndian(d.data(), 4);
+  const uint64_t address = LittleEndian(d.data() + 4, sizeof_addr);
+  const uint64_t index = LittleEndian(d.data() + 4 + sizeof_addr, 4);
+  if (length == 0) return;  // an empty string has no heap object
+
+  const ssize_t path_size = H5Fget_name(file.id(), nullptr, 0);
+  std::string path(path_size > 0 ? path_size : 0, '\0');
+  if (path_size <= 0 || H5Fget_name(file.id(), path.data(), path.size() + 1) < 0) {
+    Fail(what, "cannot name the file");
+  }
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const uint64_t file_size = in ? static_cast<uint64_t>(in.tellg()) : 0;
+  const uint64_t header_size = 8 + sizeof_size;  // "GCOL", version, 3 reserved, size
+  const uint64_t start = userblock + address;
+  if (!in || address > file_size || start > file_size - header_size) Fail(what, bad);
+  std::vector<uint8_t> header(header_size);
+  in.seekg(static_cast<std::streamoff>(start));
+  in.read(reinterpret_cast<char*>(header.data()), header_size);
+  const uint64_t collection_size = LittleEndian(header.data() + 8, sizeof_size);
+  if (!in || std::memcmp(header.data(), "GCOL", 4) != 0 || header[4] != 1 ||
+      collection_size < header_size || collection_size > file_size - start) {
+    Fail(what, bad);
+  }
+  std::vector<uint8_t> heap(collection_size);
+  in.seekg(static_cast<std::streamoff>(start));
+  in.read(reinterpret_cast<char*>(heap.data()), collection_size);
+  if (!in) Fail(what, bad);
+
+  // HDF5's walk (H5HG__cache_heap_deserialize): objects of index, reference count, reserved,
+  // size and data padded to 8 bytes; index 0 is the free space, whose size includes its header;
+  // a tail too short for an object header is free space too. Each step must advance and stay
+  // inside the collection, or HDF5 would loop or read past it.
+  const uint64_t object_header = 8 + sizeof_size;
+  uint64_t found_size = 0;
+  bool found = false;
+  for (uint64_t p = header_size; p < collection_size;) {
+    if (collection_size - p < object_header) break;
+    const uint64_t i = LittleEndian(heap.data() + p, 2);
+    const uint64_t size = LittleEndian(heap.data() + p + 8, sizeof_size);
+    if (i > 0 && size > collection_size) Fail(what, bad);
+    const uint64_t need = i > 0 ? object_header + (size + 7) / 8 * 8 : size;
+    if (need == 0 || need > collection_size - p) Fail(what, bad);
+    if (i == index) {
+      found = true;
+      found_size = size;
+    }
+    p += need;
+  }
+  if (index == 0 || !found || found_size < length) Fail(what, bad);
+}
+
+}  // namespace refold::h5
