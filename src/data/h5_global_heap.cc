@@ -16,6 +16,7 @@ namespace {
 }
 
 constexpr char kDescriptorTag[] = "refold: variable-length descriptor";
+constexpr uint64_t kMaxCollectionBytes = uint64_t{256} << 20;
 
 // A soft conversion from a variable-length string to an opaque type tagged kDescriptorTag that
 // leaves the bytes as they are: H5Aread hands a conversion the attribute's data in its file
@@ -25,7 +26,12 @@ herr_t KeepFileForm(hid_t src, hid_t dst, H5T_cdata_t* cdata, size_t, size_t, si
                     void*, hid_t) {
   if (cdata->command != H5T_CONV_INIT) return 0;  // CONV: the bytes stay; FREE: nothing held
   cdata->need_bkg = H5T_BKG_NO;
-  if (H5Tis_variable_str(src) <= 0 || H5Tget_class(dst) != H5T_OPAQUE) return -1;
+  // the file form's size (4 + address + 4 bytes) must be the opaque type's, or the bytes that
+  // H5Aread copies out would not be the descriptor
+  if (H5Tis_variable_str(src) <= 0 || H5Tget_class(dst) != H5T_OPAQUE ||
+      H5Tget_size(src) != H5Tget_size(dst)) {
+    return -1;
+  }
   char* tag = H5Tget_tag(dst);
   const bool ours = tag != nullptr && std::strcmp(tag, kDescriptorTag) == 0;
   H5free_memory(tag);
@@ -97,6 +103,11 @@ void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
   if (!in || std::memcmp(header.data(), "GCOL", 4) != 0 || header[4] != 1 ||
       collection_size < header_size || collection_size > file_size - start) {
     Fail(what, bad);
+  }
+  // refold's attributes are JSON of a few kB; HDF5 would read a collection of any size whole
+  if (collection_size > kMaxCollectionBytes) {
+    Fail(what, "attribute " + name + " lies in a global heap collection of " +
+                   std::to_string(collection_size) + " bytes (more than 256 MiB)");
   }
   std::vector<uint8_t> heap(collection_size);
   in.seekg(static_cast<std::streamoff>(start));
