@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Rebuilds the committed models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 11 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 7.6 h: the VtM's two runs 2.4 h, the predictor's six runs 5 h; Tables I-III
-# 10 min, Table IV 0.8 h for the default pipeline and 45 min for the paper's, two
-# manipulations at once, 1 h for the realtime one: 2.5 h of runs; the demo 1 min).
+# demo. About 15 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 12 h: the VtM's two runs 2.4 h, the grid predictor's two runs 3 h, its 32-channel
+# run 1.7 h, the vertex predictor's six runs 5 h; Tables I-III 10 min, Table IV 0.8 h for the
+# default pipeline and 45 min for the paper's, two manipulations at once, 1 h for the realtime
+# one: 2.5 h of runs; the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -22,7 +23,7 @@ mkdir -p "$D" "$M" "$RES"
 # data (paper §VII-B), plus Table I's three single-step material test sets and Table IV's
 # 50 first-in-sequence test manipulations (the main set's test split has 27)
 $R generate --sequences 1000 --seed 1 --jobs 2 --out "$D/main"
-# the predictor's first runs were on the two-cell springs' data (models/README.md)
+# the vertex predictor's first runs were on the two-cell springs' data (models/README.md)
 $R generate --bending springs --sequences 1000 --seed 1 --jobs 2 --out "$D/springs-main"
 $R generate --sequences 50 --seed 202 --manipulations-per-sequence 1 --test-only --jobs 2 \
     --out "$D/test-main"
@@ -31,9 +32,8 @@ for m in tshirt sweater swimsuit; do
       --seed 101 --jobs 2 --out "$D/test-$m"
 done
 
-# models (models/README.md): the VtM from scratch in one run; the predictor from scratch into
-# runs/, then runs started from the last one's weights (--init), the last into models/;
-# --resume continues an interrupted run
+# models (models/README.md): each net from scratch into runs/, then runs started from the
+# last one's weights (--init), the last into models/; --resume continues an interrupted run
 resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 mkdir -p "$OUT/runs"
 V=(--preset conv --workers 0 --hint-inputs --hint-lr-scale 10 --dataset "$D/main")
@@ -41,6 +41,15 @@ $R train vtm "${V[@]}" --out "$OUT/runs/vtm-run1" --epochs 90 $(resume "$OUT/run
 $R train vtm "${V[@]}" --out "$M/vtm" --init "$OUT/runs/vtm-run1" --epochs 75 --lr 3e-4 --seed 2 \
     $(resume "$M/vtm")
 cp "$OUT/runs/vtm-run1/log.csv" "$M/vtm/log_run1.csv"
+G=(--preset grid --loss-frames 8 --loss-vertices 256 --bucket 8 --patience 100 --dataset "$D/main"
+   --schedule cosine --lr-min 1e-5)
+$R train predictor "${G[@]}" --out "$OUT/runs/predictor-grid-run1" --epochs 55 --lr 1e-3 \
+    $(resume "$OUT/runs/predictor-grid-run1")
+$R train predictor "${G[@]}" --out "$M/predictor" --init "$OUT/runs/predictor-grid-run1" \
+    --epochs 70 --lr 3e-4 $(resume "$M/predictor")
+cp "$OUT/runs/predictor-grid-run1/train_log.csv" "$M/predictor/train_log_run1.csv"
+$R train predictor "${G[@]}" --map-channels 32 --out "$M/predictor-grid32" --epochs 45 --lr 1e-3 \
+    $(resume "$M/predictor-grid32")
 P=(--preset vertex --no-skip --loss-frames 8 --bucket 8 --patience 100)
 C=(--epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5)
 if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
@@ -59,14 +68,14 @@ $R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run4
 $R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run5" \
     --init "$OUT/runs/predictor-run4" --loss-vertices 256 --epochs 30 --lr 3e-4 \
     --schedule cosine --lr-min 1e-5 $(resume "$OUT/runs/predictor-run5")
-$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor-vertex" \
     --init "$OUT/runs/predictor-run5" --loss-vertices 256 --epochs 60 --lr 3e-4 \
-    --schedule cosine --lr-min 1e-5 $(resume "$M/predictor")
-cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor/train_log_from_scratch.csv"
-cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor/train_log_run2.csv"
-cp "$OUT/runs/predictor-run3/train_log.csv" "$M/predictor/train_log_run3.csv"
-cp "$OUT/runs/predictor-run4/train_log.csv" "$M/predictor/train_log_run4.csv"
-cp "$OUT/runs/predictor-run5/train_log.csv" "$M/predictor/train_log_run5.csv"
+    --schedule cosine --lr-min 1e-5 $(resume "$M/predictor-vertex")
+cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor-vertex/train_log_from_scratch.csv"
+cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor-vertex/train_log_run2.csv"
+cp "$OUT/runs/predictor-run3/train_log.csv" "$M/predictor-vertex/train_log_run3.csv"
+cp "$OUT/runs/predictor-run4/train_log.csv" "$M/predictor-vertex/train_log_run4.csv"
+cp "$OUT/runs/predictor-run5/train_log.csv" "$M/predictor-vertex/train_log_run5.csv"
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
