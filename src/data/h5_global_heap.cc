@@ -95,7 +95,10 @@ void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
   const uint64_t file_size = in ? static_cast<uint64_t>(in.tellg()) : 0;
   const uint64_t header_size = 8 + sizeof_size;  // "GCOL", version, 3 reserved, size
   const uint64_t start = userblock + address;
-  if (!in || address > file_size || start > file_size - header_size) Fail(what, bad);
+  if (!in || file_size < header_size || address > file_size - header_size ||
+      start > file_size - header_size) {
+    Fail(what, bad);
+  }
   std::vector<uint8_t> header(header_size);
   in.seekg(static_cast<std::streamoff>(start));
   in.read(reinterpret_cast<char*>(header.data()), header_size);
