@@ -45,9 +45,9 @@ G=(--preset grid --loss-frames 8 --loss-vertices 256 --bucket 8 --patience 100 -
    --schedule cosine --lr-min 1e-5)
 $R train predictor "${G[@]}" --out "$OUT/runs/predictor-grid-run1" --epochs 55 --lr 1e-3 \
     $(resume "$OUT/runs/predictor-grid-run1")
-$R train predictor "${G[@]}" --out "$M/predictor" --init "$OUT/runs/predictor-grid-run1" \
-    --epochs 70 --lr 3e-4 $(resume "$M/predictor")
-cp "$OUT/runs/predictor-grid-run1/train_log.csv" "$M/predictor/train_log_run1.csv"
+$R train predictor "${G[@]}" --out "$M/predictor-grid" --init "$OUT/runs/predictor-grid-run1" \
+    --epochs 70 --lr 3e-4 $(resume "$M/predictor-grid")
+cp "$OUT/runs/predictor-grid-run1/train_log.csv" "$M/predictor-grid/train_log_run1.csv"
 $R train predictor "${G[@]}" --map-channels 32 --out "$M/predictor-grid32" --epochs 45 --lr 1e-3 \
     $(resume "$M/predictor-grid32")
 P=(--preset vertex --no-skip --loss-frames 8 --bucket 8 --patience 100)
@@ -68,14 +68,14 @@ $R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run4
 $R train predictor "${P[@]}" --dataset "$D/main" --out "$OUT/runs/predictor-run5" \
     --init "$OUT/runs/predictor-run4" --loss-vertices 256 --epochs 30 --lr 3e-4 \
     --schedule cosine --lr-min 1e-5 $(resume "$OUT/runs/predictor-run5")
-$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor-vertex" \
+$R train predictor "${P[@]}" --dataset "$D/main" --out "$M/predictor" \
     --init "$OUT/runs/predictor-run5" --loss-vertices 256 --epochs 60 --lr 3e-4 \
-    --schedule cosine --lr-min 1e-5 $(resume "$M/predictor-vertex")
-cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor-vertex/train_log_from_scratch.csv"
-cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor-vertex/train_log_run2.csv"
-cp "$OUT/runs/predictor-run3/train_log.csv" "$M/predictor-vertex/train_log_run3.csv"
-cp "$OUT/runs/predictor-run4/train_log.csv" "$M/predictor-vertex/train_log_run4.csv"
-cp "$OUT/runs/predictor-run5/train_log.csv" "$M/predictor-vertex/train_log_run5.csv"
+    --schedule cosine --lr-min 1e-5 $(resume "$M/predictor")
+cp "$OUT/runs/predictor-scratch/train_log.csv" "$M/predictor/train_log_from_scratch.csv"
+cp "$OUT/runs/predictor-run2/train_log.csv" "$M/predictor/train_log_run2.csv"
+cp "$OUT/runs/predictor-run3/train_log.csv" "$M/predictor/train_log_run3.csv"
+cp "$OUT/runs/predictor-run4/train_log.csv" "$M/predictor/train_log_run4.csv"
+cp "$OUT/runs/predictor-run5/train_log.csv" "$M/predictor/train_log_run5.csv"
 
 # Tables I-II, III, IV (docs/results/README.md says what each shows)
 $R eval estimation --model "$M/vtm" --dataset "$D/main" --every 5 \
