@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
 #include <limits>
+#include <numeric>
 
 #include "core/error.h"
 #include "core/input_file.h"
@@ -161,6 +163,20 @@ std::vector<hsize_t> DatasetDims(hid_t loc, const std::string& name, const std::
   if (rank < 0) Fail(what, "bad dataspace of " + name);
   std::vector<hsize_t> dims(static_cast<size_t>(rank));
   H5Sget_simple_extent_dims(s.id(), dims.data(), nullptr);
+  // Chunks never written cost no bytes, so a tiny file can declare 10^13 values, which the
+  // readers would allocate before reading. Deflate packs at most ~1032:1, so more than 1100
+  // bytes of values per byte of file (plus 1 MiB) is not data.
+  Handle type(H5Dget_type(d.id()));
+  Handle file(H5Iget_file_id(loc));
+  hsize_t file_bytes = 0;
+  H5Fget_filesize(file.id(), &file_bytes);
+  const long double bytes = std::accumulate(dims.begin(), dims.end(), static_cast<long double>(
+                                                std::max<size_t>(H5Tget_size(type.id()), 1)),
+                                            std::multiplies<long double>());
+  if (bytes > 1100.0L * file_bytes + (1 << 20)) {
+    Fail(what, "dataset " + name + " declares more values than a file of " +
+                   std::to_string(file_bytes) + " bytes can hold");
+  }
   return dims;
 }
 

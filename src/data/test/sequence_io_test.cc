@@ -215,6 +215,27 @@ TEST(SequenceFile, AStringAttributeInACorruptGlobalHeapIsAnInputError) {
   fs::remove_all(dir);
 }
 
+// Found by h5_fuzz: a dataset of 10^13 rows in chunks that were never written takes no bytes
+// in the file, and a reader allocated the rows before reading them.
+TEST(SequenceFile, ADatasetLargerThanItsFileCanHoldIsAnInputError) {
+  const fs::path dir = TempDir("huge");
+  const std::string path = (dir / "huge.h5").string();
+  {
+    h5::Handle f = h5::CreateFile(path);
+    const hsize_t dims[2] = {hsize_t{1} << 43, 2}, chunk[2] = {1024, 2};
+    h5::Handle space(H5Screate_simple(2, dims, nullptr));
+    h5::Handle dcpl(H5Pcreate(H5P_DATASET_CREATE));
+    H5Pset_chunk(dcpl.id(), 2, chunk);
+    h5::Handle d(H5Dcreate2(f.id(), "spans", H5T_STD_I32LE, space.id(), H5P_DEFAULT, dcpl.id(),
+                            H5P_DEFAULT));
+    ASSERT_TRUE(d.valid());
+  }
+  h5::Handle f = h5::OpenFile(path);
+  EXPECT_THROWS_MESSAGE(h5::DatasetDims(f.id(), "spans", path), InputError,
+                        "huge.h5: dataset spans declares more values than a file of");
+  fs::remove_all(dir);
+}
+
 TEST(SequenceFile, AFifoOrADirectoryIsAnInputError) {
   const fs::path dir = TempDir("fifo");
   ASSERT_EQ(mkfifo((dir / "frames.h5").c_str(), 0600), 0);
