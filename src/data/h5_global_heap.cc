@@ -112,9 +112,9 @@ void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
     Fail(what, "attribute " + name + " lies in a global heap collection of " +
                    std::to_string(collection_size) + " bytes (more than 256 MiB)");
   }
-  std::vector<uint8_t> heap(collection_size);
-  in.seekg(static_cast<std::streamoff>(start));
-  in.read(reinterpret_cast<char*>(heap.data()), collection_size);
+  std::vector<uint8_t> heap(header);  // the header already read, then the objects after it
+  heap.resize(collection_size);
+  in.read(reinterpret_cast<char*>(heap.data() + header_size), collection_size - header_size);
   if (!in) Fail(what, bad);
 
   // HDF5's walk (H5HG__cache_heap_deserialize): objects of index, reference count, reserved,

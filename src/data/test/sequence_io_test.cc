@@ -165,28 +165,27 @@ TEST(SequenceFile, ACorruptRootGroupIsAnInputError) {
   }
 }
 
-// Writes two string attributes (two objects in one global heap collection), then overwrites the
-// first object's header with `index` and `size` (16-byte object headers: index, reference
-// count, reserved, size; the collection's own header is 16 bytes).
-std::string FileWithPatchedGlobalHeap(const fs::path& dir, uint16_t index, uint64_t size) {
+// Writes two string attributes: two objects in one global heap collection, "first" the first.
+std::string FileWithTwoStringAttributes(const fs::path& dir) {
   const std::string path = (dir / "attrs.h5").string();
-  {
-    h5::Handle f = h5::CreateFile(path);
-    h5::WriteStringAttr(f.id(), "first", "{\"hands\":[2]}");
-    h5::WriteStringAttr(f.id(), "second", "second value");
-    f.CloseOrThrow(path);
-  }
+  h5::Handle f = h5::CreateFile(path);
+  h5::WriteStringAttr(f.id(), "first", "{\"hands\":[2]}");
+  h5::WriteStringAttr(f.id(), "second", "second value");
+  f.CloseOrThrow(path);
+  return path;
+}
+
+// Overwrites the first heap object's header with `index` and `size` (16-byte object headers:
+// index, reference count, reserved, size; the collection's own header is 16 bytes).
+void PatchFirstHeapObject(const std::string& path, uint16_t index, uint64_t size) {
   std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(io)), std::istreambuf_iterator<char>());
   const size_t gcol = bytes.find("GCOL");
-  EXPECT_NE(gcol, std::string::npos);
-  if (index != 1 || size != 13) {  // anything but the first object as written
-    io.seekp(static_cast<std::streamoff>(gcol + 16));
-    io.write(reinterpret_cast<const char*>(&index), 2);
-    io.seekp(static_cast<std::streamoff>(gcol + 24));
-    io.write(reinterpret_cast<const char*>(&size), 8);
-  }
-  return path;
+  ASSERT_NE(gcol, std::string::npos);
+  io.seekp(static_cast<std::streamoff>(gcol + 16));
+  io.write(reinterpret_cast<const char*>(&index), 2);
+  io.seekp(static_cast<std::streamoff>(gcol + 24));
+  io.write(reinterpret_cast<const char*>(&size), 8);
 }
 
 // Found by h5_fuzz (docs/reliability.md): HDF5 1.10 loops forever in a global heap collection
@@ -196,7 +195,7 @@ std::string FileWithPatchedGlobalHeap(const fs::path& dir, uint16_t index, uint6
 TEST(SequenceFile, AStringAttributeInACorruptGlobalHeapIsAnInputError) {
   const fs::path dir = TempDir("gheap");
   {
-    const std::string path = FileWithPatchedGlobalHeap(dir, 1, 13);
+    const std::string path = FileWithTwoStringAttributes(dir);
     h5::Handle f = h5::OpenFile(path);
     EXPECT_EQ(h5::ReadStringAttr(f.id(), "first", path), "{\"hands\":[2]}");
     EXPECT_EQ(h5::ReadStringAttr(f.id(), "second", path), "second value");
@@ -206,7 +205,8 @@ TEST(SequenceFile, AStringAttributeInACorruptGlobalHeapIsAnInputError) {
       {1, 1ull << 40},  // an object larger than the collection
       {7, 13}};         // the first attribute's object missing (index 1 gone)
   for (const auto& [index, size] : patches) {
-    const std::string path = FileWithPatchedGlobalHeap(dir, index, size);
+    const std::string path = FileWithTwoStringAttributes(dir);
+    PatchFirstHeapObject(path, index, size);
     h5::Handle f = h5::OpenFile(path);
     SCOPED_TRACE("index " + std::to_string(index) + " size " + std::to_string(size));
     EXPECT_THROWS_MESSAGE(h5::ReadStringAttr(f.id(), "first", path), InputError,
