@@ -5,7 +5,7 @@
 # training 12 h: the VtM's two runs 2.4 h, the grid predictor's two runs 3 h, its 32-channel
 # run 1.7 h, the vertex predictor's six runs 5 h; Tables I-III 10 min, Table IV 0.8 h for the
 # default pipeline and 45 min for the paper's, two manipulations at once, 1 h for the realtime
-# one: 2.5 h of runs; the demo 1 min).
+# one: 2.5 h of runs; the fabrics 5 min, the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
 # command. OUT (default: the repository) receives datasets/,
 # models/ and docs/results/.
@@ -87,4 +87,6 @@ $R eval correction "${T[@]}" --out "$RES/correction"
 $R eval correction "${T[@]}" --pipeline paper --jobs 2 --out "$RES/correction-paper"
 $R eval correction "${T[@]}" --realtime --check-cost 0.25 --correction-cost 0.24 \
     --out "$RES/correction-realtime"
+# Fig. 9 in simulation: the towel's goals attempted on every fabric
+$R eval fabrics --models "$M" --out "$RES/fabrics"
 $R demo --models "$M" --out "$RES/demo"

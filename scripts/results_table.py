@@ -110,6 +110,14 @@ def rows():
         out.append(("IV", "realtime, with correction: undisturbed / slip / push (default)",
                     "0.022 / 0.048 / 0.031",
                     " / ".join(f3(x) for x in w), v, "correction-realtime"))
+    fab = load("fabrics")
+    if fab:
+        w, wo = fab["iou_mean"]["with_correction"], fab["iou_mean"]["without_correction"]
+        v = verdict(w >= 0.904)
+        if w <= wo:
+            v += "; no better than without correction"
+        out.append(("Fig. 9", "IoU, towel's goals on %d fabrics, with / without (default)"
+                    % len(fab["fabric_names"]), "0.904", "%s / %s" % (f3(w), f3(wo)), v, "fabrics"))
     return out
 
 

@@ -1,5 +1,6 @@
-// `refold fold` and `refold eval correction`: the online estimation-prediction-correction cycle
-// on one manipulation, and Table IV (paper §VII-F; docs/correction.md).
+// `refold fold`, `refold eval correction` and `refold eval fabrics`: the online
+// estimation-prediction-correction cycle on one manipulation, Table IV (paper §VII-F;
+// docs/correction.md) and the Fig. 9 protocol (docs/materials.md).
 
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "core/ply.h"
 #include "core/stats.h"
 #include "eval/correction.h"
+#include "eval/fabrics.h"
 #include "eval/fold.h"
 #include "eval/fold_pictures.h"
 #include "nn/threading.h"
@@ -395,6 +397,83 @@ void AddEvalCorrection(CLI::App& app) {
   cmd->callback([a, cmd]() { RunEvalCorrection(*a, *cmd); });
 }
 
+// ---------------------------------------------------------------- refold eval fabrics
+
+// Comma-separated names, in order.
+std::vector<std::string> SplitNames(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string tok; std::getline(ss, tok, ',');) out.push_back(tok);
+  return out;
+}
+
+void AddEvalFabrics(CLI::App& app) {
+  CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
+  auto* cmd = ev->add_subcommand(
+      "fabrics", "Fig. 9 protocol: goals folded on one fabric, attempted on every fabric with "
+                 "and without correction, scored by IoU");
+  struct Args : CommonArgs {
+    std::string out, fabrics = "default,tshirt,sweater,swimsuit", goal_fabric = "default";
+    bool robot_knows_fabric = false;
+    int jobs = 1;
+    uint64_t perturb_seed = 1;
+    correct::Perturbation perturbation;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--out", a->out, "report path prefix: writes OUT.md, OUT.json and OUT.png")
+      ->required();
+  cmd->add_option("--fabrics", a->fabrics, "comma-separated fabrics the goals are attempted on")
+      ->capture_default_str();
+  cmd->add_option("--goal-fabric", a->goal_fabric, "the fabric the goals are folded on")
+      ->capture_default_str();
+  cmd->add_flag("--robot-knows-fabric", a->robot_knows_fabric,
+                "the robot's simulator models the world's fabric; default: the goal fabric's");
+  cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations")
+      ->capture_default_str();
+  cmd->add_option("--perturb-translation", a->perturbation.translation,
+                  "start perturbation: standard deviation of the shift per axis, m")
+      ->capture_default_str();
+  cmd->add_option("--perturb-rotation", a->perturbation.rotation_deg,
+                  "start perturbation: standard deviation of the turn about z, degrees")
+      ->capture_default_str();
+  cmd->add_option("--jobs", a->jobs, "runs at once, one thread each (the report does not depend "
+                                     "on it)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  AddCommon(cmd, a.get());
+  cmd->callback([a, cmd]() {
+    Resolve(*cmd, a.get());
+    if (Given(*cmd, "--material")) {
+      throw InputError("eval fabrics: the fabrics are --fabrics and --goal-fabric, not --material");
+    }
+    eval::FabricsEvalOptions o;
+    o.fold = MakeFoldOptions(*a);
+    o.fabrics = SplitNames(a->fabrics);
+    o.goal_fabric = a->goal_fabric;
+    o.robot_knows_fabric = a->robot_knows_fabric;
+    o.perturbation = a->perturbation;
+    o.seed = a->perturb_seed;
+    o.jobs = a->jobs;
+    o.Validate();
+    EnsureParentDirectory(a->out);
+    nn::ApplyThreadingPolicy();
+    eval::Models models =
+        eval::Models::Load(a->models, o.fold.estimate == eval::EstimateKind::kRgbd);
+    const eval::FabricsResult r = eval::RunFabricsEval(models, o);
+    const eval::FabricsEvalOptions d;
+    std::string command = "refold eval fabrics --models " + a->models + " --out " + a->out +
+                          NonDefaultOptions(*a) + PerturbationOptions(a->perturbation);
+    if (a->fabrics != "default,tshirt,sweater,swimsuit") command += " --fabrics " + a->fabrics;
+    if (a->goal_fabric != d.goal_fabric) command += " --goal-fabric " + a->goal_fabric;
+    if (a->robot_knows_fabric) command += " --robot-knows-fabric";
+    if (a->perturb_seed != 1) command += " --seed " + std::to_string(a->perturb_seed);
+    eval::WriteFabricsReport(r, a->out, command);
+    std::cout << "eval fabrics: mean IoU " << r.report["iou_mean"]["with_correction"].get<double>()
+              << " with correction, " << r.report["iou_mean"]["without_correction"].get<double>()
+              << " without (paper 0.904); wrote " << a->out << ".{md,json,png}\n";
+  });
+}
+
 // ---------------------------------------------------------------- refold bench check
 
 double MedianOf(const std::vector<double>& v) { return Summarize(v).median; }
@@ -471,6 +550,7 @@ void AddBenchCheck(CLI::App& app) {
 CommandRegistrar fold_registrar(60, AddFold);
 CommandRegistrar bench_check_registrar(91, AddBenchCheck);
 CommandRegistrar eval_registrar(61, AddEvalCorrection);
+CommandRegistrar eval_fabrics_registrar(61, AddEvalFabrics);
 
 }  // namespace
 }  // namespace refold::cli

@@ -156,7 +156,8 @@ const CLI::App* RunningCommand(const CLI::App& app) {
 /// The running command's flag for an options field ("max_displacement"): the flag of that name
 /// (--max-displacement), else the longest flag its name begins with (batch_size: --batch), else
 /// the shortest flag that ends with it (translation: --perturb-translation), else the flag of
-/// its initials (learning_rate: --lr); empty when none.
+/// its initials (learning_rate: --lr), else that of the name without a unit suffix
+/// (rotation_deg: --perturb-rotation); empty when none.
 std::string FlagForField(const CLI::App& command, std::string field) {
   std::replace(field.begin(), field.end(), '_', '-');
   std::string initials(1, field[0]), best, ending;
@@ -177,6 +178,13 @@ std::string FlagForField(const CLI::App& command, std::string field) {
   if (!best.empty()) return "--" + best;
   if (!ending.empty()) return "--" + ending;
   if (initials.size() >= 2 && command.get_option_no_throw("--" + initials)) return "--" + initials;
+  // a field named with its unit (rotation_deg) whose flag is not (--perturb-rotation)
+  for (const std::string unit : {"-deg", "-ms", "-s", "-m"}) {
+    if (field.size() > unit.size() + 1 &&
+        field.compare(field.size() - unit.size(), unit.size(), unit) == 0) {
+      return FlagForField(command, field.substr(0, field.size() - unit.size()));
+    }
+  }
   return "";
 }
 

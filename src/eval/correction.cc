@@ -1,9 +1,7 @@
 #include "eval/correction.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <functional>
 #include <iomanip>
 #include <iostream>
@@ -11,12 +9,12 @@
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include "core/atomic_file.h"
 #include "core/clock.h"
 #include "core/error.h"
 #include "core/metrics.h"
+#include "core/parallel.h"
 #include "data/store.h"
 #include "eval/report_text.h"
 
@@ -142,31 +140,6 @@ RunOutcome RunOne(const Models& models, const TestManipulation& t,
     o.by_frame[ToString(f)] = {{"outcome_error", s.error}, {"iou", s.iou}};
   }
   return o;
-}
-
-// Calls run(i) for every i in [0, n) on `jobs` threads; the first exception is rethrown once
-// all threads have stopped.
-void ParallelFor(int n, int jobs, const std::function<void(int)>& run) {
-  std::atomic<int> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mu;
-  auto worker = [&] {
-    for (int i = next++; i < n && !failed; i = next++) {
-      try {
-        run(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mu);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int k = 1; k < std::min(jobs, n); ++k) threads.emplace_back(worker);
-  worker();
-  for (auto& t : threads) t.join();
-  if (error) std::rethrow_exception(error);
 }
 
 // The test manipulations of `ids`, read on one thread (the runs may then run in parallel).

@@ -129,7 +129,8 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
   std::optional<Model> nominal;
   if (o.planner == PlannerKind::kSim || o.calibration == Calibration::kReference ||
       o.estimate == EstimateKind::kRgbdModel) {
-    nominal = ScenarioModel(Scenario::kNone, o.material, o.scenario_options, o.sim);
+    nominal = ScenarioModel(Scenario::kNone, o.robot_material.value_or(o.material),
+                            o.scenario_options, o.sim);
   }
   std::unique_ptr<Planner> raw;
   if (o.planner == PlannerKind::kSim) {
@@ -218,6 +219,7 @@ nlohmann::json FoldSettings(const FoldOptions& o) {
       {"push_distance_m", o.scenario_options.push_distance},
       {"push_from", o.scenario_options.push_from},
       {"material", o.material.name},
+      {"robot_material", o.robot_material.value_or(o.material).name},
       {"table_friction", o.material.table_friction},
       {"bending", BendingModelName(o.sim.bending)},
       {"speed", o.controller.arc.speed},

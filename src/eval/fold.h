@@ -5,6 +5,7 @@
 // (its pictures: fold_pictures.h).
 
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -65,7 +66,11 @@ struct FoldOptions {
   /// residual to under this fraction of the model's prior (estimate/point_fit.h accept_ratio;
   /// docs/correction.md, "Tracking with the robot's model").
   double fit_accept_ratio = estimate::PointFitOptions{}.accept_ratio;
-  Material material;
+  Material material;  ///< the world's cloth
+  /// The cloth of the robot's own simulator (the twin of `rgbd-model`, the simulator planner,
+  /// the reference rollout); unset: the world's. A robot that does not know the fabric it
+  /// holds models another (`refold eval fabrics`).
+  std::optional<Material> robot_material;
   /// The world's simulator options (and the robot's simulator's, where one is used);
   /// `eval correction` takes the bending model its dataset was made with.
   SimOptions sim;

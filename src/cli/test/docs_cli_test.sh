@@ -18,7 +18,8 @@ python3 - "$src/docs/results" <<'PY' && pass "docs/results holds the current rep
 import os, sys
 d = sys.argv[1]
 allowed = {"README.md", "demo"}
-for r in ("estimation", "prediction", "correction", "correction-paper", "correction-realtime"):
+for r in ("estimation", "prediction", "correction", "correction-paper", "correction-realtime",
+          "fabrics"):
     allowed |= {r + ".md", r + ".json"}
 extra = [f for f in os.listdir(d) if f not in allowed and not f.endswith(".png")]
 assert not extra, extra

@@ -49,6 +49,27 @@ expect_error "eval missing dataset" "meta.json" "$refold" eval correction --mode
 expect_error "eval unknown scenario" "unknown scenario" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --scenarios none,wind --out "$tmp/r"
 expect_error "eval bad --correct" "expected both, off or on" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --correct maybe --out "$tmp/r"
 expect_error "eval negative perturbation" "--perturb-translation must be" "$refold" eval correction --models "$tmp/none" --dataset "$tmp" --perturb-translation -1 --out "$tmp/r"
+expect_error "eval fabrics unknown fabric" "unknown material 'towel'" "$refold" eval fabrics --models "$tmp/none" --fabrics default,towel --out "$tmp/r"
+expect_error "eval fabrics repeated fabric" "fabric 'tshirt' given twice" "$refold" eval fabrics --models "$tmp/none" --fabrics tshirt,tshirt --out "$tmp/r"
+expect_error "eval fabrics --material" "not --material" "$refold" eval fabrics --models "$tmp/none" --material tshirt --out "$tmp/r"
+expect_error "eval fabrics negative perturbation" "--perturb-rotation must be" "$refold" eval fabrics --models "$tmp/none" --perturb-rotation -1 --out "$tmp/r"
+# the six goals attempted on one other fabric by the simulator's own mesh and planner (no nets)
+if "$refold" eval fabrics --models "$src/models" --fabrics swimsuit --estimate sim --planner sim \
+     --jobs 2 --out "$tmp/fab/fabrics" >"$tmp/out" 2>"$tmp/err"; then
+  python3 - "$tmp/fab/fabrics" <<'PY' && pass "eval fabrics writes its report" || fail "eval fabrics report"
+import json, os, sys
+p = sys.argv[1]
+for ext in ["md", "json", "png"]:
+    assert os.path.getsize(p + "." + ext) > 0, ext
+r = json.load(open(p + ".json"))
+assert len(r["runs"]) == 6 and len(r["goals"]) == 6, r["runs"]
+f = r["fabrics"]["swimsuit"]
+assert 0 < f["with_correction"]["iou"] <= 1 and f["goal_difference"] > 0, f
+assert r["robot_model"] == "the goal fabric", r["robot_model"]
+PY
+else
+  fail "eval fabrics ran: $(tail -n 1 "$tmp/err")"
+fi
 
 if [ -f "$src/models/predictor/model.json" ]; then
   "$refold" manip --manipulation "1 1 nan nan -0.3 0" >/dev/null 2>&1
