@@ -32,7 +32,7 @@ struct CommonArgs {
   std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
   std::string models = eval::DefaultModelsDir();
   bool realtime = false, calibrate = false, reference = false, audit = false;
-  bool mid_course = false, oracle = false, skip_stalled = false;
+  bool mid_course = false, oracle = false, skip_stalled = false, identify_fabric = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
   double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_sigma_mid = correct::CemOptions{}.sigma_mid;
@@ -66,6 +66,9 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--correction-cost", a->correction_cost,
                   "with --check-cost: a check that corrects takes this much longer, s")
       ->capture_default_str();
+  cmd->add_flag("--identify-fabric", a->identify_fabric,
+                "with --planner sim: identify the cloth's fabric online among the material "
+                "presets; default: off");
   cmd->add_option("--fit-accept-ratio", a->fit_accept_ratio,
                   "with --estimate rgbd-model: take a fit to the points only when it lowers "
                   "their residual to under this fraction of the model's, in (0, 1]")
@@ -143,6 +146,7 @@ eval::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.scenario = correct::ParseScenario(a.scenario);
   o.material = Material::Named(a.material);
   o.mid_course = a.mid_course;
+  o.identify_fabric = a.identify_fabric;
   o.oracle = a.oracle;
   o.controller.realtime = a.realtime;
   o.controller.realtime_speedup = a.realtime_speedup;
@@ -185,6 +189,7 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.calibrate) s << " --calibrate";
   if (a.reference) s << " --reference";
   if (a.mid_course) s << " --mid-course";
+  if (a.identify_fabric) s << " --identify-fabric";
   if (a.oracle) s << " --oracle";
   if (a.audit) s << " --audit";
   if (a.realtime_speedup != d.realtime_speedup) s << " --realtime-speedup " << a.realtime_speedup;

@@ -50,6 +50,7 @@ class CalibratedPlanner : public Planner {
   void Observe(const ShapeEstimate& now, const HandMotions& executed) override {
     inner_->Observe(now, executed);
   }
+  std::string Belief() const override { return inner_->Belief(); }
   void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                const HandMotions& motions) override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;

@@ -231,6 +231,7 @@ CheckRecord RunCheck(const Cycle& cycle, const Model& model, const State& s, int
   HandMotions remaining(motions.begin() + f, motions.end());
   const Stopwatch tp(cycle.clock);
   cycle.planner->Observe(est, executed);
+  c.belief = cycle.planner->Belief();
   const CheckPrediction p = PredictCheck(*cycle.planner, est, remaining, cycle.goal,
                                          options.threshold, options.goal_frame);
   c.predict_s = tp.Seconds();

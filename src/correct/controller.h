@@ -37,6 +37,10 @@ struct ShapeEstimate {
   /// the estimator gave its model's shape back unchanged: its fit to the observation was refused
   /// or nothing was in view (ModelTrackingEstimator); the other estimators never set it
   bool model_only = false;
+  /// The camera's points of the cloth (world) the estimate was fitted to; empty when the
+  /// estimator saw no points (the simulator's mesh) or does not keep them. SimPlanner's fabric
+  /// identification scores its candidates against them.
+  Points observed;
 };
 
 /// Function (a) of Fig. 1.
@@ -65,6 +69,9 @@ class Planner {
   /// robot has executed since the manipulation began (one row per frame). Planners that learn
   /// about the world while it runs (SimPlanner's friction identification) look here.
   virtual void Observe(const ShapeEstimate& now, const HandMotions& executed) {}
+  /// What the planner believes about the world after the last Observe, for the check log
+  /// (SimPlanner: the friction and fabric it predicts with); empty when it learns nothing.
+  virtual std::string Belief() const { return {}; }
   /// Predicted final shape (world) after `motions` (the remaining frames, settle included).
   virtual Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) = 0;
   /// Rewrites the first `free_frames` rows of `motions` to bring the outcome to `goal`.
@@ -167,6 +174,7 @@ struct CheckRecord {
   /// mean vertex distance of the estimate to the world's mesh, cloth lengths
   double estimate_error = 0;
   bool estimate_model_only = false;  ///< ShapeEstimate::model_only of this check's estimate
+  std::string belief;            ///< Planner::Belief after this check's Observe
   /// audit: MeanVertexError (cloth lengths) to the goal of the rest of the manipulation run
   /// open loop with the old and with the corrected motions (-1: not audited).
   double audit_error_old = -1, audit_error_new = -1;

@@ -5,6 +5,7 @@
 #include <ctime>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -37,7 +38,8 @@ Eigen::VectorXd GoalResidual(const Points& outcome, const Points& goal) {
 }  // namespace
 
 SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
-                       std::vector<double> friction_candidates)
+                       std::vector<double> friction_candidates,
+                       std::vector<Material> fabric_candidates)
     : options_(options), settle_frames_(settle_frames) {
   options_.Validate();
   if (settle_frames_ < 0) throw std::invalid_argument("SimPlanner: settle_frames must be >= 0");
@@ -56,7 +58,17 @@ SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_
     o.table_friction = mu;
     models_.push_back(BuildModel(material, o));
   }
+  for (size_t c = 0; c < models_.size(); ++c) friction_members_.push_back(static_cast<int>(c));
+  for (const Material& fabric : fabric_candidates) {
+    if (fabric.name == material.name) continue;
+    SimOptions o = sim;
+    o.table_friction = nominal;
+    if (fabric_members_.empty()) fabric_members_.push_back(0);
+    fabric_members_.push_back(static_cast<int>(models_.size()));
+    models_.push_back(BuildModel(fabric, o));
+  }
   scores_.assign(models_.size(), 0.0);
+  fabric_scores_.assign(models_.size(), 0.0);
   ruled_out_.assign(models_.size(), false);
   twins_.assign(models_.size(), std::nullopt);
 }
@@ -64,8 +76,9 @@ SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_
 void SimPlanner::Begin(const Points&, const Points&) {
   release_shift_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   scores_.assign(models_.size(), 0.0);
+  fabric_scores_.assign(models_.size(), 0.0);
   ruled_out_.assign(models_.size(), false);
-  active_ = 0;
+  active_ = active_friction_ = active_fabric_ = 0;
   last_.reset();
   last_executed_ = 0;
   twins_.assign(models_.size(), std::nullopt);
@@ -79,6 +92,22 @@ void SimPlanner::Begin(const Points&, const Points&) {
 }
 
 namespace {
+// Mean squared distance (normalized units, per coordinate, as NormalizedMse) from the observed
+// points to their nearest vertices of `mesh`, over at most ~400 of them (an even stride): how
+// well a candidate's replay explains what the camera saw, whatever the estimate made of it.
+double PointsToMeshMse(const Points& observed, const Points& mesh) {
+  const int n = static_cast<int>(observed.rows());
+  const int stride = std::max(1, n / 400);
+  double sum = 0;
+  int count = 0;
+  for (int i = 0; i < n; i += stride, ++count) {
+    float best = std::numeric_limits<float>::infinity();
+    for (int v = 0; v < mesh.rows(); ++v) best = std::min(best, (mesh.row(v) - observed.row(i)).squaredNorm());
+    sum += best * kNormScale * kNormScale;
+  }
+  return sum / (3.0 * std::max(1, count));
+}
+
 // `mesh` at rest on `model`, holding the estimate's grasped vertices.
 State AtRest(const Model& model, const ShapeEstimate& e) {
   State s = StateFromMesh(model, e.mesh);  // the estimate has no velocities
@@ -108,6 +137,8 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     // every model replays (its twin); without identification only the nominal one is used.
     // The replays are independent (each writes only its own model's entries), so they share
     // the rollout threads like a correction's rollouts.
+    const bool by_points = !fabric_members_.empty() && now.observed.rows() > 0;
+    std::vector<double> mesh_error(models_.size(), 0.0), point_error(models_.size(), 0.0);
     auto replay = [&](size_t c) {
       if (ruled_out_[c]) return;
       State s = Seeded(static_cast<int>(c), *last_);
@@ -116,33 +147,81 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
           StepFrame(models_[c], &s, executed[f], TableMotion(static_cast<int>(f)));
         }
         // in the goal's frame: the cloth frame leaves out how far the table carried the cloth
-        scores_[c] += NormalizedMse(InGoalFrame(s.Positions(), now.mesh, options_.goal_frame), now.mesh);
+        const Points replay = InGoalFrame(s.Positions(), now.mesh, options_.goal_frame);
+        mesh_error[c] = NormalizedMse(replay, now.mesh);
+        // a fabric shows in the points more than in an estimate made with the nominal model
+        if (by_points) point_error[c] = PointsToMeshMse(now.observed, replay);
         twins_[c] = std::move(s);
       } catch (const ComputeError&) {
-        scores_[c] = std::numeric_limits<double>::infinity();  // a diverging model explains nothing
+        mesh_error[c] = point_error[c] = std::numeric_limits<double>::infinity();  // explains nothing
         twins_[c].reset();
       }
     };
     OnThreads(models_.size(), replay);
-    // a candidate takes over only when it explains the observations clearly better: a push
-    // (the table carrying the cloth) fits every low friction a little better than the nominal
-    // one, a slip fits its own friction by far (docs/correction.md, "Identifying the table's
-    // friction online")
-    int best = active_;
-    for (size_t c = 0; c < models_.size(); ++c) {
-      if (!ruled_out_[c] && scores_[c] < scores_[best]) best = static_cast<int>(c);
+    Identify(friction_members_, mesh_error, &scores_, &active_friction_);
+    if (!fabric_members_.empty()) {
+      Identify(fabric_members_, by_points ? point_error : mesh_error, &fabric_scores_,
+               &active_fabric_, by_points);
     }
-    if (scores_[best] < kSwitchRatio * scores_[active_]) active_ = best;
-    // an exact replay (a score of 0: the world is the robot's own simulator and nothing has
-    // disturbed it yet) gives no scale to compare with
-    if (scores_[active_] > 0) {
-      for (size_t c = 0; c < models_.size(); ++c) {
-        if (scores_[c] > kRuleOutRatio * scores_[active_]) ruled_out_[c] = true;
-      }
-    }
+    // a fabric other than the nominal one, once identified, wins over the friction channel
+    active_ = active_fabric_ != 0 ? active_fabric_ : active_friction_;
   }
   last_ = now;
   last_executed_ = executed.size();
+}
+
+void SimPlanner::Identify(const std::vector<int>& members, const std::vector<double>& error,
+                          std::vector<double>* scores, int* active, bool relative) {
+  std::vector<double>& score = *scores;
+  // the points lie between the vertices of any mesh: that floor, common to every candidate,
+  // would hide their differences from the ratio tests below, so a relative channel counts how
+  // much worse than the best replay of the check each one explains the points
+  double floor = 0;
+  if (relative) {
+    floor = std::numeric_limits<double>::infinity();
+    for (int c : members) {
+      if (!ruled_out_[c]) floor = std::min(floor, error[c]);
+    }
+  }
+  for (int c : members) {
+    if (!ruled_out_[c]) score[c] += std::isfinite(error[c]) ? error[c] - floor : error[c];
+  }
+  // a candidate takes over only when it explains the observations clearly better: a push
+  // (the table carrying the cloth) fits every low friction a little better than the nominal
+  // one, a slip fits its own friction by far (docs/correction.md, "Identifying the table's
+  // friction online")
+  int best = *active;
+  for (int c : members) {
+    if (!ruled_out_[c] && score[c] < score[best]) best = c;
+  }
+  if (score[best] < kSwitchRatio * score[*active]) *active = best;
+  // an exact replay (a score of 0: the world is the robot's own simulator and nothing has
+  // disturbed it yet) gives no scale to compare with; with two channels the nominal model
+  // serves both and is not ruled out by either
+  if (score[*active] > 0) {
+    for (int c : members) {
+      if (c == 0 && !fabric_members_.empty()) continue;
+      if (score[c] > kRuleOutRatio * score[*active]) ruled_out_[c] = true;
+    }
+  }
+}
+
+std::string SimPlanner::Belief() const {
+  if (models_.size() < 2) return {};
+  std::ostringstream s;
+  s << "friction " << friction() << ", fabric " << fabric();
+  return s.str();
+}
+
+std::vector<Material> SimPlanner::FabricCandidates(const Material& nominal) {
+  std::vector<Material> out;
+  for (const std::string& name : Material::Names()) {
+    if (name == nominal.name) continue;
+    Material m = Material::Named(name);
+    m.table_friction = nominal.table_friction;
+    out.push_back(m);
+  }
+  return out;
 }
 
 std::vector<double> SimPlanner::candidates() const {

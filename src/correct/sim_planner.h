@@ -29,7 +29,13 @@
 // the current estimate to that candidate's score, and predicts with the candidate of the
 // lowest score so far (the nominal model until there is evidence; our addition). A candidate
 // whose score passes kRuleOutRatio times the lowest is ruled out: it is no longer replayed and
-// can no longer be chosen (its replays were most of a late check's time).
+// can no longer be chosen (its replays were most of a late check's time). With fabric
+// candidates it identifies the cloth's fabric the same way, among models of other materials at
+// the nominal friction, as a second channel with its own scores: there each replay is scored
+// against the camera's points when the estimate has them (ShapeEstimate::observed: the mean
+// squared distance of the points to the replay's nearest vertices), since an estimate fitted
+// with the nominal model carries that model's fabric. A fabric other than the nominal one, once
+// it wins its channel, is the model used; otherwise the friction channel's choice is.
 
 #include <functional>
 #include <optional>
@@ -57,10 +63,15 @@ class SimPlanner : public Planner {
   /// `settle_frames`: the zero rows at the end of every `motions`.
   /// `friction_candidates` (empty: no identification): cloth-table friction coefficients to
   /// choose from; the nominal model's own coefficient is always one of them.
+  /// `fabric_candidates` (empty: none): cloth materials to choose from, each at the nominal
+  /// model's table friction (a material named as the nominal one's is skipped).
   SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
-             std::vector<double> friction_candidates = {});
+             std::vector<double> friction_candidates = {},
+             std::vector<Material> fabric_candidates = {});
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
   void Observe(const ShapeEstimate& now, const HandMotions& executed) override;
+  /// "friction MU, fabric NAME" with identification (either kind), else empty.
+  std::string Belief() const override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;
@@ -103,8 +114,14 @@ class SimPlanner : public Planner {
 
   /// The cloth-table friction the predictions use now.
   double friction() const { return models_[active_].table_mu_k; }
-  /// The friction candidates not ruled out (the nominal one first, then in the given order).
+  /// The cloth material the predictions use now.
+  const std::string& fabric() const { return models_[active_].material.name; }
+  /// The friction of each candidate not ruled out (the nominal one first, then the friction
+  /// candidates in the given order, then the fabric candidates').
   std::vector<double> candidates() const;
+  /// The fabric presets for `--identify-fabric`: every named material but `nominal`'s, each at
+  /// `nominal`'s table friction.
+  static std::vector<Material> FabricCandidates(const Material& nominal);
   /// Forward-difference Jacobians computed this manipulation (the rest were Broyden updates).
   int jacobians() const { return jacobians_; }
 
@@ -153,7 +170,18 @@ class SimPlanner : public Planner {
   bool Step(const ShapeEstimate& now, const Search& search, const Eigen::VectorXd& delta,
             bool fresh, Iterate* at, CorrectionSummary* summary);
 
-  /// models_[0] is the nominal model; the rest differ only in cloth-table friction.
+  /// The two identifications' candidates (indices into models_, the nominal model 0 in both):
+  /// the frictions, scored against the estimate, and the fabrics, against the observed points
+  /// when the estimate has them (relative to each check's best replay).
+  std::vector<int> friction_members_, fabric_members_;
+  std::vector<double> fabric_scores_;  ///< the fabric channel's summed replay errors
+  int active_friction_ = 0, active_fabric_ = 0;  ///< each channel's choice
+  /// Adds one check's replay errors to the members' scores, switches the channel's choice to a
+  /// clearly better candidate and rules out those far worse than it.
+  void Identify(const std::vector<int>& members, const std::vector<double>& error,
+                std::vector<double>* scores, int* active, bool relative = false);
+  /// models_[0] is the nominal model; the rest differ from it in cloth-table friction or in
+  /// material.
   std::vector<Model> models_;
   /// Per model: the state its replay of the executed motions reached at the last check (its
   /// velocities seed the predictions); empty before the second check.

@@ -50,6 +50,7 @@ ShapeEstimate ModelTrackingEstimator::Estimate(const Observation& seen) {
         [&](const Points& mesh) { return pipeline_.SyntheticView(mesh, grippers); }, fit_);
     e.mesh = fit.mesh;
     e.model_only = fit.kept_prior;
+    e.observed = observed;
   }
   for (int v = 0; v < kVertices; ++v) {  // the twin goes on from the estimate, at its velocities
     twin.x[v] = e.mesh(v, 0);

@@ -120,6 +120,7 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
   struct Attempt {
     OutcomeScore score[2];
     int corrections = 0;
+    std::string belief;  // the planner's at the last check, with correction
     Points outcome;  // with correction
   };
   std::vector<Attempt> attempts(static_cast<size_t>(ng) * nf);
@@ -134,6 +135,7 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
     a.score[with] = ScoreOutcome(r.outcome, result.goals[g], frame);
     if (with) {
       a.corrections = r.corrections();
+      if (!r.checks.empty()) a.belief = r.checks.back().belief;
       a.outcome = InGoalFrame(r.outcome, result.goals[g], frame);
     }
     if (o.progress) {
@@ -168,7 +170,8 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
                             {"goal", o.goals[g].name},
                             {"goal_difference", d.error},
                             {"goal_difference_iou", d.iou},
-                            {"corrections", a.corrections}};
+                            {"corrections", a.corrections},
+                            {"belief", a.belief}};
       for (int w = 0; w < 2; ++w) {
         iou[w].push_back(a.score[w].iou);
         err[w].push_back(a.score[w].error);
@@ -244,6 +247,16 @@ void WriteFabricsReport(const FabricsResult& result, const std::string& prefix,
        << Fixed(run["without_correction"]["iou"].get<double>(), 3) << ", " << run["corrections"].get<int>()
        << ", " << Fixed(run["goal_difference"].get<double>(), 4) << " |";
     if (i % ng == ng - 1) md << "\n";
+  }
+  bool beliefs = false;
+  for (const auto& run : r["runs"]) beliefs |= !run["belief"].get<std::string>().empty();
+  if (beliefs) {
+    md << "\nWhat the robot's simulator predicted with at the last check (with correction):\n\n| "
+          "fabric | goal | belief |\n|---|---|---|\n";
+    for (const auto& run : r["runs"]) {
+      md << "| " << run["fabric"].get<std::string>() << " | " << run["goal"].get<std::string>()
+         << " | " << run["belief"].get<std::string>() << " |\n";
+    }
   }
   md << "\nGoals: ";
   for (size_t g = 0; g < ng; ++g) {

@@ -108,6 +108,10 @@ void FoldOptions::Validate() const {
   if (!(fit_accept_ratio > 0 && fit_accept_ratio <= 1)) {
     throw InputError("--fit-accept-ratio must be in (0, 1], got " + std::to_string(fit_accept_ratio));
   }
+  if (identify_fabric && planner != PlannerKind::kSim) {
+    throw InputError("fabric identification (--identify-fabric) needs the simulator planner "
+                     "(--planner sim)");
+  }
   if (oracle && identify_friction) {
     throw InputError("--oracle and --identify-friction exclude each other: the oracle knows the "
                      "friction");
@@ -136,7 +140,9 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
   if (o.planner == PlannerKind::kSim) {
     auto sim = std::make_unique<SimPlanner>(
         o.oracle ? model : *nominal, o.optimizer, o.controller.arc.settle_frames,
-        o.identify_friction ? SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
+        o.identify_friction ? SimPlanner::DefaultFrictionCandidates() : std::vector<double>{},
+        o.identify_fabric ? SimPlanner::FabricCandidates(nominal->material)
+                          : std::vector<Material>{});
     if (o.oracle) sim->SetTableMotion([d](int f) { return d.TableMotion(f); });
     sim->ShapeMidCourse(o.mid_course);
     raw = std::move(sim);
@@ -201,6 +207,7 @@ nlohmann::json FoldSettings(const FoldOptions& o) {
       {"optimizer", correct::ToString(o.optimizer.method)},
       {"calibration", correct::ToString(o.calibration)},
       {"identify_friction", o.identify_friction},
+      {"identify_fabric", o.identify_fabric},
       {"mid_course", o.mid_course},
       {"oracle", o.oracle},
       {"fit_accept_ratio", o.fit_accept_ratio},
@@ -267,6 +274,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"sensor_s", c.sensor_s},
                       {"estimate_error", c.estimate_error},
                       {"estimate_model_only", c.estimate_model_only},
+                      {"belief", c.belief},
                       {"predict_s", c.predict_s}});
     if (c.audit_error_old >= 0) {
       checks.back()["audit_error_old"] = c.audit_error_old;

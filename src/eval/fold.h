@@ -55,6 +55,9 @@ struct FoldOptions {
   correct::Calibration calibration = correct::Calibration::kOff;  ///< CalibratedPlanner's (calibration.h; off = paper)
   /// SimPlanner identifies the cloth-table friction online (correct/sim_planner.h); needs kSim.
   bool identify_friction = false;
+  /// SimPlanner also identifies the cloth's fabric online among the material presets
+  /// (correct/sim_planner.h, FabricCandidates); needs kSim.
+  bool identify_fabric = false;
   /// SimPlanner's corrections also shape the path mid-course (correct/sim_planner.h); needs kSim.
   bool mid_course = false;
   /// SimPlanner's model is the world's: the scenario's friction and table motion, known in

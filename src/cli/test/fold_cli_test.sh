@@ -52,6 +52,7 @@ expect_error "eval negative perturbation" "--perturb-translation must be" "$refo
 expect_error "eval fabrics unknown fabric" "unknown material 'towel'" "$refold" eval fabrics --models "$tmp/none" --fabrics default,towel --out "$tmp/r"
 expect_error "eval fabrics repeated fabric" "fabric 'tshirt' given twice" "$refold" eval fabrics --models "$tmp/none" --fabrics tshirt,tshirt --out "$tmp/r"
 expect_error "eval fabrics --material" "not --material" "$refold" eval fabrics --models "$tmp/none" --material tshirt --out "$tmp/r"
+expect_error "eval fabrics --identify-fabric with the learned predictor" "--identify-fabric) needs the simulator planner" "$refold" eval fabrics --models "$tmp/none" --pipeline paper --identify-fabric --out "$tmp/r"
 expect_error "eval fabrics negative perturbation" "--perturb-rotation must be" "$refold" eval fabrics --models "$tmp/none" --perturb-rotation -1 --out "$tmp/r"
 # the six goals attempted on one other fabric by the simulator's own mesh and planner (no nets)
 if "$refold" eval fabrics --models "$src/models" --fabrics swimsuit --estimate sim --planner sim \

@@ -473,7 +473,9 @@ TEST(CheckOutsideAFold, PredictionTriggersOnlyAboveTheThreshold) {
   planner.goal = FlatCloth();
   planner.errors = {0.0029, 0.0031};
   const HandMotions rest(5, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
-  ShapeEstimate now{FlatCloth(), {0, -1}};
+  ShapeEstimate now;
+  now.mesh = FlatCloth();
+  now.grasped = {0, -1};
   CheckPrediction below = PredictCheck(planner, now, rest, planner.goal, 0.003, GoalFrame::kWorld);
   CheckPrediction above = PredictCheck(planner, now, rest, planner.goal, 0.003, GoalFrame::kWorld);
   EXPECT_NEAR(below.mse, 0.0029, 1e-7);
@@ -489,7 +491,9 @@ TEST(CheckOutsideAFold, CorrectionKeepsSettleRowsAndIdleHandsZero) {
   const Eigen::Vector3d step(0.001, 0, 0);
   HandMotions rest(3, {step, Eigen::Vector3d::Zero()});
   rest.resize(5, {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});  // two settle rows
-  ShapeEstimate now{FlatCloth(), {0, -1}};
+  ShapeEstimate now;
+  now.mesh = FlatCloth();
+  now.grasped = {0, -1};
   CheckCorrection c = CorrectCheck(planner, now, planner.goal, rest, 3, {true, false});
   ASSERT_EQ(c.motions.size(), 5u);
   ASSERT_EQ(planner.free_frames, std::vector<int>{3});

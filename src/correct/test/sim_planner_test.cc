@@ -160,11 +160,8 @@ TEST(SimPlanner, TrustRegionsBoundTheReleaseShift) {
 // Runs `plan` open loop in a world whose table has friction `world_mu`, showing `check` the
 // true mesh (with the plan's grasps) and the motions executed so far every 10 frames, as the
 // controller does.
-void WatchOpenLoop(double world_mu, const Trajectory& plan,
-                   const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
-  SimOptions o;
-  o.table_friction = world_mu;
-  const Model world = BuildModel(Material::Named("default"), o);
+void WatchOpenLoopOn(const Model& world, const Trajectory& plan,
+                     const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
   State s = StateFromMesh(world, FlatCloth());
   for (int h = 0; h < plan.hands; ++h) Grasp(world, &s, h, plan.grasp_vertex[h]);
   HandMotions executed;
@@ -178,6 +175,13 @@ void WatchOpenLoop(double world_mu, const Trajectory& plan,
     StepFrame(world, &s, plan.motions[f]);
     executed.push_back(plan.motions[f]);
   }
+}
+
+void WatchOpenLoop(double world_mu, const Trajectory& plan,
+                   const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
+  SimOptions o;
+  o.table_friction = world_mu;
+  WatchOpenLoopOn(BuildModel(Material::Named("default"), o), plan, check);
 }
 
 // The friction the planner settles on watching `m` run on a table of friction `world_mu`.
@@ -201,6 +205,78 @@ TEST(SimPlanner, IdentifiesTheTablesFrictionFromTheChecks) {
   EXPECT_LE(slippery, 0.08) << "the candidates nearest 0.05 are 0.04 and 0.08";
   const double rough = IdentifiedFriction(0.8, drag);
   EXPECT_GE(rough, 0.6);
+}
+
+// The fabric the planner (a towel model, every other preset a candidate) settles on watching
+// `m` run on a world of fabric `world`.
+std::string IdentifiedFabric(const std::string& world, const Manipulation& m) {
+  const Trajectory plan = PlanTrajectory(m, FlatCloth());
+  const Model towel = BuildModel();
+  SimPlanner planner(towel, OptimizerOptions{}, plan.settle_frames, {},
+                     SimPlanner::FabricCandidates(towel.material));
+  planner.Begin(FlatCloth(), FlatCloth());
+  EXPECT_EQ(planner.fabric(), "default");  // nominal until there is evidence
+  WatchOpenLoopOn(BuildModel(Material::Named(world)), plan,
+                  [&](int, const ShapeEstimate& now, const HandMotions& executed) {
+                    planner.Observe(now, executed);
+                  });
+  return planner.fabric();
+}
+
+TEST(SimPlanner, IdentifiesTheClothsFabricFromTheChecks) {
+  const Manipulation diagonal = Manipulation::Parse("-1 -1 nan nan 1.4 1.4");
+  EXPECT_EQ(IdentifiedFabric("default", diagonal), "default");
+  EXPECT_EQ(IdentifiedFabric("swimsuit", diagonal), "swimsuit");
+}
+
+// An estimate made with the nominal model carries the nominal fabric: here the estimate is a
+// towel's own open-loop fold (which every replay on the towel model reproduces exactly), while
+// the camera's points are the world's swimsuit. Scored against the mesh, the towel would win;
+// scored against the points, one of the two stiffest presets does (the swimsuit or the
+// sweater: from the towel's shape their replays part by little).
+TEST(SimPlanner, IdentifiesTheFabricFromThePointsWhenTheEstimateIsTheNominalModels) {
+  const Manipulation diagonal = Manipulation::Parse("-1 -1 nan nan 1.4 1.4");
+  const Trajectory plan = PlanTrajectory(diagonal, FlatCloth());
+  const Model towel = BuildModel(), world = BuildModel(Material::Named("swimsuit"));
+  SimPlanner planner(towel, OptimizerOptions{}, plan.settle_frames, {},
+                     SimPlanner::FabricCandidates(towel.material));
+  planner.Begin(FlatCloth(), FlatCloth());
+  State w = StateFromMesh(world, FlatCloth()), t = StateFromMesh(towel, FlatCloth());
+  for (int h = 0; h < plan.hands; ++h) {
+    Grasp(world, &w, h, plan.grasp_vertex[h]);
+    Grasp(towel, &t, h, plan.grasp_vertex[h]);
+  }
+  HandMotions executed;
+  for (int f = 0; f < plan.motion_frames; ++f) {
+    if (f % 10 == 0) {
+      ShapeEstimate now;
+      now.mesh = t.Positions();
+      now.observed = w.Positions();
+      now.grasped = plan.grasp_vertex;
+      planner.Observe(now, executed);
+    }
+    StepFrame(world, &w, plan.motions[f]);
+    StepFrame(towel, &t, plan.motions[f]);
+    executed.push_back(plan.motions[f]);
+  }
+  EXPECT_TRUE(planner.fabric() == "swimsuit" || planner.fabric() == "sweater") << planner.fabric();
+}
+
+// Each fabric candidate keeps the nominal model's table friction, and the nominal material is
+// not a candidate of its own.
+TEST(SimPlanner, FabricCandidatesAreTheOtherPresetsAtTheNominalFriction) {
+  Material towel = Material::Named("default");
+  towel.table_friction = 0.2;
+  const std::vector<Material> c = SimPlanner::FabricCandidates(towel);
+  ASSERT_EQ(c.size(), Material::Names().size() - 1);
+  for (const Material& m : c) {
+    EXPECT_NE(m.name, "default");
+    EXPECT_EQ(m.table_friction, 0.2);
+  }
+  SimPlanner planner(BuildModel(), OptimizerOptions{}, 40, {0.1}, c);
+  EXPECT_EQ(planner.candidates(), (std::vector<double>{0.3, 0.1, 0.3, 0.3, 0.3}));
+  EXPECT_EQ(planner.Belief(), "friction 0.3, fabric default");
+  EXPECT_EQ(SimPlanner(BuildModel(), OptimizerOptions{}, 40).Belief(), "");
 }
 
 // The world's state and executed motions at frame `until` of the plan of `m` (checks every 10).
