@@ -102,7 +102,9 @@ double PointsToMeshMse(const Points& observed, const Points& mesh) {
   int count = 0;
   for (int i = 0; i < n; i += stride, ++count) {
     float best = std::numeric_limits<float>::infinity();
-    for (int v = 0; v < mesh.rows(); ++v) best = std::min(best, (mesh.row(v) - observed.row(i)).squaredNorm());
+    for (int v = 0; v < mesh.rows(); ++v) {
+      best = std::min(best, (mesh.row(v) - observed.row(i)).squaredNorm());
+    }
     sum += best * kNormScale * kNormScale;
   }
   return sum / (3.0 * std::max(1, count));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -21,6 +22,9 @@ namespace {
 
 // The paper's mean IoU over its six goals on three real cloths (§VII-G, Fig. 9).
 constexpr double kPaperIou = 0.904;
+
+// A report's number with `digits` decimals.
+std::string Num(const nlohmann::json& x, int digits) { return Fixed(x.get<double>(), digits); }
 
 double MeanOf(const std::vector<double>& v) {
   double s = 0;
@@ -163,7 +167,8 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
     std::vector<double> iou[2], err[2], diff, diff_iou;
     for (int g = 0; g < ng; ++g) {
       const Attempt& a = attempts[static_cast<size_t>(f) * ng + g];
-      const OutcomeScore d = ScoreOutcome(own[static_cast<size_t>(f) * ng + g], result.goals[g], frame);
+      const Points& fold = own[static_cast<size_t>(f) * ng + g];
+      const OutcomeScore d = ScoreOutcome(fold, result.goals[g], frame);
       diff.push_back(d.error);
       diff_iou.push_back(d.iou);
       nlohmann::json run = {{"fabric", o.fabrics[f]},
@@ -223,16 +228,16 @@ void WriteFabricsReport(const FabricsResult& result, const std::string& prefix,
         "without |\n|---|---|---|---|---|---|\n";
   for (const auto& name : r["fabric_names"]) {
     const auto& f = r["fabrics"][name.get<std::string>()];
-    md << "| " << name.get<std::string>() << " | " << Fixed(f["goal_difference"].get<double>(), 4) << " | "
-       << Fixed(f["with_correction"]["iou"].get<double>(), 3) << " | " << Fixed(f["without_correction"]["iou"].get<double>(), 3)
-       << " | " << Fixed(f["with_correction"]["error"].get<double>(), 4) << " | "
-       << Fixed(f["without_correction"]["error"].get<double>(), 4) << " |\n";
+    md << "| " << name.get<std::string>() << " | " << Num(f["goal_difference"], 4) << " | "
+       << Num(f["with_correction"]["iou"], 3) << " | " << Num(f["without_correction"]["iou"], 3)
+       << " | " << Num(f["with_correction"]["error"], 4) << " | "
+       << Num(f["without_correction"]["error"], 4) << " |\n";
   }
-  md << "| **all** | | **" << Fixed(r["iou_mean"]["with_correction"].get<double>(), 3) << "** | "
-     << Fixed(r["iou_mean"]["without_correction"].get<double>(), 3) << " | "
-     << Fixed(r["error_mean"]["with_correction"].get<double>(), 4) << " | "
-     << Fixed(r["error_mean"]["without_correction"].get<double>(), 4) << " |\n\n";
-  md << "The paper's mean IoU on its real cloths: " << Fixed(r["paper_iou_mean"].get<double>(), 3) << ".\n\n";
+  md << "| **all** | | **" << Num(r["iou_mean"]["with_correction"], 3) << "** | "
+     << Num(r["iou_mean"]["without_correction"], 3) << " | "
+     << Num(r["error_mean"]["with_correction"], 4) << " | "
+     << Num(r["error_mean"]["without_correction"], 4) << " |\n\n";
+  md << "The paper's mean IoU on its real cloths: " << Num(r["paper_iou_mean"], 3) << ".\n\n";
   md << "Per goal (IoU with / without correction, corrections made, goal difference):\n\n| "
         "fabric |";
   for (const auto& g : r["goals"]) md << " " << g["name"].get<std::string>() << " |";
@@ -243,19 +248,28 @@ void WriteFabricsReport(const FabricsResult& result, const std::string& prefix,
   for (size_t i = 0; i < r["runs"].size(); ++i) {
     const auto& run = r["runs"][i];
     if (i % ng == 0) md << "| " << run["fabric"].get<std::string>() << " |";
-    md << " " << Fixed(run["with_correction"]["iou"].get<double>(), 3) << " / "
-       << Fixed(run["without_correction"]["iou"].get<double>(), 3) << ", " << run["corrections"].get<int>()
-       << ", " << Fixed(run["goal_difference"].get<double>(), 4) << " |";
+    md << " " << Num(run["with_correction"]["iou"], 3) << " / "
+       << Num(run["without_correction"]["iou"], 3) << ", " << run["corrections"].get<int>()
+       << ", " << Num(run["goal_difference"], 4) << " |";
     if (i % ng == ng - 1) md << "\n";
   }
-  bool beliefs = false;
-  for (const auto& run : r["runs"]) beliefs |= !run["belief"].get<std::string>().empty();
-  if (beliefs) {
-    md << "\nWhat the robot's simulator predicted with at the last check (with correction):\n\n| "
-          "fabric | goal | belief |\n|---|---|---|\n";
-    for (const auto& run : r["runs"]) {
-      md << "| " << run["fabric"].get<std::string>() << " | " << run["goal"].get<std::string>()
-         << " | " << run["belief"].get<std::string>() << " |\n";
+  // what the robot's simulator predicted with at the last check, counted per fabric
+  std::map<std::string, std::map<std::string, int>> beliefs;
+  for (const auto& run : r["runs"]) {
+    const std::string b = run["belief"].get<std::string>();
+    if (!b.empty()) beliefs[run["fabric"].get<std::string>()][b]++;
+  }
+  if (!beliefs.empty()) {
+    md << "\nWhat the robot's simulator predicted with at the last check of each run with "
+          "correction (runs):\n\n| fabric | belief |\n|---|---|\n";
+    for (const auto& name : r["fabric_names"]) {
+      md << "| " << name.get<std::string>() << " |";
+      const char* sep = " ";
+      for (const auto& [b, n] : beliefs[name.get<std::string>()]) {
+        md << sep << b << " (" << n << ")";
+        sep = "; ";
+      }
+      md << " |\n";
     }
   }
   md << "\nGoals: ";
@@ -275,7 +289,7 @@ void WriteFabricsReport(const FabricsResult& result, const std::string& prefix,
       const auto& run = r["runs"][i + g];
       cells.push_back(Caption(Overlay(result.goals[g], result.outcomes[i + g], 200, 0.40),
                               run["goal"].get<std::string>() + " " +
-                                  Fixed(run["with_correction"]["iou"].get<double>(), 3)));
+                                  Num(run["with_correction"]["iou"], 3)));
     }
     rows.push_back(Caption(Tile(cells), r["runs"][i]["fabric"].get<std::string>() +
                                             ": goal (red), outcome with correction (blue), "
