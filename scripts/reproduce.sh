@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Rebuilds the committed models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 15 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 12 h: the VtM's two runs 2.4 h, the grid predictor's two runs 3 h, its 32-channel
-# run 1.7 h, the vertex predictor's six runs 5 h; Tables I-III 10 min, Table IV 0.8 h for the
+# demo. About 18 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
+# training 15.5 h: the VtM's three runs 4.1 h, the grid predictor's two runs 3 h, its 32-channel
+# runs 3.4 h, the vertex predictor's six runs 5 h; Tables I-III 10 min, Table IV 0.8 h for the
 # default pipeline and 45 min for the paper's, two manipulations at once, 1 h for the realtime
 # one: 2.5 h of runs; the fabrics 5 min, the demo 1 min).
 # Generation and training resume where they stopped, so a killed run continues with the same
@@ -38,9 +38,12 @@ resume() { [ -f "$1/checkpoint/state.json" ] && echo --resume || true; }
 mkdir -p "$OUT/runs"
 V=(--preset conv --workers 0 --hint-inputs --hint-lr-scale 10 --dataset "$D/main")
 $R train vtm "${V[@]}" --out "$OUT/runs/vtm-run1" --epochs 90 $(resume "$OUT/runs/vtm-run1")
-$R train vtm "${V[@]}" --out "$M/vtm" --init "$OUT/runs/vtm-run1" --epochs 75 --lr 3e-4 --seed 2 \
+$R train vtm "${V[@]}" --out "$OUT/runs/vtm-run2" --init "$OUT/runs/vtm-run1" --epochs 75 --lr 3e-4 \
+    --seed 2 $(resume "$OUT/runs/vtm-run2")
+$R train vtm "${V[@]}" --out "$M/vtm" --init "$OUT/runs/vtm-run2" --epochs 90 --lr 3e-4 --seed 3 \
     $(resume "$M/vtm")
 cp "$OUT/runs/vtm-run1/log.csv" "$M/vtm/log_run1.csv"
+cp "$OUT/runs/vtm-run2/log.csv" "$M/vtm/log_run2.csv"
 G=(--preset grid --loss-frames 8 --loss-vertices 256 --bucket 8 --patience 100 --dataset "$D/main"
    --schedule cosine --lr-min 1e-5)
 $R train predictor "${G[@]}" --out "$OUT/runs/predictor-grid-run1" --epochs 55 --lr 1e-3 \
@@ -48,8 +51,11 @@ $R train predictor "${G[@]}" --out "$OUT/runs/predictor-grid-run1" --epochs 55 -
 $R train predictor "${G[@]}" --out "$M/predictor-grid" --init "$OUT/runs/predictor-grid-run1" \
     --epochs 70 --lr 3e-4 $(resume "$M/predictor-grid")
 cp "$OUT/runs/predictor-grid-run1/train_log.csv" "$M/predictor-grid/train_log_run1.csv"
-$R train predictor "${G[@]}" --map-channels 32 --out "$M/predictor-grid32" --epochs 45 --lr 1e-3 \
-    $(resume "$M/predictor-grid32")
+$R train predictor "${G[@]}" --map-channels 32 --out "$OUT/runs/predictor-grid32-run1" --epochs 45 \
+    --lr 1e-3 $(resume "$OUT/runs/predictor-grid32-run1")
+$R train predictor "${G[@]}" --map-channels 32 --out "$M/predictor-grid32" \
+    --init "$OUT/runs/predictor-grid32-run1" --epochs 36 --lr 3e-4 --seed 2 $(resume "$M/predictor-grid32")
+cp "$OUT/runs/predictor-grid32-run1/train_log.csv" "$M/predictor-grid32/train_log_run1.csv"
 P=(--preset vertex --no-skip --loss-frames 8 --bucket 8 --patience 100)
 C=(--epochs 20 --lr 3e-4 --schedule cosine --lr-min 1e-5)
 if ! grep -q '^17,' "$OUT/runs/predictor-scratch/train_log.csv" 2>/dev/null; then
