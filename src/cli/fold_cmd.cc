@@ -294,6 +294,17 @@ std::string PerturbationOptions(const correct::Perturbation& p) {
   return s.str();
 }
 
+// The start perturbation of the experiments' runs (eval correction, eval fabrics).
+void AddPerturbationOptions(CLI::App* cmd, uint64_t* seed, correct::Perturbation* p) {
+  cmd->add_option("--seed", *seed, "seed of the start perturbations")->capture_default_str();
+  cmd->add_option("--perturb-translation", p->translation,
+                  "start perturbation: standard deviation of the shift per axis, m")
+      ->capture_default_str();
+  cmd->add_option("--perturb-rotation", p->rotation_deg,
+                  "start perturbation: standard deviation of the turn about z, degrees")
+      ->capture_default_str();
+}
+
 // --count N, or --sequences A,B,... when chosen
 std::string SelectionOptions(int count, const std::vector<int>& sequences) {
   if (sequences.empty()) return " --count " + std::to_string(count);
@@ -379,14 +390,7 @@ void AddEvalCorrection(CLI::App& app) {
       ->excludes(count);
   cmd->add_option("--scenarios", a->scenarios, "comma-separated subset of none,slip,push")
       ->capture_default_str();
-  cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations")
-      ->capture_default_str();
-  cmd->add_option("--perturb-translation", a->perturbation.translation,
-                  "start perturbation: standard deviation of the shift per axis, m")
-      ->capture_default_str();
-  cmd->add_option("--perturb-rotation", a->perturbation.rotation_deg,
-                  "start perturbation: standard deviation of the turn about z, degrees")
-      ->capture_default_str();
+  AddPerturbationOptions(cmd, &a->perturb_seed, &a->perturbation);
   cmd->add_option("--correct", a->runs,
                   "which runs: both | off (without correction only) | on (with correction only)")
       ->capture_default_str();
@@ -433,14 +437,7 @@ void AddEvalFabrics(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--robot-knows-fabric", a->robot_knows_fabric,
                 "the robot's simulator models the world's fabric; default: the goal fabric's");
-  cmd->add_option("--seed", a->perturb_seed, "seed of the start perturbations")
-      ->capture_default_str();
-  cmd->add_option("--perturb-translation", a->perturbation.translation,
-                  "start perturbation: standard deviation of the shift per axis, m")
-      ->capture_default_str();
-  cmd->add_option("--perturb-rotation", a->perturbation.rotation_deg,
-                  "start perturbation: standard deviation of the turn about z, degrees")
-      ->capture_default_str();
+  AddPerturbationOptions(cmd, &a->perturb_seed, &a->perturbation);
   cmd->add_option("--jobs", a->jobs, "runs at once, one thread each (the report does not depend "
                                      "on it)")
       ->check(CLI::Range(1, 256))
