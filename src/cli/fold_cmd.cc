@@ -294,6 +294,14 @@ std::string PerturbationOptions(const correct::Perturbation& p) {
   return s.str();
 }
 
+// Comma-separated names, in order.
+std::vector<std::string> SplitNames(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string tok; std::getline(ss, tok, ',');) out.push_back(tok);
+  return out;
+}
+
 // The start perturbation of the experiments' runs (eval correction, eval fabrics).
 void AddPerturbationOptions(CLI::App* cmd, uint64_t* seed, correct::Perturbation* p) {
   cmd->add_option("--seed", *seed, "seed of the start perturbations")->capture_default_str();
@@ -341,9 +349,8 @@ eval::CorrectionEvalOptions CorrectionEvalOptionsOf(const EvalCorrectionArgs& a)
     throw InputError("--correct: expected both, off or on, got '" + a.runs + "'");
   }
   o.scenarios.clear();
-  std::stringstream ss(a.scenarios);
-  for (std::string tok; std::getline(ss, tok, ',');) {
-    o.scenarios.push_back(correct::ParseScenario(tok));
+  for (const std::string& name : SplitNames(a.scenarios)) {
+    o.scenarios.push_back(correct::ParseScenario(name));
   }
   o.Validate();
   return o;
@@ -408,14 +415,6 @@ void AddEvalCorrection(CLI::App& app) {
 
 // ---------------------------------------------------------------- refold eval fabrics
 
-// Comma-separated names, in order.
-std::vector<std::string> SplitNames(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  for (std::string tok; std::getline(ss, tok, ',');) out.push_back(tok);
-  return out;
-}
-
 void AddEvalFabrics(CLI::App& app) {
   CLI::App* ev = Group(app, "eval", "Reproduce an experiment of the paper");
   auto* cmd = ev->add_subcommand(
@@ -462,10 +461,10 @@ void AddEvalFabrics(CLI::App& app) {
     eval::Models models =
         eval::Models::Load(a->models, o.fold.estimate == eval::EstimateKind::kRgbd);
     const eval::FabricsResult r = eval::RunFabricsEval(models, o);
-    const eval::FabricsEvalOptions d;
+    const Args d;
     std::string command = "refold eval fabrics --models " + a->models + " --out " + a->out +
                           NonDefaultOptions(*a) + PerturbationOptions(a->perturbation);
-    if (a->fabrics != "default,tshirt,sweater,swimsuit") command += " --fabrics " + a->fabrics;
+    if (a->fabrics != d.fabrics) command += " --fabrics " + a->fabrics;
     if (a->goal_fabric != d.goal_fabric) command += " --goal-fabric " + a->goal_fabric;
     if (a->robot_knows_fabric) command += " --robot-knows-fabric";
     if (a->perturb_seed != 1) command += " --seed " + std::to_string(a->perturb_seed);

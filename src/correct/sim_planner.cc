@@ -168,7 +168,11 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     // a fabric other than the nominal one, once identified, wins over the friction channel
     active_ = active_fabric_ != 0 ? active_fabric_ : active_friction_;
   }
-  last_ = now;
+  // the next replays start from this mesh; its points are scored only at this check
+  last_.emplace();
+  last_->mesh = now.mesh;
+  last_->grasped = now.grasped;
+  last_->model_only = now.model_only;
   last_executed_ = executed.size();
 }
 

@@ -14,6 +14,7 @@
 #include "core/grid.h"
 #include "core/metrics.h"
 #include "core/parallel.h"
+#include "core/stats.h"
 #include "eval/report_text.h"
 #include "render/render.h"
 
@@ -25,12 +26,6 @@ constexpr double kPaperIou = 0.904;
 
 // A report's number with `digits` decimals.
 std::string Num(const nlohmann::json& x, int digits) { return Fixed(x.get<double>(), digits); }
-
-double MeanOf(const std::vector<double>& v) {
-  double s = 0;
-  for (double x : v) s += x;
-  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
-}
 
 // The fold options of one attempt: the world's fabric, and the robot's model of it.
 FoldOptions AttemptOptions(const FabricsEvalOptions& o, const std::string& fabric, bool correct) {
@@ -189,15 +184,17 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
       result.outcomes.push_back(a.outcome);
     }
     j["fabrics"][o.fabrics[f]] = {
-        {"goal_difference", MeanOf(diff)},
-        {"goal_difference_iou", MeanOf(diff_iou)},
-        {"with_correction", {{"iou", MeanOf(iou[1])}, {"error", MeanOf(err[1])}}},
-        {"without_correction", {{"iou", MeanOf(iou[0])}, {"error", MeanOf(err[0])}}}};
+        {"goal_difference", Summarize(diff).mean},
+        {"goal_difference_iou", Summarize(diff_iou).mean},
+        {"with_correction",
+         {{"iou", Summarize(iou[1]).mean}, {"error", Summarize(err[1]).mean}}},
+        {"without_correction",
+         {{"iou", Summarize(iou[0]).mean}, {"error", Summarize(err[0]).mean}}}};
   }
-  j["iou_mean"] = {{"with_correction", MeanOf(all_iou[1])},
-                   {"without_correction", MeanOf(all_iou[0])}};
-  j["error_mean"] = {{"with_correction", MeanOf(all_err[1])},
-                     {"without_correction", MeanOf(all_err[0])}};
+  j["iou_mean"] = {{"with_correction", Summarize(all_iou[1]).mean},
+                   {"without_correction", Summarize(all_iou[0]).mean}};
+  j["error_mean"] = {{"with_correction", Summarize(all_err[1]).mean},
+                     {"without_correction", Summarize(all_err[0]).mean}};
   j["fabric_names"] = o.fabrics;
   j["settings"] = FoldSettings(o.fold);
   j["settings"].erase("material");
