@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
-#include <map>
 #include <stdexcept>
 #include <utility>
 
@@ -29,20 +29,35 @@ void PointFitOptions::Validate() const {
 namespace {
 
 // The centroids of the points in each cube of a world-fixed grid of side `spacing`: two clouds
-// of the same surface thin out to the same pattern, wherever they came from.
+// of the same surface thin out to the same pattern, wherever they came from. Cubes in the
+// lexicographic order of their (x, y, z) indices, each point summed in its cloud's order (by
+// sorting packed cube keys, which allocates once where a map of cubes allocated per cube).
 Points Thinned(const Points& points, double spacing) {
-  std::map<std::array<int, 3>, std::pair<Eigen::RowVector3d, int>> cells;
+  // cube indices offset by 2^20 and packed 21 bits each: the clouds FitToPoints thins lie
+  // within metres of the origin (an index stays far below 2^20 at any spacing over 1 um)
+  std::vector<std::pair<uint64_t, int>> keys(points.rows());
   for (int q = 0; q < points.rows(); ++q) {
-    std::array<int, 3> key;
-    for (int c = 0; c < 3; ++c) key[c] = static_cast<int>(std::floor(points(q, c) / spacing));
-    auto& [sum, n] = cells.try_emplace(key, Eigen::RowVector3d::Zero(), 0).first->second;
-    sum += points.row(q).cast<double>();
-    ++n;
+    uint64_t key = 0;
+    for (int c = 0; c < 3; ++c) {
+      const double cube = std::clamp(std::floor(points(q, c) / spacing), -1048576.0, 1048575.0);
+      key = (key << 21) | static_cast<uint64_t>(static_cast<int64_t>(cube) + 1048576);
+    }
+    keys[q] = {key, q};
   }
-  Points out(cells.size(), 3);
-  int k = 0;
-  for (const auto& [key, cell] : cells) out.row(k++) = (cell.first / cell.second).cast<float>();
-  return out;
+  std::sort(keys.begin(), keys.end());
+  std::vector<Eigen::RowVector3f> out;
+  for (size_t k = 0; k < keys.size();) {
+    Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+    size_t end = k;
+    for (; end < keys.size() && keys[end].first == keys[k].first; ++end) {
+      sum += points.row(keys[end].second).cast<double>();
+    }
+    out.push_back((sum / static_cast<double>(end - k)).cast<float>());
+    k = end;
+  }
+  Points thinned(out.size(), 3);
+  for (size_t k = 0; k < out.size(); ++k) thinned.row(k) = out[k];
+  return thinned;
 }
 
 // The vertices of a mesh in view, and a grid over their positions for the clouds' points to

@@ -1,9 +1,10 @@
 #pragma once
 // Nearest-point queries within a fixed radius over a set of points, by bucketing them in cubes
-// at least as big as the radius over their bounding box (a query looks in its own cube and the
-// 26 around it). FitToPoints asks
-// tens of thousands of them per estimate; brute force over the few thousand points of a cloud
-// was a third of its time.
+// of a quarter of the radius over their bounding box: a query looks in rings of cubes around its
+// own, out to the radius, and stops once the rings seen lie farther than the nearest point found.
+// FitToPoints asks tens of thousands of them per estimate; brute force over the few thousand
+// points of a cloud was a third of its time, and cubes as big as the radius (one ring of 27)
+// a quarter.
 
 #include <Eigen/Dense>
 #include <cstdint>
@@ -30,10 +31,16 @@ class PointGrid {
   /// The cell of `p`, each index clamped to [-1, dims]: a point off the grid looks only at the
   /// cells next to it.
   std::array<int, 3> Cell(const Eigen::RowVector3f& p) const;
+  /// Compares the rows of cells (i, j, k0..k1), clipped to the grid, with the best so far.
+  void ScanCells(const Eigen::RowVector3f& p, int i, int j, int k0, int k1, float* best,
+                 int* arg) const;
+
+  static constexpr int kFinestRings = 4;  ///< rings out to the radius on the finest grid
 
   const Points& points_;
   float radius2_;
   double cell_ = 1;
+  int rings_ = 1;  // rings of cells out to the radius
   Eigen::RowVector3d origin_ = Eigen::RowVector3d::Zero();  // the lowest corner of the points
   std::array<int, 3> dims_ = {0, 0, 0};
   std::vector<int> starts_;  // per cell (x major, z minor), its first entry in rows_; one more

@@ -1,8 +1,11 @@
 #include "perception/rgbd_render.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -30,6 +33,9 @@ void RgbdOptions::Validate() const {
 }
 
 namespace {
+
+// triangles with a vertex nearer the camera than this (m) are not drawn (ZBuffer::DrawTriangle)
+constexpr float kNearPlane = 0.02f;
 
 struct Tri {
   Eigen::Vector3d v[3];   // world
@@ -110,17 +116,37 @@ Scene BuildScene(const Points& cloth, const std::vector<Eigen::Vector3d>& grippe
 // floor planes are intersected per pixel (NearestSurface), so no vertex lies behind the camera.
 ZBuffer RasterizeClothAndHands(const Scene& scene, const Camera& camera) {
   const Eigen::Isometry3d w2c = camera.camera_to_world.inverse();
-  ZBuffer zb;
-  zb.Reset(0, 0, camera.width, camera.height);
   auto project = [&](const Eigen::Vector3d& w) {
     Eigen::Vector3d c = w2c * w;
     return Eigen::Vector3f(static_cast<float>(camera.fx * c.x() / c.z() + camera.cx),
                            static_cast<float>(camera.fy * c.y() / c.z() + camera.cy),
                            static_cast<float>(c.z()));
   };
+  std::vector<std::array<Eigen::Vector3f, 3>> projected;
+  projected.reserve(scene.tris.size() - scene.first_cloth);
+  // the buffer covers only the pixels the triangles can reach (the cloth spans a tenth of the
+  // image): clearing and scanning the whole frame was most of a synthetic view's time
+  float lo_x = std::numeric_limits<float>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
   for (size_t t = scene.first_cloth; t < scene.tris.size(); ++t) {
     const Tri& tr = scene.tris[t];
-    zb.DrawTriangle(project(tr.v[0]), project(tr.v[1]), project(tr.v[2]), static_cast<int32_t>(t));
+    projected.push_back({project(tr.v[0]), project(tr.v[1]), project(tr.v[2])});
+    for (const Eigen::Vector3f& v : projected.back()) {
+      if (!(v.z() > kNearPlane)) continue;  // DrawTriangle skips the triangle
+      lo_x = std::min(lo_x, v.x()), hi_x = std::max(hi_x, v.x());
+      lo_y = std::min(lo_y, v.y()), hi_y = std::max(hi_y, v.y());
+    }
+  }
+  ZBuffer zb;
+  if (lo_x <= hi_x && lo_y <= hi_y) {
+    const int x0 = static_cast<int>(std::clamp(std::floor(lo_x), 0.0f, float(camera.width)));
+    const int y0 = static_cast<int>(std::clamp(std::floor(lo_y), 0.0f, float(camera.height)));
+    const int x1 = static_cast<int>(std::clamp(std::ceil(hi_x) + 1, 0.0f, float(camera.width)));
+    const int y1 = static_cast<int>(std::clamp(std::ceil(hi_y) + 1, 0.0f, float(camera.height)));
+    zb.Reset(x0, y0, x1 - x0, y1 - y0);
+  }
+  for (size_t t = scene.first_cloth; t < scene.tris.size(); ++t) {
+    const auto& v = projected[t - scene.first_cloth];
+    zb.DrawTriangle(v[0], v[1], v[2], static_cast<int32_t>(t), kNearPlane);
   }
   return zb;
 }
@@ -188,13 +214,17 @@ cv::Vec3b SurfaceColor(SceneMaterial material, const Eigen::Vector3d& p, const E
 }
 
 // cloth_only: the covered pixels and their 4-neighbours, whose depth the back-projection's
-// edge filter compares with
-cv::Mat PixelsNearTheCloth(const ZBuffer& zb, const Camera& camera) {
-  cv::Mat covered(camera.height, camera.width, CV_8UC1), needed;
-  for (int y = 0; y < camera.height; ++y) {
-    for (int x = 0; x < camera.width; ++x) covered.at<uint8_t>(y, x) = zb.Id(x, y) >= 0;
+// edge filter compares with; the rectangle `roi` (the z-buffer's, one pixel wider) holds them all
+cv::Mat PixelsNearTheCloth(const ZBuffer& zb, const Camera& camera, const cv::Rect& roi) {
+  cv::Mat needed = cv::Mat::zeros(camera.height, camera.width, CV_8UC1);
+  cv::Mat covered(roi.height, roi.width, CV_8UC1, cv::Scalar(0));
+  for (int y = roi.y; y < roi.y + roi.height; ++y) {
+    for (int x = roi.x; x < roi.x + roi.width; ++x) {
+      covered.at<uint8_t>(y - roi.y, x - roi.x) = zb.Contains(x, y) && zb.Id(x, y) >= 0;
+    }
   }
-  cv::dilate(covered, needed, cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3)));
+  cv::Mat part = needed(roi);
+  cv::dilate(covered, part, cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3)));
   return needed;
 }
 
@@ -217,15 +247,27 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
   const Eigen::Vector3d light = Eigen::Vector3d(0.25, 0.35, 1.0).normalized();
   const Eigen::Matrix3d rot = camera.camera_to_world.linear();
   const Eigen::Vector3d origin = camera.camera_to_world.translation();
-  const cv::Mat needed = options.cloth_only ? PixelsNearTheCloth(zb, camera) : cv::Mat();
-  for (int y = 0; y < camera.height; ++y) {
+  // the pixels to shade: all, or with cloth_only those near the cloth (the rest stay black)
+  cv::Rect roi(0, 0, camera.width, camera.height);
+  cv::Mat needed;
+  if (options.cloth_only) {
+    roi = cv::Rect(zb.x0() - 1, zb.y0() - 1, zb.width() + 2, zb.height() + 2) &
+          cv::Rect(0, 0, camera.width, camera.height);
+    needed = PixelsNearTheCloth(zb, camera, roi);
+    out.color.setTo(cv::Scalar::all(0));
+    out.depth.setTo(cv::Scalar(0));
+    out.material.setTo(cv::Scalar(static_cast<int>(SceneMaterial::kNothing)));
+    out.cloth_mask.setTo(cv::Scalar(0));
+  }
+  for (int y = roi.y; y < roi.y + roi.height; ++y) {
     auto* crow = out.color.ptr<cv::Vec3b>(y);
     auto* drow = out.depth.ptr<uint16_t>(y);
     auto* mrow = out.material.ptr<uint8_t>(y);
     auto* krow = out.cloth_mask.ptr<uint8_t>(y);
-    for (int x = 0; x < camera.width; ++x) {
-      int32_t id = zb.Id(x, y);
-      double z = zb.Depth(x, y);
+    for (int x = roi.x; x < roi.x + roi.width; ++x) {
+      const bool drawn = zb.Contains(x, y);
+      int32_t id = drawn ? zb.Id(x, y) : -1;
+      double z = drawn ? zb.Depth(x, y) : ZBuffer::kFar;
       if (options.cloth_only && !needed.at<uint8_t>(y, x)) {
         crow[x] = cv::Vec3b(0, 0, 0);
         drow[x] = 0;

@@ -4,6 +4,7 @@
 
 #include "core/test/expect_throws_message.h"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -71,6 +72,35 @@ TEST(PointGrid, FarSpreadPointsGiveTheSameAnswers) {
   }
   EXPECT_EQ(grid.Nearest(Eigen::RowVector3f(-5, -5, -5)).first, -1);
   EXPECT_EQ(grid.Nearest(Eigen::RowVector3f(100, -100, 50.005f)).first, 500);
+}
+
+// On a cloth-like sheet (points 4 mm apart, as FitToPoints' thinned clouds), where a query
+// usually stops at the first ring of cells, the answers are still the scan's, ties included.
+TEST(PointGrid, MatchesTheScanOnASheetWhereQueriesStopEarly) {
+  Rng rng(5);
+  Points cloud(60 * 60 + 100, 3);
+  for (int i = 0; i < 60; ++i) {
+    for (int j = 0; j < 60; ++j) {
+      cloud.row(i * 60 + j) << 0.004f * i, 0.004f * j,
+          static_cast<float>(0.01 * std::sin(0.2 * i) + rng.Uniform(0, 1e-4));
+    }
+  }
+  for (int q = 0; q < 100; ++q) cloud.row(3600 + q) = cloud.row(q * 31);  // ties
+  const PointGrid grid(cloud, 0.03);
+  int found = 0;
+  for (int k = 0; k < 4000; ++k) {
+    Eigen::RowVector3f p = cloud.row(k % 3700);
+    if (k % 4 != 0) {
+      for (int a = 0; a < 3; ++a) p[a] += static_cast<float>(rng.Uniform(-0.02, 0.02));
+    }
+    const auto [want, want_d2] = NearestByScan(p, cloud);
+    const auto [got, got_d2] = grid.Nearest(p);
+    ASSERT_LE(want_d2, 0.03f * 0.03f);
+    EXPECT_EQ(got, want) << k;
+    EXPECT_EQ(got_d2, want_d2) << k;
+    found += got == want;
+  }
+  EXPECT_EQ(found, 4000);
 }
 
 TEST(PointGrid, EmptyCloudsAndBadRadii) {

@@ -1,4 +1,5 @@
 #include "perception/rgbd_render.h"
+#include "perception/raster.h"
 #include "perception/segment.h"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
+#include "core/rng.h"
 #include "perception/test/test_scenes.h"
 
 namespace refold {
@@ -68,6 +70,56 @@ TEST(RenderRgbd, ClothOnlyIsTheFullRenderOnTheClothsPixels) {
   o.noise = true;
   EXPECT_THROWS_MESSAGE(RenderRgbd(scene.mesh, scene.grippers, cam, o), std::invalid_argument,
                         "RgbdOptions.cloth_only needs noise off");
+}
+
+// RenderRgbd's z-buffer covers only the triangles' bounding box: a buffer over that box draws
+// what a buffer over the whole frame does there, bit for bit, also for triangles that leave
+// the frame, and the whole frame's has nothing outside it.
+TEST(ZBuffer, ABufferOverTheTrianglesBoxDrawsWhatTheWholeFramesDoes) {
+  const int width = 640, height = 576;
+  Rng rng(11);
+  std::vector<std::array<Eigen::Vector3f, 3>> tris;
+  float lo_x = 1e9f, lo_y = 1e9f, hi_x = -1e9f, hi_y = -1e9f;
+  for (int t = 0; t < 300; ++t) {
+    const Eigen::Vector3f c(static_cast<float>(rng.Uniform(-40, 260)),
+                            static_cast<float>(rng.Uniform(-40, 200)),
+                            static_cast<float>(rng.Uniform(0.5, 1.5)));
+    std::array<Eigen::Vector3f, 3> tri;
+    for (auto& v : tri) {
+      v = c + Eigen::Vector3f(static_cast<float>(rng.Uniform(-15, 15)),
+                              static_cast<float>(rng.Uniform(-15, 15)),
+                              static_cast<float>(rng.Uniform(-0.1, 0.1)));
+      lo_x = std::min(lo_x, v.x()), hi_x = std::max(hi_x, v.x());
+      lo_y = std::min(lo_y, v.y()), hi_y = std::max(hi_y, v.y());
+    }
+    tris.push_back(tri);
+  }
+  ZBuffer whole, box;
+  whole.Reset(0, 0, width, height);
+  const int x0 = std::max(0, static_cast<int>(std::floor(lo_x)));
+  const int y0 = std::max(0, static_cast<int>(std::floor(lo_y)));
+  const int x1 = std::min(width, static_cast<int>(std::ceil(hi_x)) + 1);
+  const int y1 = std::min(height, static_cast<int>(std::ceil(hi_y)) + 1);
+  box.Reset(x0, y0, x1 - x0, y1 - y0);
+  for (size_t t = 0; t < tris.size(); ++t) {
+    whole.DrawTriangle(tris[t][0], tris[t][1], tris[t][2], static_cast<int32_t>(t));
+    box.DrawTriangle(tris[t][0], tris[t][1], tris[t][2], static_cast<int32_t>(t));
+  }
+  int drawn = 0;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      if (box.Contains(x, y)) {
+        ASSERT_EQ(box.Id(x, y), whole.Id(x, y)) << x << " " << y;
+        ASSERT_EQ(box.Depth(x, y), whole.Depth(x, y)) << x << " " << y;
+        drawn += whole.Id(x, y) >= 0;
+      } else {
+        ASSERT_EQ(whole.Id(x, y), -1) << x << " " << y;
+      }
+    }
+  }
+  EXPECT_GT(drawn, 10000);
+  EXPECT_EQ(box.x0(), 0);  // the triangles left the frame on the left and at the top
+  EXPECT_EQ(box.y0(), 0);
 }
 
 TEST(RenderRgbd, NoiseIsSeededAndGrowsWithRange) {
