@@ -94,6 +94,10 @@ for name in sorted(os.listdir(models)):
 PY
 
 export LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0
+# A request over ASan's 1 TiB maximum (HDF5's metadata cache asks for 2^63 bytes on a corrupt
+# size) returns NULL, as malloc does outside ASan, where HDF5 then fails the read; ASan would
+# abort. Allocations over 1 GiB that succeed are still findings (-malloc_limit_mb).
+export ASAN_OPTIONS=allocator_may_return_null=1
 share=$(( seconds / ${#harnesses[@]} ))
 [ "$share" -ge 1 ] || share=1
 status=0

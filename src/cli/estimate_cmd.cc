@@ -159,8 +159,24 @@ struct TrainVtmArgs {  // the command's flags
   std::vector<int> hidden, conv_channels;
   bool resume = false, quiet = false, canonical = true, paper_recipe = false, hints = false;
   int max_sequences = -1;
+  std::vector<std::string> extra_datasets;
   VtmTrainOptions o;
 };
+
+// An extra dataset's frames train beside --dataset's only when they are of the same cloth,
+// made the same way (only the seed and the sequence count may differ).
+void CheckExtraDataset(const Dataset& main, const Dataset& extra, const std::string& name) {
+  for (const char* key : {"format_version", "cloth_side", "frame_time", "grid", "material",
+                          "friction", "generator"}) {
+    const nlohmann::json& a = main.meta().contains(key) ? main.meta()[key] : nlohmann::json();
+    const nlohmann::json& b = extra.meta().contains(key) ? extra.meta()[key] : nlohmann::json();
+    if (a != b) {
+      throw InputError("--extra-dataset " + name + ": its meta.json \"" + key +
+                       "\" differs from --dataset's (an extra dataset must be made by the same "
+                       "`refold generate` flags but --seed and --sequences)");
+    }
+  }
+}
 
 // The training options the flags ask for: --paper-recipe's defaults under the flags given.
 void ResolveTrainVtmOptions(TrainVtmArgs& a, const CLI::App& cmd) {
@@ -202,16 +218,32 @@ void RunTrainVtm(TrainVtmArgs& a, const CLI::App& cmd) {
   nn::ApplyThreadingPolicy();
   ResolveTrainVtmOptions(a, cmd);
   auto ds = std::make_shared<const Dataset>(a.dataset);
-  DatasetFrames train(ds, "train", false, 1, a.max_sequences);
+  DatasetFrames main_train(ds, "train", false, 1, a.max_sequences);
   DatasetFrames val(ds, "val");
-  if (train.size() == 0) throw InputError(a.dataset + ": the train split has no frames");
+  if (main_train.size() == 0) throw InputError(a.dataset + ": the train split has no frames");
   if (val.size() == 0) throw InputError(a.dataset + ": the val split has no frames");
-  if (!a.quiet) {
-    std::cerr << "train vtm: " << train.size() << " train frames, " << val.size()
-              << " val frames, preset " << a.preset << " (" << a.o.net.ParameterCount()
-              << " parameters)\n";
+  auto dataset_id = [](const Dataset& d, const std::string& dir) {
+    return d.meta().value("dataset_id", fs::path(dir).filename().string());
+  };
+  std::string id = dataset_id(*ds, a.dataset);
+  // every sequence of an extra dataset trains (its splits are not the main one's); validation
+  // and the reports stay on --dataset's own splits
+  std::vector<std::unique_ptr<DatasetFrames>> extras;
+  std::vector<const FrameSet*> parts = {&main_train};
+  for (const std::string& dir : a.extra_datasets) {
+    auto extra = std::make_shared<const Dataset>(dir);
+    CheckExtraDataset(*ds, *extra, dir);
+    extras.push_back(std::make_unique<DatasetFrames>(extra, "all"));
+    parts.push_back(extras.back().get());
+    id += " + " + dataset_id(*extra, dir);
   }
-  const std::string id = ds->meta().value("dataset_id", fs::path(a.dataset).filename().string());
+  const JoinedFrames train(parts);
+  if (!a.quiet) {
+    std::cerr << "train vtm: " << train.size() << " train frames";
+    if (!extras.empty()) std::cerr << " (" << main_train.size() << " of " << a.dataset << ")";
+    std::cerr << ", " << val.size() << " val frames, preset " << a.preset << " ("
+              << a.o.net.ParameterCount() << " parameters)\n";
+  }
   VtmTrainSummary s = TrainVtm(train, val, a.out, a.o, a.resume, id);
   std::printf("trained %d epochs (%d this run, %.1f s each), best epoch %d: val loss %.2f, "
               "val mu error %.4f cloth lengths -> %s\n",
@@ -300,6 +332,10 @@ void AddTrainVtm(CLI::App& app) {
                   "start from this model folder's weights (same net; fine-tuning with a fresh "
                   "optimizer and schedule)");
   cmd->add_option("--max-sequences", a->max_sequences, "use only the first N train sequences");
+  cmd->add_option("--extra-dataset", a->extra_datasets,
+                  "more training data: every sequence of this dataset (made by the same "
+                  "`refold generate` flags as --dataset but --seed and --sequences) trains beside "
+                  "--dataset's train split; validation stays on --dataset (repeatable)");
   cmd->add_option("--rotation-max-deg", a->o.input.rotation_max_deg,
                   "augmentation: rotate each input about z by U(-r, r) degrees")->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "no progress line");

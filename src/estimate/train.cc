@@ -1,5 +1,6 @@
 #include "estimate/train.h"
 
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <deque>
@@ -56,6 +57,21 @@ TruthFrame DatasetFrames::Get(long i) const {
   t.frame = e.frame;
   t.first_step = e.first;
   return t;
+}
+
+JoinedFrames::JoinedFrames(std::vector<const FrameSet*> parts) : parts_(std::move(parts)) {
+  for (const FrameSet* part : parts_) {
+    if (part == nullptr) throw std::invalid_argument("JoinedFrames: a part is null");
+    starts_.push_back(total_);
+    total_ += part->size();
+  }
+}
+
+TruthFrame JoinedFrames::Get(long i) const {
+  if (i < 0 || i >= total_) throw std::out_of_range("JoinedFrames: frame out of range");
+  const size_t k =
+      static_cast<size_t>(std::upper_bound(starts_.begin(), starts_.end(), i) - starts_.begin()) - 1;
+  return parts_[k]->Get(i - starts_[k]);
 }
 
 void VtmTrainOptions::Validate() const {

@@ -62,6 +62,20 @@ class DatasetFrames : public FrameSet {
   std::vector<Entry> index_;
 };
 
+/// Several frame sets one after another (the training frames of a dataset and of extra ones:
+/// `refold train vtm --extra-dataset`). The parts must outlive it.
+class JoinedFrames : public FrameSet {
+ public:
+  explicit JoinedFrames(std::vector<const FrameSet*> parts);
+  long size() const override { return total_; }
+  TruthFrame Get(long i) const override;
+
+ private:
+  std::vector<const FrameSet*> parts_;
+  std::vector<long> starts_;  // index of each part's first frame
+  long total_ = 0;
+};
+
 /// Frames held in memory.
 class MemoryFrames : public FrameSet {
  public:

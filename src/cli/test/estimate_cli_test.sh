@@ -38,6 +38,21 @@ if "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 5 --ou
     fail "train vtm tiny ($(tail -2 "$tmp/train.log"))"
   fi
   [ -s "$tmp/tiny/model.pt" ] && [ -s "$tmp/tiny/log.csv" ] && pass "model folder and log written" || fail "model folder and log written"
+  # an extra dataset made the same way trains beside the main one; one made otherwise is refused
+  "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 6 --out "$tmp/ds-extra" >/dev/null 2>&1
+  "$refold" generate --sequences 3 --manipulations-per-sequence 1 --seed 6 --material tshirt \
+      --out "$tmp/ds-tshirt" >/dev/null 2>&1
+  if "$refold" train vtm --preset tiny --dataset "$tmp/ds" --extra-dataset "$tmp/ds-extra" \
+      --out "$tmp/tiny-extra" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 \
+      >"$tmp/extra.log" 2>&1 && grep -q "(.* of $tmp/ds)" "$tmp/extra.log" \
+      && grep -q '"dataset_id": "ds + ds-extra"' "$tmp/tiny-extra/model.json"; then
+    pass "train vtm --extra-dataset trains on both and records both"
+  else
+    fail "train vtm --extra-dataset ($(tail -2 "$tmp/extra.log"))"
+  fi
+  expect_error "train vtm --extra-dataset of another cloth" 'its meta.json "material" differs' \
+    "$refold" train vtm --preset tiny --dataset "$tmp/ds" --extra-dataset "$tmp/ds-tshirt" \
+    --out "$tmp/tiny-tshirt" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet
   expect_error "train vtm rotation out of range" "--rotation-max-deg must be in" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/rot" --epochs 1 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --rotation-max-deg 200
   expect_error "train without --resume over a checkpoint" "resume" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 2 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet
   expect_error "a cosine run resumed to another length" "other options" "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/tiny" --epochs 3 --samples-per-epoch 16 --val-samples 8 --batch 8 --quiet --resume

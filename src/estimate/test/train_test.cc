@@ -28,6 +28,22 @@ MemoryFrames SyntheticFrames() {
   return MemoryFrames(frames);
 }
 
+// Joined frame sets index their parts one after another.
+TEST(JoinedFrames, IndexesThePartsOneAfterAnother) {
+  const MemoryFrames a = SyntheticFrames(), b = SyntheticFrames();
+  const MemoryFrames empty(std::vector<TruthFrame>{});
+  const JoinedFrames joined({&a, &empty, &b});
+  ASSERT_EQ(joined.size(), a.size() + b.size());
+  for (long i = 0; i < joined.size(); ++i) {
+    const TruthFrame want = i < a.size() ? a.Get(i) : b.Get(i - a.size());
+    EXPECT_EQ(joined.Get(i).mesh, want.mesh) << i;
+  }
+  EXPECT_THROW(joined.Get(joined.size()), std::out_of_range);
+  EXPECT_THROW(joined.Get(-1), std::out_of_range);
+  EXPECT_THROWS_MESSAGE(JoinedFrames({&a, nullptr}), std::invalid_argument,
+                        "JoinedFrames: a part is null");
+}
+
 VtmConfig Tiny() {
   VtmConfig c;
   c.preset = "custom";
