@@ -98,44 +98,49 @@ void FabricsEvalOptions::Validate() const {
   }
 }
 
-FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) {
-  o.Validate();
-  const Points flat = FlatCloth();
+namespace {
+
+// One fabric's attempt at one goal, without (0) and with (1) correction.
+struct Attempt {
+  OutcomeScore score[2];
+  int corrections = 0;
+  std::string belief;  // the planner's at the last check, with correction
+  Points outcome;      // with correction, in the goal frame
+};
+
+// The goals (the goal fabric's undisturbed folds of the flat cloth) and each fabric's own
+// undisturbed fold of them, [fabric * goals + goal]: no robot, no perturbation.
+void FoldGoals(const FabricsEvalOptions& o, std::vector<Points>* goals, std::vector<Points>* own) {
   const int ng = static_cast<int>(o.goals.size()), nf = static_cast<int>(o.fabrics.size());
-  const GoalFrame frame = o.fold.goal_frame();
-  FabricsResult result;
-  // the goals, and each fabric's own undisturbed fold of them (no robot, no perturbation)
-  result.goals.resize(ng);
-  std::vector<Points> own(static_cast<size_t>(ng) * nf);
+  goals->assign(ng, Points());
+  own->assign(static_cast<size_t>(ng) * nf, Points());
   ParallelFor(ng * (nf + 1), o.jobs, [&](int k) {
     const int g = k % ng, f = k / ng - 1;  // f = -1: the goal itself
     FoldOptions fo = o.fold;
     fo.material = Material::Named(f < 0 ? o.goal_fabric : o.fabrics[f]);
-    const Points out = UndisturbedOutcome(flat, o.goals[g].manipulation, fo);
-    (f < 0 ? result.goals[g] : own[static_cast<size_t>(f) * ng + g]) = out;
+    const Points out = UndisturbedOutcome(FlatCloth(), o.goals[g].manipulation, fo);
+    (f < 0 ? (*goals)[g] : (*own)[static_cast<size_t>(f) * ng + g]) = out;
   });
+}
 
-  // the attempts: every fabric x goal, without (0) and with (1) correction
-  struct Attempt {
-    OutcomeScore score[2];
-    int corrections = 0;
-    std::string belief;  // the planner's at the last check, with correction
-    Points outcome;  // with correction
-  };
+// Every fabric's attempt at every goal from its seeded perturbed start, [fabric * goals + goal].
+std::vector<Attempt> RunAttempts(const Models& models, const FabricsEvalOptions& o,
+                                 const std::vector<Points>& goals) {
+  const int ng = static_cast<int>(o.goals.size()), nf = static_cast<int>(o.fabrics.size());
+  const GoalFrame frame = o.fold.goal_frame();
   std::vector<Attempt> attempts(static_cast<size_t>(ng) * nf);
   std::mutex log_mu;
   ParallelFor(2 * ng * nf, o.jobs, [&](int k) {
     const int with = k % 2, cell = k / 2, f = cell / ng, g = cell % ng;
-    const Points start = correct::PerturbStart(flat, o.perturbation, o.seed, g);
+    const Points start = correct::PerturbStart(FlatCloth(), o.perturbation, o.seed, g);
     const FoldOptions fo = AttemptOptions(o, o.fabrics[f], with == 1);
-    const correct::FoldResult r =
-        Fold(models, start, o.goals[g].manipulation, result.goals[g], fo);
+    const correct::FoldResult r = Fold(models, start, o.goals[g].manipulation, goals[g], fo);
     Attempt& a = attempts[cell];
-    a.score[with] = ScoreOutcome(r.outcome, result.goals[g], frame);
+    a.score[with] = ScoreOutcome(r.outcome, goals[g], frame);
     if (with) {
       a.corrections = r.corrections();
       if (!r.checks.empty()) a.belief = r.checks.back().belief;
-      a.outcome = InGoalFrame(r.outcome, result.goals[g], frame);
+      a.outcome = InGoalFrame(r.outcome, goals[g], frame);
     }
     if (o.progress) {
       std::lock_guard<std::mutex> lock(log_mu);
@@ -145,8 +150,15 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
                 << " corrections\n";
     }
   });
+  return attempts;
+}
 
-  nlohmann::json& j = result.report;
+// The report: every run, the means per fabric and over all, the settings.
+nlohmann::json FabricsReport(const FabricsEvalOptions& o, const std::vector<Points>& goals,
+                             const std::vector<Points>& own, const std::vector<Attempt>& attempts) {
+  const int ng = static_cast<int>(o.goals.size()), nf = static_cast<int>(o.fabrics.size());
+  const GoalFrame frame = o.fold.goal_frame();
+  nlohmann::json j;
   j["experiment"] = "fabrics";
   j["goal_fabric"] = o.goal_fabric;
   j["robot_model"] = o.robot_knows_fabric ? "the world's fabric" : "the goal fabric";
@@ -162,8 +174,7 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
     std::vector<double> iou[2], err[2], diff, diff_iou;
     for (int g = 0; g < ng; ++g) {
       const Attempt& a = attempts[static_cast<size_t>(f) * ng + g];
-      const Points& fold = own[static_cast<size_t>(f) * ng + g];
-      const OutcomeScore d = ScoreOutcome(fold, result.goals[g], frame);
+      const OutcomeScore d = ScoreOutcome(own[static_cast<size_t>(f) * ng + g], goals[g], frame);
       diff.push_back(d.error);
       diff_iou.push_back(d.iou);
       nlohmann::json run = {{"fabric", o.fabrics[f]},
@@ -181,7 +192,6 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
                                                              {"error", a.score[w].error}};
       }
       j["runs"].push_back(run);
-      result.outcomes.push_back(a.outcome);
     }
     j["fabrics"][o.fabrics[f]] = {
         {"goal_difference", Summarize(diff).mean},
@@ -202,6 +212,19 @@ FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) 
   j["settings"]["perturbation"] = {{"translation_m", o.perturbation.translation},
                                    {"rotation_deg", o.perturbation.rotation_deg},
                                    {"seed", o.seed}};
+  return j;
+}
+
+}  // namespace
+
+FabricsResult RunFabricsEval(const Models& models, const FabricsEvalOptions& o) {
+  o.Validate();
+  FabricsResult result;
+  std::vector<Points> own;
+  FoldGoals(o, &result.goals, &own);
+  const std::vector<Attempt> attempts = RunAttempts(models, o, result.goals);
+  result.report = FabricsReport(o, result.goals, own, attempts);
+  for (const Attempt& a : attempts) result.outcomes.push_back(a.outcome);  // fabric-major
   return result;
 }
 
