@@ -49,6 +49,8 @@ struct CommonArgs {
 
 constexpr const char* kDiagnostics = "Diagnostics and experiments";
 
+// The fold flags of `fold`, `eval correction`, `eval fabrics` and `bench check`, declared
+// once, one per statement: a list as long as the flags.
 void AddCommon(CLI::App* cmd, CommonArgs* a) {
   AddPipelineOptions(cmd, &a->pipe, PipelineScope::kFold);
   cmd->add_option("--scenario", a->scenario, "none | slip | push (paper §VII-C)")

@@ -124,8 +124,9 @@ ZBuffer RasterizeClothAndHands(const Scene& scene, const Camera& camera) {
   };
   std::vector<std::array<Eigen::Vector3f, 3>> projected;
   projected.reserve(scene.tris.size() - scene.first_cloth);
-  // the buffer covers only the pixels the triangles can reach (the cloth spans a tenth of the
-  // image): clearing and scanning the whole frame was most of a synthetic view's time
+  // the buffer covers only the pixels the triangles can reach (a flat cloth spans 4 % of the
+  // frame): clearing and scanning the whole frame cost ~1 ms a synthetic view, nine of which
+  // make an RGBD estimate (estimate/point_fit.h)
   float lo_x = std::numeric_limits<float>::infinity(), lo_y = lo_x, hi_x = -lo_x, hi_y = -lo_x;
   for (size_t t = scene.first_cloth; t < scene.tris.size(); ++t) {
     const Tri& tr = scene.tris[t];
