@@ -1,5 +1,8 @@
 #include "core/springs.h"
 
+#include <algorithm>
+#include <stdexcept>
+
 namespace refold {
 
 std::vector<Spring> GridSprings(const Points& rest_mesh) {
@@ -22,6 +25,27 @@ std::vector<Spring> GridSprings(const Points& rest_mesh) {
     }
   }
   return springs;
+}
+
+std::vector<int> SweepOrder(const std::vector<Spring>& springs, bool forwards) {
+  const int n = static_cast<int>(springs.size());
+  std::vector<int> wave(n), last(kVertices, 0), count;
+  for (int k = 0; k < n; ++k) {
+    const Spring& sp = springs[forwards ? k : n - 1 - k];
+    if (sp.a < 0 || sp.a >= kVertices || sp.b < 0 || sp.b >= kVertices) {
+      throw std::invalid_argument("SweepOrder: a spring's vertex is not in the grid");
+    }
+    const int w = std::max(last[sp.a], last[sp.b]);
+    wave[k] = w;
+    last[sp.a] = last[sp.b] = w + 1;
+    if (w >= static_cast<int>(count.size())) count.resize(w + 1, 0);
+    ++count[w];
+  }
+  // counting sort by wave, the sweep's order kept within each
+  std::vector<int> start(count.size() + 1, 0), order(n);
+  for (size_t w = 0; w < count.size(); ++w) start[w + 1] = start[w] + count[w];
+  for (int k = 0; k < n; ++k) order[start[wave[k]]++] = forwards ? k : n - 1 - k;
+  return order;
 }
 
 }  // namespace refold

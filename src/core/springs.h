@@ -22,4 +22,13 @@ struct Spring {
 /// Counts on 32x32: stretch 2*32*31 = 1984, shear 2*31*31 = 1922, bend 2*32*30 = 1920.
 std::vector<Spring> GridSprings(const Points& rest_mesh = FlatCloth());
 
+/// The order of one Gauss-Seidel sweep over `springs` (in list order, or backwards), regrouped
+/// into waves: a spring's wave is one more than the latest wave of an earlier spring of the
+/// sweep that shares a vertex with it. Springs of one wave touch disjoint vertices and any two
+/// that share one keep their order, so a sweep in this order reads and writes what the list
+/// order does: the same result to the bit. In list order each spring waits for the one before
+/// (along a row they share a vertex); a wave's springs do not wait for each other, which took
+/// the RGBD estimate's point fit (estimate/point_fit.h; `refold bench check`) from 64 to 43 ms.
+std::vector<int> SweepOrder(const std::vector<Spring>& springs, bool forwards);
+
 }  // namespace refold

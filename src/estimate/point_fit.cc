@@ -167,13 +167,14 @@ struct Targets {
   }
 };
 
-// One Gauss-Seidel sweep over the springs (in list order or backwards): each back to its rest
-// length, bend springs at half strength; a pinned end does not move.
-void ProjectSprings(const std::vector<Spring>& springs, const std::vector<bool>& pinned,
-                    bool forwards, Points* mesh) {
+// One Gauss-Seidel sweep over the springs in `order` (core/springs.h SweepOrder: the list order,
+// forwards or backwards, in waves that need not wait for each other): each back to its rest length,
+// bend springs at half strength; a pinned end does not move.
+void ProjectSprings(const std::vector<Spring>& springs, const std::vector<int>& order,
+                    const std::vector<bool>& pinned, Points* mesh) {
   Points& m = *mesh;
-  for (size_t k = 0; k < springs.size(); ++k) {
-    const Spring& sp = springs[forwards ? k : springs.size() - 1 - k];
+  for (const int k : order) {
+    const Spring& sp = springs[k];
     const bool fa = pinned[sp.a], fb = pinned[sp.b];
     if (fa && fb) continue;
     const Eigen::RowVector3f d = m.row(sp.b) - m.row(sp.a);
@@ -214,6 +215,7 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
   const Points cloud = Thinned(observed, options.spacing);
   // every spring keeps its length in the prior: the prior's local shape, folds included
   const std::vector<Spring> springs = GridSprings(prior);
+  const std::vector<int> sweeps[2] = {SweepOrder(springs, true), SweepOrder(springs, false)};
   std::vector<bool> pinned(kVertices, false);
   for (const auto& pin : pins) pinned[pin.first] = true;
   const double max_d = options.max_match_distance;
@@ -256,7 +258,7 @@ PointFitResult FitToPoints(const Points& prior, const Points& observed, const st
         mesh.row(v) += step * to;
       }
       // forwards and backwards in turn, so that a move at one edge reaches the other
-      ProjectSprings(springs, pinned, it % 2 == 0, &mesh);
+      ProjectSprings(springs, sweeps[it % 2], pinned, &mesh);
       for (const auto& [v, p] : pins) mesh.row(v) = p.cast<float>().transpose();
       for (int v = 0; v < kVertices; ++v) mesh(v, 2) = std::max(mesh(v, 2), 0.0f);
     }
