@@ -74,6 +74,10 @@ put("motions_fuzz", "motions.json", read(d + "/motions.json"))
 put("motions_fuzz", "rows.json", b"[[0.001, 0, 0, 0, 0, 0], [[0, 0, 0.002], [0, 0, 0]]]")
 for f in ("two_frames.h5", "empty.h5"):  # written by h5_fuzz itself with the project's writer
     put("h5_fuzz", f, read(os.path.join(d, "h5", f)))
+# the parts earlier runs found (regression tests in src/data/test), rechecked under ASan each run
+regressions = "src/data/test/fuzz"
+for f in sorted(os.listdir(regressions)):
+    put("h5_fuzz", "regression-" + f, read(os.path.join(regressions, f)))
 # rgbd_fuzz: [u32 n][camera][u32 m][colour PNG][depth PNG]
 cam, color, depth = (read(os.path.join(d, "rgbd", f)) for f in ("camera.json", "color.png", "depth.png"))
 pack = lambda *parts: b"".join(struct.pack("<I", len(p)) + p for p in parts[:-1]) + parts[-1]

@@ -259,27 +259,25 @@ bool HasAttr(hid_t loc, const std::string& name) {
   return H5Aexists(loc, name.c_str()) > 0;
 }
 
+// The longest fixed-length string attribute read (refold's own attributes are variable-length).
+constexpr size_t kMaxFixedStringBytes = size_t{1} << 20;
+
 std::string ReadStringAttr(hid_t loc, const std::string& name, const std::string& what) {
   Quiet();
   if (!HasAttr(loc, name)) Fail(what, "missing attribute " + name);
   Handle a(H5Aopen(loc, name.c_str(), H5P_DEFAULT));
   Handle ftype(H5Aget_type(a.id()));
   if (H5Tget_class(ftype.id()) != H5T_STRING) Fail(what, "attribute " + name + " is not a string");
-  if (H5Tis_variable_str(ftype.id()) > 0) {
-    CheckVlenStringHeap(loc, a.id(), name, what);
-    Handle type(H5Tcopy(H5T_C_S1));
-    H5Tset_size(type.id(), H5T_VARIABLE);
-    H5Tset_cset(type.id(), H5Tget_cset(ftype.id()));
-    char* p = nullptr;
-    if (H5Aread(a.id(), type.id(), &p) < 0 || p == nullptr) {
-      Fail(what, "cannot read attribute " + name);
-    }
-    std::string s(p);
-    Handle space(H5Aget_space(a.id()));
-    H5Dvlen_reclaim(type.id(), space.id(), H5P_DEFAULT, &p);
-    return s;
-  }
+  // variable-length strings (what refold writes) are read from the heap by refold itself, so
+  // that no corrupt heap or datatype reaches HDF5's conversion (data/h5_global_heap.h)
+  if (H5Tis_variable_str(ftype.id()) > 0) return ReadVlenStringFromHeap(loc, a.id(), name, what);
   size_t n = H5Tget_size(ftype.id());
+  // refold writes variable-length strings; a fixed-length one is read only up to a bound, so
+  // that a corrupt datatype's size is not allocated
+  if (n > kMaxFixedStringBytes) {
+    Fail(what, "attribute " + name + " declares a fixed-length string of " + std::to_string(n) +
+                   " bytes (more than 1 MiB)");
+  }
   std::string s(n, '\0');
   if (H5Aread(a.id(), ftype.id(), s.data()) < 0) Fail(what, "cannot read attribute " + name);
   s.resize(std::strlen(s.c_str()));

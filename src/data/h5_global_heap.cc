@@ -57,8 +57,8 @@ uint64_t LittleEndian(const uint8_t* p, size_t bytes) {
 
 }  // namespace
 
-void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
-                         const std::string& what) {
+std::string ReadVlenStringFromHeap(hid_t loc, hid_t attr, const std::string& name,
+                                   const std::string& what) {
   Quiet();
   RegisterKeepFileForm();
   const std::string bad = "attribute " + name + " points into a corrupt global heap";
@@ -84,7 +84,7 @@ void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
   const uint64_t length = LittleEndian(d.data(), 4);
   const uint64_t address = LittleEndian(d.data() + 4, sizeof_addr);
   const uint64_t index = LittleEndian(d.data() + 4 + sizeof_addr, 4);
-  if (length == 0) return;  // an empty string has no heap object
+  if (length == 0) return "";  // an empty string has no heap object
 
   const ssize_t path_size = H5Fget_name(file.id(), nullptr, 0);
   std::string path(path_size > 0 ? path_size : 0, '\0');
@@ -122,7 +122,7 @@ void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
   // a tail too short for an object header is free space too. Each step must advance and stay
   // inside the collection, or HDF5 would loop or read past it.
   const uint64_t object_header = 8 + sizeof_size;
-  uint64_t found_size = 0;
+  uint64_t found_size = 0, found_at = 0;
   bool found = false;
   for (uint64_t p = header_size; p < collection_size;) {
     if (collection_size - p < object_header) break;
@@ -134,10 +134,14 @@ void CheckVlenStringHeap(hid_t loc, hid_t attr, const std::string& name,
     if (i == index) {
       found = true;
       found_size = size;
+      found_at = p + object_header;
     }
     p += need;
   }
   if (index == 0 || !found || found_size < length) Fail(what, bad);
+  // the string's bytes, as HDF5 would copy them out (a string ends at its first NUL)
+  const char* text = reinterpret_cast<const char*>(heap.data() + found_at);
+  return std::string(text, strnlen(text, length));
 }
 
 }  // namespace refold::h5

@@ -18,6 +18,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "data/h5.h"
+#include "data/store.h"
 #include "data/test/synthetic.h"
 
 namespace refold {
@@ -162,6 +163,28 @@ TEST(SequenceFile, ACorruptRootGroupIsAnInputError) {
     FAIL() << "read a corrupt file";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("corrupt-root-group.h5"), std::string::npos) << e.what();
+  }
+}
+
+// Found by h5_fuzz (docs/reliability.md): two 18 kB parts on which HDF5 itself asks for memory
+// that the file cannot justify. In the first a corrupt variable-length string attribute made
+// HDF5's conversion allocate 2.4 GB before reading (refold reads such strings from the heap
+// itself: data/h5_global_heap.h); in the second a corrupt metadata size makes HDF5's cache ask
+// malloc for 2^63 bytes, which fails, and HDF5 fails the read. Each is an InputError naming the
+// file; the allocations are what h5_fuzz's 1 GB limit checks (`scripts/fuzz.sh` seeds its
+// corpus with these files).
+TEST(SequenceFile, PartsThatMakeHdf5AskForHugeAllocationsAreInputErrors) {
+  const char* root = std::getenv("REFOLD_SOURCE_DIR");
+  ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
+  for (const char* name : {"vlen-string-conversion-oom.h5", "metadata-size-2e63.h5"}) {
+    const std::string path = std::string(root) + "/src/data/test/fuzz/" + name;
+    SCOPED_TRACE(name);
+    try {
+      ReadPartInfo(path);
+      FAIL() << "read a corrupt part";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
   }
 }
 
