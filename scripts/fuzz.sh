@@ -3,13 +3,20 @@
 # clang-14, ASan and UBSan (-DREFOLD_FUZZ=ON), writes seed corpora from the project's own
 # outputs (a release `refold`: $REFOLD, else build-rel/refold, else build/refold), and runs each
 # harness for its share of SECONDS (default 600) with 1 GiB memory limits.
-#   scripts/fuzz.sh [SECONDS]          exit 1 when any harness found a crash, leak or big allocation
+#   scripts/fuzz.sh [SECONDS [HARNESS...]]   exit 1 when any harness found a crash, leak or big
+#                                            allocation; HARNESS: some of the six (default all)
 # Findings go to build-fuzz/findings/HARNESS/; the corpora grow in build-fuzz/corpus/HARNESS/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-600}
 build=build-fuzz
 harnesses=(ply_fuzz npy_fuzz rgbd_fuzz motions_fuzz h5_fuzz model_fuzz)
+if [ $# -gt 1 ]; then
+  for h in "${@:2}"; do
+    [[ " ${harnesses[*]} " == *" $h "* ]] || { echo "fuzz: no harness $h (${harnesses[*]})" >&2; exit 2; }
+  done
+  harnesses=("${@:2}")
+fi
 refold=${REFOLD:-}
 for r in "$refold" build-rel/refold build/refold; do
   if [ -n "$r" ] && [ -x "$r" ]; then refold=$r; break; fi
@@ -20,7 +27,9 @@ command -v clang++-14 >/dev/null || { echo "fuzz: clang++-14 missing (scripts/se
 export CCACHE_BASEDIR=$PWD
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DREFOLD_FUZZ=ON \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 >/dev/null
-cmake --build "$build" -j "${REFOLD_JOBS:-$(nproc)}" --target "${harnesses[@]}"
+targets=("${harnesses[@]}")
+[[ " ${targets[*]} " == *" h5_fuzz "* ]] || targets+=(h5_fuzz)  # it writes the HDF5 seeds
+cmake --build "$build" -j "${REFOLD_JOBS:-$(nproc)}" --target "${targets[@]}"
 
 # Seeds: small outputs of the project's own commands, packed as each harness reads them.
 seeds=$build/seeds
@@ -74,10 +83,12 @@ put("motions_fuzz", "motions.json", read(d + "/motions.json"))
 put("motions_fuzz", "rows.json", b"[[0.001, 0, 0, 0, 0, 0], [[0, 0, 0.002], [0, 0, 0]]]")
 for f in ("two_frames.h5", "empty.h5"):  # written by h5_fuzz itself with the project's writer
     put("h5_fuzz", f, read(os.path.join(d, "h5", f)))
-# the parts earlier runs found (regression tests in src/data/test), rechecked under ASan each run
+# the parts earlier runs found and refold handles (regression tests in src/data/test),
+# rechecked under ASan each run; hdf5-open/ holds those HDF5 itself still mishandles
 regressions = "src/data/test/fuzz"
 for f in sorted(os.listdir(regressions)):
-    put("h5_fuzz", "regression-" + f, read(os.path.join(regressions, f)))
+    if os.path.isfile(os.path.join(regressions, f)):
+        put("h5_fuzz", "regression-" + f, read(os.path.join(regressions, f)))
 # rgbd_fuzz: [u32 n][camera][u32 m][colour PNG][depth PNG]
 cam, color, depth = (read(os.path.join(d, "rgbd", f)) for f in ("camera.json", "color.png", "depth.png"))
 pack = lambda *parts: b"".join(struct.pack("<I", len(p)) + p for p in parts[:-1]) + parts[-1]

@@ -166,17 +166,20 @@ TEST(SequenceFile, ACorruptRootGroupIsAnInputError) {
   }
 }
 
-// Found by h5_fuzz (docs/reliability.md): two 18 kB parts on which HDF5 itself asks for memory
+// Found by h5_fuzz (docs/reliability.md): 18 kB parts on which HDF5 itself asks for memory
 // that the file cannot justify. In the first a corrupt variable-length string attribute made
 // HDF5's conversion allocate 2.4 GB before reading (refold reads such strings from the heap
 // itself: data/h5_global_heap.h); in the second a corrupt metadata size makes HDF5's cache ask
-// malloc for 2^63 bytes, which fails, and HDF5 fails the read. Each is an InputError naming the
+// malloc for 2^63 bytes, which fails; in the third the root group's object header claims 2 GB,
+// which H5Fopen allocates before its read fails (not prevented: it happens inside H5Fopen, so
+// the file lies in hdf5-open/, which does not seed the fuzzer). Each is an InputError naming the
 // file; the allocations are what h5_fuzz's 1 GB limit checks (`scripts/fuzz.sh` seeds its
-// corpus with these files).
+// corpus with the files of src/data/test/fuzz/).
 TEST(SequenceFile, PartsThatMakeHdf5AskForHugeAllocationsAreInputErrors) {
   const char* root = std::getenv("REFOLD_SOURCE_DIR");
   ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
-  for (const char* name : {"vlen-string-conversion-oom.h5", "metadata-size-2e63.h5"}) {
+  for (const char* name : {"vlen-string-conversion-oom.h5", "metadata-size-2e63.h5",
+                           "hdf5-open/root-object-header-2gb.h5"}) {
     const std::string path = std::string(root) + "/src/data/test/fuzz/" + name;
     SCOPED_TRACE(name);
     try {
