@@ -84,6 +84,15 @@ sys.exit(0 if c['encoder'] == 'conv' and c['conv_channels'] == [4, 8] else 1)" \
     && [ "$(cut -d, -f1-7 "$tmp/whole/log.csv")" = "$(cut -d, -f1-7 "$tmp/killed/log.csv")" ] \
     && pass "train vtm killed (${killed}) and resumed equals an uninterrupted run" \
     || fail "train vtm killed (${killed}) and resumed equals an uninterrupted run"
+  # killed after an epoch's log row but before its checkpoint: the resumed run logs it once
+  "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/torn" --epochs 3 --stop-after 2 \
+      --samples-per-epoch 512 --val-samples 8 --batch 8 --workers 0 --quiet >/dev/null 2>&1
+  tail -1 "$tmp/torn/log.csv" | sed 's/^2,/3,/' >>"$tmp/torn/log.csv"
+  "$refold" train vtm --preset tiny --dataset "$tmp/ds" --out "$tmp/torn" --epochs 3 \
+      --samples-per-epoch 512 --val-samples 8 --batch 8 --workers 0 --quiet --resume >/dev/null 2>&1
+  [ "$(cut -d, -f1-7 "$tmp/whole/log.csv")" = "$(cut -d, -f1-7 "$tmp/torn/log.csv")" ] \
+    && pass "a resumed run's log keeps only its checkpoint's epochs" \
+    || fail "a resumed run's log keeps only its checkpoint's epochs"
   # --init: with a step too small to move them, the weights of $tmp/whole validate as they did
   # there (to the float16 storage), unlike the same run from a random init
   for init in init random; do
