@@ -443,20 +443,6 @@ nn::TrainState StartState(const std::string& ckpt, const std::string& out, bool 
   return state;
 }
 
-// A resumed run's log keeps only the epochs its checkpoint holds: a run killed after writing an
-// epoch's row but before committing that epoch's checkpoint runs the epoch again on resume,
-// and would otherwise log it twice.
-void TrimLogToEpoch(const std::string& path, int epochs) {
-  std::ifstream in(path);
-  if (!in) return;
-  std::string line, kept;
-  for (bool header = true; std::getline(in, line); header = false) {
-    if (header || std::atoi(line.c_str()) <= epochs) kept += line + "\n";
-  }
-  in.close();
-  AtomicWriteString(path, kept);
-}
-
 // The checkpoint after an epoch: weights, Adam's moments (adam.pt, before state.json, which
 // commits the checkpoint), the options and the best epoch so far.
 void SaveRunCheckpoint(const std::string& ckpt, bool use_adam, const nlohmann::json& opts,
@@ -504,7 +490,7 @@ VtmTrainSummary TrainVtm(const FrameSet& train, const FrameSet& val, const std::
     std::error_code ec;
     if (fs::exists(log_path, ec)) fs::remove(log_path, ec);  // a fresh run starts a fresh log
   } else {
-    TrimLogToEpoch(log_path, state.epoch);
+    nn::TrimLogToEpoch(log_path, state.epoch);
   }
   nn::CsvLog log(log_path, {"epoch", "step", "samples", "lr", "train_loss", "val_loss",
                             "val_mu_error", "epoch_seconds", "synthesis_s", "forward_s",

@@ -1,6 +1,8 @@
 #include "nn/training.h"
 
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -11,6 +13,17 @@
 
 namespace refold::nn {
 namespace fs = std::filesystem;
+
+void TrimLogToEpoch(const std::string& path, int epochs) {
+  std::ifstream in(path);
+  if (!in) return;
+  std::string line, kept;
+  for (bool header = true; std::getline(in, line); header = false) {
+    if (header || std::atoi(line.c_str()) <= epochs) kept += line + "\n";
+  }
+  in.close();
+  AtomicWriteString(path, kept);
+}
 
 CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns)
     : path_(path), columns_(columns.size()) {

@@ -28,6 +28,12 @@ class CsvLog {
   std::ofstream out_;
 };
 
+/// Keeps the header and the rows of the CSV log at `path` whose first field (the epoch,
+/// counted from 1) is at most `epochs`: a resumed run's log then holds only the epochs its
+/// checkpoint holds (a run killed after an epoch's row but before committing that epoch's
+/// checkpoint runs the epoch again on resume, and would log it twice). No file: nothing.
+void TrimLogToEpoch(const std::string& path, int epochs);
+
 /// Early stopping on a validation loss: stop after `patience` evaluations without an
 /// improvement of more than `min_delta` (relative) over the best so far.
 struct EarlyStopping {

@@ -449,6 +449,7 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   torch::optim::Adam adam(net->parameters(),
                           torch::optim::AdamOptions(options.learning_rate));
   nn::TrainState state = StartState(ckpt, resume, options, net, &adam);
+  if (resume) nn::TrimLogToEpoch((fs::path(out_dir) / "train_log.csv").string(), state.epoch);
   nn::CsvLog log((fs::path(out_dir) / "train_log.csv").string(),
                  {"epoch", "step", "train_loss", "val_loss", "best_val_loss", "seconds", "lr"});
 
