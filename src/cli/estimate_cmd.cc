@@ -168,9 +168,7 @@ struct TrainVtmArgs {  // the command's flags
 void CheckExtraDataset(const Dataset& main, const Dataset& extra, const std::string& name) {
   for (const char* key : {"format_version", "cloth_side", "frame_time", "grid", "material",
                           "friction", "generator"}) {
-    const nlohmann::json& a = main.meta().contains(key) ? main.meta()[key] : nlohmann::json();
-    const nlohmann::json& b = extra.meta().contains(key) ? extra.meta()[key] : nlohmann::json();
-    if (a != b) {
+    if (main.meta().value(key, nlohmann::json()) != extra.meta().value(key, nlohmann::json())) {
       throw InputError("--extra-dataset " + name + ": its meta.json \"" + key +
                        "\" differs from --dataset's (an extra dataset must be made by the same "
                        "`refold generate` flags but --seed and --sequences)");

@@ -45,18 +45,18 @@ Points Thinned(const Points& points, double spacing) {
     keys[q] = {key, q};
   }
   std::sort(keys.begin(), keys.end());
-  std::vector<Eigen::RowVector3f> out;
+  Points thinned(points.rows(), 3);  // at most one centroid per point
+  int cubes = 0;
   for (size_t k = 0; k < keys.size();) {
     Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
     size_t end = k;
     for (; end < keys.size() && keys[end].first == keys[k].first; ++end) {
       sum += points.row(keys[end].second).cast<double>();
     }
-    out.push_back((sum / static_cast<double>(end - k)).cast<float>());
+    thinned.row(cubes++) = (sum / static_cast<double>(end - k)).cast<float>();
     k = end;
   }
-  Points thinned(out.size(), 3);
-  for (size_t k = 0; k < out.size(); ++k) thinned.row(k) = out[k];
+  thinned.conservativeResize(cubes, 3);
   return thinned;
 }
 

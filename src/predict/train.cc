@@ -449,8 +449,9 @@ TrainSummary TrainPredictor(const PredictorConfig& config,
   torch::optim::Adam adam(net->parameters(),
                           torch::optim::AdamOptions(options.learning_rate));
   nn::TrainState state = StartState(ckpt, resume, options, net, &adam);
-  if (resume) nn::TrimLogToEpoch((fs::path(out_dir) / "train_log.csv").string(), state.epoch);
-  nn::CsvLog log((fs::path(out_dir) / "train_log.csv").string(),
+  const std::string log_path = (fs::path(out_dir) / "train_log.csv").string();
+  if (resume) nn::TrimLogToEpoch(log_path, state.epoch);
+  nn::CsvLog log(log_path,
                  {"epoch", "step", "train_loss", "val_loss", "best_val_loss", "seconds", "lr"});
 
   const int steps = options.steps_per_epoch > 0
