@@ -84,7 +84,7 @@ put("motions_fuzz", "rows.json", b"[[0.001, 0, 0, 0, 0, 0], [[0, 0, 0.002], [0, 
 for f in ("two_frames.h5", "empty.h5"):  # written by h5_fuzz itself with the project's writer
     put("h5_fuzz", f, read(os.path.join(d, "h5", f)))
 # the parts earlier runs found and refold handles (regression tests in src/data/test),
-# rechecked under ASan each run; hdf5-open/ holds those HDF5 itself still mishandles
+# rechecked under ASan each run
 regressions = "src/data/test/fuzz"
 for f in sorted(os.listdir(regressions)):
     if os.path.isfile(os.path.join(regressions, f)):

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/input_file.h"
 #include "data/h5_global_heap.h"
+#include "data/h5_object_header.h"
 
 namespace refold::h5 {
 namespace {
@@ -85,6 +86,7 @@ Handle OpenFile(const std::string& path) {
     Fail(path, is == 0 ? "not an HDF5 file (corrupt or truncated?)"
                        : "cannot open (missing or unreadable)");
   }
+  CheckRootObjectHeader(path);  // H5Fopen allocates what a corrupt root header claims
   Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!f.valid()) Fail(path, "cannot open as HDF5 (corrupt or truncated?)");
   return f;
@@ -118,6 +120,7 @@ bool Exists(hid_t loc, const std::string& name) {
 Handle OpenGroup(hid_t loc, const std::string& name, const std::string& what) {
   Quiet();
   if (!Exists(loc, name)) Fail(what, "missing group " + name);
+  CheckObjectHeader(loc, name, what);
   Handle g(H5Gopen2(loc, name.c_str(), H5P_DEFAULT));
   if (!g.valid()) Fail(what, "cannot open group " + name);
   return g;
@@ -156,6 +159,7 @@ std::vector<std::string> ListGroup(hid_t group) {
 std::vector<hsize_t> DatasetDims(hid_t loc, const std::string& name, const std::string& what) {
   Quiet();
   if (!Exists(loc, name)) Fail(what, "missing dataset " + name);
+  CheckObjectHeader(loc, name, what);
   Handle d(H5Dopen2(loc, name.c_str(), H5P_DEFAULT));
   if (!d.valid()) Fail(what, "cannot open dataset " + name);
   Handle s(H5Dget_space(d.id()));
@@ -259,6 +263,20 @@ bool HasAttr(hid_t loc, const std::string& name) {
   return H5Aexists(loc, name.c_str()) > 0;
 }
 
+void CheckScalarAttr(hid_t attr, const std::string& name, const std::string& what) {
+  Handle space(H5Aget_space(attr));
+  if (H5Sget_simple_extent_npoints(space.id()) != 1) {
+    Fail(what, "attribute " + name + " is not a single value");
+  }
+  Handle type(H5Aget_type(attr));
+  const size_t need = H5Tget_size(type.id());
+  const hsize_t stored = H5Aget_storage_size(attr);
+  if (need == 0 || stored < need) {
+    Fail(what, "attribute " + name + " stores " + std::to_string(stored) + " bytes, its type " +
+                   std::to_string(need) + " (corrupt)");
+  }
+}
+
 // The longest fixed-length string attribute read (refold's own attributes are variable-length).
 constexpr size_t kMaxFixedStringBytes = size_t{1} << 20;
 
@@ -266,8 +284,10 @@ std::string ReadStringAttr(hid_t loc, const std::string& name, const std::string
   Quiet();
   if (!HasAttr(loc, name)) Fail(what, "missing attribute " + name);
   Handle a(H5Aopen(loc, name.c_str(), H5P_DEFAULT));
+  if (!a.valid()) Fail(what, "cannot open attribute " + name);
   Handle ftype(H5Aget_type(a.id()));
   if (H5Tget_class(ftype.id()) != H5T_STRING) Fail(what, "attribute " + name + " is not a string");
+  CheckScalarAttr(a.id(), name, what);
   // variable-length strings (what refold writes) are read from the heap by refold itself, so
   // that no corrupt heap or datatype reaches HDF5's conversion (data/h5_global_heap.h)
   if (H5Tis_variable_str(ftype.id()) > 0) return ReadVlenStringFromHeap(loc, a.id(), name, what);
@@ -297,6 +317,8 @@ long long ReadIntAttr(hid_t loc, const std::string& name, const std::string& wha
   Quiet();
   if (!HasAttr(loc, name)) Fail(what, "missing attribute " + name);
   Handle a(H5Aopen(loc, name.c_str(), H5P_DEFAULT));
+  if (!a.valid()) Fail(what, "cannot open attribute " + name);
+  CheckScalarAttr(a.id(), name, what);
   long long v = 0;
   if (H5Aread(a.id(), H5T_NATIVE_LLONG, &v) < 0) Fail(what, "cannot read attribute " + name);
   return v;

@@ -67,6 +67,11 @@ void ReadDataset(hid_t loc, const std::string& name, hid_t mem_type, size_t expe
 void ReadRows(hid_t loc, const std::string& name, hid_t mem_type, hsize_t start, hsize_t count,
               void* out, const std::string& what);
 
+/// Before H5Aread: the attribute holds one value and stores at least its datatype's bytes
+/// (HDF5 1.10 copies the datatype's size out of a shorter, corrupt attribute message; found by
+/// h5_fuzz). Throws InputError("<what>: attribute <name> …").
+void CheckScalarAttr(hid_t attr, const std::string& name, const std::string& what);
+
 void WriteStringAttr(hid_t loc, const std::string& name, const std::string& value);
 std::string ReadStringAttr(hid_t loc, const std::string& name, const std::string& what);
 bool HasAttr(hid_t loc, const std::string& name);

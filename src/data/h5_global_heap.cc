@@ -70,13 +70,15 @@ std::string ReadVlenStringFromHeap(hid_t loc, hid_t attr, const std::string& nam
       H5Pget_userblock(fcpl.id(), &userblock) < 0 || sizeof_addr > 8 || sizeof_size > 8) {
     Fail(what, "cannot read the file's address sizes");
   }
-  Handle space(H5Aget_space(attr));
-  if (H5Sget_simple_extent_npoints(space.id()) != 1) {
-    Fail(what, "attribute " + name + " is not a single string");
-  }
+  CheckScalarAttr(attr, name, what);
 
   // the descriptor: sequence length (4 bytes), collection address, object index (4 bytes)
   const size_t descriptor_size = 4 + sizeof_addr + 4;
+  if (H5Aget_storage_size(attr) < descriptor_size) {  // H5Aread would copy past what is stored
+    Fail(what, "attribute " + name + " stores " + std::to_string(H5Aget_storage_size(attr)) +
+                   " bytes, a variable-length string " + std::to_string(descriptor_size) +
+                   " (corrupt)");
+  }
   Handle opaque(H5Tcreate(H5T_OPAQUE, descriptor_size));
   H5Tset_tag(opaque.id(), kDescriptorTag);
   std::vector<uint8_t> d(descriptor_size);

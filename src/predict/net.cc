@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Core>
+
 #include "core/grid.h"
 
 namespace refold::predict {
@@ -385,6 +387,7 @@ torch::Tensor ShapeNetImpl::GridLatents(const torch::Tensor& state0, const torch
   auto state = state0.reshape({b, cm, ms, ms});
   torch::Tensor h = config_.init_state == InitState::kCell ? torch::zeros_like(state) : state;
   torch::Tensor c = config_.init_state == InitState::kHidden ? torch::zeros_like(state) : state;
+  if (!torch::GradMode::is_enabled()) return GridRecurrenceNoGrad(frames, h, c);
   std::vector<torch::Tensor> out;
   out.reserve(t);
   for (int64_t f = 0; f < t; ++f) {
@@ -394,6 +397,45 @@ torch::Tensor ShapeNetImpl::GridLatents(const torch::Tensor& state0, const torch
     out.push_back(h.reshape({b, -1}));
   }
   return torch::stack(out, 1);
+}
+
+namespace {
+
+// One frame's LSTM update for one example, in place: `gates` holds the input, forget, cell and
+// output gates' pre-activations one after another, n values each.
+template <typename T>
+void UpdateCell(const T* gates, int64_t n, T* c, T* h) {
+  using Array = Eigen::Array<T, Eigen::Dynamic, 1>;
+  using ConstMap = Eigen::Map<const Array>;
+  Eigen::Map<Array> cell(c, n), hidden(h, n);
+  ConstMap in(gates, n), forget(gates + n, n), candidate(gates + 2 * n, n), out(gates + 3 * n, n);
+  cell = forget.logistic() * cell + in.logistic() * candidate.tanh();
+  hidden = out.logistic() * cell.tanh();
+}
+
+}  // namespace
+
+torch::Tensor ShapeNetImpl::GridRecurrenceNoGrad(const std::vector<torch::Tensor>& frames,
+                                                 torch::Tensor h, torch::Tensor c) {
+  // the same numbers as the autograd loop; one fused pass per frame instead of ten elementwise
+  // tensors (100 frames of the 32-channel state at batch 1: docs/predictor.md, "Measured speed")
+  h = h.contiguous().clone();
+  c = c.contiguous().clone();
+  const int64_t b = h.size(0), n = h[0].numel(), t = static_cast<int64_t>(frames.size());
+  auto out = torch::empty({b, t, n}, h.options());
+  AT_DISPATCH_FLOATING_TYPES(h.scalar_type(), "GridRecurrenceNoGrad", [&] {
+    for (int64_t f = 0; f < t; ++f) {
+      auto gates = cell_recurrent_->forward(h);
+      gates.add_(frames[f]);
+      gates = gates.contiguous();
+      for (int64_t e = 0; e < b; ++e) {
+        scalar_t* he = h.data_ptr<scalar_t>() + e * n;
+        UpdateCell(gates.data_ptr<scalar_t>() + e * 4 * n, n, c.data_ptr<scalar_t>() + e * n, he);
+        std::copy(he, he + n, out.data_ptr<scalar_t>() + (e * t + f) * n);
+      }
+    }
+  });
+  return out;
 }
 
 torch::Tensor ShapeNetImpl::DecodeVertex(const torch::Tensor& shape, const Encoding& enc,

@@ -112,6 +112,9 @@ class ShapeNetImpl : public torch::nn::Module {
   void BuildTransposedDecoder();
   torch::Tensor GridLatents(const torch::Tensor& state0, const torch::Tensor& motions,
                             const torch::Tensor& shape);
+  // GridLatents' recurrence without autograd (inference): h and c [B, C, n, n] from the state
+  torch::Tensor GridRecurrenceNoGrad(const std::vector<torch::Tensor>& frames, torch::Tensor h,
+                                     torch::Tensor c);
   torch::Tensor DecodeVertex(const torch::Tensor& shape, const Encoding& enc,
                              const torch::Tensor& latents, const torch::Tensor& cumulative,
                              const torch::Tensor& vertices);

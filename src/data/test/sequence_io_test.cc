@@ -171,15 +171,14 @@ TEST(SequenceFile, ACorruptRootGroupIsAnInputError) {
 // HDF5's conversion allocate 2.4 GB before reading (refold reads such strings from the heap
 // itself: data/h5_global_heap.h); in the second a corrupt metadata size makes HDF5's cache ask
 // malloc for 2^63 bytes, which fails; in the third the root group's object header claims 2 GB,
-// which H5Fopen allocates before its read fails (not prevented: it happens inside H5Fopen, so
-// the file lies in hdf5-open/, which does not seed the fuzzer). Each is an InputError naming the
-// file; the allocations are what h5_fuzz's 1 GB limit checks (`scripts/fuzz.sh` seeds its
-// corpus with the files of src/data/test/fuzz/).
+// which H5Fopen would allocate before its read fails (refold walks the header first:
+// data/h5_object_header.h). Each is an InputError naming the file; the allocations are what
+// h5_fuzz's 1 GB limit checks (`scripts/fuzz.sh` seeds its corpus with these files).
 TEST(SequenceFile, PartsThatMakeHdf5AskForHugeAllocationsAreInputErrors) {
   const char* root = std::getenv("REFOLD_SOURCE_DIR");
   ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
   for (const char* name : {"vlen-string-conversion-oom.h5", "metadata-size-2e63.h5",
-                           "hdf5-open/root-object-header-2gb.h5"}) {
+                           "root-object-header-2gb.h5"}) {
     const std::string path = std::string(root) + "/src/data/test/fuzz/" + name;
     SCOPED_TRACE(name);
     try {
@@ -189,6 +188,85 @@ TEST(SequenceFile, PartsThatMakeHdf5AskForHugeAllocationsAreInputErrors) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
   }
+}
+
+// Found by h5_fuzz: an attribute message that stores fewer bytes than its datatype's size,
+// which H5Aread copies out whole (a heap-buffer-overflow under ASan; outside it a read of stray
+// bytes). refold checks the stored size before reading (h5::CheckScalarAttr).
+TEST(SequenceFile, AnAttributeShorterThanItsTypeIsAnInputError) {
+  const char* root = std::getenv("REFOLD_SOURCE_DIR");
+  ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
+  const std::string path =
+      std::string(root) + "/src/data/test/fuzz/attribute-shorter-than-its-type.h5";
+  EXPECT_THROWS_MESSAGE(ReadPartInfo(path), InputError,
+                        "attribute-shorter-than-its-type.h5: attribute format stores 15 bytes, a "
+                        "variable-length string 16 (corrupt)");
+}
+
+// Writes `value` (little-endian, `bytes` long) at byte `at` of the file at `path`.
+void PatchBytes(const std::string& path, uint64_t at, uint64_t value, int bytes) {
+  std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
+  io.seekp(static_cast<std::streamoff>(at));
+  io.write(reinterpret_cast<const char*>(&value), bytes);
+  ASSERT_TRUE(io.good()) << path;
+}
+
+// The root group's object header in the fuzzer's 2 GB part is version 1 at byte 96; its one
+// message, at byte 112, is a continuation whose offset (byte 120) and length (byte 128) refold
+// checks before H5Fopen allocates the length. A fresh file's headers (superblock version 0,
+// object headers version 1: size field at byte 8 of the header) are patched likewise.
+TEST(SequenceFile, ObjectHeaderChunksOutsideTheFileAreInputErrors) {
+  const char* root = std::getenv("REFOLD_SOURCE_DIR");
+  ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
+  const fs::path dir = TempDir("ohdr");
+  const std::string part = (dir / "part.h5").string();
+  auto fresh_part = [&] {
+    fs::copy_file(std::string(root) + "/src/data/test/fuzz/root-object-header-2gb.h5", part,
+                  fs::copy_options::overwrite_existing);
+  };
+  fresh_part();
+  EXPECT_THROWS_MESSAGE(ReadPartInfo(part), InputError,
+                        "part.h5: the object header of the root group is corrupt: a chunk claims "
+                        "2147483880 bytes (more than 64 MiB)");
+  PatchBytes(part, 128, 32768, 8);  // 32 kB from byte 800 of an 18,905-byte file
+  EXPECT_THROWS_MESSAGE(ReadPartInfo(part), InputError,
+                        "part.h5: the object header of the root group is corrupt: a chunk of "
+                        "32768 bytes at byte 800 runs past the file's end (18905 bytes)");
+  PatchBytes(part, 120, 112, 8);  // the continuation is the first chunk itself
+  PatchBytes(part, 128, 24, 8);
+  EXPECT_THROWS_MESSAGE(ReadPartInfo(part), InputError,
+                        "part.h5: the object header of the root group is corrupt: its "
+                        "continuations form a loop");
+
+  const std::string path = (dir / "frames.h5").string();
+  WriteSequenceFile(path, testing::SyntheticSequence(3, 1), {});
+  EXPECT_EQ(ReadSequenceFile(path).frames(), testing::SyntheticSequence(3, 1).frames());
+  uint64_t positions = 0;
+  {
+    h5::Handle f = h5::OpenFile(path);
+    H5L_info_t info;
+    const std::string name = SequenceGroupName(0) + "/positions";
+    ASSERT_GE(H5Lget_info(f.id(), name.c_str(), &info, H5P_DEFAULT), 0);
+    positions = info.u.address;
+  }
+  PatchBytes(path, positions + 8, 1 << 20, 4);
+  EXPECT_THROWS_MESSAGE(ReadSequenceFile(path), InputError,
+                        "frames.h5: sequence 0: the object header of positions is corrupt: a chunk of "
+                        "1048576 bytes at byte " + std::to_string(positions + 16) +
+                            " runs past the file's end");
+  WriteSequenceFile(path, testing::SyntheticSequence(3, 1), {});
+  uint64_t root_header = 0;  // superblock version 0: the root entry's header address, byte 64
+  {
+    std::ifstream in(path, std::ios::binary);
+    in.seekg(64);
+    in.read(reinterpret_cast<char*>(&root_header), 8);
+  }
+  PatchBytes(path, root_header + 8, 1 << 20, 4);
+  EXPECT_THROWS_MESSAGE(ReadSequenceFile(path), InputError,
+                        "frames.h5: the object header of the root group is corrupt: a chunk of "
+                        "1048576 bytes at byte " + std::to_string(root_header + 16) +
+                            " runs past the file's end");
+  fs::remove_all(dir);
 }
 
 // Writes two string attributes: two objects in one global heap collection, "first" the first.

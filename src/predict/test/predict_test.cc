@@ -471,6 +471,30 @@ TEST(GridState, TheFirstFrameIsAConvLstmStepOnTheCells) {
   EXPECT_LT(max_err, 1e-12);
 }
 
+// Inference runs the recurrence in one fused pass per frame (GridRecurrenceNoGrad); it must give
+// the autograd loop's states, for every start-state option, both precisions and a batch.
+TEST(GridState, WithoutAutogradTheStatesAreTheAutogradLoops) {
+  for (InitState init : {InitState::kBoth, InitState::kHidden, InitState::kCell}) {
+    for (auto dtype : {torch::kFloat64, torch::kFloat32}) {
+      torch::manual_seed(21);
+      PredictorConfig config = TinyGrid();
+      config.init_state = init;
+      ShapeNet net(config);
+      net->to(dtype);
+      auto shape = RandomShape(3, dtype);
+      auto m = torch::randn({3, 9, 6}, dtype) * 0.05;
+      auto with_grad = net->Latents(net->Encode(shape), m, shape);
+      ASSERT_TRUE(with_grad.requires_grad());
+      torch::NoGradGuard ng;
+      auto fused = net->Latents(net->Encode(shape), m, shape);
+      ASSERT_EQ(fused.sizes(), with_grad.sizes());
+      const double tolerance = dtype == torch::kFloat64 ? 1e-12 : 1e-5;
+      EXPECT_LT((fused - with_grad).abs().max().item<double>(), tolerance)
+          << "init " << static_cast<int>(init) << (dtype == torch::kFloat64 ? " f64" : " f32");
+    }
+  }
+}
+
 // With the canonical heading the prediction of a rotated scene is the rotated prediction,
 // for any angle (checked directly, not through the code's own rotation helper); without it
 // a random net is not.
