@@ -23,6 +23,9 @@ mkdir -p "$D" "$M" "$RES"
 # data (paper §VII-B), plus Table I's three single-step material test sets and Table IV's
 # 50 first-in-sequence test manipulations (the main set's test split has 27)
 $R generate --sequences 1000 --seed 1 --jobs 2 --out "$D/main"
+# more shapes for the VtM's fourth and fifth runs (the same flags, other seeds)
+$R generate --sequences 1000 --seed 2 --jobs 2 --out "$D/extra"
+$R generate --sequences 1000 --seed 3 --jobs 2 --out "$D/extra3"
 # the vertex predictor's first runs were on the two-cell springs' data (models/README.md)
 $R generate --bending springs --sequences 1000 --seed 1 --jobs 2 --out "$D/springs-main"
 $R generate --sequences 50 --seed 202 --manipulations-per-sequence 1 --test-only --jobs 2 \
@@ -40,10 +43,13 @@ V=(--preset conv --workers 0 --hint-inputs --hint-lr-scale 10 --dataset "$D/main
 $R train vtm "${V[@]}" --out "$OUT/runs/vtm-run1" --epochs 90 $(resume "$OUT/runs/vtm-run1")
 $R train vtm "${V[@]}" --out "$OUT/runs/vtm-run2" --init "$OUT/runs/vtm-run1" --epochs 75 --lr 3e-4 \
     --seed 2 $(resume "$OUT/runs/vtm-run2")
-$R train vtm "${V[@]}" --out "$M/vtm" --init "$OUT/runs/vtm-run2" --epochs 90 --lr 3e-4 --seed 3 \
-    $(resume "$M/vtm")
-cp "$OUT/runs/vtm-run1/log.csv" "$M/vtm/log_run1.csv"
-cp "$OUT/runs/vtm-run2/log.csv" "$M/vtm/log_run2.csv"
+$R train vtm "${V[@]}" --out "$OUT/runs/vtm-run3" --init "$OUT/runs/vtm-run2" --epochs 90 --lr 3e-4 \
+    --seed 3 $(resume "$OUT/runs/vtm-run3")
+$R train vtm "${V[@]}" --extra-dataset "$D/extra" --out "$OUT/runs/vtm-run4" \
+    --init "$OUT/runs/vtm-run3" --epochs 100 --lr 3e-4 --seed 4 $(resume "$OUT/runs/vtm-run4")
+$R train vtm "${V[@]}" --extra-dataset "$D/extra" --extra-dataset "$D/extra3" --out "$M/vtm" \
+    --init "$OUT/runs/vtm-run4" --epochs 90 --lr 3e-4 --seed 5 $(resume "$M/vtm")
+for r in 1 2 3 4; do cp "$OUT/runs/vtm-run$r/log.csv" "$M/vtm/log_run$r.csv"; done
 G=(--preset grid --loss-frames 8 --loss-vertices 256 --bucket 8 --patience 100 --dataset "$D/main"
    --schedule cosine --lr-min 1e-5)
 $R train predictor "${G[@]}" --out "$OUT/runs/predictor-grid-run1" --epochs 55 --lr 1e-3 \

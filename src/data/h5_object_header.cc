@@ -21,6 +21,7 @@ constexpr uint64_t kMaxChunkBytes = uint64_t{64} << 20;
 constexpr int kMaxChunks = 4096;
 constexpr uint64_t kUndefined = ~uint64_t{0};
 constexpr uint16_t kContinuation = 0x10;
+constexpr uint16_t kAttribute = 0x0C;
 
 uint64_t LittleEndian(const uint8_t* p, size_t bytes) {
   uint64_t v = 0;
@@ -64,6 +65,23 @@ struct Layout {
     return offset_size >= 8 ? kUndefined : (uint64_t{1} << (8 * offset_size)) - 1;
   }
 };
+
+// Whether an attribute message's name, datatype and dataspace fit in its `size` bytes. HDF5
+// 1.10 decodes the three by the sizes the message states, past its end into freed memory when
+// they do not fit (h5_fuzz: a dataspace of 1032 bytes in a 64-byte message).
+bool AttributeFits(const uint8_t* m, uint64_t size) {
+  if (size < 8) return false;
+  const int version = m[0];
+  const uint64_t name = LittleEndian(m + 2, 2), type = LittleEndian(m + 4, 2),
+                 space = LittleEndian(m + 6, 2);
+  auto pad8 = [](uint64_t n) { return (n + 7) / 8 * 8; };
+  switch (version) {
+    case 1: return 8 + pad8(name) + pad8(type) + pad8(space) <= size;
+    case 2: return 8 + name + type + space <= size;
+    case 3: return size >= 9 && 9 + name + type + space <= size;
+    default: return false;
+  }
+}
 
 // One chunk of an object header: the messages lie in [begin, end) of the chunk's bytes
 // [start, start + size).
@@ -127,6 +145,10 @@ void WalkObjectHeader(FileBytes& file, const Layout& layout, uint64_t address,
       const uint16_t type = c.version == 1 ? LittleEndian(&b[q], 2) : b[q];
       const uint64_t size = LittleEndian(&b[q + (c.version == 1 ? 2 : 1)], 2);
       if (size > c.end - q - header) Fail(what, corrupt + ": a message runs past its chunk");
+      const bool shared = (b[q + (c.version == 1 ? 4 : 3)] & 0x02) != 0;  // a reference only
+      if (type == kAttribute && !shared && !AttributeFits(&b[q + header], size)) {
+        Fail(what, corrupt + ": an attribute's parts do not fit in its message");
+      }
       if (type == kContinuation) {
         if (size < static_cast<uint64_t>(layout.offset_size + layout.length_size)) {
           Fail(what, corrupt + ": a continuation message is too short");

@@ -203,6 +203,19 @@ TEST(SequenceFile, AnAttributeShorterThanItsTypeIsAnInputError) {
                         "variable-length string 16 (corrupt)");
 }
 
+// Found by h5_fuzz: an attribute message (the root group's first, `format`) whose dataspace
+// claims 1032 bytes of a 64-byte message; HDF5's H5Aexists decoded past it into freed memory
+// (heap-use-after-free under ASan). The object header walk checks each attribute's parts.
+TEST(SequenceFile, AnAttributeWhosePartsOverrunItsMessageIsAnInputError) {
+  const char* root = std::getenv("REFOLD_SOURCE_DIR");
+  ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
+  const std::string path =
+      std::string(root) + "/src/data/test/fuzz/attribute-parts-past-their-message.h5";
+  EXPECT_THROWS_MESSAGE(ReadPartInfo(path), InputError,
+                        "attribute-parts-past-their-message.h5: the object header of the root "
+                        "group is corrupt: an attribute's parts do not fit in its message");
+}
+
 // Writes `value` (little-endian, `bytes` long) at byte `at` of the file at `path`.
 void PatchBytes(const std::string& path, uint64_t at, uint64_t value, int bytes) {
   std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
