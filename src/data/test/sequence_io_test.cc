@@ -282,6 +282,56 @@ TEST(SequenceFile, ObjectHeaderChunksOutsideTheFileAreInputErrors) {
   fs::remove_all(dir);
 }
 
+// HDF5's newest format (superblock version 3, object headers version 2 with "OCHK"
+// continuation blocks): a file with a dataset and attributes enough to need a continuation
+// reads as written, and a continuation whose length is patched to 2 GB is refused.
+TEST(SequenceFile, Version2ObjectHeadersAreWalkedToo) {
+  const fs::path dir = TempDir("ohdr2");
+  const std::string path = (dir / "latest.h5").string();
+  const std::string value(200, 'v');
+  {
+    h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+    H5Pset_libver_bounds(fapl.id(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+    h5::Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id()));
+    ASSERT_TRUE(f.valid());
+    const int32_t values[4] = {1, 2, 3, 4};
+    h5::WriteDataset(f.id(), "d", H5T_STD_I32LE, H5T_NATIVE_INT32, {4}, values);
+    h5::WriteStringAttr(f.id(), "text", value);
+    // seven 400-byte attributes (compact storage holds up to eight) overflow the first chunk
+    const hsize_t n = 50;
+    const std::vector<int64_t> numbers(n, 7);
+    h5::Handle space(H5Screate_simple(1, &n, nullptr));
+    for (int i = 0; i < 7; ++i) {
+      h5::Handle a(H5Acreate2(f.id(), ("a" + std::to_string(i)).c_str(), H5T_STD_I64LE,
+                              space.id(), H5P_DEFAULT, H5P_DEFAULT));
+      ASSERT_GE(H5Awrite(a.id(), H5T_NATIVE_INT64, numbers.data()), 0);
+    }
+  }
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GE(bytes.size(), 48u);
+  ASSERT_GE(static_cast<int>(bytes[8]), 2) << "not the newest superblock";
+  {
+    h5::Handle f = h5::OpenFile(path);
+    EXPECT_EQ(h5::DatasetDims(f.id(), "d", path), std::vector<hsize_t>{4});
+    EXPECT_EQ(h5::ReadStringAttr(f.id(), "text", path), value);
+  }
+  // the continuation message holds the block's address, then its length
+  const size_t block = bytes.find("OCHK");
+  ASSERT_NE(block, std::string::npos) << "no continuation block";
+  const uint64_t address = block;
+  const size_t message = bytes.find(std::string(reinterpret_cast<const char*>(&address), 8));
+  ASSERT_NE(message, std::string::npos);
+  PatchBytes(path, message + 8, uint64_t{1} << 31, 8);
+  EXPECT_THROWS_MESSAGE(h5::OpenFile(path), InputError,
+                        "latest.h5: the object header of the root group is corrupt: a chunk "
+                        "claims 2147483648 bytes (more than 64 MiB)");
+  fs::remove_all(dir);
+}
+
 // Writes two string attributes: two objects in one global heap collection, "first" the first.
 std::string FileWithTwoStringAttributes(const fs::path& dir) {
   const std::string path = (dir / "attrs.h5").string();
