@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Rebuilds the committed models and every report of docs/results/ from nothing:
 # dataset generation, training, Tables I-IV (the default pipeline and the paper's) and the
-# demo. About 18 hours on a 2-core x86-64 CPU, estimated from its parts (data 25 min,
-# training 15.5 h: the VtM's three runs 4.1 h, the grid predictor's two runs 3 h, its 32-channel
+# demo. About 22 hours on a 2-core x86-64 CPU, estimated from its parts (data 50 min,
+# training 18.4 h: the VtM's five runs 7 h, the grid predictor's two runs 3 h, its 32-channel
 # runs 3.4 h, the vertex predictor's six runs 5 h; Tables I-III 10 min, Table IV 0.8 h for the
 # default pipeline and 45 min for the paper's, two manipulations at once, 1 h for the realtime
 # one: 2.5 h of runs; the fabrics 5 min, the demo 1 min).

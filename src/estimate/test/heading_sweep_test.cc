@@ -33,10 +33,11 @@ TEST(HeadingSweep, TurnsThroughAQuarterTurn) {
 // under 2x the median). The tight analytic half fold (its flap lies exactly on the base, which
 // voxels cannot tell apart) only alike: a seam would show at the labelings' boundaries, 0 and
 // 45 degrees, so those two stay under 2.5x the median, and no turn goes past 0.25. Measured:
-// the committed net 0.063-0.134 (median 0.067; 0.134 at 0 degrees, 2.0x the median, 0.071 at
-// 45), the VtM's third run 0.061-0.211 (median 0.077; 0.130 at 0, its worst turns 25 and 35
-// degrees, 2.7x), its second 0.074-0.196 (2.2x), its first 0.093-0.204 (1.8x): each lower
-// median raised the ratio. The dataset's folds show no seam (docs/results/estimation.md, "Seam
+// the committed net (the VtM's fifth run) 0.072-0.216 (median 0.081; 0.103 at 0 degrees, 1.3x
+// the median, 0.089 at 45; its worst turns 15-35 degrees, up to 2.7x), its fourth run
+// 0.063-0.134 (median 0.067; 0.134 at 0, 2.0x, 0.071 at 45), its third 0.061-0.211 (median
+// 0.077; 0.130 at 0, its worst turns 25 and 35 degrees, 2.7x), its second 0.074-0.196 (2.2x),
+// its first 0.093-0.204 (1.8x). The dataset's folds show no seam (docs/results/estimation.md, "Seam
 // sweep": a test-split half fold within 1.07x of its median at every turn).
 TEST(HeadingSweep, TheCommittedNetHasNoLabelingSeam) {
   const char* root = std::getenv("REFOLD_SOURCE_DIR");
