@@ -190,30 +190,25 @@ TEST(SequenceFile, PartsThatMakeHdf5AskForHugeAllocationsAreInputErrors) {
   }
 }
 
-// Found by h5_fuzz: an attribute message that stores fewer bytes than its datatype's size,
-// which H5Aread copies out whole (a heap-buffer-overflow under ASan; outside it a read of stray
-// bytes). refold checks the stored size before reading (h5::CheckScalarAttr).
-TEST(SequenceFile, AnAttributeShorterThanItsTypeIsAnInputError) {
+// Found by h5_fuzz: attribute messages that HDF5 1.10 reads past. In the first the `format`
+// attribute stores 15 bytes of its 16-byte variable-length string, which H5Aread copies out
+// whole (a heap-buffer-overflow under ASan; refold checks the stored size first:
+// h5::CheckScalarAttr); in the second its dataspace claims 1032 bytes of a 64-byte message,
+// which H5Aexists decoded into freed memory (heap-use-after-free; the object header walk
+// checks that each attribute's parts fit).
+TEST(SequenceFile, AttributesThatHdf5WouldReadPastAreInputErrors) {
   const char* root = std::getenv("REFOLD_SOURCE_DIR");
   ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
-  const std::string path =
-      std::string(root) + "/src/data/test/fuzz/attribute-shorter-than-its-type.h5";
-  EXPECT_THROWS_MESSAGE(ReadPartInfo(path), InputError,
-                        "attribute-shorter-than-its-type.h5: attribute format stores 15 bytes, a "
-                        "variable-length string 16 (corrupt)");
-}
-
-// Found by h5_fuzz: an attribute message (the root group's first, `format`) whose dataspace
-// claims 1032 bytes of a 64-byte message; HDF5's H5Aexists decoded past it into freed memory
-// (heap-use-after-free under ASan). The object header walk checks each attribute's parts.
-TEST(SequenceFile, AnAttributeWhosePartsOverrunItsMessageIsAnInputError) {
-  const char* root = std::getenv("REFOLD_SOURCE_DIR");
-  ASSERT_NE(root, nullptr) << "run through CTest (REFOLD_SOURCE_DIR)";
-  const std::string path =
-      std::string(root) + "/src/data/test/fuzz/attribute-parts-past-their-message.h5";
-  EXPECT_THROWS_MESSAGE(ReadPartInfo(path), InputError,
-                        "attribute-parts-past-their-message.h5: the object header of the root "
-                        "group is corrupt: an attribute's parts do not fit in its message");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"attribute-shorter-than-its-type.h5",
+       ": attribute format stores 15 bytes, a variable-length string 16 (corrupt)"},
+      {"attribute-parts-past-their-message.h5",
+       ": the object header of the root group is corrupt: an attribute's parts do not fit in "
+       "its message"}};
+  for (const auto& [name, problem] : cases) {
+    const std::string path = std::string(root) + "/src/data/test/fuzz/" + name;
+    EXPECT_THROWS_MESSAGE(ReadPartInfo(path), InputError, name + problem);
+  }
 }
 
 // Writes `value` (little-endian, `bytes` long) at byte `at` of the file at `path`.
