@@ -120,7 +120,7 @@ void WalkObjectHeader(FileBytes& file, const Layout& layout, uint64_t address,
     const int size_bytes = 1 << (flags & 3);
     if (!file.Read(p, size_bytes, b)) Fail(what, corrupt + ": it runs past the file's end");
     const uint64_t size = LittleEndian(b.data(), size_bytes);  // the messages, not the checksum
-    if (size > kMaxChunkBytes) chunk_fails(p + size_bytes, size);
+    if (size > kMaxChunkBytes) chunk_fails(p + size_bytes, size);  // before size + 4 can wrap
     chunk_fails(p + size_bytes, size + 4);
     todo.push_back({p + size_bytes, size, 0, size, 2, (flags & 0x04) != 0});
   } else if (b[0] == 1) {
