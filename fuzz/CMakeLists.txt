@@ -18,7 +18,7 @@ refold_add_fuzzer(rgbd_fuzz SOURCES rgbd_fuzz.cc LIBS refold_perception)
 refold_add_fuzzer(motions_fuzz SOURCES motions_fuzz.cc ${src}/predict/motions_json.cc
                   LIBS refold_core torch)
 refold_add_fuzzer(h5_fuzz SOURCES h5_fuzz.cc ${src}/data/h5.cc ${src}/data/h5_global_heap.cc
-                  ${src}/data/h5_object_header.cc
+                  ${src}/data/h5_object_header.cc ${src}/data/h5_raw.cc
                   ${src}/data/sequence_io.cc ${src}/data/store.cc LIBS refold_core ${HDF5_C_LIBRARIES})
 target_include_directories(h5_fuzz PRIVATE ${HDF5_INCLUDE_DIRS})
 refold_add_fuzzer(model_fuzz SOURCES model_fuzz.cc ${src}/predict/config.cc

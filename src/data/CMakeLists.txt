@@ -1,5 +1,5 @@
 # module data: sequence HDF5 I/O, the dataset store, generation, loaders (docs/data-format.md)
-set(REFOLD_DATA_SOURCES h5.cc h5_global_heap.cc h5_object_header.cc sequence_io.cc store.cc check.cc corners.cc loader.cc)
+set(REFOLD_DATA_SOURCES h5.cc h5_raw.cc h5_global_heap.cc h5_object_header.cc sequence_io.cc store.cc check.cc corners.cc loader.cc)
 set(REFOLD_DATA_TESTS test/sequence_io_test.cc test/store_test.cc test/corners_test.cc
     test/loader_test.cc)
 # generation needs the simulator; the storage half builds without it

@@ -287,10 +287,11 @@ std::string ReadStringAttr(hid_t loc, const std::string& name, const std::string
   if (!a.valid()) Fail(what, "cannot open attribute " + name);
   Handle ftype(H5Aget_type(a.id()));
   if (H5Tget_class(ftype.id()) != H5T_STRING) Fail(what, "attribute " + name + " is not a string");
-  CheckScalarAttr(a.id(), name, what);
   // variable-length strings (what refold writes) are read from the heap by refold itself, so
-  // that no corrupt heap or datatype reaches HDF5's conversion (data/h5_global_heap.h)
+  // that no corrupt heap or datatype reaches HDF5's conversion (data/h5_global_heap.h, which
+  // checks the attribute with CheckScalarAttr too)
   if (H5Tis_variable_str(ftype.id()) > 0) return ReadVlenStringFromHeap(loc, a.id(), name, what);
+  CheckScalarAttr(a.id(), name, what);
   size_t n = H5Tget_size(ftype.id());
   // refold writes variable-length strings; a fixed-length one is read only up to a bound, so
   // that a corrupt datatype's size is not allocated

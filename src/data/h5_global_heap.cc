@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "data/h5.h"
+#include "data/h5_raw.h"
 
 namespace refold::h5 {
 namespace {
@@ -49,12 +50,6 @@ void RegisterKeepFileForm() {
   (void)done;
 }
 
-uint64_t LittleEndian(const uint8_t* p, size_t bytes) {
-  uint64_t v = 0;
-  for (size_t i = bytes; i-- > 0;) v = (v << 8) | p[i];
-  return v;
-}
-
 }  // namespace
 
 std::string ReadVlenStringFromHeap(hid_t loc, hid_t attr, const std::string& name,
@@ -62,14 +57,9 @@ std::string ReadVlenStringFromHeap(hid_t loc, hid_t attr, const std::string& nam
   Quiet();
   RegisterKeepFileForm();
   const std::string bad = "attribute " + name + " points into a corrupt global heap";
-  Handle file(H5Iget_file_id(loc));
-  Handle fcpl(H5Fget_create_plist(file.id()));
-  size_t sizeof_addr = 0, sizeof_size = 0;
-  hsize_t userblock = 0;
-  if (H5Pget_sizes(fcpl.id(), &sizeof_addr, &sizeof_size) < 0 ||
-      H5Pget_userblock(fcpl.id(), &userblock) < 0 || sizeof_addr > 8 || sizeof_size > 8) {
-    Fail(what, "cannot read the file's address sizes");
-  }
+  const RawLayout layout = RawLayoutOf(loc, what);
+  const size_t sizeof_addr = layout.offset_size, sizeof_size = layout.length_size;
+  const uint64_t userblock = layout.base;
   CheckScalarAttr(attr, name, what);
 
   // the descriptor: sequence length (4 bytes), collection address, object index (4 bytes)
@@ -88,12 +78,7 @@ std::string ReadVlenStringFromHeap(hid_t loc, hid_t attr, const std::string& nam
   const uint64_t index = LittleEndian(d.data() + 4 + sizeof_addr, 4);
   if (length == 0) return "";  // an empty string has no heap object
 
-  const ssize_t path_size = H5Fget_name(file.id(), nullptr, 0);
-  std::string path(path_size > 0 ? path_size : 0, '\0');
-  if (path_size <= 0 || H5Fget_name(file.id(), path.data(), path.size() + 1) < 0) {
-    Fail(what, "cannot name the file");
-  }
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  std::ifstream in(FilePathOf(loc, what), std::ios::binary | std::ios::ate);
   const uint64_t file_size = in ? static_cast<uint64_t>(in.tellg()) : 0;
   const uint64_t header_size = 8 + sizeof_size;  // "GCOL", version, 3 reserved, size
   const uint64_t start = userblock + address;

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "data/h5.h"
+#include "data/h5_raw.h"
 
 namespace refold::h5 {
 namespace {
@@ -22,12 +23,6 @@ constexpr int kMaxChunks = 4096;
 constexpr uint64_t kUndefined = ~uint64_t{0};
 constexpr uint16_t kContinuation = 0x10;
 constexpr uint16_t kAttribute = 0x0C;
-
-uint64_t LittleEndian(const uint8_t* p, size_t bytes) {
-  uint64_t v = 0;
-  for (size_t i = bytes; i-- > 0;) v = (v << 8) | p[i];
-  return v;
-}
 
 // The file's bytes, read where asked and only inside the file.
 class FileBytes {
@@ -53,17 +48,6 @@ class FileBytes {
  private:
   std::ifstream in_;
   uint64_t size_ = 0;
-};
-
-// What the walk needs of the superblock: field sizes and the base that addresses count from.
-struct Layout {
-  int offset_size = 8;
-  int length_size = 8;
-  uint64_t base = 0;
-  // the undefined address: all bits set in offset_size bytes
-  uint64_t Undefined() const {
-    return offset_size >= 8 ? kUndefined : (uint64_t{1} << (8 * offset_size)) - 1;
-  }
 };
 
 // Whether an attribute message's name, datatype and dataspace fit in its `size` bytes. HDF5
@@ -92,7 +76,7 @@ struct Chunk {
 };
 
 // Walks the object header at relative address `address` and its continuation chunks.
-void WalkObjectHeader(FileBytes& file, const Layout& layout, uint64_t address,
+void WalkObjectHeader(FileBytes& file, const RawLayout& layout, uint64_t address,
                       const std::string& object, const std::string& what) {
   const std::string corrupt = "the object header of " + object + " is corrupt";
   auto chunk_fails = [&](uint64_t at, uint64_t n) {
@@ -176,33 +160,6 @@ void WalkObjectHeader(FileBytes& file, const Layout& layout, uint64_t address,
   }
 }
 
-Layout LayoutOf(hid_t loc, const std::string& what) {
-  Handle file(H5Iget_file_id(loc));
-  Handle fcpl(H5Fget_create_plist(file.id()));
-  size_t offset_size = 0, length_size = 0;
-  hsize_t userblock = 0;
-  if (H5Pget_sizes(fcpl.id(), &offset_size, &length_size) < 0 ||
-      H5Pget_userblock(fcpl.id(), &userblock) < 0 || offset_size > 8 || length_size > 8 ||
-      offset_size == 0 || length_size == 0) {
-    Fail(what, "cannot read the file's address sizes");
-  }
-  Layout layout;
-  layout.offset_size = static_cast<int>(offset_size);
-  layout.length_size = static_cast<int>(length_size);
-  layout.base = userblock;
-  return layout;
-}
-
-std::string PathOf(hid_t loc, const std::string& what) {
-  Handle file(H5Iget_file_id(loc));
-  const ssize_t n = H5Fget_name(file.id(), nullptr, 0);
-  std::string path(n > 0 ? n : 0, '\0');
-  if (n <= 0 || H5Fget_name(file.id(), path.data(), path.size() + 1) < 0) {
-    Fail(what, "cannot name the file");
-  }
-  return path;
-}
-
 }  // namespace
 
 void CheckRootObjectHeader(const std::string& path) {
@@ -219,7 +176,7 @@ void CheckRootObjectHeader(const std::string& path) {
   }
   if (!file.Read(at, 16, b)) Fail(path, bad);
   const int version = b[8];
-  Layout layout;
+  RawLayout layout;
   uint64_t fields = 0;
   int before_root = 0;  // address fields between the first and the root's object header
   if (version <= 1) {
@@ -262,8 +219,8 @@ void CheckObjectHeader(hid_t loc, const std::string& name, const std::string& wh
   if (H5Lget_info(loc, name.c_str(), &info, H5P_DEFAULT) < 0) return;
 #endif
   if (info.type != H5L_TYPE_HARD) return;
-  const Layout layout = LayoutOf(loc, what);
-  FileBytes file(PathOf(loc, what), what);
+  const RawLayout layout = RawLayoutOf(loc, what);
+  FileBytes file(FilePathOf(loc, what), what);
   WalkObjectHeader(file, layout, info.u.address, name, what);
 }
 
