@@ -29,7 +29,7 @@ void AddDemo(CLI::App& app) {
     PipelineArgs pipe;
     std::string models = eval::DefaultModelsDir(), out = "demo";
     std::string manipulation = "1 1 nan nan -1.6 -0.4", scenario = "push";
-    bool calibrate = false, reference = false, skip_paper = false;
+    bool skip_paper = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--models", a->models, "folder with vtm/ and predictor/")->capture_default_str();
@@ -40,20 +40,11 @@ void AddDemo(CLI::App& app) {
   cmd->add_option("--scenario", a->scenario, "none | slip | push")->capture_default_str();
   cmd->add_flag("--skip-paper", a->skip_paper,
                 "leave out the third fold, through the paper's pipeline; default: off");
-  cmd->add_flag("--calibrate", a->calibrate,
-                "take the predictor's error on the initial plan as its bias; default: off")
-      ->group("Diagnostics and experiments");
-  cmd->add_flag("--reference", a->reference,
-                "at every check, take the predictor's error on the robot's simulated rollout as "
-                "its bias; default: off")
-      ->excludes("--calibrate")
-      ->group("Diagnostics and experiments");
   cmd->callback([a, cmd]() {
     ResolvePipeline(*cmd, &a->pipe);
     eval::FoldOptions o;
     ApplyPipeline(a->pipe.chosen, &o);
     o.scenario = correct::ParseScenario(a->scenario);
-    o.calibration = eval::CalibrationFromFlags(a->calibrate, a->reference);
     o.Validate();
     eval::DemoOptions d;
     d.manipulation = Manipulation::Parse(a->manipulation);

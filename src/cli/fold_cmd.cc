@@ -31,10 +31,9 @@ struct CommonArgs {
   std::string scenario = "none", material = "default";
   std::string goal_frame = ToString(correct::ControllerOptions{}.goal_frame);
   std::string models = eval::DefaultModelsDir();
-  bool realtime = false, calibrate = false, reference = false, audit = false;
+  bool realtime = false, audit = false;
   bool mid_course = false, oracle = false, skip_stalled = false, identify_fabric = false;
   double max_release_shift = correct::OptimizerOptions{}.max_release_shift;
-  double max_total_shift = correct::OptimizerOptions{}.max_total_release_shift;
   double cem_sigma_mid = correct::CemOptions{}.sigma_mid;
   double fit_accept_ratio = eval::FoldOptions{}.fit_accept_ratio;
   double realtime_speedup = correct::ControllerOptions{}.realtime_speedup;
@@ -81,10 +80,6 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
   cmd->add_option("--max-release-shift", a->max_release_shift,
                   "trust region of one correction: release-point move, normalized units (0: none)")
       ->capture_default_str();
-  cmd->add_option("--max-total-shift", a->max_total_shift,
-                  "trust region of all corrections together: release-point move from the plan, "
-                  "normalized units (0: none)")
-      ->capture_default_str();
   cmd->add_option("--max-iterations", a->max_iterations,
                   "cap on one correction's iterations, of the solver in use; default: adam 40 "
                   "steps, cem 6 generations, sim planner 5 Gauss-Newton steps");
@@ -120,14 +115,6 @@ void AddCommon(CLI::App* cmd, CommonArgs* a) {
                 "with --planner sim: corrections also move each held hand's path mid-course; "
                 "default: off")
       ->group(kDiagnostics);
-  cmd->add_flag("--calibrate", a->calibrate,
-                "take the predictor's error on the initial plan as its bias; default: off")
-      ->group(kDiagnostics);
-  cmd->add_flag("--reference", a->reference,
-                "at every check, take the predictor's error on the robot's simulated rollout as "
-                "its bias; default: off")
-      ->excludes("--calibrate")
-      ->group(kDiagnostics);
   cmd->add_option("--cem-sigma-mid", a->cem_sigma_mid,
                   "with --optimizer cem: initial spread of the mid-course offset, normalized "
                   "units (0: release points only)")
@@ -156,9 +143,7 @@ eval::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   o.controller.correction_cost_s = a.correction_cost;
   o.controller.audit = a.audit;
   o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
-  o.calibration = eval::CalibrationFromFlags(a.calibrate, a.reference);
   o.optimizer.max_release_shift = a.max_release_shift;
-  o.optimizer.max_total_release_shift = a.max_total_shift;
   o.optimizer.cem.sigma_mid = a.cem_sigma_mid;
   o.optimizer.time_limit_s = a.time_limit;
   o.optimizer.gauss_newton.rollout_threads = a.rollout_threads;
@@ -188,8 +173,6 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   s << PipelineCommandText(a.pipe);
   if (a.material != d.material) s << " --material " << a.material;
   if (a.realtime) s << " --realtime";
-  if (a.calibrate) s << " --calibrate";
-  if (a.reference) s << " --reference";
   if (a.mid_course) s << " --mid-course";
   if (a.identify_fabric) s << " --identify-fabric";
   if (a.oracle) s << " --oracle";
@@ -205,7 +188,6 @@ std::string NonDefaultOptions(const CommonArgs& a) {
   if (a.cem_sigma_mid != d.cem_sigma_mid) s << " --cem-sigma-mid " << a.cem_sigma_mid;
   if (a.fit_accept_ratio != d.fit_accept_ratio) s << " --fit-accept-ratio " << a.fit_accept_ratio;
   if (a.max_release_shift != d.max_release_shift) s << " --max-release-shift " << a.max_release_shift;
-  if (a.max_total_shift != d.max_total_shift) s << " --max-total-shift " << a.max_total_shift;
   if (a.scenario_options.slip_friction != d.scenario_options.slip_friction) {
     s << " --slip-friction " << a.scenario_options.slip_friction;
   }

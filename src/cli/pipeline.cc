@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "correct/calibration.h"
 #include "correct/sim_planner.h"
 
 namespace refold::cli {
@@ -13,9 +14,10 @@ Pipeline PipelineNamed(const std::string& name) {
   if (name == "best") {
     using correct::BestPipeline;
     return {"rgbd-model", "sim", "adam", BestPipeline::kIdentifyFriction, BestPipeline::kOneStep,
-            BestPipeline::kThreshold};
+            BestPipeline::kThreshold, "off", 0};
   }
-  if (name == "paper") return {"rgbd", "net", "adam", false, false, 0.003};
+  // the calibration and the trust region: measured in docs/correction.md, "Pipelines"
+  if (name == "paper") return {"rgbd", "net", "adam", false, false, 0.003, "sensed-reference", 0.05};
   throw InputError("--pipeline: expected best or paper, got '" + name + "'");
 }
 
@@ -32,8 +34,10 @@ void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope) {
                             : "--planner sim ") +
                       "--one-step --threshold 0.001 | paper: " +
                       (fold ? "--estimate rgbd " : "") +
-                      "--planner net --optimizer adam --threshold 0.003")
+                      "--planner net --optimizer adam --threshold 0.003" +
+                      (fold ? " --calibration sensed-reference --max-total-shift 0.05" : ""))
       ->capture_default_str();
+  a->whole_fold = fold;
   Pipeline& c = a->chosen;
   if (fold) {
     cmd->add_option("--estimate", c.estimate,
@@ -57,6 +61,19 @@ void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope) {
   cmd->add_option("--threshold", c.threshold,
                   "trigger: predicted MSE to the goal, normalized units^2; the correction aims "
                   "under half of it; default: from --pipeline (best 0.001, paper 0.003)");
+  if (fold) {
+    cmd->add_option("--calibration", c.calibration,
+                    "the planner's own error removed from its predictions: off (the paper's "
+                    "rule) | start (its error on the plan at frame 0) | reference (at every "
+                    "check, its error on the robot's simulated rollout of the plan) | "
+                    "sensed-reference (the same with the rollout seen through the sensor and the "
+                    "estimator); default: from --pipeline (best off, paper sensed-reference)")
+        ->check(CLI::IsMember({"off", "start", "reference", "sensed-reference"}));
+    cmd->add_option("--max-total-shift", c.max_total_shift,
+                    "trust region of all corrections of a manipulation together: how far each "
+                    "hand's release point may move from the initial plan, normalized units (0: "
+                    "off); default: from --pipeline (best 0, paper 0.05)");
+  }
 }
 
 void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a) {
@@ -69,6 +86,13 @@ void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a) {
   if (!Given(cmd, "--identify-friction")) c.identify_friction = p.identify_friction && sim;
   if (!Given(cmd, "--one-step")) c.one_step = p.one_step && sim;
   if (!Given(cmd, "--threshold")) c.threshold = p.threshold;
+  if (!a->whole_fold) {  // one check has no rollout of the plan and no earlier corrections
+    c.calibration = "off";
+    c.max_total_shift = 0;
+    return;
+  }
+  if (!Given(cmd, "--calibration")) c.calibration = p.calibration;
+  if (!Given(cmd, "--max-total-shift")) c.max_total_shift = p.max_total_shift;
 }
 
 void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o) {
@@ -81,6 +105,8 @@ void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o) {
     throw InputError("--threshold must be a finite number > 0");
   }
   o->SetTrigger(p.threshold);
+  o->calibration = correct::ParseCalibration(p.calibration);
+  o->optimizer.max_total_release_shift = p.max_total_shift;
 }
 
 std::string PipelineCommandText(const PipelineArgs& a) {
@@ -98,6 +124,10 @@ std::string PipelineCommandText(const PipelineArgs& a) {
   }
   if (c.one_step != (p.one_step && sim)) s << (c.one_step ? " --one-step" : " --no-one-step");
   if (c.threshold != p.threshold) s << " --threshold " << c.threshold;
+  if (a.whole_fold && c.calibration != p.calibration) s << " --calibration " << c.calibration;
+  if (a.whole_fold && c.max_total_shift != p.max_total_shift) {
+    s << " --max-total-shift " << c.max_total_shift;
+  }
   return s.str();
 }
 

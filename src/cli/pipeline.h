@@ -16,10 +16,15 @@ struct Pipeline {
   std::string estimate, planner, optimizer;
   bool identify_friction = false, one_step = false;  ///< applied with the sim planner only
   double threshold = 0;
+  /// Of a whole fold only (kFold; a single check, kCheck, has neither):
+  std::string calibration = "off";  ///< correct::Calibration's name
+  double max_total_shift = 0;       ///< OptimizerOptions::max_total_release_shift
 };
 
 /// "best": rgbd-model, sim planner, friction identified, one step, trigger 0.001;
-/// "paper": rgbd (VtM + refinement), learned predictor, Adam, trigger 0.003.
+/// "paper": rgbd (VtM + refinement), learned predictor, Adam, trigger 0.003, and our two
+/// additions that make its corrections beat none (docs/correction.md, "Pipelines"): the sensed
+/// reference calibration and a whole-manipulation trust region of 0.05.
 /// InputError for another name.
 Pipeline PipelineNamed(const std::string& name);
 
@@ -27,6 +32,7 @@ Pipeline PipelineNamed(const std::string& name);
 struct PipelineArgs {
   std::string pipeline = "best";
   Pipeline chosen;
+  bool whole_fold = true;  ///< set by AddPipelineOptions: kFold (calibration, total shift)
 };
 
 /// kFold: fold, eval correction, demo (all options); kCheck: `refold correct`, one check on a
@@ -34,14 +40,15 @@ struct PipelineArgs {
 enum class PipelineScope { kFold, kCheck };
 
 /// Declares --pipeline, --estimate (kFold), --planner, --optimizer, --identify-friction (kFold),
-/// --one-step and --threshold on `cmd`.
+/// --one-step, --threshold, --calibration (kFold) and --max-total-shift (kFold) on `cmd`.
 void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope);
 
 /// After parsing: each choice not given on the command line takes the pipeline's value; with
 /// a planner other than sim, identify-friction and one-step are off unless given.
 void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a);
 
-/// Sets the estimate, planner, optimizer, friction identification, one-step and trigger of `o`.
+/// Sets the estimate, planner, optimizer, friction identification, one-step, trigger,
+/// calibration and whole-manipulation trust region of `o`.
 void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o);
 
 /// The command-line text that selects `a`: " --pipeline paper" for the paper's, then each

@@ -6,21 +6,72 @@
 
 namespace refold::correct {
 
-std::string ToString(Calibration c) {
-  static constexpr EnumNames<Calibration, 3> kNames = {
-      {{Calibration::kOff, "off"}, {Calibration::kStart, "start"},
-       {Calibration::kReference, "reference"}}};
-  return EnumName(kNames, c);
+namespace {
+constexpr EnumNames<Calibration, 4> kCalibrationNames = {
+    {{Calibration::kOff, "off"}, {Calibration::kStart, "start"},
+     {Calibration::kReference, "reference"},
+     {Calibration::kSensedReference, "sensed-reference"}}};
+}  // namespace
+
+std::string ToString(Calibration c) { return EnumName(kCalibrationNames, c); }
+
+Calibration ParseCalibration(const std::string& name) {
+  return ParseEnum(kCalibrationNames, name, "calibration");
+}
+
+bool UsesReference(Calibration c) {
+  return c == Calibration::kReference || c == Calibration::kSensedReference;
 }
 
 Reference SimulateReference(const Model& model, const Points& start, const Manipulation& m,
                             const ControllerOptions& controller) {
   ControllerOptions plain = controller;
-  plain.keep_every = controller.check_interval;
+  plain.keep_every = 1;  // every frame: a realtime run checks wherever its last check ended
   plain.audit = false;
   FoldResult run = RunFold(model, start, m, start, {}, plain, nullptr, nullptr, nullptr);
   Reference r;
   for (auto& [frame, mesh] : run.snapshots) r.states[frame] = std::move(mesh);
+  r.grasped = run.grasp_vertex;
+  r.total_frames = run.total_frames;
+  r.outcome = run.outcome;
+  r.motions = run.executed;
+  return r;
+}
+
+namespace {
+
+// A planner that only keeps what the estimator gave at each check (SenseReference); its
+// predictions are the estimate itself, and the run never corrects.
+class EstimateRecorder : public Planner {
+ public:
+  void Observe(const ShapeEstimate& now, const HandMotions& executed) override {
+    seen[static_cast<int>(executed.size())] = now.mesh;
+  }
+  Points PredictOutcome(const ShapeEstimate& now, const HandMotions&) override {
+    return now.mesh;
+  }
+  CorrectionSummary Correct(const ShapeEstimate&, const Points&, int, HandMotions*) override {
+    throw std::logic_error("SenseReference: the reference run corrected");
+  }
+  std::map<int, Points> seen;  ///< frame -> estimate (world)
+};
+
+}  // namespace
+
+Reference SenseReference(const Model& model, const Points& start, const Manipulation& m,
+                         const ControllerOptions& controller, Sensor* sensor,
+                         Estimator* estimator) {
+  if (sensor == nullptr || estimator == nullptr) {
+    throw std::invalid_argument("SenseReference: needs a sensor and an estimator");
+  }
+  ControllerOptions plain = controller;
+  plain.correct = false;
+  plain.realtime = false;  // a check at every check_interval, as the world run's lookups expect
+  plain.audit = false;
+  EstimateRecorder recorder;
+  FoldResult run = RunFold(model, start, m, start, {}, plain, sensor, estimator, &recorder);
+  Reference r;
+  r.states = std::move(recorder.seen);
   r.grasped = run.grasp_vertex;
   r.total_frames = run.total_frames;
   r.outcome = run.outcome;

@@ -12,6 +12,10 @@
 //    The predictor's error changes along a manipulation; this removes it at the frame where
 //    it is made, so what is left is the predicted effect of the difference between the world
 //    and the reference.
+//  - kSensedReference: kReference on the reference as the robot's sensor and estimator see it
+//    (SenseReference): offset_k = prediction(estimate of the reference at k, planned motions
+//    from k) - reference outcome, the whole pipeline's error on the plan at that frame, the
+//    estimator's included.
 // With an exact predictor and a plan that reaches the goal both offsets are zero and this is
 // the paper's rule.
 
@@ -22,8 +26,12 @@
 
 namespace refold::correct {
 
-enum class Calibration { kOff, kStart, kReference };
+enum class Calibration { kOff, kStart, kReference, kSensedReference };
+/// kReference and kSensedReference: the offsets come from a Reference (SetReference).
+bool UsesReference(Calibration c);
 std::string ToString(Calibration c);
+/// "off", "start", "reference" or "sensed-reference"; InputError naming the choices otherwise.
+Calibration ParseCalibration(const std::string& name);
 
 /// A rollout of the initial plan that the world is expected to follow (kReference).
 struct Reference {
@@ -35,9 +43,18 @@ struct Reference {
 };
 
 /// The reference of a plan: `RunFold` open loop on `model` (the robot's simulator: nominal
-/// physics, no disturbance), keeping the state at every `controller.check_interval`-th frame.
+/// physics, no disturbance), keeping the state at every frame.
 Reference SimulateReference(const Model& model, const Points& start, const Manipulation& m,
                             const ControllerOptions& controller);
+
+/// The reference as the robot sees it (kSensedReference): the plan run open loop on `model` as
+/// SimulateReference does, but only at every check (`controller.check_interval`; so not for a
+/// realtime run, whose checks move with their cost), and there the state is what
+/// `estimator` makes of `sensor`'s observation, not the simulator's mesh. Give them a noise seed
+/// other than the world run's: the robot cannot know the noise of frames it has not taken.
+Reference SenseReference(const Model& model, const Points& start, const Manipulation& m,
+                         const ControllerOptions& controller, Sensor* sensor,
+                         Estimator* estimator);
 
 class CalibratedPlanner : public Planner {
  public:

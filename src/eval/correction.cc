@@ -59,6 +59,11 @@ std::string CalibrationNote(const nlohmann::json& settings) {
     return "; **reference calibration** (at each check, the predictor's error on the robot's "
            "own rollout of the plan is removed)";
   }
+  if (c == "sensed-reference") {
+    return "; **sensed reference calibration** (at each check, the estimator's and the "
+           "predictor's error on the robot's own rollout of the plan, as its camera sees it, "
+           "is removed)";
+  }
   return "";
 }
 

@@ -68,10 +68,6 @@ PlannerKind ParsePlannerKind(const std::string& name) {
 
 std::string ToString(PlannerKind k) { return EnumName(kPlannerNames, k); }
 
-Calibration CalibrationFromFlags(bool calibrate, bool reference) {
-  return reference ? Calibration::kReference : calibrate ? Calibration::kStart : Calibration::kOff;
-}
-
 void FoldOptions::Validate() const {
   if (controller.goal_frame != optimizer.goal_frame) {
     throw std::logic_error("FoldOptions: the controller and the optimizer compare with the goal "
@@ -112,6 +108,11 @@ void FoldOptions::Validate() const {
     throw InputError("fabric identification (--identify-fabric) needs the simulator planner "
                      "(--planner sim)");
   }
+  if (calibration == Calibration::kSensedReference && controller.realtime) {
+    throw InputError("--calibration sensed-reference sees the plan at every check interval, "
+                     "which a realtime run (--realtime) does not keep: give another "
+                     "--calibration");
+  }
   if (oracle && identify_friction) {
     throw InputError("--oracle and --identify-friction exclude each other: the oracle knows the "
                      "friction");
@@ -124,6 +125,40 @@ Points UndisturbedOutcome(const Points& start, const Manipulation& m, const Fold
       .outcome;
 }
 
+namespace {
+
+// The sensor and the estimator of `o.estimate`: the simulator's mesh, or the camera (noise
+// seeded by `seed`) and an estimate from it; `nominal` is the robot's simulator (rgbd-model).
+struct Sensing {
+  std::unique_ptr<Sensor> sensor;
+  std::unique_ptr<Estimator> estimator;
+};
+Sensing MakeSensing(const Models& models, const FoldOptions& o, const std::optional<Model>& nominal,
+                    uint64_t seed) {
+  Sensing s;
+  if (o.estimate == EstimateKind::kSim) {
+    s.sensor = std::make_unique<MeshSensor>();
+    s.estimator = std::make_unique<SimEstimator>();
+    return s;
+  }
+  s.sensor = std::make_unique<RgbdSensor>(seed);
+  if (o.estimate == EstimateKind::kRgbd) {
+    if (!models.vtm) throw InputError("models: the rgbd estimate path needs MODELS_DIR/vtm");
+    s.estimator = std::make_unique<RgbdEstimator>(models.vtm.get());
+  } else {
+    estimate::PointFitOptions fit;
+    fit.accept_ratio = o.fit_accept_ratio;
+    s.estimator = std::make_unique<ModelTrackingEstimator>(*nominal, fit);
+  }
+  return s;
+}
+
+// The sensed reference's camera noise: a seed of its own (the robot cannot know the noise of the
+// frames it will take).
+constexpr uint64_t kReferenceSeedOffset = 0x9e3779b97f4a7c15ULL;
+
+}  // namespace
+
 FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
                 const Points& goal, const FoldOptions& o) {
   o.Validate();
@@ -131,7 +166,7 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
   // the robot's own simulator: nominal friction, no disturbance (built only when used)
   std::optional<Model> nominal;
-  if (o.planner == PlannerKind::kSim || o.calibration == Calibration::kReference ||
+  if (o.planner == PlannerKind::kSim || correct::UsesReference(o.calibration) ||
       o.estimate == EstimateKind::kRgbdModel) {
     nominal = ScenarioModel(Scenario::kNone, o.robot_material.value_or(o.material),
                             o.scenario_options, o.sim);
@@ -150,28 +185,17 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
     raw = std::make_unique<NetPlanner>(models.predictor.get(), o.optimizer);
   }
   CalibratedPlanner planner(raw.get(), o.calibration);
+  // its rollout of the plan, before the robot starts
   if (o.calibration == Calibration::kReference) {
-    // its rollout of the plan, before the robot starts
     planner.SetReference(SimulateReference(*nominal, start, m, o.controller));
+  } else if (o.calibration == Calibration::kSensedReference) {
+    Sensing seen = MakeSensing(models, o, nominal, o.rgbd_seed ^ kReferenceSeedOffset);
+    planner.SetReference(SenseReference(*nominal, start, m, o.controller, seen.sensor.get(),
+                                        seen.estimator.get()));
   }
-  // the sensor and the estimator: the simulator's mesh, or the camera and an estimate from it
-  std::unique_ptr<Sensor> sensor;
-  std::unique_ptr<Estimator> est;
-  if (o.estimate == EstimateKind::kSim) {
-    sensor = std::make_unique<MeshSensor>();
-    est = std::make_unique<SimEstimator>();
-  } else {
-    sensor = std::make_unique<RgbdSensor>(o.rgbd_seed);
-    if (o.estimate == EstimateKind::kRgbd) {
-      if (!models.vtm) throw InputError("models: the rgbd estimate path needs MODELS_DIR/vtm");
-      est = std::make_unique<RgbdEstimator>(models.vtm.get());
-    } else {
-      estimate::PointFitOptions fit;
-      fit.accept_ratio = o.fit_accept_ratio;
-      est = std::make_unique<ModelTrackingEstimator>(*nominal, fit);
-    }
-  }
-  return RunFold(model, start, m, goal, d, o.controller, sensor.get(), est.get(), &planner);
+  Sensing seen = MakeSensing(models, o, nominal, o.rgbd_seed);
+  return RunFold(model, start, m, goal, d, o.controller, seen.sensor.get(), seen.estimator.get(),
+                 &planner);
 }
 
 OutcomeScore ScoreOutcome(const Points& outcome, const Points& goal, GoalFrame frame) {

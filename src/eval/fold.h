@@ -39,8 +39,6 @@ enum class PlannerKind { kNet, kSim };
 /// "net" or "sim"; InputError otherwise.
 PlannerKind ParsePlannerKind(const std::string& name);
 std::string ToString(PlannerKind k);
-/// The calibration the CLI flags `--calibrate` and `--reference` ask for (at most one is set).
-correct::Calibration CalibrationFromFlags(bool calibrate, bool reference);
 /// "sim", "rgbd" or "rgbd-model"; InputError otherwise.
 EstimateKind ParseEstimateKind(const std::string& name);
 std::string ToString(EstimateKind k);

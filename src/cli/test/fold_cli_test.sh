@@ -27,7 +27,9 @@ expect_error "fold bad manipulation" "manipulation" "$refold" fold --manipulatio
 expect_error "fold missing models names the command" "refold train predictor" "${fold[@]}" --goal "$tmp/flat.ply" --models "$tmp/none"
 expect_error "fold rgbd missing vtm names the command" "refold train" "${fold[@]}" --goal "$tmp/flat.ply" --estimate rgbd --models "$tmp/none"
 expect_error "fold negative total trust region" "max_total_release_shift" "${fold[@]}" --goal "$tmp/flat.ply" --max-total-shift -1 --models "$tmp/none"
-expect_error "fold --reference with --calibrate" "excludes" "${fold[@]}" --goal "$tmp/flat.ply" --reference --calibrate --models "$tmp/none"
+expect_error "fold unknown calibration" "--calibration: sensed not in" "${fold[@]}" --goal "$tmp/flat.ply" --calibration sensed --models "$tmp/none"
+expect_error "fold sensed reference realtime" "which a realtime run (--realtime) does not keep" "${fold[@]}" --goal "$tmp/flat.ply" --calibration sensed-reference --realtime --models "$tmp/none"
+expect_error "fold paper pipeline realtime names its calibration" "--calibration sensed-reference sees" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline paper --realtime --models "$tmp/none"
 expect_error "fold negative --cem-sigma-mid" "--cem-sigma-mid must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --cem-sigma-mid -0.1 --models "$tmp/none"
 expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --goal "$tmp/flat.ply" --planner oracle --models "$tmp/none"
 expect_error "fold zero threshold" "--threshold must be a finite number > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
@@ -90,8 +92,8 @@ PY
     fail "fold with the committed models (stderr: $(cat "$tmp/err"))"
   fi
   if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
-       --pipeline paper --estimate sim --reference --audit --optimizer cem --models "$src/models" --out "$tmp/g" >"$tmp/out" 2>"$tmp/err"; then
-    python3 - "$tmp/g/log.json" <<'PY' && pass "fold --reference --audit logs its calibration and audits every correction" || fail "fold --reference --audit log"
+       --pipeline paper --estimate sim --calibration reference --audit --optimizer cem --models "$src/models" --out "$tmp/g" >"$tmp/out" 2>"$tmp/err"; then
+    python3 - "$tmp/g/log.json" <<'PY' && pass "fold --calibration reference --audit logs its calibration and audits every correction" || fail "fold --calibration reference --audit log"
 import json, sys
 j = json.load(open(sys.argv[1]))
 assert j["calibration"] == "reference" and j["comparison"]["calibration"] == "reference"
@@ -102,7 +104,7 @@ for c in j["checks"]:
         assert c["audit_error_old"] >= 0 and c["audit_error_new"] >= 0
 PY
   else
-    fail "fold --reference --audit (stderr: $(cat "$tmp/err"))"
+    fail "fold --calibration reference --audit (stderr: $(cat "$tmp/err"))"
   fi
   # no flags (above) is the best pipeline: the same run as its five flags spelled out
   if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
@@ -127,7 +129,8 @@ PY
   else
     fail "fold five-flag best pipeline (stderr: $(cat "$tmp/err"))"
   fi
-  # --pipeline paper: rendered RGBD through VtM, the learned predictor, Adam, trigger 0.003
+  # --pipeline paper: rendered RGBD through VtM, the learned predictor, Adam, trigger 0.003, the
+  # sensed reference calibration and a whole-manipulation trust region of 0.05
   if "$refold" fold --goal "$tmp/flat.ply" --manipulation "1 1 nan nan -0.3 0" --scenario push \
        --pipeline paper --models "$src/models" --out "$tmp/paper" >"$tmp/out" 2>"$tmp/err"; then
     python3 - "$tmp/paper/log.json" <<'PY' && pass "fold --pipeline paper runs the paper's configuration" || fail "fold --pipeline paper"
@@ -135,7 +138,8 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 assert j["pipeline"] == "paper" and j["estimate"] == "rgbd" and j["planner"] == "net", j
 assert j["optimizer"] == "adam" and j["threshold"] == 0.003, j
-assert not j["identify_friction"] and not j["gauss_newton"]["one_step"] and j["calibration"] == "off", j
+assert not j["identify_friction"] and not j["gauss_newton"]["one_step"], j
+assert j["calibration"] == "sensed-reference" and j["max_total_release_shift"] == 0.05, j
 PY
   else
     fail "fold --pipeline paper (stderr: $(cat "$tmp/err"))"

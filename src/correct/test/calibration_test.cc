@@ -99,6 +99,52 @@ TEST(CalibratedPlanner, ReferenceCalibrationRemovesThePredictorsErrorAtEachFrame
                         "CalibratedPlanner: the reference has no state at frame 5");
 }
 
+// An estimator with a known error: the mesh, moved 1 cm along x.
+class ShiftedEstimator : public Estimator {
+ public:
+  ShapeEstimate Estimate(const Observation& seen) override {
+    ShapeEstimate e = sim_.Estimate(seen);
+    e.mesh.col(0).array() += 0.01f;
+    ++calls;
+    return e;
+  }
+  int calls = 0;
+
+ private:
+  SimEstimator sim_;
+};
+
+// The sensed reference is the simulated one as the estimator sees it: at every check frame the
+// estimate of the same state (here the state moved by the estimator's known error), and the
+// same true outcome, motions and grasps.
+TEST(SenseReference, HoldsTheEstimatesOfTheSimulatedReferenceAtEveryCheck) {
+  const Model model = BuildModel();
+  const Points start = FlatCloth();
+  const Manipulation m = Manipulation::Parse("1 1 nan nan -0.3 0");
+  ControllerOptions o;
+  o.check_interval = 10;
+  const Reference simulated = SimulateReference(model, start, m, o);
+  MeshSensor sensor;
+  ShiftedEstimator est;
+  const Reference sensed = SenseReference(model, start, m, o, &sensor, &est);
+  EXPECT_EQ(sensed.total_frames, simulated.total_frames);
+  EXPECT_EQ(sensed.grasped, simulated.grasped);
+  ASSERT_EQ(sensed.motions.size(), simulated.motions.size());
+  EXPECT_LT((sensed.outcome - simulated.outcome).cwiseAbs().maxCoeff(), 1e-7);
+  ASSERT_FALSE(sensed.states.empty());
+  EXPECT_EQ(static_cast<int>(sensed.states.size()), est.calls);
+  for (const auto& [frame, mesh] : sensed.states) {
+    EXPECT_EQ(frame % o.check_interval, 0) << frame;
+    const auto it = simulated.states.find(frame);
+    ASSERT_NE(it, simulated.states.end()) << frame;
+    Points want = it->second;
+    want.col(0).array() += 0.01f;
+    EXPECT_LT((mesh - want).cwiseAbs().maxCoeff(), 1e-6) << frame;
+  }
+  EXPECT_THROWS_MESSAGE(SenseReference(model, start, m, o, nullptr, &est), std::invalid_argument,
+                        "SenseReference: needs a sensor and an estimator");
+}
+
 // A correction aims at goal + offset: the inner planner is asked for the goal its own bias
 // says the plan reaches.
 class RecordingPlanner : public Planner {
