@@ -159,11 +159,18 @@ DemoWords Words(const std::vector<DemoRun>& runs, const DemoOptions& options) {
   w.ours = "estimate " + options.estimate_name + " (" + EstimateWords(o.estimate) +
            "); planner: " + PlannerWords(o) + "; trigger MSE > " + Plain(o.controller.threshold);
   if (runs.size() > 2) {
+    const FoldOptions& p = runs[2].options;
     w.papers = "estimate rgbd (" + EstimateWords(EstimateKind::kRgbd) + "); planner: " +
-               PlannerWords(runs[2].options) + "; trigger MSE > " +
-               Plain(runs[2].options.controller.threshold) +
-               ". The committed nets are far less accurate than the paper's "
-               "(docs/results/README.md).";
+               PlannerWords(p) + "; trigger MSE > " + Plain(p.controller.threshold);
+    if (p.calibration != correct::Calibration::kOff) {
+      w.papers += "; calibration " + correct::ToString(p.calibration) + " (docs/correction.md)";
+    }
+    if (p.optimizer.max_total_release_shift > 0) {
+      w.papers += "; all corrections of the manipulation together move a release point at most " +
+                  Plain(p.optimizer.max_total_release_shift) + " normalized units";
+    }
+    w.papers += ". The committed nets are less accurate than the paper's "
+                "(docs/results/README.md).";
   }
   return w;
 }
