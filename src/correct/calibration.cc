@@ -23,19 +23,30 @@ bool UsesReference(Calibration c) {
   return c == Calibration::kReference || c == Calibration::kSensedReference;
 }
 
+namespace {
+
+// The reference of an open-loop run of the plan, with the states it keeps.
+Reference ReferenceOf(FoldResult run, std::map<int, Points> states) {
+  Reference r;
+  r.states = std::move(states);
+  r.grasped = run.grasp_vertex;
+  r.total_frames = run.total_frames;
+  r.outcome = std::move(run.outcome);
+  r.motions = std::move(run.executed);
+  return r;
+}
+
+}  // namespace
+
 Reference SimulateReference(const Model& model, const Points& start, const Manipulation& m,
                             const ControllerOptions& controller) {
   ControllerOptions plain = controller;
   plain.keep_every = 1;  // every frame: a realtime run checks wherever its last check ended
   plain.audit = false;
   FoldResult run = RunFold(model, start, m, start, {}, plain, nullptr, nullptr, nullptr);
-  Reference r;
-  for (auto& [frame, mesh] : run.snapshots) r.states[frame] = std::move(mesh);
-  r.grasped = run.grasp_vertex;
-  r.total_frames = run.total_frames;
-  r.outcome = run.outcome;
-  r.motions = run.executed;
-  return r;
+  std::map<int, Points> states;
+  for (auto& [frame, mesh] : run.snapshots) states[frame] = std::move(mesh);
+  return ReferenceOf(std::move(run), std::move(states));
 }
 
 namespace {
@@ -70,13 +81,7 @@ Reference SenseReference(const Model& model, const Points& start, const Manipula
   plain.audit = false;
   EstimateRecorder recorder;
   FoldResult run = RunFold(model, start, m, start, {}, plain, sensor, estimator, &recorder);
-  Reference r;
-  r.states = std::move(recorder.seen);
-  r.grasped = run.grasp_vertex;
-  r.total_frames = run.total_frames;
-  r.outcome = run.outcome;
-  r.motions = run.executed;
-  return r;
+  return ReferenceOf(std::move(run), std::move(recorder.seen));
 }
 
 CalibratedPlanner::CalibratedPlanner(Planner* inner, Calibration calibration)
