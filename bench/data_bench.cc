@@ -26,13 +26,13 @@ long DirBytes(const fs::path& dir) {
 
 // One sequence of 3 manipulations at the paper's settings (default material, speed, substeps).
 void BM_GenerateSequence(benchmark::State& state) {
-  GenerateOptions o;
+  data::GenerateOptions o;
   o.seed = 1;
-  Model model = GenerationModel(o);
+  sim::Model model = data::GenerationModel(o);
   long frames = 0, manipulations = 0, motion = 0;
   int k = 0;
   for (auto _ : state) {
-    GeneratedSequence g = GenerateSequence(model, o, k++);
+    data::GeneratedSequence g = data::GenerateSequence(model, o, k++);
     frames += g.stats.frames;
     manipulations += g.stats.manipulations;
     motion += g.stats.motion_frames;
@@ -45,18 +45,18 @@ BENCHMARK(BM_GenerateSequence)->Unit(benchmark::kSecond)->Iterations(2)->UseReal
 
 // A small dataset, 2 jobs, written to disk.
 void BM_GenerateJobs2(benchmark::State& state) {
-  GenerateOptions o;
+  data::GenerateOptions o;
   o.sequences = static_cast<int>(state.range(0));
   o.seed = 2;
   o.sequences_per_part = 2;
-  GenerateControl c;
+  data::GenerateControl c;
   c.jobs = 2;
   fs::path dir = fs::temp_directory_path() / ("refold_data_bench_" + std::to_string(getpid()));
-  GenerateSummary s;
+  data::GenerateSummary s;
   long bytes = 0;
   for (auto _ : state) {
     fs::remove_all(dir);
-    s = Generate(o, dir.string(), c);
+    s = data::Generate(o, dir.string(), c);
     bytes = DirBytes(dir);
   }
   fs::remove_all(dir);

@@ -71,7 +71,8 @@ namespace {
 
 VoxelGrid TypicalGrid() {
   // a folded cloth seen from the default camera, with noise: a typical occupied count
-  return SynthesizeTrainingInput(testing::FoldedCloth(0.0, 0.015), {}, 7, TrainingInputOptions{})
+  return perception::SynthesizeTrainingInput(testing::FoldedCloth(0.0, 0.015), {}, 7,
+                                             perception::TrainingInputOptions{})
       .voxels;
 }
 
@@ -92,7 +93,8 @@ void BM_SynthesizeTrainingInput(benchmark::State& state) {
   const Points mesh = testing::FoldedCloth(0.0, 0.015);
   uint64_t seed = 1;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(SynthesizeTrainingInput(mesh, {}, seed++, TrainingInputOptions{}));
+    benchmark::DoNotOptimize(
+        perception::SynthesizeTrainingInput(mesh, {}, seed++, perception::TrainingInputOptions{}));
   }
 }
 BENCHMARK(BM_SynthesizeTrainingInput)->Unit(benchmark::kMillisecond);
@@ -106,7 +108,7 @@ void BM_CompactTrainStep(benchmark::State& state) {
   std::vector<long> ids(32, 0);
   std::vector<uint64_t> seeds;
   for (int i = 0; i < 32; ++i) seeds.push_back(i + 1);
-  const VtmBatch batch = MakeBatch(set, ids, seeds, TrainingInputOptions{});
+  const VtmBatch batch = MakeBatch(set, ids, seeds, perception::TrainingInputOptions{});
   VtmNet net(VtmConfig::Compact());
   for (auto _ : state) benchmark::DoNotOptimize(SignSgdStep(net, batch, 1e-5));
 }

@@ -15,11 +15,12 @@ namespace refold {
 namespace {
 
 struct Frame {
-  Camera cam = DefaultCamera();
-  Points mesh = LiftedCornerCloth();
+  perception::Camera cam = perception::DefaultCamera();
+  Points mesh = perception::LiftedCornerCloth();
   std::vector<Eigen::Vector3d> grippers{mesh.row(VertexIndex(0, 31)).cast<double>().transpose()};
-  RgbdFrame f = RenderRgbd(mesh, grippers, cam);
-  cv::Mat prev = SegmentCloth(f.color, f.depth, cam, SegmentOptions{}, cv::Mat(), grippers);
+  perception::RgbdFrame f = perception::RenderRgbd(mesh, grippers, cam);
+  cv::Mat prev = perception::SegmentCloth(f.color, f.depth, cam, perception::SegmentOptions{},
+                                          cv::Mat(), grippers);
 };
 
 const Frame& TheFrame() {
@@ -29,12 +30,12 @@ const Frame& TheFrame() {
 
 void BM_SegmentTracked(benchmark::State& state) {
   const Frame& f = TheFrame();
-  SegmentOptions o;
+  perception::SegmentOptions o;
   o.grabcut_scale = state.range(0) / 100.0;
   double iou = 0;
   for (auto _ : state) {
-    cv::Mat m = SegmentCloth(f.f.color, f.f.depth, f.cam, o, f.prev, f.grippers);
-    iou = MaskIoU(m, f.f.cloth_mask);
+    cv::Mat m = perception::SegmentCloth(f.f.color, f.f.depth, f.cam, o, f.prev, f.grippers);
+    iou = perception::MaskIoU(m, f.f.cloth_mask);
   }
   state.counters["iou"] = iou;
 }
@@ -42,12 +43,12 @@ BENCHMARK(BM_SegmentTracked)->Arg(25)->Arg(50)->Arg(100)->Unit(benchmark::kMilli
 
 void BM_SegmentCold(benchmark::State& state) {
   const Frame& f = TheFrame();
-  SegmentOptions o;
+  perception::SegmentOptions o;
   o.grabcut_scale = state.range(0) / 100.0;
   double iou = 0;
   for (auto _ : state) {
-    cv::Mat m = SegmentCloth(f.f.color, f.f.depth, f.cam, o, cv::Mat(), f.grippers);
-    iou = MaskIoU(m, f.f.cloth_mask);
+    cv::Mat m = perception::SegmentCloth(f.f.color, f.f.depth, f.cam, o, cv::Mat(), f.grippers);
+    iou = perception::MaskIoU(m, f.f.cloth_mask);
   }
   state.counters["iou"] = iou;
 }
@@ -56,7 +57,8 @@ BENCHMARK(BM_SegmentCold)->Arg(50)->Arg(100)->Unit(benchmark::kMillisecond);
 void BM_BackProject(benchmark::State& state) {
   const Frame& f = TheFrame();
   for (auto _ : state) {
-    Points p = BackProjectMask(f.f.depth, f.prev, f.cam, BackProjectOptions{}, f.grippers);
+    Points p = perception::BackProjectMask(f.f.depth, f.prev, f.cam,
+                                           perception::BackProjectOptions{}, f.grippers);
     benchmark::DoNotOptimize(p.data());
   }
 }
@@ -64,9 +66,10 @@ BENCHMARK(BM_BackProject)->Unit(benchmark::kMicrosecond);
 
 void BM_Voxelize(benchmark::State& state) {
   const Frame& f = TheFrame();
-  Points p = BackProjectMask(f.f.depth, f.prev, f.cam, BackProjectOptions{}, f.grippers);
+  Points p = perception::BackProjectMask(f.f.depth, f.prev, f.cam, perception::BackProjectOptions{},
+                                         f.grippers);
   for (auto _ : state) {
-    VoxelInput v = MakeVoxelInput(p);
+    perception::VoxelInput v = perception::MakeVoxelInput(p);
     benchmark::DoNotOptimize(v.grid.data.data());
   }
   state.counters["points"] = static_cast<double>(p.rows());
@@ -76,7 +79,7 @@ BENCHMARK(BM_Voxelize)->Unit(benchmark::kMicrosecond);
 void BM_RenderRgbd(benchmark::State& state) {
   const Frame& f = TheFrame();
   for (auto _ : state) {
-    RgbdFrame r = RenderRgbd(f.mesh, f.grippers, f.cam);
+    perception::RgbdFrame r = perception::RenderRgbd(f.mesh, f.grippers, f.cam);
     benchmark::DoNotOptimize(r.depth.data);
   }
 }
@@ -85,7 +88,7 @@ BENCHMARK(BM_RenderRgbd)->Unit(benchmark::kMillisecond);
 void BM_VisibleVertices(benchmark::State& state) {
   const Frame& f = TheFrame();
   for (auto _ : state) {
-    auto v = VisibleVertices(f.mesh, f.grippers, f.cam.Centre());
+    auto v = perception::VisibleVertices(f.mesh, f.grippers, f.cam.Centre());
     benchmark::DoNotOptimize(v.data());
   }
 }
@@ -95,7 +98,7 @@ void BM_SynthesizeTrainingInput(benchmark::State& state) {
   const Frame& f = TheFrame();
   uint64_t seed = 0;
   for (auto _ : state) {
-    TrainingInput t = SynthesizeTrainingInput(f.mesh, f.grippers, seed++);
+    perception::TrainingInput t = perception::SynthesizeTrainingInput(f.mesh, f.grippers, seed++);
     benchmark::DoNotOptimize(t.voxels.data.data());
   }
   state.counters["samples_per_minute"] =

@@ -28,8 +28,8 @@ void WriteSeeds(const std::string& dir) {
   }
   s.manipulations.push_back({-1, -1, NAN, NAN, 0.3f, 0});
   s.spans.push_back({0, 1});
-  WriteSequenceFile(dir + "/two_frames.h5", s, {{"material", "default"}});
-  WriteSequenceFile(dir + "/empty.h5", Sequence{}, {});
+  data::WriteSequenceFile(dir + "/two_frames.h5", s, {{"material", "default"}});
+  data::WriteSequenceFile(dir + "/empty.h5", Sequence{}, {});
 }
 
 }  // namespace
@@ -45,14 +45,14 @@ extern "C" int LLVMFuzzerInitialize(int*, char***) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace refold;
   const std::string path = fuzz::WriteScratch("part.h5", data, size);
-  fuzz::ExpectOnlyInputErrors([&] { ReadPartInfo(path); });
-  fuzz::ExpectOnlyInputErrors([&] { ReadSequenceFile(path); });
+  fuzz::ExpectOnlyInputErrors([&] { data::ReadPartInfo(path); });
+  fuzz::ExpectOnlyInputErrors([&] { data::ReadSequenceFile(path); });
   fuzz::ExpectOnlyInputErrors([&] {
     h5::Handle f = h5::OpenFile(path);
-    for (int id : SequenceIds(f.id(), path)) {
-      fuzz::ExpectOnlyInputErrors([&] { ReadSequence(f.id(), id, path); });
-      fuzz::ExpectOnlyInputErrors([&] { ReadSpans(f.id(), id, path); });
-      fuzz::ExpectOnlyInputErrors([&] { ReadSequenceMeta(f.id(), id, path); });
+    for (int id : data::SequenceIds(f.id(), path)) {
+      fuzz::ExpectOnlyInputErrors([&] { data::ReadSequence(f.id(), id, path); });
+      fuzz::ExpectOnlyInputErrors([&] { data::ReadSpans(f.id(), id, path); });
+      fuzz::ExpectOnlyInputErrors([&] { data::ReadSequenceMeta(f.id(), id, path); });
     }
   });
   return 0;

@@ -11,12 +11,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string camera = fuzz::WriteScratch("camera.json", parts.Next());
   const std::string color = fuzz::WriteScratch("color.png", parts.Next());
   const std::string depth = fuzz::WriteScratch("depth.png", parts.Rest());
-  fuzz::ExpectOnlyInputErrors([&] { ReadMaskPng(color); });
+  fuzz::ExpectOnlyInputErrors([&] { perception::ReadMaskPng(color); });
   fuzz::ExpectOnlyInputErrors([&] {
-    const Camera c = ReadCameraJson(camera);
-    const cv::Mat d = ReadDepthPng(depth);
-    const cv::Mat k = ReadColorPng(color);
-    CheckRgbd(k, d, c, color, depth);
+    const perception::Camera c = perception::ReadCameraJson(camera);
+    const cv::Mat d = perception::ReadDepthPng(depth);
+    const cv::Mat k = perception::ReadColorPng(color);
+    perception::CheckRgbd(k, d, c, color, depth);
   });
   return 0;
 }

@@ -142,7 +142,7 @@ py::array_t<uint8_t> ColorToNumpy(const cv::Mat& bgr) {
   return ImageToNumpy<uint8_t>(rgb);
 }
 
-cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera) {
+cv::Mat ColorFromNumpy(const py::array& a, const perception::Camera& camera) {
   auto c = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
   if (!c || c.ndim() != 3 || c.shape(2) != 3 || c.shape(0) != camera.height ||
       c.shape(1) != camera.width) {
@@ -154,7 +154,7 @@ cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera) {
   return bgr;
 }
 
-cv::Mat DepthFromNumpy(const py::array& a, const Camera& camera) {
+cv::Mat DepthFromNumpy(const py::array& a, const perception::Camera& camera) {
   if (a.dtype().kind() != 'u' || a.itemsize() != 2) {
     throw py::value_error("depth must be a uint16 image in the camera's depth units");
   }

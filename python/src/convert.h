@@ -67,10 +67,10 @@ py::array_t<T> ImageToNumpy(const cv::Mat& image) {
 py::array_t<uint8_t> ColorToNumpy(const cv::Mat& bgr);
 /// A colour image (H, W, 3) uint8 RGB of the camera's size as OpenCV's BGR; ValueError
 /// otherwise.
-cv::Mat ColorFromNumpy(const py::array& a, const Camera& camera);
+cv::Mat ColorFromNumpy(const py::array& a, const perception::Camera& camera);
 /// A depth image (H, W) uint16 (the camera's depth units) of the camera's size, copied;
 /// ValueError otherwise.
-cv::Mat DepthFromNumpy(const py::array& a, const Camera& camera);
+cv::Mat DepthFromNumpy(const py::array& a, const perception::Camera& camera);
 /// Gripper positions [(x, y, z)] (None: none); NaN is allowed (a gripper out of view).
 std::vector<Eigen::Vector3d> Grippers(const py::object& grippers);
 

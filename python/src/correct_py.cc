@@ -23,8 +23,9 @@ class Corrector {
             const py::object& identify_friction, const std::string& pipeline,
             const std::string& models)
       : settle_frames_(settle_frames) {
-    if (settle_frames < 0 || settle_frames > kMaxSettleFrames) {
-      throw py::value_error("settle_frames must be in [0, " + std::to_string(kMaxSettleFrames) + "]");
+    if (settle_frames < 0 || settle_frames > manip::kMaxSettleFrames) {
+      throw py::value_error("settle_frames must be in [0, " +
+                            std::to_string(manip::kMaxSettleFrames) + "]");
     }
     const bool paper = pipeline == "paper";
     if (!paper && pipeline != "best") {
@@ -55,8 +56,9 @@ class Corrector {
       o.gauss_newton.one_step = correct::BestPipeline::kOneStep;
       o.Validate();
       planner_ = std::make_unique<correct::SimPlanner>(
-          correct::ScenarioModel(correct::Scenario::kNone, Material::Named(material)), o,
-          settle_frames, identify ? correct::SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
+          correct::ScenarioModel(correct::Scenario::kNone, sim::Material::Named(material)), o,
+          settle_frames,
+          identify ? correct::SimPlanner::DefaultFrictionCandidates() : std::vector<double>{});
     }
   }
 

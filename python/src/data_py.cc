@@ -8,24 +8,27 @@
 namespace refold::python {
 
 void AddData(py::module_& m) {
-  py::class_<Dataset>(m, "Dataset",
-                      "A dataset directory made by `refold generate` (docs/data-format.md), read "
-                      "lazily: parts are opened as sequences are asked for.")
+  py::class_<data::Dataset>(
+      m, "Dataset",
+      "A dataset directory made by `refold generate` (docs/data-format.md), read "
+      "lazily: parts are opened as sequences are asked for.")
       .def(py::init([](const std::string& dir) {
              RequireExists(dir, "dataset directory");
-             return std::make_unique<Dataset>(dir);
+             return std::make_unique<data::Dataset>(dir);
            }),
            py::arg("dir"))
-      .def("__len__", &Dataset::sequences)
+      .def("__len__", &data::Dataset::sequences)
       .def_property_readonly(
           "meta",
-          [](const Dataset& d) { return py::module_::import("json").attr("loads")(d.meta().dump()); },
+          [](const data::Dataset& d) {
+            return py::module_::import("json").attr("loads")(d.meta().dump());
+          },
           "meta.json: generator options, simulator and material, splits")
-      .def("split", &Dataset::Split, py::arg("name"),
+      .def("split", &data::Dataset::Split, py::arg("name"),
            "Sequence ids of 'train', 'val', 'test' or 'all'.")
       .def(
           "sequence",
-          [](const Dataset& d, int seq) {
+          [](const data::Dataset& d, int seq) {
             Sequence s;
             {
               py::gil_scoped_release release;
@@ -37,7 +40,10 @@ void AddData(py::module_& m) {
           "Sequence `seq` whole: positions (F, 1024, 3), grasped, hands, motions, table, and "
           "manipulations (K, 6) with their first and last frames, spans (K, 2).")
       .def(
-          "frame", [](const Dataset& d, int seq, int frame) { return FromPoints(d.Frame(seq, frame)); },
+          "frame",
+          [](const data::Dataset& d, int seq, int frame) {
+            return FromPoints(d.Frame(seq, frame));
+          },
           py::arg("seq"), py::arg("frame"), "One frame's mesh (1024, 3) without reading the rest.");
 }
 

@@ -51,21 +51,23 @@ py::dict EstimateDict(const estimate::Estimate& e) {
 
 // The camera, its simulated RGBD frames.
 void AddCamera(py::module_& m) {
-  py::class_<Camera>(m, "Camera",
-                     "Pinhole RGBD camera: intrinsics (pixels), depth unit (m) and the "
-                     "camera-to-world pose (4 x 4). Defaults: the simulated Azure Kinect.")
+  py::class_<perception::Camera>(
+      m, "Camera",
+      "Pinhole RGBD camera: intrinsics (pixels), depth unit (m) and the "
+      "camera-to-world pose (4 x 4). Defaults: the simulated Azure Kinect.")
       .def(py::init<>())
-      .def_readwrite("width", &Camera::width)
-      .def_readwrite("height", &Camera::height)
-      .def_readwrite("fx", &Camera::fx)
-      .def_readwrite("fy", &Camera::fy)
-      .def_readwrite("cx", &Camera::cx)
-      .def_readwrite("cy", &Camera::cy)
-      .def_readwrite("depth_unit", &Camera::depth_unit)
+      .def_readwrite("width", &perception::Camera::width)
+      .def_readwrite("height", &perception::Camera::height)
+      .def_readwrite("fx", &perception::Camera::fx)
+      .def_readwrite("fy", &perception::Camera::fy)
+      .def_readwrite("cx", &perception::Camera::cx)
+      .def_readwrite("cy", &perception::Camera::cy)
+      .def_readwrite("depth_unit", &perception::Camera::depth_unit)
       .def_property(
-          "camera_to_world", [](const Camera& c) { return Eigen::Matrix4d(c.camera_to_world.matrix()); },
-          [](Camera& c, const Eigen::Matrix4d& t) { c.camera_to_world.matrix() = t; })
-      .def("validate", &Camera::Validate, "ValueError naming a field out of range");
+          "camera_to_world",
+          [](const perception::Camera& c) { return Eigen::Matrix4d(c.camera_to_world.matrix()); },
+          [](perception::Camera& c, const Eigen::Matrix4d& t) { c.camera_to_world.matrix() = t; })
+      .def("validate", &perception::Camera::Validate, "ValueError naming a field out of range");
 
   py::class_<estimate::SimulatedCamera>(
       m, "SimulatedCamera",
@@ -91,7 +93,8 @@ void AddCamera(py::module_& m) {
 
 }
 
-// Shape estimation: the estimator and the refinement on its own.
+// Shape estimation: the estimator and the refinement on its own. One chained statement per
+// class with a docstring per member: as long as the API it binds.
 void AddEstimation(py::module_& m) {
   py::class_<estimate::Estimator>(
       m, "Estimator",
@@ -135,7 +138,7 @@ void AddEstimation(py::module_& m) {
             const VoxelGrid grid = VoxelsFromNumpy(voxels);
             NormFrame frame;
             frame.centre = ToValues(centre, "centre", 2);
-            CanonicalHeading h;
+            perception::CanonicalHeading h;
             h.angle = heading;
             h.shift = ToValues(heading_shift, "heading_shift", 2).cast<float>();
             if (e.model().config().canonical_heading && h.IsIdentity()) {
@@ -157,7 +160,7 @@ void AddEstimation(py::module_& m) {
       .def(
           "from_rgbd",
           [](estimate::Estimator& e, const py::array& color, const py::array& depth,
-             const Camera& camera, const py::object& held, const py::object& grippers) {
+             const perception::Camera& camera, const py::object& held, const py::object& grippers) {
             camera.Validate();
             const cv::Mat bgr = ColorFromNumpy(color, camera), d = DepthFromNumpy(depth, camera);
             const auto hints = Hints(held);

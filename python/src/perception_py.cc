@@ -15,7 +15,7 @@ namespace refold::python {
 
 namespace {
 
-cv::Mat MaskFromNumpy(const py::object& a, const Camera& camera) {
+cv::Mat MaskFromNumpy(const py::object& a, const perception::Camera& camera) {
   if (a.is_none()) return cv::Mat();
   auto m = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
   if (!m || m.ndim() != 2 || m.shape(0) != camera.height || m.shape(1) != camera.width) {
@@ -26,6 +26,8 @@ cv::Mat MaskFromNumpy(const py::object& a, const Camera& camera) {
 
 }  // namespace
 
+// The bindings, one chained statement per class with a docstring per member: as long as the
+// API it binds.
 void AddPerception(py::module_& m) {
   m.def(
       "read_rgbd",
@@ -33,9 +35,10 @@ void AddPerception(py::module_& m) {
         const std::string color = folder + "/color.png", depth = folder + "/depth.png",
                           camera = folder + "/camera.json";
         for (const std::string& f : {color, depth, camera}) RequireExists(f, "file");
-        const Camera cam = ReadCameraJson(camera);
-        const cv::Mat c = ReadColorPng(color), d = ReadDepthPng(depth);
-        CheckRgbd(c, d, cam, color, depth);  // the pair against each other and the camera
+        const perception::Camera cam = perception::ReadCameraJson(camera);
+        const cv::Mat c = perception::ReadColorPng(color), d = perception::ReadDepthPng(depth);
+        perception::CheckRgbd(c, d, cam, color,
+                              depth);  // the pair against each other and the camera
         return py::make_tuple(ColorToNumpy(c), ImageToNumpy<uint16_t>(d), cam);
       },
       py::arg("folder"),
@@ -58,18 +61,18 @@ void AddPerception(py::module_& m) {
       "Writes a (1024, 3) mesh as the grid PLY (with faces) that the CLI reads and writes.");
   m.def(
       "calibrate",
-      [](const py::array& depth, const Camera& prior) {
+      [](const py::array& depth, const perception::Camera& prior) {
         prior.Validate();
         const cv::Mat d = DepthFromNumpy(depth, prior);
         py::gil_scoped_release release;
-        return CalibrateExtrinsics(prior, FitTablePlane(d, prior));
+        return perception::CalibrateExtrinsics(prior, perception::FitTablePlane(d, prior));
       },
       py::arg("depth"), py::arg("camera"),
       "`camera` with the extrinsics that put the table plane fitted in `depth` (RANSAC) at "
       "z = 0 (`refold calibrate`).");
   m.def(
       "perceive",
-      [](const py::array& color, const py::array& depth, const Camera& camera,
+      [](const py::array& color, const py::array& depth, const perception::Camera& camera,
          const py::object& previous_mask, const py::object& grippers) {
         camera.Validate();
         const cv::Mat c = ColorFromNumpy(color, camera), d = DepthFromNumpy(depth, camera);
@@ -79,8 +82,9 @@ void AddPerception(py::module_& m) {
         Points points;
         {
           py::gil_scoped_release release;
-          mask = SegmentCloth(c, d, camera, SegmentOptions{}, previous, g);
-          points = BackProjectMask(d, mask, camera, BackProjectOptions{}, g);
+          mask = perception::SegmentCloth(c, d, camera, perception::SegmentOptions{}, previous, g);
+          points =
+              perception::BackProjectMask(d, mask, camera, perception::BackProjectOptions{}, g);
         }
         return py::make_tuple(ImageToNumpy<uint8_t>(mask), FromPoints(points));
       },
@@ -92,7 +96,8 @@ void AddPerception(py::module_& m) {
   m.def(
       "voxelize",
       [](const py::handle& points, bool canonical_heading) {
-        const VoxelInput v = MakeVoxelInput(ToPoints(points, "points", false), canonical_heading);
+        const perception::VoxelInput v =
+            perception::MakeVoxelInput(ToPoints(points, "points", false), canonical_heading);
         py::array_t<uint8_t> grid({kVoxels, kVoxels, kVoxels});
         std::copy(v.grid.data.begin(), v.grid.data.end(), grid.mutable_data());
         py::dict d;

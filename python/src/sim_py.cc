@@ -17,7 +17,7 @@
 namespace refold::python {
 namespace {
 
-py::dict TrajectoryDict(const Trajectory& t) {
+py::dict TrajectoryDict(const manip::Trajectory& t) {
   py::dict d;
   d["hands"] = t.hands;
   d["grasp_vertex"] = py::make_tuple(t.grasp_vertex[0], t.grasp_vertex[1]);
@@ -31,26 +31,26 @@ py::dict TrajectoryDict(const Trajectory& t) {
 // The step-by-step simulator: one Model (material, options) and the State it advances.
 class Simulator {
  public:
-  Simulator(const std::string& material, const std::string& bending, int substeps,
-            double friction, bool self_collision, const std::string& scenario,
-            double strain_limit)
-      : model_(Build(material, bending, substeps, friction, self_collision, scenario,
-                     strain_limit)),
-        state_(StateFromMesh(model_, FlatCloth())) {}
+  Simulator(const std::string& material, const std::string& bending, int substeps, double friction,
+            bool self_collision, const std::string& scenario, double strain_limit)
+      : model_(
+            Build(material, bending, substeps, friction, self_collision, scenario, strain_limit)),
+        state_(sim::StateFromMesh(model_, FlatCloth())) {}
 
   void Reset(const py::object& mesh) {
-    state_ = StateFromMesh(model_, mesh.is_none() ? FlatCloth() : ToPoints(mesh, "mesh", true));
+    state_ =
+        sim::StateFromMesh(model_, mesh.is_none() ? FlatCloth() : ToPoints(mesh, "mesh", true));
   }
   void GraspVertex(int hand, int vertex) {
     CheckHand(hand);
     if (vertex < 0 || vertex >= kVertices) {
       throw py::value_error("vertex must be in [0, 1023], not " + std::to_string(vertex));
     }
-    Grasp(model_, &state_, hand, vertex);
+    sim::Grasp(model_, &state_, hand, vertex);
   }
   void ReleaseHand(int hand) {
     CheckHand(hand);
-    Release(&state_, hand);
+    sim::Release(&state_, hand);
   }
   void Step(const py::object& hand_motion, const py::object& table_motion) {
     std::array<Eigen::Vector3d, 2> motion = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
@@ -70,22 +70,22 @@ class Simulator {
       table = ToValues(table_motion, "table_motion", 2);
     }
     py::gil_scoped_release release;
-    StepFrame(model_, &state_, motion, table);
+    sim::StepFrame(model_, &state_, motion, table);
   }
   py::dict Run(const std::string& manipulation, const py::object& push, int push_from,
                int push_to) {
-    const Manipulation m = Manipulation::Parse(manipulation);
-    RunOptions o;
+    const manip::Manipulation m = manip::Manipulation::Parse(manipulation);
+    sim::RunOptions o;
     if (!push.is_none()) {
       o.push = ToValues(push, "push", 2);
       o.push_from = push_from;
       o.push_to = push_to;
     }
     Sequence seq;
-    RunResult r;
+    sim::RunResult r;
     {
       py::gil_scoped_release release;
-      r = RunManipulation(model_, m, o, &state_, &seq);
+      r = sim::RunManipulation(model_, m, o, &state_, &seq);
     }
     py::dict d = SequenceDict(std::move(seq), false);
     d["motion_frames"] = r.motion_frames;
@@ -109,83 +109,92 @@ class Simulator {
     }
     return out;
   }
-  double Strain() const { return GripperStrain(model_, state_); }
-  const Model& model() const { return model_; }
+  double Strain() const { return sim::GripperStrain(model_, state_); }
+  const sim::Model& model() const { return model_; }
 
  private:
-  static Model Build(const std::string& material, const std::string& bending, int substeps,
-                     double friction, bool self_collision, const std::string& scenario,
-                     double strain_limit) {
-    SimOptions o;
+  static sim::Model Build(const std::string& material, const std::string& bending, int substeps,
+                          double friction, bool self_collision, const std::string& scenario,
+                          double strain_limit) {
+    sim::SimOptions o;
     o.strain_limit = strain_limit;
-    o.bending = ParseBendingModel(bending);
+    o.bending = sim::ParseBendingModel(bending);
     o.substeps = substeps;
     o.table_friction = friction;
     o.self_collision = self_collision;
     // the slip scenario lowers the friction; push moves the table (table_motions), not the model
-    return correct::ScenarioModel(correct::ParseScenario(scenario), Material::Named(material),
+    return correct::ScenarioModel(correct::ParseScenario(scenario), sim::Material::Named(material),
                                   correct::ScenarioOptions{}, o);
   }
   static void CheckHand(int hand) {
     if (hand != 0 && hand != 1) throw py::value_error("hand must be 0 or 1, not " + std::to_string(hand));
   }
-  Model model_;
-  State state_;
+  sim::Model model_;
+  sim::State state_;
 };
 
 }  // namespace
 
+// The bindings, one chained statement per class with a docstring per member: as long as the
+// API it binds.
 void AddSim(py::module_& m) {
   m.def("flat_cloth", [](double side) { return FromPoints(FlatCloth(side)); },
         py::arg("side") = kClothSide,
         "The flat 32x32 cloth at rest on the table, (1024, 3) float32, meters (row-major grid: "
         "vertex 32 i + j).");
 
-  py::class_<Manipulation>(m, "Manipulation",
-                           "A fold: grasp points (u, v) of one or two hands and the displacement "
-                           "(dx, dy), normalized units (docs/conventions.md).")
-      .def_static("parse", &Manipulation::Parse, py::arg("text"),
-                  "From 'U1 V1 U2 V2 DX DY' (U2 V2 may be 'nan nan'); ValueError naming the problem.")
-      .def_static("from_array",
-                  [](const std::array<double, 6>& v) { return Manipulation::FromArray(v); },
-                  py::arg("values"), "From 6 numbers (a dataset row).")
-      .def("to_array", &Manipulation::ToArray)
-      .def_property_readonly("dual", &Manipulation::dual)
-      .def_property_readonly("hands", &Manipulation::hands)
-      .def("mirrored", &Manipulation::Mirrored,
+  py::class_<manip::Manipulation>(
+      m, "Manipulation",
+      "A fold: grasp points (u, v) of one or two hands and the displacement "
+      "(dx, dy), normalized units (docs/conventions.md).")
+      .def_static(
+          "parse", &manip::Manipulation::Parse, py::arg("text"),
+          "From 'U1 V1 U2 V2 DX DY' (U2 V2 may be 'nan nan'); ValueError naming the problem.")
+      .def_static(
+          "from_array",
+          [](const std::array<double, 6>& v) { return manip::Manipulation::FromArray(v); },
+          py::arg("values"), "From 6 numbers (a dataset row).")
+      .def("to_array", &manip::Manipulation::ToArray)
+      .def_property_readonly("dual", &manip::Manipulation::dual)
+      .def_property_readonly("hands", &manip::Manipulation::hands)
+      .def("mirrored", &manip::Manipulation::Mirrored,
            "The mirror-image fold (u -> -u, dx -> -dx): on the flat cloth its hands move along "
            "this fold's paths with x -> -x.")
-      .def("rotated", &Manipulation::Rotated, py::arg("quarter_turns"),
+      .def("rotated", &manip::Manipulation::Rotated, py::arg("quarter_turns"),
            "The fold turned by quarter_turns x 90 degrees about z (counter-clockwise): grasps and "
            "displacement turned together.")
-      .def("__str__", &Manipulation::ToString)
-      .def("__repr__", [](const Manipulation& x) { return "Manipulation('" + x.ToString() + "')"; });
+      .def("__str__", &manip::Manipulation::ToString)
+      .def("__repr__",
+           [](const manip::Manipulation& x) { return "Manipulation('" + x.ToString() + "')"; });
 
   m.def(
       "plan_trajectory",
       [](const std::string& manipulation, const py::object& mesh, double speed, double arc_height) {
-        ArcOptions o;
+        manip::ArcOptions o;
         o.speed = speed;
         o.height_scale = arc_height;
         o.Validate();
         const Points start = mesh.is_none() ? FlatCloth() : ToPoints(mesh, "mesh", true);
-        return TrajectoryDict(PlanTrajectory(Manipulation::Parse(manipulation), start, o));
+        return TrajectoryDict(
+            manip::PlanTrajectory(manip::Manipulation::Parse(manipulation), start, o));
       },
-      py::arg("manipulation"), py::arg("mesh") = py::none(), py::arg("speed") = ArcOptions{}.speed,
-      py::arg("arc_height") = ArcOptions{}.height_scale,
+      py::arg("manipulation"), py::arg("mesh") = py::none(),
+      py::arg("speed") = manip::ArcOptions{}.speed,
+      py::arg("arc_height") = manip::ArcOptions{}.height_scale,
       "The manipulation's arcs on `mesh` (default: the flat cloth) as per-frame hand positions "
       "(F + 1, 2, 3) and motions (F + settle, 2, 3), meters, and the grasped vertices (`refold "
       "manip`).");
 
-  py::class_<Simulator>(m, "Simulator",
-                        "The XPBD cloth simulator, one frame (0.04 s) at a time (docs/simulator.md).")
+  py::class_<Simulator>(
+      m, "Simulator", "The XPBD cloth simulator, one frame (0.04 s) at a time (docs/simulator.md).")
       .def(py::init<const std::string&, const std::string&, int, double, bool, const std::string&,
                     double>(),
-           py::arg("material") = "default", py::arg("bending") = BendingModelName(SimOptions{}.bending),
-           py::arg("substeps") = SimOptions{}.substeps,
+           py::arg("material") = "default",
+           py::arg("bending") = sim::BendingModelName(sim::SimOptions{}.bending),
+           py::arg("substeps") = sim::SimOptions{}.substeps,
            py::arg("friction") = std::numeric_limits<double>::quiet_NaN(),
            py::arg("self_collision") = true, py::arg("scenario") = "none",
-           py::arg("strain_limit") = SimOptions{}.strain_limit,
+           py::arg("strain_limit") = sim::SimOptions{}.strain_limit,
            "material: default, tshirt, sweater, swimsuit; bending: springs or isometric; "
            "friction: cloth-table coefficient (NaN: the material's); scenario: none, slip (the "
            "friction lowered to 0.175) or push (the same model; table_motions gives the push); "
@@ -207,19 +216,23 @@ void AddSim(py::module_& m) {
            "(F, 2), hands (F, 2, 3), motions (F, 2, 3), table (F, 2), frame 0 the start; and "
            "motion_frames, max_strain, overstretched. `push` (dx, dy) moves the table over "
            "frames [push_from, push_to).")
-      .def_property_readonly("positions", &Simulator::Positions, "(1024, 3) float32, meters (a copy)")
-      .def_property_readonly("velocities", &Simulator::Velocities, "(1024, 3) float32, m/s (a copy)")
+      .def_property_readonly("positions", &Simulator::Positions,
+                             "(1024, 3) float32, meters (a copy)")
+      .def_property_readonly("velocities", &Simulator::Velocities,
+                             "(1024, 3) float32, m/s (a copy)")
       .def_property_readonly("frame", &Simulator::Frame, "frames stepped since the start")
       .def_property_readonly("grasped", &Simulator::Grasped, "vertex held by each hand, -1: none")
-      .def_property_readonly("hands", &Simulator::Hands, "(2, 3) gripper positions, NaN: not holding")
+      .def_property_readonly("hands", &Simulator::Hands,
+                             "(2, 3) gripper positions, NaN: not holding")
       .def_property_readonly("strain", &Simulator::Strain,
                              "stretch between the two held vertices against their rest distance");
 
   m.def(
       "table_motions",
       [](const std::string& scenario, const std::string& manipulation, int motion_frames) {
-        const correct::Disturbance d = correct::MakeDisturbance(
-            correct::ParseScenario(scenario), Manipulation::Parse(manipulation), motion_frames);
+        const correct::Disturbance d =
+            correct::MakeDisturbance(correct::ParseScenario(scenario),
+                                     manip::Manipulation::Parse(manipulation), motion_frames);
         py::array_t<double> out({static_cast<py::ssize_t>(motion_frames), py::ssize_t{2}});
         for (int f = 0; f < motion_frames; ++f) {
           const Eigen::Vector2d t = d.TableMotion(f);
@@ -237,9 +250,9 @@ void AddSim(py::module_& m) {
         if (hands != 1 && hands != 2) throw py::value_error("hands must be 1 or 2");
         const Points start = mesh.is_none() ? FlatCloth() : ToPoints(mesh, "mesh", true);
         Rng rng(seed, 0);
-        Manipulation m;
+        manip::Manipulation m;
         std::array<int, 2> vertices;
-        if (!DrawManipulation(start, hands, GenerateOptions{}, &rng, &m, &vertices)) {
+        if (!data::DrawManipulation(start, hands, data::GenerateOptions{}, &rng, &m, &vertices)) {
           throw py::value_error("the mesh's silhouette has fewer convex corners than hands");
         }
         return m;

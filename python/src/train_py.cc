@@ -96,8 +96,8 @@ class VtmSamples {
     } else if (recipe != "paper") {
       throw py::value_error("recipe: expected default or paper, got '" + recipe + "'");
     }
-    frames_ = std::make_unique<estimate::DatasetFrames>(std::make_shared<const Dataset>(dir), split,
-                                                        first_step_only, every, max_sequences);
+    frames_ = std::make_unique<estimate::DatasetFrames>(
+        std::make_shared<const data::Dataset>(dir), split, first_step_only, every, max_sequences);
   }
   long size() const { return frames_->size(); }
 
@@ -116,10 +116,10 @@ class VtmSamples {
 
   py::dict Sample(long i, uint64_t seed) const {
     const estimate::TruthFrame t = Get(i);
-    TrainingInput in;
+    perception::TrainingInput in;
     {
       py::gil_scoped_release release;
-      in = SynthesizeTrainingInput(t.mesh, t.grippers, seed, options_);
+      in = perception::SynthesizeTrainingInput(t.mesh, t.grippers, seed, options_);
     }
     py::dict d;
     d["voxels"] = Adopt<uint8_t>(std::move(in.voxels.data), {kVoxels, kVoxels, kVoxels},
@@ -141,7 +141,7 @@ class VtmSamples {
     return frames_->Get(i);
   }
   std::unique_ptr<estimate::DatasetFrames> frames_;
-  TrainingInputOptions options_;
+  perception::TrainingInputOptions options_;
 };
 
 }  // namespace

@@ -43,11 +43,11 @@ void AddArcHeightOption(CLI::App* cmd, double* value);
 
 /// The simulator's solver flags as typed: `--bending`, `--bend-iterations`, `--strain-limit`.
 struct BendingFlags {
-  std::string model = BendingModelName(SimOptions{}.bending);
-  int iterations = SimOptions{}.bend_iterations;
-  double strain_limit = SimOptions{}.strain_limit;
+  std::string model = sim::BendingModelName(sim::SimOptions{}.bending);
+  int iterations = sim::SimOptions{}.bend_iterations;
+  double strain_limit = sim::SimOptions{}.strain_limit;
   /// Sets options->bending (InputError for an unknown name), bend_iterations, strain_limit.
-  void ApplyTo(SimOptions* options) const;
+  void ApplyTo(sim::SimOptions* options) const;
 };
 
 /// Adds `--bending`, `--bend-iterations` and `--strain-limit` to `cmd`, stored in `*flags`.

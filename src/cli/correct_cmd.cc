@@ -90,7 +90,7 @@ eval::FoldOptions CheckOptions(Args& a, const CLI::App& cmd) {
   ResolvePipeline(cmd, &a.pipe);
   eval::FoldOptions o;
   ApplyPipeline(a.pipe.chosen, &o);
-  o.material = Material::Named(a.material);
+  o.material = sim::Material::Named(a.material);
   o.SetGoalFrame(ParseGoalFrame(a.goal_frame));
   o.Validate();
   const bool sim = o.planner == eval::PlannerKind::kSim;
@@ -107,14 +107,14 @@ eval::FoldOptions CheckOptions(Args& a, const CLI::App& cmd) {
 void WriteDecisionPicture(const std::string& path, const Points& goal, const Points& predicted,
                           double mse, const Points& corrected_outcome, bool corrected,
                           double mse_after) {
-  RenderOptions ro;
+  render::RenderOptions ro;
   ro.title = "goal";
-  const cv::Mat g = RenderMeshPanels(goal, ro);
+  const cv::Mat g = render::RenderMeshPanels(goal, ro);
   ro.title = "predicted, MSE " + std::to_string(mse);
-  const cv::Mat before = RenderMeshPanels(predicted, ro);
+  const cv::Mat before = render::RenderMeshPanels(predicted, ro);
   ro.title = corrected ? "corrected, MSE " + std::to_string(mse_after) : std::string("not corrected");
-  const cv::Mat after = RenderMeshPanels(corrected_outcome, ro);
-  WritePng(path, Tile({g, before, after}, true));
+  const cv::Mat after = render::RenderMeshPanels(corrected_outcome, ro);
+  render::WritePng(path, render::Tile({g, before, after}, true));
 }
 
 void Run(Args& args, const CLI::App& cmd) {

@@ -46,10 +46,12 @@ long DirectoryBytes(const std::string& dir) {
 }
 
 // The sequences this run will write: those of the shard's parts not on disk yet.
-long SequencesToWrite(const GenerateOptions& o, const std::string& out, const GenerateControl& c) {
+long SequencesToWrite(const data::GenerateOptions& o, const std::string& out,
+                      const data::GenerateControl& c) {
   long todo = 0;
-  for (int p = c.shard_index; p < PartCount(o.sequences, o.sequences_per_part); p += c.shard_count) {
-    if (!fs::exists(PartPath(out, p))) {
+  for (int p = c.shard_index; p < data::PartCount(o.sequences, o.sequences_per_part);
+       p += c.shard_count) {
+    if (!fs::exists(data::PartPath(out, p))) {
       todo += std::min(o.sequences, (p + 1) * o.sequences_per_part) - p * o.sequences_per_part;
     }
   }
@@ -57,12 +59,12 @@ long SequencesToWrite(const GenerateOptions& o, const std::string& out, const Ge
 }
 
 // What the run wrote, how fast, and whether the dataset is complete.
-void PrintGenerateSummary(const GenerateOptions& o, const std::string& out,
-                          const GenerateSummary& s, int jobs) {
-  nlohmann::json meta = ReadMeta(out);
-  int parts = PartCount(o.sequences, o.sequences_per_part);
+void PrintGenerateSummary(const data::GenerateOptions& o, const std::string& out,
+                          const data::GenerateSummary& s, int jobs) {
+  nlohmann::json meta = data::ReadMeta(out);
+  int parts = data::PartCount(o.sequences, o.sequences_per_part);
   int present = 0;
-  for (int p = 0; p < parts; ++p) present += fs::exists(PartPath(out, p));
+  for (int p = 0; p < parts; ++p) present += fs::exists(data::PartPath(out, p));
   std::printf("%s: wrote %d part(s) (%ld sequences, %ld frames) in %.1f s, skipped %d complete "
               "part(s)\n",
               out.c_str(), s.parts_written, s.sequences_written, s.frames_written, s.wall_s,
@@ -94,7 +96,7 @@ void AddGenerate(CLI::App& app) {
       "Table I material test sets (100 first-in-sequence manipulations each):\n"
       "  refold generate --material tshirt --manipulations-per-sequence 1 --test-only \\\n"
       "      --sequences 100 --seed 101 --out datasets/test-tshirt   (likewise sweater, swimsuit)");
-  auto o = std::make_shared<GenerateOptions>();
+  auto o = std::make_shared<data::GenerateOptions>();
   auto out = std::make_shared<std::string>();
   auto jobs = std::make_shared<int>(1);
   auto shard = std::make_shared<std::string>("0/1");
@@ -120,7 +122,7 @@ void AddGenerate(CLI::App& app) {
   AddBendingOptions(cmd, bending.get());
   cmd->callback([=] {
     bending->ApplyTo(&o->sim);
-    GenerateControl c;
+    data::GenerateControl c;
     c.jobs = *jobs;
     std::tie(c.shard_index, c.shard_count) = ParseShard(*shard);
     o->Validate();
@@ -140,28 +142,28 @@ void AddGenerate(CLI::App& app) {
       frames_done = frames;
       progress.Update(done, -1, frames_per_s(frames));
     };
-    GenerateSummary s = Generate(*o, *out, c);
+    data::GenerateSummary s = data::Generate(*o, *out, c);
     if (todo > 0) progress.Finish(frames_per_s(frames_done));
     PrintGenerateSummary(*o, *out, s, *jobs);
   });
 }
 
 nlohmann::json InfoJson(const std::string& dir) {
-  nlohmann::json meta = ReadMeta(dir);
+  nlohmann::json meta = data::ReadMeta(dir);
   int n = meta["sequences"].get<int>();
   int per = meta["sequences_per_part"].get<int>();
-  DatasetStats total;
+  data::DatasetStats total;
   int present = 0;
-  for (int p = 0; p < PartCount(n, per); ++p) {
-    if (!fs::exists(PartPath(dir, p))) continue;
+  for (int p = 0; p < data::PartCount(n, per); ++p) {
+    if (!fs::exists(data::PartPath(dir, p))) continue;
     ++present;
-    total.Add(DatasetStats::FromJson(ReadPartInfo(PartPath(dir, p))["stats"]));
+    total.Add(data::DatasetStats::FromJson(data::ReadPartInfo(data::PartPath(dir, p))["stats"]));
   }
   nlohmann::json st = total.ToJson();
   nlohmann::json j;
   j["directory"] = dir;
   j["complete"] = meta.value("complete", false);
-  j["parts"] = PartCount(n, per);
+  j["parts"] = data::PartCount(n, per);
   j["parts_present"] = present;
   j["sequences"] = st["sequences"];
   j["frames"] = st["frames"];
@@ -226,7 +228,7 @@ void AddShow(CLI::App* group) {
   cmd->add_option("--frame", *frame, "frame within the sequence")->required();
   cmd->add_option("--out", *out, "PNG to write")->required();
   cmd->callback([=] {
-    Dataset ds(*dir);
+    data::Dataset ds(*dir);
     auto h = ds.Header(*seq);
     if (*frame < 0 || *frame >= h->frames()) {
       throw InputError("--frame " + std::to_string(*frame) + ": sequence " + std::to_string(*seq) +
@@ -237,7 +239,7 @@ void AddShow(CLI::App* group) {
     for (int i = 0; i < h->manipulation_count(); ++i) {
       if (h->spans[i][0] <= *frame) k = i;
     }
-    RenderOptions o;
+    render::RenderOptions o;
     const auto& m = h->manipulations[k];
     // mark the grasped vertices (or, once released, the manipulation's grasp points)
     for (int hand = 0; hand < 2; ++hand) {
@@ -254,7 +256,7 @@ void AddShow(CLI::App* group) {
                   *seq, *frame, k, std::isnan(m[2]) ? "single" : "dual", h->spans[k][0],
                   h->spans[k][1]);
     o.title = title;
-    WritePng(*out, RenderMeshPanels(mesh, o));
+    render::WritePng(*out, render::RenderMeshPanels(mesh, o));
   });
 }
 
@@ -264,7 +266,7 @@ void AddCheck(CLI::App* group) {
   auto dir = std::make_shared<std::string>();
   cmd->add_option("DIR", *dir, "dataset directory")->required();
   cmd->callback([=] {
-    std::vector<std::string> problems = CheckDataset(*dir);
+    std::vector<std::string> problems = data::CheckDataset(*dir);
     for (const auto& p : problems) std::cout << p << "\n";
     if (!problems.empty()) {
       throw InputError(*dir + ": " + std::to_string(problems.size()) + " problem(s) found");
@@ -281,7 +283,7 @@ void AddMerge(CLI::App* group) {
   cmd->add_option("DIRS", *dirs, "shard directories")->required();
   cmd->add_option("--out", *out, "output directory")->required();
   cmd->callback([=] {
-    MergeDatasets(*dirs, *out);
+    data::MergeDatasets(*dirs, *out);
     std::printf("%s: merged %zu director%s, complete\n", out->c_str(), dirs->size(),
                 dirs->size() == 1 ? "y" : "ies");
   });

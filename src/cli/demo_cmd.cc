@@ -47,7 +47,7 @@ void AddDemo(CLI::App& app) {
     o.scenario = correct::ParseScenario(a->scenario);
     o.Validate();
     eval::DemoOptions d;
-    d.manipulation = Manipulation::Parse(a->manipulation);
+    d.manipulation = manip::Manipulation::Parse(a->manipulation);
     d.fold = o;
     d.estimate_name = a->pipe.chosen.estimate;
     d.models_dir = a->models;

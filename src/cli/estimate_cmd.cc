@@ -64,8 +64,8 @@ Estimate EstimateFromInput(const EstimateArgs& a, Estimator& est) {
     }
     return est.FromVoxels(g, f);
   }
-  const Camera cam = ReadCameraJson(a.camera);
-  return est.FromRgbd(ReadColorPng(a.color), ReadDepthPng(a.depth), cam);
+  const perception::Camera cam = perception::ReadCameraJson(a.camera);
+  return est.FromRgbd(perception::ReadColorPng(a.color), perception::ReadDepthPng(a.depth), cam);
 }
 
 // --out, and --mu, --sigma and --png when asked: all files or none.
@@ -83,9 +83,9 @@ void WriteEstimateOutputs(const EstimateArgs& a, const Estimate& e) {
     WriteNpy(out.Stage(a.sigma), arr);
   }
   if (!a.png.empty()) {
-    RenderOptions ro;
+    render::RenderOptions ro;
     ro.title = "refined estimate";
-    WritePng(out.Stage(a.png), RenderMeshPanels(e.mesh, ro));
+    render::WritePng(out.Stage(a.png), render::RenderMeshPanels(e.mesh, ro));
   }
   out.Commit();
 }
@@ -165,7 +165,8 @@ struct TrainVtmArgs {  // the command's flags
 
 // An extra dataset's frames train beside --dataset's only when they are of the same cloth,
 // made the same way (only the seed and the sequence count may differ).
-void CheckExtraDataset(const Dataset& main, const Dataset& extra, const std::string& name) {
+void CheckExtraDataset(const data::Dataset& main, const data::Dataset& extra,
+                       const std::string& name) {
   for (const char* key : {"format_version", "cloth_side", "frame_time", "grid", "material",
                           "friction", "generator"}) {
     if (main.meta().value(key, nlohmann::json()) != extra.meta().value(key, nlohmann::json())) {
@@ -215,12 +216,12 @@ void ResolveTrainVtmOptions(TrainVtmArgs& a, const CLI::App& cmd) {
 void RunTrainVtm(TrainVtmArgs& a, const CLI::App& cmd) {
   nn::ApplyThreadingPolicy();
   ResolveTrainVtmOptions(a, cmd);
-  auto ds = std::make_shared<const Dataset>(a.dataset);
+  auto ds = std::make_shared<const data::Dataset>(a.dataset);
   DatasetFrames main_train(ds, "train", false, 1, a.max_sequences);
   DatasetFrames val(ds, "val");
   if (main_train.size() == 0) throw InputError(a.dataset + ": the train split has no frames");
   if (val.size() == 0) throw InputError(a.dataset + ": the val split has no frames");
-  auto dataset_id = [](const Dataset& d, const std::string& dir) {
+  auto dataset_id = [](const data::Dataset& d, const std::string& dir) {
     return d.meta().value("dataset_id", fs::path(dir).filename().string());
   };
   std::string id = dataset_id(*ds, a.dataset);
@@ -229,7 +230,7 @@ void RunTrainVtm(TrainVtmArgs& a, const CLI::App& cmd) {
   std::vector<std::unique_ptr<DatasetFrames>> extras;
   std::vector<const FrameSet*> parts = {&main_train};
   for (const std::string& dir : a.extra_datasets) {
-    auto extra = std::make_shared<const Dataset>(dir);
+    auto extra = std::make_shared<const data::Dataset>(dir);
     CheckExtraDataset(*ds, *extra, dir);
     extras.push_back(std::make_unique<DatasetFrames>(extra, "all"));
     parts.push_back(extras.back().get());
@@ -434,7 +435,8 @@ void AddBenchEstimate(CLI::App& app) {
         mesh(v, 2) = static_cast<float>(2 * r);
       }
     }
-    TrainingInput input = SynthesizeTrainingInput(mesh, {}, 7, TrainingInputOptions{});
+    perception::TrainingInput input =
+        perception::SynthesizeTrainingInput(mesh, {}, 7, perception::TrainingInputOptions{});
     nlohmann::json j;
     j["threads"] = plan.ToString();
     j["occupied_voxels"] = input.voxels.Occupied();

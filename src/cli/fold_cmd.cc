@@ -133,7 +133,7 @@ eval::FoldOptions MakeFoldOptions(const CommonArgs& a) {
   eval::FoldOptions o;
   ApplyPipeline(a.pipe.chosen, &o);
   o.scenario = correct::ParseScenario(a.scenario);
-  o.material = Material::Named(a.material);
+  o.material = sim::Material::Named(a.material);
   o.mid_course = a.mid_course;
   o.identify_fabric = a.identify_fabric;
   o.oracle = a.oracle;
@@ -226,7 +226,7 @@ void AddFold(CLI::App& app) {
     eval::FoldOptions o = MakeFoldOptions(*a);
     a->bending.ApplyTo(&o.sim);
     const Points goal = ReadGridMeshPly(a->goal);
-    const Manipulation m = Manipulation::Parse(a->manipulation);
+    const manip::Manipulation m = manip::Manipulation::Parse(a->manipulation);
     Points start = a->from.empty() ? FlatCloth() : ReadGridMeshPly(a->from);
     CheckGridMesh(start, a->from.empty() ? "flat cloth" : a->from);
     EnsureDirectory(a->out);
@@ -253,13 +253,13 @@ void AddFold(CLI::App& app) {
         {eval::SeriesOf(with, "with correction", cv::Scalar(200, 80, 0), false),
          eval::SeriesOf(without, "without correction", cv::Scalar(0, 0, 200), true)},
         o.controller.threshold, "scenario " + a->scenario + ", estimate " + a->pipe.chosen.estimate);
-    WritePng((fs::path(a->out) / "errors.png").string(), plot);
-    WritePng((fs::path(a->out) / "filmstrip.png").string(),
-             eval::Filmstrip(r, goal, 6,
-                                std::string("correction ") + a->correct + ": outcome error " +
-                                    std::to_string(log["outcome_error"].get<double>()) +
-                                    " cloth lengths, IoU " +
-                                    std::to_string(log["iou"].get<double>())));
+    render::WritePng((fs::path(a->out) / "errors.png").string(), plot);
+    render::WritePng(
+        (fs::path(a->out) / "filmstrip.png").string(),
+        eval::Filmstrip(r, goal, 6,
+                        std::string("correction ") + a->correct + ": outcome error " +
+                            std::to_string(log["outcome_error"].get<double>()) +
+                            " cloth lengths, IoU " + std::to_string(log["iou"].get<double>())));
     std::cout << "fold: outcome error " << log["outcome_error"].get<double>() << " (correction "
               << a->correct << ", " << r.corrections() << " corrections), "
               << (on ? "without" : "with") << " correction "
@@ -491,7 +491,7 @@ void AddBenchCheck(CLI::App& app) {
     Resolve(*cmd, a.get());
     eval::FoldOptions o = MakeFoldOptions(*a);
     o.controller.correct = false;
-    const Manipulation m = Manipulation::Parse(a->manipulation);
+    const manip::Manipulation m = manip::Manipulation::Parse(a->manipulation);
     auto plan = nn::ApplyThreadingPolicy();
     eval::Models models = eval::Models::Load(a->models, o.estimate == eval::EstimateKind::kRgbd);
     const Points start = FlatCloth();

@@ -92,8 +92,8 @@ void AddArcHeightOption(CLI::App* cmd, double* value) {
       });
 }
 
-void BendingFlags::ApplyTo(SimOptions* options) const {
-  options->bending = ParseBendingModel(model);
+void BendingFlags::ApplyTo(sim::SimOptions* options) const {
+  options->bending = sim::ParseBendingModel(model);
   options->bend_iterations = iterations;
   options->strain_limit = strain_limit;
 }

@@ -16,8 +16,8 @@ void AddManipCommand(CLI::App& app) {
   auto text = std::make_shared<std::string>();
   auto from = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
-  auto speed = std::make_shared<double>(ArcOptions{}.speed);
-  auto arc_height = std::make_shared<double>(ArcOptions{}.height_scale);
+  auto speed = std::make_shared<double>(manip::ArcOptions{}.speed);
+  auto arc_height = std::make_shared<double>(manip::ArcOptions{}.height_scale);
   cmd->add_option("--manipulation", *text, "\"U1 V1 U2 V2 DX DY\": geodesic grasps, displacement "
                                            "in normalized units (U2 V2 = nan nan: one hand)")
       ->required();
@@ -26,12 +26,12 @@ void AddManipCommand(CLI::App& app) {
   AddArcHeightOption(cmd, arc_height.get());
   cmd->add_flag("--json", *json, "print JSON instead of a table");
   cmd->callback([=] {
-    Manipulation m = Manipulation::Parse(*text);
+    manip::Manipulation m = manip::Manipulation::Parse(*text);
     Points mesh = from->empty() ? FlatCloth() : ReadGridMeshPly(*from);
-    ArcOptions options;
+    manip::ArcOptions options;
     options.speed = *speed;
     options.height_scale = *arc_height;
-    Trajectory t = PlanTrajectory(m, mesh, options);
+    manip::Trajectory t = manip::PlanTrajectory(m, mesh, options);
     if (*json) {
       nlohmann::json j;
       j["manipulation"] = m.ToArray();
@@ -49,7 +49,7 @@ void AddManipCommand(CLI::App& app) {
     std::printf("# manipulation %s: %d hand(s), %d motion frames + %d settle frames\n",
                 m.ToString().c_str(), t.hands, t.motion_frames, t.settle_frames);
     for (int h = 0; h < t.hands; ++h) {
-      const Arc& a = t.arcs[h];
+      const manip::Arc& a = t.arcs[h];
       std::printf("# hand %d: vertex %d, grasp (%.4f %.4f %.4f) -> release (%.4f %.4f %.4f) m, "
                   "arc %.4f m\n",
                   h, t.grasp_vertex[h], a.grasp.x(), a.grasp.y(), a.grasp.z(), a.release.x(),

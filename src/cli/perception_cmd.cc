@@ -91,17 +91,18 @@ void AddRenderRgbd(CLI::App& app) {
   cmd->add_option("--out", *out, "output directory")->required();
   cmd->callback([=] {
     Points m = ReadGridMeshPly(*mesh);
-    Camera cam = camera->empty() ? DefaultCamera() : ReadCameraJson(*camera);
-    RgbdOptions o;
+    perception::Camera cam =
+        camera->empty() ? perception::DefaultCamera() : perception::ReadCameraJson(*camera);
+    perception::RgbdOptions o;
     o.seed = *seed;
     o.noise = !*no_noise;
-    if (*checker) o.table_texture = TableTexture::kChecker;
-    RgbdFrame f = RenderRgbd(m, ParseGrippers(*grippers), cam, o);
+    if (*checker) o.table_texture = perception::TableTexture::kChecker;
+    perception::RgbdFrame f = perception::RenderRgbd(m, ParseGrippers(*grippers), cam, o);
     OutputSet files;  // all four or none
-    WriteImagePng(files.Stage(*out + "/color.png"), f.color);
-    WriteImagePng(files.Stage(*out + "/depth.png"), f.depth);
-    WriteImagePng(files.Stage(*out + "/mask.png"), f.cloth_mask);
-    WriteCameraJson(files.Stage(*out + "/camera.json"), cam);
+    perception::WriteImagePng(files.Stage(*out + "/color.png"), f.color);
+    perception::WriteImagePng(files.Stage(*out + "/depth.png"), f.depth);
+    perception::WriteImagePng(files.Stage(*out + "/mask.png"), f.cloth_mask);
+    perception::WriteCameraJson(files.Stage(*out + "/camera.json"), cam);
     files.Commit();
     std::printf("wrote %s/{color,depth,mask}.png and camera.json: %dx%d, %d visible cloth pixels\n",
                 out->c_str(), cam.width, cam.height, cv::countNonZero(f.cloth_mask));
@@ -119,7 +120,7 @@ void AddPerceive(CLI::App& app) {
   auto init_mask = std::make_shared<std::string>();
   auto voxels = std::make_shared<std::string>();
   auto grippers = std::make_shared<std::string>();
-  auto scale = std::make_shared<double>(SegmentOptions{}.grabcut_scale);
+  auto scale = std::make_shared<double>(perception::SegmentOptions{}.grabcut_scale);
   cmd->add_option("--color", *color, "colour image (PNG, 8-bit, registered to depth)")->required();
   cmd->add_option("--depth", *depth, "depth image (PNG, 16-bit, camera depth units)")->required();
   cmd->add_option("--camera", *camera, "calibrated camera JSON")->required();
@@ -130,35 +131,35 @@ void AddPerceive(CLI::App& app) {
   cmd->add_option("--grippers", *grippers, "gripper positions \"X Y Z [X Y Z]\" to exclude");
   cmd->add_option("--grabcut-scale", *scale, "GrabCut image scale (1 = full resolution)");
   cmd->callback([=] {
-    Camera cam = ReadCameraJson(*camera);
-    cv::Mat c = ReadColorPng(*color), d = ReadDepthPng(*depth);
-    CheckRgbd(c, d, cam, *color, *depth);
+    perception::Camera cam = perception::ReadCameraJson(*camera);
+    cv::Mat c = perception::ReadColorPng(*color), d = perception::ReadDepthPng(*depth);
+    perception::CheckRgbd(c, d, cam, *color, *depth);
     cv::Mat prev;
     if (!init_mask->empty()) {
-      prev = ReadMaskPng(*init_mask);
+      prev = perception::ReadMaskPng(*init_mask);
       if (prev.size() != c.size()) {
         throw InputError(*init_mask + ": mask size differs from the colour image's");
       }
       if (cv::countNonZero(prev) == 0) throw InputError(*init_mask + ": mask is empty");
     }
-    SegmentOptions so;
+    perception::SegmentOptions so;
     so.grabcut_scale = *scale;
     std::vector<Eigen::Vector3d> g = ParseGrippers(*grippers);
-    SegmentInfo info;
-    cv::Mat mask = SegmentCloth(c, d, cam, so, prev, g, &info);
+    perception::SegmentInfo info;
+    cv::Mat mask = perception::SegmentCloth(c, d, cam, so, prev, g, &info);
     OutputSet files;  // all or none
-    if (!mask_out->empty()) WriteImagePng(files.Stage(*mask_out), mask);
+    if (!mask_out->empty()) perception::WriteImagePng(files.Stage(*mask_out), mask);
     if (cv::countNonZero(mask) == 0) {
       throw InputError(*color + ": no cloth found (the segmentation mask is empty)");
     }
-    Points pts = BackProjectMask(d, mask, cam, BackProjectOptions{}, g);
+    Points pts = perception::BackProjectMask(d, mask, cam, perception::BackProjectOptions{}, g);
     if (pts.rows() == 0) {
       throw InputError(*depth + ": no valid depth inside the cloth mask (empty point cloud)");
     }
     WritePly(files.Stage(*out), PlyData{pts, {}});
-    VoxelInput v;
+    perception::VoxelInput v;
     if (!voxels->empty()) {
-      v = MakeVoxelInput(pts);
+      v = perception::MakeVoxelInput(pts);
       WriteVoxelsNpy(files.Stage(*voxels), v.grid);
     }
     files.Commit();
@@ -184,10 +185,10 @@ void AddVoxelize(CLI::App& app) {
   cmd->callback([=] {
     Points p = ReadPointCloudPly(*points);
     if (p.rows() == 0) throw InputError(*points + ": point cloud has no points");
-    VoxelInput v = MakeVoxelInput(p);
+    perception::VoxelInput v = perception::MakeVoxelInput(p);
     OutputSet files;  // both or none
     WriteVoxelsNpy(files.Stage(*out), v.grid);
-    if (!png->empty()) WriteImagePng(files.Stage(*png), VoxelPicture(v.grid));
+    if (!png->empty()) perception::WriteImagePng(files.Stage(*png), VoxelPicture(v.grid));
     files.Commit();
     std::printf("%d points: %d voxels occupied, %d points dropped; centre (%.4f, %.4f) m -> %s\n",
                 static_cast<int>(p.rows()), v.grid.Occupied(), v.grid.dropped, v.frame.centre.x(),
@@ -201,29 +202,29 @@ void AddCalibrate(CLI::App& app) {
   auto depth = std::make_shared<std::string>();
   auto camera = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
-  auto radius = std::make_shared<double>(CalibrationOptions{}.prior_radius);
+  auto radius = std::make_shared<double>(perception::CalibrationOptions{}.prior_radius);
   cmd->add_option("--depth", *depth, "depth image (PNG, 16-bit)")->required();
   cmd->add_option("--camera", *camera, "camera JSON: intrinsics and prior extrinsics")->required();
   cmd->add_option("--out", *out, "calibrated camera JSON")->required();
   cmd->add_option("--radius", *radius, "use points within this XY radius of the prior world "
                                        "origin (m; <= 0: the whole image)");
   cmd->callback([=] {
-    Camera prior = ReadCameraJson(*camera);
-    cv::Mat d = ReadDepthPng(*depth);
+    perception::Camera prior = perception::ReadCameraJson(*camera);
+    cv::Mat d = perception::ReadDepthPng(*depth);
     if (d.cols != prior.width || d.rows != prior.height) {
       throw InputError(*depth + ": size " + std::to_string(d.cols) + "x" + std::to_string(d.rows) +
                        " differs from " + *camera + "'s width x height " +
                        std::to_string(prior.width) + "x" + std::to_string(prior.height));
     }
-    CalibrationOptions o;
+    perception::CalibrationOptions o;
     o.prior_radius = *radius;
-    PlaneFit fit;
+    perception::PlaneFit fit;
     try {
-      fit = FitTablePlane(d, prior, o);
+      fit = perception::FitTablePlane(d, prior, o);
     } catch (const InputError& e) {
       throw InputError(*depth + ": " + e.what());
     }
-    Camera cam = CalibrateExtrinsics(prior, fit);
+    perception::Camera cam = perception::CalibrateExtrinsics(prior, fit);
     const Eigen::Vector3d zp = prior.camera_to_world.linear().transpose() * Eigen::Vector3d::UnitZ();
     const double change = std::acos(std::clamp(zp.dot(fit.normal), -1.0, 1.0)) * 180.0 / M_PI;
     nlohmann::json extra;
@@ -234,7 +235,7 @@ void AddCalibrate(CLI::App& app) {
                             {"rms_mm", fit.rms * 1000.0},
                             {"tilt_change_deg", change},
                             {"source_depth", *depth}};
-    WriteCameraJson(*out, cam, extra.dump());
+    perception::WriteCameraJson(*out, cam, extra.dump());
     std::printf("table plane: %d/%d inliers, rms %.2f mm, camera %.4f m above the table, tilt "
                 "changed by %.3f deg -> %s\n",
                 fit.inliers, fit.samples, fit.rms * 1000.0, fit.d, change, out->c_str());
@@ -248,13 +249,13 @@ void AddBench(CLI::App& app) {
                     "voxelization) and training-input synthesis");
   auto json = std::make_shared<bool>(false);
   auto reps = std::make_shared<int>(20);
-  auto scale = std::make_shared<double>(SegmentOptions{}.grabcut_scale);
+  auto scale = std::make_shared<double>(perception::SegmentOptions{}.grabcut_scale);
   cmd->add_flag("--json", *json, "print JSON");
   cmd->add_option("--reps", *reps, "repetitions per measurement");
   cmd->add_option("--grabcut-scale", *scale, "GrabCut image scale");
   cmd->callback([=] {
     if (*reps < 1) throw std::invalid_argument("--reps must be >= 1");
-    const nlohmann::json j = BenchPerception(*reps, *scale);
+    const nlohmann::json j = perception::BenchPerception(*reps, *scale);
     if (*json) {
       std::cout << j.dump(2) << "\n";
       return;

@@ -29,20 +29,20 @@ void AddPlotCommand(CLI::App& app) {
     if (!a->labels.empty() && a->labels.size() != a->logs.size())
       throw InputError("--label: give one per --log (" + std::to_string(a->logs.size()) + ")");
     const cv::Scalar colors[] = {{200, 80, 0}, {0, 120, 230}, {40, 160, 40}, {160, 0, 160}};
-    std::vector<PlotSeries> series;
+    std::vector<render::PlotSeries> series;
     for (size_t k = 0; k < a->logs.size(); ++k) {
-      PlotSeries s;
+      render::PlotSeries s;
       s.label = a->labels.empty() ? std::filesystem::path(a->logs[k]).parent_path().filename().string()
                                   : a->labels[k];
       s.color = colors[k % 4];
-      s.points = ReadCsvColumns(a->logs[k], a->x, a->y);
+      s.points = render::ReadCsvColumns(a->logs[k], a->x, a->y);
       series.push_back(std::move(s));
     }
     bool any = false;
     for (const auto& s : series)
       for (auto [x, y] : s.points) any |= x > 0 && y > 0;
     if (!any) throw InputError("no positive (" + a->x + ", " + a->y + ") point to plot on log axes");
-    WritePng(a->out, PlotLogLog(series, a->x, a->y, a->title));
+    render::WritePng(a->out, render::PlotLogLog(series, a->x, a->y, a->title));
   });
 }
 

@@ -73,16 +73,16 @@ void AddPredict(CLI::App& app) {
         WriteGridMeshPly((fs::path(a->out) / name).string(), frames[f]);
       }
     }
-    RenderOptions ro;
+    render::RenderOptions ro;
     for (int h = 0; h < 2; ++h) {
       if (grasped[h] >= 0) ro.markers.push_back(mesh.row(grasped[h]).cast<double>().transpose());
     }
     ro.title = "start";
-    cv::Mat start = RenderMeshPanels(mesh, ro);
+    cv::Mat start = render::RenderMeshPanels(mesh, ro);
     ro.markers.clear();
     ro.title = "predicted, frame " + std::to_string(frames.size());
-    cv::Mat end = RenderMeshPanels(final_mesh, ro);
-    WritePng((fs::path(a->out) / "final.png").string(), Tile({start, end}, true));
+    cv::Mat end = render::RenderMeshPanels(final_mesh, ro);
+    render::WritePng((fs::path(a->out) / "final.png").string(), render::Tile({start, end}, true));
     std::printf("predicted %zu frames in %.1f ms; wrote %s/final.ply, final.png%s\n",
                 motions.size() + a->settle, ms, a->out.c_str(),
                 a->all_frames ? " and frame_NNNN.ply" : "");
@@ -256,7 +256,7 @@ void AddPredictionCurve(CLI::App& app) {
     std::vector<Curve> curves;
     for (const auto& r : *runs) curves.push_back(ReadCurve(r));
     EnsureParentDirectory(*out);
-    WritePng(*out, PlotCurves(curves, *title));
+    render::WritePng(*out, PlotCurves(curves, *title));
     std::printf("wrote %s (%zu curves)\n", out->c_str(), curves.size());
   });
 }

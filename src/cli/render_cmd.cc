@@ -14,8 +14,8 @@ void AddRenderCommand(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   auto grasp = std::make_shared<std::string>();
   auto title = std::make_shared<std::string>();
-  auto size = std::make_shared<int>(RenderOptions{}.panel_size);
-  auto extent = std::make_shared<double>(RenderOptions{}.extent);
+  auto size = std::make_shared<int>(render::RenderOptions{}.panel_size);
+  auto extent = std::make_shared<double>(render::RenderOptions{}.extent);
   cmd->add_option("--mesh", *mesh, "PLY file: a 32x32 grid mesh, or any point cloud (world frame, m)")->required();
   cmd->add_option("--out", *out, "PNG to write")->required();
   cmd->add_option("--grasp", *grasp, "geodesic grasp points \"U1 V1 [U2 V2]\" to mark on the mesh");
@@ -28,7 +28,7 @@ void AddRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->callback([=] {
     PlyData d = ReadPly(*mesh);
-    RenderOptions o;
+    render::RenderOptions o;
     o.panel_size = *size;
     o.extent = *extent;
     o.title = *title;
@@ -41,8 +41,9 @@ void AddRenderCommand(CLI::App& app) {
         o.markers.push_back(d.vertices.row(NearestVertex(g[k], g[k + 1])).cast<double>());
       }
     }
-    cv::Mat img = grid ? RenderMeshPanels(d.vertices, o) : RenderPointPanels(d.vertices, o);
-    WritePng(*out, img);
+    cv::Mat img =
+        grid ? render::RenderMeshPanels(d.vertices, o) : render::RenderPointPanels(d.vertices, o);
+    render::WritePng(*out, img);
   });
 }
 

@@ -18,8 +18,8 @@
 namespace refold::cli {
 namespace {
 
-nlohmann::json MaterialJson(const Model& m) {
-  const Material& mat = m.material;
+nlohmann::json MaterialJson(const sim::Model& m) {
+  const sim::Material& mat = m.material;
   return {{"name", mat.name},
           {"density", mat.density},
           {"stretch_compliance", mat.stretch_compliance},
@@ -30,28 +30,32 @@ nlohmann::json MaterialJson(const Model& m) {
           {"cloth_friction", m.cloth_mu_k}};
 }
 
-nlohmann::json OptionsJson(const SimOptions& o) {
-  return {{"substeps", o.substeps},   {"stretch_iterations", o.stretch_iterations},
+nlohmann::json OptionsJson(const sim::SimOptions& o) {
+  return {{"substeps", o.substeps},
+          {"stretch_iterations", o.stretch_iterations},
           {"frame_time", o.frame_time},
-          {"gravity", o.gravity},     {"cloth_side", o.cloth_side},
-          {"thickness", o.thickness}, {"self_collision", o.self_collision},
+          {"gravity", o.gravity},
+          {"cloth_side", o.cloth_side},
+          {"thickness", o.thickness},
+          {"self_collision", o.self_collision},
           {"tether_slack", o.tether_slack},
-          {"bending", BendingModelName(o.bending)}, {"bend_iterations", o.bend_iterations},
+          {"bending", sim::BendingModelName(o.bending)},
+          {"bend_iterations", o.bend_iterations},
           {"strain_limit", o.strain_limit}};
 }
 
 struct SimArgs {  // the command's flags
   std::string manipulation, from, material = "default", push, out = ".";
   double friction = std::nan("");
-  int substeps = SimOptions{}.substeps;
+  int substeps = sim::SimOptions{}.substeps;
   BendingFlags bending;
-  double arc_height = ArcOptions{}.height_scale;
+  double arc_height = manip::ArcOptions{}.height_scale;
   bool all_frames = false;
 };
 
 // The simulator's options the flags ask for.
-SimOptions SimOptionsOf(const SimArgs& a) {
-  SimOptions options;
+sim::SimOptions SimOptionsOf(const SimArgs& a) {
+  sim::SimOptions options;
   options.substeps = a.substeps;
   a.bending.ApplyTo(&options);
   if (!std::isnan(a.friction)) {
@@ -64,8 +68,8 @@ SimOptions SimOptionsOf(const SimArgs& a) {
 }
 
 // The run's arc and push the flags ask for.
-RunOptions RunOptionsOf(const SimArgs& a) {
-  RunOptions run;
+sim::RunOptions RunOptionsOf(const SimArgs& a) {
+  sim::RunOptions run;
   run.arc.height_scale = a.arc_height;
   if (!a.push.empty()) {
     std::vector<double> p = ParseNumbers(a.push, 4, "--push \"DX DY FROM TO\"");
@@ -80,9 +84,9 @@ RunOptions RunOptionsOf(const SimArgs& a) {
 }
 
 // summary.json: what was simulated, with which material and options, and how it went.
-nlohmann::json SimSummary(const SimArgs& a, const Manipulation& m, const Model& model,
-                          const SimOptions& options, const RunOptions& run, const RunResult& r,
-                          const Sequence& seq) {
+nlohmann::json SimSummary(const SimArgs& a, const manip::Manipulation& m, const sim::Model& model,
+                          const sim::SimOptions& options, const sim::RunOptions& run,
+                          const sim::RunResult& r, const Sequence& seq) {
   return {
       {"manipulation", m.ToArray()},
       {"frames", seq.frames()},
@@ -102,26 +106,26 @@ nlohmann::json SimSummary(const SimArgs& a, const Manipulation& m, const Model& 
 }
 
 void RunSim(const SimArgs& a) {
-  Manipulation m = Manipulation::Parse(a.manipulation);
-  Material material = Material::Named(a.material);
-  const SimOptions options = SimOptionsOf(a);
-  const RunOptions run = RunOptionsOf(a);
+  manip::Manipulation m = manip::Manipulation::Parse(a.manipulation);
+  sim::Material material = sim::Material::Named(a.material);
+  const sim::SimOptions options = SimOptionsOf(a);
+  const sim::RunOptions run = RunOptionsOf(a);
   Points start = a.from.empty() ? FlatCloth(options.cloth_side) : ReadGridMeshPly(a.from);
-  Model model = BuildModel(material, options);
+  sim::Model model = sim::BuildModel(material, options);
   CheckOutputDirectory(a.out, "--out");
 
-  State state = StateFromMesh(model, start);
+  sim::State state = sim::StateFromMesh(model, start);
   Sequence seq;
-  RunResult r = RunManipulation(model, m, run, &state, &seq);
+  sim::RunResult r = sim::RunManipulation(model, m, run, &state, &seq);
   Points final_mesh = state.Positions();
 
   const nlohmann::json summary = SimSummary(a, m, model, options, run, r, seq);
   OutputSet out;  // all files or none
   WriteGridMeshPly(out.Stage(a.out + "/final.ply"), final_mesh);
-  RenderOptions ro;
+  render::RenderOptions ro;
   ro.title = "refold sim " + m.ToString();
-  WritePng(out.Stage(a.out + "/final.png"), RenderMeshPanels(final_mesh, ro));
-  WriteSequenceFile(out.Stage(a.out + "/frames.h5"), seq, summary);
+  render::WritePng(out.Stage(a.out + "/final.png"), render::RenderMeshPanels(final_mesh, ro));
+  data::WriteSequenceFile(out.Stage(a.out + "/frames.h5"), seq, summary);
   WriteJsonFile(out.Stage(a.out + "/summary.json"), summary);
   for (int f = 0; a.all_frames && f < seq.frames(); ++f) {
     char name[32];
@@ -171,10 +175,10 @@ void AddSimBench(CLI::App& app) {
   AddBendingOptions(cmd, bending.get());
   cmd->add_option("--repeats", *repeats, "runs; the fastest counts")->check(CLI::PositiveNumber);
   cmd->callback([json, repeats, bending] {
-    SimOptions options;
+    sim::SimOptions options;
     bending->ApplyTo(&options);
-    Model model = BuildModel(Material{}, options);
-    Manipulation m = Manipulation::Parse("-1 -1 -1 1 1.4 0");
+    sim::Model model = sim::BuildModel(sim::Material{}, options);
+    manip::Manipulation m = manip::Manipulation::Parse("-1 -1 -1 1 1.4 0");
     // The machine is shared: thread CPU time measures this thread's work whatever else runs;
     // wall time is reported beside it.
     auto cpu_now = [] {
@@ -185,11 +189,11 @@ void AddSimBench(CLI::App& app) {
     double best = 1e30, best_wall = 1e30;
     int frames = 0;
     for (int k = 0; k < *repeats; ++k) {
-      State s = StateFromMesh(model, FlatCloth());
+      sim::State s = sim::StateFromMesh(model, FlatCloth());
       Sequence seq;
       Stopwatch t0;
       double c0 = cpu_now();
-      RunManipulation(model, m, RunOptions{}, &s, &seq);
+      sim::RunManipulation(model, m, sim::RunOptions{}, &s, &seq);
       best = std::min(best, cpu_now() - c0);
       best_wall = std::min(
           best_wall, t0.Seconds());
@@ -201,7 +205,7 @@ void AddSimBench(CLI::App& app) {
                           {"manipulation", "-1 -1 -1 1 1.4 0"},
                           {"frames", frames},
                           {"substeps", model.options.substeps},
-                          {"bending", BendingModelName(model.options.bending)},
+                          {"bending", sim::BendingModelName(model.options.bending)},
                           {"bend_iterations", model.options.bend_iterations},
                           {"strain_limit", model.options.strain_limit},
                           {"self_collision", model.options.self_collision},

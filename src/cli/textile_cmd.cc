@@ -15,7 +15,7 @@ namespace {
 struct TextileArgs {
   std::vector<std::string> materials;  // empty: every preset
   BendingFlags bending;
-  int substeps = SimOptions{}.substeps;
+  int substeps = sim::SimOptions{}.substeps;
   int frames = sim::SettleOptions{}.frames;
   bool json = false;
 };
@@ -36,27 +36,27 @@ std::shared_ptr<TextileArgs> AddTextileFlags(CLI::App* cmd) {
 // Runs `test` (material, options, settle) -> {its JSON row, its line of text} on each material
 // the flags name, and prints the rows as JSON (with `extra` in the header) or the lines.
 using TextileTest = std::function<std::pair<nlohmann::json, std::string>(
-    const Material&, const SimOptions&, const sim::SettleOptions&)>;
+    const sim::Material&, const sim::SimOptions&, const sim::SettleOptions&)>;
 void RunPerMaterial(const char* name, const TextileArgs& a, const TextileTest& test,
                     const nlohmann::json& extra = nlohmann::json::object()) {
-  SimOptions o;
+  sim::SimOptions o;
   a.bending.ApplyTo(&o);
   o.substeps = a.substeps;
   sim::SettleOptions settle;
   settle.frames = a.frames;
-  std::vector<Material> materials;  // all parsed before any test runs
-  for (const std::string& m : a.materials.empty() ? Material::Names() : a.materials) {
-    materials.push_back(Material::Named(m));
+  std::vector<sim::Material> materials;  // all parsed before any test runs
+  for (const std::string& m : a.materials.empty() ? sim::Material::Names() : a.materials) {
+    materials.push_back(sim::Material::Named(m));
   }
   nlohmann::json j = {{"benchmark", name},
-                      {"bending", BendingModelName(o.bending)},
+                      {"bending", sim::BendingModelName(o.bending)},
                       {"substeps", o.substeps},
                       {"bend_iterations", o.bend_iterations},
                       {"strain_limit", o.strain_limit},
                       {"settle_frames", settle.frames}};
   j.update(extra);
   nlohmann::json rows = nlohmann::json::array();
-  for (const Material& m : materials) {
+  for (const sim::Material& m : materials) {
     auto [row, line] = test(m, o, settle);
     row["material"] = m.name;
     rows.push_back(row);
@@ -81,20 +81,21 @@ void AddCantilever(CLI::App* bench) {
       "Cantilever bending length (ASTM D1388) of each material against (B / (density g))^(1/3)");
   auto a = AddTextileFlags(cmd);
   cmd->callback([a] {
-    RunPerMaterial("cantilever", *a, [](const Material& m, const SimOptions& o,
-                                        const sim::SettleOptions& settle) {
-      sim::CantileverResult r = sim::Cantilever(m, o, settle);
-      const double ratio = r.bending_length_m / r.expected_bending_length_m;
-      nlohmann::json row = {{"bending_length_m", NumberOrNull(r.bending_length_m)},
-                            {"expected_bending_length_m", r.expected_bending_length_m},
-                            {"ratio", NumberOrNull(ratio)},
-                            {"overhang_m", r.overhang_m},
-                            {"droop_deg", r.droop_deg},
-                            {"max_speed", r.max_speed}};
-      return std::make_pair(row, Format("bending length %.2f cm, expected %.2f cm (ratio %.2f)",
-                                        100 * r.bending_length_m,
-                                        100 * r.expected_bending_length_m, ratio));
-    });
+    RunPerMaterial(
+        "cantilever", *a,
+        [](const sim::Material& m, const sim::SimOptions& o, const sim::SettleOptions& settle) {
+          sim::CantileverResult r = sim::Cantilever(m, o, settle);
+          const double ratio = r.bending_length_m / r.expected_bending_length_m;
+          nlohmann::json row = {{"bending_length_m", NumberOrNull(r.bending_length_m)},
+                                {"expected_bending_length_m", r.expected_bending_length_m},
+                                {"ratio", NumberOrNull(ratio)},
+                                {"overhang_m", r.overhang_m},
+                                {"droop_deg", r.droop_deg},
+                                {"max_speed", r.max_speed}};
+          return std::make_pair(
+              row, Format("bending length %.2f cm, expected %.2f cm (ratio %.2f)",
+                          100 * r.bending_length_m, 100 * r.expected_bending_length_m, ratio));
+        });
   });
 }
 
@@ -103,18 +104,19 @@ void AddDrape(CLI::App* bench) {
       "drape", "Drape coefficient (Cusick, ISO 9073-9) of each material on a disc 0.6 x its side");
   auto a = AddTextileFlags(cmd);
   cmd->callback([a] {
-    RunPerMaterial("drape", *a, [](const Material& m, const SimOptions& o,
-                                   const sim::SettleOptions& settle) {
-      sim::DrapeResult r = sim::Drape(m, o, settle);
-      const double c = sim::BendingLength(m, o.gravity);
-      nlohmann::json row = {{"drape_coefficient", r.drape_coefficient},
-                            {"projected_area_m2", r.projected_area_m2},
-                            {"disc_radius_m", r.disc_radius_m},
-                            {"bending_length_m", c},
-                            {"max_speed", r.max_speed}};
-      return std::make_pair(row, Format("drape coefficient %.3f (bending length %.2f cm)",
-                                        r.drape_coefficient, 100 * c));
-    });
+    RunPerMaterial(
+        "drape", *a,
+        [](const sim::Material& m, const sim::SimOptions& o, const sim::SettleOptions& settle) {
+          sim::DrapeResult r = sim::Drape(m, o, settle);
+          const double c = sim::BendingLength(m, o.gravity);
+          nlohmann::json row = {{"drape_coefficient", r.drape_coefficient},
+                                {"projected_area_m2", r.projected_area_m2},
+                                {"disc_radius_m", r.disc_radius_m},
+                                {"bending_length_m", c},
+                                {"max_speed", r.max_speed}};
+          return std::make_pair(row, Format("drape coefficient %.3f (bending length %.2f cm)",
+                                            r.drape_coefficient, 100 * c));
+        });
   });
 }
 
@@ -127,17 +129,20 @@ void AddStretch(CLI::App* bench) {
       ->check(CLI::Range(0.0, 100.0));
   cmd->callback([a, load] {
     const double newtons = *load;
-    RunPerMaterial("stretch", *a, [newtons](const Material& m, const SimOptions& o,
-                                            const sim::SettleOptions& settle) {
-      sim::StretchResult r = sim::HangingStrip(m, o, newtons, settle);
-      const double ratio = r.strain / r.expected_strain;
-      nlohmann::json row = {{"strain", r.strain},
-                            {"expected_strain", r.expected_strain},
-                            {"ratio", ratio},
-                            {"max_speed", r.max_speed}};
-      return std::make_pair(row, Format("strain %.3f %%, expected %.3f %% (ratio %.1f)",
-                                        100 * r.strain, 100 * r.expected_strain, ratio));
-    }, {{"load_n", newtons}});
+    RunPerMaterial("stretch", *a,
+                   [newtons](const sim::Material& m, const sim::SimOptions& o,
+                             const sim::SettleOptions& settle) {
+                     sim::StretchResult r = sim::HangingStrip(m, o, newtons, settle);
+                     const double ratio = r.strain / r.expected_strain;
+                     nlohmann::json row = {{"strain", r.strain},
+                                           {"expected_strain", r.expected_strain},
+                                           {"ratio", ratio},
+                                           {"max_speed", r.max_speed}};
+                     return std::make_pair(row,
+                                           Format("strain %.3f %%, expected %.3f %% (ratio %.1f)",
+                                                  100 * r.strain, 100 * r.expected_strain, ratio));
+                   },
+                   {{"load_n", newtons}});
   });
 }
 

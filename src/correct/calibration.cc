@@ -38,8 +38,8 @@ Reference ReferenceOf(FoldResult run, std::map<int, Points> states) {
 
 }  // namespace
 
-Reference SimulateReference(const Model& model, const Points& start, const Manipulation& m,
-                            const ControllerOptions& controller) {
+Reference SimulateReference(const sim::Model& model, const Points& start,
+                            const manip::Manipulation& m, const ControllerOptions& controller) {
   ControllerOptions plain = controller;
   plain.keep_every = 1;  // every frame: a realtime run checks wherever its last check ended
   plain.audit = false;
@@ -69,7 +69,7 @@ class EstimateRecorder : public Planner {
 
 }  // namespace
 
-Reference SenseReference(const Model& model, const Points& start, const Manipulation& m,
+Reference SenseReference(const sim::Model& model, const Points& start, const manip::Manipulation& m,
                          const ControllerOptions& controller, Sensor* sensor,
                          Estimator* estimator) {
   if (sensor == nullptr || estimator == nullptr) {

@@ -44,17 +44,16 @@ struct Reference {
 
 /// The reference of a plan: `RunFold` open loop on `model` (the robot's simulator: nominal
 /// physics, no disturbance), keeping the state at every frame.
-Reference SimulateReference(const Model& model, const Points& start, const Manipulation& m,
-                            const ControllerOptions& controller);
+Reference SimulateReference(const sim::Model& model, const Points& start,
+                            const manip::Manipulation& m, const ControllerOptions& controller);
 
 /// The reference as the robot sees it (kSensedReference): the plan run open loop on `model` as
 /// SimulateReference does, but only at every check (`controller.check_interval`; so not for a
 /// realtime run, whose checks move with their cost), and there the state is what
 /// `estimator` makes of `sensor`'s observation, not the simulator's mesh. Give them a noise seed
 /// other than the world run's: the robot cannot know the noise of frames it has not taken.
-Reference SenseReference(const Model& model, const Points& start, const Manipulation& m,
-                         const ControllerOptions& controller, Sensor* sensor,
-                         Estimator* estimator);
+Reference SenseReference(const sim::Model& model, const Points& start, const manip::Manipulation& m,
+                         const ControllerOptions& controller, Sensor* sensor, Estimator* estimator);
 
 class CalibratedPlanner : public Planner {
  public:

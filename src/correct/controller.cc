@@ -132,9 +132,9 @@ CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& go
   return s;
 }
 
-Disturbance DisturbanceFor(Scenario scenario, const Manipulation& m, const Points& start,
-                           const ArcOptions& arc, const ScenarioOptions& options) {
-  Trajectory t = PlanTrajectory(m, start, arc);
+Disturbance DisturbanceFor(Scenario scenario, const manip::Manipulation& m, const Points& start,
+                           const manip::ArcOptions& arc, const ScenarioOptions& options) {
+  manip::Trajectory t = manip::PlanTrajectory(m, start, arc);
   return MakeDisturbance(scenario, m, t.motion_frames, options);
 }
 
@@ -212,7 +212,7 @@ struct Cycle {
 // estimates, the planner predicts and, when that triggers, corrects the remaining `motions`
 // (the corrected ones go to *fresh). `open_loop_error` scores a plan for the audit.
 template <class OpenLoopError>
-CheckRecord RunCheck(const Cycle& cycle, const Model& model, const State& s, int f,
+CheckRecord RunCheck(const Cycle& cycle, const sim::Model& model, const sim::State& s, int f,
                      int motion_frames, const HandMotions& motions, const HandMotions& executed,
                      const std::array<bool, 2>& active, const OpenLoopError& open_loop_error,
                      HandMotions* fresh) {
@@ -304,7 +304,7 @@ void Splice(const PendingCorrection& p, int motion_frames, const std::array<bool
 
 }  // namespace
 
-FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
+FoldResult RunFold(const sim::Model& model, const Points& start, const manip::Manipulation& m,
                    const Points& goal, const Disturbance& disturbance,
                    const ControllerOptions& options, Sensor* sensor, Estimator* estimator,
                    Planner* planner, const Clock& clock) {
@@ -312,7 +312,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   CheckGridMesh(start, "start mesh");
   CheckGridMesh(goal, "goal mesh");
   const Stopwatch wall(clock);
-  Trajectory t = PlanTrajectory(m, start, options.arc);
+  manip::Trajectory t = manip::PlanTrajectory(m, start, options.arc);
   const int mf = t.motion_frames, total = t.TotalFrames();
   HandMotions motions = t.motions;
   FoldResult r;
@@ -320,8 +320,8 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   r.motion_frames = mf;
   r.total_frames = total;
   r.grasp_vertex = t.grasp_vertex;
-  State s = StateFromMesh(model, start);
-  for (int h = 0; h < t.hands; ++h) Grasp(model, &s, h, t.grasp_vertex[h]);
+  sim::State s = sim::StateFromMesh(model, start);
+  for (int h = 0; h < t.hands; ++h) sim::Grasp(model, &s, h, t.grasp_vertex[h]);
   const bool checking = sensor != nullptr && estimator != nullptr && planner != nullptr;
   if (!checking && (sensor != nullptr || estimator != nullptr || planner != nullptr)) {
     throw std::invalid_argument("RunFold: a sensor, an estimator and a planner, or none of them");
@@ -337,7 +337,7 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
   int next_check = 0;  // check_interval after the last check or, realtime, once it is done
   for (int f = 0; f < total; ++f) {
     if (f == mf) {
-      for (int h = 0; h < 2; ++h) Release(&s, h);
+      for (int h = 0; h < 2; ++h) sim::Release(&s, h);
     }
     if (pending.waiting && f == pending.apply_at) {
       Splice(pending, mf, active, &motions);
@@ -346,9 +346,9 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
     if (checking && f < mf && f == next_check) {
       // audit: the outcome error of running `rest` (the motions from f) open loop from now
       auto open_loop_error = [&](const HandMotions& rest) {
-        State now = s;
-        RunMotions(model, &now, rest, mf - f,
-                   [&](int k) { return disturbance.TableMotion(f + k); });
+        sim::State now = s;
+        sim::RunMotions(model, &now, rest, mf - f,
+                        [&](int k) { return disturbance.TableMotion(f + k); });
         return MeanVertexError(InGoalFrame(now.Positions(), goal, options.goal_frame), goal);
       };
       HandMotions fresh;
@@ -366,12 +366,12 @@ FoldResult RunFold(const Model& model, const Points& start, const Manipulation& 
     } else if (options.keep_every > 0 && f % options.keep_every == 0) {
       r.snapshots.emplace_back(f, s.Positions());
     }
-    StepFrame(model, &s, motions[f], disturbance.TableMotion(f));
+    sim::StepFrame(model, &s, motions[f], disturbance.TableMotion(f));
     r.executed.push_back(motions[f]);
     r.table.push_back(s.table);
   }
   if (mf == total) {
-    for (int h = 0; h < 2; ++h) Release(&s, h);
+    for (int h = 0; h < 2; ++h) sim::Release(&s, h);
   }
   r.outcome = s.Positions();
   r.snapshots.emplace_back(total, r.outcome);

@@ -138,7 +138,7 @@ struct ControllerOptions {
   /// that corrects correction_cost_s more; -1: the check's measured time.
   double check_cost_s = -1;
   double correction_cost_s = 0;
-  ArcOptions arc;             ///< plan of the initial trajectory (speed, settle frames)
+  manip::ArcOptions arc;  ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
   int keep_every = 0;
   /// Diagnostic (slow): after each correction, simulate the rest of the manipulation from the
@@ -245,14 +245,14 @@ void CheckIdleHandsStill(const HandMotions& remaining, const std::array<int, 2>&
 /// together or not at all (all null: the run is open-loop). The checks' times (and with
 /// `realtime`, how many frames the world runs on meanwhile) are read on `clock`: the wall
 /// clock on a robot and in the experiments, a SimulatedClock in tests.
-FoldResult RunFold(const Model& model, const Points& start, const Manipulation& m,
+FoldResult RunFold(const sim::Model& model, const Points& start, const manip::Manipulation& m,
                    const Points& goal, const Disturbance& disturbance,
                    const ControllerOptions& options, Sensor* sensor, Estimator* estimator,
                    Planner* planner, const Clock& clock = WallClock());
 
 /// `manip_frame` per disturbance for the trajectory: the disturbance of `scenario` (push frames
 /// from the plan's motion frame count). Convenience for callers that hold a scenario name.
-Disturbance DisturbanceFor(Scenario scenario, const Manipulation& m, const Points& start,
-                           const ArcOptions& arc, const ScenarioOptions& options = {});
+Disturbance DisturbanceFor(Scenario scenario, const manip::Manipulation& m, const Points& start,
+                           const manip::ArcOptions& arc, const ScenarioOptions& options = {});
 
 }  // namespace refold::correct

@@ -38,7 +38,7 @@ Eigen::Vector2d Disturbance::TableMotion(int f) const {
   return push_total / (push_to - push_from);
 }
 
-Disturbance MakeDisturbance(Scenario scenario, const Manipulation& m, int motion_frames,
+Disturbance MakeDisturbance(Scenario scenario, const manip::Manipulation& m, int motion_frames,
                             const ScenarioOptions& options) {
   options.Validate();
   Disturbance d;
@@ -52,12 +52,12 @@ Disturbance MakeDisturbance(Scenario scenario, const Manipulation& m, int motion
   return d;
 }
 
-Model ScenarioModel(Scenario scenario, const Material& material, const ScenarioOptions& options,
-                    const SimOptions& sim) {
+sim::Model ScenarioModel(Scenario scenario, const sim::Material& material,
+                         const ScenarioOptions& options, const sim::SimOptions& sim) {
   options.Validate();
-  SimOptions o = sim;
+  sim::SimOptions o = sim;
   if (scenario == Scenario::kSlip) o.table_friction = options.slip_friction;
-  return BuildModel(material, o);
+  return sim::BuildModel(material, o);
 }
 
 void Perturbation::Validate() const {

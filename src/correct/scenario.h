@@ -51,12 +51,12 @@ struct Disturbance {
 
 /// The disturbance of `scenario` for manipulation `m` with `motion_frames` motion frames.
 /// The push direction is d / |d| (world XY; +x when d = 0).
-Disturbance MakeDisturbance(Scenario scenario, const Manipulation& m, int motion_frames,
+Disturbance MakeDisturbance(Scenario scenario, const manip::Manipulation& m, int motion_frames,
                             const ScenarioOptions& options = {});
 
 /// The simulator model of a scenario: `material` with the slip friction for kSlip.
-Model ScenarioModel(Scenario scenario, const Material& material,
-                    const ScenarioOptions& options = {}, const SimOptions& sim = {});
+sim::Model ScenarioModel(Scenario scenario, const sim::Material& material,
+                         const ScenarioOptions& options = {}, const sim::SimOptions& sim = {});
 
 /// The seeded start perturbation of an evaluation run: a rigid motion of the start mesh, a
 /// rotation about z through its XY box centre by N(0, rotation_deg) degrees and an XY

@@ -21,7 +21,7 @@ const estimate::CameraFrame& CameraFrameOf(const Observation& seen, const char* 
   return *seen.camera;
 }
 
-std::array<HandState, 2> HandsOf(const State& state) {
+std::array<HandState, 2> HandsOf(const sim::State& state) {
   std::array<HandState, 2> hands;
   for (int h = 0; h < 2; ++h) {
     if (state.holding(h)) hands[h] = {state.grasped[h], state.hands[h]};
@@ -29,7 +29,7 @@ std::array<HandState, 2> HandsOf(const State& state) {
   return hands;
 }
 
-Observation MeshSensor::Observe(const Model& /*world*/, const State& state) {
+Observation MeshSensor::Observe(const sim::Model& /*world*/, const sim::State& state) {
   Observation o;
   o.hands = HandsOf(state);
   o.mesh = state.Positions();
@@ -40,7 +40,7 @@ RgbdSensor::RgbdSensor(uint64_t seed) : camera_(seed) {}
 
 void RgbdSensor::Begin() { camera_.Reset(); }
 
-Observation RgbdSensor::Observe(const Model& /*world*/, const State& state) {
+Observation RgbdSensor::Observe(const sim::Model& /*world*/, const sim::State& state) {
   Observation o;
   o.hands = HandsOf(state);
   o.camera = camera_.Capture(state.Positions(), o.HeldGrippers());

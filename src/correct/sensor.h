@@ -47,13 +47,13 @@ class Sensor {
   /// Called once before a manipulation.
   virtual void Begin() {}
   /// What the sensor gives of the simulated world now (it may only look, not touch).
-  virtual Observation Observe(const Model& world, const State& state) = 0;
+  virtual Observation Observe(const sim::Model& world, const sim::State& state) = 0;
 };
 
 /// The simulator's mesh and the hands' grasps, exactly.
 class MeshSensor : public Sensor {
  public:
-  Observation Observe(const Model& world, const State& state) override;
+  Observation Observe(const sim::Model& world, const sim::State& state) override;
 };
 
 /// The simulated RGBD camera (estimate::SimulatedCamera): the cloth, grippers and forearms from
@@ -62,13 +62,13 @@ class RgbdSensor : public Sensor {
  public:
   explicit RgbdSensor(uint64_t seed = 0);
   void Begin() override;
-  Observation Observe(const Model& world, const State& state) override;
+  Observation Observe(const sim::Model& world, const sim::State& state) override;
 
  private:
   estimate::SimulatedCamera camera_;
 };
 
 /// The hands as the robot's kinematics know them in the simulated world.
-std::array<HandState, 2> HandsOf(const State& state);
+std::array<HandState, 2> HandsOf(const sim::State& state);
 
 }  // namespace refold::correct

@@ -37,9 +37,9 @@ Eigen::VectorXd GoalResidual(const Points& outcome, const Points& goal) {
 
 }  // namespace
 
-SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
+SimPlanner::SimPlanner(sim::Model model, const OptimizerOptions& options, int settle_frames,
                        std::vector<double> friction_candidates,
-                       std::vector<Material> fabric_candidates)
+                       std::vector<sim::Material> fabric_candidates)
     : options_(options), settle_frames_(settle_frames) {
   options_.Validate();
   if (settle_frames_ < 0) throw std::invalid_argument("SimPlanner: settle_frames must be >= 0");
@@ -48,24 +48,24 @@ SimPlanner::SimPlanner(Model model, const OptimizerOptions& options, int settle_
       throw std::invalid_argument("SimPlanner: friction candidates must be finite and >= 0");
     }
   }
-  const Material material = model.material;
-  const SimOptions sim = model.options;
+  const sim::Material material = model.material;
+  const sim::SimOptions sim = model.options;
   const double nominal = model.table_mu_k;
   models_.push_back(std::move(model));
   for (double mu : friction_candidates) {
     if (mu == nominal) continue;
-    SimOptions o = sim;
+    sim::SimOptions o = sim;
     o.table_friction = mu;
-    models_.push_back(BuildModel(material, o));
+    models_.push_back(sim::BuildModel(material, o));
   }
   for (size_t c = 0; c < models_.size(); ++c) friction_members_.push_back(static_cast<int>(c));
-  for (const Material& fabric : fabric_candidates) {
+  for (const sim::Material& fabric : fabric_candidates) {
     if (fabric.name == material.name) continue;
-    SimOptions o = sim;
+    sim::SimOptions o = sim;
     o.table_friction = nominal;
     if (fabric_members_.empty()) fabric_members_.push_back(0);
     fabric_members_.push_back(static_cast<int>(models_.size()));
-    models_.push_back(BuildModel(fabric, o));
+    models_.push_back(sim::BuildModel(fabric, o));
   }
   scores_.assign(models_.size(), 0.0);
   fabric_scores_.assign(models_.size(), 0.0);
@@ -111,10 +111,10 @@ double PointsToMeshMse(const Points& observed, const Points& mesh) {
 }
 
 // `mesh` at rest on `model`, holding the estimate's grasped vertices.
-State AtRest(const Model& model, const ShapeEstimate& e) {
-  State s = StateFromMesh(model, e.mesh);  // the estimate has no velocities
+sim::State AtRest(const sim::Model& model, const ShapeEstimate& e) {
+  sim::State s = sim::StateFromMesh(model, e.mesh);  // the estimate has no velocities
   for (int h = 0; h < 2; ++h) {
-    if (e.grasped[h] >= 0) Grasp(model, &s, h, e.grasped[h]);
+    if (e.grasped[h] >= 0) sim::Grasp(model, &s, h, e.grasped[h]);
   }
   return s;
 }
@@ -124,8 +124,8 @@ Eigen::Vector2d SimPlanner::TableMotion(int frame) const {
   return table_motion_ ? table_motion_(frame) : Eigen::Vector2d::Zero();
 }
 
-State SimPlanner::Seeded(int c, const ShapeEstimate& now) const {
-  State s = AtRest(models_[c], now);
+sim::State SimPlanner::Seeded(int c, const ShapeEstimate& now) const {
+  sim::State s = AtRest(models_[c], now);
   if (const auto& twin = twins_[c]) {
     s.vx = twin->vx;
     s.vy = twin->vy;
@@ -143,10 +143,10 @@ void SimPlanner::Observe(const ShapeEstimate& now, const HandMotions& executed) 
     std::vector<double> mesh_error(models_.size(), 0.0), point_error(models_.size(), 0.0);
     auto replay = [&](size_t c) {
       if (ruled_out_[c]) return;
-      State s = Seeded(static_cast<int>(c), *last_);
+      sim::State s = Seeded(static_cast<int>(c), *last_);
       try {
         for (size_t f = last_executed_; f < executed.size(); ++f) {
-          StepFrame(models_[c], &s, executed[f], TableMotion(static_cast<int>(f)));
+          sim::StepFrame(models_[c], &s, executed[f], TableMotion(static_cast<int>(f)));
         }
         // in the goal's frame: the cloth frame leaves out how far the table carried the cloth
         const Points replay = InGoalFrame(s.Positions(), now.mesh, options_.goal_frame);
@@ -219,11 +219,11 @@ std::string SimPlanner::Belief() const {
   return s.str();
 }
 
-std::vector<Material> SimPlanner::FabricCandidates(const Material& nominal) {
-  std::vector<Material> out;
-  for (const std::string& name : Material::Names()) {
+std::vector<sim::Material> SimPlanner::FabricCandidates(const sim::Material& nominal) {
+  std::vector<sim::Material> out;
+  for (const std::string& name : sim::Material::Names()) {
     if (name == nominal.name) continue;
-    Material m = Material::Named(name);
+    sim::Material m = sim::Material::Named(name);
     m.table_friction = nominal.table_friction;
     out.push_back(m);
   }
@@ -239,11 +239,12 @@ std::vector<double> SimPlanner::candidates() const {
 }
 
 Points SimPlanner::Rollout(int c, const ShapeEstimate& now, const HandMotions& motions) const {
-  const Model& model = models_[c];
-  State s = Seeded(c, now);
+  const sim::Model& model = models_[c];
+  sim::State s = Seeded(c, now);
   const int from = static_cast<int>(last_executed_);  // the frame `now` was observed at
-  RunMotions(model, &s, motions, std::max(0, static_cast<int>(motions.size()) - settle_frames_),
-             [&](int k) { return TableMotion(from + k); });
+  sim::RunMotions(model, &s, motions,
+                  std::max(0, static_cast<int>(motions.size()) - settle_frames_),
+                  [&](int k) { return TableMotion(from + k); });
   return s.Positions();
 }
 

@@ -65,9 +65,9 @@ class SimPlanner : public Planner {
   /// choose from; the nominal model's own coefficient is always one of them.
   /// `fabric_candidates` (empty: none): cloth materials to choose from, each at the nominal
   /// model's table friction (a material named as the nominal one's is skipped).
-  SimPlanner(Model model, const OptimizerOptions& options, int settle_frames,
+  SimPlanner(sim::Model model, const OptimizerOptions& options, int settle_frames,
              std::vector<double> friction_candidates = {},
-             std::vector<Material> fabric_candidates = {});
+             std::vector<sim::Material> fabric_candidates = {});
   void Begin(const Points& first_frame_mesh, const Points& goal) override;
   void Observe(const ShapeEstimate& now, const HandMotions& executed) override;
   /// "friction MU, fabric NAME" with identification (either kind), else empty.
@@ -121,13 +121,13 @@ class SimPlanner : public Planner {
   std::vector<double> candidates() const;
   /// The fabric presets for `--identify-fabric`: every named material but `nominal`'s, each at
   /// `nominal`'s table friction.
-  static std::vector<Material> FabricCandidates(const Material& nominal);
+  static std::vector<sim::Material> FabricCandidates(const sim::Material& nominal);
   /// Forward-difference Jacobians computed this manipulation (the rest were Broyden updates).
   int jacobians() const { return jacobians_; }
 
  private:
   /// `now` on model `c`, moving with the velocities of that model's twin (at rest without one).
-  State Seeded(int c, const ShapeEstimate& now) const;
+  sim::State Seeded(int c, const ShapeEstimate& now) const;
   /// The outcome of `motions` from `now` on the active model (PredictOutcome without its
   /// memory; safe to call from several threads at once).
   Points Rollout(const ShapeEstimate& now, const HandMotions& motions) const {
@@ -182,10 +182,10 @@ class SimPlanner : public Planner {
                 std::vector<double>* scores, int* active, bool relative = false);
   /// models_[0] is the nominal model; the rest differ from it in cloth-table friction or in
   /// material.
-  std::vector<Model> models_;
+  std::vector<sim::Model> models_;
   /// Per model: the state its replay of the executed motions reached at the last check (its
   /// velocities seed the predictions); empty before the second check.
-  std::vector<std::optional<State>> twins_;
+  std::vector<std::optional<sim::State>> twins_;
   std::vector<double> scores_;   ///< summed replay errors per model, this manipulation
   std::vector<bool> ruled_out_;  ///< per model: its score passed kRuleOutRatio times the lowest
   int active_ = 0;               ///< the model predictions use

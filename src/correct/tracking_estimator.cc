@@ -5,7 +5,8 @@
 
 namespace refold::correct {
 
-ModelTrackingEstimator::ModelTrackingEstimator(Model model, const estimate::PointFitOptions& fit)
+ModelTrackingEstimator::ModelTrackingEstimator(sim::Model model,
+                                               const estimate::PointFitOptions& fit)
     : model_(std::move(model)), pipeline_(nullptr), fit_(fit) {
   fit_.Validate();
 }
@@ -20,18 +21,18 @@ void ModelTrackingEstimator::Begin(const Points& start_mesh) {
 
 ShapeEstimate ModelTrackingEstimator::Estimate(const Observation& seen) {
   const estimate::CameraFrame& frame = CameraFrameOf(seen, "ModelTrackingEstimator");
-  if (!twin_) twin_ = StateFromMesh(model_, start_);
-  State& twin = *twin_;
+  if (!twin_) twin_ = sim::StateFromMesh(model_, start_);
+  sim::State& twin = *twin_;
   // the robot knows where its grippers are: a hand that closed since the last check holds the
   // twin's vertex nearest to it
   for (int h = 0; h < 2; ++h) {
     if (seen.hands[h].holding() && !twin.holding(h)) {
-      Grasp(model_, &twin, h,
-            NearestMeshVertex(twin.Positions(), seen.hands[h].gripper, twin.grasped[1 - h]));
+      sim::Grasp(model_, &twin, h,
+                 NearestMeshVertex(twin.Positions(), seen.hands[h].gripper, twin.grasped[1 - h]));
     }
   }
   for (; stepped_ < executed_.size(); ++stepped_) {
-    StepFrame(model_, &twin, executed_[stepped_], Eigen::Vector2d::Zero());
+    sim::StepFrame(model_, &twin, executed_[stepped_], Eigen::Vector2d::Zero());
   }
   const Points prior = twin.Positions();
   const std::vector<Eigen::Vector3d> grippers = seen.HeldGrippers();

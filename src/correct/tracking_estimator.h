@@ -24,18 +24,18 @@ namespace refold::correct {
 class ModelTrackingEstimator : public Estimator {
  public:
   /// `model`: the robot's simulator.
-  explicit ModelTrackingEstimator(Model model, const estimate::PointFitOptions& fit = {});
+  explicit ModelTrackingEstimator(sim::Model model, const estimate::PointFitOptions& fit = {});
   void Begin(const Points& start_mesh) override;
   void Executed(const HandMotions& executed) override { executed_ = executed; }
   /// `seen` must hold a camera frame (std::invalid_argument otherwise).
   ShapeEstimate Estimate(const Observation& seen) override;
 
  private:
-  Model model_;
+  sim::Model model_;
   estimate::RgbdPipeline pipeline_;
   estimate::PointFitOptions fit_;
   Points start_;
-  std::optional<State> twin_;  ///< at the last estimate, with the twin's velocities
+  std::optional<sim::State> twin_;  ///< at the last estimate, with the twin's velocities
   HandMotions executed_;
   size_t stepped_ = 0;         ///< executed rows the twin has replayed
 };

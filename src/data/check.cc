@@ -8,7 +8,7 @@
 #include "data/sequence_io.h"
 #include "data/store.h"
 
-namespace refold {
+namespace refold::data {
 namespace fs = std::filesystem;
 
 // A checklist in the order of the header's promise, each check a few lines that add to the
@@ -118,4 +118,4 @@ std::vector<std::string> CheckDataset(const std::string& dir) {
   return problems;
 }
 
-}  // namespace refold
+}  // namespace refold::data

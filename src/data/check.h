@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-namespace refold {
+namespace refold::data {
 
 /// The problems of dataset `dir`, each naming its part or sequence (empty: the dataset is
 /// sound): splits that overlap, leave out or name unknown sequences; missing, unreadable,
@@ -14,4 +14,4 @@ namespace refold {
 /// parts are all present. InputError when meta.json itself cannot be read.
 std::vector<std::string> CheckDataset(const std::string& dir);
 
-}  // namespace refold
+}  // namespace refold::data

@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
-namespace refold {
+namespace refold::data {
 
 void CornerOptions::Validate() const {
   auto positive = [](double v, const char* name) {
@@ -151,4 +151,4 @@ std::vector<Corner> ConvexCorners(const Points& mesh, const CornerOptions& optio
   return corners;
 }
 
-}  // namespace refold
+}  // namespace refold::data

@@ -9,7 +9,7 @@
 
 #include "core/grid.h"
 
-namespace refold {
+namespace refold::data {
 
 struct CornerOptions {
   double pixel = 0.002;          ///< silhouette raster resolution, m per pixel
@@ -64,4 +64,4 @@ std::vector<Corner> ConvexCorners(const Points& mesh, const CornerOptions& optio
 /// The vertex a gripper reaching down at `xy` takes (CornerOptions::vertex_radius rule).
 int TopmostVertexNear(const Points& mesh, const Eigen::Vector2d& xy, double radius);
 
-}  // namespace refold
+}  // namespace refold::data

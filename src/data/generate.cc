@@ -26,7 +26,7 @@
 #include "sim/run.h"
 #include "sim/state.h"
 
-namespace refold {
+namespace refold::data {
 namespace fs = std::filesystem;
 namespace {
 
@@ -130,9 +130,10 @@ void GenerateOptions::Validate() const {
   if (sequences < 1 || sequences > 1000000) fail("sequences must be in [1, 1000000]");
   if (manipulations_per_sequence < 1) fail("manipulations_per_sequence must be >= 1");
   if (!(min_displacement >= 0) || !(max_displacement >= min_displacement) ||
-      !(max_displacement <= kMaxDisplacement)) {
-    fail("max_displacement must be <= " + std::to_string(static_cast<int>(kMaxDisplacement)) +
-         " and >= GenerateOptions.min_displacement >= 0");
+      !(max_displacement <= manip::kMaxDisplacement)) {
+    fail(
+        "max_displacement must be <= " + std::to_string(static_cast<int>(manip::kMaxDisplacement)) +
+        " and >= GenerateOptions.min_displacement >= 0");
   }
   if (!std::isnan(friction) && !(friction >= 0 && std::isfinite(friction))) {
     fail("friction must be >= 0 (or NaN for the material's)");
@@ -148,7 +149,7 @@ void GenerateOptions::Validate() const {
 }
 
 nlohmann::json GenerateOptions::Meta() const {
-  Model model = GenerationModel(*this);  // resolves the material and the friction
+  sim::Model model = GenerationModel(*this);  // resolves the material and the friction
   nlohmann::json g;
   g["manipulations_per_sequence"] = manipulations_per_sequence;
   g["hands"] = "each block of 3 manipulations is a random permutation of {1, 2, 2} hands";
@@ -180,11 +181,11 @@ nlohmann::json GenerateOptions::Meta() const {
               {"cloth_friction", model.cloth_mu_k},
               {"static_friction_factor", sim.static_friction_factor},
               {"tether_slack", sim.tether_slack},
-              {"bending", BendingModelName(sim.bending)},
+              {"bending", sim::BendingModelName(sim.bending)},
               {"bend_iterations", sim.bend_iterations},
               {"max_speed", sim.max_speed}};
   if (sim.strain_limit > 0) g["sim"]["strain_limit"] = sim.strain_limit;
-  const Material& mat = model.material;
+  const sim::Material& mat = model.material;
   g["material_parameters"] = {{"density", mat.density},
                               {"stretch_compliance", mat.stretch_compliance},
                               {"shear_compliance", mat.shear_compliance},
@@ -207,10 +208,10 @@ nlohmann::json GenerateOptions::Meta() const {
   return m;
 }
 
-Model GenerationModel(const GenerateOptions& options) {
-  SimOptions sim = options.sim;
+sim::Model GenerationModel(const GenerateOptions& options) {
+  sim::SimOptions sim = options.sim;
   if (!std::isnan(options.friction)) sim.table_friction = options.friction;
-  return BuildModel(Material::Named(options.material), sim);
+  return sim::BuildModel(sim::Material::Named(options.material), sim);
 }
 
 std::vector<int> DrawHandCounts(int manipulations, Rng* rng) {
@@ -225,7 +226,7 @@ std::vector<int> DrawHandCounts(int manipulations, Rng* rng) {
 }
 
 bool DrawManipulation(const Points& mesh, int hands, const GenerateOptions& options, Rng* rng,
-                      Manipulation* m, std::array<int, 2>* vertices) {
+                      manip::Manipulation* m, std::array<int, 2>* vertices) {
   std::vector<Corner> corners = ConvexCorners(mesh, options.corners);
   // always consume the same draws, so a redraw's randomness does not depend on the corner count
   uint64_t a = rng->NextU64(), b = rng->NextU64();
@@ -235,7 +236,7 @@ bool DrawManipulation(const Points& mesh, int hands, const GenerateOptions& opti
   size_t n = corners.size();
   size_t i = a % n;
   *vertices = {corners[i].vertex, -1};
-  *m = Manipulation{};
+  *m = manip::Manipulation{};
   m->g1 = Geodesic(corners[i].vertex);
   if (hands == 2) {
     size_t j = (i + 1 + b % (n - 1)) % n;  // a different corner
@@ -246,12 +247,12 @@ bool DrawManipulation(const Points& mesh, int hands, const GenerateOptions& opti
   return true;
 }
 
-GeneratedSequence GenerateSequence(const Model& model, const GenerateOptions& options, int k) {
+GeneratedSequence GenerateSequence(const sim::Model& model, const GenerateOptions& options, int k) {
   Rng rng(options.seed, static_cast<uint64_t>(k));
   GeneratedSequence out;
   std::vector<int> hands = DrawHandCounts(options.manipulations_per_sequence, &rng);
-  State state = StateFromMesh(model, FlatCloth(options.sim.cloth_side));
-  RunOptions run;
+  sim::State state = sim::StateFromMesh(model, FlatCloth(options.sim.cloth_side));
+  sim::RunOptions run;
   run.arc.speed = options.speed;
   run.arc.height_scale = options.arc_height;
   run.arc.frame_time = options.sim.frame_time;
@@ -262,7 +263,7 @@ GeneratedSequence GenerateSequence(const Model& model, const GenerateOptions& op
     bool done = false;
     std::string last_problem;
     for (int attempt = 0; attempt < options.max_attempts && !done; ++attempt) {
-      Manipulation m;
+      manip::Manipulation m;
       std::array<int, 2> vertices;
       Points mesh = state.Positions();
       if (!DrawManipulation(mesh, hands[j], options, &rng, &m, &vertices)) {
@@ -270,11 +271,11 @@ GeneratedSequence GenerateSequence(const Model& model, const GenerateOptions& op
         last_problem = "too few convex corners";
         continue;
       }
-      State trial = state;
+      sim::State trial = state;
       Sequence local;
-      RunResult r;
+      sim::RunResult r;
       try {
-        r = RunManipulation(model, m, run, &trial, &local);
+        r = sim::RunManipulation(model, m, run, &trial, &local);
       } catch (const ComputeError& e) {
         ++redraws["diverged"];
         last_problem = e.what();
@@ -358,7 +359,7 @@ using ConsumeSequence = std::function<bool(size_t, GeneratedSequence&&, double)>
 // Workers simulate ids[] (claimed one at a time, at most 2 * jobs ahead of the consumer); this
 // thread hands them to `consume` in order, so what is written does not depend on `jobs`.
 // Rethrows the first error of a worker or of `consume` after every worker has stopped.
-void SimulateInOrder(const Model& model, const GenerateOptions& options,
+void SimulateInOrder(const sim::Model& model, const GenerateOptions& options,
                      const std::vector<int>& ids, int jobs, const ConsumeSequence& consume) {
   const size_t window = static_cast<size_t>(2 * jobs);
   std::mutex mu;
@@ -439,7 +440,7 @@ GenerateSummary Generate(const GenerateOptions& options, const std::string& dir,
   PrepareDirectory(dir, meta);
   const ShardLock lock(dir, control.shard_index, control.shard_count);
   RemoveStaleTemporaries(dir);
-  Model model = GenerationModel(options);
+  sim::Model model = GenerationModel(options);
   const nlohmann::json config = ConfigOf(meta);
   const int per_part = options.sequences_per_part;
 
@@ -549,4 +550,4 @@ void MergeDatasets(const std::vector<std::string>& inputs, const std::string& ou
   FinalizeDataset(out);
 }
 
-}  // namespace refold
+}  // namespace refold::data

@@ -19,7 +19,7 @@
 #include "manip/manipulation.h"
 #include "sim/model.h"
 
-namespace refold {
+namespace refold::data {
 
 struct GenerateOptions {
   int sequences = 100;                ///< N, sequence ids 0..N-1
@@ -35,8 +35,8 @@ struct GenerateOptions {
   std::string material = "default";   ///< sim Material::Named
   /// Cloth-table friction; NaN = the material's value (the resolved value goes in meta.json).
   double friction = std::numeric_limits<double>::quiet_NaN();
-  double speed = ArcOptions{}.speed;  ///< gripper speed, m/s (ArcOptions)
-  double arc_height = ArcOptions{}.height_scale;  ///< arc height scale (ArcOptions)
+  double speed = manip::ArcOptions{}.speed;              ///< gripper speed, m/s (ArcOptions)
+  double arc_height = manip::ArcOptions{}.height_scale;  ///< arc height scale (ArcOptions)
   /// Redraw a manipulation whose gripper strain (sim RunResult::max_strain) exceeds this.
   double max_strain = 0.05;
   int max_attempts = 50;              ///< draws per manipulation before the sequence fails
@@ -44,7 +44,7 @@ struct GenerateOptions {
   bool test_only = false;             ///< every sequence in the test split (material test sets)
   int deflate = 4;                    ///< gzip level of positions (0-9)
   CornerOptions corners;              ///< grasp candidates
-  SimOptions sim;                     ///< simulator options (table_friction set from friction)
+  sim::SimOptions sim;                ///< simulator options (table_friction set from friction)
   /// Throws std::invalid_argument naming the field and the rule.
   void Validate() const;
   /// meta.json without its "complete" and "stats" entries: format, grid, cloth side, frame time,
@@ -57,7 +57,7 @@ struct GenerateOptions {
 /// corners (ConvexCorners), displacement per GenerateOptions. Returns false (impossible) when the
 /// silhouette has fewer convex corners than hands. `vertices` receives the grasped vertices.
 bool DrawManipulation(const Points& mesh, int hands, const GenerateOptions& options, Rng* rng,
-                      Manipulation* m, std::array<int, 2>* vertices);
+                      manip::Manipulation* m, std::array<int, 2>* vertices);
 
 /// The hand counts of sequence `k`'s manipulations (drawn first from Rng(seed, k)).
 std::vector<int> DrawHandCounts(int manipulations, Rng* rng);
@@ -71,10 +71,10 @@ struct GeneratedSequence {
 /// Generates sequence `k`. Redraws manipulations that diverge (ComputeError), cannot be
 /// planned or have too few corners ("impossible"), or overstretch; throws ComputeError when a
 /// manipulation still fails after max_attempts draws.
-GeneratedSequence GenerateSequence(const Model& model, const GenerateOptions& options, int k);
+GeneratedSequence GenerateSequence(const sim::Model& model, const GenerateOptions& options, int k);
 
 /// The simulator model of `options` (material, friction, sim options).
-Model GenerationModel(const GenerateOptions& options);
+sim::Model GenerationModel(const GenerateOptions& options);
 
 struct GenerateControl {
   int jobs = 1;           ///< simulation threads
@@ -113,4 +113,4 @@ bool FinalizeDataset(const std::string& dir);
 /// be empty, or be a dataset of the same configuration.
 void MergeDatasets(const std::vector<std::string>& inputs, const std::string& out);
 
-}  // namespace refold
+}  // namespace refold::data

@@ -5,7 +5,7 @@
 
 #include "core/error.h"
 
-namespace refold {
+namespace refold::data {
 
 void LoaderOptions::Validate() const {
   if (threads < 1) throw std::invalid_argument("LoaderOptions.threads must be >= 1");
@@ -150,4 +150,4 @@ WindowSample WindowLoader::Make(uint64_t i) const {
   return LoadWindow(*dataset_, w);
 }
 
-}  // namespace refold
+}  // namespace refold::data

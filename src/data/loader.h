@@ -28,7 +28,7 @@
 #include "core/rng.h"
 #include "data/store.h"
 
-namespace refold {
+namespace refold::data {
 
 struct FrameSample {
   int sequence = -1, frame = -1;
@@ -193,4 +193,4 @@ class WindowLoader {
   std::unique_ptr<Prefetcher<WindowSample>> prefetch_;
 };
 
-}  // namespace refold
+}  // namespace refold::data

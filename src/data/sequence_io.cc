@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "data/h5.h"
 
-namespace refold {
+namespace refold::data {
 namespace {
 
 void CheckSizes(const Sequence& s) {
@@ -289,4 +289,4 @@ nlohmann::json ReadSequenceFileAttrs(const std::string& path) {
   }
 }
 
-}  // namespace refold
+}  // namespace refold::data

@@ -19,7 +19,7 @@
 
 #include "core/sequence.h"
 
-namespace refold {
+namespace refold::data {
 
 /// Version of the per-sequence layout (the "format_version" attribute of every file).
 constexpr int kSequenceFormatVersion = 1;
@@ -70,4 +70,4 @@ Sequence ReadSequenceFile(const std::string& path);
 /// The root "meta" attribute of a file written by WriteSequenceFile (empty object if absent).
 nlohmann::json ReadSequenceFileAttrs(const std::string& path);
 
-}  // namespace refold
+}  // namespace refold::data

@@ -10,7 +10,7 @@
 #include "data/h5.h"
 #include "data/sequence_io.h"
 
-namespace refold {
+namespace refold::data {
 namespace fs = std::filesystem;
 
 std::string PartPath(const std::string& dir, int part) {
@@ -244,7 +244,7 @@ std::shared_ptr<const Sequence> Dataset::Header(int seq) const {
   }
   auto part = OpenPart(PartOf(seq));
   auto h = std::make_shared<const Sequence>(
-      refold::ReadSequence(part->id(), seq, PartPath(dir_, PartOf(seq)), false));
+      refold::data::ReadSequence(part->id(), seq, PartPath(dir_, PartOf(seq)), false));
   std::lock_guard<std::mutex> lock(mu_);
   if (headers_.emplace(seq, h).second) {
     header_order_.push_back(seq);
@@ -259,13 +259,13 @@ std::shared_ptr<const Sequence> Dataset::Header(int seq) const {
 std::vector<std::array<int32_t, 2>> Dataset::Spans(int seq) const {
   CheckId(seq);
   auto part = OpenPart(PartOf(seq));
-  return refold::ReadSpans(part->id(), seq, PartPath(dir_, PartOf(seq)));
+  return refold::data::ReadSpans(part->id(), seq, PartPath(dir_, PartOf(seq)));
 }
 
 void Dataset::ReadPositions(int seq, int first, int count, float* out) const {
   CheckId(seq);
   auto part = OpenPart(PartOf(seq));
-  refold::ReadPositions(part->id(), seq, first, count, out, PartPath(dir_, PartOf(seq)));
+  refold::data::ReadPositions(part->id(), seq, first, count, out, PartPath(dir_, PartOf(seq)));
 }
 
 Points Dataset::Frame(int seq, int frame) const {
@@ -277,7 +277,7 @@ Points Dataset::Frame(int seq, int frame) const {
 Sequence Dataset::ReadSequence(int seq) const {
   CheckId(seq);
   auto part = OpenPart(PartOf(seq));
-  return refold::ReadSequence(part->id(), seq, PartPath(dir_, PartOf(seq)), true);
+  return refold::data::ReadSequence(part->id(), seq, PartPath(dir_, PartOf(seq)), true);
 }
 
 nlohmann::json Dataset::SequenceMeta(int seq) const {
@@ -286,4 +286,4 @@ nlohmann::json Dataset::SequenceMeta(int seq) const {
   return ReadSequenceMeta(part->id(), seq, PartPath(dir_, PartOf(seq)));
 }
 
-}  // namespace refold
+}  // namespace refold::data

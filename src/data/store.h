@@ -17,11 +17,11 @@
 
 #include "core/sequence.h"
 
-namespace refold {
-
-namespace h5 {
+namespace refold::h5 {
 class Handle;
 }
+
+namespace refold::data {
 
 /// Version of the directory layout ("format_version" of meta.json and of every part).
 constexpr int kDatasetFormatVersion = 1;
@@ -129,4 +129,4 @@ class Dataset {
   mutable std::list<int> header_order_;
 };
 
-}  // namespace refold
+}  // namespace refold::data

@@ -9,8 +9,8 @@
 namespace refold::estimate {
 
 struct CameraFrame {
-  RgbdFrame rgbd;  ///< color (BGR) and depth; the estimators read only these two
-  Camera camera;   ///< intrinsics, pose and depth unit of the frame
+  perception::RgbdFrame rgbd;  ///< color (BGR) and depth; the estimators read only these two
+  perception::Camera camera;   ///< intrinsics, pose and depth unit of the frame
 };
 
 }  // namespace refold::estimate

@@ -31,13 +31,15 @@ void Estimator::Reset(const std::optional<Points>& reference) {
   mask_ = cv::Mat();
 }
 
-GaussianMesh FromCanonical(const GaussianMesh& canonical, const CanonicalHeading& heading) {
+GaussianMesh FromCanonical(const GaussianMesh& canonical,
+                           const perception::CanonicalHeading& heading) {
   if (heading.IsIdentity()) return canonical;
   return {heading.Undo(canonical.mu), heading.UndoVariances(canonical.sigma)};
 }
 
-VtmHints HintsInGrid(const NormFrame& frame, const CanonicalHeading& heading,
-                     const std::vector<GripperHint>& held) {
+perception::VtmHints HintsInGrid(const NormFrame& frame,
+                                 const perception::CanonicalHeading& heading,
+                                 const std::vector<GripperHint>& held) {
   Points probes = Points::Zero(3, 3);  // the table origin, then the grippers
   std::array<std::pair<int, Eigen::Vector3f>, 2> hands = {{{-1, {}}, {-1, {}}}};
   for (size_t h = 0; h < 2 && h < held.size(); ++h) {
@@ -46,19 +48,20 @@ VtmHints HintsInGrid(const NormFrame& frame, const CanonicalHeading& heading,
   }
   probes = heading.Apply(frame.ToNormalized(probes));
   for (int h = 0; h < 2; ++h) hands[h].second = probes.row(1 + h).transpose();
-  return MakeVtmHints(probes.row(0).head<2>().transpose(), hands);
+  return perception::MakeVtmHints(probes.row(0).head<2>().transpose(), hands);
 }
 
 Estimate Estimator::FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
                                const std::vector<GripperHint>& grippers,
-                               const CanonicalHeading& heading, const VtmHints* hints) {
+                               const perception::CanonicalHeading& heading,
+                               const perception::VtmHints* hints) {
   if (voxels.data.size() != static_cast<size_t>(kVtmInputs))
     throw InputError("voxel grid: expected 32x32x32 voxels");
   Estimate e;
   e.occupied_voxels = voxels.Occupied();
   if (e.occupied_voxels == 0) throw InputError("voxel grid: no occupied voxel (nothing to estimate)");
   Stopwatch t0;
-  VtmHints own{};
+  perception::VtmHints own{};
   if (model_.config().hint_inputs && hints == nullptr) {
     own = HintsInGrid(frame, heading, grippers);
     hints = &own;
@@ -76,7 +79,8 @@ Estimate Estimator::FromPoints(const Points& world_points, const std::vector<Gri
   if (world_points.rows() == 0) throw InputError("point cloud: no points");
   Stopwatch t0;
   // InputError on NaN / infinity
-  VoxelInput in = MakeVoxelInput(world_points, model_.config().canonical_heading);
+  perception::VoxelInput in =
+      perception::MakeVoxelInput(world_points, model_.config().canonical_heading);
   const double voxel_ms = t0.Milliseconds();
   if (in.grid.Occupied() == 0) {
     throw InputError("point cloud: none of its " + std::to_string(world_points.rows()) +
@@ -90,13 +94,16 @@ Estimate Estimator::FromPoints(const Points& world_points, const std::vector<Gri
   return e;
 }
 
-Estimate Estimator::FromRgbd(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
+Estimate Estimator::FromRgbd(const cv::Mat& color, const cv::Mat& depth,
+                             const perception::Camera& camera,
                              const std::vector<GripperHint>& grippers,
                              const std::vector<Eigen::Vector3d>& gripper_positions) {
-  CheckRgbd(color, depth, camera);
+  perception::CheckRgbd(color, depth, camera);
   Stopwatch t0;
-  cv::Mat mask = SegmentCloth(color, depth, camera, options_.segment, mask_, gripper_positions);
-  Points points = BackProjectMask(depth, mask, camera, options_.back_project, gripper_positions);
+  cv::Mat mask =
+      perception::SegmentCloth(color, depth, camera, options_.segment, mask_, gripper_positions);
+  Points points =
+      perception::BackProjectMask(depth, mask, camera, options_.back_project, gripper_positions);
   const double seg_ms = t0.Milliseconds();
   if (points.rows() == 0) throw InputError("RGBD frame: no cloth found (empty segmentation)");
   mask_ = mask;

@@ -19,8 +19,8 @@ namespace refold::estimate {
 
 struct EstimatorOptions {
   TrackerOptions tracker;           ///< alignment, warm start, refinement
-  SegmentOptions segment;           ///< RGBD input: cloth segmentation
-  BackProjectOptions back_project;  ///< RGBD input: masked depth -> world points
+  perception::SegmentOptions segment;           ///< RGBD input: cloth segmentation
+  perception::BackProjectOptions back_project;  ///< RGBD input: masked depth -> world points
   void Validate() const;
 };
 
@@ -39,13 +39,15 @@ struct Estimate {
 };
 
 /// The net's output in the grid's canonical frame turned back into the normalized frame.
-GaussianMesh FromCanonical(const GaussianMesh& canonical, const CanonicalHeading& heading);
+GaussianMesh FromCanonical(const GaussianMesh& canonical,
+                           const perception::CanonicalHeading& heading);
 
 /// The hint inputs (VtmConfig::hint_inputs) of a grid voxelized in `frame` turned by `heading`:
 /// the table origin (world 0, 0, where every sequence's flat cloth starts) and the first two
 /// held vertices at their world positions.
-VtmHints HintsInGrid(const NormFrame& frame, const CanonicalHeading& heading,
-                     const std::vector<GripperHint>& held);
+perception::VtmHints HintsInGrid(const NormFrame& frame,
+                                 const perception::CanonicalHeading& heading,
+                                 const std::vector<GripperHint>& held);
 
 class Estimator {
  public:
@@ -67,10 +69,11 @@ class Estimator {
   /// A net with hint inputs gets `hints`, or when none are given HintsInGrid of `grippers`.
   Estimate FromVoxels(const VoxelGrid& voxels, const NormFrame& frame,
                       const std::vector<GripperHint>& grippers = {},
-                      const CanonicalHeading& heading = {}, const VtmHints* hints = nullptr);
+                      const perception::CanonicalHeading& heading = {},
+                      const perception::VtmHints* hints = nullptr);
   /// One registered RGBD frame: segmentation (tracked from the previous mask), back-projection,
   /// then FromPoints. `gripper_positions` (world) are excluded from the cloth with their arms.
-  Estimate FromRgbd(const cv::Mat& color, const cv::Mat& depth, const Camera& camera,
+  Estimate FromRgbd(const cv::Mat& color, const cv::Mat& depth, const perception::Camera& camera,
                     const std::vector<GripperHint>& grippers = {},
                     const std::vector<Eigen::Vector3d>& gripper_positions = {});
 

@@ -16,8 +16,8 @@ double RmsRadius(const Points& p) {
 
 }  // namespace
 
-TrainingInputOptions EvaluationInputOptions(const Estimator& estimator) {
-  TrainingInputOptions in;
+perception::TrainingInputOptions EvaluationInputOptions(const Estimator& estimator) {
+  perception::TrainingInputOptions in;
   in.camera_offset.setZero();
   in.mirror_probability = 0;
   in.rotation_max_deg = 0;
@@ -32,15 +32,16 @@ std::vector<HeadingSweepPoint> HeadingSweep(Estimator& estimator, const Points& 
                                             double step_deg) {
   CheckGridMesh(mesh, "mesh");
   if (!(step_deg > 0 && step_deg <= 90)) throw std::invalid_argument("HeadingSweep: step_deg must be in (0, 90]");
-  const TrainingInputOptions in = EvaluationInputOptions(estimator);
+  const perception::TrainingInputOptions in = EvaluationInputOptions(estimator);
   Eigen::RowVector3f centre = mesh.colwise().mean();
   centre.z() = 0;
   std::vector<HeadingSweepPoint> out;
   for (double deg = 0; deg < 90 - 1e-9; deg += step_deg) {
-    Points turned = RotateZ(mesh.rowwise() - centre, deg * M_PI / 180.0).rowwise() + centre;
-    TrainingInput input = SynthesizeTrainingInput(turned, {}, 1, in);
+    Points turned =
+        perception::RotateZ(mesh.rowwise() - centre, deg * M_PI / 180.0).rowwise() + centre;
+    perception::TrainingInput input = perception::SynthesizeTrainingInput(turned, {}, 1, in);
     estimator.Reset();
-    const VtmHints hints = input.Hints({-1, -1});
+    const perception::VtmHints hints = input.Hints({-1, -1});
     Estimate e = estimator.FromVoxels(input.voxels, input.frame, {}, input.heading, &hints);
     HeadingSweepPoint p;
     p.turn_deg = deg;

@@ -21,7 +21,7 @@ struct HeadingSweepPoint {
 
 /// The evaluation's synthetic view of a frame for `estimator`'s model (Tables I-II and the
 /// sweep): the nominal camera, occlusion and noise, no augmentation, the model's heading frame.
-TrainingInputOptions EvaluationInputOptions(const Estimator& estimator);
+perception::TrainingInputOptions EvaluationInputOptions(const Estimator& estimator);
 
 /// Turns `mesh` (world meters) by 0, step, ... < 90 degrees about its centroid and estimates
 /// each from its synthetic view with `estimator` (reset before each; mu, no refinement).

@@ -15,8 +15,8 @@ namespace refold::estimate {
 struct SimulatedCamera::Impl {
   uint64_t seed;
   uint64_t frames = 0;  // since Reset
-  Camera camera = DefaultCamera();
-  RgbdOptions rgbd;
+  perception::Camera camera = perception::DefaultCamera();
+  perception::RgbdOptions rgbd;
 };
 
 SimulatedCamera::SimulatedCamera(uint64_t seed) : impl_(std::make_unique<Impl>()) {
@@ -30,20 +30,20 @@ void SimulatedCamera::Reset() { impl_->frames = 0; }
 std::shared_ptr<const CameraFrame> SimulatedCamera::Capture(
     const Points& cloth, const std::vector<Eigen::Vector3d>& grippers) {
   Impl& s = *impl_;
-  RgbdOptions ro = s.rgbd;
+  perception::RgbdOptions ro = s.rgbd;
   ro.seed = s.seed + 7919 * s.frames++;
   auto frame = std::make_shared<CameraFrame>();
-  frame->rgbd = RenderRgbd(cloth, grippers, s.camera, ro);
+  frame->rgbd = perception::RenderRgbd(cloth, grippers, s.camera, ro);
   frame->camera = s.camera;
   return frame;
 }
 
 struct RgbdPipeline::Impl {
   const VtmModel* vtm;
-  Camera camera = DefaultCamera();  // the last perceived frame's
-  RgbdOptions synthetic;            // SyntheticView's render: exact depth, the cloth only
-  SegmentOptions segment;
-  BackProjectOptions back_project;
+  perception::Camera camera = perception::DefaultCamera();  // the last perceived frame's
+  perception::RgbdOptions synthetic;  // SyntheticView's render: exact depth, the cloth only
+  perception::SegmentOptions segment;
+  perception::BackProjectOptions back_project;
   Tracker tracker;
   cv::Mat previous_mask;
 };
@@ -65,17 +65,18 @@ Points RgbdPipeline::Perceive(const CameraFrame& frame,
                               const std::vector<Eigen::Vector3d>& grippers) {
   Impl& s = *impl_;
   s.camera = frame.camera;
-  cv::Mat mask = SegmentCloth(frame.rgbd.color, frame.rgbd.depth, s.camera, s.segment,
-                              s.previous_mask, grippers);
+  cv::Mat mask = perception::SegmentCloth(frame.rgbd.color, frame.rgbd.depth, s.camera, s.segment,
+                                          s.previous_mask, grippers);
   s.previous_mask = mask;
-  return BackProjectMask(frame.rgbd.depth, mask, s.camera, s.back_project, grippers);
+  return perception::BackProjectMask(frame.rgbd.depth, mask, s.camera, s.back_project, grippers);
 }
 
 Points RgbdPipeline::SyntheticView(const Points& mesh,
                                    const std::vector<Eigen::Vector3d>& grippers) const {
   const Impl& s = *impl_;
-  RgbdFrame frame = RenderRgbd(mesh, grippers, s.camera, s.synthetic);
-  return BackProjectMask(frame.depth, frame.cloth_mask, s.camera, s.back_project, grippers);
+  perception::RgbdFrame frame = perception::RenderRgbd(mesh, grippers, s.camera, s.synthetic);
+  return perception::BackProjectMask(frame.depth, frame.cloth_mask, s.camera, s.back_project,
+                                     grippers);
 }
 
 Points RgbdPipeline::Estimate(const CameraFrame& frame,
@@ -93,8 +94,8 @@ Points RgbdPipeline::Estimate(const CameraFrame& frame,
     if (!s.tracker.previous()) throw ComputeError("rgbd estimate: no cloth points in view");
     return *s.tracker.previous();
   }
-  VoxelInput in = MakeVoxelInput(points, s.vtm->config().canonical_heading);
-  const VtmHints h = HintsInGrid(in.frame, in.heading, hints);
+  perception::VoxelInput in = perception::MakeVoxelInput(points, s.vtm->config().canonical_heading);
+  const perception::VtmHints h = HintsInGrid(in.frame, in.heading, hints);
   GaussianMesh g = FromCanonical(s.vtm->Predict(in.grid, &h), in.heading);
   return s.tracker.Update(g, in.frame, hints).mesh_world;
 }

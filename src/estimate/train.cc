@@ -24,7 +24,7 @@
 namespace refold::estimate {
 namespace fs = std::filesystem;
 
-DatasetFrames::DatasetFrames(std::shared_ptr<const Dataset> dataset, const std::string& split,
+DatasetFrames::DatasetFrames(std::shared_ptr<const data::Dataset> dataset, const std::string& split,
                              bool first_step_only, int every, int max_sequences)
     : dataset_(std::move(dataset)) {
   if (every < 1) throw std::invalid_argument("DatasetFrames: every must be >= 1");
@@ -126,13 +126,14 @@ nlohmann::json VtmTrainOptions::ToJson() const {
 }
 
 VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
-                   const std::vector<uint64_t>& seeds, const TrainingInputOptions& options) {
-  std::vector<TrainingInput> inputs;
-  std::vector<VtmHints> hints;
+                   const std::vector<uint64_t>& seeds,
+                   const perception::TrainingInputOptions& options) {
+  std::vector<perception::TrainingInput> inputs;
+  std::vector<perception::VtmHints> hints;
   inputs.reserve(ids.size());
   for (size_t i = 0; i < ids.size(); ++i) {
     const TruthFrame t = frames.Get(ids[i]);
-    inputs.push_back(SynthesizeTrainingInput(t.mesh, t.grippers, seeds[i], options));
+    inputs.push_back(perception::SynthesizeTrainingInput(t.mesh, t.grippers, seeds[i], options));
     hints.push_back(inputs.back().Hints(t.grasped));
   }
   std::vector<const VoxelGrid*> grids;

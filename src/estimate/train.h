@@ -20,7 +20,7 @@
 #include "estimate/vtm.h"
 #include "perception/training_input.h"
 
-namespace refold {
+namespace refold::data {
 class Dataset;
 }
 
@@ -47,14 +47,14 @@ class FrameSet {
 /// only those of the first manipulation, optionally every `every`-th.
 class DatasetFrames : public FrameSet {
  public:
-  DatasetFrames(std::shared_ptr<const Dataset> dataset, const std::string& split,
+  DatasetFrames(std::shared_ptr<const data::Dataset> dataset, const std::string& split,
                 bool first_step_only = false, int every = 1, int max_sequences = -1);
   long size() const override { return static_cast<long>(index_.size()); }
   TruthFrame Get(long i) const override;
-  const Dataset& dataset() const { return *dataset_; }
+  const data::Dataset& dataset() const { return *dataset_; }
 
  private:
-  std::shared_ptr<const Dataset> dataset_;
+  std::shared_ptr<const data::Dataset> dataset_;
   struct Entry {
     int seq, frame;
     bool first;
@@ -114,7 +114,7 @@ struct VtmTrainOptions {
   /// init: fine-tuning, with a fresh optimizer and schedule. Empty: random init.
   std::string init_from;
   int workers = 1;                  ///< input-synthesis threads beside the training thread
-  TrainingInputOptions input;       ///< occlusion, noise, augmentation (perception defaults)
+  perception::TrainingInputOptions input;  ///< occlusion, noise, augmentation (perception defaults)
   bool progress = true;             ///< progress line on stderr
   void Validate() const;
   nlohmann::json ToJson() const;    ///< what --resume checks against
@@ -140,7 +140,8 @@ struct VtmBatch {
 
 /// Synthesizes the inputs of frames `ids` of `frames` with per-sample seeds `seeds`.
 VtmBatch MakeBatch(const FrameSet& frames, const std::vector<long>& ids,
-                   const std::vector<uint64_t>& seeds, const TrainingInputOptions& options);
+                   const std::vector<uint64_t>& seeds,
+                   const perception::TrainingInputOptions& options);
 
 /// The first layer's weight gradient from the gradient of its output `grad_out` [B, H]: row u of
 /// dL/dW is the sum of grad_out[b] over the samples b holding voxel u. Returns the occupied rows

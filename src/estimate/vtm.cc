@@ -124,7 +124,7 @@ long VtmConfig::ParameterCount() const {
   } else {
     n += static_cast<long>(kVtmInputs) * hidden[0];
   }
-  if (hint_inputs) n += static_cast<long>(kVtmHints) * hidden[0];
+  if (hint_inputs) n += static_cast<long>(perception::kVtmHints) * hidden[0];
   for (size_t i = 1; i < hidden.size(); ++i) n += static_cast<long>(hidden[i - 1]) * hidden[i] + hidden[i];
   n += static_cast<long>(hidden.back()) * kVtmOutputs + kVtmOutputs;
   return n;
@@ -148,10 +148,10 @@ SparseVoxels ToSparse(const std::vector<const VoxelGrid*>& grids) {
 
 SparseVoxels ToSparse(const VoxelGrid& grid) { return ToSparse(std::vector<const VoxelGrid*>{&grid}); }
 
-torch::Tensor HintTensor(const std::vector<VtmHints>& hints) {
-  torch::Tensor t = torch::empty({static_cast<int64_t>(hints.size()), kVtmHints});
+torch::Tensor HintTensor(const std::vector<perception::VtmHints>& hints) {
+  torch::Tensor t = torch::empty({static_cast<int64_t>(hints.size()), perception::kVtmHints});
   for (size_t b = 0; b < hints.size(); ++b) {
-    std::copy_n(hints[b].data(), kVtmHints, t[b].data_ptr<float>());
+    std::copy_n(hints[b].data(), perception::kVtmHints, t[b].data_ptr<float>());
   }
   return t;
 }
@@ -187,7 +187,7 @@ VtmNetImpl::VtmNetImpl(const VtmConfig& config) : config_(config) {
   }
   input_bias = register_parameter("input_bias", torch::empty({h0}).uniform_(-bound, bound));
   if (config_.hint_inputs) {
-    hint_weight = register_parameter("hint_weight", torch::zeros({kVtmHints, h0}));
+    hint_weight = register_parameter("hint_weight", torch::zeros({perception::kVtmHints, h0}));
   }
   int prev = h0;
   for (size_t i = 1; i <= config_.hidden.size(); ++i) {
@@ -319,13 +319,15 @@ VtmModel VtmModel::Load(const std::string& dir) {
   return VtmModel(net);
 }
 
-GaussianMesh VtmModel::Predict(const VoxelGrid& grid, const VtmHints* hints) const {
-  return PredictBatch({&grid}, hints ? std::vector<VtmHints>{*hints} : std::vector<VtmHints>{})
+GaussianMesh VtmModel::Predict(const VoxelGrid& grid, const perception::VtmHints* hints) const {
+  return PredictBatch({&grid}, hints ? std::vector<perception::VtmHints>{*hints}
+                                     : std::vector<perception::VtmHints>{})
       .front();
 }
 
-std::vector<GaussianMesh> VtmModel::PredictBatch(const std::vector<const VoxelGrid*>& grids,
-                                                 const std::vector<VtmHints>& hints) const {
+std::vector<GaussianMesh> VtmModel::PredictBatch(
+    const std::vector<const VoxelGrid*>& grids,
+    const std::vector<perception::VtmHints>& hints) const {
   if (!hints.empty() && hints.size() != grids.size()) {
     throw std::invalid_argument("VtmModel::PredictBatch: one hint row per grid");
   }

@@ -80,7 +80,7 @@ struct SparseVoxels {
 SparseVoxels ToSparse(const std::vector<const VoxelGrid*>& grids);
 SparseVoxels ToSparse(const VoxelGrid& grid);
 /// [B, kVtmHints] float.
-torch::Tensor HintTensor(const std::vector<VtmHints>& hints);
+torch::Tensor HintTensor(const std::vector<perception::VtmHints>& hints);
 /// Dense [B, 32768] float 0/1 tensor of the grids (the reference path).
 torch::Tensor ToDense(const std::vector<const VoxelGrid*>& grids);
 /// The same from the sparse form (the conv encoder's input).
@@ -149,9 +149,9 @@ class VtmModel {
 
   /// One grid in, the probabilistic mesh (normalized VtM frame) out; `hints` for a net with
   /// hint_inputs (ignored otherwise; none: zeros).
-  GaussianMesh Predict(const VoxelGrid& grid, const VtmHints* hints = nullptr) const;
+  GaussianMesh Predict(const VoxelGrid& grid, const perception::VtmHints* hints = nullptr) const;
   std::vector<GaussianMesh> PredictBatch(const std::vector<const VoxelGrid*>& grids,
-                                         const std::vector<VtmHints>& hints = {}) const;
+                                         const std::vector<perception::VtmHints>& hints = {}) const;
 
   const VtmNet& net() const { return net_; }
   const VtmConfig& config() const { return net_->config(); }

@@ -70,7 +70,7 @@ std::string CalibrationNote(const nlohmann::json& settings) {
 // Simulator settings of the dataset, so the undisturbed scenario matches its physics.
 void ApplyDatasetSettings(const nlohmann::json& meta, FoldOptions* fold) {
   if (meta.contains("material") && meta["material"].is_string()) {
-    fold->material = Material::Named(meta["material"].get<std::string>());
+    fold->material = sim::Material::Named(meta["material"].get<std::string>());
   }
   if (meta.contains("friction") && meta["friction"].is_number()) {
     fold->material.table_friction = meta["friction"].get<double>();
@@ -87,8 +87,8 @@ void ApplyDatasetSettings(const nlohmann::json& meta, FoldOptions* fold) {
     // a dataset without sim.bending was made with the springs
     const bool has_bending = g.contains("sim") && g["sim"].is_object() &&
                              g["sim"].contains("bending") && g["sim"]["bending"].is_string();
-    fold->sim.bending = has_bending ? ParseBendingModel(g["sim"]["bending"].get<std::string>())
-                                    : BendingModel::kSprings;
+    fold->sim.bending = has_bending ? sim::ParseBendingModel(g["sim"]["bending"].get<std::string>())
+                                    : sim::BendingModel::kSprings;
     if (has_bending && g["sim"].contains("bend_iterations") &&
         g["sim"]["bend_iterations"].is_number_integer()) {
       fold->sim.bend_iterations = g["sim"]["bend_iterations"].get<int>();
@@ -123,7 +123,7 @@ namespace {
 // One manipulation of the test set: its plan, perturbed start and recorded outcome (the goal).
 struct TestManipulation {
   int id = 0;
-  Manipulation m;
+  manip::Manipulation m;
   Points start, goal;
 };
 
@@ -148,7 +148,7 @@ RunOutcome RunOne(const Models& models, const TestManipulation& t,
 }
 
 // The test manipulations of `ids`, read on one thread (the runs may then run in parallel).
-std::vector<TestManipulation> LoadTests(const Dataset& ds, const std::vector<int>& ids,
+std::vector<TestManipulation> LoadTests(const data::Dataset& ds, const std::vector<int>& ids,
                                         const CorrectionEvalOptions& options) {
   std::vector<TestManipulation> tests;
   for (int id : ids) {
@@ -158,7 +158,7 @@ std::vector<TestManipulation> LoadTests(const Dataset& ds, const std::vector<int
     const auto& row = header->manipulations[0];
     TestManipulation t;
     t.id = id;
-    t.m = Manipulation::FromArray({row[0], row[1], row[2], row[3], row[4], row[5]});
+    t.m = manip::Manipulation::FromArray({row[0], row[1], row[2], row[3], row[4], row[5]});
     t.start = correct::PerturbStart(ds.Frame(id, first), options.perturbation, options.seed,
                                     static_cast<uint64_t>(id));
     t.goal = ds.Frame(id, last);
@@ -337,7 +337,7 @@ struct ScenarioTally {
 nlohmann::json RunCorrectionEval(const Models& models, const std::string& dataset_dir,
                                  const CorrectionEvalOptions& options) {
   options.Validate();
-  Dataset ds(dataset_dir);
+  data::Dataset ds(dataset_dir);
   std::vector<int> ids = ds.Split("test");
   if (ids.empty()) throw InputError(dataset_dir + ": the test split is empty");
   if (!options.sequences.empty()) {

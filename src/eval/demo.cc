@@ -54,7 +54,7 @@ std::string PlannerWords(const FoldOptions& o) {
 // One frame for all the outcome panels: centred on the XY box of every shape and wide enough to
 // show each whole (a cloth that slid far is framed, not cropped), the same for all, so where
 // they lie can be compared.
-RenderOptions FrameAll(const std::vector<Points>& shapes) {
+render::RenderOptions FrameAll(const std::vector<Points>& shapes) {
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e9), hi = -lo;
   for (const Points& s : shapes) {
     for (Eigen::Index i = 0; i < s.rows(); ++i) {
@@ -63,7 +63,7 @@ RenderOptions FrameAll(const std::vector<Points>& shapes) {
       hi = hi.cwiseMax(p);
     }
   }
-  RenderOptions o;
+  render::RenderOptions o;
   o.fixed_centre = true;
   o.centre = (lo + hi) / 2;
   o.extent = std::max(0.40, (hi - lo).maxCoeff() + 0.04);  // meters, 2 cm margin each side
@@ -95,22 +95,24 @@ void WriteRunFiles(const std::vector<DemoRun>& runs, const Points& goal, const D
   for (size_t k = 0; k < 2; ++k) {
     series.push_back(SeriesOf(runs[k].result, runs[k].label, runs[k].color, runs[k].dashed));
   }
-  WritePng((out / "errors.png").string(),
-           PlotErrors(series, o.controller.threshold,
-                      "scenario " + correct::ToString(o.scenario) + ", estimate " + options.estimate_name));
-  WritePng((out / "filmstrip_with.png").string(), Filmstrip(runs[0].result, goal, 5, "with correction"));
-  WritePng((out / "filmstrip_without.png").string(),
-           Filmstrip(runs[1].result, goal, 5, "without correction"));
+  render::WritePng((out / "errors.png").string(),
+                   PlotErrors(series, o.controller.threshold,
+                              "scenario " + correct::ToString(o.scenario) + ", estimate " +
+                                  options.estimate_name));
+  render::WritePng((out / "filmstrip_with.png").string(),
+                   Filmstrip(runs[0].result, goal, 5, "with correction"));
+  render::WritePng((out / "filmstrip_without.png").string(),
+                   Filmstrip(runs[1].result, goal, 5, "without correction"));
   std::vector<Points> shown = {goal};
   for (const auto& r : runs) shown.push_back(r.result.outcome);
-  RenderOptions rop = FrameAll(shown);
+  render::RenderOptions rop = FrameAll(shown);
   rop.title = "goal";
-  std::vector<cv::Mat> panels = {RenderMeshPanels(goal, rop)};
+  std::vector<cv::Mat> panels = {render::RenderMeshPanels(goal, rop)};
   for (const auto& r : runs) {
     rop.title = r.label;
-    panels.push_back(RenderMeshPanels(r.result.outcome, rop));
+    panels.push_back(render::RenderMeshPanels(r.result.outcome, rop));
   }
-  WritePng((out / "outcomes.png").string(), Tile(panels));
+  render::WritePng((out / "outcomes.png").string(), render::Tile(panels));
 }
 
 // The numbers, one row per quantity and one column per run, for both reports.

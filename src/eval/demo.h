@@ -13,7 +13,7 @@
 namespace refold::eval {
 
 struct DemoOptions {
-  Manipulation manipulation;
+  manip::Manipulation manipulation;
   /// The with / without correction runs' options (controller.correct is set per run) and
   /// the words that describe their estimate path in the report.
   FoldOptions fold;

@@ -32,7 +32,7 @@ namespace {
 
 // The occupied voxel centres of a grid (turned by `heading`), in the world frame.
 Points VoxelCentresWorld(const VoxelGrid& g, const NormFrame& frame,
-                         const CanonicalHeading& heading = {}) {
+                         const perception::CanonicalHeading& heading = {}) {
   std::vector<Eigen::Vector3f> pts;
   for (int x = 0; x < kVoxels; ++x)
     for (int y = 0; y < kVoxels; ++y)
@@ -75,7 +75,7 @@ struct Example {
 void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name,
             const Points& mean_shape, SetResult* all, SetResult* first,
             std::vector<Example>* examples, int want_examples) {
-  const TrainingInputOptions in = EvaluationInputOptions(est);
+  const perception::TrainingInputOptions in = EvaluationInputOptions(est);
   Progress progress("eval estimation: " + name, frames.size(), "frames");
   int prev_seq = -1;
   const long n = frames.size();
@@ -84,11 +84,12 @@ void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name
     if (t.sequence != prev_seq) est.Reset();
     prev_seq = t.sequence;
     const uint64_t seed = SplitMix64((static_cast<uint64_t>(t.sequence) << 32) ^ t.frame);
-    TrainingInput input = SynthesizeTrainingInput(t.mesh, t.grippers, seed, in);
+    perception::TrainingInput input =
+        perception::SynthesizeTrainingInput(t.mesh, t.grippers, seed, in);
     if (input.voxels.Occupied() == 0) continue;
     // a net with hint inputs gets what the robot knows (where the cloth started, the held
     // vertices); the refinement gets no pins either way, as Table I's protocol
-    const VtmHints hints = input.Hints(t.grasped);
+    const perception::VtmHints hints = input.Hints(t.grasped);
     Estimate e = est.FromVoxels(input.voxels, input.frame, {}, input.heading, &hints);
     const double mu_err = MinSymmetryVertexError(t.mesh, e.MuWorld());
     const double r_err = MinSymmetryVertexError(t.mesh, e.mesh);
@@ -185,17 +186,18 @@ std::string AddSeamSweep(Estimator& est, const Points& folded, nlohmann::json* j
 cv::Mat Figure6(const std::vector<Example>& examples) {
   std::vector<cv::Mat> rows;
   for (const Example& ex : examples) {
-    RenderOptions ro;
+    render::RenderOptions ro;
     ro.panel_size = 200;
     ro.fixed_centre = true;
     ro.centre = ex.truth.leftCols<2>().colwise().mean().cast<double>().transpose();
-    rows.push_back(Caption(Tile({Caption(RenderMeshPanels(ex.truth, ro), "ground truth"),
-                                 Caption(RenderPointPanels(ex.voxels, ro), "voxel input"),
-                                 Caption(RenderMeshPanels(ex.mu, ro), "estimate (mu)"),
-                                 Caption(RenderMeshPanels(ex.refined, ro), "refined")}),
-                           ex.label));
+    rows.push_back(render::Caption(
+        render::Tile({render::Caption(render::RenderMeshPanels(ex.truth, ro), "ground truth"),
+                      render::Caption(render::RenderPointPanels(ex.voxels, ro), "voxel input"),
+                      render::Caption(render::RenderMeshPanels(ex.mu, ro), "estimate (mu)"),
+                      render::Caption(render::RenderMeshPanels(ex.refined, ro), "refined")}),
+        ex.label));
   }
-  return Tile(rows, true);
+  return render::Tile(rows, true);
 }
 
 // The report in the paper's layout.
@@ -258,7 +260,7 @@ EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
   o.Validate();
   const Stopwatch t0;
   Estimator est = Estimator::Load(o.model, o.estimator);
-  auto ds = std::make_shared<const Dataset>(o.dataset);
+  auto ds = std::make_shared<const data::Dataset>(o.dataset);
   SetResults r;
   std::vector<Example> examples;
   const Points mean_shape = MeanShape(DatasetFrames(ds, "train"), 2000);
@@ -275,7 +277,7 @@ EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
   }
   std::vector<std::string> sets = {"main", "first_step", "tshirt", "sweater", "swimsuit"};
   for (const std::string& dir : o.materials) {
-    auto m = std::make_shared<const Dataset>(dir);
+    auto m = std::make_shared<const data::Dataset>(dir);
     std::string name = m->meta().value("material", fs::path(dir).filename().string());
     DatasetFrames frames(m, "test", false, o.every, o.sequences);
     if (frames.size() == 0) throw InputError(dir + ": the test split has no frames");
@@ -302,7 +304,7 @@ void WriteEstimationReport(EstimationReport* report, const std::string& prefix) 
   EnsureParentDirectory(prefix);
   if (!report->figure.empty()) {
     const std::string fig = prefix + "-fig6.png";
-    WritePng(fig, report->figure);
+    render::WritePng(fig, report->figure);
     report->json["figure"] = fig;
     report->markdown += "\n## Fig. 6 style examples\n\n![examples](" +
                         fs::path(fig).filename().string() + ")\n";

@@ -30,8 +30,8 @@ std::string Num(const nlohmann::json& x, int digits) { return Fixed(x.get<double
 // The fold options of one attempt: the world's fabric, and the robot's model of it.
 FoldOptions AttemptOptions(const FabricsEvalOptions& o, const std::string& fabric, bool correct) {
   FoldOptions f = o.fold;
-  f.material = Material::Named(fabric);
-  f.robot_material = Material::Named(o.robot_knows_fabric ? fabric : o.goal_fabric);
+  f.material = sim::Material::Named(fabric);
+  f.robot_material = sim::Material::Named(o.robot_knows_fabric ? fabric : o.goal_fabric);
   f.controller.correct = correct;
   return f;
 }
@@ -70,7 +70,7 @@ cv::Mat Overlay(const Points& goal, const Points& outcome, int pixels, double si
 }  // namespace
 
 std::vector<FabricGoal> DefaultFabricGoals() {
-  auto m = [](const char* text) { return Manipulation::Parse(text); };
+  auto m = [](const char* text) { return manip::Manipulation::Parse(text); };
   return {{"half", m("-1 -1 -1 1 1.4 0")},      {"quarter", m("-1 -1 -1 1 0.7 0")},
           {"diagonal", m("-1 -1 nan nan 1.4 1.4")}, {"corner", m("-1 -1 nan nan 0.7 0.7")},
           {"top edge", m("-1 1 1 1 0 -1")},     {"across", m("1 -1 nan nan -1.2 0.5")}};
@@ -83,10 +83,10 @@ void FabricsEvalOptions::Validate() const {
   if (fabrics.empty()) throw InputError("eval fabrics: no fabrics");
   std::set<std::string> seen;
   for (const auto& f : fabrics) {
-    Material::Named(f);  // InputError naming the known fabrics
+    sim::Material::Named(f);  // InputError naming the known fabrics
     if (!seen.insert(f).second) throw InputError("eval fabrics: fabric '" + f + "' given twice");
   }
-  Material::Named(goal_fabric);
+  sim::Material::Named(goal_fabric);
   seen.clear();
   for (const auto& g : goals) {
     if (!seen.insert(g.name).second) {
@@ -117,7 +117,7 @@ void FoldGoals(const FabricsEvalOptions& o, std::vector<Points>* goals, std::vec
   ParallelFor(ng * (nf + 1), o.jobs, [&](int k) {
     const int g = k % ng, f = k / ng - 1;  // f = -1: the goal itself
     FoldOptions fo = o.fold;
-    fo.material = Material::Named(f < 0 ? o.goal_fabric : o.fabrics[f]);
+    fo.material = sim::Material::Named(f < 0 ? o.goal_fabric : o.fabrics[f]);
     const Points out = UndisturbedOutcome(FlatCloth(), o.goals[g].manipulation, fo);
     (f < 0 ? (*goals)[g] : (*own)[static_cast<size_t>(f) * ng + g]) = out;
   });
@@ -307,15 +307,16 @@ void WriteFabricsReport(const FabricsResult& result, const std::string& prefix,
     std::vector<cv::Mat> cells;
     for (size_t g = 0; g < ng; ++g) {
       const auto& run = r["runs"][i + g];
-      cells.push_back(Caption(Overlay(result.goals[g], result.outcomes[i + g], 200, 0.40),
-                              run["goal"].get<std::string>() + " " +
-                                  Num(run["with_correction"]["iou"], 3)));
+      cells.push_back(render::Caption(
+          Overlay(result.goals[g], result.outcomes[i + g], 200, 0.40),
+          run["goal"].get<std::string>() + " " + Num(run["with_correction"]["iou"], 3)));
     }
-    rows.push_back(Caption(Tile(cells), r["runs"][i]["fabric"].get<std::string>() +
-                                            ": goal (red), outcome with correction (blue), "
-                                            "both (purple), IoU"));
+    rows.push_back(
+        render::Caption(render::Tile(cells), r["runs"][i]["fabric"].get<std::string>() +
+                                                 ": goal (red), outcome with correction (blue), "
+                                                 "both (purple), IoU"));
   }
-  WritePng(prefix + ".png", Tile(rows, true));
+  render::WritePng(prefix + ".png", render::Tile(rows, true));
 }
 
 }  // namespace refold::eval

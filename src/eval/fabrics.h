@@ -19,7 +19,7 @@ namespace refold::eval {
 /// One goal: a named manipulation of the flat cloth, whose outcome on the goal fabric is the goal.
 struct FabricGoal {
   std::string name;
-  Manipulation manipulation;
+  manip::Manipulation manipulation;
 };
 
 /// Six folds of the flat cloth (the paper's Fig. 9 has six goals; its manipulations are not

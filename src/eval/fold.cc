@@ -119,8 +119,9 @@ void FoldOptions::Validate() const {
   }
 }
 
-Points UndisturbedOutcome(const Points& start, const Manipulation& m, const FoldOptions& options) {
-  return correct::RunFold(BuildModel(options.material, options.sim), start, m, start, {},
+Points UndisturbedOutcome(const Points& start, const manip::Manipulation& m,
+                          const FoldOptions& options) {
+  return correct::RunFold(sim::BuildModel(options.material, options.sim), start, m, start, {},
                           options.controller, nullptr, nullptr, nullptr)
       .outcome;
 }
@@ -133,8 +134,8 @@ struct Sensing {
   std::unique_ptr<Sensor> sensor;
   std::unique_ptr<Estimator> estimator;
 };
-Sensing MakeSensing(const Models& models, const FoldOptions& o, const std::optional<Model>& nominal,
-                    uint64_t seed) {
+Sensing MakeSensing(const Models& models, const FoldOptions& o,
+                    const std::optional<sim::Model>& nominal, uint64_t seed) {
   Sensing s;
   if (o.estimate == EstimateKind::kSim) {
     s.sensor = std::make_unique<MeshSensor>();
@@ -159,13 +160,13 @@ constexpr uint64_t kReferenceSeedOffset = 0x9e3779b97f4a7c15ULL;
 
 }  // namespace
 
-FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
+FoldResult Fold(const Models& models, const Points& start, const manip::Manipulation& m,
                 const Points& goal, const FoldOptions& o) {
   o.Validate();
-  Model model = ScenarioModel(o.scenario, o.material, o.scenario_options, o.sim);
+  sim::Model model = ScenarioModel(o.scenario, o.material, o.scenario_options, o.sim);
   Disturbance d = DisturbanceFor(o.scenario, m, start, o.controller.arc, o.scenario_options);
   // the robot's own simulator: nominal friction, no disturbance (built only when used)
-  std::optional<Model> nominal;
+  std::optional<sim::Model> nominal;
   if (o.planner == PlannerKind::kSim || correct::UsesReference(o.calibration) ||
       o.estimate == EstimateKind::kRgbdModel) {
     nominal = ScenarioModel(Scenario::kNone, o.robot_material.value_or(o.material),
@@ -177,7 +178,7 @@ FoldResult Fold(const Models& models, const Points& start, const Manipulation& m
         o.oracle ? model : *nominal, o.optimizer, o.controller.arc.settle_frames,
         o.identify_friction ? SimPlanner::DefaultFrictionCandidates() : std::vector<double>{},
         o.identify_fabric ? SimPlanner::FabricCandidates(nominal->material)
-                          : std::vector<Material>{});
+                          : std::vector<sim::Material>{});
     if (o.oracle) sim->SetTableMotion([d](int f) { return d.TableMotion(f); });
     sim->ShapeMidCourse(o.mid_course);
     raw = std::move(sim);
@@ -252,7 +253,7 @@ nlohmann::json FoldSettings(const FoldOptions& o) {
       {"material", o.material.name},
       {"robot_material", o.robot_material.value_or(o.material).name},
       {"table_friction", o.material.table_friction},
-      {"bending", BendingModelName(o.sim.bending)},
+      {"bending", sim::BendingModelName(o.sim.bending)},
       {"speed", o.controller.arc.speed},
       {"arc_height", o.controller.arc.height_scale}};
   j.update(Described(o.optimizer));

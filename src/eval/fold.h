@@ -67,14 +67,14 @@ struct FoldOptions {
   /// residual to under this fraction of the model's prior (estimate/point_fit.h accept_ratio;
   /// docs/correction.md, "Tracking with the robot's model").
   double fit_accept_ratio = estimate::PointFitOptions{}.accept_ratio;
-  Material material;  ///< the world's cloth
+  sim::Material material;  ///< the world's cloth
   /// The cloth of the robot's own simulator (the twin of `rgbd-model`, the simulator planner,
   /// the reference rollout); unset: the world's. A robot that does not know the fabric it
   /// holds models another (`refold eval fabrics`).
-  std::optional<Material> robot_material;
+  std::optional<sim::Material> robot_material;
   /// The world's simulator options (and the robot's simulator's, where one is used);
   /// `eval correction` takes the bending model its dataset was made with.
-  SimOptions sim;
+  sim::SimOptions sim;
   /// Sets the trigger (controller.threshold) and the optimizers' stop (optimizer.loss_threshold)
   /// to half of it, so that a correction aims well under the trigger and the next check does not
   /// fire again on the same drift. The defaults already keep this ratio (0.003, 0.0015).
@@ -97,12 +97,13 @@ struct FoldOptions {
 };
 
 /// Runs manipulation `m` from `start` towards `goal`.
-correct::FoldResult Fold(const Models& models, const Points& start, const Manipulation& m,
-                const Points& goal, const FoldOptions& options);
+correct::FoldResult Fold(const Models& models, const Points& start, const manip::Manipulation& m,
+                         const Points& goal, const FoldOptions& options);
 
 /// A goal for `m` from `start`: the manipulation run open loop on the world's simulator
 /// (options.material, options.sim) without disturbance, to its settled end.
-Points UndisturbedOutcome(const Points& start, const Manipulation& m, const FoldOptions& options);
+Points UndisturbedOutcome(const Points& start, const manip::Manipulation& m,
+                          const FoldOptions& options);
 
 /// The outcome error (cloth lengths, labels kept) and XY-projection IoU of `outcome` against
 /// `goal` in `frame`.

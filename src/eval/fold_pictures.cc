@@ -85,7 +85,7 @@ cv::Mat PlotErrors(const std::vector<ErrorSeries>& series, double threshold,
 cv::Mat Filmstrip(const correct::FoldResult& r, const Points& goal, int count, const std::string& title) {
   std::vector<cv::Mat> panels;
   const int n = static_cast<int>(r.snapshots.size());
-  RenderOptions ro;
+  render::RenderOptions ro;
   ro.panel_size = 200;
   ro.extent = 0.40;
   ro.fixed_centre = true;
@@ -98,11 +98,11 @@ cv::Mat Filmstrip(const correct::FoldResult& r, const Points& goal, int count, c
   }
   for (int idx : picks) {
     ro.title = "frame " + std::to_string(r.snapshots[idx].first);
-    panels.push_back(RenderMeshPanels(r.snapshots[idx].second, ro));
+    panels.push_back(render::RenderMeshPanels(r.snapshots[idx].second, ro));
   }
   ro.title = "goal";
-  panels.push_back(RenderMeshPanels(goal, ro));
-  return Caption(Tile(panels), title);
+  panels.push_back(render::RenderMeshPanels(goal, ro));
+  return render::Caption(render::Tile(panels), title);
 }
 
 }  // namespace refold::eval

@@ -94,16 +94,17 @@ void AddAlong(const predict::Predictor& predictor, const predict::ManipulationEx
   const int64_t n = ex.steps();
   for (int k = 0; k <= 4; ++k) {
     int64_t f = n * k / 4;  // frame index 0..n
-    RenderOptions ro;
+    render::RenderOptions ro;
     ro.fixed_centre = true;
     ro.panel_size = 200;
     ro.extent = 0.45;
     ro.title = "true, frame " + std::to_string(f);
-    top.push_back(RenderMeshPanels(ToMeters(ex.positions[f]), ro));
+    top.push_back(render::RenderMeshPanels(ToMeters(ex.positions[f]), ro));
     ro.title = f == 0 ? "input" : "predicted, err " + std::to_string(along[f - 1]).substr(0, 6);
-    bottom.push_back(RenderMeshPanels(f == 0 ? ToMeters(ex.positions[0]) : ToMeters(pred[f - 1]), ro));
+    bottom.push_back(
+        render::RenderMeshPanels(f == 0 ? ToMeters(ex.positions[0]) : ToMeters(pred[f - 1]), ro));
   }
-  report->picture = Tile({Tile(top), Tile(bottom)}, true);
+  report->picture = render::Tile({render::Tile(top), render::Tile(bottom)}, true);
   j["along"] = {{"sequence", ex.sequence}, {"manipulation", ex.manipulation},
                 {"frames", n}, {"error_per_frame", along}};
   report->along_caption =
@@ -161,7 +162,7 @@ PredictionReport RunPredictionEval(const PredictionEvalOptions& o) {
 void WritePredictionReport(PredictionReport* report, const std::string& stem) {
   EnsureParentDirectory(stem);
   const std::string png = stem + "_along.png";
-  WritePng(png, report->picture);
+  render::WritePng(png, report->picture);
   report->json["along"]["picture"] = png;
   report->markdown += "\n![predicted vs true](" + fs::path(png).filename().string() + ")\n\n" +
                       report->along_caption;

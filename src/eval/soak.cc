@@ -37,21 +37,22 @@ constexpr size_t kMaxFailureLines = 20;
 enum class Outcome { kOk, kNan, kExplosion };
 
 // Runs `m` from `state` in `scenario`, frame by frame, tallying into `c`.
-Outcome RunOne(const Model& model, correct::Scenario scenario, const Manipulation& m,
-               const Trajectory& t, const SoakOptions& options, State* state, SoakCase* c) {
+Outcome RunOne(const sim::Model& model, correct::Scenario scenario, const manip::Manipulation& m,
+               const manip::Trajectory& t, const SoakOptions& options, sim::State* state,
+               SoakCase* c) {
   const correct::Disturbance d = correct::MakeDisturbance(scenario, m, t.motion_frames);
-  for (int h = 0; h < t.hands; ++h) Grasp(model, state, h, t.grasp_vertex[h]);
+  for (int h = 0; h < t.hands; ++h) sim::Grasp(model, state, h, t.grasp_vertex[h]);
   const int total = t.TotalFrames();
   Outcome outcome = Outcome::kOk;
-  const double overstretch = RunOptions{}.max_strain;
+  const double overstretch = sim::RunOptions{}.max_strain;
   bool overstretched = false;
   for (int f = 0; f < total; ++f) {
     if (f == t.motion_frames) {
-      for (int h = 0; h < 2; ++h) Release(state, h);
+      for (int h = 0; h < 2; ++h) sim::Release(state, h);
     }
     const double start = ThreadCpuSeconds();
     try {
-      StepFrame(model, state, t.motions[f], d.TableMotion(f));
+      sim::StepFrame(model, state, t.motions[f], d.TableMotion(f));
     } catch (const ComputeError& e) {
       if (c->failures.size() < kMaxFailureLines) {
         c->failures.push_back(m.ToString() + " frame " + std::to_string(f) + ": " + e.what());
@@ -64,8 +65,9 @@ Outcome RunOne(const Model& model, correct::Scenario scenario, const Manipulatio
       c->slowest_frame_s = s;
       c->slowest_manipulation = m.ToString();
     }
-    if (f < t.motion_frames && GripperStrain(model, *state) > overstretch) overstretched = true;
-    const double strain = MaxStretchStrain(model, *state);
+    if (f < t.motion_frames && sim::GripperStrain(model, *state) > overstretch)
+      overstretched = true;
+    const double strain = sim::MaxStretchStrain(model, *state);
     c->max_strain = std::max(c->max_strain, strain);
     if (outcome == Outcome::kOk && strain > options.explosion_strain) {
       outcome = Outcome::kExplosion;
@@ -75,7 +77,7 @@ Outcome RunOne(const Model& model, correct::Scenario scenario, const Manipulatio
       }
     }
   }
-  for (int h = 0; h < 2; ++h) Release(state, h);
+  for (int h = 0; h < 2; ++h) sim::Release(state, h);
   if (overstretched) ++c->overstretched;
   return outcome;
 }
@@ -117,7 +119,7 @@ nlohmann::json SoakReport::ToJson() const {
                   {"manipulations_per_cloth", options.manipulations_per_cloth},
                   {"explosion_strain", options.explosion_strain},
                   {"cpu_seconds", options.cpu_seconds},
-                  {"bending", BendingModelName(options.sim.bending)},
+                  {"bending", sim::BendingModelName(options.sim.bending)},
                   {"bend_iterations", options.sim.bend_iterations},
                   {"strain_limit", options.sim.strain_limit}};
   j["manipulations"] = Manipulations();
@@ -183,12 +185,12 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
   options.Validate();
   SoakReport report;
   report.options = options;
-  const std::vector<std::string> materials = Material::Names();
+  const std::vector<std::string> materials = sim::Material::Names();
   const std::vector<correct::Scenario> scenarios = correct::AllScenarios();
-  std::vector<Model> models;
+  std::vector<sim::Model> models;
   for (const auto& name : materials) {
     for (correct::Scenario sc : scenarios) {
-      models.push_back(correct::ScenarioModel(sc, Material::Named(name),
+      models.push_back(correct::ScenarioModel(sc, sim::Material::Named(name),
                                               correct::ScenarioOptions{}, options.sim));
       SoakCase c;
       c.material = name;
@@ -197,8 +199,8 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
     }
   }
   const int cases = static_cast<int>(report.cases.size());
-  const GenerateOptions draw;  // the generator's displacement range, corners and arc
-  ArcOptions arc;
+  const data::GenerateOptions draw;  // the generator's displacement range, corners and arc
+  manip::ArcOptions arc;
   arc.speed = draw.speed;
   arc.height_scale = draw.arc_height;
   const Stopwatch start;
@@ -210,25 +212,25 @@ SoakReport RunSoak(const SoakOptions& options, const std::function<void(int, int
   // Block b: manipulations_per_cloth manipulations from a flat cloth in case b % cases.
   for (int b = 0; done < options.manipulations && !out_of_time(); ++b) {
     const int k = b % cases;
-    const Model& model = models[k];
+    const sim::Model& model = models[k];
     const correct::Scenario scenario = scenarios[k % scenarios.size()];
     SoakCase& c = report.cases[k];
     Rng rng(options.seed, static_cast<uint64_t>(b));
     const int n = std::min(options.manipulations_per_cloth, options.manipulations - done);
-    const std::vector<int> hands = DrawHandCounts(n, &rng);
-    State state = StateFromMesh(model, FlatCloth());
+    const std::vector<int> hands = data::DrawHandCounts(n, &rng);
+    sim::State state = sim::StateFromMesh(model, FlatCloth());
     for (int i = 0; i < n; ++i, ++done) {
-      Manipulation m;
-      Trajectory t;
+      manip::Manipulation m;
+      manip::Trajectory t;
       bool planned = false;
       for (int attempt = 0; attempt < kMaxDraws && !planned; ++attempt) {
         std::array<int, 2> vertices;
-        if (!DrawManipulation(state.Positions(), hands[i], draw, &rng, &m, &vertices)) {
+        if (!data::DrawManipulation(state.Positions(), hands[i], draw, &rng, &m, &vertices)) {
           ++c.unplannable;
           continue;
         }
         try {
-          t = PlanTrajectory(m, state.Positions(), arc);
+          t = manip::PlanTrajectory(m, state.Positions(), arc);
           planned = true;
         } catch (const InputError&) {
           ++c.unplannable;

@@ -23,7 +23,7 @@ struct SoakOptions {
   /// A frame whose largest stretch strain (sim MaxStretchStrain) is over this is an explosion:
   /// an edge three times its rest length (docs/reliability.md gives the strains measured).
   double explosion_strain = 2.0;
-  SimOptions sim;                ///< simulator options of every case (slip sets its friction)
+  sim::SimOptions sim;  ///< simulator options of every case (slip sets its friction)
   /// Throws std::invalid_argument naming the field.
   void Validate() const;
 };

@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/normalize.h"
 
-namespace refold {
+namespace refold::manip {
 namespace {
 
 void CheckGrasp(const Eigen::Vector2d& g, const char* name) {
@@ -266,4 +266,4 @@ Trajectory PlanTrajectory(const Manipulation& m, const Points& mesh, const ArcOp
   return t;
 }
 
-}  // namespace refold
+}  // namespace refold::manip

@@ -10,7 +10,7 @@
 
 #include "core/grid.h"
 
-namespace refold {
+namespace refold::manip {
 
 /// The longest displacement a manipulation may have, normalized units (about 1.4 m, beyond the
 /// reach of a table-top arm): longer ones are refused, since their motions grow without bound.
@@ -105,4 +105,4 @@ std::array<Eigen::Vector3d, 2> ReleasePoints(const Manipulation& m,
 /// builds both arcs and divides them into one shared number of frames at `options.speed`.
 Trajectory PlanTrajectory(const Manipulation& m, const Points& mesh, const ArcOptions& options = {});
 
-}  // namespace refold
+}  // namespace refold::manip

@@ -15,7 +15,7 @@
 #include "perception/training_input.h"
 #include "perception/voxel_input.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 double Ms(double a, double b) { return 1000 * (b - a); }  // WallClock() readings, s
@@ -122,4 +122,4 @@ nlohmann::json BenchPerception(int reps, double grabcut_scale) {
   return j;
 }
 
-}  // namespace refold
+}  // namespace refold::perception

@@ -7,7 +7,7 @@
 
 #include "core/grid.h"
 
-namespace refold {
+namespace refold::perception {
 
 /// The flat cloth with the corner at (-1, 1) and its triangle beyond -u + v = 0.8 lifted by 55
 /// degrees about the diagonal: the benchmarks' occluding case.
@@ -21,4 +21,4 @@ Points LiftedCornerCloth();
 /// samples_per_minute, mean_occupied}}.
 nlohmann::json BenchPerception(int reps, double grabcut_scale);
 
-}  // namespace refold
+}  // namespace refold::perception

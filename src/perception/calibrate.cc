@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 
-namespace refold {
+namespace refold::perception {
 
 void CalibrationOptions::Validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("CalibrationOptions." + m); };
@@ -146,4 +146,4 @@ Camera CalibrateExtrinsics(const Camera& prior, const PlaneFit& plane) {
   return out;
 }
 
-}  // namespace refold
+}  // namespace refold::perception

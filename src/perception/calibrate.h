@@ -11,7 +11,7 @@
 
 #include "perception/camera.h"
 
-namespace refold {
+namespace refold::perception {
 
 struct CalibrationOptions {
   int stride = 3;                    ///< use every stride-th pixel in x and y
@@ -42,4 +42,4 @@ PlaneFit FitTablePlane(const cv::Mat& depth, const Camera& camera,
 /// `prior` with extrinsics that put the fitted plane at z = 0 (see the file comment).
 Camera CalibrateExtrinsics(const Camera& prior, const PlaneFit& plane);
 
-}  // namespace refold
+}  // namespace refold::perception

@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "core/input_file.h"
 
-namespace refold {
+namespace refold::perception {
 
 void Camera::Validate() const {
   // The bounds are those of docs/reliability.md: beyond them a camera is a typo or a hostile
@@ -168,4 +168,4 @@ void WriteCameraJson(const std::string& path, const Camera& camera,
   AtomicWriteString(path, j.dump(2) + "\n");
 }
 
-}  // namespace refold
+}  // namespace refold::perception

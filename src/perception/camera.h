@@ -8,7 +8,7 @@
 #include <Eigen/Dense>
 #include <string>
 
-namespace refold {
+namespace refold::perception {
 
 struct Camera {
   int width = 640;     ///< pixels (Azure Kinect NFOV unbinned)
@@ -54,4 +54,4 @@ Camera ReadCameraJson(const std::string& path);
 void WriteCameraJson(const std::string& path, const Camera& camera,
                      const std::string& extra_json = "");
 
-}  // namespace refold
+}  // namespace refold::perception

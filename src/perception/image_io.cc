@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "core/input_file.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 // Bounds on the PNGs read (docs/reliability.md), checked on the file and on its IHDR before
@@ -98,4 +98,4 @@ void WriteImagePng(const std::string& path, const cv::Mat& image) {
   AtomicWriteString(path, std::string(buf.begin(), buf.end()));
 }
 
-}  // namespace refold
+}  // namespace refold::perception

@@ -5,7 +5,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-namespace refold {
+namespace refold::perception {
 
 /// Throws InputError unless the file is an 8-bit 3-channel image (an 8-bit 4-channel image is
 /// accepted and its alpha dropped).
@@ -17,4 +17,4 @@ cv::Mat ReadMaskPng(const std::string& path);
 /// Writes a PNG atomically; throws InputError when the path is not writable.
 void WriteImagePng(const std::string& path, const cv::Mat& image);
 
-}  // namespace refold
+}  // namespace refold::perception

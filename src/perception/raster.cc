@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace refold {
+namespace refold::perception {
 
 void ZBuffer::Reset(int x0, int y0, int w, int h) {
   x0_ = x0;
@@ -48,4 +48,4 @@ void ZBuffer::DrawTriangle(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
   }
 }
 
-}  // namespace refold
+}  // namespace refold::perception

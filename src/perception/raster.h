@@ -9,7 +9,7 @@
 #include <limits>
 #include <vector>
 
-namespace refold {
+namespace refold::perception {
 
 class ZBuffer {
  public:
@@ -41,4 +41,4 @@ class ZBuffer {
   std::vector<int32_t> id_;
 };
 
-}  // namespace refold
+}  // namespace refold::perception

@@ -12,7 +12,7 @@
 #include "core/rng.h"
 #include "perception/raster.h"
 
-namespace refold {
+namespace refold::perception {
 
 void RgbdOptions::Validate() const {
   auto fail = [](const std::string& m) { throw std::invalid_argument("RgbdOptions." + m); };
@@ -324,4 +324,4 @@ RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& gr
   return out;
 }
 
-}  // namespace refold
+}  // namespace refold::perception

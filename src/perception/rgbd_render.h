@@ -13,7 +13,7 @@
 #include "perception/camera.h"
 #include "perception/scene.h"
 
-namespace refold {
+namespace refold::perception {
 
 enum class TableTexture { kWood, kChecker };
 
@@ -57,4 +57,4 @@ struct RgbdFrame {
 RgbdFrame RenderRgbd(const Points& cloth, const std::vector<Eigen::Vector3d>& grippers,
                      const Camera& camera, const RgbdOptions& options = {});
 
-}  // namespace refold
+}  // namespace refold::perception

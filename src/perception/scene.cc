@@ -5,7 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 struct Box {
@@ -115,4 +115,4 @@ std::vector<Eigen::Vector3d> FiniteGrippers(const std::vector<Eigen::Vector3d>& 
   return out;
 }
 
-}  // namespace refold
+}  // namespace refold::perception

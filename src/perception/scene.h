@@ -9,7 +9,7 @@
 
 #include "core/grid.h"
 
-namespace refold {
+namespace refold::perception {
 
 /// What a pixel shows (RgbdFrame::material values). Not `Material`: that is the simulator's
 /// cloth material (sim/model.h).
@@ -51,4 +51,4 @@ double HandsMinZ(const std::vector<Eigen::Vector3d>& grippers, const ArmGeometry
 /// Finite gripper positions only (a hand that holds nothing has NaN coordinates).
 std::vector<Eigen::Vector3d> FiniteGrippers(const std::vector<Eigen::Vector3d>& grippers);
 
-}  // namespace refold
+}  // namespace refold::perception

@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 constexpr uint64_t kGrabCutSeed = 0x5eed6c0d;  // any fixed value: masks are reproducible
@@ -543,4 +543,4 @@ double MaskIoU(const cv::Mat& a, const cv::Mat& b) {
   return uni == 0 ? 1.0 : static_cast<double>(inter) / uni;
 }
 
-}  // namespace refold
+}  // namespace refold::perception

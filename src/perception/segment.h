@@ -12,7 +12,7 @@
 #include "perception/camera.h"
 #include "perception/scene.h"
 
-namespace refold {
+namespace refold::perception {
 
 struct SegmentOptions {
   /// GrabCut runs on the region of interest resized by this factor (1 = full resolution); the
@@ -110,4 +110,4 @@ Points BackProjectMask(const cv::Mat& depth, const cv::Mat& mask, const Camera& 
 /// Intersection over union of two binary masks (non-zero = in); 1 when both are empty.
 double MaskIoU(const cv::Mat& a, const cv::Mat& b);
 
-}  // namespace refold
+}  // namespace refold::perception

@@ -7,7 +7,7 @@
 #include "core/rng.h"
 #include "perception/raster.h"
 
-namespace refold {
+namespace refold::perception {
 
 void VisibilityOptions::Validate() const {
   if (!(focal > 0)) throw std::invalid_argument("VisibilityOptions.focal must be positive");
@@ -284,4 +284,4 @@ VtmHints TrainingInput::Hints(const std::array<int, 2>& grasped) const {
   return MakeVtmHints(origin, {{{grasped[0], grippers[0]}, {grasped[1], grippers[1]}}});
 }
 
-}  // namespace refold
+}  // namespace refold::perception

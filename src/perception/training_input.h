@@ -16,7 +16,7 @@
 #include "perception/scene.h"
 #include "perception/voxel_input.h"
 
-namespace refold {
+namespace refold::perception {
 
 struct VisibilityOptions {
   /// Pixels per unit of tan(angle) of the visibility z-buffer (the Kinect's fx is ~417-452):
@@ -104,4 +104,4 @@ Points MirrorX(const Points& p);
 /// Rotation about the z axis through the origin.
 Points RotateZ(const Points& p, double radians);
 
-}  // namespace refold
+}  // namespace refold::perception

@@ -4,7 +4,7 @@
 
 #include "core/error.h"
 
-namespace refold {
+namespace refold::perception {
 
 double CanonicalHeading::FourFoldOrientation(const Points& p) {
   if (p.rows() < 2) return 0;
@@ -96,4 +96,4 @@ VoxelInput MakeVoxelInput(const Points& world_points, bool canonical_heading) {
   return v;
 }
 
-}  // namespace refold
+}  // namespace refold::perception

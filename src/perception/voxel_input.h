@@ -13,7 +13,7 @@
 #include "core/normalize.h"
 #include "core/voxel.h"
 
-namespace refold {
+namespace refold::perception {
 
 /// A turn about z and a re-centring, from the normalized frame into the net's canonical frame:
 /// canonical = R(-angle) p - (shift, 0). The identity by default.
@@ -70,4 +70,4 @@ VtmHints MakeVtmHints(const Eigen::Vector2f& origin,
 /// `canonical_heading`: voxelize in the canonical heading frame (models trained that way).
 VoxelInput MakeVoxelInput(const Points& world_points, bool canonical_heading = false);
 
-}  // namespace refold
+}  // namespace refold::perception

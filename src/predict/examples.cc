@@ -56,7 +56,7 @@ ManipulationExample ExampleFromSequence(const Sequence& seq, int k, int sequence
 }
 
 std::string DatasetId(const std::string& dir) {
-  auto meta = ReadMeta(dir);
+  auto meta = data::ReadMeta(dir);
   std::string base = std::filesystem::path(dir).lexically_normal().filename().string();
   if (base.empty()) base = std::filesystem::path(dir).lexically_normal().parent_path().filename();
   std::string seed = meta.contains("seed") ? meta["seed"].dump() : "?";
@@ -66,7 +66,7 @@ std::string DatasetId(const std::string& dir) {
 
 std::vector<ManipulationExample> LoadExamples(const std::string& dir, const std::string& split,
                                               int max_sequences, bool progress) {
-  Dataset ds(dir);
+  data::Dataset ds(dir);
   std::vector<int> ids = ds.Split(split);
   if (max_sequences > 0 && static_cast<int>(ids.size()) > max_sequences) ids.resize(max_sequences);
   std::vector<ManipulationExample> out;

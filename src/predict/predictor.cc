@@ -67,10 +67,11 @@ torch::Tensor ShapeInput(const Points& normalized_mesh, const std::array<int, 2>
 torch::Tensor MotionInput(const HandMotions& motions, int settle_frames, torch::Dtype dtype) {
   if (settle_frames < 0) throw std::invalid_argument("settle_frames must be >= 0");
   const int64_t t = static_cast<int64_t>(motions.size()) + settle_frames;
-  if (t > kMaxMotionFrames + kMaxSettleFrames) {
+  if (t > manip::kMaxMotionFrames + manip::kMaxSettleFrames) {
     throw InputError("motions: " + std::to_string(motions.size()) + " frames and " +
                      std::to_string(settle_frames) + " settle frames are more than the " +
-                     std::to_string(kMaxMotionFrames + kMaxSettleFrames) + " a prediction may have");
+                     std::to_string(manip::kMaxMotionFrames + manip::kMaxSettleFrames) +
+                     " a prediction may have");
   }
   auto m = torch::zeros({1, t, kMotionInputs}, torch::kFloat64);
   auto a = m.accessor<double, 3>();

@@ -10,7 +10,7 @@
 
 #include "core/error.h"
 
-namespace refold {
+namespace refold::render {
 
 cv::Mat PlotLogLog(const std::vector<PlotSeries>& series, const std::string& x_label,
                    const std::string& y_label, const std::string& title) {
@@ -118,4 +118,4 @@ std::vector<std::pair<double, double>> ReadCsvColumns(const std::string& path,
   return points;
 }
 
-}  // namespace refold
+}  // namespace refold::render

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-namespace refold {
+namespace refold::render {
 
 struct PlotSeries {
   std::string label;
@@ -26,4 +26,4 @@ std::vector<std::pair<double, double>> ReadCsvColumns(const std::string& path,
                                                       const std::string& x_column,
                                                       const std::string& y_column);
 
-}  // namespace refold
+}  // namespace refold::render

@@ -11,7 +11,7 @@
 #include "core/error.h"
 #include "core/normalize.h"
 
-namespace refold {
+namespace refold::render {
 namespace {
 
 // An orthographic view: world point -> (column, row, depth); smaller depth is nearer.
@@ -217,4 +217,4 @@ void WritePng(const std::string& path, const cv::Mat& image) {
   AtomicWriteString(path, std::string(buf.begin(), buf.end()));
 }
 
-}  // namespace refold
+}  // namespace refold::render

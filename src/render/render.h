@@ -10,7 +10,7 @@
 
 #include "core/grid.h"
 
-namespace refold {
+namespace refold::render {
 
 struct RenderOptions {
   int panel_size = 320;          ///< pixels per panel side
@@ -38,4 +38,4 @@ cv::Mat Caption(const cv::Mat& image, const std::string& text);
 /// Writes a PNG atomically; throws InputError when the path is not writable.
 void WritePng(const std::string& path, const cv::Mat& image);
 
-}  // namespace refold
+}  // namespace refold::render

@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "sim/model.h"
 
-namespace refold {
+namespace refold::sim {
 namespace {
 
 Material Make(const std::string& name, double density, double young, double bending) {
@@ -63,4 +63,4 @@ void Material::Validate() const {
   non_negative(cloth_friction, "cloth_friction");
 }
 
-}  // namespace refold
+}  // namespace refold::sim

@@ -5,7 +5,7 @@
 
 #include "core/enum_names.h"
 
-namespace refold {
+namespace refold::sim {
 namespace {
 
 constexpr EnumNames<BendingModel, 2> kBendingModelNames = {
@@ -194,4 +194,4 @@ Model BuildModel(const Material& material, const SimOptions& options) {
   return model;
 }
 
-}  // namespace refold
+}  // namespace refold::sim

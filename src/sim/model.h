@@ -13,7 +13,7 @@
 #include "core/grid.h"
 #include "core/springs.h"
 
-namespace refold {
+namespace refold::sim {
 
 /// A cloth material. Stretch and shear are XPBD compliances (inverse stiffness) of the grid
 /// springs of core/springs.h, in m/N: a spring with compliance a pulls with (length - rest) / a
@@ -170,4 +170,4 @@ struct Model {
 /// Builds the 32x32 cloth model. Validates both arguments (std::invalid_argument).
 Model BuildModel(const Material& material = Material{}, const SimOptions& options = SimOptions{});
 
-}  // namespace refold
+}  // namespace refold::sim

@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "sim/step.h"
 
-namespace refold {
+namespace refold::sim {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -51,14 +51,14 @@ void RunOptions::Validate() const {
   }
 }
 
-RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOptions& options,
-                          State* state, Sequence* seq) {
+RunResult RunManipulation(const Model& model, const manip::Manipulation& m,
+                          const RunOptions& options, State* state, Sequence* seq) {
   options.Validate();
   Stopwatch start;
   if (state->holding(0) || state->holding(1)) {
     throw std::invalid_argument("RunManipulation: the start state must not hold any vertex");
   }
-  Trajectory t = PlanTrajectory(m, state->Positions(), options.arc);
+  manip::Trajectory t = manip::PlanTrajectory(m, state->Positions(), options.arc);
   const int total = t.TotalFrames();
   const bool pushing = options.push_to > options.push_from;
   if (pushing && options.push_to > total) {
@@ -129,4 +129,4 @@ void RunMotions(const Model& model, State* state,
   for (int h = 0; h < 2; ++h) Release(state, h);
 }
 
-}  // namespace refold
+}  // namespace refold::sim

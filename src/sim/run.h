@@ -13,10 +13,10 @@
 #include "sim/model.h"
 #include "sim/state.h"
 
-namespace refold {
+namespace refold::sim {
 
 struct RunOptions {
-  ArcOptions arc;  ///< gripper speed, frame time and settle frames of the plan
+  manip::ArcOptions arc;  ///< gripper speed, frame time and settle frames of the plan
   /// External interference (paper §VII-C, scenario 3): the table moves by `push` (m, XY) in
   /// total, evenly over the manipulation's frames [push_from, push_to), counted from the
   /// manipulation's first frame (0). push_to <= push_from means no push.
@@ -46,8 +46,8 @@ struct RunResult {
 /// adds motion_frames + settle_frames frames. The table moves per `options` (push).
 /// Throws ComputeError on divergence (frames up to the failure are not appended), InputError
 /// for a manipulation that cannot be planned, std::invalid_argument for bad options.
-RunResult RunManipulation(const Model& model, const Manipulation& m, const RunOptions& options,
-                          State* state, Sequence* seq);
+RunResult RunManipulation(const Model& model, const manip::Manipulation& m,
+                          const RunOptions& options, State* state, Sequence* seq);
 
 /// Steps `state` through given per-frame hand motions (one row per frame, m, world), for
 /// motions not planned by RunManipulation (corrected trajectories, probes): both hands let go
@@ -57,4 +57,4 @@ void RunMotions(const Model& model, State* state,
                 const std::vector<std::array<Eigen::Vector3d, 2>>& motions, int release,
                 const std::function<Eigen::Vector2d(int)>& table_motion = nullptr);
 
-}  // namespace refold
+}  // namespace refold::sim

@@ -5,7 +5,7 @@
 
 #include "sim/step.h"
 
-namespace refold {
+namespace refold::sim {
 
 Points State::Positions() const {
   Points p(static_cast<int>(x.size()), 3);
@@ -27,7 +27,7 @@ State StateFromMesh(const Model& model, const Points& mesh) {
   s.vx.assign(model.n, 0.0f);
   s.vy.assign(model.n, 0.0f);
   s.vz.assign(model.n, 0.0f);
-  sim::PlasticFlow(model, &s);
+  PlasticFlow(model, &s);
   return s;
 }
 
@@ -55,4 +55,4 @@ void Release(State* state, int hand) {
   state->hands[hand].setConstant(std::numeric_limits<double>::quiet_NaN());
 }
 
-}  // namespace refold
+}  // namespace refold::sim

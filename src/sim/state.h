@@ -9,7 +9,7 @@
 #include "core/grid.h"
 #include "sim/model.h"
 
-namespace refold {
+namespace refold::sim {
 
 struct State {
   /// Positions (world frame, m) and velocities (m/s), structure of arrays, n each.
@@ -47,4 +47,4 @@ void Grasp(const Model& model, State* state, int hand, int vertex);
 /// Hand 0 or 1 lets go; the vertex keeps the gripper's last velocity. No-op if it holds nothing.
 void Release(State* state, int hand);
 
-}  // namespace refold
+}  // namespace refold::sim

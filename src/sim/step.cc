@@ -9,7 +9,7 @@
 #include "sim/collision.h"
 #include "sim/constraints.h"
 
-namespace refold {
+namespace refold::sim {
 namespace {
 
 using sim::CollisionPairs;
@@ -321,12 +321,11 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     VelocitiesFromPositions(ws, inv_dt, &s);
     if (collide) InelasticPairs(&s, ws);
   }
-  sim::PlasticFlow(model, &s);  // nothing without plastic isometric bending
+  PlasticFlow(model, &s);  // nothing without plastic isometric bending
   ++s.frame;
   CheckDivergence(model, s);
 }
 
-namespace sim {
 void PlasticFlow(const Model& model, State* s) {
   if (model.bend_stencils.empty() || !std::isfinite(model.bend_stencils[0].yield)) return;
   const BendStencilSet& interior = model.bend_stencils[0];
@@ -336,7 +335,6 @@ void PlasticFlow(const Model& model, State* s) {
                 s->bend_rest[c]);
   }
 }
-}  // namespace sim
 
 double GripperStrain(const Model& model, const State& state) {
   if (!state.holding(0) || !state.holding(1)) return 0.0;
@@ -380,4 +378,4 @@ void CheckDivergence(const Model& model, const State& state) {
   if (!why.empty()) throw ComputeError(why);
 }
 
-}  // namespace refold
+}  // namespace refold::sim

@@ -8,7 +8,7 @@
 #include "sim/model.h"
 #include "sim/state.h"
 
-namespace refold {
+namespace refold::sim {
 
 /// Advances `state` by one frame (model.options.frame_time). `hand_motion[h]` is the
 /// displacement of gripper h over the frame (m, world), spread evenly over the substeps and
@@ -19,12 +19,10 @@ namespace refold {
 void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3d, 2>& hand_motion,
                const Eigen::Vector2d& table_motion = Eigen::Vector2d::Zero());
 
-namespace sim {
 /// Plastic flow of the isometric bending (Material::bending_yield_curvature): the interior
 /// stencils bent beyond the yield move their rest values (State::bend_rest) to within it. Run
 /// at the end of every frame; a no-op with the bending springs or an elastic material.
 void PlasticFlow(const Model& model, State* state);
-}  // namespace sim
 
 /// Strain between the grippers: their distance over the rest (geodesic) distance of the held
 /// vertices, minus one. 0 unless both hands hold a vertex; positive when the cloth between them
@@ -41,4 +39,4 @@ std::string DivergenceReason(const Model& model, const State& state);
 /// Throws ComputeError with DivergenceReason() when the state has diverged.
 void CheckDivergence(const Model& model, const State& state);
 
-}  // namespace refold
+}  // namespace refold::sim

@@ -118,9 +118,9 @@ class ShiftedEstimator : public Estimator {
 // estimate of the same state (here the state moved by the estimator's known error), and the
 // same true outcome, motions and grasps.
 TEST(SenseReference, HoldsTheEstimatesOfTheSimulatedReferenceAtEveryCheck) {
-  const Model model = BuildModel();
+  const sim::Model model = sim::BuildModel();
   const Points start = FlatCloth();
-  const Manipulation m = Manipulation::Parse("1 1 nan nan -0.3 0");
+  const manip::Manipulation m = manip::Manipulation::Parse("1 1 nan nan -0.3 0");
   ControllerOptions o;
   o.check_interval = 10;
   const Reference simulated = SimulateReference(model, start, m, o);

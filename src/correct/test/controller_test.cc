@@ -58,10 +58,10 @@ class FakePlanner : public Planner {
   std::vector<int> frame_of_call_;
 };
 
-const Manipulation kShort = Manipulation::Parse("1 1 nan nan -0.3 0");
+const manip::Manipulation kShort = manip::Manipulation::Parse("1 1 nan nan -0.3 0");
 
 struct Scene {
-  Model model = BuildModel();
+  sim::Model model = sim::BuildModel();
   Points start = FlatCloth();
   Points goal = FlatCloth();
 };
@@ -137,8 +137,8 @@ TEST(Controller, OpenLoopReplaysTheSimulatorsOwnRun) {
   Scene s;
   ControllerOptions o;
   FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr, nullptr);
-  State state = StateFromMesh(s.model, s.start);
-  RunManipulation(s.model, kShort, RunOptions{}, &state, nullptr);
+  sim::State state = sim::StateFromMesh(s.model, s.start);
+  sim::RunManipulation(s.model, kShort, sim::RunOptions{}, &state, nullptr);
   EXPECT_EQ(MeanVertexError(r.outcome, state.Positions()), 0.0);
   EXPECT_EQ(r.total_frames, r.motion_frames + 40);
   EXPECT_TRUE(r.checks.empty());
@@ -305,7 +305,7 @@ TEST(Controller, RealtimeCountsTheChecksPredictionInTheDelay) {
   EXPECT_EQ(r.checks[1].late_frames, 4);
 }
 
-const Manipulation kLongerDrag = Manipulation::Parse("1 1 nan nan -0.5 0");
+const manip::Manipulation kLongerDrag = manip::Manipulation::Parse("1 1 nan nan -0.5 0");
 
 // kLongerDrag under `o`, with checks that each take 0.5 s (12.5 frames of 0.04 s) and never
 // trigger.
@@ -409,7 +409,7 @@ TEST(Controller, TheSimulatedSensorsTimeIsNotTheRobots) {
   class SlowCamera : public MeshSensor {
    public:
     explicit SlowCamera(SimulatedClock* clock) : clock_(clock) {}
-    Observation Observe(const Model& world, const State& state) override {
+    Observation Observe(const sim::Model& world, const sim::State& state) override {
       clock_->Advance(0.25);  // "rendering"
       return MeshSensor::Observe(world, state);
     }

@@ -19,7 +19,7 @@ TEST(Scenario, ParsesKnownNamesAndRejectsOthers) {
 }
 
 TEST(Scenario, PushMovesTheTableOnlyOnItsFramesAlongTheDisplacement) {
-  Manipulation m = Manipulation::Parse("1 1 1 -1 -1.2 0.5");
+  manip::Manipulation m = manip::Manipulation::Parse("1 1 1 -1 -1.2 0.5");
   Disturbance d = MakeDisturbance(Scenario::kPush, m, 120);
   EXPECT_EQ(d.push_from, 10);
   EXPECT_EQ(d.push_to, 60);
@@ -38,7 +38,7 @@ TEST(Scenario, PushMovesTheTableOnlyOnItsFramesAlongTheDisplacement) {
 }
 
 TEST(Scenario, NoneAndSlipNeverMoveTheTable) {
-  Manipulation m = Manipulation::Parse("1 1 nan nan -1 0");
+  manip::Manipulation m = manip::Manipulation::Parse("1 1 nan nan -1 0");
   for (Scenario s : {Scenario::kNone, Scenario::kSlip}) {
     Disturbance d = MakeDisturbance(s, m, 100);
     for (int f = 0; f < 200; ++f) EXPECT_EQ(d.TableMotion(f).norm(), 0.0);
@@ -46,8 +46,8 @@ TEST(Scenario, NoneAndSlipNeverMoveTheTable) {
 }
 
 TEST(Scenario, SlipLowersOnlyTheTableFriction) {
-  Model none = ScenarioModel(Scenario::kNone, Material{});
-  Model slip = ScenarioModel(Scenario::kSlip, Material{});
+  sim::Model none = ScenarioModel(Scenario::kNone, sim::Material{});
+  sim::Model slip = ScenarioModel(Scenario::kSlip, sim::Material{});
   EXPECT_DOUBLE_EQ(none.table_mu_k, 0.3);
   EXPECT_DOUBLE_EQ(slip.table_mu_k, 0.175);  // the documented default (docs/conventions.md)
   EXPECT_DOUBLE_EQ(slip.cloth_mu_k, none.cloth_mu_k);

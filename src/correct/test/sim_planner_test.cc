@@ -17,12 +17,12 @@
 namespace refold::correct {
 namespace {
 
-const Manipulation kShort = Manipulation::Parse("1 1 nan nan -0.3 0");
+const manip::Manipulation kShort = manip::Manipulation::Parse("1 1 nan nan -0.3 0");
 
 struct Case {
-  Model model = BuildModel();
+  sim::Model model = sim::BuildModel();
   Points start = FlatCloth();
-  Trajectory plan = PlanTrajectory(kShort, start);
+  manip::Trajectory plan = manip::PlanTrajectory(kShort, start);
   ShapeEstimate now;
   Case() {
     now.mesh = start;
@@ -30,9 +30,9 @@ struct Case {
   }
   // the open-loop outcome of `motions` from the start, through the controller
   Points OpenLoop(const HandMotions& motions) const {
-    State s = StateFromMesh(model, start);
-    Grasp(model, &s, 0, plan.grasp_vertex[0]);
-    RunMotions(model, &s, motions, plan.motion_frames);
+    sim::State s = sim::StateFromMesh(model, start);
+    sim::Grasp(model, &s, 0, plan.grasp_vertex[0]);
+    sim::RunMotions(model, &s, motions, plan.motion_frames);
     return s.Positions();
   }
   HandMotions Shifted(Eigen::Vector3d d) const {  // release point moved by d (m)
@@ -56,8 +56,8 @@ TEST(SimPlanner, PredictsTheSimulatorsOwnOutcome) {
   SimPlanner planner(c.model, OptimizerOptions{}, c.plan.settle_frames);
   planner.Begin(c.start, c.start);
   // the reference is the dataset's own run of the manipulation (RunManipulation)
-  State run = StateFromMesh(c.model, c.start);
-  RunManipulation(c.model, kShort, RunOptions{}, &run, nullptr);
+  sim::State run = sim::StateFromMesh(c.model, c.start);
+  sim::RunManipulation(c.model, kShort, sim::RunOptions{}, &run, nullptr);
   EXPECT_EQ(MeanVertexError(planner.PredictOutcome(c.now, c.plan.motions), run.Positions()), 0.0);
   EXPECT_EQ(MeanVertexError(c.OpenLoop(c.plan.motions), run.Positions()), 0.0);
 }
@@ -160,10 +160,11 @@ TEST(SimPlanner, TrustRegionsBoundTheReleaseShift) {
 // Runs `plan` open loop in a world whose table has friction `world_mu`, showing `check` the
 // true mesh (with the plan's grasps) and the motions executed so far every 10 frames, as the
 // controller does.
-void WatchOpenLoopOn(const Model& world, const Trajectory& plan,
-                     const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
-  State s = StateFromMesh(world, FlatCloth());
-  for (int h = 0; h < plan.hands; ++h) Grasp(world, &s, h, plan.grasp_vertex[h]);
+void WatchOpenLoopOn(
+    const sim::Model& world, const manip::Trajectory& plan,
+    const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
+  sim::State s = sim::StateFromMesh(world, FlatCloth());
+  for (int h = 0; h < plan.hands; ++h) sim::Grasp(world, &s, h, plan.grasp_vertex[h]);
   HandMotions executed;
   for (int f = 0; f < plan.motion_frames; ++f) {
     if (f % 10 == 0) {
@@ -172,22 +173,23 @@ void WatchOpenLoopOn(const Model& world, const Trajectory& plan,
       now.grasped = plan.grasp_vertex;
       check(f, now, executed);
     }
-    StepFrame(world, &s, plan.motions[f]);
+    sim::StepFrame(world, &s, plan.motions[f]);
     executed.push_back(plan.motions[f]);
   }
 }
 
-void WatchOpenLoop(double world_mu, const Trajectory& plan,
-                   const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
-  SimOptions o;
+void WatchOpenLoop(
+    double world_mu, const manip::Trajectory& plan,
+    const std::function<void(int, const ShapeEstimate&, const HandMotions&)>& check) {
+  sim::SimOptions o;
   o.table_friction = world_mu;
-  WatchOpenLoopOn(BuildModel(Material::Named("default"), o), plan, check);
+  WatchOpenLoopOn(sim::BuildModel(sim::Material::Named("default"), o), plan, check);
 }
 
 // The friction the planner settles on watching `m` run on a table of friction `world_mu`.
-double IdentifiedFriction(double world_mu, const Manipulation& m) {
-  const Trajectory plan = PlanTrajectory(m, FlatCloth());
-  SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
+double IdentifiedFriction(double world_mu, const manip::Manipulation& m) {
+  const manip::Trajectory plan = manip::PlanTrajectory(m, FlatCloth());
+  SimPlanner planner(sim::BuildModel(), OptimizerOptions{}, plan.settle_frames,
                      SimPlanner::DefaultFrictionCandidates());
   planner.Begin(FlatCloth(), FlatCloth());
   EXPECT_EQ(planner.friction(), 0.3);  // nominal until there is evidence
@@ -199,7 +201,7 @@ double IdentifiedFriction(double world_mu, const Manipulation& m) {
 
 TEST(SimPlanner, IdentifiesTheTablesFrictionFromTheChecks) {
   // a dragged single corner: how far the rest of the cloth slides depends on the friction
-  const Manipulation drag = Manipulation::Parse("1 1 nan nan -1.2 -0.4");
+  const manip::Manipulation drag = manip::Manipulation::Parse("1 1 nan nan -1.2 -0.4");
   EXPECT_EQ(IdentifiedFriction(0.3, drag), 0.3);
   const double slippery = IdentifiedFriction(0.05, drag);
   EXPECT_LE(slippery, 0.08) << "the candidates nearest 0.05 are 0.04 and 0.08";
@@ -209,14 +211,14 @@ TEST(SimPlanner, IdentifiesTheTablesFrictionFromTheChecks) {
 
 // The fabric the planner (a towel model, every other preset a candidate) settles on watching
 // `m` run on a world of fabric `world`.
-std::string IdentifiedFabric(const std::string& world, const Manipulation& m) {
-  const Trajectory plan = PlanTrajectory(m, FlatCloth());
-  const Model towel = BuildModel();
+std::string IdentifiedFabric(const std::string& world, const manip::Manipulation& m) {
+  const manip::Trajectory plan = manip::PlanTrajectory(m, FlatCloth());
+  const sim::Model towel = sim::BuildModel();
   SimPlanner planner(towel, OptimizerOptions{}, plan.settle_frames, {},
                      SimPlanner::FabricCandidates(towel.material));
   planner.Begin(FlatCloth(), FlatCloth());
   EXPECT_EQ(planner.fabric(), "default");  // nominal until there is evidence
-  WatchOpenLoopOn(BuildModel(Material::Named(world)), plan,
+  WatchOpenLoopOn(sim::BuildModel(sim::Material::Named(world)), plan,
                   [&](int, const ShapeEstimate& now, const HandMotions& executed) {
                     planner.Observe(now, executed);
                   });
@@ -224,7 +226,7 @@ std::string IdentifiedFabric(const std::string& world, const Manipulation& m) {
 }
 
 TEST(SimPlanner, IdentifiesTheClothsFabricFromTheChecks) {
-  const Manipulation diagonal = Manipulation::Parse("-1 -1 nan nan 1.4 1.4");
+  const manip::Manipulation diagonal = manip::Manipulation::Parse("-1 -1 nan nan 1.4 1.4");
   EXPECT_EQ(IdentifiedFabric("default", diagonal), "default");
   EXPECT_EQ(IdentifiedFabric("swimsuit", diagonal), "swimsuit");
 }
@@ -235,16 +237,17 @@ TEST(SimPlanner, IdentifiesTheClothsFabricFromTheChecks) {
 // scored against the points, one of the two stiffest presets does (the swimsuit or the
 // sweater: from the towel's shape their replays part by little).
 TEST(SimPlanner, IdentifiesTheFabricFromThePointsWhenTheEstimateIsTheNominalModels) {
-  const Manipulation diagonal = Manipulation::Parse("-1 -1 nan nan 1.4 1.4");
-  const Trajectory plan = PlanTrajectory(diagonal, FlatCloth());
-  const Model towel = BuildModel(), world = BuildModel(Material::Named("swimsuit"));
+  const manip::Manipulation diagonal = manip::Manipulation::Parse("-1 -1 nan nan 1.4 1.4");
+  const manip::Trajectory plan = manip::PlanTrajectory(diagonal, FlatCloth());
+  const sim::Model towel = sim::BuildModel(),
+                   world = sim::BuildModel(sim::Material::Named("swimsuit"));
   SimPlanner planner(towel, OptimizerOptions{}, plan.settle_frames, {},
                      SimPlanner::FabricCandidates(towel.material));
   planner.Begin(FlatCloth(), FlatCloth());
-  State w = StateFromMesh(world, FlatCloth()), t = StateFromMesh(towel, FlatCloth());
+  sim::State w = sim::StateFromMesh(world, FlatCloth()), t = sim::StateFromMesh(towel, FlatCloth());
   for (int h = 0; h < plan.hands; ++h) {
-    Grasp(world, &w, h, plan.grasp_vertex[h]);
-    Grasp(towel, &t, h, plan.grasp_vertex[h]);
+    sim::Grasp(world, &w, h, plan.grasp_vertex[h]);
+    sim::Grasp(towel, &t, h, plan.grasp_vertex[h]);
   }
   HandMotions executed;
   for (int f = 0; f < plan.motion_frames; ++f) {
@@ -255,8 +258,8 @@ TEST(SimPlanner, IdentifiesTheFabricFromThePointsWhenTheEstimateIsTheNominalMode
       now.grasped = plan.grasp_vertex;
       planner.Observe(now, executed);
     }
-    StepFrame(world, &w, plan.motions[f]);
-    StepFrame(towel, &t, plan.motions[f]);
+    sim::StepFrame(world, &w, plan.motions[f]);
+    sim::StepFrame(towel, &t, plan.motions[f]);
     executed.push_back(plan.motions[f]);
   }
   EXPECT_TRUE(planner.fabric() == "swimsuit" || planner.fabric() == "sweater") << planner.fabric();
@@ -265,37 +268,37 @@ TEST(SimPlanner, IdentifiesTheFabricFromThePointsWhenTheEstimateIsTheNominalMode
 // Each fabric candidate keeps the nominal model's table friction, and the nominal material is
 // not a candidate of its own.
 TEST(SimPlanner, FabricCandidatesAreTheOtherPresetsAtTheNominalFriction) {
-  Material towel = Material::Named("default");
+  sim::Material towel = sim::Material::Named("default");
   towel.table_friction = 0.2;
-  const std::vector<Material> c = SimPlanner::FabricCandidates(towel);
-  ASSERT_EQ(c.size(), Material::Names().size() - 1);
-  for (const Material& m : c) {
+  const std::vector<sim::Material> c = SimPlanner::FabricCandidates(towel);
+  ASSERT_EQ(c.size(), sim::Material::Names().size() - 1);
+  for (const sim::Material& m : c) {
     EXPECT_NE(m.name, "default");
     EXPECT_EQ(m.table_friction, 0.2);
   }
-  SimPlanner planner(BuildModel(), OptimizerOptions{}, 40, {0.1}, c);
+  SimPlanner planner(sim::BuildModel(), OptimizerOptions{}, 40, {0.1}, c);
   EXPECT_EQ(planner.candidates(), (std::vector<double>{0.3, 0.1, 0.3, 0.3, 0.3}));
   EXPECT_EQ(planner.Belief(), "friction 0.3, fabric default");
-  EXPECT_EQ(SimPlanner(BuildModel(), OptimizerOptions{}, 40).Belief(), "");
+  EXPECT_EQ(SimPlanner(sim::BuildModel(), OptimizerOptions{}, 40).Belief(), "");
 }
 
 // The world's state and executed motions at frame `until` of the plan of `m` (checks every 10).
 struct MidRun {
-  Model model = BuildModel();
-  Trajectory plan;
-  State state;
+  sim::Model model = sim::BuildModel();
+  manip::Trajectory plan;
+  sim::State state;
   HandMotions executed;
   std::function<Eigen::Vector2d(int)> table;  ///< the table's motion per frame (none: still)
-  MidRun(const Manipulation& m, int until, std::vector<SimPlanner*> observers,
+  MidRun(const manip::Manipulation& m, int until, std::vector<SimPlanner*> observers,
          std::function<Eigen::Vector2d(int)> table_motion = nullptr)
-      : plan(PlanTrajectory(m, FlatCloth())), table(std::move(table_motion)) {
-    state = StateFromMesh(model, FlatCloth());
-    for (int h = 0; h < plan.hands; ++h) Grasp(model, &state, h, plan.grasp_vertex[h]);
+      : plan(manip::PlanTrajectory(m, FlatCloth())), table(std::move(table_motion)) {
+    state = sim::StateFromMesh(model, FlatCloth());
+    for (int h = 0; h < plan.hands; ++h) sim::Grasp(model, &state, h, plan.grasp_vertex[h]);
     for (int f = 0; f < until; ++f) {
       if (f % 10 == 0) {
         for (SimPlanner* o : observers) o->Observe(Now(), executed);
       }
-      StepFrame(model, &state, plan.motions[f], Table(f));
+      sim::StepFrame(model, &state, plan.motions[f], Table(f));
       executed.push_back(plan.motions[f]);
     }
   }
@@ -308,22 +311,22 @@ struct MidRun {
   }
   HandMotions Remaining() const { return {plan.motions.begin() + executed.size(), plan.motions.end()}; }
   Points Outcome() const {  // the world's own outcome of the rest of the plan
-    State s = state;
+    sim::State s = state;
     const int from = static_cast<int>(executed.size());
-    RunMotions(model, &s, Remaining(), plan.motion_frames - from,
-               [&](int k) { return Table(from + k); });
+    sim::RunMotions(model, &s, Remaining(), plan.motion_frames - from,
+                    [&](int k) { return Table(from + k); });
     return s.Positions();
   }
 };
 
 TEST(SimPlanner, PredictsMidMotionWithTheVelocitiesOfItsReplay) {
-  const Manipulation fold = Manipulation::Parse("1 -1 1 1 -1.4 0");
+  const manip::Manipulation fold = manip::Manipulation::Parse("1 -1 1 1 -1.4 0");
   const int frame = 60;  // mid-fold: the flap is in the air and moving
-  SimPlanner twin(BuildModel(), OptimizerOptions{}, 40);
+  SimPlanner twin(sim::BuildModel(), OptimizerOptions{}, 40);
   twin.Begin(FlatCloth(), FlatCloth());
   MidRun run(fold, frame, {&twin});
   twin.Observe(run.Now(), run.executed);
-  SimPlanner at_rest(BuildModel(), OptimizerOptions{}, 40);  // never observed: no velocities
+  SimPlanner at_rest(sim::BuildModel(), OptimizerOptions{}, 40);  // never observed: no velocities
   at_rest.Begin(FlatCloth(), FlatCloth());
   const Points truth = run.Outcome();
   const double with_twin = MeanVertexError(twin.PredictOutcome(run.Now(), run.Remaining()), truth);
@@ -337,15 +340,15 @@ TEST(SimPlanner, PredictsMidMotionWithTheVelocitiesOfItsReplay) {
 }
 
 TEST(SimPlanner, PredictsAPushItIsToldOf) {
-  const Manipulation fold = Manipulation::Parse("1 -1 1 1 -1.4 0");
+  const manip::Manipulation fold = manip::Manipulation::Parse("1 -1 1 1 -1.4 0");
   // the push scenario's shape: 3 cm along -x over frames [10, 50)
   auto push = [](int f) {
     return f >= 10 && f < 50 ? Eigen::Vector2d(-0.03 / 40, 0) : Eigen::Vector2d::Zero();
   };
-  SimPlanner oracle(BuildModel(), OptimizerOptions{}, 40);
+  SimPlanner oracle(sim::BuildModel(), OptimizerOptions{}, 40);
   oracle.SetTableMotion(push);
   oracle.Begin(FlatCloth(), FlatCloth());
-  SimPlanner blind(BuildModel(), OptimizerOptions{}, 40);
+  SimPlanner blind(sim::BuildModel(), OptimizerOptions{}, 40);
   blind.Begin(FlatCloth(), FlatCloth());
   const int frame = 30;  // the push is under way
   MidRun run(fold, frame, {&oracle, &blind}, push);
@@ -433,12 +436,13 @@ TEST(SimPlanner, PrepareLeavesTheFirstCorrectionOneRollout) {
 // Prepare computes a Jacobian on every friction candidate, before any evidence: the first
 // correction steps at once with the model the checks identify by then, and carries it on.
 TEST(SimPlanner, PreparesAJacobianOnEveryFrictionCandidate) {
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  const manip::Trajectory plan =
+      manip::PlanTrajectory(manip::Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   OptimizerOptions o;
   o.loss_threshold = 1e-30;  // every correction steps
   o.gauss_newton.one_step = true;
   const std::vector<double> candidates = SimPlanner::DefaultFrictionCandidates();
-  SimPlanner planner(BuildModel(), o, plan.settle_frames, candidates);
+  SimPlanner planner(sim::BuildModel(), o, plan.settle_frames, candidates);
   const Points goal = FlatCloth();  // anything the plan misses
   planner.Begin(FlatCloth(), goal);
   std::vector<CorrectionSummary> corrections;  // at frames 30 and 40
@@ -471,15 +475,17 @@ TEST(SimPlanner, PreparesAJacobianOnEveryFrictionCandidate) {
 // prepare predicting with that candidate: two planners that differ only in which of the same
 // two frictions is nominal correct alike once the checks identify the other.
 TEST(SimPlanner, PreparesEachCandidatesJacobianAsItsOwnModels) {
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  const manip::Trajectory plan =
+      manip::PlanTrajectory(manip::Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   OptimizerOptions o;
   o.loss_threshold = 1e-30;
   o.gauss_newton.one_step = true;
-  SimOptions slippery;
+  sim::SimOptions slippery;
   slippery.table_friction = 0.08;
-  SimPlanner rough_nominal(BuildModel(), o, plan.settle_frames, {0.08});
+  SimPlanner rough_nominal(sim::BuildModel(), o, plan.settle_frames, {0.08});
   // Material{}, as BuildModel() (Named("default") differs in the last digits)
-  SimPlanner slippery_nominal(BuildModel(Material{}, slippery), o, plan.settle_frames, {0.3});
+  SimPlanner slippery_nominal(sim::BuildModel(sim::Material{}, slippery), o, plan.settle_frames,
+                              {0.3});
   const Points goal = FlatCloth();
   std::vector<HandMotions> corrected;
   for (SimPlanner* planner : {&rough_nominal, &slippery_nominal}) {
@@ -507,10 +513,10 @@ TEST(SimPlanner, PreparesEachCandidatesJacobianAsItsOwnModels) {
 // stays. (On a table of 0.05 this drag rules nothing out: the others' scores stay within 2-5
 // times the best's.)
 TEST(SimPlanner, RulesOutTheFrictionsTheChecksContradict) {
-  const Manipulation drag = Manipulation::Parse("1 1 nan nan -1.2 -0.4");
-  const Trajectory plan = PlanTrajectory(drag, FlatCloth());
+  const manip::Manipulation drag = manip::Manipulation::Parse("1 1 nan nan -1.2 -0.4");
+  const manip::Trajectory plan = manip::PlanTrajectory(drag, FlatCloth());
   for (const double world_mu : {0.3, 0.8}) {
-    SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
+    SimPlanner planner(sim::BuildModel(), OptimizerOptions{}, plan.settle_frames,
                        SimPlanner::DefaultFrictionCandidates());
     planner.Begin(FlatCloth(), FlatCloth());
     EXPECT_EQ(planner.candidates(), (std::vector<double>{0.3, 0.04, 0.08, 0.15, 0.6}));
@@ -529,16 +535,16 @@ TEST(SimPlanner, RulesOutTheFrictionsTheChecksContradict) {
 // Table IV's push), which is no reason to switch; a slip to 0.175 fits the 0.15 candidate 24x
 // better at frame 20.
 TEST(SimPlanner, APushIsNotTakenForAFriction) {
-  const Manipulation m = Manipulation::Parse("-1 -1 1 1 -0.58 0.54");
-  const Trajectory plan = PlanTrajectory(m, FlatCloth());
+  const manip::Manipulation m = manip::Manipulation::Parse("-1 -1 1 1 -0.58 0.54");
+  const manip::Trajectory plan = manip::PlanTrajectory(m, FlatCloth());
   const Disturbance push = MakeDisturbance(Scenario::kPush, m, plan.motion_frames);
-  SimPlanner planner(BuildModel(), OptimizerOptions{}, plan.settle_frames,
+  SimPlanner planner(sim::BuildModel(), OptimizerOptions{}, plan.settle_frames,
                      SimPlanner::DefaultFrictionCandidates());
   planner.Begin(FlatCloth(), FlatCloth());
   std::vector<double> used;  // the friction after each check
-  const Model model = BuildModel();
-  State world = StateFromMesh(model, FlatCloth());
-  for (int h = 0; h < plan.hands; ++h) Grasp(model, &world, h, plan.grasp_vertex[h]);
+  const sim::Model model = sim::BuildModel();
+  sim::State world = sim::StateFromMesh(model, FlatCloth());
+  for (int h = 0; h < plan.hands; ++h) sim::Grasp(model, &world, h, plan.grasp_vertex[h]);
   HandMotions executed;
   for (int f = 0; f <= plan.motion_frames / 2; ++f) {
     if (f % 10 == 0) {
@@ -548,7 +554,7 @@ TEST(SimPlanner, APushIsNotTakenForAFriction) {
       planner.Observe(now, executed);
       used.push_back(planner.friction());
     }
-    StepFrame(model, &world, plan.motions[f], push.TableMotion(f));
+    sim::StepFrame(model, &world, plan.motions[f], push.TableMotion(f));
     executed.push_back(plan.motions[f]);
   }
   for (double mu : used) EXPECT_EQ(mu, 0.3);
@@ -559,10 +565,11 @@ TEST(SimPlanner, APushIsNotTakenForAFriction) {
 // the cloth at rest) is exact; later ones start from the estimate, not the world's state, and
 // are not.
 TEST(SimPlanner, AnExactReplayRulesNothingOut) {
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
-  SimOptions rough;
+  const manip::Trajectory plan =
+      manip::PlanTrajectory(manip::Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  sim::SimOptions rough;
   rough.table_friction = 0.3;  // as WatchOpenLoop builds its world
-  SimPlanner planner(BuildModel(Material::Named("default"), rough), OptimizerOptions{},
+  SimPlanner planner(sim::BuildModel(sim::Material::Named("default"), rough), OptimizerOptions{},
                      plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
   planner.Begin(FlatCloth(), FlatCloth());
   std::vector<size_t> left;  // candidates after the checks at frames 10 and 20
@@ -643,11 +650,14 @@ TEST(SimPlanner, RolloutsOnThreadsChangeNothingButTheTime) {
 // The friction candidates' replays at the checks share the threads too: the same scores, the
 // same friction, the same predictions.
 TEST(SimPlanner, ReplaysOnThreadsChangeNothing) {
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  const manip::Trajectory plan =
+      manip::PlanTrajectory(manip::Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   OptimizerOptions o;
-  SimPlanner serial(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
+  SimPlanner serial(sim::BuildModel(), o, plan.settle_frames,
+                    SimPlanner::DefaultFrictionCandidates());
   o.gauss_newton.rollout_threads = 2;
-  SimPlanner threaded(BuildModel(), o, plan.settle_frames, SimPlanner::DefaultFrictionCandidates());
+  SimPlanner threaded(sim::BuildModel(), o, plan.settle_frames,
+                      SimPlanner::DefaultFrictionCandidates());
   for (SimPlanner* p : {&serial, &threaded}) p->Begin(FlatCloth(), FlatCloth());
   // the world slips; both planners watch the same checks
   WatchOpenLoop(0.1, plan, [&](int f, const ShapeEstimate& now, const HandMotions& executed) {
@@ -682,7 +692,7 @@ TEST(SimPlanner, StopsAtItsTimeLimit) {
 
 TEST(SimPlanner, RejectsInvalidFrictionCandidates) {
   for (const std::vector<double>& bad : {std::vector<double>{0.1, -0.2}, {std::nan("")}}) {
-    EXPECT_THROWS_MESSAGE(SimPlanner(BuildModel(), OptimizerOptions{}, 40, bad),
+    EXPECT_THROWS_MESSAGE(SimPlanner(sim::BuildModel(), OptimizerOptions{}, 40, bad),
                           std::invalid_argument,
                           "SimPlanner: friction candidates must be finite and >= 0");
   }

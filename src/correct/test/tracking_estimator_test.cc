@@ -22,7 +22,7 @@ class Watcher : public Planner {
   }
 };
 
-const Manipulation kFold = Manipulation::Parse("1 1 nan nan -0.8 0");
+const manip::Manipulation kFold = manip::Manipulation::Parse("1 1 nan nan -0.8 0");
 
 // Fewer rounds than the default keep the test short; every fit that lowers the residual is
 // taken (the gate has its own test below).
@@ -34,7 +34,7 @@ estimate::PointFitOptions QuickFit() {
 }
 
 TEST(ModelTrackingEstimator, FollowsAPushedClothTheModelAloneLoses) {
-  const Model model = BuildModel();
+  const sim::Model model = sim::BuildModel();
   const Points start = FlatCloth();
   ControllerOptions o;
   o.correct = false;
@@ -68,7 +68,7 @@ TEST(ModelTrackingEstimator, FollowsAPushedClothTheModelAloneLoses) {
 
 // The mean and the worst estimate error over the checks of kFold, watched, not corrected.
 std::pair<double, double> EstimateErrors(const Disturbance& d, double accept_ratio) {
-  const Model model = BuildModel();
+  const sim::Model model = sim::BuildModel();
   ControllerOptions o;
   o.correct = false;
   estimate::PointFitOptions fit = QuickFit();
@@ -96,14 +96,14 @@ TEST(ModelTrackingEstimator, AnAcceptRatioKeepsAnUndisturbedTwinOnTrackAndStillF
 }
 
 TEST(ModelTrackingEstimator, KeepsTheSimulatorsLabelsAndGrasps) {
-  const Model model = BuildModel();
+  const sim::Model model = sim::BuildModel();
   const Points start = FlatCloth();
   RgbdSensor camera(5);
   ModelTrackingEstimator estimator(model, QuickFit());
   camera.Begin();
   estimator.Begin(start);
-  State s = StateFromMesh(model, start);
-  Grasp(model, &s, 0, VertexIndex(31, 31));
+  sim::State s = sim::StateFromMesh(model, start);
+  sim::Grasp(model, &s, 0, VertexIndex(31, 31));
   estimator.Executed({});
   const ShapeEstimate e = estimator.Estimate(camera.Observe(model, s));
   EXPECT_EQ(e.grasped[0], VertexIndex(31, 31));
@@ -114,9 +114,9 @@ TEST(ModelTrackingEstimator, KeepsTheSimulatorsLabelsAndGrasps) {
 
 // An estimator gets what its sensor gives, and says so when it gets the wrong kind.
 TEST(Sensor, EachEstimatorNamesTheObservationItNeeds) {
-  const Model model = BuildModel();
-  State s = StateFromMesh(model, FlatCloth());
-  Grasp(model, &s, 1, VertexIndex(0, 31));
+  const sim::Model model = sim::BuildModel();
+  sim::State s = sim::StateFromMesh(model, FlatCloth());
+  sim::Grasp(model, &s, 1, VertexIndex(0, 31));
   MeshSensor mesh;
   RgbdSensor camera(1);
   const Observation exact = mesh.Observe(model, s), frame = camera.Observe(model, s);

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <set>
 
-namespace refold {
+namespace refold::data {
 
 TEST(ConvexCorners, FlatClothGivesItsFourCornerVertices) {
   std::vector<Corner> c = ConvexCorners(FlatCloth());
@@ -84,4 +84,4 @@ TEST(TopmostVertexNear, PrefersTheHigherLayer) {
   EXPECT_EQ(TopmostVertexNear(mesh, {-0.5, -0.5}, 0.005), VertexIndex(0, 0));  // nearest
 }
 
-}  // namespace refold
+}  // namespace refold::data

@@ -14,7 +14,7 @@
 #include "data/sequence_io.h"
 #include "data/store.h"
 
-namespace refold {
+namespace refold::data {
 namespace fs = std::filesystem;
 namespace {
 
@@ -56,7 +56,7 @@ TEST(DrawManipulation, HandRatioAndDisplacementBoundOverManyDraws) {
   std::set<int> corner_vertices = {0, 31, 992, 1023};
   for (int s = 0; s < 200; ++s) {  // 200 sequences x 3 = 600 manipulations
     for (int hands : DrawHandCounts(3, &rng)) {
-      Manipulation m;
+      manip::Manipulation m;
       std::array<int, 2> v;
       ASSERT_TRUE(DrawManipulation(flat, hands, o, &rng, &m, &v));
       EXPECT_EQ(m.hands(), hands);
@@ -87,7 +87,7 @@ TEST(DrawHandCounts, OneManipulationSetsAreOneToTwoOnAverage) {
 TEST(GenerateSequence, FramesFollowTheLayoutAndGraspsAreConvexCorners) {
   GenerateOptions o = Tiny();
   o.manipulations_per_sequence = 3;
-  Model model = GenerationModel(o);
+  sim::Model model = GenerationModel(o);
   GeneratedSequence g = GenerateSequence(model, o, 0);
   const Sequence& s = g.sequence;
   ASSERT_EQ(s.manipulation_count(), 3);
@@ -241,4 +241,4 @@ TEST(GenerateControl, ShardOutOfRangeIsAnInputError) {
                         "--shard 2/2 is out of range (I/N needs 0 <= I < N)");
 }
 
-}  // namespace refold
+}  // namespace refold::data

@@ -26,23 +26,23 @@ class LoaderTest : public ::testing::Test {
     dir_ = fs::temp_directory_path() / ("refold_loader_" + std::to_string(getpid()));
     fs::remove_all(dir_);
     testing::WriteSyntheticDataset(dir_.string(), 6, 2);
-    ds_ = std::make_shared<Dataset>(dir_.string());
+    ds_ = std::make_shared<data::Dataset>(dir_.string());
   }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;
-  std::shared_ptr<Dataset> ds_;
+  std::shared_ptr<data::Dataset> ds_;
 };
 
 }  // namespace
 
 TEST_F(LoaderTest, TrainingWindowsStartInsideOneManipulationAndEndAtItsLastFrame) {
-  LoaderOptions o;
+  data::LoaderOptions o;
   o.split = "train";
   o.seed = 3;
-  WindowLoader loader(ds_, o);
+  data::WindowLoader loader(ds_, o);
   std::vector<int> train = ds_->Split("train");
   for (int i = 0; i < 25; ++i) {
-    WindowSample s = loader.Next();
+    data::WindowSample s = loader.Next();
     Sequence whole = ds_->ReadSequence(s.spec.sequence);
     auto span = whole.spans[s.spec.manipulation];
     EXPECT_TRUE(std::count(train.begin(), train.end(), s.spec.sequence));
@@ -64,7 +64,7 @@ TEST_F(LoaderTest, TrainingWindowsStartInsideOneManipulationAndEndAtItsLastFrame
 
 TEST_F(LoaderTest, EvaluationWindowsHaveTheHorizonOrTheWholeManipulation) {
   for (int horizon : {5, 50, 100000}) {
-    for (const WindowSpec& w : EvaluationWindows(*ds_, "all", horizon, 7)) {
+    for (const data::WindowSpec& w : data::EvaluationWindows(*ds_, "all", horizon, 7)) {
       auto span = ds_->Spans(w.sequence)[w.manipulation];
       int n = span[1] - span[0];
       if (n < horizon) {
@@ -77,37 +77,37 @@ TEST_F(LoaderTest, EvaluationWindowsHaveTheHorizonOrTheWholeManipulation) {
       }
     }
   }
-  EXPECT_EQ(EvaluationWindows(*ds_, "all", 5, 7, /*first_only=*/true).size(), 6u);
+  EXPECT_EQ(data::EvaluationWindows(*ds_, "all", 5, 7, /*first_only=*/true).size(), 6u);
 }
 
 TEST_F(LoaderTest, SameSeedSameStreamForAnyThreadCount) {
-  LoaderOptions a;
+  data::LoaderOptions a;
   a.split = "all";
   a.threads = 1;
   a.seed = 9;
-  LoaderOptions b = a;
+  data::LoaderOptions b = a;
   b.threads = 3;
   b.prefetch = 2;
-  FrameLoader la(ds_, a), lb(ds_, b);
-  WindowLoader wa(ds_, a), wb(ds_, b);
+  data::FrameLoader la(ds_, a), lb(ds_, b);
+  data::WindowLoader wa(ds_, a), wb(ds_, b);
   for (int i = 0; i < 30; ++i) {
-    FrameSample x = la.Next(), y = lb.Next();
+    data::FrameSample x = la.Next(), y = lb.Next();
     EXPECT_EQ(x.sequence, y.sequence);
     EXPECT_EQ(x.frame, y.frame);
     EXPECT_EQ(x.positions, y.positions);
-    WindowSample u = wa.Next(), v = wb.Next();
+    data::WindowSample u = wa.Next(), v = wb.Next();
     EXPECT_EQ(u.spec.start, v.spec.start);
     EXPECT_EQ(u.targets, v.targets);
   }
 }
 
 TEST_F(LoaderTest, FramesCarryTheirGraspState) {
-  LoaderOptions o;
+  data::LoaderOptions o;
   o.split = "all";
-  FrameLoader loader(ds_, o);
+  data::FrameLoader loader(ds_, o);
   EXPECT_GT(loader.frames(), 0);
   for (int i = 0; i < 20; ++i) {
-    FrameSample s = loader.Next();
+    data::FrameSample s = loader.Next();
     Sequence whole = ds_->ReadSequence(s.sequence);
     EXPECT_EQ(s.positions, whole.Frame(s.frame));
     EXPECT_EQ(s.grasped[0], whole.grasped[2 * s.frame]);
@@ -119,9 +119,9 @@ TEST_F(LoaderTest, FramesCarryTheirGraspState) {
 }
 
 TEST_F(LoaderTest, ABadSplitIsAnInputError) {
-  LoaderOptions o;
+  data::LoaderOptions o;
   o.split = "nope";
-  EXPECT_THROWS_MESSAGE(WindowLoader(ds_, o), InputError, "unknown split 'nope'");
+  EXPECT_THROWS_MESSAGE(data::WindowLoader(ds_, o), InputError, "unknown split 'nope'");
 }
 
 }  // namespace refold

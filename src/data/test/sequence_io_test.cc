@@ -21,7 +21,7 @@
 #include "data/store.h"
 #include "data/test/synthetic.h"
 
-namespace refold {
+namespace refold::data {
 namespace fs = std::filesystem;
 
 namespace {
@@ -447,4 +447,4 @@ TEST(ValidateSequence, FindsBrokenMotionsAndSpans) {
   EXPECT_FALSE(ValidateSequence(bad).empty());
 }
 
-}  // namespace refold
+}  // namespace refold::data

@@ -21,22 +21,22 @@ namespace testing {
 void WriteSyntheticDataset(const std::string& dir, int n, int per_part) {
   fs::create_directories(dir);
   nlohmann::json meta = {{"format", "refold-dataset"},
-                         {"format_version", kDatasetFormatVersion},
+                         {"format_version", data::kDatasetFormatVersion},
                          {"sequences", n},
                          {"sequences_per_part", per_part},
-                         {"splits", MakeSplits(n)},
+                         {"splits", data::MakeSplits(n)},
                          {"complete", true}};
   AtomicWriteString(dir + "/meta.json", meta.dump(2));
   nlohmann::json config;
-  for (const auto& k : ConfigKeys()) {
+  for (const auto& k : data::ConfigKeys()) {
     if (meta.contains(k)) config[k] = meta[k];
   }
-  for (int p = 0; p < PartCount(n, per_part); ++p) {
+  for (int p = 0; p < data::PartCount(n, per_part); ++p) {
     int first = p * per_part, count = std::min(n, first + per_part) - first;
-    PartWriter w(dir, p, first, count, config);
+    data::PartWriter w(dir, p, first, count, config);
     for (int id = first; id < first + count; ++id) {
       Sequence s = SyntheticSequence(100 + id, 1 + id % 3);
-      DatasetStats st;
+      data::DatasetStats st;
       st.sequences = 1;
       st.frames = s.frames();
       st.manipulations = s.manipulation_count();
@@ -56,25 +56,25 @@ fs::path TempDir(const std::string& name) {
 }  // namespace
 
 TEST(MakeSplits, PaperScaleAndSmallSets) {
-  nlohmann::json s = MakeSplits(3691);
+  nlohmann::json s = data::MakeSplits(3691);
   EXPECT_EQ(s["train"].size(), 3491u);
   EXPECT_EQ(s["val"].size(), 100u);
   EXPECT_EQ(s["test"].size(), 100u);
   EXPECT_EQ(s["val"][0], 3491);
-  s = MakeSplits(3);
+  s = data::MakeSplits(3);
   EXPECT_EQ(s["train"].size(), 1u);
   EXPECT_EQ(s["val"].size(), 1u);
   EXPECT_EQ(s["test"].size(), 1u);
-  s = MakeSplits(500);
+  s = data::MakeSplits(500);
   EXPECT_EQ(s["val"].size(), 14u);
-  EXPECT_THROWS_MESSAGE(MakeSplits(2), InputError, "a dataset needs at least 3 sequences");
-  EXPECT_EQ(MakeSplits(2, true)["test"].size(), 2u);
+  EXPECT_THROWS_MESSAGE(data::MakeSplits(2), InputError, "a dataset needs at least 3 sequences");
+  EXPECT_EQ(data::MakeSplits(2, true)["test"].size(), 2u);
 }
 
 TEST(Dataset, ReadsFramesAndWindowsLikeTheWholeSequence) {
   fs::path dir = TempDir("read");
   testing::WriteSyntheticDataset(dir.string(), 5, 2);
-  Dataset ds(dir.string(), /*max_open_parts=*/1, /*max_headers=*/2);
+  data::Dataset ds(dir.string(), /*max_open_parts=*/1, /*max_headers=*/2);
   EXPECT_EQ(ds.sequences(), 5);
   EXPECT_EQ(ds.parts(), 3);
   for (int id = 0; id < 5; ++id) {
@@ -97,10 +97,10 @@ TEST(Dataset, ReadsFramesAndWindowsLikeTheWholeSequence) {
 TEST(Dataset, MissingAndCorruptPartsAreInputErrors) {
   fs::path dir = TempDir("corrupt");
   testing::WriteSyntheticDataset(dir.string(), 4, 2);
-  fs::remove(PartPath(dir.string(), 1));
-  std::string p0 = PartPath(dir.string(), 0);
+  fs::remove(data::PartPath(dir.string(), 1));
+  std::string p0 = data::PartPath(dir.string(), 0);
   fs::resize_file(p0, fs::file_size(p0) / 2);
-  Dataset ds(dir.string());
+  data::Dataset ds(dir.string());
   EXPECT_THROWS_MESSAGE(ds.Frame(0, 0), InputError, "part-00000.h5: cannot open as HDF5");
   try {
     ds.Frame(2, 0);
@@ -108,8 +108,8 @@ TEST(Dataset, MissingAndCorruptPartsAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("part-00001.h5"), std::string::npos) << e.what();
   }
-  EXPECT_THROWS_MESSAGE(ReadPartInfo(p0), InputError, "part-00000.h5: cannot open as HDF5");
-  EXPECT_THROWS_MESSAGE(Dataset((dir / "nothing").string()), InputError,
+  EXPECT_THROWS_MESSAGE(data::ReadPartInfo(p0), InputError, "part-00000.h5: cannot open as HDF5");
+  EXPECT_THROWS_MESSAGE(data::Dataset((dir / "nothing").string()), InputError,
                         "nothing: not a dataset directory");
   fs::remove_all(dir);
 }
@@ -118,7 +118,7 @@ TEST(PartWriter, AbandonedPartLeavesNoFile) {
   fs::path dir = TempDir("abandon");
   fs::create_directories(dir);
   {
-    PartWriter w(dir.string(), 0, 0, 2, nlohmann::json::object());
+    data::PartWriter w(dir.string(), 0, 0, 2, nlohmann::json::object());
     w.Add(testing::SyntheticSequence(1, 1), {}, {});
   }
   EXPECT_TRUE(fs::is_empty(dir));
@@ -128,8 +128,8 @@ TEST(PartWriter, AbandonedPartLeavesNoFile) {
 TEST(ConfigDifference, NamesTheKey) {
   nlohmann::json a = {{"seed", 1}, {"material", "default"}};
   nlohmann::json b = {{"seed", 2}, {"material", "default"}};
-  EXPECT_EQ(ConfigDifference(a, b), "seed");
-  EXPECT_EQ(ConfigDifference(a, a), "");
+  EXPECT_EQ(data::ConfigDifference(a, b), "seed");
+  EXPECT_EQ(data::ConfigDifference(a, a), "");
 }
 
 }  // namespace refold

@@ -31,13 +31,13 @@ inline Sequence SyntheticSequence(uint64_t seed, int manipulations = 2, double s
   };
   int frame = 0;
   for (int k = 0; k < manipulations; ++k) {
-    Manipulation m;
+    manip::Manipulation m;
     m.g1 = {-1.0, -1.0 + 2.0 * k / 31.0};
     if (k % 2 == 0) m.g2 = {-1.0, 1.0};
     m.d = {0.8 + 0.1 * k, 0.2};
-    ArcOptions opt;
+    manip::ArcOptions opt;
     opt.speed = speed;
-    Trajectory t = PlanTrajectory(m, mesh, opt);
+    manip::Trajectory t = manip::PlanTrajectory(m, mesh, opt);
     s.manipulations.push_back({static_cast<float>(m.g1.x()), static_cast<float>(m.g1.y()),
                                static_cast<float>(m.g2.x()), static_cast<float>(m.g2.y()),
                                static_cast<float>(m.d.x()), static_cast<float>(m.d.y())});

@@ -31,11 +31,11 @@ TEST(SimulatedCamera, RepeatsItsNoiseFromTheSeed) {
 TEST(RgbdPipeline, PerceivesThroughTheFramesCamera) {
   const Points cloth = FlatCloth();
   CameraFrame frame;
-  frame.camera = DefaultCamera();
+  frame.camera = perception::DefaultCamera();
   frame.camera.camera_to_world.translation().z() += 0.10;
-  RgbdOptions exact;
+  perception::RgbdOptions exact;
   exact.noise = false;
-  frame.rgbd = RenderRgbd(cloth, {}, frame.camera, exact);
+  frame.rgbd = perception::RenderRgbd(cloth, {}, frame.camera, exact);
   RgbdPipeline p(nullptr);
   p.Reset(cloth);
   const Points seen = p.Perceive(frame, {});

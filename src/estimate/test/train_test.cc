@@ -73,7 +73,8 @@ std::string TempDir(const std::string& name) {
 TEST(VtmTraining, HandFormedFirstLayerGradientEqualsDenseAutograd) {
   torch::manual_seed(3);
   MemoryFrames frames = SyntheticFrames();
-  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3, 4}, {21, 22, 23, 24, 25}, TrainingInputOptions{});
+  VtmBatch batch =
+      MakeBatch(frames, {0, 1, 2, 3, 4}, {21, 22, 23, 24, 25}, perception::TrainingInputOptions{});
   const SparseVoxels& v = batch.voxels;
   const int64_t b = v.batch(), h = 7;
   // dense binary input from the sparse one, and a random linear loss on the layer's output
@@ -99,7 +100,8 @@ TEST(VtmTraining, ASignSgdStepLowersTheLossOnAFixedBatch) {
   torch::manual_seed(1);
   VtmNet net(Tiny());
   MemoryFrames frames = SyntheticFrames();
-  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3, 4}, {11, 12, 13, 14, 15}, TrainingInputOptions{});
+  VtmBatch batch =
+      MakeBatch(frames, {0, 1, 2, 3, 4}, {11, 12, 13, 14, 15}, perception::TrainingInputOptions{});
   EXPECT_EQ(batch.target.size(0), 5);
   EXPECT_EQ(batch.voxels.batch(), 5);
   const double before = EvaluateBatch(net, batch).first;
@@ -159,7 +161,8 @@ TEST(VtmTraining, TheFirstAdamStepsEqualTorchAdamOnTheDenseNet) {
     for (auto& p : dense->named_parameters()) p.value().copy_(src[p.key()]);
   }
   MemoryFrames frames = SyntheticFrames();
-  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3, 4}, {31, 32, 33, 34, 35}, TrainingInputOptions{});
+  VtmBatch batch =
+      MakeBatch(frames, {0, 1, 2, 3, 4}, {31, 32, 33, 34, 35}, perception::TrainingInputOptions{});
   // the dense input of the same batch
   torch::Tensor x = torch::zeros({batch.voxels.batch(), kVtmInputs});
   {
@@ -194,8 +197,9 @@ TEST(VtmTraining, TheHintWeightLearnsAtItsOwnRate) {
   VtmConfig c = Tiny();
   c.hint_inputs = true;
   MemoryFrames frames = SyntheticFrames();
-  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3}, {41, 42, 43, 44}, TrainingInputOptions{});
-  batch.voxels.hints = torch::ones({4, kVtmHints});
+  VtmBatch batch =
+      MakeBatch(frames, {0, 1, 2, 3}, {41, 42, 43, 44}, perception::TrainingInputOptions{});
+  batch.voxels.hints = torch::ones({4, perception::kVtmHints});
   double moved[2];
   for (int k = 0; k < 2; ++k) {
     torch::manual_seed(6);
@@ -220,8 +224,9 @@ TEST(VtmTraining, HintWeightGradientEqualsDenseAutograd) {
     net->hint_weight.normal_(0, 0.1);  // away from its zero start, so every path matters
   }
   MemoryFrames frames = SyntheticFrames();
-  VtmBatch batch = MakeBatch(frames, {0, 1, 2, 3}, {31, 32, 33, 34}, TrainingInputOptions{});
-  batch.voxels.hints = torch::randn({4, kVtmHints});
+  VtmBatch batch =
+      MakeBatch(frames, {0, 1, 2, 3}, {31, 32, 33, 34}, perception::TrainingInputOptions{});
+  batch.voxels.hints = torch::randn({4, perception::kVtmHints});
   torch::Tensor rows, row_grad;
   VtmLossAndGradients(net, batch, 0.5, &rows, &row_grad, nullptr);
   const torch::Tensor by_hand = net->hint_weight.grad().clone();
@@ -249,7 +254,7 @@ TEST(VtmTraining, TrainingAndRunTimeHintsAgree) {
   mesh.col(0).array() += 0.05f;
   const int held = 1023;
   const Eigen::Vector3d gripper = mesh.row(held).cast<double>().transpose();
-  TrainingInputOptions o;
+  perception::TrainingInputOptions o;
   o.occlusion = false;
   o.duplicates = 1;
   o.noise_std = 0;
@@ -259,12 +264,13 @@ TEST(VtmTraining, TrainingAndRunTimeHintsAgree) {
   o.z_shift_max = 0;
   o.canonical_heading = true;
   o.heading_jitter_deg = 0;
-  const TrainingInput t =
-      SynthesizeTrainingInput(mesh, {gripper, Eigen::Vector3d::Constant(NAN)}, 5, o);
-  const VtmHints trained = t.Hints({held, -1});
-  const VoxelInput in = MakeVoxelInput(mesh, /*canonical_heading=*/true);
-  const VtmHints run = HintsInGrid(in.frame, in.heading, {{held, gripper}});
-  for (int k = 0; k < kVtmHints; ++k) EXPECT_NEAR(trained[k], run[k], 1e-5) << "hint " << k;
+  const perception::TrainingInput t =
+      perception::SynthesizeTrainingInput(mesh, {gripper, Eigen::Vector3d::Constant(NAN)}, 5, o);
+  const perception::VtmHints trained = t.Hints({held, -1});
+  const perception::VoxelInput in = perception::MakeVoxelInput(mesh, /*canonical_heading=*/true);
+  const perception::VtmHints run = HintsInGrid(in.frame, in.heading, {{held, gripper}});
+  for (int k = 0; k < perception::kVtmHints; ++k)
+    EXPECT_NEAR(trained[k], run[k], 1e-5) << "hint " << k;
   EXPECT_EQ(run[2], 1);
   EXPECT_EQ(run[8], 0);  // the second hand is free
 }
@@ -285,8 +291,9 @@ TEST(VtmTraining, HintInputsAddedByInitChangeNothingAtFirst) {
     for (const auto& p : from.net()->named_parameters()) dst[p.key()].copy_(p.value());
   }
   VtmModel with(net);
-  const TrainingInput t = SynthesizeTrainingInput(testing::FoldedCloth(), {}, 9, {});
-  VtmHints h{};
+  const perception::TrainingInput t =
+      perception::SynthesizeTrainingInput(testing::FoldedCloth(), {}, 9, {});
+  perception::VtmHints h{};
   h.fill(0.7f);
   EXPECT_LT((with.Predict(t.voxels, &h).mu - from.Predict(t.voxels).mu).cwiseAbs().maxCoeff(), 1e-6);
   // through --init: training starts from the plain model's weights, the hint weight at zero

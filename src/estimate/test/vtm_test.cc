@@ -146,7 +146,7 @@ TEST(VtmNet, ConvEncoderSeesTheHeightBinsAsChannels) {
   std::vector<const VoxelGrid*> ptrs;
   for (auto& g : grids) ptrs.push_back(&g);
   SparseVoxels sparse = ToSparse(ptrs);
-  sparse.hints = torch::randn({3, kVtmHints});
+  sparse.hints = torch::randn({3, perception::kVtmHints});
   EXPECT_TRUE(torch::equal(SparseToDense(sparse), ToDense(ptrs)));
   torch::Tensor a = net->FirstLayerSparse(sparse);
   EXPECT_TRUE(torch::allclose(a, net->FirstLayerDense(ToDense(ptrs), sparse.hints), 1e-5, 1e-6));
@@ -214,7 +214,7 @@ TEST(VtmModel, SavesAsFloat16AndLoadsBack) {
     VtmModel model = VtmModel::Load(dir);
     EXPECT_EQ(model.config().encoder, c.encoder);
     VoxelGrid g = RandomGrid(7, 0.02);
-    VtmHints hints{};
+    perception::VtmHints hints{};
     hints[0] = 0.3f;
     torch::NoGradGuard ng;
     SparseVoxels v = ToSparse(g);

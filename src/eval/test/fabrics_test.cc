@@ -15,7 +15,7 @@ FabricsEvalOptions HalfFoldOptions(std::vector<std::string> fabrics) {
   FabricsEvalOptions o;
   o.fold.estimate = EstimateKind::kSim;
   o.fold.planner = PlannerKind::kSim;
-  o.goals = {{"half", Manipulation::Parse("-1 -1 -1 1 1.4 0")}};
+  o.goals = {{"half", manip::Manipulation::Parse("-1 -1 -1 1 1.4 0")}};
   o.fabrics = std::move(fabrics);
   o.perturbation.translation = 0;
   o.perturbation.rotation_deg = 0;
@@ -36,7 +36,7 @@ TEST(FabricsEval, TheGoalFabricReachesItsGoalAndAnotherFoldsItsOwnWay) {
   EXPECT_EQ(towel["goal_difference"], 0);
 
   FoldOptions swimsuit = o.fold;
-  swimsuit.material = Material::Named("swimsuit");
+  swimsuit.material = sim::Material::Named("swimsuit");
   const Points own = UndisturbedOutcome(FlatCloth(), o.goals[0].manipulation, swimsuit);
   const Points goal = UndisturbedOutcome(FlatCloth(), o.goals[0].manipulation, o.fold);
   const double apart = MeanVertexError(InGoalFrame(own, goal, GoalFrame::kCloth), goal);
@@ -67,9 +67,9 @@ TEST(FabricsEval, ValidateNamesTheProblem) {
 // The settings name the robot's cloth beside the world's: the world's when it is not set.
 TEST(FoldSettings, NameTheRobotsMaterial) {
   FoldOptions o;
-  o.material = Material::Named("tshirt");
+  o.material = sim::Material::Named("tshirt");
   EXPECT_EQ(FoldSettings(o)["robot_material"], "tshirt");
-  o.robot_material = Material::Named("default");
+  o.robot_material = sim::Material::Named("default");
   EXPECT_EQ(FoldSettings(o)["robot_material"], "default");
   EXPECT_EQ(FoldSettings(o)["material"], "tshirt");
 }

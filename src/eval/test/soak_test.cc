@@ -14,7 +14,7 @@ TEST(Soak, RunsEveryMaterialAndScenarioAndReportsClean) {
   o.manipulations = 12;  // one block per material x scenario
   o.manipulations_per_cloth = 1;
   const SoakReport r = RunSoak(o);
-  ASSERT_EQ(r.cases.size(), Material::Names().size() * 3);
+  ASSERT_EQ(r.cases.size(), sim::Material::Names().size() * 3);
   for (const auto& c : r.cases) {
     EXPECT_EQ(c.manipulations, 1) << c.material << " " << c.scenario;
     EXPECT_GT(c.frames, 40) << c.material << " " << c.scenario;

@@ -6,7 +6,7 @@
 #include "core/normalize.h"
 #include "core/test/expect_throws_message.h"
 
-namespace refold {
+namespace refold::manip {
 
 TEST(Manipulation, ParsesSixNumbersAndNanSecondGrasp) {
   Manipulation m = Manipulation::Parse("-1 -1 -1 1 1.4 0");
@@ -184,4 +184,4 @@ TEST(Manipulation, FrameCountFollowsTheSpeedOfTheLongerArc) {
   }
 }
 
-}  // namespace refold
+}  // namespace refold::manip

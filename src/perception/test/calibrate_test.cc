@@ -8,7 +8,7 @@
 #include "perception/rgbd_render.h"
 #include "perception/test/test_scenes.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 // The true camera differs from the nominal one by a tilt and an offset; calibrating with the
@@ -58,4 +58,4 @@ TEST(Calibrate, RejectsBadDepth) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::perception

@@ -10,7 +10,7 @@
 
 #include "core/error.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 std::string TempFile(const std::string& name) {
@@ -117,4 +117,4 @@ TEST(Camera, ScaledKeepsRays) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::perception

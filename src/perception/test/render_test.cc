@@ -12,7 +12,7 @@
 #include "core/rng.h"
 #include "perception/test/test_scenes.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 using testing::FlatScene;
@@ -189,4 +189,4 @@ TEST(RenderRgbd, GrazingSurfacesLoseDepth) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::perception

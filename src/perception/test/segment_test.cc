@@ -11,7 +11,7 @@
 #include "perception/test/test_scenes.h"
 #include "perception/voxel_input.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 using testing::AllScenes;
@@ -263,9 +263,9 @@ TEST(Segment, BadInputNamesTheProblem) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::perception
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 TEST(BackProject, LeavesTheMaskUntouched) {
@@ -280,4 +280,4 @@ TEST(BackProject, LeavesTheMaskUntouched) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::perception

@@ -9,7 +9,7 @@
 #include "perception/rgbd_render.h"
 #include "perception/test/test_scenes.h"
 
-namespace refold {
+namespace refold::perception {
 namespace {
 
 using testing::FlatScene;
@@ -388,4 +388,4 @@ TEST(TrainingInput, BadInput) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::perception

@@ -9,7 +9,7 @@
 
 #include "core/error.h"
 
-namespace refold {
+namespace refold::render {
 namespace {
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
@@ -62,4 +62,4 @@ TEST(Plot, APowerLawIsAStraightLine) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::render

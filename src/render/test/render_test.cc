@@ -4,7 +4,7 @@
 
 #include "core/test/expect_throws_message.h"
 
-namespace refold {
+namespace refold::render {
 
 // Pixels that differ from the plain background and the table grid.
 static int ClothPixels(const cv::Mat& panel) {
@@ -50,4 +50,4 @@ TEST(Render, RejectsBadInput) {
                         "RenderOptions.panel_size must be in [32, 4096]");
 }
 
-}  // namespace refold
+}  // namespace refold::render

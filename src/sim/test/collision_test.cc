@@ -40,11 +40,12 @@ std::vector<State> Shapes(const Model& model) {
   std::vector<State> shapes;
   for (const char* m : {"-1 -1 -1 1 1.4 0", "1 1 nan nan -1.2 -0.4"}) {
     State s = StateFromMesh(model, FlatCloth());
-    RunManipulation(model, Manipulation::Parse(m), RunOptions{}, &s, nullptr);
+    RunManipulation(model, manip::Manipulation::Parse(m), RunOptions{}, &s, nullptr);
     shapes.push_back(s);
   }
   State mid = StateFromMesh(model, FlatCloth());
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("-1 -1 -1 1 1.4 0"), FlatCloth());
+  const manip::Trajectory plan =
+      manip::PlanTrajectory(manip::Manipulation::Parse("-1 -1 -1 1 1.4 0"), FlatCloth());
   for (int h = 0; h < plan.hands; ++h) Grasp(model, &mid, h, plan.grasp_vertex[h]);
   for (int f = 0; f < plan.motion_frames * 3 / 4; ++f) StepFrame(model, &mid, plan.motions[f]);
   shapes.push_back(mid);

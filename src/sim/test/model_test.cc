@@ -9,7 +9,7 @@
 #include "sim/model.h"
 #include "sim/state.h"
 
-namespace refold {
+namespace refold::sim {
 namespace {
 
 TEST(Material, NamedPresetsHaveArcsimDensities) {
@@ -167,4 +167,4 @@ TEST(State, FromMeshRejectsWrongSize) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::sim

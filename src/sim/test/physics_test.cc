@@ -14,7 +14,7 @@
 #include "sim/run.h"
 #include "sim/step.h"
 
-namespace refold {
+namespace refold::sim {
 namespace {
 
 const std::array<Eigen::Vector3d, 2> kStill = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
@@ -132,7 +132,7 @@ TEST_P(Physics, ClothStaysPutOnAFrictionlessMovingTable) {
 void CheckHalfFold(const Model& m, double corner_tolerance, double size_tolerance,
                    const RunOptions& options) {
   State s = StateFromMesh(m, FlatCloth());
-  const Manipulation fold = Manipulation::Parse("-1 -1 -1 1 1.4 0");
+  const manip::Manipulation fold = manip::Manipulation::Parse("-1 -1 -1 1 1.4 0");
   RunResult r = RunManipulation(m, fold, options, &s, nullptr);
   EXPECT_FALSE(r.overstretched);
   Points p = s.Positions();
@@ -219,7 +219,7 @@ double MaxEdgeStrain(const Model& m, const Sequence& seq) {
 // contacts leave single edges past twice their rest length; strain limiting after the contacts
 // holds every frame's worst edge to a fraction of that (docs/simulator.md, "Strain limiting").
 TEST(StrainLimit, BoundsTheEdgesACrumplingDragOverstretches) {
-  const Manipulation drag = Manipulation::Parse("1 1 1 -1 0.123286 1.82229");
+  const manip::Manipulation drag = manip::Manipulation::Parse("1 1 1 -1 0.123286 1.82229");
   double strain[2];
   for (int limited = 0; limited < 2; ++limited) {
     SimOptions o;
@@ -242,4 +242,4 @@ INSTANTIATE_TEST_SUITE_P(Bending, Physics,
                          [](const auto& info) { return BendingModelName(info.param); });
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::sim

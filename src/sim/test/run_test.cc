@@ -8,7 +8,7 @@
 #include "sim/run.h"
 #include "sim/step.h"
 
-namespace refold {
+namespace refold::sim {
 namespace {
 
 // A short single-handed manipulation keeps these tests fast.
@@ -18,8 +18,8 @@ TEST(RunManipulation, FollowsTheSequenceFrameConvention) {
   Model m = BuildModel();
   State s = StateFromMesh(m, FlatCloth());
   Sequence seq;
-  Manipulation man = Manipulation::Parse(kShort);
-  Trajectory plan = PlanTrajectory(man, FlatCloth());
+  manip::Manipulation man = manip::Manipulation::Parse(kShort);
+  manip::Trajectory plan = manip::PlanTrajectory(man, FlatCloth());
   RunResult r = RunManipulation(m, man, RunOptions{}, &s, &seq);
   const int n = plan.motion_frames;
   ASSERT_EQ(r.motion_frames, n);
@@ -57,11 +57,11 @@ TEST(RunManipulation, SecondManipulationStartsAtTheLastFrame) {
   Model m = BuildModel();
   State s = StateFromMesh(m, FlatCloth());
   Sequence seq;
-  RunManipulation(m, Manipulation::Parse(kShort), RunOptions{}, &s, &seq);
+  RunManipulation(m, manip::Manipulation::Parse(kShort), RunOptions{}, &s, &seq);
   const int last = seq.frames() - 1;
   Points end = seq.Frame(last);
-  Manipulation second = Manipulation::Parse("-1 -1 nan nan 0.3 0.3");
-  Trajectory plan = PlanTrajectory(second, end);
+  manip::Manipulation second = manip::Manipulation::Parse("-1 -1 nan nan 0.3 0.3");
+  manip::Trajectory plan = manip::PlanTrajectory(second, end);
   RunManipulation(m, second, RunOptions{}, &s, &seq);
   ASSERT_EQ(seq.manipulation_count(), 2);
   EXPECT_EQ(seq.spans[1][0], last);
@@ -78,7 +78,7 @@ TEST(RunManipulation, TwoIdenticalRunsGiveIdenticalBytes) {
   Sequence a, b;
   for (Sequence* seq : {&a, &b}) {
     State s = StateFromMesh(m, FlatCloth());
-    RunManipulation(m, Manipulation::Parse("-1 -1 -1 1 1.4 0"), RunOptions{}, &s, seq);
+    RunManipulation(m, manip::Manipulation::Parse("-1 -1 -1 1 1.4 0"), RunOptions{}, &s, seq);
   }
   ASSERT_EQ(a.positions.size(), b.positions.size());
   EXPECT_EQ(std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * 4), 0);
@@ -91,7 +91,8 @@ TEST(StepFrame, DoesNotDependOnWhatTheThreadSimulatedBefore) {
   SimOptions slippery;
   slippery.table_friction = 0.08;
   const Model rough = BuildModel(), slick = BuildModel(Material::Named("default"), slippery);
-  const Trajectory plan = PlanTrajectory(Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
+  const manip::Trajectory plan =
+      manip::PlanTrajectory(manip::Manipulation::Parse("1 1 nan nan -1.2 -0.4"), FlatCloth());
   auto drag = [&](const Model& m, int frames) {
     State s = StateFromMesh(m, FlatCloth());
     Grasp(m, &s, 0, plan.grasp_vertex[0]);
@@ -113,15 +114,16 @@ TEST(RunManipulation, PushMovesTheTableOverTheGivenFrames) {
   o.push = {0.03, 0.0};
   o.push_from = 10;
   o.push_to = 20;
-  RunManipulation(m, Manipulation::Parse(kShort), o, &s, &seq);
+  RunManipulation(m, manip::Manipulation::Parse(kShort), o, &s, &seq);
   EXPECT_NEAR(seq.table[2 * 10], 0.0, 1e-9);
   EXPECT_NEAR(seq.table[2 * 15], 0.015, 1e-6);
   EXPECT_NEAR(seq.table[2 * 20], 0.03, 1e-6);
   EXPECT_NEAR(seq.table[2 * (seq.frames() - 1)], 0.03, 1e-6);
   o.push_to = 100000;
   State t = StateFromMesh(m, FlatCloth());
-  EXPECT_THROWS_MESSAGE(RunManipulation(m, Manipulation::Parse(kShort), o, &t, nullptr),
-               std::invalid_argument, "RunOptions.push_to (100000) exceeds the manipulation's 68 frames");
+  EXPECT_THROWS_MESSAGE(RunManipulation(m, manip::Manipulation::Parse(kShort), o, &t, nullptr),
+                        std::invalid_argument,
+                        "RunOptions.push_to (100000) exceeds the manipulation's 68 frames");
 }
 
 TEST(GripperStrain, MeasuresHandsPulledApart) {
@@ -140,4 +142,4 @@ TEST(GripperStrain, MeasuresHandsPulledApart) {
 }
 
 }  // namespace
-}  // namespace refold
+}  // namespace refold::sim

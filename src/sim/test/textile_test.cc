@@ -96,7 +96,8 @@ double DiagonalFoldHeight(double yield_curvature) {
   m.bending_yield_curvature = yield_curvature;
   Model model = BuildModel(m, Isometric());
   State s = StateFromMesh(model, FlatCloth());
-  RunManipulation(model, Manipulation::Parse("-1 -1 nan nan 1.4 1.4"), RunOptions{}, &s, nullptr);
+  RunManipulation(model, manip::Manipulation::Parse("-1 -1 nan nan 1.4 1.4"), RunOptions{}, &s,
+                  nullptr);
   return *std::max_element(s.z.begin(), s.z.end());
 }
 
@@ -110,7 +111,8 @@ TEST(Textile, AStateMadeFromAFoldedMeshTakesItsCreasesAsSet) {
   Model model = BuildModel(Material::Named("swimsuit"), Isometric());
   State s = StateFromMesh(model, FlatCloth());
   EXPECT_EQ(*std::max_element(s.bend_rest.begin(), s.bend_rest.end()), 0.0f);  // never creased
-  RunManipulation(model, Manipulation::Parse("-1 -1 nan nan 1.4 1.4"), RunOptions{}, &s, nullptr);
+  RunManipulation(model, manip::Manipulation::Parse("-1 -1 nan nan 1.4 1.4"), RunOptions{}, &s,
+                  nullptr);
   const Points folded = s.Positions();
   State again = StateFromMesh(model, folded);
   // every interior stencil is bent elastically by at most the yield, the rest is set
