@@ -12,18 +12,15 @@
 namespace refold::sim {
 namespace {
 
-using sim::CollisionPairs;
-using sim::HashGrid;
-
 // Per-thread scratch buffers, so that StepFrame needs nothing but (model, state) and states
 // stay plain values. Nothing here carries over between frames.
 struct Workspace {
   std::vector<float> px, py, pz;   // positions at the start of the substep
   std::vector<float> bx, by, bz;   // positions when the collision list was built
   std::vector<float> w;            // inverse masses, zero for held vertices
-  std::vector<sim::Packed> packed;  // positions during the constraint sweeps
-  std::vector<sim::Packed> bend_lambda;  // isometric bending multipliers, one per stencil
-  std::vector<float> bend_factor;  // per stencil, -omega / sim::BendDenominator, for this frame
+  std::vector<Packed> packed;      // positions during the constraint sweeps
+  std::vector<Packed> bend_lambda;  // isometric bending multipliers, one per stencil
+  std::vector<float> bend_factor;   // per stencil, -omega / BendDenominator, for this frame
   std::array<std::vector<float>, 2> tether;  // max distance of each vertex from held vertex h
   CollisionPairs pairs;
   std::vector<int> touching;       // pairs in contact in this substep
@@ -39,8 +36,7 @@ Workspace& ThreadWorkspace() {
 }
 
 void BuildPairs(const Model& model, const State& s, float radius, Workspace* ws) {
-  sim::FindCollisionPairs(model, s.x.data(), s.y.data(), s.z.data(), radius, &ws->grid,
-                          &ws->pairs);
+  FindCollisionPairs(model, s.x.data(), s.y.data(), s.z.data(), radius, &ws->grid, &ws->pairs);
   std::copy(s.x.begin(), s.x.end(), ws->bx.begin());
   std::copy(s.y.begin(), s.y.end(), ws->by.begin());
   std::copy(s.z.begin(), s.z.end(), ws->bz.begin());
@@ -56,10 +52,10 @@ float MaxMoved2(const State& s, const Workspace& ws) {
   return m;
 }
 
-// The positions packed for the constraint sweeps (sim::Packed) and back.
+// The positions packed for the constraint sweeps (Packed) and back.
 void Pack(const State& s, Workspace* ws) {
   ws->packed.resize(s.x.size());
-  for (size_t i = 0; i < s.x.size(); ++i) ws->packed[i] = sim::Packed{s.x[i], s.y[i], s.z[i], 0.0f};
+  for (size_t i = 0; i < s.x.size(); ++i) ws->packed[i] = Packed{s.x[i], s.y[i], s.z[i], 0.0f};
 }
 
 void Unpack(const Workspace& ws, State* s) {
@@ -71,13 +67,13 @@ void Unpack(const Workspace& ws, State* s) {
 }
 
 // One sweep over the first `sets` constraint sets (model.constraints order).
-void ProjectDistances(const Model& model, int sets, sim::Packed* p, const float* w, float dt2) {
+void ProjectDistances(const Model& model, int sets, Packed* p, const float* w, float dt2) {
   for (int k = 0; k < sets; ++k) {
     const ConstraintSet& set = model.constraints[k];
     const float alpha_tilde = set.compliance / dt2;
     for (int c = 0, m = set.size(); c < m; ++c) {
       const int i = set.a[c], j = set.b[c];
-      sim::ProjectDistance(p[i], p[j], w[i], w[j], set.rest[c], alpha_tilde);
+      ProjectDistance(p[i], p[j], w[i], w[j], set.rest[c], alpha_tilde);
     }
   }
 }
@@ -111,12 +107,12 @@ void LimitStrain(const Model& model, float factor, State* s, const float* w) {
 // options.bend_over_relaxation; the interior stencils bend towards their plastic rest values
 // (State::bend_rest, empty: flat).
 template <int kPoints>
-void ProjectStencils(const BendStencilSet& set, sim::Packed* p, const float* w, float alpha_tilde,
-                     const float* factor, const float* rest, sim::Packed* lambda) {
+void ProjectStencils(const BendStencilSet& set, Packed* p, const float* w, float alpha_tilde,
+                     const float* factor, const float* rest, Packed* lambda) {
   const int* v = set.v.data();
   for (int c = 0, m = set.size(); c < m; ++c) {
-    sim::ProjectBendStencil<kPoints>(p, v + kPoints * c, w, alpha_tilde, factor[c],
-                                     rest ? rest[c] : 0.0f, lambda[c]);
+    ProjectBendStencil<kPoints>(p, v + kPoints * c, w, alpha_tilde, factor[c],
+                                rest ? rest[c] : 0.0f, lambda[c]);
   }
 }
 
@@ -129,18 +125,18 @@ void BendFactors(const Model& model, Workspace* ws, float dt2) {
     const float alpha_tilde = set.compliance / dt2;
     for (int c = 0, m = set.size(); c < m; ++c, ++f) {
       const int* v = set.v.data() + set.points * c;
-      *f = -omega / (set.points == 5 ? sim::BendDenominator<5>(v, ws->w.data(), alpha_tilde)
-                                     : sim::BendDenominator<3>(v, ws->w.data(), alpha_tilde));
+      *f = -omega / (set.points == 5 ? BendDenominator<5>(v, ws->w.data(), alpha_tilde)
+                                     : BendDenominator<3>(v, ws->w.data(), alpha_tilde));
     }
   }
 }
 
 void ProjectBending(const Model& model, const State& s, Workspace* ws, float dt2) {
-  std::fill(ws->bend_lambda.begin(), ws->bend_lambda.end(), sim::Packed{});
+  std::fill(ws->bend_lambda.begin(), ws->bend_lambda.end(), Packed{});
   const float* w = ws->w.data();
   const float* rest = s.bend_rest.empty() ? nullptr : s.bend_rest.data();
   for (int it = 0; it < model.options.bend_iterations; ++it) {
-    sim::Packed* lambda = ws->bend_lambda.data();
+    Packed* lambda = ws->bend_lambda.data();
     const float* factor = ws->bend_factor.data();
     for (const BendStencilSet& set : model.bend_stencils) {
       const float alpha_tilde = set.compliance / dt2;
@@ -177,7 +173,7 @@ void ProjectTethers(const Model& model, State* s, const Workspace& ws) {
     const float* len = ws.tether[h].data();
     for (int i = 0; i < model.n; ++i) {
       if (ws.w[i] == 0.0f) continue;
-      sim::ProjectTether(s->x[i], s->y[i], s->z[i], hx, hy, hz, len[i]);
+      ProjectTether(s->x[i], s->y[i], s->z[i], hx, hy, hz, len[i]);
     }
   }
 }
@@ -192,9 +188,8 @@ void ProjectPairs(const Model& model, State* s, Workspace& ws) {
   ws.touching.clear();
   for (int c = 0, m = p.size(); c < m; ++c) {
     int i = p.a[c], j = p.b[c];
-    if (sim::ProjectPair(x[i], y[i], z[i], x[j], y[j], z[j], ws.px[i], ws.py[i], ws.pz[i],
-                         ws.px[j], ws.py[j], ws.pz[j], ws.w[i], ws.w[j], p.target[c], mu_s,
-                         mu_k)) {
+    if (ProjectPair(x[i], y[i], z[i], x[j], y[j], z[j], ws.px[i], ws.py[i], ws.pz[i], ws.px[j],
+                    ws.py[j], ws.pz[j], ws.w[i], ws.w[j], p.target[c], mu_s, mu_k)) {
       ws.touching.push_back(c);
     }
   }
@@ -203,8 +198,8 @@ void ProjectPairs(const Model& model, State* s, Workspace& ws) {
 void InelasticPairs(State* s, const Workspace& ws) {
   for (int c : ws.touching) {
     int i = ws.pairs.a[c], j = ws.pairs.b[c];
-    sim::InelasticPair(s->x[i], s->y[i], s->z[i], s->x[j], s->y[j], s->z[j], s->vx[i], s->vy[i],
-                       s->vz[i], s->vx[j], s->vy[j], s->vz[j], ws.w[i], ws.w[j]);
+    InelasticPair(s->x[i], s->y[i], s->z[i], s->x[j], s->y[j], s->z[j], s->vx[i], s->vy[i],
+                  s->vz[i], s->vx[j], s->vy[j], s->vz[j], ws.w[i], ws.w[j]);
   }
 }
 
@@ -316,7 +311,7 @@ void StepFrame(const Model& model, State* state, const std::array<Eigen::Vector3
     }
     for (int i = 0; i < n; ++i) {
       if (ws.w[i] == 0.0f) continue;
-      sim::ProjectTable(x[i], y[i], z[i], ws.px[i], ws.py[i], tdx, tdy, table_mu_s, table_mu_k);
+      ProjectTable(x[i], y[i], z[i], ws.px[i], ws.py[i], tdx, tdy, table_mu_s, table_mu_k);
     }
     VelocitiesFromPositions(ws, inv_dt, &s);
     if (collide) InelasticPairs(&s, ws);

@@ -51,9 +51,9 @@ double Energy(const Model& m, const State& s) {
       float l[3];
       if (set.points == 5) {
         const float rest = (k == 0 && !s.bend_rest.empty()) ? s.bend_rest[c] : 0.0f;
-        sim::BendResidual<5>(s.x.data(), s.y.data(), s.z.data(), v, rest, l);
+        BendResidual<5>(s.x.data(), s.y.data(), s.z.data(), v, rest, l);
       } else {
-        sim::BendResidual<3>(s.x.data(), s.y.data(), s.z.data(), v, 0.0f, l);
+        BendResidual<3>(s.x.data(), s.y.data(), s.z.data(), v, 0.0f, l);
       }
       e += (double(l[0]) * l[0] + double(l[1]) * l[1] + double(l[2]) * l[2]) / (2 * set.compliance);
     }
