@@ -14,10 +14,12 @@ Pipeline PipelineNamed(const std::string& name) {
   if (name == "best") {
     using correct::BestPipeline;
     return {"rgbd-model", "sim", "adam", BestPipeline::kIdentifyFriction, BestPipeline::kOneStep,
-            BestPipeline::kThreshold, "off", 0};
+            BestPipeline::kThreshold, "off", 0, -1};
   }
   // the calibration and the trust region: measured in docs/correction.md, "Pipelines"
-  if (name == "paper") return {"rgbd", "net", "adam", false, false, 0.003, "sensed-reference", 0.05};
+  if (name == "paper") {
+    return {"rgbd", "net", "adam", false, false, 0.003, "sensed-reference", 0.05, -1};
+  }
   throw InputError("--pipeline: expected best or paper, got '" + name + "'");
 }
 
@@ -73,6 +75,11 @@ void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope) {
                     "trust region of all corrections of a manipulation together: how far each "
                     "hand's release point may move from the initial plan, normalized units (0: "
                     "off); default: from --pipeline (best 0, paper 0.05)");
+    cmd->add_option("--min-gain", c.min_gain,
+                    "the gate: keep a correction only where the planner predicts it lowers the "
+                    "trigger's MSE by at least this fraction, in [0, 1) (one more prediction "
+                    "per correction); -1: no gate; default: from --pipeline (-1)")
+        ->check(CLI::Range(-1.0, 0.99));
   }
 }
 
@@ -89,10 +96,12 @@ void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a) {
   if (!a->whole_fold) {  // one check has no rollout of the plan and no earlier corrections
     c.calibration = "off";
     c.max_total_shift = 0;
+    c.min_gain = -1;
     return;
   }
   if (!Given(cmd, "--calibration")) c.calibration = p.calibration;
   if (!Given(cmd, "--max-total-shift")) c.max_total_shift = p.max_total_shift;
+  if (!Given(cmd, "--min-gain")) c.min_gain = p.min_gain;
 }
 
 void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o) {
@@ -107,6 +116,7 @@ void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o) {
   o->SetTrigger(p.threshold);
   o->calibration = correct::ParseCalibration(p.calibration);
   o->optimizer.max_total_release_shift = p.max_total_shift;
+  o->controller.min_predicted_gain = p.min_gain < 0 ? -1 : p.min_gain;
 }
 
 std::string PipelineCommandText(const PipelineArgs& a) {
@@ -128,6 +138,7 @@ std::string PipelineCommandText(const PipelineArgs& a) {
   if (a.whole_fold && c.max_total_shift != p.max_total_shift) {
     s << " --max-total-shift " << c.max_total_shift;
   }
+  if (a.whole_fold && c.min_gain != p.min_gain) s << " --min-gain " << c.min_gain;
   return s.str();
 }
 

@@ -19,6 +19,7 @@ struct Pipeline {
   /// Of a whole fold only (kFold; a single check, kCheck, has neither):
   std::string calibration = "off";  ///< correct::Calibration's name
   double max_total_shift = 0;       ///< OptimizerOptions::max_total_release_shift
+  double min_gain = -1;             ///< ControllerOptions::min_predicted_gain (< 0: no gate)
 };
 
 /// "best": rgbd-model, sim planner, friction identified, one step, trigger 0.001;
@@ -40,7 +41,8 @@ struct PipelineArgs {
 enum class PipelineScope { kFold, kCheck };
 
 /// Declares --pipeline, --estimate (kFold), --planner, --optimizer, --identify-friction (kFold),
-/// --one-step, --threshold, --calibration (kFold) and --max-total-shift (kFold) on `cmd`.
+/// --one-step, --threshold, --calibration (kFold), --max-total-shift (kFold) and --min-gain
+/// (kFold) on `cmd`.
 void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope);
 
 /// After parsing: each choice not given on the command line takes the pipeline's value; with
@@ -48,7 +50,7 @@ void AddPipelineOptions(CLI::App* cmd, PipelineArgs* a, PipelineScope scope);
 void ResolvePipeline(const CLI::App& cmd, PipelineArgs* a);
 
 /// Sets the estimate, planner, optimizer, friction identification, one-step, trigger,
-/// calibration and whole-manipulation trust region of `o`.
+/// calibration, whole-manipulation trust region and gate of `o`.
 void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o);
 
 /// The command-line text that selects `a`: " --pipeline paper" for the paper's, then each

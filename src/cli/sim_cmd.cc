@@ -1,7 +1,6 @@
 // `refold sim`: one manipulation in the cloth simulator, and `refold bench sim`.
 
 #include <cmath>
-#include <ctime>
 #include <iostream>
 
 #include "cli/command.h"
@@ -181,20 +180,15 @@ void AddSimBench(CLI::App& app) {
     manip::Manipulation m = manip::Manipulation::Parse("-1 -1 -1 1 1.4 0");
     // The machine is shared: thread CPU time measures this thread's work whatever else runs;
     // wall time is reported beside it.
-    auto cpu_now = [] {
-      timespec t;
-      clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-      return t.tv_sec + 1e-9 * t.tv_nsec;
-    };
     double best = 1e30, best_wall = 1e30;
     int frames = 0;
     for (int k = 0; k < *repeats; ++k) {
       sim::State s = sim::StateFromMesh(model, FlatCloth());
       Sequence seq;
       Stopwatch t0;
-      double c0 = cpu_now();
+      double c0 = ThreadCpuSeconds();
       sim::RunManipulation(model, m, sim::RunOptions{}, &s, &seq);
-      best = std::min(best, cpu_now() - c0);
+      best = std::min(best, ThreadCpuSeconds() - c0);
       best_wall = std::min(
           best_wall, t0.Seconds());
       frames = seq.frames() - 1;

@@ -28,6 +28,11 @@ class SimulatedClock : public Clock {
   double now_ = 0;
 };
 
+/// CPU seconds the calling thread has used (CLOCK_THREAD_CPUTIME_ID): its own work, whatever
+/// else the process or the machine runs beside it (std::clock() would count the other threads
+/// of the process, e.g. a second evaluation run of `--jobs 2`).
+double ThreadCpuSeconds();
+
 /// Seconds since construction on `clock`, for the timings that logs and reports record and
 /// the optimizers' time limits.
 class Stopwatch {

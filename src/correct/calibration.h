@@ -67,6 +67,7 @@ class CalibratedPlanner : public Planner {
     inner_->Observe(now, executed);
   }
   std::string Belief() const override { return inner_->Belief(); }
+  void Declined() override { inner_->Declined(); }
   void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                const HandMotions& motions) override;
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;

@@ -43,6 +43,9 @@ void ControllerOptions::Validate() const {
   if (correction_cost_s > 0 && check_cost_s < 0) {
     throw std::invalid_argument("ControllerOptions.correction_cost_s needs a check_cost_s >= 0");
   }
+  if (!(min_predicted_gain < 1) || !std::isfinite(min_predicted_gain)) {
+    throw std::invalid_argument("ControllerOptions.min_predicted_gain must be finite and < 1");
+  }
   if (check_cost_s >= 0 && realtime_speedup != 1.0) {
     throw std::invalid_argument("ControllerOptions: check_cost_s replaces the measured times that "
                                 "realtime_speedup divides; give one of them");
@@ -58,6 +61,12 @@ int FoldResult::corrections() const {
 int FoldResult::skipped() const {
   int n = 0;
   for (const auto& c : checks) n += c.skipped;
+  return n;
+}
+
+int FoldResult::gated() const {
+  int n = 0;
+  for (const auto& c : checks) n += c.gated;
   return n;
 }
 
@@ -115,6 +124,7 @@ CorrectionSummary NetPlanner::Correct(const ShapeEstimate& now, const Points& go
   p.free_frames = free_frames;
   p.hand_active = {now.grasped[0] >= 0, now.grasped[1] >= 0};
   p.prior_release_shift = release_shift_;
+  release_shift_before_ = release_shift_;
   const auto before = p.motions.to(torch::kFloat64);
   CorrectionSummary s = OptimizeTrajectory(*predictor_, &p, options_);
   auto m = p.motions.to(torch::kFloat64).contiguous();
@@ -242,21 +252,30 @@ CheckRecord RunCheck(const Cycle& cycle, const sim::Model& model, const sim::Sta
     const Stopwatch tc(cycle.clock);
     CheckCorrection cc =
         CorrectCheck(*cycle.planner, est, cycle.goal, remaining, motion_frames - f, active);
-    c.correction_s = tc.Seconds();
     const CorrectionSummary& cs = cc.summary;
+    if (!cs.skipped && options.min_predicted_gain >= 0) {
+      const CheckPrediction after = PredictCheck(*cycle.planner, est, cc.motions, cycle.goal,
+                                                 options.threshold, options.goal_frame);
+      c.predicted_mse_after = after.mse;
+      c.gated = after.mse > (1 - options.min_predicted_gain) * c.predicted_mse;
+      if (c.gated) cycle.planner->Declined();
+    }
+    c.correction_s = tc.Seconds();  // the gate's prediction included: the robot waits for it
     if (cs.skipped) {
       c.skipped = true;  // the plan stands; nothing was searched
     } else {
-      c.corrected = true;
       c.correction_iterations = cs.iterations;
       c.correction_rollouts = cs.rollouts;
       c.correction_cpu_s = cs.cpu_s;
-      c.predicted_mse_after = cs.final_mse;
+    }
+    if (!cs.skipped && options.audit) {  // a gated correction: what its plan would have done
+      c.audit_error_old = open_loop_error(remaining);
+      c.audit_error_new = open_loop_error(cc.motions);
+    }
+    if (!cs.skipped && !c.gated) {
+      c.corrected = true;
+      if (options.min_predicted_gain < 0) c.predicted_mse_after = cs.final_mse;
       *fresh = std::move(cc.motions);
-      if (options.audit) {
-        c.audit_error_old = open_loop_error(remaining);
-        c.audit_error_new = open_loop_error(*fresh);
-      }
     }
   }
   // realtime: the world ran on through the whole check (estimate, prediction and
@@ -264,7 +283,7 @@ CheckRecord RunCheck(const Cycle& cycle, const sim::Model& model, const sim::Sta
   if (options.realtime && f > 0) {
     const double busy_s =
         options.check_cost_s >= 0
-            ? options.check_cost_s + (c.corrected ? options.correction_cost_s : 0.0)
+            ? options.check_cost_s + (c.corrected || c.gated ? options.correction_cost_s : 0.0)
             : (c.estimate_s + c.predict_s + c.correction_s) / options.realtime_speedup;
     c.busy_frames = static_cast<int>(std::ceil(busy_s / options.arc.frame_time));
   }

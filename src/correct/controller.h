@@ -83,6 +83,10 @@ class Planner {
   /// Jacobian). Arguments as for Correct; `motions` stay as they are.
   virtual void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                        const HandMotions& motions) {}
+  /// Called when the controller's gate (ControllerOptions::min_predicted_gain) kept the old
+  /// plan after the last Correct: planners that count what corrections moved (the
+  /// whole-manipulation trust region) take that correction back.
+  virtual void Declined() {}
 };
 
 /// The `sim` estimate path: the mesh of a MeshSensor as it is, and the hands' grasps (the
@@ -102,6 +106,7 @@ class NetPlanner : public Planner {
   Points PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) override;
   CorrectionSummary Correct(const ShapeEstimate& now, const Points& goal, int free_frames,
                             HandMotions* motions) override;
+  void Declined() override { release_shift_ = release_shift_before_; }
   const OptimizerOptions& options() const { return options_; }
 
  private:
@@ -111,6 +116,7 @@ class NetPlanner : public Planner {
   /// How far this manipulation's corrections have moved each release point so far (normalized
   /// units): OptimizerOptions::max_total_release_shift bounds it.
   std::array<std::array<double, 3>, 2> release_shift_{};
+  std::array<std::array<double, 3>, 2> release_shift_before_{};  ///< before the last Correct
 };
 
 struct ControllerOptions {
@@ -138,13 +144,19 @@ struct ControllerOptions {
   /// that corrects correction_cost_s more; -1: the check's measured time.
   double check_cost_s = -1;
   double correction_cost_s = 0;
+  /// The gate (our addition): a correction's new plan is kept only when the planner predicts
+  /// it lowers the trigger's measure (predicted_mse) by at least this fraction; otherwise the
+  /// old plan stands (CheckRecord::gated). It costs one more prediction per correction. < 0:
+  /// no gate, every correction that ran is applied.
+  double min_predicted_gain = -1;
   manip::ArcOptions arc;  ///< plan of the initial trajectory (speed, settle frames)
   /// Frames whose meshes are kept for pictures (besides every check): every `keep_every`-th.
   int keep_every = 0;
   /// Diagnostic (slow): after each correction, simulate the rest of the manipulation from the
   /// current state with the old and with the new motions (same world, disturbance included)
   /// and record both true outcome errors, so a log shows whether each correction helped. The
-  /// new motions are audited as if they applied at once (with `realtime` they start later).
+  /// new motions are audited as if they applied at once (with `realtime` they start later); a
+  /// correction the gate turned down is audited with the plan it proposed.
   bool audit = false;
   void Validate() const;
 };
@@ -157,9 +169,13 @@ struct CheckRecord {
   bool corrected = false;        ///< a correction ran
   /// triggered, but the planner declined to search again (CorrectionSummary::skipped)
   bool skipped = false;
-  double predicted_mse_after = 0;  ///< MSE part of the corrected trajectory's loss (normalized)
+  /// with the gate: predicted_mse of the corrected plan; without: the MSE part of the
+  /// optimizer's loss at its result (normalized)
+  double predicted_mse_after = 0;
+  /// the correction ran, but the gate kept the old plan (its predicted gain was too small)
+  bool gated = false;
   double correction_s = 0;       ///< wall time of the correction
-  double correction_cpu_s = 0;   ///< its process CPU time (CorrectionSummary::cpu_s)
+  double correction_cpu_s = 0;   ///< its threads' CPU time (CorrectionSummary::cpu_s)
   int correction_iterations = 0;
   int correction_rollouts = 0;   ///< trajectories the correction simulated or predicted
   int late_frames = 0;           ///< realtime: frames the old trajectory ran meanwhile
@@ -192,6 +208,7 @@ struct FoldResult {
   double wall_s = 0;
   int corrections() const;
   int skipped() const;  ///< checks whose correction the planner declined
+  int gated() const;    ///< checks whose correction the gate turned down
   std::vector<double> correction_times() const;
   std::vector<double> correction_cpu_times() const;
 };

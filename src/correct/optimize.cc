@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <sstream>
 #include <stdexcept>
 
@@ -347,12 +346,12 @@ CorrectionSummary OptimizeTrajectory(const predict::Predictor& predictor, Trajec
   options.Validate();
   CheckProblem(*p);
   const Stopwatch start;
-  const std::clock_t cpu0 = std::clock();
+  const double cpu0 = ThreadCpuSeconds();
   CorrectionSummary s = options.method == Method::kAdam ? RunAdam(predictor, p, options, start)
                                                         : RunCem(predictor, p, options, start);
   s.method = ToString(options.method);
   s.time_s = start.Seconds();
-  s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  s.cpu_s = ThreadCpuSeconds() - cpu0;
   s.converged = s.final_loss < options.loss_threshold;
   std::ostringstream msg;
   msg << s.method << ": loss " << s.initial_loss << " -> " << s.final_loss << " in "

@@ -180,7 +180,8 @@ struct CorrectionSummary {
   double initial_mse = 0;      ///< MSE(s*, ŝ_n) parts of the two
   double final_mse = 0;
   double time_s = 0;           ///< wall-clock seconds
-  double cpu_s = 0;            ///< process CPU seconds (the wall time inflates on a loaded machine)
+  /// CPU seconds of the correction's threads (the wall time inflates on a loaded machine)
+  double cpu_s = 0;
   bool converged = false;      ///< final_loss < loss_threshold
   /// The planner declined to search (SimPlanner: the last correction found no better plan and
   /// the prediction has not moved away from it since); the motions are unchanged.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -268,10 +267,18 @@ void SimPlanner::OnThreads(size_t count, const std::function<void(size_t)>& job)
     for (size_t k = first; k < count; k += stride) job(k);
   };
   const size_t threads = std::min<size_t>(options_.gauss_newton.rollout_threads, count);
+  std::vector<double> helper_cpu(threads, 0.0);  // each helper thread's CPU time, for cpu_s
   std::vector<std::thread> pool;
-  for (size_t t = 1; t < threads; ++t) pool.emplace_back(run, t, threads);
+  for (size_t t = 1; t < threads; ++t) {
+    pool.emplace_back([&, t] {
+      const double cpu0 = ThreadCpuSeconds();
+      run(t, threads);
+      helper_cpu[t] = ThreadCpuSeconds() - cpu0;
+    });
+  }
   run(0, std::max<size_t>(threads, 1));
   for (auto& t : pool) t.join();
+  for (double c : helper_cpu) helper_cpu_s_ += c;
 }
 
 Points SimPlanner::PredictOutcome(const ShapeEstimate& now, const HandMotions& motions) {
@@ -486,15 +493,16 @@ void SimPlanner::Prepare(const ShapeEstimate& now, const Points& goal, int free_
 
 CorrectionSummary SimPlanner::Correct(const ShapeEstimate& now, const Points& goal,
                                       int free_frames, HandMotions* motions) {
+  release_shift_before_ = release_shift_;
   const Stopwatch wall;
-  const std::clock_t cpu0 = std::clock();
+  const double cpu0 = ThreadCpuSeconds() + helper_cpu_s_;
   CorrectionSummary s;
   s.method = "sim";
   auto finish = [&](double loss) {
     s.final_loss = s.final_mse = loss;
     s.converged = loss < options_.loss_threshold;
     s.time_s = wall.Seconds();
-    s.cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+    s.cpu_s = ThreadCpuSeconds() + helper_cpu_s_ - cpu0;
     return s;
   };
   const Search search(now, free_frames, mid_course_, *motions, goal, options_, release_shift_);

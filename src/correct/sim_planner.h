@@ -80,6 +80,7 @@ class SimPlanner : public Planner {
   /// checks identify by then. Costs (1 + parameters) rollouts per friction candidate.
   void Prepare(const ShapeEstimate& now, const Points& goal, int free_frames,
                const HandMotions& motions) override;
+  void Declined() override { release_shift_ = release_shift_before_; }
 
   /// A correction stops after a step that lowers its loss by less than this fraction.
   static constexpr double kMinGain = 0.1;
@@ -142,6 +143,9 @@ class SimPlanner : public Planner {
   /// Runs job(0), ..., job(count - 1) on up to options_.gauss_newton.rollout_threads threads (jobs must
   /// not touch each other's data).
   void OnThreads(size_t count, const std::function<void(size_t)>& job) const;
+  /// CPU seconds OnThreads' helper threads have used so far (a correction's cpu_s adds the
+  /// share of its own rollouts to its thread's)
+  mutable double helper_cpu_s_ = 0;
   /// The table's motion over manipulation frame `frame` in the predictions and replays (the
   /// known one; zero by default).
   Eigen::Vector2d TableMotion(int frame) const;
@@ -226,6 +230,7 @@ class SimPlanner : public Planner {
   std::optional<Stall> stall_;
   /// Release shift (m, xy per hand) of this manipulation's corrections so far.
   std::array<Eigen::Vector2d, 2> release_shift_ = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  std::array<Eigen::Vector2d, 2> release_shift_before_ = release_shift_;  ///< before the last Correct
 };
 
 }  // namespace refold::correct

@@ -200,7 +200,8 @@ std::vector<RunOutcome> RunScenario(const Models& models,
       std::cerr << "eval correction: " << name << " seq " << tests[i].id
                 << (with ? " with" : " without") << " correction: error "
                 << outcomes[k].error[chosen] << ", iou " << outcomes[k].iou[chosen] << ", "
-                << r.corrections() << " corrections (" << r.skipped() << " skipped), "
+                << r.corrections() << " corrections (" << r.skipped() << " skipped, "
+                << r.gated() << " gated), "
                 << r.wall_s << " s\n";
     }
   });
@@ -284,6 +285,7 @@ struct ScenarioTally {
             {"cloth", o.by_frame["cloth"]},
             {"corrections", r.corrections()},
             {"corrections_skipped", r.skipped()},
+            {"corrections_gated", r.gated()},
             {"correction_s", ct},
             {"correction_cpu_s", cc},
             {"correction_rollouts", rollouts},
@@ -491,7 +493,7 @@ void WriteTable4(const nlohmann::json& r, const std::string& command, std::ostre
 void WriteTimes(const nlohmann::json& r, std::ostream& md) {
   md << "\nCorrection time on this CPU (" << r["correction_time_s"]["count"].get<int>()
      << " corrections): median " << Cell(r["correction_time_s"]["median"], 3) << " s, max "
-     << Cell(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); process CPU time median "
+     << Cell(r["correction_time_s"]["max"], 3) << " s wall (paper: 1-20 s); CPU time of its threads median "
      << Cell(r["correction_cpu_s"]["median"], 3) << " s, max " << Cell(r["correction_cpu_s"]["max"], 3)
      << " s (wall time includes waiting for a core on a shared machine).";
   if (r.contains("check_time_s") && r["check_time_s"]["count"].get<int>() > 0) {
@@ -582,6 +584,13 @@ void WriteBreakdowns(const nlohmann::json& r, std::ostream& md) {
       md);
 }
 
+// The report's words for the gate (ControllerOptions::min_predicted_gain; < 0: none).
+std::string GateWords(double min_gain) {
+  if (min_gain < 0) return "";
+  return "; a correction kept only where the predictor expects it to lower that MSE by at least " +
+         Cell(100 * min_gain, 0) + " %";
+}
+
 // The scenarios' and trigger's settings, and where the runs are.
 void WriteSettings(const nlohmann::json& r, const std::string& prefix, std::ostream& md) {
   const auto& st = r["settings"];
@@ -592,7 +601,8 @@ void WriteSettings(const nlohmann::json& r, const std::string& prefix, std::ostr
      << st["push_distance_m"].get<double>() << " m along d from frame "
      << st["push_from"].get<int>() << " to half the motion frames; trigger MSE > "
      << st["threshold"].get<double>() << " every " << st["check_interval"].get<int>()
-     << " frames; trust region per correction " << st["max_release_shift"].get<double>()
+     << " frames" << GateWords(st.value("min_predicted_gain", -1.0))
+     << "; trust region per correction " << st["max_release_shift"].get<double>()
      << ", per manipulation " << st["max_total_release_shift"].get<double>()
      << " (normalized units, 0 = none); predictor preset " << st["predictor"].get<std::string>()
      << (st.value("estimate", std::string("sim")) == "rgbd-model"

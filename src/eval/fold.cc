@@ -237,6 +237,7 @@ nlohmann::json FoldSettings(const FoldOptions& o) {
       {"oracle", o.oracle},
       {"fit_accept_ratio", o.fit_accept_ratio},
       {"threshold", o.controller.threshold},
+      {"min_predicted_gain", o.controller.min_predicted_gain},
       {"check_interval", o.controller.check_interval},
       {"goal_frame", ToString(o.goal_frame())},
       {"realtime", o.controller.realtime},
@@ -279,6 +280,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
   }
   j["corrections"] = r.corrections();
   j["corrections_skipped"] = r.skipped();
+  j["corrections_gated"] = r.gated();
   j["wall_s"] = r.wall_s;
   nlohmann::json checks = nlohmann::json::array();
   for (const auto& c : r.checks) {
@@ -287,6 +289,7 @@ nlohmann::json FoldLog(const FoldResult& r, const Points& goal, const FoldOption
                       {"triggered", c.triggered},
                       {"corrected", c.corrected},
                       {"correction_skipped", c.skipped},
+                      {"correction_gated", c.gated},
                       {"predicted_error_after", c.predicted_mse_after},
                       {"correction_s", c.correction_s},
                       {"correction_cpu_s", c.correction_cpu_s},

@@ -1,7 +1,5 @@
 #include "eval/soak.h"
 
-#include <time.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -21,14 +19,6 @@
 
 namespace refold::eval {
 namespace {
-
-
-// CPU seconds of the calling thread: the soak's own work, whatever else the machine runs.
-double ThreadCpuSeconds() {
-  timespec t;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 constexpr int kMaxDraws = 50;  // draws per manipulation before a block gives up (as generate)
 constexpr size_t kMaxFailureLines = 20;

@@ -52,6 +52,8 @@ class FakePlanner : public Planner {
     prepared_free_frames.push_back(free);
   }
   std::vector<int> prepared_free_frames;
+  void Declined() override { ++declined; }
+  int declined = 0;  // corrections the controller's gate turned down
 
  private:
   int calls_ = 0;
@@ -219,6 +221,63 @@ TEST(Controller, ASkippedCorrectionLeavesThePlanAndCountsAsNone) {
   EXPECT_TRUE(r.correction_times().empty());
   EXPECT_TRUE(r.executed == open.executed);
   EXPECT_EQ(MeanVertexError(r.outcome, open.outcome), 0.0);
+}
+
+TEST(Controller, TheGateKeepsTheOldPlanWhereTheCorrectionIsPredictedToGainTooLittle) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  // the fake's predictions in call order: check 0, its correction's (5 % lower: gated), check
+  // 1 at frame 10, its correction's (80 % lower: kept), then on target
+  planner.errors = {0.01, 0.0095, 0.01, 0.002};
+  MeshSensor sensor;
+  SimEstimator est;
+  ControllerOptions o;
+  o.goal_frame = GoalFrame::kWorld;  // the fake's offsets count whole only there
+  o.min_predicted_gain = 0.2;
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
+  FoldResult open = RunFold(s.model, s.start, kShort, s.goal, {}, o, nullptr, nullptr, nullptr);
+  ASSERT_GE(r.checks.size(), 3u);
+  const CheckRecord& turned_down = r.checks[0];
+  EXPECT_TRUE(turned_down.triggered);
+  EXPECT_TRUE(turned_down.gated);
+  EXPECT_FALSE(turned_down.corrected);
+  EXPECT_NEAR(turned_down.predicted_mse_after / turned_down.predicted_mse, 0.95, 1e-4);
+  const CheckRecord& kept = r.checks[1];
+  EXPECT_EQ(kept.frame, 10);
+  EXPECT_TRUE(kept.corrected);
+  EXPECT_FALSE(kept.gated);
+  EXPECT_NEAR(kept.predicted_mse_after / kept.predicted_mse, 0.2, 1e-4);
+  EXPECT_FALSE(r.checks[2].triggered);
+  EXPECT_EQ(r.corrections(), 1);
+  EXPECT_EQ(r.gated(), 1);
+  EXPECT_EQ(planner.declined, 1);
+  for (int f = 0; f < r.motion_frames; ++f) {  // the old plan until frame 10, then the new
+    const double moved = r.executed[f][0].y() - open.executed[f][0].y();
+    EXPECT_NEAR(moved, f < 10 ? 0.0 : planner.shift, 1e-12) << f;
+  }
+}
+
+TEST(Controller, WithoutTheGateEveryCorrectionThatRanIsApplied) {
+  Scene s;
+  FakePlanner planner;
+  planner.goal = s.goal;
+  planner.errors = {0.01};  // a correction at frame 0, no second prediction asked for
+  MeshSensor sensor;
+  SimEstimator est;
+  ControllerOptions o;
+  o.goal_frame = GoalFrame::kWorld;
+  ASSERT_LT(o.min_predicted_gain, 0);  // off by default
+  FoldResult r = RunFold(s.model, s.start, kShort, s.goal, {}, o, &sensor, &est, &planner,
+                         planner.clock);
+  ASSERT_FALSE(r.checks.empty());
+  EXPECT_TRUE(r.checks[0].corrected);
+  EXPECT_FALSE(r.checks[0].gated);
+  EXPECT_EQ(r.gated(), 0);
+  EXPECT_EQ(planner.declined, 0);
+  o.min_predicted_gain = 1;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
 }
 
 // A realtime fold of kShort whose planner corrects at its second check (frame 10, while the
@@ -554,6 +613,41 @@ TEST(NetPlanner, CorrectionsShareTheManipulationsTrustRegion) {
     EXPECT_GT(shifts[1], shifts[0] + 1e-3) << round;  // the second moves on
     EXPECT_LE(shifts.back(), 0.08 + 1e-6) << round;  // all four stay in the total
   }
+}
+
+TEST(NetPlanner, ADeclinedCorrectionGivesItsShareOfTheTrustRegionBack) {
+  torch::manual_seed(1);
+  auto config = predict::PredictorConfig::Tiny();
+  config.motion_scale = 300;
+  predict::Predictor predictor(config);
+  const Points start = FlatCloth();
+  Points goal = FlatCloth();
+  goal.col(0).array() += 0.05f;
+  ShapeEstimate est;
+  est.mesh = start;
+  est.grasped = {0, -1};
+  HandMotions plan(30);
+  for (int f = 0; f < 30; ++f) {
+    for (int h = 0; h < 2; ++h) plan[f][h].setZero();
+    if (f < 20) plan[f][0] = Eigen::Vector3d(0.002, 0, 0.001);
+  }
+  OptimizerOptions o;
+  o.method = Method::kCem;
+  o.max_release_shift = 0.05;
+  o.max_total_release_shift = 0.05;  // one correction may use all of it
+  o.loss_threshold = 1e-30;
+  NetPlanner planner(&predictor, o);
+  planner.Begin(start, goal);
+  HandMotions first = plan;
+  planner.Correct(est, goal, 20, &first);
+  ASSERT_NE(first, plan);
+  planner.Declined();  // the plan stays `plan`, and so does what the trust region has left
+  HandMotions again = plan;
+  planner.Correct(est, goal, 20, &again);
+  EXPECT_EQ(again, first);  // the same search from the same state
+  HandMotions third = plan;  // not declined: the search from `plan` now has less room
+  planner.Correct(est, goal, 20, &third);
+  EXPECT_NE(third, first);
 }
 
 }  // namespace
