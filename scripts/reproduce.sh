@@ -99,6 +99,8 @@ $R eval correction "${T[@]}" --out "$RES/correction"
 $R eval correction "${T[@]}" --pipeline paper --jobs 2 --out "$RES/correction-paper"
 $R eval correction "${T[@]}" --realtime --check-cost 0.25 --correction-cost 0.24 \
     --out "$RES/correction-realtime"
+# realtime on this machine's own measured times: run it alone, two runs on two cores
+$R eval correction "${T[@]}" --realtime --jobs 2 --out "$RES/correction-realtime-measured"
 # Fig. 9 in simulation: the towel's goals attempted on every fabric
 $R eval fabrics --models "$M" --out "$RES/fabrics"
 $R demo --models "$M" --out "$RES/demo"

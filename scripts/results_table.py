@@ -94,22 +94,23 @@ def rows():
                         "%s / %s" % (f3(w), f3(wo)), v, report))
         ious = [c["iou"][k]["with_correction"] for k, _ in SCENARIOS]
         iou = sum(ious) / len(ious)
-        out.append(("fold", "IoU with the goal, mean of the scenarios (%s)" % pipeline,
+        out.append(("fold", "IoU with the goal, mean over scenarios (%s)" % pipeline,
                     "0.904", f3(iou), verdict(iou >= 0.904), report))
         t = c["correction_time_s"]["median"]
         out.append(("IV", "time of one correction, s, median (%s)" % pipeline, "1–20", "%.2f" % t,
                     verdict(t <= 20), report))
-    rt = load("correction-realtime")
-    if rt:
+    for report, clock in (("correction-realtime", "cost model"),
+                          ("correction-realtime-measured", "measured times")):
+        rt = load(report)
+        if not rt:
+            continue
         w = [rt["table4"][k]["with_correction"] for k, _ in SCENARIOS]
         wo = [rt["table4"][k]["without_correction"] for k, _ in SCENARIOS]
         v = lower(w, [0.022, 0.048, 0.031])
         worse = [k for (k, _), a, b in zip(SCENARIOS, w, wo) if a >= b]
         if worse:
             v += "; worse than no correction: " + ", ".join(worse)
-        out.append(("IV", "realtime, with correction: undisturbed / slip / push (default)",
-                    "0.022 / 0.048 / 0.031",
-                    " / ".join(f3(x) for x in w), v, "correction-realtime"))
+        out.append(("IV", "realtime, %s: undisturbed / slip / push (default)" % clock, "0.022 / 0.048 / 0.031", " / ".join(f3(x) for x in w), v, report))
     fab = load("fabrics")
     if fab:
         w, wo = fab["iou_mean"]["with_correction"], fab["iou_mean"]["without_correction"]

@@ -19,11 +19,11 @@ import os, sys
 d = sys.argv[1]
 allowed = {"README.md", "demo"}
 for r in ("estimation", "prediction", "correction", "correction-paper", "correction-realtime",
-          "fabrics"):
+          "correction-realtime-measured", "fabrics"):
     allowed |= {r + ".md", r + ".json"}
 extra = [f for f in os.listdir(d) if f not in allowed and not f.endswith(".png")]
 assert not extra, extra
-for r in ("correction", "correction-paper", "correction-realtime"):
+for r in ("correction", "correction-paper", "correction-realtime", "correction-realtime-measured"):
     path = os.path.join(d, r + ".json")
     if not os.path.exists(path):
         continue
