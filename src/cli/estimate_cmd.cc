@@ -362,6 +362,10 @@ void AddEvalEstimation(CLI::App& app) {
   cmd->add_option("--every", e.every, "evaluate every K-th frame of each sequence (paper: 1)");
   cmd->add_option("--sequences", e.sequences, "sequences per split (paper: 100)");
   cmd->add_option("--examples", e.examples, "Fig. 6 example rows");
+  cmd->add_flag("--per-frame", e.per_frame,
+                "also write OUT-frames.csv: one row per evaluated frame (set, split, sequence, "
+                "frame, its manipulation and span, hands holding, visible vertices, mu and "
+                "refined error)");
   cmd->add_option("--out", a->out, "report path prefix: writes OUT.md, OUT.json, OUT-fig6.png")
       ->required();
   const std::string tuning = "Refinement (paper defaults)";

@@ -69,12 +69,31 @@ struct Example {
   std::string label;
 };
 
+// One row of EstimationReport::frames_csv.
+void AppendFrameRow(const DatasetFrames& frames, const TruthFrame& t,
+                    const perception::TrainingInput& input, const std::string& set,
+                    const std::string& split, double mu_err, double r_err, std::string* csv) {
+  const auto header = frames.dataset().Header(t.sequence);
+  int k = 0;
+  while (k + 1 < static_cast<int>(header->spans.size()) && t.frame > header->spans[k][1]) ++k;
+  const int holding = (t.grasped[0] >= 0) + (t.grasped[1] >= 0);
+  char row[256];
+  std::snprintf(row, sizeof row, "%s,%s,%d,%d,%d,%d,%d,%d,%d,%.6f,%.6f\n", set.c_str(),
+                split.c_str(), t.sequence, t.frame, k, header->spans.empty() ? 0 : header->spans[k][0],
+                header->spans.empty() ? 0 : header->spans[k][1], holding, input.visible_count,
+                mu_err, r_err);
+  *csv += row;
+}
+
 // Runs the tracker through the frames (in sequence order) and collects errors and times.
 // The baselines: "the flat cloth" (the flat cloth centred on the input's frame) and "the mean
 // shape" (`mean_shape`, normalized, in the input's frame); each scored like the net's mu.
+// With `csv`, one row per frame is appended to it (EstimationReport::frames_csv), `set` and
+// `split` naming where it came from.
 void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name,
             const Points& mean_shape, SetResult* all, SetResult* first,
-            std::vector<Example>* examples, int want_examples) {
+            std::vector<Example>* examples, int want_examples, const std::string& set,
+            const std::string& split, std::string* csv) {
   const perception::TrainingInputOptions in = EvaluationInputOptions(est);
   Progress progress("eval estimation: " + name, frames.size(), "frames");
   int prev_seq = -1;
@@ -96,6 +115,7 @@ void RunSet(Estimator& est, const DatasetFrames& frames, const std::string& name
     const double flat_err =
         MinSymmetryVertexError(t.mesh, input.frame.ToWorld(FlatCloth() * static_cast<float>(kNormScale)));
     const double mean_err = MinSymmetryVertexError(t.mesh, input.frame.ToWorld(mean_shape));
+    if (csv) AppendFrameRow(frames, t, input, set, split, mu_err, r_err, csv);
     for (SetResult* s : {all, t.first_step ? first : nullptr}) {
       if (!s) continue;
       s->mu.push_back(mu_err);
@@ -263,13 +283,19 @@ EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
   auto ds = std::make_shared<const data::Dataset>(o.dataset);
   SetResults r;
   std::vector<Example> examples;
+  EstimationReport report;
+  std::string* csv = o.per_frame ? &report.frames_csv : nullptr;
+  if (csv) {
+    *csv = "set,split,sequence,frame,manipulation,manipulation_first,manipulation_last,holding,"
+           "visible_vertices,mu_error,refined_error\n";
+  }
   const Points mean_shape = MeanShape(DatasetFrames(ds, "train"), 2000);
   Points folded_example;  // the end of the first test sequence's first manipulation
   for (const std::string split : {"test", "train"}) {
     DatasetFrames frames(ds, split, false, o.every, o.sequences);
     if (frames.size() == 0) throw InputError(o.dataset + ": the " + split + " split has no frames");
     RunSet(est, frames, split, mean_shape, &r["main." + split], &r["first_step." + split],
-           split == "test" ? &examples : nullptr, o.examples);
+           split == "test" ? &examples : nullptr, o.examples, "main", split, csv);
     if (split == "test") {
       DatasetFrames first(ds, "test", true, 1, 1);
       folded_example = first.Get(first.size() - 1).mesh;
@@ -281,10 +307,10 @@ EstimationReport RunEstimationEval(const EstimationEvalOptions& o) {
     std::string name = m->meta().value("material", fs::path(dir).filename().string());
     DatasetFrames frames(m, "test", false, o.every, o.sequences);
     if (frames.size() == 0) throw InputError(dir + ": the test split has no frames");
-    RunSet(est, frames, name, mean_shape, &r[name + ".test"], nullptr, nullptr, 0);
+    RunSet(est, frames, name, mean_shape, &r[name + ".test"], nullptr, nullptr, 0, name, "test",
+           csv);
     if (std::find(sets.begin(), sets.end(), name) == sets.end()) sets.push_back(name);
   }
-  EstimationReport report;
   nlohmann::json& j = report.json;
   j["model"] = o.model;
   j["dataset"] = o.dataset;
@@ -309,6 +335,7 @@ void WriteEstimationReport(EstimationReport* report, const std::string& prefix) 
     report->markdown += "\n## Fig. 6 style examples\n\n![examples](" +
                         fs::path(fig).filename().string() + ")\n";
   }
+  if (!report->frames_csv.empty()) AtomicWriteString(prefix + "-frames.csv", report->frames_csv);
   AtomicWriteString(prefix + ".json", report->json.dump(2) + "\n");
   AtomicWriteString(prefix + ".md", report->markdown);
 }

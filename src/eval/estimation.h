@@ -22,6 +22,9 @@ struct EstimationEvalOptions {
   int every = 1;                       ///< evaluate every K-th frame of each sequence (paper: 1)
   int sequences = 100;                 ///< sequences per split (paper: 100)
   int examples = 3;                    ///< Fig. 6 example rows
+  /// also keep one row per evaluated frame (EstimationReport::frames_csv), for analyses of
+  /// where the error is
+  bool per_frame = false;
   estimate::EstimatorOptions estimator;  ///< refinement and tracker settings
   /// InputError naming the flag.
   void Validate() const;
@@ -34,13 +37,17 @@ struct EstimationReport {
   nlohmann::json json;
   std::string markdown;                ///< the tables in the paper's layout
   cv::Mat figure;                      ///< Fig. 6 rows (empty without examples)
+  /// with per_frame: CSV, a header and one row per frame: set, split, sequence, frame, the
+  /// frame's manipulation k and its first and last frame, hands holding, visible vertices (of
+  /// 1024, from the synthesized camera), mu and refined error (cloth lengths)
+  std::string frames_csv;
 };
 
 /// Runs the evaluation (minutes to hours: one progress line per set on stderr).
 EstimationReport RunEstimationEval(const EstimationEvalOptions& options);
 
-/// Writes PREFIX.json, PREFIX.md and, with a figure, PREFIX-fig6.png (linked from the
-/// Markdown and named in the JSON's "figure").
+/// Writes PREFIX.json, PREFIX.md, with a figure PREFIX-fig6.png (linked from the Markdown and
+/// named in the JSON's "figure") and with frames_csv PREFIX-frames.csv.
 void WriteEstimationReport(EstimationReport* report, const std::string& prefix);
 
 }  // namespace refold::eval

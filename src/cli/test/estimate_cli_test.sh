@@ -141,7 +141,7 @@ import json; p='$tmp/mismatch/model.json'; j=json.load(open(p)); j['config']['hi
   expect_error "estimate model.pt missing" "model.pt is missing" "$refold" estimate --points "$tmp/flat.ply" --model "$tmp/mismatch" --out "$tmp/m.ply"
 
   "$refold" eval estimation --model "$tmp/tiny" --dataset "$tmp/ds" --every 40 --sequences 1 --examples 1 \
-      --out "$tmp/report" >/dev/null 2>"$tmp/eval.err" && python3 -c "
+      --per-frame --out "$tmp/report" >/dev/null 2>"$tmp/eval.err" && python3 -c "
 import json; j=json.load(open('$tmp/report.json'))
 for s in ('main','first_step'):
   for k in ('mu','refined'):
@@ -149,6 +149,21 @@ for s in ('main','first_step'):
   for k in ('estimation_ms','refinement_ms'):
     assert j['table2'][s][k]['median'] >= 0
 " && [ -s "$tmp/report.md" ] && pass "eval estimation report" || fail "eval estimation report ($(tail -2 "$tmp/eval.err"))"
+  # --per-frame: a row per evaluated frame, whose errors average to the report's
+  python3 - "$tmp/report.json" "$tmp/report-frames.csv" <<'PY' && pass "eval estimation --per-frame rows match the report" || fail "eval estimation --per-frame"
+import csv, json, sys
+j = json.load(open(sys.argv[1]))
+rows = list(csv.DictReader(open(sys.argv[2])))
+for split in ("test", "train"):
+    mine = [r for r in rows if r["set"] == "main" and r["split"] == split]
+    assert len(mine) == j["frames"][split], (split, len(mine), j["frames"][split])
+    for key, col in (("mu", "mu_error"), ("refined", "refined_error")):
+        mean = sum(float(r[col]) for r in mine) / len(mine)
+        assert abs(mean - j["table1"]["main"][key][split]["mean"]) < 1e-5, (split, key, mean)
+    for r in mine:
+        assert int(r["manipulation_first"]) <= int(r["frame"]) <= int(r["manipulation_last"]), r
+        assert 0 <= int(r["visible_vertices"]) <= 1024 and 0 <= int(r["holding"]) <= 2, r
+PY
 else
   fail "generate a tiny dataset ($(tail -2 "$tmp/gen.log"))"
 fi
