@@ -571,41 +571,54 @@ TEST(CheckOutsideAFold, CorrectionKeepsSettleRowsAndIdleHandsZero) {
   for (size_t k = 0; k < rest.size(); ++k) EXPECT_EQ(skipped.motions[k][0], rest[k][0]) << k;
 }
 
+// A random tiny predictor that notices the motions, the flat cloth held by hand 0 at vertex 0,
+// a goal shifted along x and a 30-frame plan that moves hand 0 for 20 frames: the NetPlanner
+// tests' scene.
+struct TinyNetScene {
+  TinyNetScene() {
+    est.mesh = start;
+    est.grasped = {0, -1};
+    goal.col(0).array() += 0.05f;
+    for (int f = 0; f < 30; ++f) {
+      for (int h = 0; h < 2; ++h) plan[f][h].setZero();
+      if (f < 20) plan[f][0] = Eigen::Vector3d(0.002, 0, 0.001);
+    }
+  }
+  // seeds torch first, so that every test's random weights are the same
+  static predict::PredictorConfig SeededConfig() {
+    torch::manual_seed(1);
+    auto config = predict::PredictorConfig::Tiny();
+    config.motion_scale = 300;
+    return config;
+  }
+  predict::Predictor predictor{SeededConfig()};
+  const Points start = FlatCloth();
+  Points goal = FlatCloth();
+  ShapeEstimate est;
+  HandMotions plan = HandMotions(30);
+};
+
 // Successive corrections of one manipulation share the total trust region: their release
 // shifts add up to at most max_total_release_shift, and Begin starts a fresh budget.
 TEST(NetPlanner, CorrectionsShareTheManipulationsTrustRegion) {
-  torch::manual_seed(1);
-  auto config = predict::PredictorConfig::Tiny();
-  config.motion_scale = 300;  // a random tiny net that notices the motions
-  predict::Predictor predictor(config);
-  const Points start = FlatCloth();
-  Points goal = FlatCloth();
-  goal.col(0).array() += 0.05f;
-  ShapeEstimate est;
-  est.mesh = start;
-  est.grasped = {0, -1};
-  HandMotions plan(30);
-  for (int f = 0; f < 30; ++f) {
-    for (int h = 0; h < 2; ++h) plan[f][h].setZero();
-    if (f < 20) plan[f][0] = Eigen::Vector3d(0.002, 0, 0.001);
-  }
+  TinyNetScene s;
   OptimizerOptions o;
   o.method = Method::kCem;
   o.max_release_shift = 0.05;        // normalized units, per correction
   o.max_total_release_shift = 0.08;  // over the manipulation
   o.loss_threshold = 1e-30;
-  NetPlanner planner(&predictor, o);
+  NetPlanner planner(&s.predictor, o);
   auto release_shift = [&](const HandMotions& m) {  // normalized units, hand 0
     Eigen::Vector3d d = Eigen::Vector3d::Zero();
-    for (int f = 0; f < 30; ++f) d += m[f][0] - plan[f][0];
+    for (int f = 0; f < 30; ++f) d += m[f][0] - s.plan[f][0];
     return d.norm() * kNormScale;
   };
   for (int round = 0; round < 2; ++round) {
-    planner.Begin(start, goal);
-    HandMotions m = plan;
+    planner.Begin(s.start, s.goal);
+    HandMotions m = s.plan;
     std::vector<double> shifts;
     for (int k = 0; k < 4; ++k) {
-      planner.Correct(est, goal, 20, &m);
+      planner.Correct(s.est, s.goal, 20, &m);
       shifts.push_back(release_shift(m));
     }
     EXPECT_LE(shifts[0], 0.05 + 1e-6) << round;
@@ -616,37 +629,23 @@ TEST(NetPlanner, CorrectionsShareTheManipulationsTrustRegion) {
 }
 
 TEST(NetPlanner, ADeclinedCorrectionGivesItsShareOfTheTrustRegionBack) {
-  torch::manual_seed(1);
-  auto config = predict::PredictorConfig::Tiny();
-  config.motion_scale = 300;
-  predict::Predictor predictor(config);
-  const Points start = FlatCloth();
-  Points goal = FlatCloth();
-  goal.col(0).array() += 0.05f;
-  ShapeEstimate est;
-  est.mesh = start;
-  est.grasped = {0, -1};
-  HandMotions plan(30);
-  for (int f = 0; f < 30; ++f) {
-    for (int h = 0; h < 2; ++h) plan[f][h].setZero();
-    if (f < 20) plan[f][0] = Eigen::Vector3d(0.002, 0, 0.001);
-  }
+  TinyNetScene s;
   OptimizerOptions o;
   o.method = Method::kCem;
   o.max_release_shift = 0.05;
   o.max_total_release_shift = 0.05;  // one correction may use all of it
   o.loss_threshold = 1e-30;
-  NetPlanner planner(&predictor, o);
-  planner.Begin(start, goal);
-  HandMotions first = plan;
-  planner.Correct(est, goal, 20, &first);
-  ASSERT_NE(first, plan);
+  NetPlanner planner(&s.predictor, o);
+  planner.Begin(s.start, s.goal);
+  HandMotions first = s.plan;
+  planner.Correct(s.est, s.goal, 20, &first);
+  ASSERT_NE(first, s.plan);
   planner.Declined();  // the plan stays `plan`, and so does what the trust region has left
-  HandMotions again = plan;
-  planner.Correct(est, goal, 20, &again);
+  HandMotions again = s.plan;
+  planner.Correct(s.est, s.goal, 20, &again);
   EXPECT_EQ(again, first);  // the same search from the same state
-  HandMotions third = plan;  // not declined: the search from `plan` now has less room
-  planner.Correct(est, goal, 20, &third);
+  HandMotions third = s.plan;  // not declined: the search from `plan` now has less room
+  planner.Correct(s.est, s.goal, 20, &third);
   EXPECT_NE(third, first);
 }
 
