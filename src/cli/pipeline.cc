@@ -116,6 +116,9 @@ void ApplyPipeline(const Pipeline& p, eval::FoldOptions* o) {
   o->SetTrigger(p.threshold);
   o->calibration = correct::ParseCalibration(p.calibration);
   o->optimizer.max_total_release_shift = p.max_total_shift;
+  if (!(p.min_gain >= -1 && p.min_gain < 1)) {
+    throw InputError("--min-gain must be a number in [0, 1), or -1 for no gate");
+  }
   o->controller.min_predicted_gain = p.min_gain < 0 ? -1 : p.min_gain;
 }
 

@@ -32,6 +32,8 @@ expect_error "fold sensed reference realtime" "which a realtime run (--realtime)
 expect_error "fold paper pipeline realtime names its calibration" "--calibration sensed-reference sees" "${fold[@]}" --goal "$tmp/flat.ply" --pipeline paper --realtime --models "$tmp/none"
 expect_error "fold negative --cem-sigma-mid" "--cem-sigma-mid must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --cem-sigma-mid -0.1 --models "$tmp/none"
 expect_error "fold unknown planner" "unknown planner 'oracle'" "${fold[@]}" --goal "$tmp/flat.ply" --planner oracle --models "$tmp/none"
+expect_error "fold NaN --min-gain" "--min-gain must be a number in \[0, 1)" "${fold[@]}" --goal "$tmp/flat.ply" --min-gain nan --models "$tmp/none"
+expect_error "fold --min-gain of 1" "--min-gain: Value 1 not in range" "${fold[@]}" --goal "$tmp/flat.ply" --min-gain 1 --models "$tmp/none"
 expect_error "fold zero threshold" "--threshold must be a finite number > 0" "${fold[@]}" --goal "$tmp/flat.ply" --threshold 0 --models "$tmp/none"
 expect_error "fold negative time limit" "--time-limit must be finite and >= 0" "${fold[@]}" --goal "$tmp/flat.ply" --time-limit -1 --models "$tmp/none"
 expect_error "fold zero rollout threads" "--rollout-threads must be in" "${fold[@]}" --goal "$tmp/flat.ply" --rollout-threads 0 --models "$tmp/none"
