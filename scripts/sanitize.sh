@@ -3,8 +3,9 @@
 # build-asan and runs tests under them; any report fails the run (docs/reliability.md).
 #   scripts/sanitize.sh          the libraries without LibTorch and their tests: core, manip,
 #                                render, sim, data, perception
-#   scripts/sanitize.sh --all    every test and the CLI tests too (compiles the LibTorch modules
-#                                at -O1 with ASan: much longer; LibTorch itself is not instrumented)
+#   scripts/sanitize.sh --all    every test, the CLI tests and the Python tests too (compiles the
+#                                LibTorch modules at -O1 with ASan: much longer; LibTorch itself is
+#                                not instrumented), except the check of the committed reports
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=build-asan
@@ -23,7 +24,15 @@ export REFOLD_SOURCE_DIR=$PWD
 start=$(date +%s)
 if $all; then
   cmake --build "$build" -j "${REFOLD_JOBS:-$(nproc)}"
-  ctest --test-dir "$build" -j1 --output-on-failure
+  # reports_cli_test compares with the committed reports, made by the Release build: -O1
+  # rounds differently, so a fold may end elsewhere without any fault
+  ctest --test-dir "$build" -j1 --output-on-failure -E '^(python_bindings|reports_cli_test)$'
+  # Python loads the instrumented module after its own start, so the sanitizers' runtimes are
+  # preloaded, and the interpreter's own leaks at exit are not refold's
+  echo "sanitize: python_bindings"
+  LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libubsan.so)" \
+    ASAN_OPTIONS=detect_leaks=0:halt_on_error=1 PYTHONPATH="$PWD/$build/python" \
+    REFOLD_CLI="$PWD/$build/refold" python3 -m pytest -q -p no:cacheprovider python/tests
 else
   cmake --build "$build" -j "${REFOLD_JOBS:-$(nproc)}" --target "${tests[@]}"
   for t in "${tests[@]}"; do

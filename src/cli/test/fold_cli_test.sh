@@ -329,4 +329,4 @@ else
   echo "skip fold with models: $src/models/predictor is not there yet"
 fi
 
-[ $fails -eq 0 ] && echo "all correct CLI tests passed" || { echo "$fails failed"; exit 1; }
+[ $fails -eq 0 ] && echo "all fold CLI tests passed" || { echo "$fails failed"; exit 1; }
