@@ -52,23 +52,18 @@ void ControllerOptions::Validate() const {
   }
 }
 
-int FoldResult::corrections() const {
+namespace {
+// How many of `checks` have `flag` set.
+int CountChecks(const std::vector<CheckRecord>& checks, bool CheckRecord::*flag) {
   int n = 0;
-  for (const auto& c : checks) n += c.corrected;
+  for (const auto& c : checks) n += c.*flag;
   return n;
 }
+}  // namespace
 
-int FoldResult::skipped() const {
-  int n = 0;
-  for (const auto& c : checks) n += c.skipped;
-  return n;
-}
-
-int FoldResult::gated() const {
-  int n = 0;
-  for (const auto& c : checks) n += c.gated;
-  return n;
-}
+int FoldResult::corrections() const { return CountChecks(checks, &CheckRecord::corrected); }
+int FoldResult::skipped() const { return CountChecks(checks, &CheckRecord::skipped); }
+int FoldResult::gated() const { return CountChecks(checks, &CheckRecord::gated); }
 
 std::vector<double> FoldResult::correction_times() const {
   std::vector<double> t;
@@ -267,15 +262,15 @@ CheckRecord RunCheck(const Cycle& cycle, const sim::Model& model, const sim::Sta
       c.correction_iterations = cs.iterations;
       c.correction_rollouts = cs.rollouts;
       c.correction_cpu_s = cs.cpu_s;
-    }
-    if (!cs.skipped && options.audit) {  // a gated correction: what its plan would have done
-      c.audit_error_old = open_loop_error(remaining);
-      c.audit_error_new = open_loop_error(cc.motions);
-    }
-    if (!cs.skipped && !c.gated) {
-      c.corrected = true;
-      if (options.min_predicted_gain < 0) c.predicted_mse_after = cs.final_mse;
-      *fresh = std::move(cc.motions);
+      if (options.audit) {  // a gated correction: what its plan would have done
+        c.audit_error_old = open_loop_error(remaining);
+        c.audit_error_new = open_loop_error(cc.motions);
+      }
+      if (!c.gated) {
+        c.corrected = true;
+        if (options.min_predicted_gain < 0) c.predicted_mse_after = cs.final_mse;
+        *fresh = std::move(cc.motions);
+      }
     }
   }
   // realtime: the world ran on through the whole check (estimate, prediction and
